@@ -1,0 +1,16 @@
+"""bearing_cy: vibration of dry and lubricated deep-groove ball bearings with local race defects.
+
+The model is Shah & Patel, Measurement 137 (2019), as cleaned up in docs/model.md. SI units.
+
+>>> from bearing_cy import Scenario, Defect
+>>> s = Scenario(defects=(Defect("inner", width=1.0e-3),))
+>>> round(s.frequencies()["bpfi"], 2)
+122.72
+"""
+from .defects import Defect
+from .geometry import Bearing, preset, preset_names
+from .scenario import G, Lubricant, Options, Rig, Scenario
+
+__version__ = "0.1.0"
+__all__ = ["Bearing", "Defect", "Lubricant", "Options", "Rig", "Scenario", "preset",
+           "preset_names", "G"]

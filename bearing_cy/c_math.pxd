@@ -1,0 +1,11 @@
+# Tier 1: C declarations only.
+cdef extern from "math.h" nogil:
+    double sqrt(double x)
+    double sin(double x)
+    double cos(double x)
+    double exp(double x)
+    double log(double x)
+    double pow(double x, double y)
+    double fabs(double x)
+    bint isfinite(double x)
+    double M_PI

@@ -1,0 +1,109 @@
+"""Local race defects: extra deflection, angular windows and exact kinematic crossing times
+(MODEL.md §8)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import check_choice, check_real
+
+RACES = ("inner", "outer")
+
+
+@dataclass(frozen=True)
+class Defect:
+    """A rectangular spall on one race (SI units).
+
+    Parameters
+    ----------
+    race : {"outer", "inner"}
+        The defective race. An outer-race defect is fixed; an inner-race one turns with the shaft.
+    width : float
+        Width b along the rolling direction, m (0 < b < ball diameter).
+    depth : float
+        Depth h_d, m; the extra deflection is capped at it.
+    angle : float
+        Angular position of its centre at t = 0, rad, from the load-zone centre (theta = 0, +X).
+
+    Examples
+    --------
+    >>> from bearing_cy.defects import Defect
+    >>> from bearing_cy.geometry import preset
+    >>> round(Defect("outer", 0.5e-3).psi(preset("shah2019")) * 1e6, 2)
+    6.03
+    """
+
+    race: str = "outer"
+    width: float = 0.5e-3
+    depth: float = 0.1e-3
+    angle: float = 0.0
+
+    def __post_init__(self):
+        check_choice("defect.race", self.race, RACES)
+        check_real("defect.width", self.width, "m", 0.0, 0.05, lo_open=True)
+        check_real("defect.depth", self.depth, "m", 0.0, 0.05, lo_open=True)
+        check_real("defect.angle", self.angle, "rad", -2 * math.pi, 2 * math.pi)
+
+    def check_fits(self, bearing):
+        if self.width >= bearing.d:
+            raise ValueError(f"defect.width (m) = {self.width:g} must be smaller than the ball "
+                             f"diameter {bearing.d:g} m; accepted range (0, {bearing.d:g})")
+
+    def psi_geometric(self, bearing) -> float:
+        """(d/2)(1 - cos(b/d)), m: how far the ball centre drops into a gap of width b."""
+        return 0.5 * bearing.d * (1.0 - math.cos(self.width / bearing.d))
+
+    def psi(self, bearing) -> float:
+        """Effective extra deflection min(psi, depth), m."""
+        return min(self.psi_geometric(bearing), self.depth)
+
+    def half_angle(self, bearing) -> float:
+        """Half of the angular window, rad: b / d_o (outer) or b / d_i (inner)."""
+        dia = bearing.d_outer if self.race == "outer" else bearing.d_inner
+        return self.width / dia
+
+    def summary(self, bearing) -> dict:
+        return {"race": self.race, "width": self.width, "depth": self.depth, "angle": self.angle,
+                "psi": self.psi(bearing), "half_angle": self.half_angle(bearing)}
+
+
+def relative_speed(race: str, omega_s: float, omega_c: float) -> float:
+    """Angular speed of a ball relative to the defect, rad/s."""
+    return omega_c if race == "outer" else omega_c - omega_s
+
+
+def crossing_times(defects, bearing, omega_s, omega_c, t0, t1, theta0=0.0):
+    """Exact entry and exit times of every ball into every defect in (t0, t1].
+
+    Returns a dict of arrays sorted by time: ``t`` (s), ``ball``, ``defect``, ``kind`` (+1 entry,
+    -1 exit). Ball i is at ``theta0 + omega_c t + 2 pi i / N_b``.
+    """
+    rows = []
+    nb = bearing.n_balls
+    for k, d in enumerate(defects):
+        h = d.half_angle(bearing)
+        w = relative_speed(d.race, omega_s, omega_c)
+        if w == 0.0:
+            continue
+        for i in range(nb):
+            phi0 = theta0 + 2 * math.pi * i / nb - d.angle
+            # entering the window happens at -h when moving forward, at +h when moving backward
+            for target, kind in ((-h, 1), (h, -1)) if w > 0 else ((h, 1), (-h, -1)):
+                # solve phi0 + w t = target + 2 pi m
+                m_lo = math.floor((phi0 + w * t0 - target) / (2 * math.pi)) - 1 if w > 0 else \
+                    math.floor((phi0 + w * t1 - target) / (2 * math.pi)) - 1
+                m_hi = math.ceil((phi0 + w * t1 - target) / (2 * math.pi)) + 1 if w > 0 else \
+                    math.ceil((phi0 + w * t0 - target) / (2 * math.pi)) + 1
+                for m in range(m_lo, m_hi + 1):
+                    t = (target + 2 * math.pi * m - phi0) / w
+                    if t0 < t <= t1:
+                        rows.append((t, i, k, kind))
+    rows.sort()
+    if not rows:
+        return {"t": np.zeros(0), "ball": np.zeros(0, int), "defect": np.zeros(0, int),
+                "kind": np.zeros(0, int)}
+    a = np.array(rows)
+    return {"t": a[:, 0], "ball": a[:, 1].astype(int), "defect": a[:, 2].astype(int),
+            "kind": a[:, 3].astype(int)}

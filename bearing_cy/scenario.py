@@ -1,0 +1,392 @@
+"""Scenario: bearing, rig, operating point, lubrication, defects and modelling options.
+
+This is the one place where user input is validated (types first, then values); the compiled
+kernels trust what comes out of :meth:`Scenario.kernel_params`. SI units throughout.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+
+from . import hertz, lubrication
+from ._validate import check_bool, check_choice, check_real
+from .defects import Defect
+from .geometry import Bearing, preset
+
+G = 9.80665  # m/s^2
+
+
+@dataclass(frozen=True)
+class Rig:
+    """Shaft, housing and load path of the test rig (Shah & Patel 2019, §2 and Table 1).
+
+    Parameters
+    ----------
+    M_s : float
+        Shaft + inner ring mass, kg.
+    M_h : float
+        Housing + outer ring mass, kg.
+    m_hanger : float
+        Hanger mass, kg (hangs from the housing).
+    K_s : float
+        Cantilever shaft stiffness, N/m (paper's FEA: 2.638e4 N/mm).
+    K_h : float
+        Housing stiffness to ground, N/m (paper's FEA: 2.42e7 N/mm). Used only with
+        ``Options(housing="grounded")`` (MODEL.md D1).
+    loss_factor : float
+        Structural loss factor eta of steel for C = eta K / omega (Genta, eq. 18), 2e-4 ... 1e-3.
+    """
+
+    M_s: float = 1.79
+    M_h: float = 1.82
+    m_hanger: float = 0.5
+    K_s: float = 2.638e7
+    K_h: float = 2.42e10
+    loss_factor: float = 6e-4
+
+    def __post_init__(self):
+        for nm, unit, lo, hi in (("M_s", "kg", 1e-3, 1e4), ("M_h", "kg", 1e-3, 1e4),
+                                 ("m_hanger", "kg", 0.0, 1e4), ("K_s", "N/m", 1e3, 1e13),
+                                 ("K_h", "N/m", 1e3, 1e14), ("loss_factor", "", 0.0, 0.1)):
+            check_real(f"rig.{nm}", getattr(self, nm), unit, lo, hi)
+
+
+@dataclass(frozen=True)
+class Lubricant:
+    """Lubricant and surface data for the EHL film (MODEL.md §5-6; defaults: lithium NLGI-3
+    grease, the paper gives none).
+
+    Parameters
+    ----------
+    eta0 : float
+        Dynamic viscosity at ambient pressure, Pa s.
+    alpha_p : float
+        Pressure-viscosity coefficient, 1/Pa.
+    sigma_race, sigma_ball : float
+        RMS roughness, m.
+    K_d : float
+        Deformation constant of the film regressions.
+    gamma_s : float
+        Surface-pattern parameter.
+    k_ehl, c_ehl : float, tuple of two floats, or None
+        Override the film stiffness (N/m) and damping (N s/m), one value for both contacts or
+        (inner, outer). Overridden values are constants (not load dependent).
+    """
+
+    eta0: float = 0.1
+    alpha_p: float = 2.0e-8
+    sigma_race: float = 0.10e-6
+    sigma_ball: float = 0.05e-6
+    K_d: float = 1.2e-4
+    gamma_s: float = 1.0
+    k_ehl: object = None
+    c_ehl: object = None
+
+    def __post_init__(self):
+        check_real("lubricant.eta0", self.eta0, "Pa s", 1e-4, 100.0)
+        check_real("lubricant.alpha_p", self.alpha_p, "1/Pa", 1e-9, 1e-7)
+        check_real("lubricant.sigma_race", self.sigma_race, "m", 1e-9, 1e-5)
+        check_real("lubricant.sigma_ball", self.sigma_ball, "m", 0.0, 1e-5)
+        check_real("lubricant.K_d", self.K_d, "", 1e-8, 1.0)
+        check_real("lubricant.gamma_s", self.gamma_s, "", 1e-3, 1e3)
+        for nm, unit in (("k_ehl", "N/m"), ("c_ehl", "N s/m")):
+            v = getattr(self, nm)
+            if v is None:
+                continue
+            vals = tuple(v) if isinstance(v, (tuple, list)) else (v, v)
+            if len(vals) != 2:
+                raise ValueError(f"lubricant.{nm} ({unit}): give one value or (inner, outer)")
+            for x in vals:
+                check_real(f"lubricant.{nm}", x, unit, 0.0, 1e13)
+            object.__setattr__(self, nm, tuple(float(x) for x in vals))
+
+    @property
+    def sigma(self) -> float:
+        """Composite roughness (sigma_race^2 + sigma_ball^2)^1/2, m."""
+        return math.hypot(self.sigma_race, self.sigma_ball)
+
+
+DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
+
+
+@dataclass(frozen=True)
+class Options:
+    """Modelling decisions where the paper is wrong or silent (MODEL.md §10).
+
+    Parameters
+    ----------
+    housing : {"hanging", "grounded"}
+        D1. "hanging" (default): the housing is carried by the bearing only. "grounded": the
+        printed model, the housing tied to ground by K_h (the bearing then carries ~0.1 % of the
+        load and its clearance does not close).
+    weights : bool
+        D3. Add the housing and hanger weights to the radial load, and gravity on shaft and balls
+        (default True). The shaft weight goes straight into its support, not through the bearing.
+    dry_damping : {"tangent", "sqrt", "hunt_crossley", "none"}
+        D4, dry contacts. "tangent" (default): c = beta * 1.5 K delta^1/2, damping proportional
+        to the Hertz tangent stiffness, beta in s (Kraemer 1993, rolling bearings: beta =
+        0.25e-5 ... 2.5e-5 s; default 1e-5 s). "sqrt": c = value * delta^1/2 (value in
+        N s/m^1.5). "hunt_crossley": F = K delta^1.5 (1 + 1.5 alpha delta'), alpha = value in s/m.
+        All vanish as delta -> 0, so the force is continuous at contact onset.
+    dry_damping_value : float or None
+        The law's coefficient; None picks the default above (tangent: 1e-5 s; sqrt: the tangent
+        default converted; hunt_crossley: 0.2 s/m, steel, Hunt & Crossley 1975 range 0.08-0.32).
+    film_coupling : {"series", "paper"}
+        D5. "series" (default): film and Hertz spring in series on the same force. "paper": the
+        printed sum (K_H + k_EHL) delta^1.5 in N-mm units.
+    ehl : {"instantaneous", "frozen"}
+        D5. Film stiffness and damping follow each contact's load (default), or are frozen at the
+        static Q_max values.
+    centrifugal : bool
+        D7. Centrifugal force on the balls (default False, as the paper).
+    """
+
+    housing: str = "hanging"
+    weights: bool = True
+    dry_damping: str = "tangent"
+    dry_damping_value: object = None
+    film_coupling: str = "series"
+    ehl: str = "instantaneous"
+    centrifugal: bool = False
+
+    def __post_init__(self):
+        check_choice("options.housing", self.housing, ("hanging", "grounded"))
+        check_bool("options.weights", self.weights)
+        check_choice("options.dry_damping", self.dry_damping, DRY_LAWS)
+        if self.dry_damping_value is not None:
+            check_real("options.dry_damping_value", self.dry_damping_value,
+                       {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
+                        "none": ""}[self.dry_damping], 0.0, 1e12)
+        check_choice("options.film_coupling", self.film_coupling, ("series", "paper"))
+        check_choice("options.ehl", self.ehl, ("instantaneous", "frozen"))
+        check_bool("options.centrifugal", self.centrifugal)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulation case. The defaults are the paper's default case: SKF BB1B420206
+    (``shah2019``), 1500 rpm, 22 kg applied load, dry, an outer-race defect 0.5 mm wide and
+    0.1 mm deep at the load-zone centre.
+
+    Parameters
+    ----------
+    bearing : Bearing or str
+        A :class:`~bearing_cy.geometry.Bearing` or a preset name.
+    rig : Rig
+    speed : float
+        Shaft speed omega_s, rad/s (0 < omega_s <= 1e4).
+    load : float
+        Applied radial load, N (>= 0), acting on the housing along -X.
+    lubricated : bool
+        EHL film on the contacts (default False: dry).
+    lubricant : Lubricant
+    defects : sequence of Defect
+        Zero or more race defects (at most 8).
+    unbalance : float
+        Shaft unbalance m e, kg m; the force m e omega_s^2 cos(omega_s t + phase) acts on the
+        shaft along X. Default 0.
+    unbalance_phase : float
+        rad.
+    theta0 : float
+        Cage angle at t = 0, rad (ball 0 at theta0).
+    options : Options
+
+    Examples
+    --------
+    >>> from bearing_cy.scenario import Scenario
+    >>> s = Scenario()
+    >>> round(s.radial_load, 1)   # 22 kg + hanger + housing, N
+    238.6
+    >>> s.kernel().n
+    20
+    """
+
+    bearing: object = "shah2019"
+    rig: Rig = field(default_factory=Rig)
+    speed: float = 2 * math.pi * 25.0
+    load: float = 22.0 * G
+    lubricated: bool = False
+    lubricant: Lubricant = field(default_factory=Lubricant)
+    defects: tuple = (Defect(),)
+    unbalance: float = 0.0
+    unbalance_phase: float = 0.0
+    theta0: float = 0.0
+    options: Options = field(default_factory=Options)
+
+    def __post_init__(self):
+        b = self.bearing
+        if isinstance(b, str):
+            object.__setattr__(self, "bearing", preset(b))
+        elif not isinstance(b, Bearing):
+            raise TypeError(f"bearing must be a Bearing or a preset name, got {type(b).__name__}")
+        for nm, cls in (("rig", Rig), ("lubricant", Lubricant), ("options", Options)):
+            if not isinstance(getattr(self, nm), cls):
+                raise TypeError(f"{nm} must be a {cls.__name__}, got "
+                                f"{type(getattr(self, nm)).__name__}")
+        check_real("speed", self.speed, "rad/s", 0.0, 1e4, lo_open=True)
+        check_real("load", self.load, "N", 0.0, 1e6)
+        check_bool("lubricated", self.lubricated)
+        defects = self.defects
+        if isinstance(defects, Defect):
+            defects = (defects,)
+        defects = tuple(defects)
+        if len(defects) > 8:
+            raise ValueError(f"defects: at most 8 defects per bearing, got {len(defects)}")
+        for d in defects:
+            if not isinstance(d, Defect):
+                raise TypeError(f"defects must hold Defect objects, got {type(d).__name__}")
+            d.check_fits(self.bearing)
+        object.__setattr__(self, "defects", defects)
+        check_real("unbalance", self.unbalance, "kg m", 0.0, 10.0)
+        check_real("unbalance_phase", self.unbalance_phase, "rad", -2 * math.pi, 2 * math.pi)
+        check_real("theta0", self.theta0, "rad", -2 * math.pi, 2 * math.pi)
+
+    # ----- derived quantities -----------------------------------------------------------------
+    def with_(self, **changes) -> "Scenario":
+        """A validated copy with some fields changed."""
+        return replace(self, **changes)
+
+    @property
+    def omega_c(self) -> float:
+        """Cage speed, rad/s."""
+        return self.bearing.cage_speed(self.speed)
+
+    @property
+    def radial_load(self) -> float:
+        """Force on the housing along -X, N: the applied load plus, with weights on, the hanger
+        and housing weights (MODEL.md D3)."""
+        extra = (self.rig.m_hanger + self.rig.M_h) * G if self.options.weights else 0.0
+        return self.load + extra
+
+    def frequencies(self) -> dict:
+        """Characteristic frequencies, Hz (``fr, ftf, bpfo, bpfi, bsf``)."""
+        return self.bearing.frequencies(self.speed)
+
+    def contacts(self):
+        """Exact Hertz contacts (inner, outer)."""
+        return hertz.contact(self.bearing, "inner"), hertz.contact(self.bearing, "outer")
+
+    def stiffness(self) -> dict:
+        ci, co = self.contacts()
+        return {"k_in": ci.K, "k_out": co.K, "k_combined": hertz.combined_stiffness(ci.K, co.K)}
+
+    def films(self):
+        """Film coefficients (inner, outer) of :mod:`bearing_cy.lubrication`."""
+        lub = self.lubricant
+        return tuple(lubrication.film_coefficients(self.bearing, c, self.speed, lub.eta0,
+                                                   lub.alpha_p, lub.sigma, lub.K_d, lub.gamma_s)
+                     for c in self.contacts())
+
+    def film_summary(self):
+        """Film values at the most loaded ball (static Q_max), or None when dry."""
+        if not self.lubricated:
+            return None
+        from .static import load_distribution
+        q = load_distribution(self)["q_max"]
+        out = {}
+        for tag, fc, k_over, c_over in zip(("in", "out"), self.films(), *self._overrides()):
+            out[f"h_min_{tag}"] = float(lubrication.h_min(fc, q))
+            out[f"lambda_{tag}"] = float(lubrication.film_lambda(fc, q))
+            out[f"k_ehl_{tag}"] = float(k_over if k_over is not None else lubrication.k_ehl(fc, q))
+            out[f"c_ehl_{tag}"] = float(c_over if c_over is not None else lubrication.c_ehl(fc, q))
+        return out
+
+    def _overrides(self):
+        lub = self.lubricant
+        k = lub.k_ehl if lub.k_ehl is not None else (None, None)
+        c = lub.c_ehl if lub.c_ehl is not None else (None, None)
+        return k, c
+
+    def structural_damping(self):
+        """(C_s, C_h), N s/m, from C = eta K / omega_s (Genta, eq. 18)."""
+        eta = self.rig.loss_factor
+        return eta * self.rig.K_s / self.speed, eta * self.rig.K_h / self.speed
+
+    def kernel_params(self) -> dict:
+        """Plain dict of SI parameters for :class:`bearing_cy._model.Kernel`."""
+        b, rig, opt = self.bearing, self.rig, self.options
+        ci, co = self.contacts()
+        Cs, Ch = self.structural_damping()
+        grounded = opt.housing == "grounded"
+        p = {
+            "nb": b.n_balls, "Ms": rig.M_s, "Mh": rig.M_h, "Mb": b.m_ball,
+            "Ks": rig.K_s, "Cs": Cs, "Kh": rig.K_h if grounded else 0.0,
+            "Ch": Ch if grounded else 0.0,
+            "K_in": ci.K, "K_out": co.K, "Pd": b.clearance, "Fr": self.radial_load,
+            "g_shaft": rig.M_s * G if opt.weights else 0.0,
+            "g_ball": b.m_ball * G if opt.weights else 0.0,
+            "f_centrifugal": b.m_ball * 0.5 * b.D * self.omega_c ** 2 if opt.centrifugal else 0.0,
+            "unb_force": self.unbalance * self.speed ** 2, "unb_phase": self.unbalance_phase,
+            "omega_s": self.speed, "omega_c": self.omega_c, "theta0": self.theta0,
+            "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
+                         "psi": d.psi(b)} for d in self.defects],
+        }
+        if not self.lubricated:
+            p["coupling"] = "dry"
+            law, val = opt.dry_damping, opt.dry_damping_value
+            if law == "tangent":
+                beta = 1e-5 if val is None else val
+                p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * ci.K, 1.5 * beta * co.K, 0.5
+            elif law == "sqrt":
+                c = 1.5e-5 * ci.K if val is None else val
+                p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
+            elif law == "hunt_crossley":
+                alpha = 0.2 if val is None else val
+                p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * alpha * ci.K, 1.5 * alpha * co.K, 1.5
+            else:
+                p["cdry_in"] = p["cdry_out"] = 0.0
+                p["pdry"] = 0.5
+        else:
+            p["coupling"] = opt.film_coupling
+            (k_in, k_out), (c_in, c_out) = self._overrides()
+            # an override, like the "frozen" option, makes both film coefficients constants
+            frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
+            qmax = _qmax(self) if frozen else None
+            for tag, fc, k_over, c_over in (("film_in", self.films()[0], k_in, c_in),
+                                            ("film_out", self.films()[1], k_out, c_out)):
+                f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
+                if frozen:
+                    f["k_const"] = k_over if k_over is not None else float(
+                        lubrication.k_ehl(fc, qmax))
+                    f["c_const"] = c_over if c_over is not None else float(
+                        lubrication.c_ehl(fc, qmax))
+                p[tag] = f
+        return p
+
+    def kernel(self):
+        """The compiled :class:`bearing_cy._model.Kernel` of this scenario."""
+        from ._model import Kernel
+        return Kernel(self.kernel_params())
+
+    # ----- (de)serialisation ------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["defects"] = [asdict(x) for x in self.defects]
+        return d
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Scenario":
+        d = dict(d)
+        d["bearing"] = Bearing(**d["bearing"]) if isinstance(d["bearing"], dict) else d["bearing"]
+        d["rig"] = Rig(**d["rig"])
+        lub = dict(d["lubricant"])
+        for k in ("k_ehl", "c_ehl"):
+            if isinstance(lub.get(k), list):
+                lub[k] = tuple(lub[k])
+        d["lubricant"] = Lubricant(**lub)
+        d["defects"] = tuple(Defect(**x) for x in d["defects"])
+        d["options"] = Options(**d["options"])
+        return cls(**d)
+
+    @classmethod
+    def from_json(cls, s: str) -> "Scenario":
+        return cls.from_dict(json.loads(s))
+
+
+def _qmax(s: Scenario) -> float:
+    from .static import load_distribution
+    return load_distribution(s)["q_max"]

@@ -1,0 +1,182 @@
+"""Static solutions: Harris' load distribution (MODEL.md §4) and the static equilibrium of the full
+dynamic model (§9, D6), which is the initial state of every simulation."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import hertz
+
+
+def load_distribution(scenario, theta0=None) -> dict:
+    """Static ball loads from Harris' discrete-ball equilibrium (combined stiffness K).
+
+    Solves ``F_r = sum_i K <delta_r cos th_i - P_d/2>^1.5 cos th_i`` for the radial approach
+    delta_r.
+
+    Returns
+    -------
+    dict
+        ``radial_load`` (N), ``delta_r`` (m), ``theta`` (rad), ``ball_loads`` (N),
+        ``q_max`` (N), ``load_zone_deg`` (2 arccos(P_d / (2 delta_r)) in degrees).
+
+    Examples
+    --------
+    >>> from bearing_cy.scenario import Scenario, Options
+    >>> s = Scenario(load=22 * 9.80665, options=Options(weights=False))
+    >>> round(load_distribution(s)["q_max"], 1)
+    149.1
+    """
+    b = scenario.bearing
+    ci, co = scenario.contacts()
+    K = hertz.combined_stiffness(ci.K, co.K)
+    Fr = scenario.radial_load
+    th = (scenario.theta0 if theta0 is None else theta0) + 2 * np.pi * np.arange(b.n_balls) / b.n_balls
+    c = np.cos(th)
+    half = 0.5 * b.clearance
+
+    def loads(dr):
+        return K * np.clip(dr * c - half, 0.0, None) ** 1.5
+
+    if Fr <= 0.0:
+        dr = half
+    else:
+        hi = half + 1e-6
+        while np.sum(loads(hi) * c) < Fr:
+            hi = 2 * hi
+        dr = brentq(lambda x: np.sum(loads(x) * c) - Fr, half, hi, xtol=1e-22, rtol=1e-15)
+    Q = loads(dr)
+    zone = 2 * math.degrees(math.acos(min(1.0, half / dr))) if dr > 0 else 0.0
+    return {"radial_load": Fr, "delta_r": dr, "theta": th, "ball_loads": Q,
+            "q_max": float(Q.max()), "load_zone_deg": zone}
+
+
+def _ball_position(kernel, A, B, f_ext):
+    """Radial position q of a ball between delta_in = A - q and delta_out = q - B in static
+    balance F_in - F_out + f_ext = 0 (h(q) is non-increasing)."""
+    def h(q):
+        return (kernel.contact_force("inner", A - q)[0] - kernel.contact_force("outer", q - B)[0]
+                + f_ext)
+    lo, hi = min(A, B), max(A, B)
+    if f_ext == 0.0 and A <= B:
+        # free in its clearance: no force either way; put it in the middle of the gap
+        return 0.5 * (A + B)
+    s = 1e-7
+    while h(lo - s) <= 0.0:
+        s *= 2
+    a = lo - s
+    s = 1e-7
+    while h(hi + s) >= 0.0:
+        s *= 2
+    return brentq(h, a, hi + s, xtol=1e-22, rtol=1e-15, maxiter=500)
+
+
+def equilibrium(scenario, t=0.0, kernel=None):
+    """Static equilibrium of the dynamic model at time t (ball angles and defect modes of t).
+
+    Every velocity is zero; shaft, housing and ball positions balance the load, the weights and
+    the contact forces with the kernel's own contact law. A ball that touches neither race sits
+    in the middle of its gap.
+
+    Returns
+    -------
+    y0 : ndarray, (n,)
+        State vector ``[X_s, X_h, q..., 0...]``.
+
+    Examples
+    --------
+    >>> from bearing_cy.scenario import Scenario
+    >>> from bearing_cy.static import equilibrium
+    >>> y0 = equilibrium(Scenario())
+    >>> y0[1] < 0   # the housing hangs below the shaft
+    True
+    """
+    k = (kernel if kernel is not None else scenario.kernel()).copy()
+    k.set_modes_from_geometry(t)
+    p = k.info
+    nb = p["nb"]
+    th = p.get("theta0", 0.0) + p["omega_c"] * t + 2 * np.pi * np.arange(nb) / nb
+    c = np.cos(th)
+    modes = k.modes
+    psi_in = np.zeros(nb)
+    psi_out = np.zeros(nb)
+    for j, d in enumerate(p["defects"]):
+        target = psi_in if d["race"] == "inner" else psi_out
+        target[:] = np.maximum(target, modes[:, j] * d["psi"])
+    f_ext = p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
+    Cr = 0.5 * p["Pd"] * (1 - c)
+
+    def balls(Xs, Xh):
+        A = Xs * c - Cr - psi_in
+        B = Xh * c + psi_out
+        q = np.array([_ball_position(k, A[i], B[i], f_ext[i]) for i in range(nb)])
+        fi = np.array([k.contact_force("inner", A[i] - q[i])[0] for i in range(nb)])
+        fo = np.array([k.contact_force("outer", q[i] - B[i])[0] for i in range(nb)])
+        return q, fi, fo
+
+    Fr, Ks, Kh, gs = p["Fr"], p["Ks"], p.get("Kh", 0.0), p.get("g_shaft", 0.0)
+    if Kh == 0.0:
+        # hanging housing: the shaft carries everything the balls pass on, so X_s is explicit
+        # (sum F_in c = sum F_out c - sum f_ext c = F_r - sum f_ext c)
+        Xs = -(Fr - np.sum(f_ext * c) + gs) / Ks
+        dist = load_distribution_from(k, Fr)
+        guess = Xs - (dist - 0.5 * p["Pd"])
+
+        def res(Xh):
+            return np.sum(balls(Xs, Xh)[2] * c) - Fr
+        if Fr - np.sum(f_ext * c) <= 0.0 and res(Xs) >= 0:
+            Xh = Xs
+        else:
+            lo, hi = guess - 1e-6, guess + 1e-6
+            while res(lo) < 0:
+                lo -= 2 * (hi - lo)
+            while res(hi) > 0:
+                hi += 2 * (hi - lo)
+            Xh = brentq(res, lo, hi, xtol=1e-22, rtol=1e-15, maxiter=500)
+    else:
+        # grounded housing (MODEL.md D1, printed model): nested monotone 1-D solves
+        def housing(Xs):
+            def res(Xh):
+                return np.sum(balls(Xs, Xh)[2] * c) - Fr - Kh * Xh
+            return _bracketed_root(res, -Fr / Kh, 1e-9, decreasing=True)
+
+        def shaft(Xs):
+            return Ks * Xs + np.sum(balls(Xs, housing(Xs))[1] * c) + gs
+        Xs = _bracketed_root(shaft, -(Fr + gs) / Ks, 1e-7, decreasing=False)
+        Xh = housing(Xs)
+    q, _, _ = balls(Xs, Xh)
+    y0 = np.zeros(2 * (2 + nb))
+    y0[0], y0[1], y0[2:2 + nb] = Xs, Xh, q
+    return y0
+
+
+def load_distribution_from(kernel, Fr):
+    """Radial approach delta_r (m) of Harris' distribution for the kernel's stiffnesses (a
+    starting guess for the full equilibrium)."""
+    p = kernel.info
+    K = hertz.combined_stiffness(p["K_in"], p["K_out"])
+    nb = p["nb"]
+    c = np.cos(p.get("theta0", 0.0) + 2 * np.pi * np.arange(nb) / nb)
+    half = 0.5 * p["Pd"]
+    if Fr <= 0:
+        return half
+
+    def f(dr):
+        return np.sum(K * np.clip(dr * c - half, 0, None) ** 1.5 * c) - Fr
+    hi = half + 1e-6
+    while f(hi) < 0:
+        hi *= 2
+    return brentq(f, half, hi, xtol=1e-22)
+
+
+def _bracketed_root(f, x0, step, decreasing):
+    """Root of a monotone scalar function, bracketing outward from x0."""
+    sign = -1.0 if decreasing else 1.0
+    lo, hi = x0 - step, x0 + step
+    while sign * f(lo) > 0:
+        lo -= 2 * (hi - lo)
+    while sign * f(hi) < 0:
+        hi += 2 * (hi - lo)
+    return brentq(f, lo, hi, xtol=1e-22, rtol=1e-15, maxiter=500)

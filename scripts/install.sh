@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Install everything bearing_cy needs on Debian 12, then build it in place. Safe to run twice.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SUDO=""
+if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
+if ! dpkg -s libsundials-dev >/dev/null 2>&1; then
+  echo "[install] apt: libsundials-dev (SUNDIALS 6.4 CVODE)"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libsundials-dev
+fi
+PY=${PYTHON:-python3}
+need=0
+$PY - <<'PYEOF' || need=1
+import importlib.util, sys
+mods = ["numpy", "scipy", "matplotlib", "Cython", "sksundae", "rerun", "pytest", "hypothesis",
+        "pyarrow", "datafusion"]
+missing = [m for m in mods if importlib.util.find_spec(m) is None]
+sys.exit(1 if missing else 0)
+PYEOF
+if [ "$need" = "1" ]; then
+  echo "[install] pip: Python dependencies"
+  $PY -m pip install -q --disable-pip-version-check "setuptools>=61" wheel "cython>=3.0" \
+      "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.6" "scikit-sundae>=1.2" \
+      "rerun-sdk[catalog]==0.41.*" "pytest>=7" "hypothesis>=6"
+fi
+echo "[install] building the Cython extensions (setup.py build_ext --inplace)"
+$PY setup.py -q build_ext --inplace >/dev/null
+# console script `bearing-cy`: an editable install without rebuilding isolation
+if ! command -v bearing-cy >/dev/null 2>&1 || ! $PY -c "import bearing_cy, sys; sys.exit(0 if bearing_cy.__file__.startswith('$(pwd)') else 1)" 2>/dev/null; then
+  echo "[install] pip install -e . (console script bearing-cy)"
+  $PY -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e .
+fi
+echo "[install] ok"

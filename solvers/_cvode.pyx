@@ -1,0 +1,848 @@
+# cython: language_level=3
+"""CVODE (SUNDIALS 6.4) driver of the bearing model (tier 2).
+
+The right-hand side, Jacobian and root functions are ``noexcept nogil`` trampolines that call the
+C kernels of :mod:`bearing_cy._model` directly, so no Python runs while CVODE integrates.
+
+Defect crossings are located by CVODE's root finder (one root function per ball and defect). At a
+root the driver flips that ball's mode flag (``Params.inside``), records the event with the
+ball's contact forces just before and just after the flip, and restarts CVODE there with
+``CVodeReInit`` because the right-hand side is discontinuous at a crossing.
+
+Errors in the options raise ``TypeError``/``ValueError`` before any C call; failures during the
+integration are reported through ``status`` (the SUNDIALS return flag) and ``message``.
+"""
+import math
+import numbers
+
+import numpy as np
+
+from libc.stdlib cimport malloc, realloc, free
+from libc.string cimport memcpy, strncpy, strlen
+from libc.math cimport isfinite, fabs, fmax
+from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
+from cpython.exc cimport PyErr_CheckSignals
+
+from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
+                                bearing_forces, set_modes_from_geometry, MAXB, MAXD, MAXR)
+from solvers.c_sundials cimport *
+
+
+# --------------------------------------------------------------------------------------------
+# messages
+
+_EXPLAIN = {
+    CV_SUCCESS: "integration successful",
+    CV_TSTOP_RETURN: "integration reached the stop time",
+    CV_ROOT_RETURN: "a root (defect crossing) was found",
+    CV_TOO_MUCH_WORK: "the solver took max_num_steps internal steps before reaching the next "
+                      "output time; raise max_num_steps or output more often",
+    CV_TOO_MUCH_ACC: "the solver could not satisfy the accuracy demanded: the tolerances are too "
+                     "small for machine precision at this solution size",
+    CV_ERR_FAILURE: "the local error test failed repeatedly (or with |h| = hmin) during one step; "
+                    "the solution may be singular or the tolerances too tight",
+    CV_CONV_FAILURE: "the Newton iteration failed to converge repeatedly (or with |h| = hmin) "
+                     "during one step; the Jacobian may be wrong or the problem too stiff",
+    CV_LINIT_FAIL: "the linear solver's initialization failed",
+    CV_LSETUP_FAIL: "the linear solver's setup failed unrecoverably (Jacobian evaluation failed, "
+                    "e.g. the state was not finite, or the Newton matrix is singular)",
+    CV_LSOLVE_FAIL: "the linear solver's solve failed unrecoverably",
+    CV_RHSFUNC_FAIL: "the right-hand side failed unrecoverably: the state contained NaN or inf",
+    CV_FIRST_RHSFUNC_ERR: "the right-hand side failed at its first call: the initial state or "
+                          "its derivative is not finite",
+    CV_REPTD_RHSFUNC_ERR: "the right-hand side returned recoverable errors (non-finite "
+                          "derivative) repeatedly within one step",
+    CV_UNREC_RHSFUNC_ERR: "the right-hand side returned a recoverable error, but recovery was "
+                          "impossible (step already at its minimum)",
+    CV_RTFUNC_FAIL: "the root (defect-crossing) function failed: the state contained NaN or inf",
+    CV_NLS_INIT_FAIL: "the nonlinear solver's initialization failed",
+    CV_NLS_SETUP_FAIL: "the nonlinear solver's setup failed",
+    CV_CONSTR_FAIL: "the inequality constraints could not be met",
+    CV_NLS_FAIL: "the nonlinear solver failed in an unrecoverable manner",
+    CV_MEM_FAIL: "a memory allocation failed",
+    CV_MEM_NULL: "the CVODE memory block is NULL (integrator freed?)",
+    CV_ILL_INPUT: "an input to CVODE was illegal",
+    CV_NO_MALLOC: "CVODE was not initialized (CVodeInit not called)",
+    CV_BAD_K: "the derivative order requested from the interpolant is out of range",
+    CV_BAD_T: "the output time is outside the last step taken",
+    CV_BAD_DKY: "the output vector for the interpolant is NULL",
+    CV_TOO_CLOSE: "the output time is too close to the current time to start integrating",
+    CV_VECTOROP_ERR: "a vector operation failed",
+    CV_CONTEXT_ERR: "the SUNDIALS context is missing or invalid",
+    CV_UNRECOGNIZED_ERR: "an unrecognized error occurred inside CVODE",
+}
+
+
+cdef str _flag_name(long flag):
+    """Flag name from ``CVodeGetReturnFlagName`` (it mallocs the string; we free it)."""
+    cdef char* s = CVodeGetReturnFlagName(flag)
+    if s == NULL:
+        return f"CV_FLAG_{flag}"
+    try:
+        name = s.decode("ascii", "replace")
+    finally:
+        free(s)
+    return name
+
+
+def flag_message(int flag, detail=""):
+    """One-line text for a CVODE return flag: ``NAME: explanation [SUNDIALS: detail]``.
+
+    Parameters
+    ----------
+    flag : int
+        CVODE return flag (``CV_SUCCESS`` = 0, failures are negative).
+    detail : str, optional
+        SUNDIALS' own error text, appended when non-empty.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from solvers._cvode import flag_message
+    >>> flag_message(-1).split(":")[0]
+    'CV_TOO_MUCH_WORK'
+    """
+    name = _flag_name(flag)
+    if flag == CV_SUCCESS:
+        return name
+    text = f"{name}: {_EXPLAIN.get(flag, 'unknown CVODE return flag')}"
+    detail = " ".join(str(detail).split())
+    if detail:
+        text += f" [SUNDIALS: {detail}]"
+    return text
+
+
+cdef enum:
+    _ERRBUF = 512
+    # running counters, index into CvodeIntegrator._tot
+    C_STEPS = 0
+    C_RHS = 1
+    C_LINRHS = 2
+    C_JAC = 3
+    C_GEVALS = 4
+    C_ETF = 5
+    C_NCF = 6
+    C_NNI = 7
+    C_LSETUP = 8
+    N_COUNTERS = 9
+
+
+# --------------------------------------------------------------------------------------------
+# nogil trampolines (user_data is a Params*; the integrator owns the struct)
+
+cdef object _copy_doubles(const double* x, Py_ssize_t m):
+    out = np.empty(m, dtype=np.float64)
+    cdef double[::1] o = out
+    cdef Py_ssize_t i
+    for i in range(m):
+        o[i] = x[i]
+    return out
+
+
+cdef str _cstr(const char* s):
+    return s[:strlen(s)].decode("utf-8", "replace")
+
+
+cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
+    cdef Py_ssize_t i
+    for i in range(m):
+        if not isfinite(x[i]):
+            return False
+    return True
+
+
+cdef int _rhs_tramp(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) noexcept nogil:
+    cdef Params* p = <Params*>ud
+    cdef double* yd = NV_DATA_S(y)
+    cdef double* dy = NV_DATA_S(ydot)
+    if not _all_finite(yd, p.n):
+        return -1                  # unrecoverable: never let NaN/inf propagate
+    bearing_rhs(t, yd, dy, p)
+    if not _all_finite(dy, p.n):
+        return 1                   # recoverable: CVODE retries with a smaller step
+    return 0
+
+
+cdef int _jac_tramp(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* ud,
+                    N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) noexcept nogil:
+    cdef Params* p = <Params*>ud
+    cdef double* yd = NV_DATA_S(y)
+    cdef double* Jd = SM_DATA_D(J)
+    if not _all_finite(yd, p.n):
+        return -1
+    bearing_jac(t, yd, Jd, p)     # column-major, Jd[j * n + i] = d f_i / d y_j
+    if not _all_finite(Jd, <Py_ssize_t>p.n * p.n):
+        return -1
+    return 0
+
+
+cdef int _roots_tramp(sunrealtype t, N_Vector y, sunrealtype* g, void* ud) noexcept nogil:
+    cdef Params* p = <Params*>ud
+    cdef double* yd = NV_DATA_S(y)
+    if not _all_finite(yd, p.n):
+        return -1
+    bearing_roots(t, yd, g, p)
+    return 0
+
+
+cdef void _err_tramp(int error_code, const char* module, const char* function, char* msg,
+                     void* ud) noexcept nogil:
+    # Replaces SUNDIALS' default handler (which prints to stderr): keep the last error text.
+    cdef char* buf = <char*>ud
+    if error_code == CV_WARNING or msg == NULL:
+        return
+    strncpy(buf, msg, _ERRBUF - 1)
+    buf[_ERRBUF - 1] = 0
+
+
+cdef inline double _now() noexcept nogil:
+    cdef timespec ts
+    clock_gettime(CLOCK_MONOTONIC, &ts)
+    return ts.tv_sec + 1e-9 * ts.tv_nsec
+
+
+# --------------------------------------------------------------------------------------------
+
+ctypedef struct EventRec:
+    double t
+    int ball, defect, race, kind
+    double f_in_before, f_in_after, f_out_before, f_out_after
+
+cdef enum:
+    CHECK_EVERY = 200              # outputs between Ctrl-C checks
+
+cdef double CHECK_WALL = 0.25      # s of wall time between Ctrl-C checks (checked per CVode return)
+
+_METHODS = ("bdf", "adams")
+_JACOBIANS = ("analytic", "dq")
+_EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
+                 "f_in_before", "f_in_after", "f_out_before", "f_out_after")
+
+
+def _real(name, value, lo, lo_open, accepted):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}; "
+                        f"accepted range {accepted}")
+    v = float(value)
+    if not math.isfinite(v) or v < lo or (lo_open and v == lo):
+        raise ValueError(f"{name} = {v!r} is out of range; accepted range {accepted}")
+    return v
+
+
+def _integer(name, value, lo, hi):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}; "
+                        f"accepted range [{lo}, {hi}]")
+    v = int(value)
+    if v < lo or v > hi:
+        raise ValueError(f"{name} = {v} is out of range; accepted range [{lo}, {hi}]")
+    return v
+
+
+def _choice(name, value, choices):
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} = {value!r} is not accepted; choose one of: "
+                         f"{', '.join(repr(c) for c in choices)}")
+    return value
+
+
+def _float_array(name, value):
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of real numbers ({exc})") from None
+    return a
+
+
+cdef class CvodeIntegrator:
+    """CVODE integrator of a bearing :class:`~bearing_cy._model.Kernel` with defect events.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        The compiled model. Its ``Params`` struct is copied: the integrator flips mode flags in
+        its own copy and never changes ``kernel``.
+    t0 : float
+        Initial time, s (finite).
+    y0 : array_like, shape (n,)
+        Initial state (finite), ``n = kernel.n``.
+    rtol : float, optional
+        Relative tolerance, in (0, 1).
+    atol : float or array_like, shape (n,), optional
+        Absolute tolerance (> 0), one value or one per state (SI units of each state).
+    method : {"bdf", "adams"}, optional
+        Linear multistep family. Both use a Newton iteration with the dense linear solver.
+    max_step : float, optional
+        Largest step, s (>= 0; 0 = no limit).
+    first_step : float, optional
+        First step after the start and after each defect crossing, s (>= 0; 0 = CVODE's
+        estimate).
+    max_num_steps : int, optional
+        Most internal steps per output time (>= 1). Exceeding it stops the run with
+        ``CV_TOO_MUCH_WORK``.
+    jacobian : {"analytic", "dq"}, optional
+        The kernel's analytic Jacobian, or SUNDIALS' difference quotients.
+    max_order : int, optional
+        Highest order (0 = default: 5 for BDF, 12 for Adams; else 1..5 / 1..12).
+
+    Attributes
+    ----------
+    status : int
+        SUNDIALS return flag of the last ``advance`` (0 while fine, negative on failure).
+    message : str
+        ``"CV_SUCCESS"``, or the flag name, a one-line explanation and SUNDIALS' own text.
+    t : float
+        Current time, s: the time of the last output row (or of the failure point).
+    partial : tuple or None
+        After ``advance`` was interrupted (KeyboardInterrupt), ``(t, Y)`` of the rows finished
+        before the interruption; None otherwise.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bearing_cy.scenario import Scenario
+    >>> from bearing_cy.static import equilibrium
+    >>> from solvers._cvode import CvodeIntegrator
+    >>> sc = Scenario()
+    >>> integ = CvodeIntegrator(sc.kernel(), 0.0, equilibrium(sc), rtol=1e-6, atol=1e-10)
+    >>> Y = integ.advance(np.linspace(1e-4, 0.01, 100))
+    >>> Y.shape == (100, sc.kernel().n), integ.status, integ.message
+    (True, 0, 'CV_SUCCESS')
+    >>> ev = integ.events          # dict of arrays: t, ball, defect, race, kind, forces
+    >>> bool(np.all(np.diff(ev["t"]) >= 0))
+    True
+    """
+    cdef Params p
+    cdef SUNContext ctx
+    cdef void* mem
+    cdef N_Vector _yv
+    cdef N_Vector atol_v
+    cdef SUNMatrix A
+    cdef SUNLinearSolver LS
+    cdef int* rootsfound
+    cdef EventRec* ev
+    cdef Py_ssize_t n_ev, cap_ev
+    cdef int n, nroots
+    cdef double _t
+    cdef int _status
+    cdef object _message
+    cdef long _tot[N_COUNTERS]
+    cdef long n_reinit
+    cdef bint _fresh               # ReInit done, CVode not yet called: SUNDIALS counters stale
+    cdef bint _mem_fail
+    cdef char _errbuf[_ERRBUF]
+    cdef object _frozen_events
+    cdef readonly str method
+    cdef readonly str jacobian
+    cdef readonly object partial
+
+    def __cinit__(self):
+        self.ctx = NULL
+        self.mem = NULL
+        self._yv = NULL
+        self.atol_v = NULL
+        self.A = NULL
+        self.LS = NULL
+        self.rootsfound = NULL
+        self.ev = NULL
+        self.n_ev = 0
+        self.cap_ev = 0
+        self._errbuf[0] = 0
+        self._status = 0
+        self._message = "CV_SUCCESS"
+
+    def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
+                 method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
+                 jacobian="analytic", max_order=0):
+        # ---- validation: everything before any C call ----------------------------------
+        cdef int i
+        cdef int n = kernel.p.n
+        cdef int nb = kernel.p.nb
+        cdef int nd = kernel.p.nd
+        if n != 2 * (2 + nb) or nb < 1 or nb > MAXB or nd < 0 or nd > MAXD:
+            raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}; "
+                             f"expected n = 2 (2 + nb), 1 <= nb <= {MAXB}, 0 <= nd <= {MAXD}")
+        if not math.isfinite(t0):
+            raise ValueError(f"t0 = {t0!r} must be finite (s)")
+        y0a = _float_array("y0", y0)
+        if y0a.ndim != 1 or y0a.shape[0] != n:
+            raise ValueError(f"y0 must be a 1-D array of length n = {n}, got shape {y0a.shape}")
+        if not np.all(np.isfinite(y0a)):
+            bad = np.flatnonzero(~np.isfinite(y0a))
+            raise ValueError(f"y0 must be finite; non-finite entries at indices {bad.tolist()}")
+        rtol_v = _real("rtol", rtol, 0.0, True, "(0, 1)")
+        if rtol_v >= 1.0:
+            raise ValueError(f"rtol = {rtol_v!r} is out of range; accepted range (0, 1)")
+        if isinstance(atol, numbers.Real) and not isinstance(atol, bool):
+            atol_a = None
+            atol_s = _real("atol", atol, 0.0, True, "(0, inf) or an array of n such values")
+        else:
+            atol_a = _float_array("atol", atol)
+            if atol_a.ndim == 0:
+                atol_s = _real("atol", float(atol_a), 0.0, True,
+                               "(0, inf) or an array of n such values")
+                atol_a = None
+            else:
+                if atol_a.ndim != 1 or atol_a.shape[0] != n:
+                    raise ValueError(f"atol must be a scalar or a 1-D array of length n = {n}, "
+                                     f"got shape {atol_a.shape}")
+                if not np.all(np.isfinite(atol_a) & (atol_a > 0)):
+                    raise ValueError("atol entries must be finite and > 0; accepted range "
+                                     "(0, inf) for each of the n states")
+                atol_s = 0.0
+        method = _choice("method", method, _METHODS)
+        jacobian = _choice("jacobian", jacobian, _JACOBIANS)
+        max_step_v = _real("max_step", max_step, 0.0, False, "[0, inf) s, 0 = no limit")
+        first_step_v = _real("first_step", first_step, 0.0, False,
+                             "[0, inf) s, 0 = CVODE's estimate")
+        mxsteps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)
+        qmax = 5 if method == "bdf" else 12
+        maxord = _integer("max_order", max_order, 0, qmax)
+
+        # ---- C setup (a second __init__ starts from scratch) ------------------------------
+        self._release()
+        self.p = kernel.p                       # struct copy: the caller's kernel never changes
+        set_modes_from_geometry(t0, &self.p)
+        self.n = n
+        self.nroots = nb * nd
+        self._t = t0
+        self._status = 0
+        self._message = "CV_SUCCESS"
+        self._errbuf[0] = 0
+        for i in range(N_COUNTERS):
+            self._tot[i] = 0
+        self.n_reinit = 0
+        self._fresh = True
+        self._mem_fail = False
+        self._frozen_events = None
+        self.partial = None
+        self.method = method
+        self.jacobian = jacobian
+        try:
+            self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
+                        first_step_v, mxsteps, maxord)
+        except BaseException:
+            self._release()
+            raise
+
+    cdef _check(self, int flag, str call):
+        if flag < 0:
+            detail = _cstr(self._errbuf)
+            self._errbuf[0] = 0
+            raise RuntimeError(f"{call} failed during setup: {flag_message(flag, detail)}")
+
+    cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
+                str jacobian, double max_step, double first_step, long mxsteps, int maxord):
+        cdef int n = self.n
+        cdef double[::1] yv = np.ascontiguousarray(y0a)
+        cdef double[::1] av
+        cdef double* d
+        cdef int i
+        if SUNContext_Create(NULL, &self.ctx) != 0 or self.ctx == NULL:
+            self.ctx = NULL
+            raise MemoryError("SUNContext_Create failed")
+        self._yv = N_VNew_Serial(n, self.ctx)
+        if self._yv == NULL:
+            raise MemoryError("N_VNew_Serial failed")
+        d = NV_DATA_S(self._yv)
+        for i in range(n):
+            d[i] = yv[i]
+        self.mem = CVodeCreate(CV_BDF if method == "bdf" else CV_ADAMS, self.ctx)
+        if self.mem == NULL:
+            raise MemoryError("CVodeCreate failed")
+        # route SUNDIALS' error text into our buffer instead of stderr
+        self._check(CVodeSetErrHandlerFn(self.mem, _err_tramp, <void*>self._errbuf),
+                    "CVodeSetErrHandlerFn")
+        self._check(CVodeInit(self.mem, _rhs_tramp, t0, self._yv), "CVodeInit")
+        if atol_a is None:
+            self._check(CVodeSStolerances(self.mem, rtol, atol_s), "CVodeSStolerances")
+        else:
+            self.atol_v = N_VNew_Serial(n, self.ctx)
+            if self.atol_v == NULL:
+                raise MemoryError("N_VNew_Serial failed")
+            av = np.ascontiguousarray(atol_a)
+            d = NV_DATA_S(self.atol_v)
+            for i in range(n):
+                d[i] = av[i]
+            self._check(CVodeSVtolerances(self.mem, rtol, self.atol_v), "CVodeSVtolerances")
+        self._check(CVodeSetUserData(self.mem, <void*>&self.p), "CVodeSetUserData")
+        self._check(CVodeSetMaxNumSteps(self.mem, mxsteps), "CVodeSetMaxNumSteps")
+        if max_step > 0.0:
+            self._check(CVodeSetMaxStep(self.mem, max_step), "CVodeSetMaxStep")
+        if first_step > 0.0:
+            self._check(CVodeSetInitStep(self.mem, first_step), "CVodeSetInitStep")
+        if maxord > 0:
+            self._check(CVodeSetMaxOrd(self.mem, maxord), "CVodeSetMaxOrd")
+        self.A = SUNDenseMatrix(n, n, self.ctx)
+        if self.A == NULL:
+            raise MemoryError("SUNDenseMatrix failed")
+        self.LS = SUNLinSol_Dense(self._yv, self.A, self.ctx)
+        if self.LS == NULL:
+            raise MemoryError("SUNLinSol_Dense failed")
+        self._check(CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
+        if jacobian == "analytic":
+            self._check(CVodeSetJacFn(self.mem, _jac_tramp), "CVodeSetJacFn")
+        if self.nroots > 0:
+            self.rootsfound = <int*>malloc(self.nroots * sizeof(int))
+            if self.rootsfound == NULL:
+                raise MemoryError("cannot allocate the root flags")
+            self._check(CVodeRootInit(self.mem, self.nroots, _roots_tramp), "CVodeRootInit")
+            self._check(CVodeSetNoInactiveRootWarn(self.mem), "CVodeSetNoInactiveRootWarn")
+
+    # ---- memory -----------------------------------------------------------------------------
+
+    cdef void _release(self) noexcept:
+        """Free every C resource; safe to call any number of times."""
+        if self.mem != NULL:
+            self._harvest()
+            CVodeFree(&self.mem)
+            self.mem = NULL
+        if self.LS != NULL:
+            SUNLinSolFree(self.LS)
+            self.LS = NULL
+        if self.A != NULL:
+            SUNMatDestroy(self.A)
+            self.A = NULL
+        if self.atol_v != NULL:
+            N_VDestroy(self.atol_v)
+            self.atol_v = NULL
+        if self._yv != NULL:
+            N_VDestroy(self._yv)
+            self._yv = NULL
+        if self.ctx != NULL:
+            SUNContext_Free(&self.ctx)
+            self.ctx = NULL
+        if self.rootsfound != NULL:
+            free(self.rootsfound)
+            self.rootsfound = NULL
+        if self.ev != NULL:
+            free(self.ev)
+            self.ev = NULL
+        self.n_ev = 0
+        self.cap_ev = 0
+
+    def _free(self):
+        """Free all C memory now (idempotent). Events and stats stay readable afterwards.
+
+        Examples
+        --------
+        >>> integ._free(); integ._free()      # doctest: +SKIP
+        """
+        if self.mem != NULL or self.ev != NULL:
+            self._frozen_events = self._events_dict()
+        self._release()
+
+    def __dealloc__(self):
+        self._release()
+
+    # ---- counters ---------------------------------------------------------------------------
+
+    cdef void _read_counters(self, long* c) noexcept nogil:
+        cdef int i
+        for i in range(N_COUNTERS):
+            c[i] = 0
+        if self.mem == NULL or self._fresh:
+            return      # after (Re)Init and before CVode runs, SUNDIALS still shows old values
+        CVodeGetNumSteps(self.mem, &c[C_STEPS])
+        CVodeGetNumRhsEvals(self.mem, &c[C_RHS])
+        CVodeGetNumLinRhsEvals(self.mem, &c[C_LINRHS])
+        CVodeGetNumJacEvals(self.mem, &c[C_JAC])
+        CVodeGetNumGEvals(self.mem, &c[C_GEVALS])
+        CVodeGetNumErrTestFails(self.mem, &c[C_ETF])
+        CVodeGetNumNonlinSolvConvFails(self.mem, &c[C_NCF])
+        CVodeGetNumNonlinSolvIters(self.mem, &c[C_NNI])
+        CVodeGetNumLinSolvSetups(self.mem, &c[C_LSETUP])
+
+    cdef void _harvest(self) noexcept nogil:
+        """Add SUNDIALS' counters to the running totals (before CVodeReInit resets them)."""
+        cdef long c[N_COUNTERS]
+        cdef int i
+        self._read_counters(c)
+        for i in range(N_COUNTERS):
+            self._tot[i] += c[i]
+        self._fresh = True
+
+    def stats(self):
+        """Solver counters accumulated over the whole run (across every restart).
+
+        Returns
+        -------
+        dict
+            ``steps``, ``rhs_evals`` (including the difference-quotient Jacobian's),
+            ``jac_evals``, ``root_evals``, ``events``, ``err_test_fails``, ``newton_fails``
+            (nonlinear convergence failures), ``newton_iters``, ``lin_setups``, ``reinits``.
+
+        Examples
+        --------
+        >>> integ.stats()["steps"] > 0        # doctest: +SKIP
+        True
+        """
+        cdef long c[N_COUNTERS]
+        self._read_counters(c)
+        tot = [self._tot[i] + c[i] for i in range(N_COUNTERS)]
+        n_events = self.n_ev if self._frozen_events is None else len(self._frozen_events["t"])
+        return {"steps": tot[C_STEPS], "rhs_evals": tot[C_RHS] + tot[C_LINRHS],
+                "jac_evals": tot[C_JAC], "root_evals": tot[C_GEVALS], "events": n_events,
+                "err_test_fails": tot[C_ETF], "newton_fails": tot[C_NCF],
+                "newton_iters": tot[C_NNI], "lin_setups": tot[C_LSETUP],
+                "reinits": self.n_reinit}
+
+    # ---- properties -------------------------------------------------------------------------
+
+    @property
+    def status(self):
+        """SUNDIALS return flag of the last ``advance`` (int; 0 = CV_SUCCESS)."""
+        return self._status
+
+    @property
+    def message(self):
+        """Flag name and one-line explanation (``"CV_SUCCESS"`` while fine)."""
+        return self._message
+
+    @property
+    def t(self):
+        """Current time, s."""
+        return self._t
+
+    @property
+    def n_states(self):
+        """Number of states n."""
+        return self.n
+
+    @property
+    def y(self):
+        """Copy of the current state (at ``t``), or None after ``_free``."""
+        if self._yv == NULL:
+            return None
+        return _copy_doubles(NV_DATA_S(self._yv), self.n)
+
+    @property
+    def inside(self):
+        """Copy of the current mode flags, shape (nb, nd): 1 while ball i is inside defect k."""
+        out = np.zeros((self.p.nb, self.p.nd), dtype=np.int32)
+        cdef int i, k
+        for i in range(self.p.nb):
+            for k in range(self.p.nd):
+                out[i, k] = self.p.inside[i * self.p.nd + k]
+        return out
+
+    cdef dict _events_dict(self):
+        cdef Py_ssize_t m = self.n_ev, j
+        t = np.empty(m, dtype=np.float64)
+        ball = np.empty(m, dtype=np.int64)
+        defect = np.empty(m, dtype=np.int64)
+        race = np.empty(m, dtype=np.int64)
+        kind = np.empty(m, dtype=np.int64)
+        fib = np.empty(m, dtype=np.float64)
+        fia = np.empty(m, dtype=np.float64)
+        fob = np.empty(m, dtype=np.float64)
+        foa = np.empty(m, dtype=np.float64)
+        cdef double[::1] vt = t, vfib = fib, vfia = fia, vfob = fob, vfoa = foa
+        cdef long long[::1] vb = ball, vd = defect, vr = race, vk = kind
+        for j in range(m):
+            vt[j] = self.ev[j].t
+            vb[j] = self.ev[j].ball
+            vd[j] = self.ev[j].defect
+            vr[j] = self.ev[j].race
+            vk[j] = self.ev[j].kind
+            vfib[j] = self.ev[j].f_in_before
+            vfia[j] = self.ev[j].f_in_after
+            vfob[j] = self.ev[j].f_out_before
+            vfoa[j] = self.ev[j].f_out_after
+        return {"t": t, "ball": ball, "defect": defect, "race": race, "kind": kind,
+                "f_in_before": fib, "f_in_after": fia, "f_out_before": fob,
+                "f_out_after": foa}
+
+    @property
+    def events(self):
+        """All defect crossings so far, as a dict of numpy arrays (copies).
+
+        Keys: ``t`` (s), ``ball``, ``defect``, ``race`` (0 inner, 1 outer), ``kind`` (+1 entry,
+        -1 exit), ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after`` (N, that
+        ball's inner/outer contact force just before and just after the mode flip).
+        """
+        if self._frozen_events is not None:
+            return {k: v.copy() for k, v in self._frozen_events.items()}
+        return self._events_dict()
+
+    # ---- integration ------------------------------------------------------------------------
+
+    cdef int _push_event(self, double t, int r) noexcept nogil:
+        """Flip mode r at time t (state in self._yv) and record the event. 0, or -1 on no memory."""
+        cdef int nd = self.p.nd
+        cdef int i = r // nd
+        cdef int k = r % nd
+        cdef int kind = 1 if self.rootsfound[r] > 0 else -1
+        cdef double f_in[MAXB]
+        cdef double f_out[MAXB]
+        cdef double* yd = NV_DATA_S(self._yv)
+        cdef EventRec* e
+        cdef EventRec* grown
+        cdef Py_ssize_t cap
+        if self.n_ev == self.cap_ev:
+            cap = 256 if self.cap_ev == 0 else 2 * self.cap_ev
+            grown = <EventRec*>realloc(self.ev, cap * sizeof(EventRec))
+            if grown == NULL:
+                return -1
+            self.ev = grown
+            self.cap_ev = cap
+        e = &self.ev[self.n_ev]
+        e.t = t
+        e.ball = i
+        e.defect = k
+        e.race = self.p.d_race[k]
+        e.kind = kind
+        bearing_forces(t, yd, f_in, f_out, &self.p)
+        e.f_in_before = f_in[i]
+        e.f_out_before = f_out[i]
+        self.p.inside[r] = 1 if kind > 0 else 0
+        bearing_forces(t, yd, f_in, f_out, &self.p)
+        e.f_in_after = f_in[i]
+        e.f_out_after = f_out[i]
+        self.n_ev += 1
+        return 0
+
+    cdef int _run(self, const double* tout, Py_ssize_t m, Py_ssize_t* kp, double* out,
+                  double* tfail) noexcept nogil:
+        """Integrate from output kp[0] on; return after CHECK_EVERY outputs or CHECK_WALL s.
+
+        Returns 0 (kp[0] advanced) or a negative CVODE flag (kp[0] = rows done, *tfail = the
+        time CVODE reached).
+        """
+        cdef Py_ssize_t k = kp[0]
+        cdef Py_ssize_t k_stop = k + CHECK_EVERY
+        cdef Py_ssize_t n = self.n
+        cdef double start = _now()
+        cdef double t = self._t
+        cdef double tk
+        cdef int flag, r
+        if k_stop > m:
+            k_stop = m
+        while k < k_stop:
+            tk = tout[k]
+            if self._fresh and tk - self._t <= 4.0 * 2.220446049250313e-16 * fmax(fabs(tk),
+                                                                                 fabs(self._t)):
+                # just restarted at a root closer to tout than CVODE can step (CV_TOO_CLOSE):
+                # the state is continuous, so y(root) is y(tout) to rounding
+                memcpy(out + k * n, NV_DATA_S(self._yv), n * sizeof(double))
+                self._t = tk
+                k += 1
+                continue
+            flag = CVode(self.mem, tk, self._yv, &t, CV_NORMAL)
+            self._fresh = False
+            if flag == CV_ROOT_RETURN:
+                self._t = t
+                if CVodeGetRootInfo(self.mem, self.rootsfound) < 0:
+                    kp[0] = k
+                    tfail[0] = t
+                    return CV_MEM_NULL
+                for r in range(self.nroots):
+                    if self.rootsfound[r] != 0:
+                        if self._push_event(t, r) < 0:
+                            self._mem_fail = True
+                            kp[0] = k
+                            tfail[0] = t
+                            return CV_MEM_FAIL
+                # the right-hand side jumps here: restart the multistep method
+                self._harvest()
+                flag = CVodeReInit(self.mem, t, self._yv)
+                self.n_reinit += 1
+                if flag < 0:
+                    kp[0] = k
+                    tfail[0] = t
+                    return flag
+            elif flag >= 0:
+                self._t = tk
+                memcpy(out + k * n, NV_DATA_S(self._yv), n * sizeof(double))
+                k += 1
+            else:
+                kp[0] = k
+                tfail[0] = t
+                return flag
+            if _now() - start > CHECK_WALL:
+                break
+        kp[0] = k
+        return 0
+
+    def advance(self, t_out):
+        """Integrate to each output time; return the states there.
+
+        Parameters
+        ----------
+        t_out : array_like, shape (m,)
+            Strictly increasing, finite output times, all > ``t``.
+
+        Returns
+        -------
+        ndarray, shape (m, n)
+            ``Y[j] = y(t_out[j])`` (a copy). On an integration failure only the rows computed
+            before it are returned (fewer than m); ``status`` and ``message`` say why.
+
+        Raises
+        ------
+        ValueError, TypeError
+            Bad ``t_out`` (nothing is integrated).
+        RuntimeError
+            The integrator has been freed.
+        KeyboardInterrupt
+            Ctrl-C (checked every 200 outputs and every 0.25 s of wall time). The integrator
+            stays consistent at ``t``; the finished rows are in ``partial``.
+
+        Examples
+        --------
+        >>> Y = integ.advance(np.linspace(integ.t + 1e-4, integ.t + 0.01, 100))  # doctest: +SKIP
+        """
+        if self.mem == NULL:
+            raise RuntimeError("this CvodeIntegrator has been freed (_free); create a new one")
+        tt = _float_array("t_out", t_out)
+        if tt.ndim != 1:
+            raise ValueError(f"t_out must be a 1-D array of times (s), got shape {tt.shape}")
+        cdef Py_ssize_t m = tt.shape[0]
+        cdef int n = self.n
+        if m and not np.all(np.isfinite(tt)):
+            raise ValueError("t_out must be finite")
+        if m > 1 and not np.all(np.diff(tt) > 0):
+            raise ValueError("t_out must be strictly increasing")
+        if m and not tt[0] > self._t:
+            raise ValueError(f"t_out[0] = {tt[0]!r} must be > the current time t = {self._t!r}")
+        tt = np.ascontiguousarray(tt)
+        out = np.empty((m, n), dtype=np.float64)
+        self._status = 0
+        self._message = "CV_SUCCESS"
+        self.partial = None
+        if m == 0:
+            return out
+        cdef double[::1] tv = tt
+        cdef double[:, ::1] ov = out
+        cdef Py_ssize_t k = 0
+        cdef int flag = 0
+        cdef double tfail = self._t
+        while k < m:
+            with nogil:
+                flag = self._run(&tv[0], m, &k, &ov[0, 0], &tfail)
+            if flag < 0:
+                break
+            try:
+                PyErr_CheckSignals()
+            except BaseException:
+                self.partial = (tt[:k].copy(), out[:k].copy())
+                raise
+        if flag < 0:
+            if isfinite(tfail) and tfail >= self._t:
+                self._t = tfail
+            detail = _cstr(self._errbuf)
+            self._errbuf[0] = 0
+            if self._mem_fail:
+                detail = "cannot grow the event buffer"
+                self._mem_fail = False
+            self._status = flag
+            self._message = flag_message(flag, detail)
+            return out[:k].copy()
+        return out
+
+    def __repr__(self):
+        return (f"CvodeIntegrator(n={self.n}, method={self.method!r}, "
+                f"jacobian={self.jacobian!r}, t={self._t!r}, status={self._status})")

@@ -1,0 +1,275 @@
+"""The one result type every solver returns, and its event log."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+EVENT_FIELDS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_after",
+                "f_out_before", "f_out_after")
+_INT_FIELDS = ("ball", "defect", "race", "kind")
+
+
+class EventLog:
+    """Defect entries and exits: equal-length arrays, one row per event, sorted by time.
+
+    Fields: ``t`` (s), ``ball``, ``defect`` (index into the scenario's defects), ``race``
+    (0 inner, 1 outer), ``kind`` (+1 entry, -1 exit), and that ball's contact forces (N)
+    ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after``.
+
+    Examples
+    --------
+    >>> from solvers.result import EventLog
+    >>> ev = EventLog.from_rows([(0.1, 0, 0, 1, 1, 10.0, 0.0, 10.0, 0.0)])
+    >>> len(ev), ev.t[0], ev.label(0)
+    (1, 0.1, 'ball 0 enters outer-race defect 0')
+    """
+
+    def __init__(self, **arrays):
+        n = None
+        for f in EVENT_FIELDS:
+            a = np.asarray(arrays.get(f, ()), dtype=int if f in _INT_FIELDS else float)
+            a = a.reshape(-1).copy()
+            if n is None:
+                n = a.shape[0]
+            elif a.shape[0] != n:
+                raise ValueError(f"EventLog: field {f} has {a.shape[0]} rows, expected {n}")
+            setattr(self, f, a)
+
+    @classmethod
+    def from_rows(cls, rows):
+        rows = list(rows)
+        if not rows:
+            return cls()
+        cols = list(zip(*rows))
+        return cls(**{f: cols[i] for i, f in enumerate(EVENT_FIELDS)})
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(**{f: d[f] for f in EVENT_FIELDS if f in d})
+
+    @classmethod
+    def concat(cls, logs):
+        logs = [lg for lg in logs if len(lg)]
+        if not logs:
+            return cls()
+        return cls(**{f: np.concatenate([getattr(lg, f) for lg in logs]) for f in EVENT_FIELDS})
+
+    def __len__(self):
+        return self.t.shape[0]
+
+    def select(self, mask):
+        return EventLog(**{f: getattr(self, f)[mask] for f in EVENT_FIELDS})
+
+    def after(self, t0):
+        return self.select(self.t > t0)
+
+    def as_dict(self):
+        return {f: getattr(self, f).copy() for f in EVENT_FIELDS}
+
+    def label(self, i):
+        race = "inner" if self.race[i] == 0 else "outer"
+        verb = "enters" if self.kind[i] > 0 else "leaves"
+        return f"ball {self.ball[i]} {verb} {race}-race defect {self.defect[i]}"
+
+    def __repr__(self):
+        return f"EventLog({len(self)} events)"
+
+
+@dataclass
+class Result:
+    """Outcome of :func:`solvers.simulate`, whatever the solver (like SciPy's OdeResult).
+
+    Attributes
+    ----------
+    t : ndarray (m,)
+        Output times, s.
+    y : ndarray (m, n)
+        States ``[X_s, X_h, q_0.., V_s, V_h, v_0..]`` (m, m/s).
+    f_in, f_out : ndarray (m, nb)
+        Per-ball inner and outer contact forces, N.
+    acc : ndarray (m, 2)
+        Shaft and housing accelerations along X, m/s^2.
+    events : EventLog
+        Every defect entry and exit in the simulated span (settling included).
+    stats : dict
+        ``steps, rhs_evals, jac_evals, root_evals, events, err_test_fails, newton_fails,
+        wall_s``.
+    status : int
+        0 on success; the SUNDIALS return flag (or a negative code) on failure.
+    message : str
+        The flag's name and meaning.
+    success : bool
+    solver : str
+    scenario : bearing_cy.scenario.Scenario
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    f_in: np.ndarray
+    f_out: np.ndarray
+    acc: np.ndarray
+    events: EventLog
+    stats: dict
+    status: int
+    message: str
+    solver: str
+    scenario: object
+    options: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status >= 0
+
+    @property
+    def nb(self) -> int:
+        return self.f_in.shape[1]
+
+    # ----- state views ------------------------------------------------------------------------
+    @property
+    def x_s(self):
+        return self.y[:, 0]
+
+    @property
+    def x_h(self):
+        return self.y[:, 1]
+
+    @property
+    def q(self):
+        return self.y[:, 2:2 + self.nb]
+
+    @property
+    def v_s(self):
+        return self.y[:, 2 + self.nb]
+
+    @property
+    def v_h(self):
+        return self.y[:, 3 + self.nb]
+
+    @property
+    def qdot(self):
+        return self.y[:, 4 + self.nb:]
+
+    @property
+    def a_s(self):
+        return self.acc[:, 0]
+
+    @property
+    def a_h(self):
+        return self.acc[:, 1]
+
+    @property
+    def theta(self):
+        """Ball angles, rad, (m, nb)."""
+        s = self.scenario
+        nb = self.nb
+        return s.theta0 + s.omega_c * self.t[:, None] + 2 * np.pi * np.arange(nb)[None, :] / nb
+
+    @property
+    def fs(self) -> float:
+        """Output rate, Hz."""
+        return 1.0 / float(np.median(np.diff(self.t))) if len(self.t) > 1 else float("nan")
+
+    # ----- signals and spectra ----------------------------------------------------------------
+    def signal(self, quantity="velocity", body="housing"):
+        """Raw output-rate signal along X: ``displacement`` (m), ``velocity`` (m/s) or
+        ``acceleration`` (m/s^2) of the ``housing`` (the sensor, MODEL.md D8) or ``shaft``."""
+        idx = {"housing": (1, 3 + self.nb, 1), "shaft": (0, 2 + self.nb, 0)}[body]
+        if quantity == "displacement":
+            return self.y[:, idx[0]]
+        if quantity == "velocity":
+            return self.y[:, idx[1]]
+        if quantity == "acceleration":
+            return self.acc[:, idx[2]]
+        raise ValueError(f"quantity = {quantity!r}; choose displacement, velocity or acceleration")
+
+    def sensor(self, quantity="velocity", fs=1000.0, n=None, body="housing"):
+        """The sensor signal at an instrument rate, through an anti-alias filter (MODEL.md D8).
+
+        Parameters
+        ----------
+        quantity : str
+            ``displacement``, ``velocity`` or ``acceleration``.
+        fs : float
+            Instrument rate, Hz (the paper's: 1 kHz).
+        n : int or None
+            Keep the last n samples (the paper's: 4096); None keeps all.
+
+        Returns
+        -------
+        t, x : ndarrays
+        """
+        from bearing_cy.analysis import decimate_to
+        x = decimate_to(self.signal(quantity, body), self.fs, fs)
+        t = self.t[0] + np.arange(x.shape[0]) / fs
+        if n is not None:
+            if n > x.shape[0]:
+                raise ValueError(f"n = {n} samples asked, but only {x.shape[0]} exist at {fs:g} "
+                                 f"Hz; simulate at least {n / fs:g} s")
+            t, x = t[-n:], x[-n:]
+        return t, x
+
+    def spectrum(self, fs=None, window="hann", n=None):
+        """Velocity amplitude spectrum of the housing, mm/s (f in Hz). ``fs`` None: at the
+        output rate; else through the instrument at ``fs``."""
+        from bearing_cy.analysis import amplitude_spectrum
+        if fs is None:
+            x, rate = self.v_h, self.fs
+        else:
+            _, x = self.sensor("velocity", fs, n)
+            rate = fs
+        f, A = amplitude_spectrum(x * 1e3, rate, window=window)
+        return f, A
+
+    def envelope_spectrum(self, quantity="acceleration", fs=None, band=None):
+        """Envelope spectrum of the housing signal (default: acceleration, as an accelerometer
+        gives) in the signal's unit."""
+        from bearing_cy.analysis import envelope_spectrum
+        if fs is None:
+            x, rate = self.signal(quantity), self.fs
+        else:
+            _, x = self.sensor(quantity, fs)
+            rate = fs
+        return envelope_spectrum(x, rate, band=band)
+
+    def fault_bands(self, **kw):
+        from bearing_cy.analysis import fault_bands
+        fr = self.scenario.frequencies()
+        return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
+
+    def peaks(self, kind="velocity", fs=None, **kw):
+        """Labelled peak table of the velocity spectrum (mm/s) or of the envelope spectrum."""
+        from bearing_cy.analysis import peak_table
+        if kind == "velocity":
+            f, A = self.spectrum(fs=fs)
+        else:
+            f, A = self.envelope_spectrum(fs=fs)
+        return peak_table(f, A, self.fault_bands(fs=fs or self.fs, **kw))
+
+    # ----- persistence -------------------------------------------------------------------------
+    def save(self, path):
+        """Write to a compressed ``.npz`` with the scenario as JSON metadata."""
+        meta = {"solver": self.solver, "status": self.status, "message": self.message,
+                "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options}
+        ev = {f"ev_{k}": v for k, v in self.events.as_dict().items()}
+        np.savez_compressed(path, t=self.t, y=self.y, f_in=self.f_in, f_out=self.f_out,
+                            acc=self.acc, meta=np.array(json.dumps(meta, default=float)), **ev)
+
+    @classmethod
+    def load(cls, path):
+        """Read a file written by :meth:`save`."""
+        from bearing_cy.scenario import Scenario
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})
+            return cls(t=z["t"], y=z["y"], f_in=z["f_in"], f_out=z["f_out"], acc=z["acc"],
+                       events=ev, stats=meta["stats"], status=meta["status"],
+                       message=meta["message"], solver=meta["solver"],
+                       scenario=Scenario.from_dict(meta["scenario"]),
+                       options=meta.get("options", {}))
+
+    def __repr__(self):
+        return (f"Result(solver={self.solver!r}, status={self.status}, {len(self.t)} samples "
+                f"{self.t[0] if len(self.t) else 0:.4g}..{self.t[-1] if len(self.t) else 0:.4g} "
+                f"s, {len(self.events)} events, message={self.message!r})")

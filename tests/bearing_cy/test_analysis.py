@@ -1,0 +1,438 @@
+"""Tests of bearing_cy.analysis against references that do not come from the code itself:
+known sinusoid amplitudes, known tone frequencies, hand-computed band tables, synthetic
+bearing signals whose fault frequency is known, and a brute-force peak attribution."""
+
+import doctest
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import bearing_cy.analysis as analysis
+from bearing_cy.analysis import (
+    Band,
+    amplitude_spectrum,
+    analyze_signal,
+    decimate_to,
+    default_envelope_band,
+    envelope_spectrum,
+    fault_bands,
+    peak_table,
+    top_peak,
+    velocity_spectrum_mm_s,
+)
+
+# CWRU 6205-2RS JEM SKF drive-end bearing at 1797 rpm: multiples of the shaft speed
+# from the CWRU data-centre table.
+FR = 1797.0 / 60.0  # 29.95 Hz
+BPFO = 3.5848 * FR  # 107.36 Hz
+BPFI = 5.4152 * FR  # 162.19 Hz
+BSF = 2.3568 * FR  # 70.59 Hz
+FTF = 0.39828 * FR  # 11.93 Hz
+
+
+# ------------------------------------------------------------------ amplitude spectrum
+
+
+@pytest.mark.parametrize("n", [1000, 1001])
+@pytest.mark.parametrize("window, rtol", [("hann", 5e-3), ("flattop", 5e-3), ("boxcar", 1e-3)])
+def test_on_bin_sinusoid_reads_its_amplitude(window, rtol, n):
+    fs, a, k = 2000.0, 1.7, 123
+    f0 = k * fs / n  # exactly on bin k
+    t = np.arange(n) / fs
+    x = a * np.sin(2 * np.pi * f0 * t + 0.3)
+    f, A = amplitude_spectrum(x, fs, window=window)
+    assert f.shape == A.shape == (n // 2 + 1,)
+    np.testing.assert_allclose(np.diff(f), fs / n, rtol=1e-12)
+    assert f[0] == 0.0
+    assert f[k] == pytest.approx(f0, rel=1e-12)
+    assert A[k] == pytest.approx(a, rel=rtol)
+    assert np.argmax(A) == k
+
+
+def test_flattop_reads_amplitude_between_bins():
+    # The reason to offer flattop: half a bin off, the reading still holds.
+    fs, n, a = 1000.0, 1000, 0.8
+    t = np.arange(n) / fs
+    f, A = amplitude_spectrum(a * np.cos(2 * np.pi * 100.5 * t), fs, window="flattop")
+    assert A.max() == pytest.approx(a, rel=5e-3)
+
+
+def test_two_tones_and_offset_removed():
+    fs, n = 1000.0, 4000
+    t = np.arange(n) / fs
+    x = 3.0 + 1.0 * np.sin(2 * np.pi * 50 * t) + 0.25 * np.sin(2 * np.pi * 120 * t)
+    f, A = amplitude_spectrum(x, fs)
+    assert A[f == 50.0][0] == pytest.approx(1.0, rel=5e-3)
+    assert A[f == 120.0][0] == pytest.approx(0.25, rel=5e-3)
+    assert A[0] < 1e-9  # detrend removed the offset
+    f2, A2 = amplitude_spectrum(x, fs, detrend=False)
+    assert A2[0] == pytest.approx(3.0, rel=1e-9)
+
+
+def test_window_tuple_and_array():
+    fs, n = 1000.0, 1000
+    t = np.arange(n) / fs
+    x = 2.0 * np.sin(2 * np.pi * 40 * t)
+    _, A1 = amplitude_spectrum(x, fs, window=("kaiser", 8.0))
+    _, A2 = amplitude_spectrum(x, fs, window=np.ones(n))
+    assert A1[40] == pytest.approx(2.0, rel=5e-3)
+    assert A2[40] == pytest.approx(2.0, rel=1e-9)
+    with pytest.raises(ValueError, match="length"):
+        amplitude_spectrum(x, fs, window=np.ones(n - 1))
+
+
+def test_velocity_spectrum_in_mm_s():
+    fs = 1000.0
+    t = np.arange(1000) / fs
+    f, A = velocity_spectrum_mm_s(2.5e-3 * np.sin(2 * np.pi * 25 * t), fs)  # 2.5 mm/s
+    assert A[f == 25.0][0] == pytest.approx(2.5, rel=5e-3)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, "x"])
+def test_spectrum_rejects_bad_rate(bad):
+    with pytest.raises(ValueError, match="fs"):
+        amplitude_spectrum(np.ones(16), bad)
+
+
+def test_spectrum_rejects_bad_signal():
+    with pytest.raises(ValueError, match="1-D"):
+        amplitude_spectrum(np.ones((4, 4)), 1.0)
+    with pytest.raises(ValueError, match="NaN"):
+        amplitude_spectrum(np.array([1.0, np.nan, 2.0]), 1.0)
+
+
+# ------------------------------------------------------------------ decimation
+
+
+def _rel_level_db(y, x):
+    return 20 * np.log10(np.std(y) / np.std(x))
+
+
+@pytest.mark.parametrize("f_tone", [520.0, 700.0, 3300.0])
+def test_decimation_suppresses_tones_above_output_nyquist(f_tone):
+    fs_in, fs_out = 20000.0, 1000.0
+    t = np.arange(int(2 * fs_in)) / fs_in
+    x = np.sin(2 * np.pi * f_tone * t)
+    y = decimate_to(x, fs_in, fs_out)
+    assert y.size == 2000
+    # Picking every 20th sample would alias these tones at full amplitude.
+    assert _rel_level_db(x[::20][100:-100], x) > -1.0
+    assert _rel_level_db(y[100:-100], x) < -60.0
+
+
+def test_decimation_keeps_in_band_tone_without_delay():
+    fs_in, fs_out = 20000.0, 1000.0
+    t = np.arange(int(2 * fs_in)) / fs_in
+    x = np.sin(2 * np.pi * 100 * t + 0.4) + 0.5 * np.sin(2 * np.pi * 3300 * t)
+    y = decimate_to(x, fs_in, fs_out)
+    t_out = np.arange(y.size) / fs_out
+    ref = np.sin(2 * np.pi * 100 * t_out + 0.4)
+    # point by point against the undelayed tone: amplitude within 1 % and no shift
+    assert np.max(np.abs(y - ref)[100:-100]) < 0.01
+
+
+def test_decimation_rational_factor_and_axis():
+    fs_in, fs_out = 48000.0, 12800.0  # 4/15
+    t = np.arange(4800) / fs_in
+    x = np.stack([np.sin(2 * np.pi * 1000 * t), np.cos(2 * np.pi * 2000 * t)], axis=0)
+    y = decimate_to(x.T, fs_in, fs_out, axis=0)
+    assert y.shape == (1280, 2)
+    t_out = np.arange(1280) / fs_out
+    assert np.max(np.abs(y[100:-100, 0] - np.sin(2 * np.pi * 1000 * t_out[100:-100]))) < 1e-3
+    assert np.max(np.abs(y[100:-100, 1] - np.cos(2 * np.pi * 2000 * t_out[100:-100]))) < 1e-3
+
+
+def test_decimation_same_rate_is_a_copy():
+    x = np.arange(10.0)
+    y = decimate_to(x, 1000.0, 1000.0)
+    np.testing.assert_array_equal(x, y)
+    assert y is not x
+
+
+@pytest.mark.parametrize(
+    "fs_in, fs_out, name",
+    [(1000.0, 2000.0, "fs_out"), (1000.0, 0.0, "fs_out"), (0.0, 10.0, "fs_in"), (-5.0, 1.0, "fs_in"),
+     (1000.0, -1.0, "fs_out")],
+)
+def test_decimation_rejects_bad_rates(fs_in, fs_out, name):
+    with pytest.raises(ValueError, match=name) as exc:
+        decimate_to(np.ones(100), fs_in, fs_out)
+    assert "Hz" in str(exc.value)
+
+
+def test_decimation_rejects_irrational_ratio():
+    with pytest.raises(ValueError, match="fraction"):
+        decimate_to(np.ones(100), 1000.0, 1000.0 / 1.0001234)
+
+
+# ------------------------------------------------------------------ envelope
+
+
+def _bearing_signal(f_fault, fs=12000.0, duration=1.0, fr=FR, depth=0.2, f_res=3000.0, zeta=0.05,
+                    noise=0.3, seed=1):
+    """Impacts at f_fault (0.5 % timing jitter), each ringing a damped f_res resonance,
+    impact amplitude modulated at fr with `depth`, plus a strong shaft tone and white noise."""
+    rng = np.random.default_rng(seed)
+    n = int(fs * duration)
+    t = np.arange(n) / fs
+    x = 2.0 * np.sin(2 * np.pi * fr * t)  # unbalance, far below the band
+    period = 1.0 / f_fault
+    base = np.arange(0.0, duration, period)
+    tk = base + rng.normal(0.0, 0.005 * period, base.size)
+    sigma = zeta * 2 * np.pi * f_res
+    span = int(8.0 / sigma * fs)  # ring-down to exp(-8)
+    for tkk in tk:
+        i0 = int(np.ceil(tkk * fs))
+        if i0 >= n:
+            continue
+        seg = t[i0:i0 + span] - tkk
+        ak = 1.0 + depth * np.cos(2 * np.pi * fr * tkk)
+        x[i0:i0 + span] += ak * np.exp(-sigma * seg) * np.sin(2 * np.pi * f_res * seg)
+    return x + rng.normal(0.0, noise, n)
+
+
+@pytest.fixture(scope="module")
+def outer_race():
+    return _bearing_signal(BPFO, depth=0.2)
+
+
+@pytest.fixture(scope="module")
+def inner_race():
+    return _bearing_signal(BPFI, depth=0.8, seed=2)
+
+
+def _bands(fs=12000.0):
+    return fault_bands(FR, FTF, BSF, BPFO, BPFI, fs=fs)
+
+
+def test_envelope_outer_race_top_peak_is_bpfo(outer_race):
+    fs = 12000.0
+    f, A = envelope_spectrum(outer_race, fs)
+    df = f[1] - f[0]
+    table = peak_table(f, A, _bands(fs))
+    top = top_peak(table)
+    assert top["label"] == "1xBPFO"
+    assert abs(top["freq_hz"] - BPFO) <= df
+    # and it is the largest line of the whole envelope spectrum below 1 kHz
+    sel = (f > 5.0) & (f < 1000.0)
+    assert f[sel][np.argmax(A[sel])] == top["freq_hz"]
+    # the raw spectrum of the same signal shows nothing special at BPFO
+    f2, A2 = amplitude_spectrum(outer_race, fs)
+    raw = peak_table(f2, A2, _bands(fs))
+    assert top_peak(raw)["label"] == "1xfr"
+
+
+def test_envelope_inner_race_bpfi_and_fr_sidebands(inner_race):
+    fs = 12000.0
+    f, A = envelope_spectrum(inner_race, fs)
+    df = f[1] - f[0]
+    rows = {r["label"]: r for r in peak_table(f, A, _bands(fs))}
+    floor = np.median(A[(f > 5.0) & (f < 1000.0)])
+    bpfi = rows["1xBPFI"]
+    assert abs(bpfi["freq_hz"] - BPFI) <= df
+    assert bpfi["amplitude"] > 10 * floor
+    side = [rows[k] for k in ("1xBPFI-1xfr", "1xBPFI+1xfr") if k in rows]
+    assert max(s["amplitude"] for s in side) > 5 * floor
+    for s, sign in zip(side, (-1, 1)):
+        assert abs(s["freq_hz"] - (BPFI + sign * FR)) <= df
+    # the BPFO family must not light up on an inner-race signal
+    assert rows["1xBPFO"]["amplitude"] < 0.2 * bpfi["amplitude"]
+
+
+def test_envelope_of_am_carrier_reads_modulation_amplitude():
+    fs = 12000.0
+    t = np.arange(24000) / fs
+    x = (1.0 + 0.3 * np.cos(2 * np.pi * 50 * t)) * np.sin(2 * np.pi * 2500 * t)
+    f, A = envelope_spectrum(x, fs, band=(2000.0, 3000.0))
+    assert A[f == 50.0][0] == pytest.approx(0.3, rel=0.01)
+
+
+def test_default_envelope_band_rule():
+    assert default_envelope_band(1000.0) == (125.0, 375.0)
+    assert default_envelope_band(12000.0) == (1500.0, 4500.0)
+    assert default_envelope_band(48000.0) == (2000.0, 18000.0)
+    assert default_envelope_band(200000.0) == (2000.0, 75000.0)
+
+
+@pytest.mark.parametrize("band", [(0.0, 100.0), (200.0, 100.0), (100.0, 6000.0), (100.0, 7000.0), (np.nan, 10.0),
+                                  (1.0,)])
+def test_envelope_rejects_bad_band(band):
+    with pytest.raises(ValueError, match="band"):
+        envelope_spectrum(np.random.default_rng(0).normal(size=2000), 12000.0, band=band)
+
+
+def test_envelope_rejects_bad_order_and_short_signal():
+    x = np.random.default_rng(0).normal(size=2000)
+    with pytest.raises(ValueError, match="order"):
+        envelope_spectrum(x, 12000.0, order=0)
+    with pytest.raises(ValueError, match="samples"):
+        envelope_spectrum(x[:20], 12000.0)
+
+
+# ------------------------------------------------------------------ fault bands
+
+
+def test_fault_bands_hand_computed():
+    fr, ftf, bsf, bpfo, bpfi = 10.0, 4.0, 23.0, 35.0, 65.0
+    bands = fault_bands(fr, ftf, bsf, bpfo, bpfi, width=1.0)
+    by = {b.label: b for b in bands}
+    # FTF-fr (-6) and 2xFTF-fr (-2) are negative and dropped: 4 x 9 + 3 - 2
+    assert len(bands) == 37 and len(by) == 37
+    assert "1xFTF-1xfr" not in by and "2xFTF-1xfr" not in by
+    assert by["3xFTF-1xfr"] == Band("3xFTF-1xfr", 2.0, 1.5, 2.5, "FTF")
+    assert by["2xBPFI+1xfr"] == Band("2xBPFI+1xfr", 140.0, 139.5, 140.5, "BPFI")
+    assert by["3xBPFO-1xfr"].centre == 95.0
+    assert by["2xBSF-1xfr"].centre == 36.0
+    assert by["1xBSF"].centre == 23.0
+    assert [by[f"{h}xfr"].centre for h in (1, 2, 3)] == [10.0, 20.0, 30.0]
+    assert by["3xfr"].family == "fr"
+    centres = [b.centre for b in bands]
+    assert centres == sorted(centres)
+
+
+def test_fault_bands_default_width_fs_cut_and_include():
+    bands = fault_bands(FR, FTF, BSF, BPFO, BPFI, fs=400.0)
+    for b in bands:
+        assert b.hi - b.lo == pytest.approx(0.1 * FR, rel=1e-12)
+        assert b.centre <= 200.0
+    labels = {b.label for b in bands}
+    assert "1xBPFI+1xfr" in labels  # 192.1 Hz
+    assert "2xBPFO" not in labels  # 214.7 Hz > fs/2
+    only = fault_bands(FR, None, None, BPFO, None, n_harmonics=2, n_sidebands=2, include=("bpfo",))
+    assert [b.label for b in only] == [
+        # 29.95, 47.46, 59.90, 77.41, 107.36, 137.31 Hz
+        "1xfr", "1xBPFO-2xfr", "2xfr", "1xBPFO-1xfr", "1xBPFO", "1xBPFO+1xfr",
+        # 154.83, 167.26, 184.78, 214.73, 244.68, 274.63 Hz
+        "2xBPFO-2xfr", "1xBPFO+2xfr", "2xBPFO-1xfr", "2xBPFO", "2xBPFO+1xfr", "2xBPFO+2xfr"]
+    assert only[4].centre == pytest.approx(107.3648)
+    assert [b.label for b in fault_bands(FR, FTF, BSF, BPFO, BPFI, n_harmonics=1, n_sidebands=0,
+                                         shaft=False)] == ["1xFTF", "1xBSF", "1xBPFO", "1xBPFI"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"width": -1.0}, "width"), ({"n_harmonics": 0}, "n_harmonics"), ({"n_sidebands": -1}, "n_sidebands"),
+     ({"include": ("BPFX",)}, "BPFX"), ({"fs": 0.0}, "fs")],
+)
+def test_fault_bands_rejects(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        fault_bands(FR, FTF, BSF, BPFO, BPFI, **kwargs)
+    with pytest.raises(ValueError, match="fr"):
+        fault_bands(0.0, FTF, BSF, BPFO, BPFI)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    fr=st.floats(1.0, 100.0),
+    mult=st.tuples(st.floats(0.3, 0.5), st.floats(1.5, 3.0), st.floats(2.5, 4.0), st.floats(4.0, 7.0)),
+    n_h=st.integers(1, 5),
+    n_s=st.integers(0, 3),
+    width=st.one_of(st.none(), st.floats(0.01, 50.0)),
+)
+def test_fault_bands_property(fr, mult, n_h, n_s, width):
+    bands = fault_bands(fr, *(m * fr for m in mult), n_harmonics=n_h, n_sidebands=n_s, width=width)
+    w = 0.1 * fr if width is None else width
+    assert len({b.label for b in bands}) == len(bands)
+    for b in bands:
+        assert b.lo <= b.centre <= b.hi
+        assert b.hi - b.lo == pytest.approx(w, rel=1e-9, abs=1e-12)
+        assert b.centre > 0
+
+
+# ------------------------------------------------------------------ peak table
+
+
+def test_peak_table_overlap_attributes_to_nearest_centre():
+    f = np.arange(0.0, 300.0, 0.5)
+    A = np.zeros_like(f)
+    A[f == 100.0] = 5.0  # inside both bands, nearer to "b"
+    A[f == 92.0] = 1.0  # only in "a"
+    bands = [Band("a", 95.0, 90.0, 101.0, "x"), Band("b", 99.0, 97.0, 102.0, "x")]
+    table = peak_table(f, A, bands)
+    assert table == [{"label": "b", "freq_hz": 100.0, "amplitude": 5.0},
+                     {"label": "a", "freq_hz": 92.0, "amplitude": 1.0}]
+
+
+def test_peak_table_min_rel_narrow_band_and_outside():
+    f = np.arange(0.0, 100.0, 1.0)
+    A = np.linspace(0.0, 1.0, f.size)
+    bands = [("narrow", 10.3, 10.25, 10.35), ("wide", 50.0, 45.0, 55.0), ("outside", 500.0, 490.0, 510.0)]
+    table = peak_table(f, A, bands)
+    assert [r["label"] for r in table] == ["wide", "narrow"]
+    assert table[1]["freq_hz"] == 10.0  # nearest bin to a band narrower than a bin
+    assert table[0]["freq_hz"] == 55.0
+    assert [r["label"] for r in peak_table(f, A, bands, min_rel=0.5)] == ["wide"]
+    assert top_peak(table)["label"] == "wide"
+    assert top_peak([]) is None
+    with pytest.raises(ValueError, match="min_rel"):
+        peak_table(f, A, bands, min_rel=2.0)
+    with pytest.raises(ValueError, match="increasing"):
+        peak_table(f[::-1], A, bands)
+
+
+def _brute_force_table(f, A, bands):
+    """Reference: loop over bins, each to the containing band with the nearest centre."""
+    claims = {}
+    for j, (label, c, lo, hi) in enumerate(bands):
+        ks = [k for k in range(len(f)) if lo <= f[k] <= hi]
+        if not ks and f[0] <= c <= f[-1]:
+            ks = [min(range(len(f)), key=lambda k: (abs(f[k] - c), k))]
+        for k in ks:
+            claims.setdefault(k, []).append((abs(f[k] - c), j))
+    best = {}
+    for k, cl in claims.items():
+        j = min(cl)[1]
+        if j not in best or A[k] > A[best[j]]:
+            best[j] = k
+    return {(bands[j][0], float(f[k]), float(A[k])) for j, k in best.items()}
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    n=st.integers(5, 60),
+    df=st.sampled_from([0.25, 0.5, 1.0]),
+    seed=st.integers(0, 2**16),
+    specs=st.lists(st.tuples(st.floats(-2.0, 20.0), st.floats(0.01, 8.0)), min_size=1, max_size=12),
+)
+def test_peak_table_property(n, df, seed, specs):
+    f = np.arange(n) * df
+    A = np.random.default_rng(seed).random(n)  # distinct values almost surely
+    bands = [(f"b{i}", c, c - w / 2, c + w / 2) for i, (c, w) in enumerate(specs)]
+    table = peak_table(f, A, bands)
+    freqs = [r["freq_hz"] for r in table]
+    labels = [r["label"] for r in table]
+    assert len(set(freqs)) == len(freqs)
+    assert len(set(labels)) == len(labels)
+    assert [r["amplitude"] for r in table] == sorted((r["amplitude"] for r in table), reverse=True)
+    assert {(r["label"], r["freq_hz"], r["amplitude"]) for r in table} == _brute_force_table(f, A, bands)
+
+
+# ------------------------------------------------------------------ analyze_signal
+
+
+def test_analyze_signal_outer_race(outer_race):
+    freqs = {"fr": FR, "ftf": FTF, "bsf": BSF, "bpfo": BPFO, "bpfi": BPFI}
+    res = analyze_signal(outer_race, 12000.0, FR, freqs)
+    assert res.band == (1500.0, 4500.0)
+    assert res.table[0]["label"] == "1xBPFO"
+    assert abs(res.table[0]["freq_hz"] - BPFO) <= res.f[1] - res.f[0]
+    assert {b.label for b in res.bands} >= {"1xBPFO", "2xBPFI+1xfr", "3xfr"}
+    f, A, table, bands, band = res  # plain unpacking works
+    assert table is res.table
+    upper = analyze_signal(outer_race, 12000.0, FR, {"BPFO": BPFO}, band=(2000.0, 4000.0))
+    assert upper.band == (2000.0, 4000.0)
+    assert {b.family for b in upper.bands} == {"fr", "BPFO"}
+
+
+def test_analyze_signal_rejects_inconsistent_fr(outer_race):
+    with pytest.raises(ValueError, match="fr"):
+        analyze_signal(outer_race, 12000.0, FR, {"fr": 2 * FR, "bpfo": BPFO})
+    with pytest.raises(ValueError, match="bpfo"):
+        analyze_signal(outer_race, 12000.0, FR, {"fr": FR})
+
+
+def test_docstring_examples_run():
+    res = doctest.testmod(analysis, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert res.attempted > 10 and res.failed == 0
