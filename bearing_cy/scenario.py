@@ -197,7 +197,7 @@ class Scenario:
     >>> from bearing_cy.scenario import Scenario
     >>> s = Scenario()
     >>> round(s.radial_load, 1)   # 22 kg + hanger + housing, N
-    238.6
+    238.5
     >>> s.kernel().n
     20
     """

@@ -1,0 +1,356 @@
+"""Command line: ``bearing-cy describe | simulate | analyze | view``.
+
+The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
+Everything it hands to the library is converted to SI.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+G = 9.80665
+
+
+# ----------------------------------------------------------------------------------------------
+def _scenario_args(ap):
+    g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
+    g.add_argument("--bearing", default="shah2019",
+                   help="bearing preset: shah2019 (default), skf6205, skf6203")
+    g.add_argument("--rpm", type=float, default=1500.0, help="shaft speed, rpm (default 1500)")
+    ld = g.add_mutually_exclusive_group()
+    ld.add_argument("--load-kg", type=float, default=None,
+                    help="applied radial load as a hanging mass, kg (default 22)")
+    ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
+    g.add_argument("--defect", action="append", choices=("none", "inner", "outer"), default=None,
+                   help="defect race (repeat for several defects; default outer)")
+    g.add_argument("--width-mm", type=float, action="append", default=None,
+                   help="defect width, mm (default 0.5; one per --defect or one for all)")
+    g.add_argument("--depth-mm", type=float, action="append", default=None,
+                   help="defect depth, mm (default 0.1)")
+    g.add_argument("--angle-deg", type=float, action="append", default=None,
+                   help="defect centre from the load-zone centre, degrees (default 0)")
+    lub = g.add_mutually_exclusive_group()
+    lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
+                     help="EHL film on the contacts (grease defaults of docs/model.md)")
+    lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
+    g.add_argument("--housing", choices=("hanging", "grounded"), default="hanging",
+                   help="hanging: carried by the bearing (default); grounded: the printed model")
+    g.add_argument("--no-weights", action="store_true",
+                   help="leave out the housing and hanger weights and gravity")
+    g.add_argument("--centrifugal", action="store_true", help="centrifugal force on the balls")
+    g.add_argument("--unbalance-gmm", type=float, default=0.0,
+                   help="shaft unbalance m*e, g*mm (default 0)")
+    g.add_argument("--dry-damping", choices=("tangent", "sqrt", "hunt_crossley", "none"),
+                   default="tangent", help="dry contact damping law (default tangent)")
+    g.add_argument("--damping-value", type=float, default=None,
+                   help="dry damping coefficient in the law's SI unit (tangent: s, default 1e-5)")
+    g.add_argument("--film-coupling", choices=("series", "paper"), default="series")
+    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default="instantaneous")
+
+
+def _listarg(vals, i, default):
+    if not vals:
+        return default
+    return vals[i] if i < len(vals) else vals[-1]
+
+
+def scenario_from_args(a):
+    """Build a validated Scenario (SI) from parsed CLI arguments."""
+    from .defects import Defect
+    from .scenario import Options, Scenario
+    for flag, vals, lo in (("--width-mm", a.width_mm, 0.0), ("--depth-mm", a.depth_mm, 0.0)):
+        for v in vals or ():
+            if not (math.isfinite(v) and v > lo):
+                raise ValueError(f"{flag} (mm) = {v:g} is out of range; accepted range (0, 50)")
+    for flag, v in (("--load-kg", a.load_kg), ("--load-n", a.load_n)):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{flag} ({flag[7:]}) = {v:g} is out of range; accepted range "
+                             f"[0, {1e6 / G if flag == '--load-kg' else 1e6:.6g}]")
+    races = a.defect if a.defect else ["outer"]
+    defects = []
+    if "none" not in races:
+        for i, race in enumerate(races):
+            defects.append(Defect(race=race, width=_listarg(a.width_mm, i, 0.5) * 1e-3,
+                                  depth=_listarg(a.depth_mm, i, 0.1) * 1e-3,
+                                  angle=math.radians(_listarg(a.angle_deg, i, 0.0))))
+    if a.load_n is not None:
+        load = a.load_n
+    else:
+        load = (22.0 if a.load_kg is None else a.load_kg) * G
+    if a.rpm <= 0 or not math.isfinite(a.rpm):
+        raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range (0, 95000]")
+    opts = Options(housing=a.housing, weights=not a.no_weights, dry_damping=a.dry_damping,
+                   dry_damping_value=a.damping_value, film_coupling=a.film_coupling, ehl=a.ehl,
+                   centrifugal=a.centrifugal)
+    return Scenario(bearing=a.bearing, speed=a.rpm * 2 * math.pi / 60.0, load=load,
+                    lubricated=a.lubricated, defects=tuple(defects),
+                    unbalance=a.unbalance_gmm * 1e-6, options=opts)
+
+
+def describe(s) -> dict:
+    """Every derived quantity of a scenario, SI units (the ``describe --json`` document)."""
+    from .static import equilibrium, load_distribution
+    dist = load_distribution(s)
+    y0 = equilibrium(s)
+    fi, fo = s.kernel().forces(0.0, y0)
+    st = s.stiffness()
+    Cs, Ch = s.structural_damping()
+    return {
+        "bearing": {"name": s.bearing.name, "n_balls": s.bearing.n_balls, "d": s.bearing.d,
+                    "D": s.bearing.D, "r_i": s.bearing.r_i, "r_o": s.bearing.r_o,
+                    "clearance": s.bearing.clearance, "ball_mass": s.bearing.m_ball,
+                    "source": s.bearing.source},
+        "operating": {"speed_rad_s": s.speed, "rpm": s.speed * 60 / (2 * math.pi),
+                      "applied_load": s.load, "weights": s.options.weights,
+                      "lubricated": s.lubricated, "housing": s.options.housing},
+        "frequencies": s.frequencies(),
+        "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
+        "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],
+                   "load_zone_deg": dist["load_zone_deg"],
+                   "ball_loads": dist["ball_loads"].tolist(), "delta_r": dist["delta_r"],
+                   "x_s": float(y0[0]), "x_h": float(y0[1]),
+                   "dynamic_ball_loads_in": fi.tolist(), "dynamic_ball_loads_out": fo.tolist()},
+        "film": s.film_summary(),
+        "defects": [d.summary(s.bearing) for d in s.defects],
+    }
+
+
+def _print_describe(d):
+    f, st, sta = d["frequencies"], d["stiffness"], d["static"]
+    b, op = d["bearing"], d["operating"]
+    rows = [
+        ("bearing", f"{b['name']}: {b['n_balls']} balls, d = {b['d'] * 1e3:.3f} mm, "
+                    f"D = {b['D'] * 1e3:.2f} mm, P_d = {b['clearance'] * 1e6:.1f} um"),
+        ("speed", f"{op['rpm']:.1f} rpm ({op['speed_rad_s']:.2f} rad/s)"),
+        ("radial load", f"{sta['radial_load']:.2f} N (applied {op['applied_load']:.2f} N, "
+                        f"weights {'on' if op['weights'] else 'off'})"),
+        ("contacts", f"{'lubricated' if op['lubricated'] else 'dry'}, housing {op['housing']}"),
+        ("f_r / FTF", f"{f['fr']:.3f} Hz / {f['ftf']:.3f} Hz"),
+        ("BPFO / BPFI", f"{f['bpfo']:.3f} Hz / {f['bpfi']:.3f} Hz"),
+        ("BSF", f"{f['bsf']:.3f} Hz"),
+        ("K_in / K_out", f"{st['k_in'] / 1e3 ** 1.5:.4g} / {st['k_out'] / 1e3 ** 1.5:.4g} "
+                         f"N/mm^1.5"),
+        ("K combined", f"{st['k_combined'] / 1e3 ** 1.5:.4g} N/mm^1.5 "
+                       f"({st['k_combined']:.4g} N/m^1.5)"),
+        ("C_s (shaft)", f"{st['C_s'] / 1e3:.4g} N s/mm"),
+        ("Q_max", f"{sta['q_max']:.2f} N"),
+        ("load zone", f"{sta['load_zone_deg']:.1f} deg"),
+        ("ball loads", ", ".join(f"{q:.1f}" for q in sta["ball_loads"]) + " N"),
+        ("X_s / X_h", f"{sta['x_s'] * 1e6:.3f} / {sta['x_h'] * 1e6:.3f} um"),
+    ]
+    if d["film"]:
+        fl = d["film"]
+        rows += [("h_min in/out", f"{fl['h_min_in'] * 1e6:.3f} / {fl['h_min_out'] * 1e6:.3f} um"),
+                 ("lambda in/out", f"{fl['lambda_in']:.2f} / {fl['lambda_out']:.2f}"),
+                 ("k_EHL in/out", f"{fl['k_ehl_in'] / 1e3:.4g} / {fl['k_ehl_out'] / 1e3:.4g} N/mm"),
+                 ("c_EHL in/out", f"{fl['c_ehl_in'] / 1e3:.4g} / {fl['c_ehl_out'] / 1e3:.4g} "
+                                  f"N s/mm")]
+    for i, df in enumerate(d["defects"]):
+        rows.append((f"defect {i}", f"{df['race']} race, b = {df['width'] * 1e3:.3f} mm, "
+                                    f"h = {df['depth'] * 1e3:.3f} mm, psi = {df['psi'] * 1e6:.3f} "
+                                    f"um, half-angle = {math.degrees(df['half_angle']):.4f} deg"))
+    if not d["defects"]:
+        rows.append(("defects", "none (healthy bearing)"))
+    w = max(len(r[0]) for r in rows)
+    for k, v in rows:
+        print(f"  {k:<{w}}  {v}")
+
+
+# ----------------------------------------------------------------------------------------------
+def summary(result, fs_instrument=1000.0, n_instrument=4096) -> dict:
+    """summary.json of a simulation: solver, stats, frequencies, labelled velocity peaks (mm/s
+    at the instrument), velocity RMS."""
+    n_avail = int(len(result.t) * fs_instrument / result.fs) - 1
+    n = min(n_instrument, n_avail)
+    _, v = result.sensor("velocity", fs_instrument, n)
+    f, A = result.spectrum(fs=fs_instrument, n=n)
+    from .analysis import peak_table
+    table = peak_table(f, A, result.fault_bands(fs=fs_instrument))
+    st = result.stats
+    return {
+        "solver": result.solver,
+        "status": result.status, "message": result.message,
+        "stats": {k: st.get(k) for k in ("steps", "rhs_evals", "jac_evals", "root_evals",
+                                         "events", "err_test_fails", "newton_fails", "wall_s")},
+        "frequencies": result.scenario.frequencies(),
+        "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"]}
+                  for p in table[:20]],
+        "velocity_rms_mm_s": float(np.sqrt(np.mean((v - v.mean()) ** 2)) * 1e3),
+        "instrument": {"fs_hz": fs_instrument, "samples": n},
+        "simulated": result.options,
+    }
+
+
+def _simulate(a, s):
+    from solvers import SolverError, simulate
+    opts = {}
+    if a.solver in ("cvode", "sksundae", "scipy"):
+        if a.rtol is not None:
+            opts["rtol"] = a.rtol
+        if a.atol is not None:
+            opts["atol"] = a.atol
+    if a.solver == "rk4":
+        opts["dt"] = a.dt if a.dt is not None else (5e-7 if s.lubricated else 1e-6)
+    observer = None
+    if a.rrd:
+        from viz import RerunObserver
+        os.makedirs(os.path.dirname(os.path.abspath(a.rrd)), exist_ok=True)
+        observer = RerunObserver(a.rrd)
+    try:
+        r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
+                     output_rate=a.output_rate, observer=observer,
+                     progress=None if not a.no_progress else False, **opts)
+    except SolverError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    doc = summary(r)
+    if a.out:
+        os.makedirs(a.out, exist_ok=True)
+        with open(os.path.join(a.out, "summary.json"), "w") as fh:
+            json.dump(doc, fh, indent=2, default=float)
+        t, v = r.sensor("velocity", 1000.0)
+        _, x = r.sensor("displacement", 1000.0)
+        _, acc = r.sensor("acceleration", 1000.0)
+        np.savez_compressed(os.path.join(a.out, "signal.npz"), t=r.t, x_h=r.x_h, v_h=r.v_h,
+                            a_h=r.a_h, fs=r.fs, t_1k=t, v_1k=v, x_1k=x, a_1k=acc)
+        np.savetxt(os.path.join(a.out, "signal.csv"), np.column_stack([r.t, r.x_h, r.v_h, r.a_h]),
+                   delimiter=",", header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
+        r.save(os.path.join(a.out, "result.npz"))
+        try:
+            from viz.figures import write_figures
+            paths = write_figures(r, a.out)
+        except ImportError:
+            paths = [_spectrum_png(r, os.path.join(a.out, "velocity_spectrum.png"))]
+        if not a.json:
+            print(f"wrote {a.out}/summary.json, signal.npz, signal.csv, result.npz, "
+                  + ", ".join(os.path.basename(p) for p in paths))
+    if a.json:
+        print(json.dumps(doc, indent=2, default=float))
+    else:
+        st = doc["stats"]
+        print(f"{r.solver}: {r.message}")
+        print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
+              f"{st['events']} events, {st['wall_s']:.2f} s wall")
+        print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
+        for p in doc["peaks"][:8]:
+            print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s")
+        if a.rrd:
+            print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
+    return 0 if r.success else 3
+
+
+def _spectrum_png(r, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    f, A = r.spectrum(fs=1000.0)
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(f, A, lw=0.8)
+    ax.set_xlabel("frequency, Hz")
+    ax.set_ylabel("velocity amplitude, mm/s")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _analyze(a):
+    from .analysis import analyze_signal
+    from .geometry import preset
+    from .signals import load_signal
+    sig = load_signal(a.file, var=a.var, fs=a.fs)
+    if sig.fs is None:
+        raise ValueError("--fs (Hz): the file does not say its sampling rate; give --fs")
+    rpm = a.rpm if a.rpm is not None else sig.rpm
+    if rpm is None:
+        raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
+    b = preset(a.bearing)
+    freqs = b.frequencies(rpm * 2 * math.pi / 60)
+    res = analyze_signal(sig.x, sig.fs, freqs["fr"], freqs,
+                         band=tuple(a.band_hz) if a.band_hz else None)
+    if a.json:
+        print(json.dumps({"file": a.file, "var": sig.var, "fs": sig.fs, "rpm": rpm,
+                          "bearing": b.name, "band_hz": list(res.band), "frequencies": freqs,
+                          "peaks": res.table[:a.top]}, indent=2, default=float))
+        return 0
+    print(f"{a.file}: {len(sig.x)} samples at {sig.fs:g} Hz, {rpm:g} rpm, bearing {b.name}")
+    print(f"  FTF {freqs['ftf']:.2f}  BPFO {freqs['bpfo']:.2f}  BPFI {freqs['bpfi']:.2f}  "
+          f"BSF {freqs['bsf']:.2f} Hz;  envelope band {res.band[0]:.0f}-{res.band[1]:.0f} Hz")
+    print(f"  {'label':<16} {'freq, Hz':>9}  amplitude (signal units)")
+    for p in res.table[:a.top]:
+        print(f"  {p['label']:<16} {p['freq_hz']:9.2f}  {p['amplitude']:.4g}")
+    return 0
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    d = sub.add_parser("describe", help="print every derived quantity of a scenario")
+    _scenario_args(d)
+    d.add_argument("--json", action="store_true", help="print JSON in SI units")
+    s = sub.add_parser("simulate", help="simulate a scenario and write its outputs")
+    _scenario_args(s)
+    s.add_argument("--solver", choices=("cvode", "rk4", "sksundae", "scipy"), default="cvode")
+    s.add_argument("--duration", type=float, default=1.0,
+                   help="simulated time after settling, s (default 1.0; 4.1 gives the paper's "
+                        "4096 samples at 1 kHz)")
+    s.add_argument("--settle", type=float, default=0.2, help="settling time discarded, s")
+    s.add_argument("--output-rate", type=float, default=20000.0, help="output rate, Hz")
+    s.add_argument("--rtol", type=float, default=None, help="relative tolerance (cvode etc.)")
+    s.add_argument("--atol", type=float, default=None, help="absolute tolerance, SI units")
+    s.add_argument("--dt", type=float, default=None,
+                   help="RK4 step, s (default 1e-6 dry, 5e-7 lubricated)")
+    s.add_argument("--out", default=None, help="output folder")
+    s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
+    s.add_argument("--json", action="store_true", help="print summary.json to stdout")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    z = sub.add_parser("analyze", help="envelope analysis of a measured signal (csv, npy, mat)")
+    z.add_argument("file")
+    z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")
+    z.add_argument("--fs", type=float, default=None, help="sampling rate, Hz")
+    z.add_argument("--bearing", default="skf6205", help="bearing preset (default skf6205, CWRU)")
+    z.add_argument("--rpm", type=float, default=None, help="shaft speed, rpm (default: from file)")
+    z.add_argument("--band-hz", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="envelope band-pass, Hz")
+    z.add_argument("--top", type=int, default=12, help="rows of the peak table")
+    z.add_argument("--json", action="store_true")
+    v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
+    v.add_argument("path")
+    v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
+    v.add_argument("--port", type=int, default=9090, help="web viewer port (127.0.0.1)")
+    return ap
+
+
+def main(argv=None):
+    ap = build_parser()
+    a = ap.parse_args(argv)
+    try:
+        if a.cmd == "describe":
+            d = describe(scenario_from_args(a))
+            if a.json:
+                print(json.dumps(d, indent=2, default=float))
+            else:
+                _print_describe(d)
+            return 0
+        if a.cmd == "simulate":
+            return _simulate(a, scenario_from_args(a))
+        if a.cmd == "analyze":
+            return _analyze(a)
+        if a.cmd == "view":
+            from viz import view
+            return view(a.path, web=a.web, port=a.port) or 0
+    except (ValueError, TypeError, FileNotFoundError) as e:
+        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

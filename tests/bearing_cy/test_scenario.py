@@ -1,0 +1,57 @@
+"""Bad input: a clear error naming the field, its unit and the accepted range, before C runs."""
+import math
+
+import pytest
+
+from bearing_cy import Defect, Lubricant, Options, Rig, Scenario
+
+
+@pytest.mark.parametrize("kw, field, unit", [
+    (dict(load=-1.0), "load", "(N)"),
+    (dict(load=float("nan")), "load", "(N)"),
+    (dict(speed=0.0), "speed", "(rad/s)"),
+    (dict(speed=-5.0), "speed", "(rad/s)"),
+    (dict(defects=(Defect("outer", width=20e-3),)), "defect.width", "(m)"),
+    (dict(unbalance=-1.0), "unbalance", "(kg m)"),
+    (dict(bearing="6209"), "bearing", ""),
+])
+def test_bad_values(kw, field, unit):
+    with pytest.raises(ValueError) as e:
+        Scenario(**kw)
+    msg = str(e.value)
+    assert field in msg and unit in msg
+    assert "range" in msg or "accepted" in msg
+
+
+def test_types_first():
+    with pytest.raises(TypeError, match="load"):
+        Scenario(load="22")
+    with pytest.raises(TypeError, match="options"):
+        Scenario(options={"housing": "grounded"})
+    with pytest.raises(ValueError, match="options.housing"):
+        Options(housing="floating")
+    with pytest.raises(ValueError, match=r"rig.K_s \(N/m\)"):
+        Rig(K_s=0.0)
+    with pytest.raises(ValueError, match=r"lubricant.eta0 \(Pa s\)"):
+        Lubricant(eta0=-1)
+
+
+def test_json_round_trip():
+    s = Scenario(bearing="skf6205", lubricated=True, defects=(Defect("inner", 1e-3, angle=1.0),
+                                                               Defect("outer", 0.3e-3)),
+                 lubricant=Lubricant(k_ehl=(1e9, 2e9)), options=Options(centrifugal=True))
+    assert Scenario.from_json(s.to_json()) == s
+
+
+def test_several_defects_reach_the_kernel():
+    s = Scenario(defects=(Defect("inner", 1e-3), Defect("outer", 0.5e-3, angle=math.pi)))
+    k = s.kernel()
+    assert k.nd == 2 and len(k.roots(0.0)) == 16
+
+
+def test_overrides_become_constants():
+    s = Scenario(lubricated=True, lubricant=Lubricant(k_ehl=1.0e9, c_ehl=500.0))
+    p = s.kernel_params()
+    assert p["film_in"]["frozen"] and p["film_in"]["k_const"] == 1.0e9
+    assert p["film_out"]["c_const"] == 500.0
+    assert s.film_summary()["k_ehl_out"] == 1.0e9
