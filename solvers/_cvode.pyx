@@ -584,7 +584,7 @@ cdef class CvodeIntegrator:
         self._read_counters(c)
         tot = [self._tot[i] + c[i] for i in range(N_COUNTERS)]
         n_events = self.n_ev if self._frozen_events is None else len(self._frozen_events["t"])
-        return {"steps": tot[C_STEPS], "rhs_evals": tot[C_RHS],
+        return {"steps": tot[C_STEPS], "rhs_evals": tot[C_RHS] + tot[C_LINRHS],
                 "jac_evals": tot[C_JAC], "root_evals": tot[C_GEVALS], "events": n_events,
                 "err_test_fails": tot[C_ETF], "newton_fails": tot[C_NCF],
                 "newton_iters": tot[C_NNI], "lin_setups": tot[C_LSETUP],

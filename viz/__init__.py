@@ -1,0 +1,51 @@
+"""Visualisation of bearing_cy results: Rerun recordings (``.rrd``) and matplotlib figures.
+
+Importing :mod:`viz` is cheap: it imports neither rerun nor matplotlib. Rerun (the optional
+``viz`` extra, ``pip install "bearing_cy[viz]"``) is imported inside the functions that need it,
+and matplotlib inside the figure functions; the core packages (:mod:`bearing_cy`,
+:mod:`solvers`) never import either.
+
+Rerun
+-----
+- :func:`write_rrd` writes a finished :class:`~solvers.result.Result` to an ``.rrd`` file.
+- :class:`RerunObserver` streams a solve while it runs (``simulate(..., observer=...)``), one
+  ``send_columns`` call per entity and chunk; it keeps no chunk, so memory stays bounded.
+- :func:`view` opens a recording in the native viewer or serves the web viewer on 127.0.0.1.
+- :func:`blueprint` is the default layout stored in every recording.
+
+See :mod:`viz.rerun_log` for the entity paths and units.
+
+Figures (PNG, matplotlib Agg)
+-----------------------------
+:func:`velocity_spectrum_png`, :func:`envelope_spectrum_png`, :func:`housing_velocity_png`,
+:func:`ball_load_polar_png` and :func:`write_figures` (all four), in :mod:`viz.figures`.
+
+Rerun's usage analytics
+-----------------------
+The Rerun SDK and viewer collect anonymous usage analytics by default. Opt out once with
+``rerun analytics disable`` (or set ``XDG_CONFIG_HOME``/``XDG_DATA_HOME`` to a private folder for
+a single run). viz never changes that setting for you.
+"""
+from __future__ import annotations
+
+_RERUN = ("write_rrd", "RerunObserver", "view", "blueprint", "ViewerProcess",
+          "DEFAULT_EXAGGERATION", "ENTITIES", "rerun_executable")
+_FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
+            "ball_load_polar_png", "write_figures")
+
+__all__ = list(_RERUN + _FIGURES)
+
+
+def __getattr__(name):
+    # Lazy: `import viz` stays light; the submodules import rerun / matplotlib only when used.
+    if name in _RERUN:
+        from . import rerun_log
+        return getattr(rerun_log, name)
+    if name in _FIGURES:
+        from . import figures
+        return getattr(figures, name)
+    raise AttributeError(f"module 'viz' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)
