@@ -67,10 +67,11 @@ def scenario_from_args(a):
         for v in vals or ():
             if not (math.isfinite(v) and v > lo):
                 raise ValueError(f"{flag} (mm) = {v:g} is out of range; accepted range (0, 50)")
-    for flag, v in (("--load-kg", a.load_kg), ("--load-n", a.load_n)):
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"{flag} ({flag[7:]}) = {v:g} is out of range; accepted range "
-                             f"[0, {1e6 / G if flag == '--load-kg' else 1e6:.6g}]")
+    for flag, unit, v, hi in (("--load-kg", "kg", a.load_kg, 1e6 / G),
+                              ("--load-n", "N", a.load_n, 1e6)):
+        if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
+            raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
+                             f"[0, {hi:.6g}]")
     races = a.defect if a.defect else ["outer"]
     defects = []
     if "none" not in races:

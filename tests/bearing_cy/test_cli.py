@@ -1,0 +1,75 @@
+"""`bearing-cy describe`: the derived quantities, in SI, as the issue lists them."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from bearing_cy.cli import main
+
+
+def _json(capsys, *args):
+    assert main(["describe", "--json", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_describe_json_defaults(capsys):
+    d = _json(capsys)
+    f = d["frequencies"]
+    assert f["bpfo"] == pytest.approx(77.28, abs=0.01) and f["bpfi"] == pytest.approx(122.72, abs=0.01)
+    assert set(f) >= {"fr", "ftf", "bpfo", "bpfi", "bsf"}
+    st = d["stiffness"]
+    assert st["k_in"] == pytest.approx(9.31e5 * 1e3 ** 1.5, rel=5e-3)      # N/m^1.5
+    assert st["k_out"] == pytest.approx(8.68e5 * 1e3 ** 1.5, rel=5e-3)
+    assert st["k_combined"] == pytest.approx(1.00e10, rel=5e-3)
+    s = d["static"]
+    assert s["q_max"] == pytest.approx(162.6, rel=0.01)                   # weights on (D3)
+    assert s["radial_load"] == pytest.approx((22 + 0.5 + 1.82) * 9.80665, rel=1e-9)
+    assert len(s["ball_loads"]) == 8 and s["x_h"] < s["x_s"] < 0
+    assert d["film"] is None
+    (df,) = d["defects"]
+    assert df["race"] == "outer" and df["width"] == pytest.approx(0.5e-3)
+    assert df["psi"] == pytest.approx(6.03e-6, rel=5e-3)
+    assert df["half_angle"] == pytest.approx(0.5 / 55.96, rel=1e-9)
+
+
+def test_describe_lubricated_no_weights(capsys):
+    d = _json(capsys, "--lubricated", "--no-weights", "--load-kg", "22")
+    assert d["static"]["q_max"] == pytest.approx(149.1, rel=0.01)
+    fl = d["film"]
+    assert fl["h_min_in"] == pytest.approx(0.455e-6, rel=0.01)
+    assert fl["lambda_out"] == pytest.approx(5.0, rel=0.02)
+    assert fl["k_ehl_in"] == pytest.approx(2.1e9, rel=0.03)                # N/m
+    assert fl["c_ehl_out"] == pytest.approx(4.9e3, rel=0.03)               # N s/m
+
+
+def test_describe_table_and_units(capsys):
+    assert main(["describe", "--defect", "inner", "--width-mm", "1.0", "--rpm", "1797",
+                 "--bearing", "skf6205", "--load-n", "100"]) == 0
+    out = capsys.readouterr().out
+    assert "inner race" in out and "BPFO" in out and "N/mm^1.5" in out
+
+
+def test_several_defects_and_healthy(capsys):
+    d = _json(capsys, "--defect", "inner", "--defect", "outer", "--width-mm", "1.0",
+              "--width-mm", "0.3")
+    assert [x["race"] for x in d["defects"]] == ["inner", "outer"]
+    assert d["defects"][1]["width"] == pytest.approx(0.3e-3)
+    assert _json(capsys, "--defect", "none")["defects"] == []
+
+
+@pytest.mark.parametrize("args, field", [(["--load-kg", "-1"], "--load-kg (kg)"),
+                                         (["--load-n", "nan"], "--load-n (N)"),
+                                         (["--width-mm", "0"], "--width-mm (mm)"),
+                                         (["--rpm", "-10"], "--rpm (rpm)"),
+                                         (["--bearing", "6209"], "unknown preset"),
+                                         (["--width-mm", "12"], "defect.width")])
+def test_bad_input_exit_code_and_message(capsys, args, field):
+    assert main(["describe", *args]) == 2
+    assert field in capsys.readouterr().err
+
+
+def test_module_entry_point():
+    out = subprocess.run([sys.executable, "-m", "bearing_cy.cli", "describe", "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    assert json.loads(out)["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
