@@ -299,6 +299,29 @@ cdef class CvodeIntegrator:
     partial : tuple or None
         After ``advance`` was interrupted (KeyboardInterrupt), ``(t, Y)`` of the rows finished
         before the interruption; None otherwise.
+    y : ndarray, shape (n,)
+        Copy of the state at ``t``.
+    modes : ndarray of int32, shape (nb, nd)
+        Copy of the integrator's mode flags (1 while ball i is inside defect k).
+    events : dict of ndarray
+        Every defect crossing so far (see the property).
+    n : int
+        Number of states.
+
+    Notes
+    -----
+    - A crossing is located by CVODE's root finder on ``bearing_roots`` (purely kinematic), to
+      about 100 ulp of t. At a crossing the driver records the event, flips the flag and calls
+      ``CVodeReInit`` (the multistep history is invalid across the jump); ``stats()`` keeps
+      running totals across these restarts.
+    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.25 s of wall time
+      has passed, at the next return of ``CVode`` (an output time or a crossing): one very long
+      output interval without crossings delays the check until it ends.
+    - After a failure ``advance`` may be called again (from ``t``); ``status`` and ``message``
+      always describe the last call.
+    - The right-hand side trampoline returns -1 (unrecoverable) when the state holds NaN/inf and
+      1 (recoverable: CVODE retries with a smaller step) when the derivative does, so a non-finite
+      value ends the run with an RHS failure flag instead of propagating.
 
     Examples
     --------
@@ -325,7 +348,8 @@ cdef class CvodeIntegrator:
     cdef int* rootsfound
     cdef EventRec* ev
     cdef Py_ssize_t n_ev, cap_ev
-    cdef int n, nroots
+    cdef int _n, nroots
+    cdef bint _busy               # advance() is running (possibly without the GIL)
     cdef double _t
     cdef int _status
     cdef object _message
@@ -403,10 +427,11 @@ cdef class CvodeIntegrator:
         maxord = _integer("max_order", max_order, 0, qmax)
 
         # ---- C setup (a second __init__ starts from scratch) ------------------------------
+        self._not_busy("__init__")
         self._release()
         self.p = kernel.p                       # struct copy: the caller's kernel never changes
         set_modes_from_geometry(t0, &self.p)
-        self.n = n
+        self._n = n
         self.nroots = nb * nd
         self._t = t0
         self._status = 0
@@ -436,7 +461,7 @@ cdef class CvodeIntegrator:
 
     cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
                 str jacobian, double max_step, double first_step, long mxsteps, int maxord):
-        cdef int n = self.n
+        cdef int n = self._n
         cdef double[::1] yv = np.ascontiguousarray(y0a)
         cdef double[::1] av
         cdef double* d
@@ -531,9 +556,14 @@ cdef class CvodeIntegrator:
         --------
         >>> integ._free(); integ._free()      # doctest: +SKIP
         """
+        self._not_busy("_free")
         if self.mem != NULL or self.ev != NULL:
             self._frozen_events = self._events_dict()
         self._release()
+
+    cdef _not_busy(self, str what):
+        if self._busy:
+            raise RuntimeError(f"{what}: advance() is running on this integrator (another thread)")
 
     def __dealloc__(self):
         self._release()
@@ -608,19 +638,19 @@ cdef class CvodeIntegrator:
         return self._t
 
     @property
-    def n_states(self):
+    def n(self):
         """Number of states n."""
-        return self.n
+        return self._n
 
     @property
     def y(self):
         """Copy of the current state (at ``t``), or None after ``_free``."""
         if self._yv == NULL:
             return None
-        return _copy_doubles(NV_DATA_S(self._yv), self.n)
+        return _copy_doubles(NV_DATA_S(self._yv), self._n)
 
     @property
-    def inside(self):
+    def modes(self):
         """Copy of the current mode flags, shape (nb, nd): 1 while ball i is inside defect k."""
         out = np.zeros((self.p.nb, self.p.nd), dtype=np.int32)
         cdef int i, k
@@ -714,7 +744,7 @@ cdef class CvodeIntegrator:
         """
         cdef Py_ssize_t k = kp[0]
         cdef Py_ssize_t k_stop = k + CHECK_EVERY
-        cdef Py_ssize_t n = self.n
+        cdef Py_ssize_t n = self._n
         cdef double start = _now()
         cdef double t = self._t
         cdef double tk
@@ -797,11 +827,12 @@ cdef class CvodeIntegrator:
         """
         if self.mem == NULL:
             raise RuntimeError("this CvodeIntegrator has been freed (_free); create a new one")
+        self._not_busy("advance")
         tt = _float_array("t_out", t_out)
         if tt.ndim != 1:
             raise ValueError(f"t_out must be a 1-D array of times (s), got shape {tt.shape}")
         cdef Py_ssize_t m = tt.shape[0]
-        cdef int n = self.n
+        cdef int n = self._n
         if m and not np.all(np.isfinite(tt)):
             raise ValueError("t_out must be finite")
         if m > 1 and not np.all(np.diff(tt) > 0):
@@ -820,16 +851,20 @@ cdef class CvodeIntegrator:
         cdef Py_ssize_t k = 0
         cdef int flag = 0
         cdef double tfail = self._t
-        while k < m:
-            with nogil:
-                flag = self._run(&tv[0], m, &k, &ov[0, 0], &tfail)
-            if flag < 0:
-                break
-            try:
-                PyErr_CheckSignals()
-            except BaseException:
-                self.partial = (tt[:k].copy(), out[:k].copy())
-                raise
+        self._busy = True
+        try:
+            while k < m:
+                with nogil:
+                    flag = self._run(&tv[0], m, &k, &ov[0, 0], &tfail)
+                if flag < 0:
+                    break
+                try:
+                    PyErr_CheckSignals()
+                except BaseException:
+                    self.partial = (tt[:k].copy(), out[:k].copy())
+                    raise
+        finally:
+            self._busy = False
         if flag < 0:
             if isfinite(tfail) and tfail >= self._t:
                 self._t = tfail
@@ -844,5 +879,5 @@ cdef class CvodeIntegrator:
         return out
 
     def __repr__(self):
-        return (f"CvodeIntegrator(n={self.n}, method={self.method!r}, "
+        return (f"CvodeIntegrator(n={self._n}, method={self.method!r}, "
                 f"jacobian={self.jacobian!r}, t={self._t!r}, status={self._status})")

@@ -122,7 +122,7 @@ def test_kernel_of_caller_untouched(case, run_0p2):
     # the integrator's own modes follow the geometry at its current time
     ref = k.copy()
     ref.set_modes_from_geometry(integ.t)
-    np.testing.assert_array_equal(integ.inside, ref.modes)
+    np.testing.assert_array_equal(integ.modes, ref.modes)
 
 
 def test_events_are_copies(run_0p2):

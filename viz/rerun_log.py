@@ -1,0 +1,683 @@
+"""Rerun recordings of a bearing_cy simulation: write a Result, stream a solve, open a viewer.
+
+rerun-sdk (0.41, the ``viz`` extra) is imported inside the functions only; importing this module
+costs numpy alone.
+
+Entities and units
+------------------
+Timeline ``sim_time`` (a duration, the simulated time in s) on every time-varying entity;
+the event entities also carry a sequence timeline ``event`` (0, 1, ... in time order) so that
+events that happen at the same instant stay separate rows.
+
+=============================  ==================  ===============================================
+entity                         archetype           content
+=============================  ==================  ===============================================
+``ring/races``                 LineStrips2D static inner and outer race at the contact radii
+                                                   (D - d)/2 and (D + d)/2, mm
+``ring/balls``                 Points2D            ball centres, mm: angle theta_i from the cage
+                                                   (Result.theta), radius D/2 + q_i * exaggeration;
+                                                   point radius d/2; colour by contact load
+                                                   max(f_in, f_out) (grey-blue 0 N, green, yellow,
+                                                   red at ``load_scale``, default 4 x static Q_max)
+``ring/defects``               Points2D            defect centres on their race; an inner-race
+                                                   defect turns with the shaft (angle + omega_s t):
+                                                   time-varying then, static otherwise
+``forces/inner/ball_<i>``      Scalars             inner-race contact force of ball i, N
+``forces/outer/ball_<i>``      Scalars             outer-race contact force of ball i, N
+``forces/events``              Scalars (points)    one point per defect entry/exit at its exact
+                                                   time, value: that ball's force on the defective
+                                                   race just after the event, N
+``events/log``                 TextLog             one line per entry/exit: ball, race, defect, t
+``housing/x``, ``shaft/x``     Scalars             displacement along X (+ up), um
+``housing/v``, ``shaft/v``     Scalars             velocity, mm/s
+``housing/a``, ``shaft/a``     Scalars             acceleration, m/s^2
+``spectra/velocity``           BarChart static     housing velocity amplitude spectrum at the
+                                                   instrument (Result.spectrum(fs=1000)), mm/s
+``spectra/envelope``           BarChart static     envelope spectrum of the housing acceleration
+                                                   at the output rate, m/s^2, 0 .. 500 Hz
+``spectra/peaks``              TextDocument        labelled peaks of both spectra (fault bands)
+``info``                       TextDocument        the scenario, units and this legend
+=============================  ==================  ===============================================
+
+The ring is drawn as seen from the front with theta = 0 (the load-zone centre, +X) at the top and
+theta increasing clockwise; screen y points down. Ball radial offsets q_i are micrometres, so they
+are magnified by ``exaggeration`` (default :data:`DEFAULT_EXAGGERATION` = 200: 10 um shows as
+2 mm on a ring of about 56 mm outer contact diameter).
+
+The ring animation is logged at the full output rate by default, as partitioned Points2D
+columns (one ``send_columns`` call per chunk); ``ring_every=k`` keeps every k-th output sample.
+"""
+from __future__ import annotations
+
+import atexit
+import math
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import uuid
+import webbrowser
+from pathlib import Path
+
+import numpy as np
+
+DEFAULT_EXAGGERATION = 200.0
+"""Default magnification of the ball radial displacement q_i in the ring view."""
+
+INSTRUMENT_FS = 1000.0
+"""Sample rate of the paper's instrument, Hz (the velocity spectrum is taken there)."""
+
+TIMELINE = "sim_time"
+EVENT_TIMELINE = "event"
+
+BODY_SIGNALS = {  # entity -> (body, quantity, scale to the logged unit, unit)
+    "housing/x": ("housing", "displacement", 1e6, "um"),
+    "housing/v": ("housing", "velocity", 1e3, "mm/s"),
+    "housing/a": ("housing", "acceleration", 1.0, "m/s^2"),
+    "shaft/x": ("shaft", "displacement", 1e6, "um"),
+    "shaft/v": ("shaft", "velocity", 1e3, "mm/s"),
+    "shaft/a": ("shaft", "acceleration", 1.0, "m/s^2"),
+}
+
+
+def ENTITIES(nb, defects=True, spectra=True):
+    """The entity paths a recording of ``nb`` balls holds (without the leading slash)."""
+    out = ["ring/races", "ring/balls"]
+    if defects:
+        out.append("ring/defects")
+    out += [f"forces/{race}/ball_{i}" for race in ("inner", "outer") for i in range(nb)]
+    out += ["forces/events", "events/log", *BODY_SIGNALS, "info"]
+    if spectra:
+        out += ["spectra/velocity", "spectra/envelope", "spectra/peaks"]
+    return out
+
+
+# ------------------------------------------------------------------------------- colours
+
+_BALL_PALETTE = np.array([
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+], dtype=np.uint8)
+
+# load colour map: unloaded grey-blue -> green -> yellow -> red
+_LOAD_ANCHORS = np.array([0.0, 0.35, 0.7, 1.0])
+_LOAD_RGB = np.array([(150, 170, 200), (60, 200, 120), (250, 200, 40), (230, 30, 30)], float)
+
+
+def ball_colour(i):
+    """RGB of ball i in the force plots."""
+    return tuple(int(c) for c in _BALL_PALETTE[i % len(_BALL_PALETTE)])
+
+
+def load_colours(load, scale):
+    """Packed RGBA (uint32, 0xRRGGBBAA) for contact loads ``load`` (N) on a 0 .. ``scale`` map."""
+    x = np.clip(np.asarray(load, float).ravel() / scale, 0.0, 1.0)
+    rgb = np.stack([np.interp(x, _LOAD_ANCHORS, _LOAD_RGB[:, k]) for k in range(3)], axis=1)
+    rgb = np.rint(rgb).astype(np.uint32)
+    return (rgb[:, 0] << 24) | (rgb[:, 1] << 16) | (rgb[:, 2] << 8) | np.uint32(255)
+
+
+def _circle(radius, n=361):
+    a = np.linspace(0.0, 2 * np.pi, n)
+    return np.stack([radius * np.sin(a), -radius * np.cos(a)], axis=1)
+
+
+def ring_xy(radius, angle):
+    """Screen position (mm) of a point at ``radius`` (mm) and ``angle`` (rad, from +X, the top,
+    clockwise on screen)."""
+    return np.stack([radius * np.sin(angle), -radius * np.cos(angle)], axis=-1)
+
+
+# ------------------------------------------------------------------------------- blueprint
+
+def blueprint(exaggeration=DEFAULT_EXAGGERATION):
+    """The default layout: ring view and event log | force plots and housing/shaft signals |
+    spectra and peak table. ``sim_time`` is the selected timeline."""
+    import rerun.blueprint as rrb
+
+    signals = rrb.Tabs(
+        rrb.TimeSeriesView(origin="/housing/v", name="Housing velocity (mm/s)"),
+        rrb.TimeSeriesView(origin="/housing/a", name="Housing acceleration (m/s²)"),
+        rrb.TimeSeriesView(origin="/housing/x", name="Housing displacement (µm)"),
+        rrb.TimeSeriesView(origin="/shaft/v", name="Shaft velocity (mm/s)"),
+        rrb.TimeSeriesView(origin="/shaft/a", name="Shaft acceleration (m/s²)"),
+        rrb.TimeSeriesView(origin="/shaft/x", name="Shaft displacement (µm)"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial2DView(origin="/ring",
+                                  name=f"Ring (ball offsets ×{exaggeration:g}, mm)"),
+                rrb.TextLogView(origin="/events", name="Defect entries and exits"),
+                row_shares=[3, 1],
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/forces", name="Outer-race contact forces (N)",
+                                   contents=["/forces/outer/**", "/forces/events"]),
+                rrb.TimeSeriesView(origin="/forces", name="Inner-race contact forces (N)",
+                                   contents=["/forces/inner/**", "/forces/events"]),
+                signals,
+            ),
+            rrb.Vertical(
+                rrb.BarChartView(origin="/spectra/velocity",
+                                 name="Velocity spectrum, 1 kHz instrument (mm/s)"),
+                rrb.BarChartView(origin="/spectra/envelope",
+                                 name="Envelope spectrum of acceleration (m/s²)"),
+                rrb.Tabs(rrb.TextDocumentView(origin="/spectra/peaks", name="Fault peaks"),
+                         rrb.TextDocumentView(origin="/info", name="Scenario")),
+            ),
+            column_shares=[2, 3, 2],
+        ),
+        rrb.TimePanel(timeline=TIMELINE),
+        collapse_panels=True,
+    )
+
+
+# ------------------------------------------------------------------------------- observer
+
+class RerunObserver:
+    """Stream a simulation into an ``.rrd`` file while it runs (the :func:`solvers.simulate`
+    observer protocol), or, through :func:`write_rrd`, a finished Result.
+
+    Every ``chunk`` call goes straight out with ``send_columns`` (one call per entity); nothing
+    of a chunk is kept, so memory stays bounded however long the run. The spectra, which need the
+    whole signal, are logged by ``finish(result)``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` file to write (replaced if it exists).
+    exaggeration : float, optional
+        Magnification of the ball radial offsets q_i in the ring view (default
+        :data:`DEFAULT_EXAGGERATION` = 200).
+    app_id : str
+        Rerun application id.
+    recording_id : str, optional
+        Rerun recording id (default: a new UUID).
+    ring_every : int
+        Log the ring (ball and rotating-defect points) every ``ring_every``-th output sample
+        (default 1: every sample, e.g. 20 kHz).
+    load_scale : float, optional
+        Contact load (N) that maps to red; default 4 x the static Q_max of the scenario.
+    instrument_fs : float
+        Rate of the instrument the velocity spectrum is taken at (default 1 kHz, the paper's).
+    envelope_fmax : float
+        Upper frequency of the logged envelope spectrum, Hz.
+    spectra : bool
+        Log the spectra and the peak table in ``finish``.
+    with_blueprint : bool
+        Store :func:`blueprint` in the file as its default layout.
+
+    Examples
+    --------
+    >>> from solvers import simulate                                   # doctest: +SKIP
+    >>> with RerunObserver("run.rrd") as obs:                          # doctest: +SKIP
+    ...     r = simulate(duration=1.0, observer=obs)
+    """
+
+    def __init__(self, path, *, exaggeration=None, app_id="bearing_cy", recording_id=None,
+                 ring_every=1, load_scale=None, instrument_fs=INSTRUMENT_FS, envelope_fmax=500.0,
+                 spectra=True, with_blueprint=True):
+        self.path = Path(path)
+        self.exaggeration = float(DEFAULT_EXAGGERATION if exaggeration is None else exaggeration)
+        if not (math.isfinite(self.exaggeration) and self.exaggeration >= 0):
+            raise ValueError(f"exaggeration must be a finite number >= 0, got {exaggeration!r}")
+        if not isinstance(ring_every, int) or ring_every < 1:
+            raise ValueError(f"ring_every (samples) must be a positive integer, got {ring_every!r}")
+        self.app_id = app_id
+        self.recording_id = recording_id or str(uuid.uuid4())
+        self.ring_every = ring_every
+        self.load_scale = load_scale
+        self.instrument_fs = float(instrument_fs)
+        self.envelope_fmax = float(envelope_fmax)
+        self.spectra = bool(spectra)
+        self.with_blueprint = bool(with_blueprint)
+        self._rec = None
+        self._n_samples = 0
+        self._n_events = 0
+
+    # ----- protocol --------------------------------------------------------------------------
+    def start(self, scenario, nb):
+        import rerun as rr
+
+        self.close()
+        self.scenario, self.nb = scenario, int(nb)
+        b = scenario.bearing
+        self._r_pitch = 0.5 * b.D * 1e3                      # mm
+        self._r_in, self._r_out = 0.5 * b.d_inner * 1e3, 0.5 * b.d_outer * 1e3
+        self._r_ball = 0.5 * b.d * 1e3
+        if self.load_scale is None:
+            from bearing_cy.static import load_distribution
+            qmax = load_distribution(scenario)["q_max"]
+            self.load_scale = 4.0 * qmax if qmax > 0 else 100.0
+        self._defects = list(scenario.defects)
+        self._rotating = any(d.race == "inner" for d in self._defects)
+        self._n_samples = 0
+        self._n_events = 0
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
+        rec.save(str(self.path),
+                 default_blueprint=blueprint(self.exaggeration) if self.with_blueprint else None)
+        self._rec = rec
+        self._log_static()
+
+    def chunk(self, t, y, f_in, f_out, acc_s, acc_h, events):
+        import rerun as rr
+
+        rec = self._rec
+        if rec is None:
+            raise RuntimeError("RerunObserver.chunk called before start (or after finish)")
+        t = np.asarray(t, float)
+        m, nb = t.shape[0], self.nb
+        if m:
+            y = np.asarray(y, float)
+            f_in = np.asarray(f_in, float)
+            f_out = np.asarray(f_out, float)
+            idx = [rr.TimeColumn(TIMELINE, duration=t)]
+            for race, F in (("inner", f_in), ("outer", f_out)):
+                for i in range(nb):
+                    rec.send_columns(f"forces/{race}/ball_{i}", indexes=idx,
+                                     columns=rr.Scalars.columns(scalars=F[:, i]))
+            raw = {("housing", "displacement"): y[:, 1], ("shaft", "displacement"): y[:, 0],
+                   ("housing", "velocity"): y[:, 3 + nb], ("shaft", "velocity"): y[:, 2 + nb],
+                   ("housing", "acceleration"): np.asarray(acc_h, float),
+                   ("shaft", "acceleration"): np.asarray(acc_s, float)}
+            for ent, (body, qty, scale, _unit) in BODY_SIGNALS.items():
+                rec.send_columns(ent, indexes=idx,
+                                 columns=rr.Scalars.columns(scalars=raw[body, qty] * scale))
+            self._log_ring(t, y[:, 2:2 + nb], np.maximum(f_in, f_out))
+            self._n_samples += m
+        if events is not None and len(events):
+            self._log_events(events)
+
+    def finish(self, result):
+        if self._rec is None:
+            return
+        # events the chunks did not carry (none from simulate; a safety net for other callers)
+        if len(result.events) > self._n_events:
+            self._log_events(result.events.select(np.arange(len(result.events)) >= self._n_events))
+        if self.spectra:
+            self._log_spectra(result)
+        self.close()
+
+    # ----- context manager -------------------------------------------------------------------
+    def close(self):
+        """Flush and close the file (idempotent). ``finish`` calls it."""
+        rec, self._rec = self._rec, None
+        if rec is not None:
+            rec.flush()
+            rec.disconnect()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # ----- pieces ----------------------------------------------------------------------------
+    def _log_static(self):
+        import rerun as rr
+
+        rec, s, b = self._rec, self.scenario, self.scenario.bearing
+        rec.log("ring/races", rr.LineStrips2D(
+            [_circle(self._r_in), _circle(self._r_out)], radii=[0.15, 0.15],
+            colors=[(200, 200, 200), (200, 200, 200)],
+            labels=["inner race (D-d)/2", "outer race (D+d)/2"]), static=True)
+        rec.log("ring/balls", rr.Points2D.from_fields(
+            radii=np.full(self.nb, self._r_ball, np.float32),
+            labels=[str(i) for i in range(self.nb)], show_labels=False), static=True)
+        if self._defects:
+            radii = [self._r_in if d.race == "inner" else self._r_out for d in self._defects]
+            kw = dict(colors=[(255, 40, 200)] * len(self._defects), radii=[-6.0] * len(radii),
+                      labels=[f"{d.race}-race defect {k}" for k, d in enumerate(self._defects)])
+            if self._rotating:
+                rec.log("ring/defects", rr.Points2D.from_fields(**kw), static=True)
+            else:
+                pos = ring_xy(np.asarray(radii), np.array([d.angle for d in self._defects]))
+                rec.log("ring/defects", rr.Points2D(pos, **kw), static=True)
+        for race in ("inner", "outer"):
+            for i in range(self.nb):
+                rec.log(f"forces/{race}/ball_{i}",
+                        rr.SeriesLines(names=f"ball {i} {race} (N)", colors=ball_colour(i),
+                                       widths=1.0), static=True)
+        rec.log("forces/events", rr.SeriesPoints(names="defect entry/exit", colors=(255, 40, 200),
+                                                 markers="cross", marker_sizes=4.0), static=True)
+        for ent, (body, qty, _scale, unit) in BODY_SIGNALS.items():
+            rec.log(ent, rr.SeriesLines(names=f"{body} {qty} ({unit})", widths=1.0), static=True)
+        fr = s.frequencies()
+        lines = [
+            "# bearing_cy recording", "",
+            f"- bearing **{b.name}**: {b.n_balls} balls, d = {b.d * 1e3:g} mm, "
+            f"D = {b.D * 1e3:g} mm, clearance {b.clearance * 1e6:g} µm",
+            f"- shaft speed {s.speed * 30 / math.pi:g} rpm, radial load {s.radial_load:.1f} N, "
+            f"{'lubricated' if s.lubricated else 'dry'}",
+            "- defects: " + (", ".join(f"{d.race} {d.width * 1e3:g} mm wide, "
+                                       f"{d.depth * 1e3:g} mm deep at {math.degrees(d.angle):g}°"
+                                       for d in s.defects) or "none"),
+            "- characteristic frequencies (Hz): " +
+            ", ".join(f"{k} {v:.2f}" for k, v in fr.items()), "",
+            "## Ring view", "",
+            f"Ball centres at angle θ_i (cage) and radius D/2 + q_i × **{self.exaggeration:g}** "
+            f"(radial offsets exaggerated); θ = 0 (+X, load-zone centre) at the top, clockwise. "
+            f"Colour: contact load max(F_in, F_out), grey-blue 0 N → green → yellow → red at "
+            f"{self.load_scale:.0f} N. Magenta: defects (an inner-race defect turns with the "
+            f"shaft).", "",
+            "## Units", "",
+            "forces N; x µm; v mm/s; a m/s²; velocity spectrum mm/s (1 kHz instrument); "
+            "envelope spectrum m/s² (housing acceleration at the output rate).",
+        ]
+        rec.log("info", rr.TextDocument("\n".join(lines), media_type="text/markdown"), static=True)
+
+    def _log_ring(self, t, q, load):
+        import rerun as rr
+
+        nb, k = self.nb, self.ring_every
+        n0 = self._n_samples
+        sel = np.nonzero((n0 + np.arange(t.shape[0])) % k == 0)[0]
+        if sel.size == 0:
+            return
+        ts = t[sel]
+        s = self.scenario
+        theta = s.theta0 + s.omega_c * ts[:, None] + 2 * np.pi * np.arange(nb)[None, :] / nb
+        r = self._r_pitch + q[sel] * (self.exaggeration * 1e3)
+        pos = ring_xy(r, theta).reshape(-1, 2).astype(np.float32)
+        cols = load_colours(load[sel], self.load_scale)
+        idx = [rr.TimeColumn(TIMELINE, duration=ts)]
+        self._rec.send_columns("ring/balls", indexes=idx, columns=rr.Points2D.columns(
+            positions=pos, colors=cols).partition(np.full(sel.size, nb)))
+        if self._rotating:
+            nd = len(self._defects)
+            ang = np.empty((sel.size, nd))
+            rad = np.empty(nd)
+            for j, d in enumerate(self._defects):
+                ang[:, j] = d.angle + (s.speed * ts if d.race == "inner" else 0.0)
+                rad[j] = self._r_in if d.race == "inner" else self._r_out
+            dpos = ring_xy(rad[None, :], ang).reshape(-1, 2).astype(np.float32)
+            self._rec.send_columns("ring/defects", indexes=idx, columns=rr.Points2D.columns(
+                positions=dpos).partition(np.full(sel.size, nd)))
+
+    def _log_events(self, ev):
+        import rerun as rr
+
+        n = len(ev)
+        seq = self._n_events + np.arange(n)
+        idx = [rr.TimeColumn(TIMELINE, duration=ev.t), rr.TimeColumn(EVENT_TIMELINE, sequence=seq)]
+        texts, levels, after = [], [], np.empty(n)
+        for j in range(n):
+            inner = ev.race[j] == 0
+            before_f = ev.f_in_before[j] if inner else ev.f_out_before[j]
+            after[j] = ev.f_in_after[j] if inner else ev.f_out_after[j]
+            texts.append(f"{ev.label(j)} at t = {ev.t[j]:.9f} s "
+                         f"({'F_in' if inner else 'F_out'} {before_f:.1f} -> {after[j]:.1f} N)")
+            levels.append("INFO" if ev.kind[j] > 0 else "DEBUG")
+        self._rec.send_columns("events/log", indexes=idx,
+                               columns=rr.TextLog.columns(text=texts, level=levels))
+        self._rec.send_columns("forces/events", indexes=idx,
+                               columns=rr.Scalars.columns(scalars=after))
+        self._n_events += n
+
+    def _log_spectra(self, result):
+        import rerun as rr
+
+        rec = self._rec
+        md = ["# Fault peaks", ""]
+        fsi = self.instrument_fs
+        try:
+            f, A = result.spectrum(fs=fsi)
+            rec.log("spectra/velocity", rr.BarChart(A, abscissa=f, color=(80, 160, 255)),
+                    static=True)
+            md += _peak_md(f"Velocity spectrum at {fsi:g} Hz (mm/s)",
+                           result.peaks("velocity", fs=fsi))
+        except Exception as exc:  # too short a record, failed run: say so, don't lose the file
+            md += [f"velocity spectrum unavailable: {exc}", ""]
+        try:
+            f, A = result.envelope_spectrum()
+            keep = f <= self.envelope_fmax
+            rec.log("spectra/envelope", rr.BarChart(A[keep], abscissa=f[keep],
+                                                    color=(255, 160, 60)), static=True)
+            md += _peak_md("Envelope spectrum of housing acceleration (m/s²)",
+                           result.peaks("envelope"))
+        except Exception as exc:
+            md += [f"envelope spectrum unavailable: {exc}", ""]
+        fr = result.scenario.frequencies()
+        md += ["Characteristic frequencies (Hz): " +
+               ", ".join(f"{k} {v:.2f}" for k, v in fr.items())]
+        rec.log("spectra/peaks", rr.TextDocument("\n".join(md), media_type="text/markdown"),
+                static=True)
+
+
+def _peak_md(title, table, top=12):
+    rows = [f"## {title}", "", "| band | f (Hz) | amplitude |", "|---|---:|---:|"]
+    rows += [f"| {p['label']} | {p['freq_hz']:.1f} | {p['amplitude']:.4g} |"
+             for p in table[:top]]
+    return rows + [""]
+
+
+# ------------------------------------------------------------------------------- write_rrd
+
+def write_rrd(result, path, *, exaggeration=None, app_id="bearing_cy", chunk=4096, **options):
+    """Write a finished :class:`~solvers.result.Result` to an ``.rrd`` file.
+
+    It goes through the same code as streaming (:class:`RerunObserver`), in chunks of ``chunk``
+    samples, so a streamed recording and a written one hold the same data.
+
+    Parameters
+    ----------
+    result : solvers.result.Result
+    path : str or Path
+    exaggeration : float, optional
+        Magnification of the ball radial offsets (default 200).
+    app_id : str
+    chunk : int
+        Samples per ``send_columns`` call.
+    **options
+        More :class:`RerunObserver` options (``ring_every``, ``load_scale``, ``recording_id``,
+        ``instrument_fs``, ``envelope_fmax``, ``spectra``, ``with_blueprint``).
+
+    Returns
+    -------
+    Path
+    """
+    if not isinstance(chunk, int) or chunk < 1:
+        raise ValueError(f"chunk (samples) must be a positive integer, got {chunk!r}")
+    obs = RerunObserver(path, exaggeration=exaggeration, app_id=app_id, **options)
+    with obs:
+        obs.start(result.scenario, result.nb)
+        m = len(result.t)
+        ev = result.events
+        done = 0
+        for a in range(0, m, chunk):
+            b = min(a + chunk, m)
+            upto = len(ev) if b == m else int(np.searchsorted(ev.t, result.t[b - 1], "right"))
+            upto = max(upto, done)
+            new = ev.select((np.arange(len(ev)) >= done) & (np.arange(len(ev)) < upto))
+            done = upto
+            obs.chunk(result.t[a:b], result.y[a:b], result.f_in[a:b], result.f_out[a:b],
+                      result.acc[a:b, 0], result.acc[a:b, 1], new)
+        obs.finish(result)
+    return Path(path)
+
+
+# ------------------------------------------------------------------------------- viewer
+
+def rerun_executable():
+    """The ``rerun`` command: next to the running Python first, then on PATH."""
+    here = Path(sys.executable).parent
+    for name in ("rerun", "rerun.exe"):
+        p = here / name
+        if p.is_file() and os.access(p, os.X_OK):
+            return str(p)
+    p = shutil.which("rerun")
+    if p is None:
+        raise FileNotFoundError("the `rerun` executable was not found next to "
+                                f"{sys.executable} nor on PATH; pip install 'rerun-sdk==0.41.*'")
+    return p
+
+
+def _free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _port_open(port, host="127.0.0.1"):
+    try:
+        with socket.create_connection((host, port), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
+class ViewerProcess:
+    """A running Rerun viewer child (native or web). ``close()`` ends it and its children (the
+    ``rerun`` script starts the native binary as a child); also called at interpreter exit."""
+
+    def __init__(self, proc, web, port, grpc_port, url):
+        self.proc, self.web, self.port, self.grpc_port, self.url = proc, web, port, grpc_port, url
+        atexit.register(self.close)
+
+    @property
+    def pid(self):
+        return self.proc.pid
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def wait(self, timeout=None):
+        return self.proc.wait(timeout)
+
+    def close(self, timeout=5.0):
+        p = self.proc
+        if p is None:
+            return
+        self.proc = None
+        atexit.unregister(self.close)
+        _kill_tree(p, timeout)
+        self.proc = p  # keep returncode readable
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __repr__(self):
+        return (f"ViewerProcess(pid={self.proc.pid if self.proc else None}, web={self.web}, "
+                f"url={self.url!r})")
+
+
+def _kill_tree(p, timeout):
+    """End the child's process group (it was started in a new session), then reap it."""
+    if os.name == "posix":
+        try:
+            os.killpg(p.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+        deadline = time.monotonic() + timeout
+        while True:
+            p.poll()  # reap the leader, so that the group test below can turn false
+            try:
+                os.killpg(p.pid, 0)  # anyone of the group left?
+            except ProcessLookupError:
+                break
+            if time.monotonic() > deadline:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                break
+            time.sleep(0.05)
+    else:  # pragma: no cover
+        p.terminate()
+    try:
+        p.wait(timeout)
+    except subprocess.TimeoutExpired:  # pragma: no cover
+        p.kill()
+        p.wait(timeout)
+
+
+def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block=True,
+         renderer=None, startup_timeout=30.0):
+    """Open a recording in the Rerun viewer, bound to 127.0.0.1 only.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` file.
+    web : bool
+        False: the native viewer (``rerun FILE --bind 127.0.0.1 --port GRPC``). True: serve the
+        web viewer (``rerun FILE --web-viewer --bind 127.0.0.1 --web-viewer-port PORT --port
+        GRPC``): the page on ``port``, the recording over gRPC-web on ``grpc_port``.
+    port : int or None
+        Web viewer HTTP port (None: a free one).
+    open_browser : bool
+        Web: open the page in the default browser once it is served.
+    grpc_port : int or None
+        The viewer's gRPC port (None: a free one).
+    block : bool
+        True: wait until the viewer exits (Ctrl-C ends it) and return its exit code.
+        False: return a :class:`ViewerProcess` at once (a context manager; ``close()`` ends it).
+    renderer : str, optional
+        ``webgl`` or ``webgpu`` for the web viewer, added to the page URL.
+    startup_timeout : float
+        Seconds to wait for the web viewer's ports.
+
+    Returns
+    -------
+    int or ViewerProcess
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no recording at {path}")
+    port = _free_port() if (web and port is None) else port
+    grpc_port = _free_port() if grpc_port is None else grpc_port
+    cmd = [rerun_executable(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
+    env = dict(os.environ)
+    url = None
+    if web:
+        cmd += ["--web-viewer", "--web-viewer-port", str(port)]
+        if renderer:
+            cmd += ["--renderer", renderer]
+        # rerun would open a browser itself; we open it (or not) ourselves, with a known URL
+        env["BROWSER"] = shutil.which("true") or "true"
+        from urllib.parse import quote
+        url = (f"http://127.0.0.1:{port}/?url="
+               + quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe=""))
+        if renderer:
+            url += f"&renderer={renderer}"
+    proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
+                            start_new_session=(os.name == "posix"))
+    vp = ViewerProcess(proc, web, port, grpc_port, url)
+    try:
+        if web:
+            deadline = time.monotonic() + startup_timeout
+            while not (_port_open(port) and _port_open(grpc_port)):
+                if proc.poll() is not None:
+                    raise RuntimeError(f"the rerun viewer exited with code {proc.returncode} "
+                                       f"before serving (ports {port}, {grpc_port} in use?)")
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"the web viewer did not serve on 127.0.0.1:{port} "
+                                       f"within {startup_timeout:g} s")
+                time.sleep(0.1)
+            if open_browser:
+                webbrowser.open(url)
+            else:
+                print(f"Rerun web viewer: {url}", file=sys.stderr)
+        if not block:
+            return vp
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            return 130
+    except BaseException:
+        vp.close()
+        raise
+    finally:
+        if block:
+            vp.close()
