@@ -97,7 +97,13 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
         S = K * d * sd
         Sp = 1.5 * K * sd
         if p.cdry[r] > 0.0:
-            Dc = p.cdry[r] * pow(d, p.pdry)
+            # the default laws have exponent 1/2 or 3/2: avoid pow()
+            if p.pdry == 0.5:
+                Dc = p.cdry[r] * sd
+            elif p.pdry == 1.5:
+                Dc = p.cdry[r] * d * sd
+            else:
+                Dc = p.cdry[r] * pow(d, p.pdry)
             Dp = p.pdry * Dc / d
         else:
             Dc = 0.0

@@ -180,7 +180,7 @@ cdef class Rk4Integrator:
         cdef double wall = time.monotonic()
         cdef Params* p = &self.p
         cdef list newev = []
-        cdef int ball, dfc, kind
+        cdef int ball, dfc, kind, cross
         while j < m:
             with nogil:
                 while j < m:
@@ -194,10 +194,18 @@ cdef class Rk4Integrator:
                     t1 = self.t0 + (self.nstep + 1) * h
                     memcpy(y0, self.y, n * sizeof(double))
                     memcpy(f0, self.f, n * sizeof(double))
-                    # classical RK4; modes from the geometry at each stage time
+                    # classical RK4; modes from the geometry at each stage time. The roots are
+                    # kinematic: if none changes sign over the step, the modes are those of t_n
+                    # throughout and need no recomputation.
+                    cross = 0
+                    if nr:
+                        bearing_roots(t1, NULL, g1, p)
+                        for r in range(nr):
+                            if (g1[r] > 0) != (self.g[r] > 0):
+                                cross = 1
                     for i in range(n):
                         tmp[i] = y0[i] + 0.5 * h * f0[i]
-                    if nr:
+                    if cross:
                         set_modes_from_geometry(tn + 0.5 * h, p)
                     bearing_rhs(tn + 0.5 * h, tmp, k2, p)
                     for i in range(n):
@@ -205,7 +213,7 @@ cdef class Rk4Integrator:
                     bearing_rhs(tn + 0.5 * h, tmp, k3, p)
                     for i in range(n):
                         tmp[i] = y0[i] + h * k3[i]
-                    if nr:
+                    if cross:
                         set_modes_from_geometry(t1, p)
                     bearing_rhs(t1, tmp, k4, p)
                     for i in range(n):
@@ -221,8 +229,7 @@ cdef class Rk4Integrator:
                     while j < m and tt[j] < t1 - 1e-12 * h:
                         hermite((tt[j] - tn) / h, h, y0, f0, self.y, self.f, &Y[j, 0], n)
                         j += 1
-                    if nr:
-                        bearing_roots(t1, NULL, g1, p)
+                    if cross:
                         for r in range(nr):
                             if (g1[r] > 0) != (self.g[r] > 0):
                                 te = refine_root(p, r, tn, t1, self.g[r], g1[r])
@@ -239,6 +246,9 @@ cdef class Rk4Integrator:
                                                   fi2[ball], fo[ball], fo2[ball]))
                             self.g[r] = g1[r]
                         set_modes_from_geometry(t1, p)
+                    elif nr:
+                        for r in range(nr):
+                            self.g[r] = g1[r]
                     chk += 1
                     if chk >= 20000:
                         chk = 0

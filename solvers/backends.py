@@ -311,11 +311,17 @@ class _EventIntegrator:
         return self._gcache
 
     def _clear_zero(self, t):
-        """The first float >= t where no root function is exactly zero."""
-        for _ in range(64):
+        """A time >= t, within ~1e-12 s, where no root function is exactly zero (the nearest
+        float first, then growing steps: near t = 0 the phase moves by less than one ulp)."""
+        t0 = t
+        d = float(np.spacing(abs(t0))) if t0 != 0.0 else 1e-300
+        for _ in range(1100):
             if not np.any(self._g(t) == 0.0):
                 return t
-            t = float(np.nextafter(t, math.inf))
+            if t - t0 > self._tol(t0):
+                break
+            t = t0 + d
+            d *= 2.0 if d > 1e-30 else 1e10
         return t
 
     def _refine(self, r, t_guess, s):
@@ -667,7 +673,7 @@ class ScipyIntegrator(_EventIntegrator):
             self._box[0] = None
             if solver is not None:
                 self._n_steps += solver.n_accepted
-        Y = np.ascontiguousarray(np.asarray(sol.y).T)
+        Y = np.ascontiguousarray(np.asarray(sol.y, dtype=np.float64).reshape(self._n, -1).T)
         if Y.shape[0] and not np.array_equal(np.asarray(sol.t), tt[:Y.shape[0]]):
             raise RuntimeError("solve_ivp returned rows at unexpected times")
         if sol.status == 0:

@@ -83,6 +83,13 @@ BODY_SIGNALS = {  # entity -> (body, quantity, scale to the logged unit, unit)
 }
 
 
+def to_ns(t):
+    """Simulated times (s) as the ``sim_time`` values Rerun stores: integer nanoseconds, rounded
+    to the nearest (Rerun's own float conversion truncates, which would put 0.05005 s at
+    50049999 ns)."""
+    return np.rint(np.asarray(t, float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
 def ENTITIES(nb, defects=True, spectra=True):
     """The entity paths a recording of ``nb`` balls holds (without the leading slash)."""
     out = ["ring/races", "ring/balls"]
@@ -277,7 +284,7 @@ class RerunObserver:
             y = np.asarray(y, float)
             f_in = np.asarray(f_in, float)
             f_out = np.asarray(f_out, float)
-            idx = [rr.TimeColumn(TIMELINE, duration=t)]
+            idx = [rr.TimeColumn(TIMELINE, duration=to_ns(t))]
             for race, F in (("inner", f_in), ("outer", f_out)):
                 for i in range(nb):
                     rec.send_columns(f"forces/{race}/ball_{i}", indexes=idx,
@@ -387,7 +394,7 @@ class RerunObserver:
         r = self._r_pitch + q[sel] * (self.exaggeration * 1e3)
         pos = ring_xy(r, theta).reshape(-1, 2).astype(np.float32)
         cols = load_colours(load[sel], self.load_scale)
-        idx = [rr.TimeColumn(TIMELINE, duration=ts)]
+        idx = [rr.TimeColumn(TIMELINE, duration=to_ns(ts))]
         self._rec.send_columns("ring/balls", indexes=idx, columns=rr.Points2D.columns(
             positions=pos, colors=cols).partition(np.full(sel.size, nb)))
         if self._rotating:
@@ -406,7 +413,7 @@ class RerunObserver:
 
         n = len(ev)
         seq = self._n_events + np.arange(n)
-        idx = [rr.TimeColumn(TIMELINE, duration=ev.t), rr.TimeColumn(EVENT_TIMELINE, sequence=seq)]
+        idx = [rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)), rr.TimeColumn(EVENT_TIMELINE, sequence=seq)]
         texts, levels, after = [], [], np.empty(n)
         for j in range(n):
             inner = ev.race[j] == 0

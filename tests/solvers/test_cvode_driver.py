@@ -379,17 +379,31 @@ def test_keyboard_interrupt_is_prompt_and_leaves_a_usable_state(case):
     sc, k, y0 = case
     integ = CvodeIntegrator(k, 0.0, y0)
     t_out = np.linspace(1e-5, 5.0, 500_000)     # ~20 s of wall time if not interrupted
+    free_error = []
+
+    def free_while_running():
+        # runs while advance() integrates without the GIL: must refuse, not free the memory
+        try:
+            integ._free()
+        except RuntimeError as exc:
+            free_error.append(str(exc))
+
+    freer = threading.Timer(0.1, free_while_running)
     timer = threading.Timer(0.2, _thread.interrupt_main)
     w = time.perf_counter()
+    freer.start()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             integ.advance(t_out)
     finally:
+        freer.cancel()
         timer.cancel()
+        freer.join()
         timer.join()
     elapsed = time.perf_counter() - w
     assert elapsed < 1.5
+    assert len(free_error) == 1 and "advance" in free_error[0]
     assert integ.partial is not None              # raised from inside advance, rows kept
     t_done, Y_done = integ.partial
     assert 0 < len(t_done) < len(t_out) and Y_done.shape == (len(t_done), k.n)

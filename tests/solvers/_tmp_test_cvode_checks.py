@@ -1,0 +1,4 @@
+from tests.solvers.base import SolverChecks
+class TestCvode(SolverChecks):
+    solver = "cvode"
+    options = {}
