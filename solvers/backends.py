@@ -227,6 +227,12 @@ class _EventIntegrator:
             ``Y[j] = y(t_out[j])`` (a copy). After a failure only the rows computed before it
             (fewer than len(t_out)); ``status`` and ``message`` say why, and later calls return
             no rows.
+
+        Notes
+        -----
+        An exception raised inside a backend call (Ctrl-C in a callback) propagates; the
+        integrator then stays at its last restart point (``t``), and the rows of this call are
+        lost.
         """
         try:
             tt = np.array(t_out, dtype=np.float64).reshape(-1) if np.ndim(t_out) <= 1 else None
@@ -264,6 +270,15 @@ class _EventIntegrator:
             self._n_restarts += 1
             Y, event, fail = self._segment(tt[j:])
             k = Y.shape[0]
+            bad = ~np.all(np.isfinite(Y), axis=1)
+            if np.any(bad) or (event is not None and not np.all(np.isfinite(event[1]))):
+                # some backends (LSODA) accept NaN steps silently
+                k = int(np.argmax(bad)) if np.any(bad) else k
+                Y = Y[:k]
+                tb = tt[j + k] if j + k < m else event[0]
+                fail = (-1, f"{self._fail_name}: the state became NaN or inf near t = "
+                        f"{tb:.9g} s (the backend did not stop)", None, None)
+                event = None
             out[j:j + k] = Y
             j += k
             if fail is not None:
@@ -457,7 +472,7 @@ class SksundaeIntegrator(_EventIntegrator):
     """
 
     _ok_message = "CV_SUCCESS: the requested times were reached"
-    _fail_name = "CV_UNRECOGNIZED_ERR"
+    _fail_name = "SKSUNDAE_FAILED"
 
     def __init__(self, kernel, t0, y0, rtol=1e-6, atol=1e-9, method="BDF",
                  max_num_steps=100000, max_step=0.0, first_step=0.0, jacobian="analytic"):

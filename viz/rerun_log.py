@@ -163,9 +163,11 @@ def blueprint(exaggeration=DEFAULT_EXAGGERATION):
             ),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/forces", name="Outer-race contact forces (N)",
-                                   contents=["/forces/outer/**", "/forces/events"]),
+                                   contents=["/forces/outer/**", "/forces/events"],
+                                   plot_legend=rrb.PlotLegend(visible=False)),
                 rrb.TimeSeriesView(origin="/forces", name="Inner-race contact forces (N)",
-                                   contents=["/forces/inner/**", "/forces/events"]),
+                                   contents=["/forces/inner/**", "/forces/events"],
+                                   plot_legend=rrb.PlotLegend(visible=False)),
                 signals,
             ),
             rrb.Vertical(
@@ -245,6 +247,7 @@ class RerunObserver:
         self._rec = None
         self._n_samples = 0
         self._n_events = 0
+        self._t_first = None
 
     # ----- protocol --------------------------------------------------------------------------
     def start(self, scenario, nb):
@@ -264,6 +267,7 @@ class RerunObserver:
         self._rotating = any(d.race == "inner" for d in self._defects)
         self._n_samples = 0
         self._n_events = 0
+        self._t_first = None
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
@@ -298,6 +302,8 @@ class RerunObserver:
                                  columns=rr.Scalars.columns(scalars=raw[body, qty] * scale))
             self._log_ring(t, y[:, 2:2 + nb], np.maximum(f_in, f_out))
             self._n_samples += m
+            if self._t_first is None:
+                self._t_first = float(t[0])
         if events is not None and len(events):
             self._log_events(events)
 
@@ -333,8 +339,7 @@ class RerunObserver:
         rec, s, b = self._rec, self.scenario, self.scenario.bearing
         rec.log("ring/races", rr.LineStrips2D(
             [_circle(self._r_in), _circle(self._r_out)], radii=[0.15, 0.15],
-            colors=[(200, 200, 200), (200, 200, 200)],
-            labels=["inner race (D-d)/2", "outer race (D+d)/2"]), static=True)
+            colors=[(200, 200, 200), (200, 200, 200)]), static=True)
         rec.log("ring/balls", rr.Points2D.from_fields(
             radii=np.full(self.nb, self._r_ball, np.float32),
             labels=[str(i) for i in range(self.nb)], show_labels=False), static=True)
@@ -409,23 +414,34 @@ class RerunObserver:
                 positions=dpos).partition(np.full(sel.size, nd)))
 
     def _log_events(self, ev):
+        """All events go to ``events/log``; those inside the output span (not the settling,
+        which has no force trace) also go to ``forces/events``. Both carry the ``event``
+        sequence number (the index into Result.events)."""
         import rerun as rr
 
         n = len(ev)
         seq = self._n_events + np.arange(n)
-        idx = [rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)), rr.TimeColumn(EVENT_TIMELINE, sequence=seq)]
-        texts, levels, after = [], [], np.empty(n)
-        for j in range(n):
-            inner = ev.race[j] == 0
-            before_f = ev.f_in_before[j] if inner else ev.f_out_before[j]
-            after[j] = ev.f_in_after[j] if inner else ev.f_out_after[j]
-            texts.append(f"{ev.label(j)} at t = {ev.t[j]:.9f} s "
-                         f"({'F_in' if inner else 'F_out'} {before_f:.1f} -> {after[j]:.1f} N)")
-            levels.append("INFO" if ev.kind[j] > 0 else "DEBUG")
-        self._rec.send_columns("events/log", indexes=idx,
-                               columns=rr.TextLog.columns(text=texts, level=levels))
-        self._rec.send_columns("forces/events", indexes=idx,
-                               columns=rr.Scalars.columns(scalars=after))
+        t_first = self._t_first
+        inner = ev.race == 0
+        before = np.where(inner, ev.f_in_before, ev.f_out_before)
+        after = np.where(inner, ev.f_in_after, ev.f_out_after)
+        texts = [f"{ev.label(j)} at t = {ev.t[j]:.9f} s "
+                 f"({'F_in' if inner[j] else 'F_out'} {before[j]:.1f} -> {after[j]:.1f} N)"
+                 + (" (settling)" if t_first is None or ev.t[j] < t_first else "")
+                 for j in range(n)]
+        levels = ["INFO" if k > 0 else "DEBUG" for k in ev.kind]
+        self._rec.send_columns(
+            "events/log",
+            indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)),
+                     rr.TimeColumn(EVENT_TIMELINE, sequence=seq)],
+            columns=rr.TextLog.columns(text=texts, level=levels))
+        keep = np.zeros(n, bool) if t_first is None else ev.t >= t_first
+        if keep.any():
+            self._rec.send_columns(
+                "forces/events",
+                indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t[keep])),
+                         rr.TimeColumn(EVENT_TIMELINE, sequence=seq[keep])],
+                columns=rr.Scalars.columns(scalars=after[keep]))
         self._n_events += n
 
     def _log_spectra(self, result):

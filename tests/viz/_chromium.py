@@ -6,6 +6,7 @@ every request off loopback failing at once (dead proxy, host resolver rules)."""
 from __future__ import annotations
 
 import base64
+import fcntl
 import json
 import os
 import select
@@ -42,13 +43,17 @@ class Chromium:
         r_cmd, self._w = os.pipe()
         self._r, w_rep = os.pipe()
 
-        def child_fds():
-            os.dup2(r_cmd, 3)
-            os.dup2(w_rep, 4)
+        def child_fds():  # in the child, before exec: our pipe ends become fds 3 and 4
+            a = fcntl.fcntl(r_cmd, fcntl.F_DUPFD, 10)
+            b = fcntl.fcntl(w_rep, fcntl.F_DUPFD, 10)
+            os.dup2(a, 3)  # dup2 clears close-on-exec
+            os.dup2(b, 4)
+            os.close(a)
+            os.close(b)
 
         self.proc = subprocess.Popen(
             [exe, *FLAGS, f"--user-data-dir={user_data_dir}", "about:blank"],
-            preexec_fn=child_fds, pass_fds=(r_cmd, w_rep), start_new_session=True,
+            preexec_fn=child_fds, close_fds=False, start_new_session=True,
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         os.close(r_cmd)
         os.close(w_rep)

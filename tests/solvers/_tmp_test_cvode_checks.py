@@ -1,4 +1,0 @@
-from tests.solvers.base import SolverChecks
-class TestCvode(SolverChecks):
-    solver = "cvode"
-    options = {}

@@ -1,0 +1,288 @@
+"""Static figures of a bearing_cy Result (matplotlib, PNG through the Agg canvas).
+
+Nothing here touches pyplot or the global matplotlib backend: every figure is a
+:class:`matplotlib.figure.Figure` drawn on its own Agg canvas, so these functions are safe in
+scripts, servers and tests alike. matplotlib is imported inside the functions.
+
+- :func:`velocity_spectrum_png`: the housing velocity amplitude spectrum (mm/s) at the paper's
+  1 kHz instrument, 0-500 Hz, with the fault lines (shaft harmonics, FTF, BSF, BPFO, BPFI, their
+  harmonics and shaft-rate sidebands) and the largest labelled peaks, as in the paper's figures.
+- :func:`envelope_spectrum_png`: the envelope spectrum of the housing acceleration, same lines.
+- :func:`housing_velocity_png`: a time window of the housing velocity, with every defect entry
+  and exit marked, over the outer- and inner-race contact forces of the balls.
+- :func:`ball_load_polar_png`: the static (Harris) ball-load distribution and the mean and
+  peak dynamic outer-race contact loads against the ball angle, as a polar plot.
+- :func:`write_figures`: all four into a folder.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+FAMILY_COLOURS = {"fr": "#7f7f7f", "FTF": "#9467bd", "BSF": "#2ca02c", "BPFO": "#d62728",
+                  "BPFI": "#1f77b4"}
+FAMILY_NAMES = {"fr": "shaft harmonics", "FTF": "FTF (cage)", "BSF": "BSF (ball spin)",
+                "BPFO": "BPFO (outer race)", "BPFI": "BPFI (inner race)"}
+
+FIGURE_NAMES = ("velocity_spectrum.png", "envelope_spectrum.png", "housing_velocity.png",
+                "ball_load_polar.png")
+
+
+def _figure(figsize, polar=False):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=120, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png")
+    return path
+
+
+def _is_sideband(label):
+    return "+" in label or ("-" in label and "x" in label.split("-", 1)[1])
+
+
+def _fault_lines(ax, bands, fmax, peaks, n_labels, unit):
+    """Vertical fault lines (carriers dashed and named at the top, sidebands dotted) and the
+    ``n_labels`` largest labelled peaks annotated."""
+    from matplotlib.lines import Line2D
+
+    families = []
+    ymax = ax.get_ylim()[1]
+    for b in bands:
+        if b.centre > fmax:
+            continue
+        col = FAMILY_COLOURS.get(b.family, "k")
+        side = _is_sideband(b.label)
+        ax.axvline(b.centre, color=col, lw=0.6 if side else 0.9, ls=":" if side else "--",
+                   alpha=0.45 if side else 0.7, zorder=1)
+        if not side:
+            ax.text(b.centre, ymax, " " + b.label, rotation=90, va="top", ha="center",
+                    fontsize=6.5, color=col, clip_on=True,
+                    bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.7))
+        if b.family not in families:
+            families.append(b.family)
+    # the largest labelled peaks, at least fmax/40 apart so that labels of a cluster of
+    # overlapping bands (1xBPFO next to 3xfr and 1xBSF+1xfr, say) do not pile up
+    shown = []
+    for p in peaks:
+        if len(shown) == n_labels:
+            break
+        if p["freq_hz"] <= fmax and p["amplitude"] > 0 and all(
+                abs(p["freq_hz"] - q["freq_hz"]) > fmax / 40 for q in shown):
+            shown.append(p)
+    for k, p in enumerate(sorted(shown, key=lambda p: p["freq_hz"])):
+        ax.plot(p["freq_hz"], p["amplitude"], "o", ms=4, mfc="none", mec="k", zorder=4)
+        ax.annotate(f"{p['label']}\n{p['freq_hz']:.1f} Hz, {p['amplitude']:.3g}",
+                    (p["freq_hz"], p["amplitude"]), xytext=(0, 10 + 24 * (k % 2)),
+                    textcoords="offset points", ha="center", va="bottom", fontsize=7,
+                    arrowprops=dict(arrowstyle="-", lw=0.6, color="k"), zorder=5,
+                    bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.6", lw=0.5))
+    order = [f for f in ("fr", "FTF", "BSF", "BPFO", "BPFI") if f in families]
+    handles = [Line2D([], [], color=FAMILY_COLOURS[f], ls="--", lw=1.0, label=FAMILY_NAMES[f])
+               for f in order]
+    handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="± fr sidebands"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7,
+              title=f"peak labels: band, f, amplitude ({unit})", title_fontsize=7)
+
+
+def fault_lines_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
+    """The fault bands drawn on a spectrum up to ``fmax``: shaft harmonics, FTF and BSF with
+    ``n_harmonics`` harmonics, and BPFO and BPFI with as many harmonics as fit below ``fmax``
+    (at least ``n_harmonics``), each with ``n_sidebands`` shaft-rate sidebands."""
+    fr = result.scenario.frequencies()
+    n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
+    bands = result.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands, fs=fs,
+                               include=("FTF", "BSF"), shaft=True)
+    bands += result.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands, fs=fs,
+                                include=("BPFO", "BPFI"), shaft=False)
+    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+
+
+def _title(result, what):
+    s = result.scenario
+    d = ", ".join(f"{x.race} {x.width * 1e3:g} mm" for x in s.defects) or "no defect"
+    return (f"{what} — {s.bearing.name}, {s.speed * 30 / math.pi:.0f} rpm, "
+            f"{s.radial_load:.0f} N, {'lubricated' if s.lubricated else 'dry'}, {d} "
+            f"({result.solver}, {result.t[-1] - result.t[0] + 1 / result.fs:.3g} s)")
+
+
+def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_labels=6,
+                          n_harmonics=3, n_sidebands=1):
+    """Housing velocity amplitude spectrum (mm/s) at the instrument rate ``fs`` (default the
+    paper's 1 kHz: ``Result.spectrum(fs=1000)``, through the anti-alias filter), 0 .. ``fmax``
+    (default fs/2 = 500 Hz), with labelled fault lines. ``n``: keep the last n instrument samples
+    (the paper's 4096). Returns the path."""
+    f, A = result.spectrum(fs=fs, n=n)
+    fmax = fs / 2 if fmax is None else fmax
+    keep = f <= fmax
+    bands = fault_lines_bands(result, fmax, fs, n_harmonics, n_sidebands)
+    from bearing_cy.analysis import peak_table
+    peaks = peak_table(f[keep], A[keep], bands)
+
+    fig = _figure((11, 4.8))
+    ax = fig.add_subplot()
+    ax.plot(f[keep], A[keep], color="#1f3b73", lw=1.0, zorder=3)
+    ax.set_xlim(0, fmax)
+    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-12))
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel("Velocity amplitude (mm/s)")
+    ax.grid(alpha=0.25)
+    _fault_lines(ax, bands, fmax, peaks, n_labels, "mm/s")
+    ax.set_title(_title(result, f"Housing velocity spectrum at {fs:g} Hz "
+                                f"(Δf = {f[1] - f[0]:.3g} Hz)"), fontsize=9)
+    return _save(fig, path)
+
+
+def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, fmax=500.0,
+                          n_labels=6, n_harmonics=3, n_sidebands=1):
+    """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
+    band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with labelled fault lines."""
+    f, A = result.envelope_spectrum(quantity=quantity, band=band)
+    keep = f <= fmax
+    bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
+    from bearing_cy.analysis import default_envelope_band, peak_table
+    peaks = peak_table(f[keep], A[keep], bands)
+    lo, hi = band if band is not None else default_envelope_band(result.fs)
+    unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
+
+    fig = _figure((11, 4.8))
+    ax = fig.add_subplot()
+    ax.plot(f[keep], A[keep], color="#7a3b00", lw=1.0, zorder=3)
+    ax.set_xlim(0, fmax)
+    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-12))
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel(f"Envelope amplitude ({unit})")
+    ax.grid(alpha=0.25)
+    _fault_lines(ax, bands, fmax, peaks, n_labels, unit)
+    ax.set_title(_title(result, f"Envelope spectrum of housing {quantity}, band "
+                                f"{lo:g}-{hi:g} Hz"), fontsize=9)
+    return _save(fig, path)
+
+
+def _default_window(result):
+    """About four impact periods from the first defect event of the output span."""
+    t0, t1 = float(result.t[0]), float(result.t[-1])
+    fr = result.scenario.frequencies()
+    races = {d.race for d in result.scenario.defects}
+    f_imp = max([fr["bpfo"] if r == "outer" else fr["bpfi"] for r in races] or [fr["fr"]])
+    span = min(4.0 / f_imp, t1 - t0)
+    ev = result.events.t[(result.events.t >= t0) & (result.events.t <= t1)]
+    start = float(ev[0]) - 0.1 / f_imp if len(ev) else t0
+    start = min(max(t0, start), t1 - span)
+    return start, start + span
+
+
+def housing_velocity_png(result, path, *, window=None):
+    """Housing velocity (mm/s) over a time ``window`` (s, default: about four impact periods from
+    the first defect event) with every defect entry (dashed) and exit (solid, the impact) marked
+    and labelled with the ball; below it the balls' contact forces on both races."""
+    t0, t1 = _default_window(result) if window is None else map(float, window)
+    sel = (result.t >= t0) & (result.t <= t1)
+    if sel.sum() < 2:
+        raise ValueError(f"window ({t0:g}, {t1:g}) s holds fewer than 2 samples of the record "
+                         f"{result.t[0]:g} .. {result.t[-1]:g} s")
+    t_ms = result.t[sel] * 1e3
+    ev = result.events
+    in_win = (ev.t >= t0) & (ev.t <= t1)
+
+    fig = _figure((10, 6.2))
+    ax, axf = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
+    ax.plot(t_ms, result.v_h[sel] * 1e3, color="#1f3b73", lw=0.9, zorder=3)
+    ax.set_ylabel("Housing velocity (mm/s)")
+    ax.grid(alpha=0.25)
+    for i in range(result.nb):
+        col = _ball_rgb(i)
+        axf.plot(t_ms, result.f_out[sel, i], color=col, lw=0.8)
+        axf.plot(t_ms, result.f_in[sel, i], color=col, lw=0.6, ls="--", alpha=0.6)
+    axf.set_ylabel("Contact force (N)\nouter solid, inner dashed")
+    axf.set_xlabel("Time (ms)")
+    axf.grid(alpha=0.25)
+    ytop = ax.get_ylim()[1]
+    for j in np.nonzero(in_win)[0]:
+        entry = ev.kind[j] > 0
+        x = ev.t[j] * 1e3
+        for a in (ax, axf):
+            a.axvline(x, color="#2ca02c" if entry else "#d62728", lw=0.8,
+                      ls="--" if entry else "-", alpha=0.8, zorder=2)
+        if not entry:
+            ax.text(x, ytop, f" ball {ev.ball[j]}", fontsize=7, va="top", ha="left",
+                    color="#d62728")
+    from matplotlib.lines import Line2D
+    ax.legend(handles=[Line2D([], [], color="#1f3b73", lw=1, label="housing velocity"),
+                       Line2D([], [], color="#2ca02c", ls="--", label="ball enters defect"),
+                       Line2D([], [], color="#d62728", label="ball leaves defect (impact)")],
+              loc="lower right", fontsize=7, framealpha=0.9)
+    ax.set_xlim(t_ms[0], t_ms[-1])
+    ax.set_title(_title(result, "Housing velocity and defect impacts"), fontsize=9)
+    return _save(fig, path)
+
+
+def _ball_rgb(i):
+    from .rerun_log import ball_colour
+    return tuple(c / 255 for c in ball_colour(i))
+
+
+def ball_load_polar_png(result, path, *, bins=72):
+    """Ball-load distribution against the ball angle (theta = 0, the load-zone centre, at the
+    top, clockwise as in the ring view): the static Harris distribution (curve, and the balls at
+    t = 0), and over the record the mean and the peak outer-race contact load in ``bins`` angle
+    bins."""
+    from bearing_cy import hertz
+    from bearing_cy.static import load_distribution
+
+    s = result.scenario
+    ld = load_distribution(s)
+    ci, co = s.contacts()
+    K = hertz.combined_stiffness(ci.K, co.K)
+    th = np.linspace(0, 2 * np.pi, 721)
+    q_static = K * np.clip(ld["delta_r"] * np.cos(th) - 0.5 * s.bearing.clearance, 0, None) ** 1.5
+
+    ang = np.mod(result.theta, 2 * np.pi).ravel()
+    F = result.f_out.ravel()
+    k = np.minimum((ang / (2 * np.pi) * bins).astype(int), bins - 1)
+    cnt = np.bincount(k, minlength=bins)
+    mean = np.bincount(k, weights=F, minlength=bins) / np.maximum(cnt, 1)
+    peak = np.zeros(bins)
+    np.maximum.at(peak, k, F)
+    centres = (np.arange(bins) + 0.5) * 2 * np.pi / bins
+    ok = cnt > 0
+
+    fig = _figure((7.2, 7.2))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    ax.plot(th, q_static, color="k", lw=1.4, label="static (Harris), combined K")
+    ax.plot(np.mod(ld["theta"], 2 * np.pi), ld["ball_loads"], "ko", ms=5, mfc="white",
+            label="static ball loads at t = 0")
+    close = lambda a: np.append(a, a[:1])  # noqa: E731
+    if ok.any():
+        ax.plot(close(centres[ok]), close(mean[ok]), color="#1f77b4", lw=1.4,
+                label=f"mean dynamic outer-race load ({360 / bins:g}° bins)")
+        ax.plot(close(centres[ok]), close(peak[ok]), color="#d62728", lw=0.8, ls=":",
+                label="peak dynamic outer-race load")
+    for d in s.defects:
+        if d.race == "outer":
+            ax.axvline(d.angle % (2 * np.pi), color="#e377c2", lw=2, alpha=0.7)
+    ax.set_rlabel_position(135)
+    ax.set_title(_title(result, "Ball load distribution (N)").replace(" — ", "\n"), fontsize=8.5)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.04), fontsize=7.5, ncol=2)
+    return _save(fig, path)
+
+
+def write_figures(result, outdir, *, prefix=""):
+    """Write the four figures into ``outdir`` (created if needed); return their paths:
+    velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    funcs = (velocity_spectrum_png, envelope_spectrum_png, housing_velocity_png,
+             ball_load_polar_png)
+    return [fn(result, outdir / f"{prefix}{name}") for fn, name in zip(funcs, FIGURE_NAMES)]
