@@ -472,6 +472,7 @@ def fault_bands(
     fs=None,
     *,
     shaft=True,
+    sidebands="matlab",
 ):
     """Labelled bands around fault frequencies, harmonics and sidebands.
 
@@ -483,8 +484,15 @@ def fault_bands(
     ``"1xfr" .. f"{n_harmonics}xfr"`` (family ``"fr"``).  Every band is
     ``[centre - width / 2, centre + width / 2]``.  Bands whose centre is
     ``<= 0`` (low sidebands of FTF) are dropped, and, when ``fs`` is given, those
-    whose centre is above ``fs / 2``.  Unlike MATLAB, which puts FTF-spaced
-    sidebands on BSF, all sidebands here are spaced by ``fr``.
+    whose centre is above ``fs / 2``.
+
+    Sidebands follow the modulation each fault sees (``sidebands="matlab"``, the
+    default, as MATLAB's ``bearingFaultBands``): BPFI +- k fr (the inner-race defect
+    turns with the shaft through the load zone), BSF +- k FTF (the ball's spin axis
+    turns with the cage), none on BPFO (the outer race is fixed) or FTF.
+    ``sidebands="fr"`` puts fr-spaced sidebands on every family instead. The
+    MATLAB choice matters: on the paper's bearing 1xBSF + 1xfr = 77.18 Hz would
+    otherwise sit on BPFO = 77.28 Hz and take its label.
 
     Parameters
     ----------
@@ -505,6 +513,8 @@ def fault_bands(
         Sample rate, Hz; bands centred above ``fs / 2`` are dropped.
     shaft : bool, optional, keyword-only
         Add the shaft harmonics.
+    sidebands : {"matlab", "fr"}, optional, keyword-only
+        Sideband convention (see above).
 
     Returns
     -------
@@ -556,14 +566,27 @@ def fault_bands(
     if shaft:
         for h in range(1, int(n_harmonics) + 1):
             add(f"{h}xfr", h * fr, "fr")
+    if sidebands == "matlab":
+        mod = {"BPFI": "fr", "BSF": "FTF"}
+    elif sidebands == "fr":
+        mod = {k: "fr" for k in FAULT_NAMES}
+    else:
+        raise ValueError(f"sidebands = {sidebands!r}; choose 'matlab' or 'fr'")
     for key in wanted:
         F = _positive_freq(values[key], key.lower())
+        m_name = mod.get(key)
+        if m_name == "FTF":
+            m_freq = _positive_freq(ftf, "ftf")
+        else:
+            m_freq = fr
         for h in range(1, int(n_harmonics) + 1):
             c = h * F
             add(f"{h}x{key}", c, key)
+            if m_name is None:
+                continue
             for s in range(1, int(n_sidebands) + 1):
-                add(f"{h}x{key}-{s}xfr", c - s * fr, key)
-                add(f"{h}x{key}+{s}xfr", c + s * fr, key)
+                add(f"{h}x{key}-{s}x{m_name}", c - s * m_freq, key)
+                add(f"{h}x{key}+{s}x{m_name}", c + s * m_freq, key)
     order = sorted(range(len(out)), key=lambda i: (out[i].centre, rank[out[i].family], i))
     return [out[i] for i in order]
 

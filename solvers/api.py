@@ -55,9 +55,28 @@ class Progress:
             self.stream.flush()
 
 
+DEFAULT_RTOL = 1e-4
+
+
+def default_atol(nb):
+    """Per-state absolute tolerances for the adaptive solvers, SI.
+
+    Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1 % of the in-band motion a housing sensor sees
+    (0.1-1 um, 0.1-1 mm/s). Balls: 1e-9 m and 1e-5 m/s; a ball matters through its contact force,
+    and 1 nm is 0.03 % of a ~3 um Hertz deflection. With rtol = 1e-4 the 1x-3x BPFO amplitudes
+    of the default case agree with RK4 (1e-6 s) within 0.25 % (1e-4 m/s on the ball velocities:
+    0.6 %, at 2/3 of the cost; tests/solvers/test_cvode.py).
+    """
+    return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb)
+
+
 def make_integrator(solver, kernel, t0, y0, **options):
-    """Build the integrator of ``solver`` (see :data:`SOLVERS`)."""
+    """Build the integrator of ``solver`` (see :data:`SOLVERS`). Adaptive solvers get
+    ``rtol = DEFAULT_RTOL`` and ``atol = default_atol(nb)`` unless given."""
     check_choice("solver", solver, SOLVERS)
+    if solver != "rk4":
+        options.setdefault("rtol", DEFAULT_RTOL)
+        options.setdefault("atol", default_atol(kernel.nb))
     if solver == "cvode":
         from ._cvode import CvodeIntegrator
         return CvodeIntegrator(kernel, t0, y0, **options)

@@ -274,9 +274,21 @@ def test_envelope_rejects_bad_order_and_short_signal():
 # ------------------------------------------------------------------ fault bands
 
 
-def test_fault_bands_hand_computed():
+def test_fault_bands_matlab_sidebands_hand_computed():
     fr, ftf, bsf, bpfo, bpfi = 10.0, 4.0, 23.0, 35.0, 65.0
     bands = fault_bands(fr, ftf, bsf, bpfo, bpfi, width=1.0)
+    by = {b.label: b for b in bands}
+    # fr 10/20/30, FTF 4/8/12, BSF 23/46/69 +- 4, BPFO 35/70/105, BPFI 65/130/195 +- 10
+    assert len(bands) == 3 + 3 + 9 + 3 + 9 == len(by)
+    assert by["1xBSF-1xFTF"] == Band("1xBSF-1xFTF", 19.0, 18.5, 19.5, "BSF")
+    assert by["3xBSF+1xFTF"].centre == 73.0
+    assert by["2xBPFI+1xfr"] == Band("2xBPFI+1xfr", 140.0, 139.5, 140.5, "BPFI")
+    assert not any(k.startswith(("1xBPFO+", "1xBPFO-", "1xFTF+", "1xFTF-")) for k in by)
+
+
+def test_fault_bands_fr_sidebands_hand_computed():
+    fr, ftf, bsf, bpfo, bpfi = 10.0, 4.0, 23.0, 35.0, 65.0
+    bands = fault_bands(fr, ftf, bsf, bpfo, bpfi, width=1.0, sidebands="fr")
     by = {b.label: b for b in bands}
     # FTF-fr (-6) and 2xFTF-fr (-2) are negative and dropped: 4 x 9 + 3 - 2
     assert len(bands) == 37 and len(by) == 37
@@ -300,7 +312,8 @@ def test_fault_bands_default_width_fs_cut_and_include():
     labels = {b.label for b in bands}
     assert "1xBPFI+1xfr" in labels  # 192.1 Hz
     assert "2xBPFO" not in labels  # 214.7 Hz > fs/2
-    only = fault_bands(FR, None, None, BPFO, None, n_harmonics=2, n_sidebands=2, include=("bpfo",))
+    only = fault_bands(FR, None, None, BPFO, None, n_harmonics=2, n_sidebands=2, include=("bpfo",),
+                       sidebands="fr")
     assert [b.label for b in only] == [
         # 29.95, 47.46, 59.90, 77.41, 107.36, 137.31 Hz
         "1xfr", "1xBPFO-2xfr", "2xfr", "1xBPFO-1xfr", "1xBPFO", "1xBPFO+1xfr",
