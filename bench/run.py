@@ -5,7 +5,7 @@
 For the paper's default case (outer race 0.5 mm, 22 kg, 1500 rpm), dry and lubricated, it runs
 every solver from the same static equilibrium and prints wall time per simulated second, steps,
 RHS evaluations, Jacobians and events, and each solver's speed as a ratio to RK4 (the paper's
-method: dt = 1e-6 s dry, 5e-7 s lubricated, where 1e-6 s is not stable). The Python-callback
+method: dt = 1e-6 s dry, 2.5e-7 s lubricated, the step its spectrum needs there). The Python-callback
 cross-checks (scikit-sundae, SciPy) run a shorter span and are scaled per simulated second.
 """
 from __future__ import annotations
@@ -30,7 +30,8 @@ def run(scenario, solver, duration, **opt):
     return {"solver": solver, "span": duration, "wall_per_s": wall / duration,
             "steps_per_s": st["steps"] / duration, "rhs_per_s": st["rhs_evals"] / duration,
             "jac_per_s": st["jac_evals"] / duration, "events": st["events"],
-            "opts": ",".join(f"{k}={v:g}" for k, v in opt.items())}
+            "opts": ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                             for k, v in opt.items())}
 
 
 def main(argv=None):
@@ -41,9 +42,14 @@ def main(argv=None):
     a = ap.parse_args(argv)
     for lub in (False, True):
         s = Scenario(lubricated=lub)
-        rows = [run(s, "rk4", a.duration, dt=5e-7 if lub else 1e-6),
-                run(s, "cvode", a.duration),
-                run(s, "cvode", a.duration, rtol=1e-4)]
+        # RK4 at the step that gives the converged spectrum: 1e-6 s dry; lubricated 2.5e-7 s
+        # (5e-7 s is stable but ~10 % off at 1x-3x BPFO; 1e-6 s chatters)
+        rows = [run(s, "rk4", a.duration, dt=2.5e-7 if lub else 1e-6)]
+        if lub:
+            rows.append(run(s, "rk4", a.duration, dt=5e-7))
+        rows += [run(s, "cvode", a.duration),
+                 run(s, "cvode", a.duration, rtol=1e-3),
+                 run(s, "cvode", a.duration, method="adams")]
         if not a.no_python_backends:
             rows.append(run(s, "sksundae", a.short))
             rows.append(run(s, "scipy", a.short, ))

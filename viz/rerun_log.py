@@ -318,6 +318,11 @@ class RerunObserver:
         self.close()
 
     # ----- context manager -------------------------------------------------------------------
+    def flush(self):
+        """Write everything sent so far to the file (blocks until it is written)."""
+        if self._rec is not None:
+            self._rec.flush()
+
     def close(self):
         """Flush and close the file (idempotent). ``finish`` calls it."""
         rec, self._rec = self._rec, None

@@ -1,10 +1,11 @@
 """viz.rerun_log: the .rrd written from a Result, read back with Rerun's chunk reader."""
 from __future__ import annotations
 
+import gc
 import math
 import subprocess
 import sys
-import tracemalloc
+import weakref
 
 import numpy as np
 import pytest
@@ -202,32 +203,32 @@ def test_streaming_during_a_solve_equals_writing_the_result(rr, tmp_path, solver
 
 
 def test_observer_keeps_no_chunk(rr, result, tmp_path):
-    """Bounded memory: 40 chunks streamed leave no more Python memory behind than 4 do."""
+    """Bounded memory: once sent (and flushed to the file), no chunk stays referenced, by the
+    observer or by rerun. (Not measured with tracemalloc: rerun 0.41's writer thread crashes
+    the interpreter when tracemalloc is on.)"""
     import viz
     from solvers.result import EventLog
     obs = viz.RerunObserver(tmp_path / "long.rrd", spectra=False)
     obs.start(result.scenario, result.nb)
-    sl = slice(0, 1000)   # 1000 samples, ~0.3 MB of arrays per chunk
-
-    def feed(k):
-        dt = result.t[1000] - result.t[0]
-        obs.chunk(result.t[sl] + k * dt, result.y[sl], result.f_in[sl], result.f_out[sl],
-                  result.acc[sl, 0], result.acc[sl, 1], EventLog())
-
-    tracemalloc.start()
-    try:
-        for k in range(4):
-            feed(k)
-        base = tracemalloc.get_traced_memory()[0]
-        for k in range(4, 40):
-            feed(k)
-        grown = tracemalloc.get_traced_memory()[0] - base
-    finally:
-        tracemalloc.stop()
-        obs.close()
-    assert grown < 1_000_000, f"observer grew by {grown} bytes over 36 chunks"
+    sl = slice(0, 1000)
+    dt = result.t[1000] - result.t[0]
+    refs = []
+    for k in range(20):
+        parts = [np.array(a, copy=True) for a in (
+            result.t[sl] + k * dt, result.y[sl], result.f_in[sl], result.f_out[sl],
+            result.acc[sl, 0], result.acc[sl, 1])]
+        refs += [weakref.ref(a) for a in parts]
+        obs.chunk(*parts, EventLog())
+        del parts
+    obs.flush()
+    gc.collect()
+    alive = sum(r() is not None for r in refs)
     big = [k for k, v in vars(obs).items() if isinstance(v, np.ndarray) and v.size > 1000]
+    obs.close()
+    assert alive == 0, f"{alive} of {len(refs)} chunk arrays still referenced"
     assert not big
+    assert len(frame(rr.chunk.RrdReader(tmp_path / "long.rrd").stream().collect(),
+                     "/housing/v")) == 20 * 1000
 
 
 # ----------------------------------------------------------------------------- scenarios
