@@ -195,8 +195,10 @@ def _simulate(a, s):
             opts["rtol"] = a.rtol
         if a.atol is not None:
             opts["atol"] = a.atol
+        if a.max_steps is not None:
+            opts["max_num_steps"] = a.max_steps
     if a.solver == "rk4":
-        opts["dt"] = a.dt if a.dt is not None else (5e-7 if s.lubricated else 1e-6)
+        opts["dt"] = a.dt if a.dt is not None else (2.5e-7 if s.lubricated else 1e-6)
     observer = None
     if a.rrd:
         from viz import RerunObserver
@@ -303,8 +305,11 @@ def build_parser():
     s.add_argument("--output-rate", type=float, default=20000.0, help="output rate, Hz")
     s.add_argument("--rtol", type=float, default=None, help="relative tolerance (cvode etc.)")
     s.add_argument("--atol", type=float, default=None, help="absolute tolerance, SI units")
+    s.add_argument("--max-steps", type=int, default=None,
+                   help="most internal steps between two outputs (cvode, sksundae)")
     s.add_argument("--dt", type=float, default=None,
-                   help="RK4 step, s (default 1e-6 dry, 5e-7 lubricated)")
+                   help="RK4 step, s (default 1e-6 dry, 2.5e-7 lubricated: the steps its "
+                        "spectrum needs)")
     s.add_argument("--out", default=None, help="output folder")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")

@@ -29,7 +29,7 @@ a single run). viz never changes that setting for you.
 from __future__ import annotations
 
 _RERUN = ("write_rrd", "RerunObserver", "view", "blueprint", "ViewerProcess",
-          "DEFAULT_EXAGGERATION", "ENTITIES", "rerun_executable")
+          "DEFAULT_EXAGGERATION", "ENTITIES", "rerun_executable", "spectrum_bands", "to_ns")
 _FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
             "ball_load_polar_png", "write_figures")
 

@@ -6,7 +6,8 @@ scripts, servers and tests alike. matplotlib is imported inside the functions.
 
 - :func:`velocity_spectrum_png`: the housing velocity amplitude spectrum (mm/s) at the paper's
   1 kHz instrument, 0-500 Hz, with the fault lines (shaft harmonics, FTF, BSF, BPFO, BPFI, their
-  harmonics and shaft-rate sidebands) and the largest labelled peaks, as in the paper's figures.
+  harmonics and sidebands as bearing_cy.analysis.fault_bands gives them: BPFI +- fr,
+  BSF +- FTF) and the largest labelled peaks, as in the paper's figures.
 - :func:`envelope_spectrum_png`: the envelope spectrum of the housing acceleration, same lines.
 - :func:`housing_velocity_png`: a time window of the housing velocity, with every defect entry
   and exit marked, over the outer- and inner-race contact forces of the balls.
@@ -89,22 +90,15 @@ def _fault_lines(ax, bands, fmax, peaks, n_labels, unit):
     order = [f for f in ("fr", "FTF", "BSF", "BPFO", "BPFI") if f in families]
     handles = [Line2D([], [], color=FAMILY_COLOURS[f], ls="--", lw=1.0, label=FAMILY_NAMES[f])
                for f in order]
-    handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="± fr sidebands"))
+    handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="sidebands"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7,
               title=f"peak labels: band, f, amplitude ({unit})", title_fontsize=7)
 
 
 def fault_lines_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
-    """The fault bands drawn on a spectrum up to ``fmax``: shaft harmonics, FTF and BSF with
-    ``n_harmonics`` harmonics, and BPFO and BPFI with as many harmonics as fit below ``fmax``
-    (at least ``n_harmonics``), each with ``n_sidebands`` shaft-rate sidebands."""
-    fr = result.scenario.frequencies()
-    n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
-    bands = result.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands, fs=fs,
-                               include=("FTF", "BSF"), shaft=True)
-    bands += result.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands, fs=fs,
-                                include=("BPFO", "BPFI"), shaft=False)
-    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+    """The fault bands drawn (see :func:`viz.rerun_log.spectrum_bands`)."""
+    from .rerun_log import spectrum_bands
+    return spectrum_bands(result, fmax, fs, n_harmonics, n_sidebands)
 
 
 def _title(result, what):

@@ -5,9 +5,10 @@ costs numpy alone.
 
 Entities and units
 ------------------
-Timeline ``sim_time`` (a duration, the simulated time in s) on every time-varying entity;
-the event entities also carry a sequence timeline ``event`` (0, 1, ... in time order) so that
-events that happen at the same instant stay separate rows.
+Timeline ``sim_time`` (a duration: the simulated time, stored by Rerun in integer ns; viz rounds
+to the nearest ns) on every time-varying entity; the event entities also carry a sequence
+timeline ``event`` (the index into Result.events) so that events at the same instant (two defects
+half a turn apart, say) stay separate rows.
 
 =============================  ==================  ===============================================
 entity                         archetype           content
@@ -24,10 +25,14 @@ entity                         archetype           content
                                                    time-varying then, static otherwise
 ``forces/inner/ball_<i>``      Scalars             inner-race contact force of ball i, N
 ``forces/outer/ball_<i>``      Scalars             outer-race contact force of ball i, N
-``forces/events``              Scalars (points)    one point per defect entry/exit at its exact
-                                                   time, value: that ball's force on the defective
-                                                   race just after the event, N
-``events/log``                 TextLog             one line per entry/exit: ball, race, defect, t
+``forces/events``              Scalars (points)    one point per defect entry/exit of the output
+                                                   span at its exact time, value: that ball's
+                                                   force on the defective race just after the
+                                                   event, N (entry: the force collapses; exit:
+                                                   the impact)
+``events/log``                 TextLog             one line per entry (INFO) and exit (DEBUG):
+                                                   ball, race, defect, t (ns), forces; every event
+                                                   of Result.events, the settling ones included
 ``housing/x``, ``shaft/x``     Scalars             displacement along X (+ up), um
 ``housing/v``, ``shaft/v``     Scalars             velocity, mm/s
 ``housing/a``, ``shaft/a``     Scalars             acceleration, m/s^2
@@ -35,7 +40,8 @@ entity                         archetype           content
                                                    instrument (Result.spectrum(fs=1000)), mm/s
 ``spectra/envelope``           BarChart static     envelope spectrum of the housing acceleration
                                                    at the output rate, m/s^2, 0 .. 500 Hz
-``spectra/peaks``              TextDocument        labelled peaks of both spectra (fault bands)
+``spectra/peaks``              TextDocument        labelled peaks of both spectra (fault bands of
+                                                   :func:`spectrum_bands`)
 ``info``                       TextDocument        the scenario, units and this legend
 =============================  ==================  ===============================================
 
@@ -102,12 +108,31 @@ def ENTITIES(nb, defects=True, spectra=True):
     return out
 
 
+# ------------------------------------------------------------------------------- fault bands
+
+def spectrum_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
+    """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and
+    BSF with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below
+    ``fmax`` (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within the
+    paper's 0-500 Hz), each with ``n_sidebands`` sidebands as
+    :func:`bearing_cy.analysis.fault_bands` places them (BPFI +- k fr, BSF +- k FTF)."""
+    fr = result.scenario.frequencies()
+    n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
+    bands = result.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands, fs=fs,
+                               include=("FTF", "BSF"), shaft=True)
+    bands += result.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands, fs=fs,
+                                include=("BPFO", "BPFI"), shaft=False)
+    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+
+
 # ------------------------------------------------------------------------------- colours
 
 _BALL_PALETTE = np.array([
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
 ], dtype=np.uint8)
+
+BODY_COLOURS = {"housing": (90, 170, 255), "shaft": (255, 170, 60)}
 
 # load colour map: unloaded grey-blue -> green -> yellow -> red
 _LOAD_ANCHORS = np.array([0.0, 0.35, 0.7, 1.0])
@@ -365,10 +390,11 @@ class RerunObserver:
         rec.log("forces/events", rr.SeriesPoints(names="defect entry/exit", colors=(255, 40, 200),
                                                  markers="cross", marker_sizes=4.0), static=True)
         for ent, (body, qty, _scale, unit) in BODY_SIGNALS.items():
-            rec.log(ent, rr.SeriesLines(names=f"{body} {qty} ({unit})", widths=1.0), static=True)
+            rec.log(ent, rr.SeriesLines(names=f"{body} {qty} ({unit})", widths=1.0,
+                                        colors=BODY_COLOURS[body]), static=True)
         fr = s.frequencies()
         lines = [
-            "# bearing_cy recording", "",
+            "### bearing_cy recording", "",
             f"- bearing **{b.name}**: {b.n_balls} balls, d = {b.d * 1e3:g} mm, "
             f"D = {b.D * 1e3:g} mm, clearance {b.clearance * 1e6:g} µm",
             f"- shaft speed {s.speed * 30 / math.pi:g} rpm, radial load {s.radial_load:.1f} N, "
@@ -378,13 +404,13 @@ class RerunObserver:
                                        for d in s.defects) or "none"),
             "- characteristic frequencies (Hz): " +
             ", ".join(f"{k} {v:.2f}" for k, v in fr.items()), "",
-            "## Ring view", "",
+            "#### Ring view", "",
             f"Ball centres at angle θ_i (cage) and radius D/2 + q_i × **{self.exaggeration:g}** "
             f"(radial offsets exaggerated); θ = 0 (+X, load-zone centre) at the top, clockwise. "
             f"Colour: contact load max(F_in, F_out), grey-blue 0 N → green → yellow → red at "
             f"{self.load_scale:.0f} N. Magenta: defects (an inner-race defect turns with the "
             f"shaft).", "",
-            "## Units", "",
+            "#### Units", "",
             "forces N; x µm; v mm/s; a m/s²; velocity spectrum mm/s (1 kHz instrument); "
             "envelope spectrum m/s² (housing acceleration at the output rate).",
         ]
@@ -451,25 +477,30 @@ class RerunObserver:
 
     def _log_spectra(self, result):
         import rerun as rr
+        from bearing_cy.analysis import peak_table
 
         rec = self._rec
-        md = ["# Fault peaks", ""]
+        md = ["### Fault peaks", "",
+              "Largest value in each fault band (bearing_cy.analysis.peak_table), bands from "
+              "viz.rerun_log.spectrum_bands.", ""]
         fsi = self.instrument_fs
         try:
             f, A = result.spectrum(fs=fsi)
-            rec.log("spectra/velocity", rr.BarChart(A, abscissa=f, color=(80, 160, 255)),
+            rec.log("spectra/velocity", rr.BarChart(A, abscissa=f, color=(90, 170, 255)),
                     static=True)
-            md += _peak_md(f"Velocity spectrum at {fsi:g} Hz (mm/s)",
-                           result.peaks("velocity", fs=fsi))
-        except Exception as exc:  # too short a record, failed run: say so, don't lose the file
+            md += _peak_md(f"Velocity spectrum at {fsi:g} Hz (mm/s), df = {f[1] - f[0]:.3g} Hz",
+                           peak_table(f, A, spectrum_bands(result, fsi / 2, fsi)))
+        except Exception as exc:  # too short a record, failed run: say so, keep the file
             md += [f"velocity spectrum unavailable: {exc}", ""]
         try:
             f, A = result.envelope_spectrum()
             keep = f <= self.envelope_fmax
             rec.log("spectra/envelope", rr.BarChart(A[keep], abscissa=f[keep],
-                                                    color=(255, 160, 60)), static=True)
-            md += _peak_md("Envelope spectrum of housing acceleration (m/s²)",
-                           result.peaks("envelope"))
+                                                    color=(255, 170, 60)), static=True)
+            md += _peak_md(f"Envelope spectrum of housing acceleration (m/s²), "
+                           f"df = {f[1] - f[0]:.3g} Hz",
+                           peak_table(f[keep], A[keep],
+                                      spectrum_bands(result, self.envelope_fmax, result.fs)))
         except Exception as exc:
             md += [f"envelope spectrum unavailable: {exc}", ""]
         fr = result.scenario.frequencies()
@@ -480,7 +511,7 @@ class RerunObserver:
 
 
 def _peak_md(title, table, top=12):
-    rows = [f"## {title}", "", "| band | f (Hz) | amplitude |", "|---|---:|---:|"]
+    rows = [f"#### {title}", "", "| band | f (Hz) | amplitude |", "|---|---:|---:|"]
     rows += [f"| {p['label']} | {p['freq_hz']:.1f} | {p['amplitude']:.4g} |"
              for p in table[:top]]
     return rows + [""]

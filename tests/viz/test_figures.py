@@ -51,5 +51,5 @@ def test_fault_lines_cover_defect_harmonics_up_to_fmax(result):
     from viz.figures import fault_lines_bands
     bands = fault_lines_bands(result, 500.0, fs=1000.0)
     labels = {b.label for b in bands}
-    assert {"1xBPFO", "6xBPFO", "1xBPFI", "1xfr", "1xFTF", "1xBSF", "1xBPFO+1xfr"} <= labels
+    assert {"1xBPFO", "6xBPFO", "1xBPFI", "1xfr", "1xFTF", "1xBSF", "1xBPFI+1xfr"} <= labels
     assert all(b.centre <= 500.0 for b in bands)

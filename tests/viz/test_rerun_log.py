@@ -127,10 +127,14 @@ def test_spectra_and_peak_labels(store, result):
     keep = fe0 <= 500.0
     np.testing.assert_array_equal(fe, fe0[keep])
     np.testing.assert_array_equal(Ae, Ae0[keep])
+    from bearing_cy.analysis import peak_table
+    from viz.rerun_log import spectrum_bands
     doc = text_document(store, "/spectra/peaks")
-    top = result.peaks("velocity", fs=1000.0)[0]
-    assert f"| {top['label']} | {top['freq_hz']:.1f} |" in doc
-    assert result.peaks("envelope")[0]["label"] in doc
+    top = peak_table(f0, A0, spectrum_bands(result, 500.0, 1000.0))[0]
+    assert f"| {top['label']} | {top['freq_hz']:.1f} | {top['amplitude']:.4g} |" in doc
+    tope = peak_table(fe0[keep], Ae0[keep], spectrum_bands(result, 500.0, result.fs))[0]
+    assert f"| {tope['label']} | {tope['freq_hz']:.1f} |" in doc
+    assert "xBPFO" in doc
 
 
 def test_static_races_and_defect_marker(store, result):

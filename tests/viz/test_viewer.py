@@ -149,3 +149,16 @@ def test_web_viewer_renders_in_headless_chromium(web_viewer, tmp_path):
     colours = len(np.unique(img.reshape(-1, 3) // 8, axis=0))
     assert magenta > 50, f"{magenta} magenta pixels: recording not rendered? see {shot}"
     assert colours > 200, colours
+
+
+@pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
+                    reason="a display is available: the native viewer would open a window")
+def test_native_viewer_without_display_fails_cleanly(rr, rrd_path):
+    """No display here: the native viewer exits with an error; view() returns its code and
+    leaves no child behind."""
+    import viz
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    rc = viz.view(rrd_path, grpc_port=None)
+    assert rc != 0
+    left = {p.pid for p in psutil.Process().children(recursive=True)} - before
+    assert not left

@@ -1,0 +1,80 @@
+"""`bearing-cy simulate` and `bearing-cy analyze` end to end."""
+import json
+
+import numpy as np
+import pytest
+import scipy.io
+
+from bearing_cy.cli import main
+
+
+def test_simulate_writes_outputs(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "--duration", "0.3", "--settle", "0.05", "--out", str(out), "--json",
+               "--no-progress"])
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["solver"] == "cvode"
+    for k in ("steps", "rhs_evals", "jac_evals", "events", "wall_s"):
+        assert doc["stats"][k] is not None
+    assert doc["stats"]["events"] > 0
+    assert doc["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
+    assert doc["peaks"] and {"label", "freq_hz", "amplitude_mm_s"} <= set(doc["peaks"][0])
+    assert doc["velocity_rms_mm_s"] > 0
+    assert json.loads((out / "summary.json").read_text()) == doc
+    z = np.load(out / "signal.npz")
+    assert len(z["t"]) == 6000 and len(z["v_1k"]) == 300
+    csv = np.loadtxt(out / "signal.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(csv[:, 2], z["v_h"])
+    pngs = list(out.glob("*.png"))
+    assert pngs and all(p.stat().st_size > 5000 for p in pngs)
+
+
+def test_simulate_rk4_and_solver_failure(tmp_path, capsys):
+    assert main(["simulate", "--solver", "rk4", "--duration", "0.02", "--settle", "0",
+                 "--no-progress"]) == 0
+    assert "rk4" in capsys.readouterr().out
+    # a solver failure is reported with SUNDIALS' flag name, not a traceback
+    rc = main(["simulate", "--duration", "0.02", "--settle", "0", "--max-steps", "5",
+               "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 3 and "CV_TOO_MUCH_WORK" in err
+
+
+def _cwru_like(path, fs=12000.0, rpm=1797.0, seconds=2.0, seed=0):
+    """An outer-race-like signal: impulses at BPFO ringing a 3 kHz resonance, plus noise."""
+    rng = np.random.default_rng(seed)
+    fr = rpm / 60
+    bpfo = 3.5848 * fr
+    t = np.arange(int(fs * seconds)) / fs
+    x = np.zeros_like(t)
+    tau = np.arange(int(0.004 * fs)) / fs
+    ring = np.exp(-tau / 0.0006) * np.sin(2 * np.pi * 3000 * tau)
+    for t0 in np.arange(0.01, seconds - 0.01, 1 / bpfo):
+        i = int(round((t0 + rng.normal(0, 1e-4)) * fs))
+        x[i:i + len(ring)] += ring[: len(x) - i]
+    x += 0.3 * np.sin(2 * np.pi * fr * t) + rng.normal(0, 0.2, len(t))
+    scipy.io.savemat(path, {"X130_DE_time": x[:, None], "X130RPM": np.array([[rpm]])})
+    return bpfo
+
+
+def test_analyze_cwru_like_mat(tmp_path, capsys):
+    p = tmp_path / "130.mat"
+    bpfo = _cwru_like(p)
+    assert main(["analyze", str(p), "--fs", "12000", "--bearing", "skf6205", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    top = doc["peaks"][0]
+    assert top["label"] == "1xBPFO"
+    assert abs(top["freq_hz"] - bpfo) <= 0.5 + 1e-9        # one bin of a 2 s record
+    assert doc["rpm"] == 1797.0 and doc["var"] == "X130_DE_time"
+    assert main(["analyze", str(p), "--fs", "12000"]) == 0
+    assert "1xBPFO" in capsys.readouterr().out
+
+
+def test_analyze_errors(tmp_path, capsys):
+    assert main(["analyze", str(tmp_path / "missing.mat"), "--fs", "12000"]) == 2
+    assert "missing.mat" in capsys.readouterr().err
+    p = tmp_path / "x.npy"
+    np.save(p, np.random.default_rng(1).normal(size=4096))
+    assert main(["analyze", str(p), "--fs", "12000"]) == 2
+    assert "--rpm" in capsys.readouterr().err
