@@ -171,7 +171,7 @@ def summary(result, fs_instrument=1000.0, n_instrument=4096) -> dict:
     _, v = result.sensor("velocity", fs_instrument, n)
     f, A = result.spectrum(fs=fs_instrument, n=n)
     from .analysis import peak_table
-    table = peak_table(f, A, result.fault_bands(fs=fs_instrument))
+    table = peak_table(f, A, result.spectrum_bands(fs_instrument / 2))
     st = result.stats
     return {
         "solver": result.solver,

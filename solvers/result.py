@@ -234,18 +234,36 @@ class Result:
         return envelope_spectrum(x, rate, band=band)
 
     def fault_bands(self, **kw):
+        """:func:`bearing_cy.analysis.fault_bands` for this scenario's frequencies."""
         from bearing_cy.analysis import fault_bands
         fr = self.scenario.frequencies()
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
-    def peaks(self, kind="velocity", fs=None, **kw):
-        """Labelled peak table of the velocity spectrum (mm/s) or of the envelope spectrum."""
+    def spectrum_bands(self, fmax=500.0, n_harmonics=3, n_sidebands=1):
+        """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and
+        BSF with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below
+        ``fmax`` (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within the
+        paper's 0-500 Hz), sidebands as :func:`bearing_cy.analysis.fault_bands` places them."""
+        fr = self.scenario.frequencies()
+        n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
+        bands = self.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands,
+                                 include=("FTF", "BSF"), shaft=True)
+        bands += self.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands,
+                                  include=("BPFO", "BPFI"), shaft=False)
+        return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+
+    def peaks(self, kind="velocity", fs=None, fmax=500.0, **kw):
+        """Labelled peak table, strongest first: of the velocity spectrum (mm/s; at the
+        instrument rate ``fs`` if given) or, ``kind="envelope"``, of the envelope spectrum of
+        the housing acceleration. Bands up to ``fmax`` Hz (:meth:`spectrum_bands`)."""
         from bearing_cy.analysis import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
-        else:
+        elif kind == "envelope":
             f, A = self.envelope_spectrum(fs=fs)
-        return peak_table(f, A, self.fault_bands(fs=fs or self.fs, **kw))
+        else:
+            raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
+        return peak_table(f, A, self.spectrum_bands(fmax, **kw))
 
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):

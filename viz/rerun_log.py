@@ -111,18 +111,9 @@ def ENTITIES(nb, defects=True, spectra=True):
 # ------------------------------------------------------------------------------- fault bands
 
 def spectrum_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
-    """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and
-    BSF with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below
-    ``fmax`` (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within the
-    paper's 0-500 Hz), each with ``n_sidebands`` sidebands as
-    :func:`bearing_cy.analysis.fault_bands` places them (BPFI +- k fr, BSF +- k FTF)."""
-    fr = result.scenario.frequencies()
-    n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
-    bands = result.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands, fs=fs,
-                               include=("FTF", "BSF"), shaft=True)
-    bands += result.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands, fs=fs,
-                                include=("BPFO", "BPFI"), shaft=False)
-    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+    """The fault bands to label a spectrum with, up to ``fmax`` Hz
+    (:meth:`solvers.result.Result.spectrum_bands`)."""
+    return result.spectrum_bands(fmax, n_harmonics=n_harmonics, n_sidebands=n_sidebands)
 
 
 # ------------------------------------------------------------------------------- colours

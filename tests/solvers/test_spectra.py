@@ -45,11 +45,14 @@ def test_outer_race_peaks_at_bpfo(outer):
     df = f[1] - f[0]
     table = r.peaks(fs=1000.0)
     fault = [p for p in table if not re.fullmatch(r"\d+xfr", p["label"])]    # not shaft lines
-    assert fault[0]["label"] in ("1xBPFO", "2xBPFO", "3xBPFO")
+    assert re.fullmatch(r"\d+xBPFO", fault[0]["label"])
+    n = 0
     for p in table:
-        if p["label"] in ("1xBPFO", "2xBPFO", "3xBPFO"):
-            h = int(p["label"][0])
-            assert abs(p["freq_hz"] - h * bpfo) <= df
+        m = re.fullmatch(r"(\d+)xBPFO", p["label"])
+        if m:
+            n += 1
+            assert abs(p["freq_hz"] - int(m.group(1)) * bpfo) <= df
+    assert n >= 5          # 1..6 x BPFO lie below the instrument's 500 Hz
     # envelope spectrum (the diagnostic view): the top peak is 1xBPFO within one bin
     fe, Ae = r.envelope_spectrum()
     env = r.peaks(kind="envelope")
