@@ -289,6 +289,51 @@ def _analyze(a):
     return 0
 
 
+def _sweep(a):
+    from solvers.sweep import grid, sweep
+    base = scenario_from_args(a)
+    if not base.defects and a.widths_mm:
+        raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
+    axes = {}
+    if a.loads_kg:
+        axes["load"] = [m * G for m in a.loads_kg]
+    if a.widths_mm:
+        axes["width"] = [w * 1e-3 for w in a.widths_mm]
+    axes["lubricated"] = [c == "lubricated" for c in a.contacts]
+    cases = grid(base, **axes)
+    print(f"sweep: {len(cases)} cases, {a.duration:g} s each after {a.settle:g} s settling, "
+          f"solver {a.solver}", file=sys.stderr)
+    rows = sweep(cases, solver=a.solver, duration=a.duration, settle=a.settle,
+                 workers=a.workers, progress=None if not a.no_progress else False)
+    table = []
+    for r in rows:
+        s = r["scenario"]
+        table.append({"load_kg": s.load / G, "width_mm": s.defects[0].width * 1e3 if s.defects
+                      else 0.0, "race": s.defects[0].race if s.defects else "none",
+                      "lubricated": s.lubricated,
+                      **{k: v for k, v in r.items() if k != "scenario"}})
+    os.makedirs(a.out, exist_ok=True)
+    keys = list(table[0])
+    with open(os.path.join(a.out, "sweep.csv"), "w") as fh:
+        fh.write(",".join(keys) + "\n")
+        for row in table:
+            fh.write(",".join(str(row.get(k, "")) for k in keys) + "\n")
+    with open(os.path.join(a.out, "sweep.json"), "w") as fh:
+        json.dump(table, fh, indent=2, default=float)
+    from viz.figures import sweep_png
+    png = sweep_png(table, os.path.join(a.out, "sweep.png"))
+    name = table[0].get("fault", "BPFO")
+    print(f"  {'load kg':>8} {'width mm':>9} {'contacts':>10} {'1x' + name + ' mm/s':>14} "
+          f"{'RMS mm/s':>9}")
+    for row in table:
+        print(f"  {row['load_kg']:8.1f} {row['width_mm']:9.2f} "
+              f"{'lubricated' if row['lubricated'] else 'dry':>10} "
+              f"{row.get('1x' + name + '_mm_s', float('nan')):14.4g} "
+              f"{row.get('velocity_rms_mm_s', float('nan')):9.4g}")
+    print(f"wrote {a.out}/sweep.csv, sweep.json, {os.path.basename(png)}")
+    return 0
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -324,6 +369,20 @@ def build_parser():
                    help="envelope band-pass, Hz")
     z.add_argument("--top", type=int, default=12, help="rows of the peak table")
     z.add_argument("--json", action="store_true")
+    w = sub.add_parser("sweep", help="amplitudes over loads, defect sizes and lubrication")
+    _scenario_args(w)
+    w.add_argument("--loads-kg", type=float, nargs="+", default=[0, 12, 22, 32],
+                   help="applied loads, kg (default: the paper's 0 12 22 32)")
+    w.add_argument("--widths-mm", type=float, nargs="+", default=[0.3, 0.5, 1.0, 1.5],
+                   help="defect widths, mm (default: the paper's 0.3 0.5 1.0 1.5)")
+    w.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"),
+                   default=["dry", "lubricated"])
+    w.add_argument("--solver", choices=("cvode", "rk4"), default="cvode")
+    w.add_argument("--duration", type=float, default=1.0, help="simulated s per case")
+    w.add_argument("--settle", type=float, default=0.2, help="settling s per case")
+    w.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
+    w.add_argument("--out", default="sweep_out", help="output folder")
+    w.add_argument("--no-progress", action="store_true")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
@@ -346,6 +405,8 @@ def main(argv=None):
             return _simulate(a, scenario_from_args(a))
         if a.cmd == "analyze":
             return _analyze(a)
+        if a.cmd == "sweep":
+            return _sweep(a)
         if a.cmd == "view":
             from viz import view
             return view(a.path, web=a.web, port=a.port) or 0

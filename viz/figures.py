@@ -280,3 +280,36 @@ def write_figures(result, outdir, *, prefix=""):
     funcs = (velocity_spectrum_png, envelope_spectrum_png, housing_velocity_png,
              ball_load_polar_png)
     return [fn(result, outdir / f"{prefix}{name}") for fn, name in zip(funcs, FIGURE_NAMES)]
+
+
+def sweep_png(rows, path):
+    """Amplitude at the fault frequency against defect width, one line per load, dry solid and
+    lubricated dashed (the paper's Figs. 14-20 in one picture), and the velocity RMS.
+
+    ``rows`` are the table rows of ``bearing-cy sweep`` (dicts with ``load_kg``, ``width_mm``,
+    ``lubricated``, ``fault``, ``1x<fault>_mm_s``, ``velocity_rms_mm_s``).
+    """
+    fig = _figure((12, 4.8))
+    name = rows[0].get("fault", "BPFO")
+    key = f"1x{name}_mm_s"
+    axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
+    loads = sorted({r["load_kg"] for r in rows})
+    for j, load in enumerate(loads):
+        colour = f"C{j}"
+        for lub, style in ((False, "-o"), (True, "--s")):
+            sel = sorted((r for r in rows if r["load_kg"] == load and r["lubricated"] == lub
+                          and key in r), key=lambda r: r["width_mm"])
+            if not sel:
+                continue
+            w = [r["width_mm"] for r in sel]
+            lab = f"{load:g} kg, {'lubricated' if lub else 'dry'}"
+            axes[0].plot(w, [r[key] for r in sel], style, color=colour, label=lab, ms=4)
+            axes[1].plot(w, [r["velocity_rms_mm_s"] for r in sel], style, color=colour, ms=4)
+    axes[0].set_ylabel(f"velocity amplitude at 1x{name} (mm/s)")
+    axes[1].set_ylabel("velocity RMS, 1 kHz instrument (mm/s)")
+    for ax in axes:
+        ax.set_xlabel("defect width (mm)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=2)
+    fig.suptitle(f"Amplitude at 1x{name} against defect size, load and lubrication")
+    return _save(fig, path)
