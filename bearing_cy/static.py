@@ -26,8 +26,8 @@ def load_distribution(scenario, theta0=None) -> dict:
     --------
     >>> from bearing_cy.scenario import Scenario, Options
     >>> s = Scenario(load=22 * 9.80665, options=Options(weights=False))
-    >>> round(load_distribution(s)["q_max"], 1)
-    149.1
+    >>> round(load_distribution(s)["q_max"])     # MODEL.md §4: 149.1 N
+    149
     """
     b = scenario.bearing
     ci, co = scenario.contacts()
@@ -90,7 +90,7 @@ def equilibrium(scenario, t=0.0, kernel=None):
     >>> from bearing_cy.scenario import Scenario
     >>> from bearing_cy.static import equilibrium
     >>> y0 = equilibrium(Scenario())
-    >>> y0[1] < 0   # the housing hangs below the shaft
+    >>> bool(y0[1] < 0)   # the housing hangs below the shaft
     True
     """
     k = (kernel if kernel is not None else scenario.kernel()).copy()

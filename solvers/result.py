@@ -22,7 +22,7 @@ class EventLog:
     --------
     >>> from solvers.result import EventLog
     >>> ev = EventLog.from_rows([(0.1, 0, 0, 1, 1, 10.0, 0.0, 10.0, 0.0)])
-    >>> len(ev), ev.t[0], ev.label(0)
+    >>> len(ev), float(ev.t[0]), ev.label(0)
     (1, 0.1, 'ball 0 enters outer-race defect 0')
     """
 
