@@ -70,6 +70,11 @@ def default_atol(nb):
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb)
 
 
+def _event_log(ev):
+    """Integrators report events as an EventLog or a dict of arrays (the C driver)."""
+    return ev if isinstance(ev, EventLog) else EventLog.from_dict(ev)
+
+
 def make_integrator(solver, kernel, t0, y0, **options):
     """Build the integrator of ``solver`` (see :data:`SOLVERS`). Adaptive solvers get
     ``rtol = DEFAULT_RTOL`` and ``atol = default_atol(nb)`` unless given."""
@@ -165,45 +170,44 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
 
     if observer is not None:
         observer.start(scenario, kernel.nb)
-    n_ev_seen = 0
-    failed = False
-    # settling: advance in pieces so that Ctrl-C and the progress bar stay responsive
-    if settle > 0:
-        for ts in np.linspace(0, settle, max(2, int(math.ceil(settle / 0.05)) + 1))[1:]:
-            Y = integ.advance(np.array([ts]))
-            bar.update(ts)
-            if len(Y) < 1:
-                failed = True
-                break
-    grid = settle + np.arange(1, n_out + 1) / output_rate
-    ts_, ys_, fi_, fo_, acc_ = [], [], [], [], []
-    nb = kernel.nb
-    if not failed:
-        for a in range(0, n_out, chunk):
-            tc = grid[a:a + chunk]
-            Y = integ.advance(tc)
-            tc = tc[:len(Y)]
-            fi, fo, dY = kernel.on_grid(tc, Y)
-            acc = dY[:, [2 + nb, 3 + nb]]
-            ts_.append(tc); ys_.append(Y); fi_.append(fi); fo_.append(fo); acc_.append(acc)
-            if observer is not None:
-                ev = integ.events
-                new = EventLog.from_dict({k: v[n_ev_seen:] for k, v in ev.as_dict().items()}) \
-                    if isinstance(ev, EventLog) else EventLog.from_dict(
-                        {k: np.asarray(v)[n_ev_seen:] for k, v in ev.items()})
-                n_ev_seen += len(new)
-                observer.chunk(tc, Y, fi, fo, acc[:, 0], acc[:, 1], new)
-            bar.update(tc[-1] if len(tc) else settle)
-            if len(Y) < len(grid[a:a + chunk]):
-                failed = True
-                break
-    bar.close()
+    try:
+        n_ev_seen = 0
+        failed = False
+        # settling: advance in pieces so that Ctrl-C and the progress bar stay responsive
+        if settle > 0:
+            for ts in np.linspace(0, settle, max(2, int(math.ceil(settle / 0.05)) + 1))[1:]:
+                Y = integ.advance(np.array([ts]))
+                bar.update(ts)
+                if len(Y) < 1:
+                    failed = True
+                    break
+        grid = settle + np.arange(1, n_out + 1) / output_rate
+        ts_, ys_, fi_, fo_, acc_ = [], [], [], [], []
+        nb = kernel.nb
+        if not failed:
+            for a in range(0, n_out, chunk):
+                tc = grid[a:a + chunk]
+                Y = integ.advance(tc)
+                tc = tc[:len(Y)]
+                fi, fo, dY = kernel.on_grid(tc, Y)
+                acc = dY[:, [2 + nb, 3 + nb]]
+                ts_.append(tc); ys_.append(Y); fi_.append(fi); fo_.append(fo); acc_.append(acc)
+                if observer is not None:
+                    new = _event_log(integ.events).select(slice(n_ev_seen, None))
+                    n_ev_seen += len(new)
+                    observer.chunk(tc, Y, fi, fo, acc[:, 0], acc[:, 1], new)
+                bar.update(tc[-1] if len(tc) else settle)
+                if len(Y) < len(grid[a:a + chunk]):
+                    failed = True
+                    break
+    finally:
+        # Ctrl-C: leave the terminal tidy; the integrator frees its C memory itself
+        bar.close()
     wall = time.perf_counter() - wall0
 
     n = kernel.n
     cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
-    ev = integ.events
-    events = ev if isinstance(ev, EventLog) else EventLog.from_dict(ev)
+    events = _event_log(integ.events)
     stats = dict(integ.stats())
     stats["events"] = len(events)
     stats["wall_s"] = wall

@@ -49,12 +49,52 @@ cdef extern from "sunmatrix/sunmatrix_dense.h" nogil:
     sunindextype SM_COLUMNS_D(SUNMatrix A)
 
 
-cdef extern from "sunlinsol/sunlinsol_dense.h" nogil:
-    # generic SUNLinearSolver (sundials_linearsolver.h, included by sunlinsol_dense.h)
-    ctypedef struct _generic_SUNLinearSolver:
-        pass
+cdef extern from "sundials/sundials_linearsolver.h" nogil:
+    # generic SUNLinearSolver: the object and the ops table are public, so a custom solver
+    # (SUNLinSolNewEmpty + our own ops) can be built; only the members we use are declared
+    ctypedef enum SUNLinearSolver_Type:
+        SUNLINEARSOLVER_DIRECT
+        SUNLINEARSOLVER_ITERATIVE
+        SUNLINEARSOLVER_MATRIX_ITERATIVE
+        SUNLINEARSOLVER_MATRIX_EMBEDDED
+    ctypedef enum SUNLinearSolver_ID:
+        SUNLINEARSOLVER_DENSE
+        SUNLINEARSOLVER_CUSTOM
+
+    cdef struct _generic_SUNLinearSolver
     ctypedef _generic_SUNLinearSolver* SUNLinearSolver
+
+    cdef struct _generic_SUNLinearSolver_Ops:
+        SUNLinearSolver_Type (*gettype)(SUNLinearSolver)
+        SUNLinearSolver_ID (*getid)(SUNLinearSolver)
+        int (*initialize)(SUNLinearSolver)
+        int (*setup)(SUNLinearSolver, SUNMatrix)
+        int (*solve)(SUNLinearSolver, SUNMatrix, N_Vector, N_Vector, sunrealtype)
+        sunindextype (*lastflag)(SUNLinearSolver)
+        int (*space)(SUNLinearSolver, long int*, long int*)
+        int (*free)(SUNLinearSolver)
+    ctypedef _generic_SUNLinearSolver_Ops* SUNLinearSolver_Ops
+
+    cdef struct _generic_SUNLinearSolver:
+        void* content
+        SUNLinearSolver_Ops ops
+        SUNContext sunctx
+
+    SUNLinearSolver SUNLinSolNewEmpty(SUNContext sunctx)
+    void SUNLinSolFreeEmpty(SUNLinearSolver S)
     int SUNLinSolFree(SUNLinearSolver S)
+
+    enum:
+        SUNLS_SUCCESS
+        SUNLS_MEM_NULL
+        SUNLS_ILL_INPUT
+        SUNLS_MEM_FAIL
+        SUNLS_PACKAGE_FAIL_UNREC
+        SUNLS_PACKAGE_FAIL_REC
+        SUNLS_LUFACT_FAIL
+
+
+cdef extern from "sunlinsol/sunlinsol_dense.h" nogil:
     SUNLinearSolver SUNLinSol_Dense(N_Vector y, SUNMatrix A, SUNContext sunctx)
 
 

@@ -100,3 +100,19 @@ def test_save_and_load_round_trip(tmp_path):
     np.testing.assert_array_equal(q.y, r.y)
     np.testing.assert_array_equal(q.events.t, r.events.t)
     np.testing.assert_array_equal(q.f_out, r.f_out)
+
+
+@pytest.mark.parametrize("solver", ["cvode", "rk4"])
+def test_ctrl_c_stops_a_long_run_cleanly(solver):
+    import _thread
+    import threading
+    import time
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    t0 = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        simulate(Scenario(), solver, duration=100.0, settle=0.0, output_rate=1e3)
+    assert time.monotonic() - t0 < 3.0          # stopped within a chunk, not after 100 s
+    timer.cancel()
+    # nothing is left in a bad state: the next run works
+    assert simulate(Scenario(), solver, duration=0.01, settle=0.0).success
