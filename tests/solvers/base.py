@@ -13,6 +13,7 @@ class SolverChecks:
     options = {}
     settle_time = 0.25      # s, shaft mode decays as exp(-t / 36 ms)
     event_span = 0.1        # s
+    reports_steps = True    # scikit-sundae 1.2 does not expose CVODE's step count
 
     def run(self, scenario, **kw):
         opts = dict(self.options)
@@ -65,5 +66,7 @@ class SolverChecks:
         assert r.y.shape == (100, 20) and r.f_in.shape == (100, 8) and r.acc.shape == (100, 2)
         for key in ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "wall_s"):
             assert key in r.stats
-        assert r.stats["steps"] > 0 and r.stats["rhs_evals"] >= r.stats["steps"]
+        assert r.stats["rhs_evals"] > 0 and r.stats["rhs_evals"] >= r.stats["steps"]
+        if self.reports_steps:
+            assert r.stats["steps"] > 0
         assert np.all(np.isfinite(r.y))

@@ -246,3 +246,19 @@ class TestScipyLSODA(ScipyChecks):
 
 class TestScipyRadau(ScipyChecks):
     options = {"method": "Radau"}
+
+
+# the checks every solver passes, through the solver API
+from tests.solvers.base import SolverChecks  # noqa: E402
+
+
+class TestSksundaeSolverChecks(SolverChecks):
+    solver = "sksundae"
+    event_span = 0.05
+    reports_steps = False
+
+
+class TestScipySolverChecks(SolverChecks):
+    solver = "scipy"
+    options = {"method": "LSODA"}
+    event_span = 0.05
