@@ -5,7 +5,7 @@ All values in SI units: metres, kilograms, pascals, radians.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
 from ._validate import check_int, check_real
 

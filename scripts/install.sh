@@ -4,10 +4,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SUDO=""
 if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
-if ! dpkg -s libsundials-dev >/dev/null 2>&1; then
-  echo "[install] apt: libsundials-dev (SUNDIALS 6.4 CVODE)"
+APT="libsundials-dev"
+# the test suite also renders the Rerun web viewer in headless Chromium
+if [ "${1:-}" = "--with-browser" ]; then APT="$APT chromium"; fi
+missing=""
+for p in $APT; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
+if [ -n "$missing" ]; then
+  echo "[install] apt:$missing"
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libsundials-dev
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing
 fi
 PY=${PYTHON:-python3}
 need=0

@@ -205,6 +205,361 @@ cdef inline double _now() noexcept nogil:
 
 
 # --------------------------------------------------------------------------------------------
+# the arrowhead linear solver (a custom SUNLinearSolver of type DIRECT on the dense SUNMatrix)
+#
+# With m = 2 + nb positions, CVODE hands the solver A = I - gamma J in the dense matrix, which
+# for y = [x; v] has the blocks
+#     A = [[A11, A12], [A21, A22]],  A11 = I,  A12 = diag(d) (= -gamma I),
+#     A21 = -gamma Kx,  A22 = I - gamma Kv,
+# where A21 and A22 are arrowheads: rows/columns 0, 1 (shaft, housing) dense, the ball block
+# diagonal (ball i's acceleration sees only X_s, X_h, q_i and V_s, V_h, v_i). The solver reads
+# d, A21 and A22 from A itself (never gamma), so it is exact for the analytic Jacobian and for
+# difference quotients (there d is -gamma times a rounded 1). For A [a; b] = [r1; r2]:
+#     a = r1 - d * b,   B b = r2 - A21 r1,   B = A22 - A21 diag(d)   (an arrowhead too)
+# and B b = c is solved in O(nb) by eliminating the balls onto the 2x2 shaft/housing Schur
+# complement, factored with partial pivoting. A zero or non-finite pivot makes setup return
+# SUNLS_LUFACT_FAIL (recoverable: CVODE retries with a smaller step, like the dense LU).
+
+ctypedef struct ArrowLS:
+    int nb, m, n              # balls; m = 2 + nb positions; n = 2 m states
+    bint ready                # the last setup succeeded: the factors are valid
+    bint check                # debug: verify A's sparsity pattern at every setup
+    long last_flag
+    long n_setups, n_solves
+    long n_bad                # setups that met a non-zero entry outside the pattern
+    double max_off            # the largest |entry| outside the pattern seen
+    double* d                 # (m)      d[k] = A(k, m + k)
+    double* a21t              # (2, m)   A21 rows 0, 1: a21t[r m + j] = A(m + r, j)
+    double* a21b              # (nb, 3)  A21 ball rows: columns X_s, X_h, q_i
+    double* w                 # (2, nb)  B(r, 2 + i) / B(2 + i, 2 + i)
+    double* lp                # (nb, 2)  B(2 + i, k) / B(2 + i, 2 + i)
+    double* pinv              # (nb)     1 / B(2 + i, 2 + i)
+    double* c                 # (m)      work
+    int swap                  # Schur LU: rows swapped
+    double u00, u01, l10, u11 # Schur LU: [[1, 0], [l10, 1]] [[u00, u01], [0, u11]]
+
+
+cdef SUNLinearSolver_Type _als_gettype(SUNLinearSolver S) noexcept nogil:
+    return SUNLINEARSOLVER_DIRECT
+
+
+cdef SUNLinearSolver_ID _als_getid(SUNLinearSolver S) noexcept nogil:
+    return SUNLINEARSOLVER_CUSTOM
+
+
+cdef int _als_initialize(SUNLinearSolver S) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    if L == NULL:
+        return SUNLS_MEM_NULL
+    L.ready = False
+    L.last_flag = SUNLS_SUCCESS
+    return SUNLS_SUCCESS
+
+
+cdef inline bint _pivot_ok(double p) noexcept nogil:
+    return isfinite(p) and p != 0.0
+
+
+cdef void _als_check_pattern(ArrowLS* L, sunrealtype** col) noexcept nogil:
+    """Debug only: record the largest |entry| of A outside the arrowhead pattern."""
+    cdef int m = L.m, n = L.n, i, j, r
+    cdef double e, worst = 0.0
+    for j in range(n):
+        for i in range(n):
+            e = col[j][i]
+            if i < m:
+                if j < m:
+                    e = e - (1.0 if i == j else 0.0)     # A11 = I
+                elif j == m + i:
+                    continue                             # A12 diagonal
+            else:
+                r = i - m
+                if r < 2 or j == 0 or j == 1 or j == r or j == m or j == m + 1 or j == m + r:
+                    continue                             # dense rows / arrowhead entries
+            if not fabs(e) <= worst:                     # NaN counts as off-pattern too
+                worst = fabs(e) if isfinite(e) else 1.0 / 0.0
+    if worst > 0.0:
+        L.n_bad += 1
+        if not worst <= L.max_off:
+            L.max_off = worst
+
+
+cdef int _als_setup(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    cdef sunrealtype** col
+    cdef int m, nb, i, j, r
+    cdef double* d
+    cdef double b00, b01, b10, b11, piv, pi, u0, u1, l0, l1, t
+    if L == NULL or A == NULL:
+        return SUNLS_MEM_NULL
+    m = L.m
+    nb = L.nb
+    d = L.d
+    L.ready = False
+    L.n_setups += 1
+    if SM_ROWS_D(A) != L.n or SM_COLUMNS_D(A) != L.n:
+        L.last_flag = SUNLS_ILL_INPUT
+        return SUNLS_ILL_INPUT
+    col = SM_COLS_D(A)                       # col[j][i] = A(i, j)
+    if L.check:
+        _als_check_pattern(L, col)
+    for j in range(m):
+        d[j] = col[m + j][j]
+    for r in range(2):
+        for j in range(m):
+            L.a21t[r * m + j] = col[j][m + r]
+    # B = A22 - A21 diag(d): the 2x2 corner, then eliminate every ball
+    b00 = col[m][m] - col[0][m] * d[0]
+    b01 = col[m + 1][m] - col[1][m] * d[1]
+    b10 = col[m][m + 1] - col[0][m + 1] * d[0]
+    b11 = col[m + 1][m + 1] - col[1][m + 1] * d[1]
+    for i in range(nb):
+        j = 2 + i
+        L.a21b[3 * i] = col[0][m + j]
+        L.a21b[3 * i + 1] = col[1][m + j]
+        L.a21b[3 * i + 2] = col[j][m + j]
+        piv = col[m + j][m + j] - col[j][m + j] * d[j]
+        if not _pivot_ok(piv):
+            L.last_flag = SUNLS_LUFACT_FAIL
+            return SUNLS_LUFACT_FAIL
+        pi = 1.0 / piv
+        u0 = col[m + j][m] - col[j][m] * d[j]            # B(0, j)
+        u1 = col[m + j][m + 1] - col[j][m + 1] * d[j]    # B(1, j)
+        l0 = col[m][m + j] - col[0][m + j] * d[0]        # B(j, 0)
+        l1 = col[m + 1][m + j] - col[1][m + j] * d[1]    # B(j, 1)
+        L.pinv[i] = pi
+        u0 *= pi
+        u1 *= pi
+        L.w[i] = u0
+        L.w[nb + i] = u1
+        L.lp[2 * i] = l0 * pi
+        L.lp[2 * i + 1] = l1 * pi
+        b00 -= u0 * l0
+        b01 -= u0 * l1
+        b10 -= u1 * l0
+        b11 -= u1 * l1
+    # LU of the Schur complement with partial pivoting
+    L.swap = fabs(b10) > fabs(b00)
+    if L.swap:
+        t = b00; b00 = b10; b10 = t
+        t = b01; b01 = b11; b11 = t
+    if not _pivot_ok(b00):
+        L.last_flag = SUNLS_LUFACT_FAIL
+        return SUNLS_LUFACT_FAIL
+    L.u00 = b00
+    L.u01 = b01
+    L.l10 = b10 / b00
+    L.u11 = b11 - L.l10 * b01
+    if not _pivot_ok(L.u11):
+        L.last_flag = SUNLS_LUFACT_FAIL
+        return SUNLS_LUFACT_FAIL
+    L.ready = True
+    L.last_flag = SUNLS_SUCCESS
+    return SUNLS_SUCCESS
+
+
+cdef int _als_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b,
+                    sunrealtype tol) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    cdef int m, nb, i, j, r
+    cdef const double* r1
+    cdef const double* r2
+    cdef const double* row
+    cdef double* xd
+    cdef double* c
+    cdef double acc, ci, s0, s1, t, b0, b1
+    if L == NULL or x == NULL or b == NULL:
+        return SUNLS_MEM_NULL
+    if not L.ready:                          # no valid factors: let CVODE redo the setup
+        L.last_flag = SUNLS_PACKAGE_FAIL_REC
+        return SUNLS_PACKAGE_FAIL_REC
+    L.n_solves += 1
+    m = L.m
+    nb = L.nb
+    c = L.c
+    r1 = NV_DATA_S(b)
+    r2 = r1 + m
+    xd = NV_DATA_S(x)                        # may be b itself: b is read before it is written
+    # c = r2 - A21 r1, and the Schur right-hand side
+    for r in range(2):
+        acc = r2[r]
+        row = L.a21t + r * m
+        for j in range(m):
+            acc -= row[j] * r1[j]
+        c[r] = acc
+    s0 = c[0]
+    s1 = c[1]
+    for i in range(nb):
+        ci = r2[2 + i] - (L.a21b[3 * i] * r1[0] + L.a21b[3 * i + 1] * r1[1]
+                          + L.a21b[3 * i + 2] * r1[2 + i])
+        c[2 + i] = ci
+        s0 -= L.w[i] * ci
+        s1 -= L.w[nb + i] * ci
+    if L.swap:
+        t = s0; s0 = s1; s1 = t
+    b1 = (s1 - L.l10 * s0) / L.u11
+    b0 = (s0 - L.u01 * b1) / L.u00
+    c[0] = b0
+    c[1] = b1
+    for i in range(nb):
+        c[2 + i] = c[2 + i] * L.pinv[i] - L.lp[2 * i] * b0 - L.lp[2 * i + 1] * b1
+    for j in range(m):
+        xd[j] = r1[j] - L.d[j] * c[j]
+    for j in range(m):
+        xd[m + j] = c[j]
+    if not _all_finite(xd, L.n):
+        L.last_flag = SUNLS_PACKAGE_FAIL_REC
+        return SUNLS_PACKAGE_FAIL_REC
+    L.last_flag = SUNLS_SUCCESS
+    return SUNLS_SUCCESS
+
+
+cdef sunindextype _als_lastflag(SUNLinearSolver S) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    return L.last_flag if L != NULL else SUNLS_MEM_NULL
+
+
+cdef int _als_space(SUNLinearSolver S, long int* lenrw, long int* leniw) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    if L == NULL:
+        return SUNLS_MEM_NULL
+    lenrw[0] = 4 * L.m + 8 * L.nb + 4
+    leniw[0] = 8
+    return SUNLS_SUCCESS
+
+
+cdef int _als_free(SUNLinearSolver S) noexcept nogil:
+    # content and its arrays are one block (see _arrow_new)
+    if S == NULL:
+        return SUNLS_SUCCESS
+    if S.content != NULL:
+        free(S.content)
+        S.content = NULL
+    SUNLinSolFreeEmpty(S)                    # the ops table and the object
+    return SUNLS_SUCCESS
+
+
+cdef SUNLinearSolver _arrow_new(int nb, SUNContext ctx) noexcept nogil:
+    """A new arrowhead solver for nb balls (n = 2 (2 + nb) states), or NULL (no memory)."""
+    cdef int m = 2 + nb
+    cdef size_t nd = 4 * m + 8 * nb
+    cdef size_t head = (sizeof(ArrowLS) + sizeof(double) - 1) // sizeof(double) * sizeof(double)
+    cdef ArrowLS* L
+    cdef double* p
+    cdef size_t k
+    cdef SUNLinearSolver S = SUNLinSolNewEmpty(ctx)
+    if S == NULL:
+        return NULL
+    L = <ArrowLS*>malloc(head + nd * sizeof(double))
+    if L == NULL:
+        SUNLinSolFreeEmpty(S)
+        return NULL
+    p = <double*>((<char*>L) + head)
+    for k in range(nd):
+        p[k] = 0.0
+    L.nb = nb
+    L.m = m
+    L.n = 2 * m
+    L.ready = False
+    L.check = False
+    L.last_flag = SUNLS_SUCCESS
+    L.n_setups = 0
+    L.n_solves = 0
+    L.n_bad = 0
+    L.max_off = 0.0
+    L.d = p
+    L.a21t = L.d + m
+    L.a21b = L.a21t + 2 * m
+    L.w = L.a21b + 3 * nb
+    L.lp = L.w + 2 * nb
+    L.pinv = L.lp + 2 * nb
+    L.c = L.pinv + nb                        # ends at 4 m + 8 nb
+    L.swap = 0
+    L.u00 = L.u01 = L.l10 = L.u11 = 0.0
+    S.content = <void*>L
+    S.ops.gettype = _als_gettype
+    S.ops.getid = _als_getid
+    S.ops.initialize = _als_initialize
+    S.ops.setup = _als_setup
+    S.ops.solve = _als_solve
+    S.ops.lastflag = _als_lastflag
+    S.ops.space = _als_space
+    S.ops.free = _als_free
+    return S
+
+
+cdef dict _als_stats(SUNLinearSolver S):
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    return {"setups": L.n_setups, "solves": L.n_solves, "bad_setups": L.n_bad,
+            "max_off_pattern": L.max_off, "check": bool(L.check)}
+
+
+def _arrowhead_solve(M, r, bint check=True):
+    """Test hook: solve M z = r with the arrowhead solver's own setup and solve.
+
+    M must have the pattern CVODE produces (see the block comment above): n x n with
+    n = 2 (2 + nb). Returns ``(setup_flag, solve_flag, z, stats)``; z is None unless both
+    flags are 0.
+    """
+    Ma = np.ascontiguousarray(np.asarray(M, dtype=np.float64))
+    ra = np.ascontiguousarray(np.asarray(r, dtype=np.float64))
+    if Ma.ndim != 2 or Ma.shape[0] != Ma.shape[1] or Ma.shape[0] % 2 or Ma.shape[0] < 6:
+        raise ValueError(f"M must be n x n with n = 2 (2 + nb), nb >= 1; got {Ma.shape}")
+    cdef int n = Ma.shape[0]
+    cdef int nb = n // 2 - 2
+    if ra.shape != (n,):
+        raise ValueError(f"r must have shape ({n},), got {ra.shape}")
+    cdef double[:, ::1] mv = Ma
+    cdef double[::1] rv = ra
+    cdef SUNContext ctx = NULL
+    cdef SUNMatrix A = NULL
+    cdef N_Vector x = NULL
+    cdef N_Vector b = NULL
+    cdef SUNLinearSolver S = NULL
+    cdef sunrealtype** col
+    cdef int i, j, fs = 0, fv = -1
+    z = None
+    try:
+        if SUNContext_Create(NULL, &ctx) != 0 or ctx == NULL:
+            ctx = NULL
+            raise MemoryError("SUNContext_Create failed")
+        A = SUNDenseMatrix(n, n, ctx)
+        x = N_VNew_Serial(n, ctx)
+        b = N_VNew_Serial(n, ctx)
+        S = _arrow_new(nb, ctx)
+        if A == NULL or x == NULL or b == NULL or S == NULL:
+            raise MemoryError("cannot allocate the test objects")
+        (<ArrowLS*>S.content).check = check
+        col = SM_COLS_D(A)
+        for j in range(n):
+            for i in range(n):
+                col[j][i] = mv[i, j]
+        for i in range(n):
+            NV_DATA_S(b)[i] = rv[i]
+            NV_DATA_S(x)[i] = 0.0
+        fs = S.ops.initialize(S)
+        if fs == 0:
+            fs = S.ops.setup(S, A)
+        if fs == 0:
+            fv = S.ops.solve(S, A, x, b, 0.0)
+            if fv == 0:
+                z = _copy_doubles(NV_DATA_S(x), n)
+        stats = _als_stats(S)
+    finally:
+        if S != NULL:
+            SUNLinSolFree(S)
+        if b != NULL:
+            N_VDestroy(b)
+        if x != NULL:
+            N_VDestroy(x)
+        if A != NULL:
+            SUNMatDestroy(A)
+        if ctx != NULL:
+            SUNContext_Free(&ctx)
+    return fs, fv, z, stats
+
+
+# --------------------------------------------------------------------------------------------
 
 ctypedef struct EventRec:
     double t
@@ -218,6 +573,7 @@ cdef double CHECK_WALL = 0.25      # s of wall time between Ctrl-C checks (check
 
 _METHODS = ("bdf", "adams")
 _JACOBIANS = ("analytic", "dq")
+_LINEAR_SOLVERS = ("arrowhead", "dense")
 _EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
                  "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
@@ -274,7 +630,7 @@ cdef class CvodeIntegrator:
     atol : float or array_like, shape (n,), optional
         Absolute tolerance (> 0), one value or one per state (SI units of each state).
     method : {"bdf", "adams"}, optional
-        Linear multistep family. Both use a Newton iteration with the dense linear solver.
+        Linear multistep family. Both use a Newton iteration (see ``linear_solver``).
     max_step : float, optional
         Largest step, s (>= 0; 0 = no limit).
     first_step : float, optional
@@ -287,6 +643,11 @@ cdef class CvodeIntegrator:
         The kernel's analytic Jacobian, or SUNDIALS' difference quotients.
     max_order : int, optional
         Highest order (0 = default: 5 for BDF, 12 for Adams; else 1..5 / 1..12).
+    linear_solver : {"arrowhead", "dense"}, optional
+        Solver of the Newton systems (I - gamma J) z = r. ``"arrowhead"`` (default) exploits
+        the model's structure (each ball couples only to the shaft and the housing) and solves
+        in O(nb) from the same dense matrix; ``"dense"`` is SUNDIALS' dense LU, O(n^3). Both
+        give the same trajectory to rounding.
 
     Attributes
     ----------
@@ -361,6 +722,7 @@ cdef class CvodeIntegrator:
     cdef object _frozen_events
     cdef readonly str method
     cdef readonly str jacobian
+    cdef readonly str linear_solver
     cdef readonly object partial
 
     def __cinit__(self):
@@ -380,7 +742,7 @@ cdef class CvodeIntegrator:
 
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
-                 jacobian="analytic", max_order=0):
+                 jacobian="analytic", max_order=0, linear_solver="arrowhead"):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -419,6 +781,7 @@ cdef class CvodeIntegrator:
                 atol_s = 0.0
         method = _choice("method", method, _METHODS)
         jacobian = _choice("jacobian", jacobian, _JACOBIANS)
+        linear_solver = _choice("linear_solver", linear_solver, _LINEAR_SOLVERS)
         max_step_v = _real("max_step", max_step, 0.0, False, "[0, inf) s, 0 = no limit")
         first_step_v = _real("first_step", first_step, 0.0, False,
                              "[0, inf) s, 0 = CVODE's estimate")
@@ -446,9 +809,10 @@ cdef class CvodeIntegrator:
         self.partial = None
         self.method = method
         self.jacobian = jacobian
+        self.linear_solver = linear_solver
         try:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
-                        first_step_v, mxsteps, maxord)
+                        first_step_v, mxsteps, maxord, linear_solver)
         except BaseException:
             self._release()
             raise
@@ -460,7 +824,8 @@ cdef class CvodeIntegrator:
             raise RuntimeError(f"{call} failed during setup: {flag_message(flag, detail)}")
 
     cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
-                str jacobian, double max_step, double first_step, long mxsteps, int maxord):
+                str jacobian, double max_step, double first_step, long mxsteps, int maxord,
+                str linear_solver):
         cdef int n = self._n
         cdef double[::1] yv = np.ascontiguousarray(y0a)
         cdef double[::1] av
@@ -504,9 +869,12 @@ cdef class CvodeIntegrator:
         self.A = SUNDenseMatrix(n, n, self.ctx)
         if self.A == NULL:
             raise MemoryError("SUNDenseMatrix failed")
-        self.LS = SUNLinSol_Dense(self._yv, self.A, self.ctx)
+        if linear_solver == "arrowhead":
+            self.LS = _arrow_new(self.p.nb, self.ctx)
+        else:
+            self.LS = SUNLinSol_Dense(self._yv, self.A, self.ctx)
         if self.LS == NULL:
-            raise MemoryError("SUNLinSol_Dense failed")
+            raise MemoryError(f"cannot create the {linear_solver} linear solver")
         self._check(CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
         if jacobian == "analytic":
             self._check(CVodeSetJacFn(self.mem, _jac_tramp), "CVodeSetJacFn")
@@ -548,6 +916,20 @@ cdef class CvodeIntegrator:
             self.ev = NULL
         self.n_ev = 0
         self.cap_ev = 0
+
+    def _linsol_debug(self, check=None):
+        """Debug hook of the arrowhead solver (None with the dense one).
+
+        ``check=True`` makes every later setup verify that CVODE's Newton matrix has the
+        arrowhead pattern (a full scan of A, for tests only); returns the solver's counters
+        ``setups``, ``solves``, ``bad_setups`` (setups that met a non-zero entry outside the
+        pattern), ``max_off_pattern`` and ``check``.
+        """
+        if self.LS == NULL or self.linear_solver != "arrowhead":
+            return None
+        if check is not None:
+            (<ArrowLS*>self.LS.content).check = bool(check)
+        return _als_stats(self.LS)
 
     def _free(self):
         """Free all C memory now (idempotent). Events and stats stay readable afterwards.
@@ -880,4 +1262,4 @@ cdef class CvodeIntegrator:
 
     def __repr__(self):
         return (f"CvodeIntegrator(n={self._n}, method={self.method!r}, "
-                f"jacobian={self.jacobian!r}, t={self._t!r}, status={self._status})")
+                f"jacobian={self.jacobian!r}, linear_solver={self.linear_solver!r}, t={self._t!r}, status={self._status})")

@@ -28,7 +28,6 @@ Examples
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from bearing_cy.geometry import Bearing, preset, preset_names
+from bearing_cy.geometry import preset, preset_names
 
 
 def test_paper_frequencies_at_1500_rpm():

@@ -1,5 +1,4 @@
 """The compiled kernel: Jacobian, contact laws, root functions, per-ball forces."""
-import math
 
 import numpy as np
 import pytest

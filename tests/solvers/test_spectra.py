@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
-from bearing_cy.scenario import G, Scenario
+from bearing_cy.scenario import Scenario
 from solvers import simulate
 
 

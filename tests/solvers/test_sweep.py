@@ -1,7 +1,6 @@
 """Sweeps over many cases, in parallel processes."""
 import json
 
-import numpy as np
 import pytest
 
 from bearing_cy import G, Scenario

@@ -183,12 +183,6 @@ def _all_tables(store, nb):
 def test_streaming_during_a_solve_equals_writing_the_result(rr, tmp_path, solver):
     import viz
     from solvers import simulate
-    try:
-        from solvers.api import make_integrator  # noqa: F401
-        if solver == "cvode":
-            import solvers._cvode  # noqa: F401
-    except ImportError as exc:
-        pytest.skip(f"{solver} not built: {exc}")
     streamed = tmp_path / "streamed.rrd"
     with viz.RerunObserver(streamed) as obs:
         # small chunks: many send_columns calls, and settling events in the first one
