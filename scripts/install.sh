@@ -5,6 +5,7 @@ cd "$(dirname "$0")/.."
 SUDO=""
 if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
 APT="libsundials-dev"
+command -v gcc >/dev/null 2>&1 || APT="$APT build-essential"
 # the test suite also renders the Rerun web viewer in headless Chromium
 if [ "${1:-}" = "--with-browser" ]; then APT="$APT chromium"; fi
 missing=""
@@ -15,6 +16,11 @@ if [ -n "$missing" ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing
 fi
 PY=${PYTHON:-python3}
+# Debian's own python3 is "externally managed" (PEP 668): pip then needs an explicit go-ahead
+PIPX=""
+if [ -f "$($PY -c 'import sysconfig; print(sysconfig.get_path("stdlib"))')/EXTERNALLY-MANAGED" ]; then
+  PIPX="--break-system-packages"
+fi
 need=0
 $PY - <<'PYEOF' || need=1
 import importlib.util, sys
@@ -25,7 +31,7 @@ sys.exit(1 if missing else 0)
 PYEOF
 if [ "$need" = "1" ]; then
   echo "[install] pip: Python dependencies"
-  $PY -m pip install -q --disable-pip-version-check "setuptools>=61" wheel "cython>=3.0" \
+  $PY -m pip install -q --disable-pip-version-check $PIPX "setuptools>=61" wheel "cython>=3.0" \
       "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.6" "scikit-sundae>=1.2" \
       "rerun-sdk[catalog]==0.41.*" "pytest>=7" "hypothesis>=6"
 fi
@@ -34,6 +40,6 @@ $PY setup.py -q build_ext --inplace >/dev/null
 # console script `bearing-cy`: an editable install without rebuilding isolation
 if ! command -v bearing-cy >/dev/null 2>&1 || ! $PY -c "import bearing_cy, sys; sys.exit(0 if bearing_cy.__file__.startswith('$(pwd)') else 1)" 2>/dev/null; then
   echo "[install] pip install -e . (console script bearing-cy)"
-  $PY -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e .
+  $PY -m pip install -q --disable-pip-version-check $PIPX --no-build-isolation --no-deps -e .
 fi
 echo "[install] ok"
