@@ -3,6 +3,8 @@
 
 The right-hand side, Jacobian and root functions are ``noexcept nogil`` trampolines that call the
 C kernels of :mod:`bearing_cy._model` directly, so no Python runs while CVODE integrates.
+The Newton systems (I - gamma J) z = r are solved by a custom SUNLinearSolver that exploits the
+model's arrowhead structure in O(nb) (the default), or by SUNDIALS' dense LU.
 
 Defect crossings are located by CVODE's root finder (one root function per ball and defect). At a
 root the driver flips that ball's mode flag (``Params.inside``), records the event with the
@@ -237,6 +239,17 @@ ctypedef struct ArrowLS:
     double* c                 # (m)      work
     int swap                  # Schur LU: rows swapped
     double u00, u01, l10, u11 # Schur LU: [[1, 0], [l10, 1]] [[u00, u01], [0, u11]]
+    # debug shadow (NULL unless switched on): SUNDIALS' dense LU on a copy of every matrix and
+    # right-hand side CVODE passes, to compare the two solutions solve by solve
+    SUNMatrix sh_A
+    SUNLinearSolver sh_LS
+    N_Vector sh_x
+    N_Vector sh_b
+    int sh_setup_flag         # the dense LU's flag for the current matrix
+    long sh_solves            # solves compared
+    long sh_disagree          # setups or solves where exactly one of the two solvers failed
+    double sh_err_x           # max over solves of the relative difference, position block
+    double sh_err_v           # the same, velocity block
 
 
 cdef SUNLinearSolver_Type _als_gettype(SUNLinearSolver S) noexcept nogil:
@@ -284,7 +297,62 @@ cdef void _als_check_pattern(ArrowLS* L, sunrealtype** col) noexcept nogil:
             L.max_off = worst
 
 
+cdef void _als_shadow_free(ArrowLS* L) noexcept nogil:
+    if L.sh_LS != NULL:
+        SUNLinSolFree(L.sh_LS)
+        L.sh_LS = NULL
+    if L.sh_A != NULL:
+        SUNMatDestroy(L.sh_A)
+        L.sh_A = NULL
+    if L.sh_x != NULL:
+        N_VDestroy(L.sh_x)
+        L.sh_x = NULL
+    if L.sh_b != NULL:
+        N_VDestroy(L.sh_b)
+        L.sh_b = NULL
+
+
+cdef int _als_shadow_on(SUNLinearSolver S) noexcept nogil:
+    """Debug: create the dense shadow (idempotent). 0, or -1 on no memory (nothing kept)."""
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    if L.sh_LS != NULL:
+        return 0
+    L.sh_A = SUNDenseMatrix(L.n, L.n, S.sunctx)
+    L.sh_x = N_VNew_Serial(L.n, S.sunctx)
+    L.sh_b = N_VNew_Serial(L.n, S.sunctx)
+    if L.sh_A != NULL and L.sh_x != NULL and L.sh_b != NULL:
+        L.sh_LS = SUNLinSol_Dense(L.sh_x, L.sh_A, S.sunctx)
+    if L.sh_LS == NULL or SUNLinSolInitialize(L.sh_LS) != 0:
+        _als_shadow_free(L)
+        return -1
+    L.sh_setup_flag = -1                     # no matrix yet
+    return 0
+
+
+cdef double _block_rel_diff(const double* a, const double* b, int m) noexcept nogil:
+    """max |a - b| / max |b| over one block (absolute when b is zero there)."""
+    cdef int k
+    cdef double num = 0.0, den = 0.0
+    for k in range(m):
+        num = fmax(num, fabs(a[k] - b[k]))
+        den = fmax(den, fabs(b[k]))
+    if not isfinite(num):
+        return 1.0 / 0.0
+    return num / den if den > 0.0 else num
+
+
 cdef int _als_setup(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
+    cdef int flag = _als_factor(S, A)
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    if L != NULL and L.sh_LS != NULL and flag != SUNLS_ILL_INPUT and flag != SUNLS_MEM_NULL:
+        memcpy(SM_DATA_D(L.sh_A), SM_DATA_D(A), <size_t>L.n * L.n * sizeof(double))
+        L.sh_setup_flag = SUNLinSolSetup(L.sh_LS, L.sh_A)
+        if (L.sh_setup_flag == 0) != (flag == 0):
+            L.sh_disagree += 1
+    return flag
+
+
+cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
     cdef ArrowLS* L = <ArrowLS*>S.content
     cdef sunrealtype** col
     cdef int m, nb, i, j, r
@@ -361,6 +429,26 @@ cdef int _als_setup(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
 cdef int _als_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b,
                     sunrealtype tol) noexcept nogil:
     cdef ArrowLS* L = <ArrowLS*>S.content
+    cdef int flag, fd
+    cdef bint shadow = L != NULL and L.sh_LS != NULL and L.sh_setup_flag == 0 and b != NULL
+    if shadow:
+        memcpy(NV_DATA_S(L.sh_b), NV_DATA_S(b), <size_t>L.n * sizeof(double))
+    flag = _als_backsolve(S, x, b)
+    if shadow:
+        fd = SUNLinSolSolve(L.sh_LS, L.sh_A, L.sh_x, L.sh_b, 0.0)
+        if (fd == 0) != (flag == 0):
+            L.sh_disagree += 1
+        elif flag == 0:
+            L.sh_solves += 1
+            L.sh_err_x = fmax(L.sh_err_x,
+                              _block_rel_diff(NV_DATA_S(x), NV_DATA_S(L.sh_x), L.m))
+            L.sh_err_v = fmax(L.sh_err_v,
+                              _block_rel_diff(NV_DATA_S(x) + L.m, NV_DATA_S(L.sh_x) + L.m, L.m))
+    return flag
+
+
+cdef int _als_backsolve(SUNLinearSolver S, N_Vector x, N_Vector b) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
     cdef int m, nb, i, j, r
     cdef const double* r1
     cdef const double* r2
@@ -433,6 +521,7 @@ cdef int _als_free(SUNLinearSolver S) noexcept nogil:
     if S == NULL:
         return SUNLS_SUCCESS
     if S.content != NULL:
+        _als_shadow_free(<ArrowLS*>S.content)
         free(S.content)
         S.content = NULL
     SUNLinSolFreeEmpty(S)                    # the ops table and the object
@@ -476,6 +565,15 @@ cdef SUNLinearSolver _arrow_new(int nb, SUNContext ctx) noexcept nogil:
     L.c = L.pinv + nb                        # ends at 4 m + 8 nb
     L.swap = 0
     L.u00 = L.u01 = L.l10 = L.u11 = 0.0
+    L.sh_A = NULL
+    L.sh_LS = NULL
+    L.sh_x = NULL
+    L.sh_b = NULL
+    L.sh_setup_flag = -1
+    L.sh_solves = 0
+    L.sh_disagree = 0
+    L.sh_err_x = 0.0
+    L.sh_err_v = 0.0
     S.content = <void*>L
     S.ops.gettype = _als_gettype
     S.ops.getid = _als_getid
@@ -491,7 +589,9 @@ cdef SUNLinearSolver _arrow_new(int nb, SUNContext ctx) noexcept nogil:
 cdef dict _als_stats(SUNLinearSolver S):
     cdef ArrowLS* L = <ArrowLS*>S.content
     return {"setups": L.n_setups, "solves": L.n_solves, "bad_setups": L.n_bad,
-            "max_off_pattern": L.max_off, "check": bool(L.check)}
+            "max_off_pattern": L.max_off, "check": bool(L.check),
+            "shadow_solves": L.sh_solves, "shadow_disagree": L.sh_disagree,
+            "shadow_rel_diff_x": L.sh_err_x, "shadow_rel_diff_v": L.sh_err_v}
 
 
 def _arrowhead_solve(M, r, bint check=True):
@@ -917,18 +1017,30 @@ cdef class CvodeIntegrator:
         self.n_ev = 0
         self.cap_ev = 0
 
-    def _linsol_debug(self, check=None):
-        """Debug hook of the arrowhead solver (None with the dense one).
+    def _linsol_debug(self, check=None, shadow=None):
+        """Debug hook of the arrowhead solver, for tests only (None with the dense one).
 
         ``check=True`` makes every later setup verify that CVODE's Newton matrix has the
-        arrowhead pattern (a full scan of A, for tests only); returns the solver's counters
-        ``setups``, ``solves``, ``bad_setups`` (setups that met a non-zero entry outside the
-        pattern), ``max_off_pattern`` and ``check``.
+        arrowhead pattern (a full scan of A). ``shadow=True`` also factors a copy of every
+        matrix with SUNDIALS' dense LU and solves every right-hand side with it too, recording
+        the largest relative difference of the two solutions in the position and in the velocity
+        block (``shadow=False`` frees the shadow). Returns the counters ``setups``, ``solves``,
+        ``bad_setups`` (setups that met a non-zero entry outside the pattern),
+        ``max_off_pattern``, ``check``, ``shadow_solves``, ``shadow_disagree`` (one solver
+        failed, the other not), ``shadow_rel_diff_x`` and ``shadow_rel_diff_v`` (each the max
+        over solves of max|z_arrow - z_dense| / max|z_dense| over that block).
         """
+        self._not_busy("_linsol_debug")
         if self.LS == NULL or self.linear_solver != "arrowhead":
             return None
         if check is not None:
             (<ArrowLS*>self.LS.content).check = bool(check)
+        if shadow is not None:
+            if shadow:
+                if _als_shadow_on(self.LS) != 0:
+                    raise MemoryError("cannot create the dense shadow solver")
+            else:
+                _als_shadow_free(<ArrowLS*>self.LS.content)
         return _als_stats(self.LS)
 
     def _free(self):

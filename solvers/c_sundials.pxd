@@ -83,6 +83,9 @@ cdef extern from "sundials/sundials_linearsolver.h" nogil:
     SUNLinearSolver SUNLinSolNewEmpty(SUNContext sunctx)
     void SUNLinSolFreeEmpty(SUNLinearSolver S)
     int SUNLinSolFree(SUNLinearSolver S)
+    int SUNLinSolInitialize(SUNLinearSolver S)
+    int SUNLinSolSetup(SUNLinearSolver S, SUNMatrix A)
+    int SUNLinSolSolve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol)
 
     enum:
         SUNLS_SUCCESS

@@ -8,11 +8,14 @@ References that do not come from the driver itself:
   from the geometry on each piece (no root finding, no restarts);
 - the physics of a crossing (an outer defect leaves the inner contact untouched, entering it
   unloads the ball, leaving it loads the ball again);
-- exact SUNDIALS return-flag values (CV_TOO_MUCH_WORK = -1, ...).
+- exact SUNDIALS return-flag values (CV_TOO_MUCH_WORK = -1, ...);
+- for the arrowhead linear solver: numpy.linalg.solve, exact rational Gaussian elimination
+  (fractions.Fraction) and SUNDIALS' own dense LU run as a shadow on every Newton system.
 """
 import _thread
 import doctest
 import math
+from fractions import Fraction
 import threading
 import time
 
@@ -21,13 +24,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bearing_cy._model import Kernel
-from bearing_cy.scenario import Scenario
+from bearing_cy.defects import Defect
+from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import equilibrium
 
 import solvers._cvode as cv
 from solvers._cvode import CvodeIntegrator
 
 CV_TOO_MUCH_WORK = -1
+SUNLS_LUFACT_FAIL = 808          # positive: CVODE treats it as recoverable (smaller step)
 RHS_FAILURES = {-8: "CV_RHSFUNC_FAIL", -9: "CV_FIRST_RHSFUNC_ERR",
                 -10: "CV_REPTD_RHSFUNC_ERR", -11: "CV_UNREC_RHSFUNC_ERR"}
 STAT_KEYS = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
@@ -173,6 +178,7 @@ def test_trajectory_matches_piecewise_radau(case):
     ("atol", np.ones(3), ValueError), ("atol", "x", TypeError),
     ("method", "rk45", ValueError), ("method", None, ValueError),
     ("jacobian", "numeric", ValueError),
+    ("linear_solver", "lu", ValueError), ("linear_solver", None, ValueError),
     ("max_step", -1.0, ValueError), ("max_step", float("nan"), ValueError),
     ("first_step", -1e-6, ValueError),
     ("max_num_steps", 0, ValueError), ("max_num_steps", 1.5, TypeError),
@@ -370,6 +376,214 @@ def test_free_right_after_construction_and_reinit(case):
     integ._free()
     integ.__init__(k, 0.0, y0)                    # a second __init__ owns fresh memory
     assert integ.advance([1e-5]).shape == (1, k.n)
+
+
+# ----------------------------------------------------------------------------------------------
+# (7) the arrowhead linear solver (linear_solver="arrowhead", the default)
+
+ARROW_CASES = {
+    "dry": dict(),
+    "lubricated": dict(lubricated=True),
+    "2 defects, grounded housing": dict(
+        defects=(Defect("outer", 0.5e-3, angle=0.3), Defect("inner", 0.3e-3, angle=2.0)),
+        options=Options(housing="grounded")),
+}
+
+
+@pytest.fixture(scope="module", params=list(ARROW_CASES))
+def arrow_case(request):
+    sc = Scenario(**ARROW_CASES[request.param])
+    return request.param, sc, sc.kernel(), equilibrium(sc)
+
+
+def random_newton_matrix(rng, nb, g, dq=False):
+    """[[I, -g I], [-g Kx, I - g Kv]] with random arrowhead Kx, Kv (dq: A12 = -g diag(1 + eps))."""
+    m = 2 + nb
+
+    def arrow():
+        K = np.zeros((m, m))
+        K[:2, :] = rng.normal(size=(2, m))
+        K[:, :2] = rng.normal(size=(m, 2))
+        K[np.arange(2, m), np.arange(2, m)] = rng.normal(size=nb) - 3.0
+        return K
+
+    d = -g * (1.0 + (rng.uniform(-1e-8, 1e-8, m) if dq else np.zeros(m)))
+    return np.block([[np.eye(m), np.diag(d)], [-g * arrow(), np.eye(m) - g * arrow()]])
+
+
+def exact_solve(M, r):
+    """M z = r in exact rational arithmetic (Gaussian elimination on Fractions), rounded."""
+    n = len(r)
+    A = [[Fraction(float(M[i, j])) for j in range(n)] + [Fraction(float(r[i]))] for i in range(n)]
+    for c in range(n):
+        p = next(i for i in range(c, n) if A[i][c] != 0)
+        A[c], A[p] = A[p], A[c]
+        pc = A[c]
+        for i in range(c + 1, n):
+            if A[i][c]:
+                f = A[i][c] / pc[c]
+                row = A[i]
+                for j in range(c, n + 1):
+                    if pc[j]:
+                        row[j] -= f * pc[j]
+    z = [Fraction(0)] * n
+    for i in range(n - 1, -1, -1):
+        z[i] = (A[i][n] - sum(A[i][j] * z[j] for j in range(i + 1, n) if A[i][j])) / A[i][i]
+    return np.array([float(v) for v in z])
+
+
+def block_errors(z, ref):
+    """max |z - ref| / max |ref| over the position block and over the velocity block."""
+    m = len(ref) // 2
+    return tuple(np.max(np.abs(z[b] - ref[b])) / np.max(np.abs(ref[b]))
+                 for b in (slice(0, m), slice(m, None)))
+
+
+@pytest.mark.parametrize("nb", [1, 2, 8, 64])
+@pytest.mark.parametrize("dq", [False, True])
+def test_arrowhead_solve_matches_numpy_on_random_matrices(nb, dq):
+    rng = np.random.default_rng(nb + 100 * dq)
+    for g in (1e-6, 1e-3, 0.1, 0.7):
+        M = random_newton_matrix(rng, nb, g, dq)
+        r = rng.normal(size=M.shape[0])
+        fs, fv, z, st = cv._arrowhead_solve(M, r)
+        assert (fs, fv) == (0, 0)
+        assert st["bad_setups"] == 0 and st["setups"] == st["solves"] == 1
+        ref = np.linalg.solve(M, r)
+        assert np.max(np.abs(z - ref)) <= 1e-12 * np.max(np.abs(ref))
+        assert np.max(np.abs(M @ z - r)) <= 1e-12 * (np.abs(M) @ np.abs(z) + np.abs(r)).max()
+
+
+def test_arrowhead_solve_is_exact_on_model_newton_matrices(arrow_case):
+    """I - gamma J from the kernel's Jacobian along a trajectory, with right-hand sides scaled
+    like CVODE's (position residuals far below the velocity ones): the arrowhead solution is
+    exact to 1e-12 in each block against rational arithmetic, for every gamma CVODE uses."""
+    name, sc, k, y0 = arrow_case
+    n, m = k.n, k.n // 2
+    integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-6, atol=1e-9)
+    t_out = np.linspace(2e-3, 0.02, 4)
+    Y = integ.advance(t_out)
+    assert integ.status == 0
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for t, y in zip(t_out, Y):
+        J = k.jac(t, y)
+        for g in (1e-10, 1e-7, 1e-5, 1e-3):
+            M = np.eye(n) - g * J
+            for scale_x in (1e-16, 1e-9):
+                r = rng.normal(size=n) * np.r_[np.full(m, scale_x), np.full(m, 1e-6)]
+                fs, fv, z, st = cv._arrowhead_solve(M, r)
+                assert (fs, fv) == (0, 0) and st["bad_setups"] == 0
+                worst = max(worst, *block_errors(z, exact_solve(M, r)))
+    assert worst < 1e-12, (name, worst)
+
+
+def test_arrowhead_flags_zero_pivots_and_off_pattern_entries():
+    rng = np.random.default_rng(3)
+    nb = 4
+    m, n = 2 + nb, 2 * (2 + nb)
+    r = rng.normal(size=n)
+    M = random_newton_matrix(rng, nb, 0.1)
+    # a zero ball pivot: B(2, 2) = A22(2, 2) - A21(2, 2) d_2 = 0
+    Z = M.copy()
+    Z[m + 2, m + 2] = Z[m + 2, 2] * Z[2, m + 2]
+    fs, fv, z, st = cv._arrowhead_solve(Z, r)
+    assert fs == SUNLS_LUFACT_FAIL and z is None and st["solves"] == 0
+    # a singular 2x2 Schur complement (the balls decoupled, the shaft/housing corner singular)
+    S = M.copy()
+    S[m:, :] = 0.0
+    S[m:, m:] = np.eye(m)
+    S[m, m] = S[m, m + 1] = S[m + 1, m] = S[m + 1, m + 1] = 1.0
+    assert cv._arrowhead_solve(S, r)[0] == SUNLS_LUFACT_FAIL
+    # a NaN pivot
+    N = M.copy()
+    N[m + 3, m + 3] = np.nan
+    assert cv._arrowhead_solve(N, r)[0] == SUNLS_LUFACT_FAIL
+    # the debug check sees an entry outside the pattern (ball 0 coupled to ball 1)
+    O = M.copy()
+    O[m + 2, 3] = 2.5e-3
+    fs, fv, z, st = cv._arrowhead_solve(O, r)
+    assert (fs, fv) == (0, 0) and st["bad_setups"] == 1 and st["max_off_pattern"] == 2.5e-3
+    assert cv._arrowhead_solve(O, r, check=False)[3]["bad_setups"] == 0
+    with pytest.raises(ValueError, match="n x n"):
+        cv._arrowhead_solve(np.eye(5), np.ones(5))
+
+
+@pytest.mark.parametrize("jacobian", ["analytic", "dq"])
+def test_arrowhead_in_cvode_every_newton_system_matches_dense_lu(arrow_case, jacobian):
+    """Inside real runs: every matrix CVODE forms has the arrowhead pattern exactly (also with
+    difference quotients), and every Newton solve agrees with SUNDIALS' dense LU run as a
+    shadow on the same matrix and right-hand side. The velocity block agrees to 1e-10; in the
+    position block the corrections are tiny differences (r1 - d b) where the dense LU itself is
+    up to ~1e-5 off (the exact-arithmetic test above holds the arrowhead one to 1e-12)."""
+    name, sc, k, y0 = arrow_case
+    integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-6, atol=1e-9, jacobian=jacobian)
+    assert integ.linear_solver == "arrowhead"
+    integ._linsol_debug(check=True, shadow=True)
+    integ.advance(np.linspace(1e-4, 0.02, 200))
+    assert integ.status == 0
+    st = integ._linsol_debug()
+    assert st["setups"] > 100 and st["solves"] > st["setups"]
+    assert st["setups"] == integ.stats()["lin_setups"]
+    assert st["bad_setups"] == 0 and st["max_off_pattern"] == 0.0
+    assert st["shadow_disagree"] == 0 and st["shadow_solves"] == st["solves"]
+    assert st["shadow_rel_diff_v"] < 1e-10
+    assert st["shadow_rel_diff_x"] < 1e-3
+    assert integ._linsol_debug(shadow=False)["shadow_solves"] == st["shadow_solves"]
+
+
+def test_arrowhead_trajectory_matches_dense(arrow_case):
+    """0.05 s from the static equilibrium: the same events to 1e-12 s, and housing velocities as
+    close as the dense solver is to itself. A pointwise 1e-6-of-peak-to-peak match is not a
+    property of CVODE on this model: its step selection turns rounding-level differences into
+    1e-3..5e-2 of peak-to-peak within 0.05 s (dense against dense with y0 moved by one ulp), so
+    the bound is twice the largest such self-spread (measured ratio 0.6-0.9)."""
+    name, sc, k, y0 = arrow_case
+    nb = k.nb
+    vh = 3 + nb
+    t_out = np.linspace(1e-4, 0.05, 500)
+
+    def run(linear_solver, y=y0):
+        integ = CvodeIntegrator(k, 0.0, y, rtol=1e-6, atol=1e-9, linear_solver=linear_solver)
+        Y = integ.advance(t_out)
+        assert integ.status == 0, integ.message
+        return Y, integ.events, integ.stats()
+
+    Yd, ed, sd = run("dense")
+    Ya, ea, sa = run("arrowhead")
+    assert len(ed["t"]) == len(ea["t"]) > 0
+    np.testing.assert_allclose(ea["t"], ed["t"], rtol=0, atol=1e-12)
+    for key in ("ball", "defect", "race", "kind"):
+        np.testing.assert_array_equal(ea[key], ed[key])
+    assert abs(sa["steps"] - sd["steps"]) < 0.1 * sd["steps"]
+    ptp = np.ptp(Yd[:, vh])
+    diff = np.max(np.abs(Ya[:, vh] - Yd[:, vh]))
+    spread = 0.0
+    y1 = y0.copy()
+    for _ in range(3):
+        y1[0] = np.nextafter(y1[0], np.inf)
+        spread = max(spread, np.max(np.abs(run("dense", y1)[0][:, vh] - Yd[:, vh])))
+    assert diff <= 2.0 * spread, (name, diff / ptp, spread / ptp)
+    assert diff < 0.1 * ptp
+
+
+def test_linear_solver_option(case):
+    sc, k, y0 = case
+    integ = CvodeIntegrator(k, 0.0, y0)
+    assert integ.linear_solver == "arrowhead" and "linear_solver='arrowhead'" in repr(integ)
+    assert integ._linsol_debug()["setups"] == 0
+    dense = CvodeIntegrator(k, 0.0, y0, linear_solver="dense")
+    assert dense.linear_solver == "dense" and dense._linsol_debug() is None
+    for it in (integ, dense):
+        assert it.advance([1e-4]).shape == (1, k.n) and it.status == 0
+    integ._linsol_debug(check=True, shadow=True)
+    integ._free()                                 # the shadow is freed with the solver
+    integ._free()
+    assert integ._linsol_debug() is None
+    integ.__init__(k, 0.0, y0, linear_solver="dense")
+    assert integ.linear_solver == "dense" and integ.advance([1e-4]).shape == (1, k.n)
+    with pytest.raises(ValueError, match="linear_solver"):
+        CvodeIntegrator(k, 0.0, y0, linear_solver="Dense")
 
 
 # ----------------------------------------------------------------------------------------------
