@@ -15,7 +15,6 @@ Errors in the options raise ``TypeError``/``ValueError`` before any C call; fail
 integration are reported through ``status`` (the SUNDIALS return flag) and ``message``.
 """
 import math
-import numbers
 
 import numpy as np
 
@@ -678,31 +677,7 @@ _EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
                  "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
 
-def _real(name, value, lo, lo_open, accepted):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}; "
-                        f"accepted range {accepted}")
-    v = float(value)
-    if not math.isfinite(v) or v < lo or (lo_open and v == lo):
-        raise ValueError(f"{name} = {v!r} is out of range; accepted range {accepted}")
-    return v
-
-
-def _integer(name, value, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__}; "
-                        f"accepted range [{lo}, {hi}]")
-    v = int(value)
-    if v < lo or v > hi:
-        raise ValueError(f"{name} = {v} is out of range; accepted range [{lo}, {hi}]")
-    return v
-
-
-def _choice(name, value, choices):
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{name} = {value!r} is not accepted; choose one of: "
-                         f"{', '.join(repr(c) for c in choices)}")
-    return value
+from solvers._options import _atol, _choice, _integer, _real  # shared option checks
 
 
 def _float_array(name, value):
@@ -859,32 +834,17 @@ cdef class CvodeIntegrator:
         if not np.all(np.isfinite(y0a)):
             bad = np.flatnonzero(~np.isfinite(y0a))
             raise ValueError(f"y0 must be finite; non-finite entries at indices {bad.tolist()}")
-        rtol_v = _real("rtol", rtol, 0.0, True, "(0, 1)")
-        if rtol_v >= 1.0:
-            raise ValueError(f"rtol = {rtol_v!r} is out of range; accepted range (0, 1)")
-        if isinstance(atol, numbers.Real) and not isinstance(atol, bool):
-            atol_a = None
-            atol_s = _real("atol", atol, 0.0, True, "(0, inf) or an array of n such values")
+        rtol_v = _real("rtol", rtol, "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
+        atol_v = _atol(atol, n)
+        if isinstance(atol_v, np.ndarray):
+            atol_a, atol_s = atol_v, 0.0
         else:
-            atol_a = _float_array("atol", atol)
-            if atol_a.ndim == 0:
-                atol_s = _real("atol", float(atol_a), 0.0, True,
-                               "(0, inf) or an array of n such values")
-                atol_a = None
-            else:
-                if atol_a.ndim != 1 or atol_a.shape[0] != n:
-                    raise ValueError(f"atol must be a scalar or a 1-D array of length n = {n}, "
-                                     f"got shape {atol_a.shape}")
-                if not np.all(np.isfinite(atol_a) & (atol_a > 0)):
-                    raise ValueError("atol entries must be finite and > 0; accepted range "
-                                     "(0, inf) for each of the n states")
-                atol_s = 0.0
+            atol_a, atol_s = None, atol_v
         method = _choice("method", method, _METHODS)
         jacobian = _choice("jacobian", jacobian, _JACOBIANS)
         linear_solver = _choice("linear_solver", linear_solver, _LINEAR_SOLVERS)
-        max_step_v = _real("max_step", max_step, 0.0, False, "[0, inf) s, 0 = no limit")
-        first_step_v = _real("first_step", first_step, 0.0, False,
-                             "[0, inf) s, 0 = CVODE's estimate")
+        max_step_v = _real("max_step", max_step, "[0, inf) s, 0 = no limit", 0.0)
+        first_step_v = _real("first_step", first_step, "[0, inf) s, 0 = CVODE's estimate", 0.0)
         mxsteps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)
         qmax = 5 if method == "bdf" else 12
         maxord = _integer("max_order", max_order, 0, qmax)

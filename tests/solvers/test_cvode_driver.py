@@ -582,8 +582,10 @@ def test_linear_solver_option(case):
     assert integ._linsol_debug() is None
     integ.__init__(k, 0.0, y0, linear_solver="dense")
     assert integ.linear_solver == "dense" and integ.advance([1e-4]).shape == (1, k.n)
+    # choices are case-insensitive, as in the other backends
+    assert CvodeIntegrator(k, 0.0, y0, linear_solver="Dense").linear_solver == "dense"
     with pytest.raises(ValueError, match="linear_solver"):
-        CvodeIntegrator(k, 0.0, y0, linear_solver="Dense")
+        CvodeIntegrator(k, 0.0, y0, linear_solver="lu")
 
 
 # ----------------------------------------------------------------------------------------------
