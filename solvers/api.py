@@ -127,8 +127,10 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     y0 : array_like, optional
         Initial state; default: the static equilibrium.
     **options
-        Passed to the integrator: ``rtol, atol, method, max_step, first_step, max_num_steps,
-        jacobian`` (cvode), ``dt`` (rk4), ...
+        Passed to the integrator: ``rtol, atol, method ("bdf" | "adams"), max_step,
+        first_step, max_num_steps, jacobian ("analytic" | "dq"), max_order, linear_solver
+        ("arrowhead" | "dense")`` (cvode); ``dt`` (rk4); ``method`` ("LSODA", "Radau", "BDF",
+        ...) for scipy. Adaptive solvers default to ``rtol = 1e-4`` and :func:`default_atol`.
 
     Returns
     -------
