@@ -343,8 +343,8 @@ class Scenario:
             # an override, like the "frozen" option, makes both film coefficients constants
             frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
             qmax = _qmax(self) if frozen else None
-            for tag, fc, k_over, c_over in (("film_in", self.films()[0], k_in, c_in),
-                                            ("film_out", self.films()[1], k_out, c_out)):
+            for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
+                                               (k_in, k_out), (c_in, c_out)):
                 f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
                 if frozen:
                     f["k_const"] = k_over if k_over is not None else float(

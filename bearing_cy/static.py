@@ -36,18 +36,8 @@ def load_distribution(scenario, theta0=None) -> dict:
     th = (scenario.theta0 if theta0 is None else theta0) + 2 * np.pi * np.arange(b.n_balls) / b.n_balls
     c = np.cos(th)
     half = 0.5 * b.clearance
-
-    def loads(dr):
-        return K * np.clip(dr * c - half, 0.0, None) ** 1.5
-
-    if Fr <= 0.0:
-        dr = half
-    else:
-        hi = half + 1e-6
-        while np.sum(loads(hi) * c) < Fr:
-            hi = 2 * hi
-        dr = brentq(lambda x: np.sum(loads(x) * c) - Fr, half, hi, xtol=1e-22, rtol=1e-15)
-    Q = loads(dr)
+    dr = _harris_approach(K, half, c, Fr)
+    Q = K * np.clip(dr * c - half, 0.0, None) ** 1.5
     zone = 2 * math.degrees(math.acos(min(1.0, half / dr))) if dr > 0 else 0.0
     return {"radial_load": Fr, "delta_r": dr, "theta": th, "ball_loads": Q,
             "q_max": float(Q.max()), "load_zone_deg": zone}
@@ -152,23 +142,26 @@ def equilibrium(scenario, t=0.0, kernel=None):
     return y0
 
 
+def _harris_approach(K, half, c, Fr):
+    """delta_r (m) solving F_r = sum K <delta_r c_i - P_d/2>^1.5 c_i (monotone in delta_r)."""
+    if Fr <= 0.0:
+        return half
+
+    def f(dr):
+        return np.sum(K * np.clip(dr * c - half, 0.0, None) ** 1.5 * c) - Fr
+    hi = half + 1e-6
+    while f(hi) < 0:
+        hi *= 2
+    return brentq(f, half, hi, xtol=1e-22, rtol=1e-15)
+
+
 def load_distribution_from(kernel, Fr):
     """Radial approach delta_r (m) of Harris' distribution for the kernel's stiffnesses (a
     starting guess for the full equilibrium)."""
     p = kernel.info
     K = hertz.combined_stiffness(p["K_in"], p["K_out"])
-    nb = p["nb"]
-    c = np.cos(p.get("theta0", 0.0) + 2 * np.pi * np.arange(nb) / nb)
-    half = 0.5 * p["Pd"]
-    if Fr <= 0:
-        return half
-
-    def f(dr):
-        return np.sum(K * np.clip(dr * c - half, 0, None) ** 1.5 * c) - Fr
-    hi = half + 1e-6
-    while f(hi) < 0:
-        hi *= 2
-    return brentq(f, half, hi, xtol=1e-22)
+    c = np.cos(p.get("theta0", 0.0) + 2 * np.pi * np.arange(p["nb"]) / p["nb"])
+    return _harris_approach(K, 0.5 * p["Pd"], c, Fr)
 
 
 def _bracketed_root(f, x0, step, decreasing):
