@@ -274,7 +274,17 @@ def ball_load_polar_png(result, path, *, bins=72):
 
 def write_figures(result, outdir, *, prefix=""):
     """Write the four figures into ``outdir`` (created if needed); return their paths:
-    velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot."""
+    velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from solvers import simulate
+    >>> from viz.figures import write_figures
+    >>> paths = write_figures(simulate(duration=0.1, settle=0.0), tempfile.mkdtemp())
+    >>> [p.name for p in paths]           # doctest: +NORMALIZE_WHITESPACE
+    ['velocity_spectrum.png', 'envelope_spectrum.png', 'housing_velocity.png',
+     'ball_load_polar.png']"""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     funcs = (velocity_spectrum_png, envelope_spectrum_png, housing_velocity_png,

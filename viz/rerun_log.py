@@ -532,6 +532,16 @@ def write_rrd(result, path, *, exaggeration=None, app_id="bearing_cy", chunk=409
     Returns
     -------
     Path
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from solvers import simulate
+    >>> from viz import write_rrd
+    >>> r = simulate(duration=0.01, settle=0.0)
+    >>> p = write_rrd(r, os.path.join(tempfile.mkdtemp(), "run.rrd"))
+    >>> p.stat().st_size > 0
+    True
     """
     if not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk (samples) must be a positive integer, got {chunk!r}")
