@@ -166,9 +166,9 @@ def _print_describe(d):
 def summary(result, fs_instrument=1000.0, n_instrument=4096) -> dict:
     """summary.json of a simulation: solver, stats, frequencies, labelled velocity peaks (mm/s
     at the instrument), velocity RMS."""
-    n_avail = int(len(result.t) * fs_instrument / result.fs) - 1
-    n = min(n_instrument, n_avail)
-    _, v = result.sensor("velocity", fs_instrument, n)
+    _, v = result.sensor("velocity", fs_instrument)
+    n = min(n_instrument, len(v))          # the paper's record: the last 4096 samples
+    v = v[-n:]
     f, A = result.spectrum(fs=fs_instrument, n=n)
     from .analysis import peak_table
     table = peak_table(f, A, result.spectrum_bands(fs_instrument / 2))

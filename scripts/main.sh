@@ -5,4 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
 export MPLBACKEND=Agg
-exec ${PYTHON:-python3} -m bearing_cy.cli simulate --out out --rrd out/default.rrd "$@"
+# 4.096 s after settling: the paper's instrument record, 4096 samples at 1 kHz
+exec ${PYTHON:-python3} -m bearing_cy.cli simulate --duration 4.096 --out out --rrd out/default.rrd "$@"
