@@ -265,6 +265,14 @@ def _load_mat(path: str, var, fs):
     variables = {k: v for k, v in mat.items() if not k.startswith("__")}
     if var is None:
         de = [k for k in variables if k.endswith("_DE_time")]
+        if len(de) > 1:
+            # CWRU files sometimes carry a neighbouring record too (99.mat: X098 and X099);
+            # the one numbered like the file is the file's own
+            stem = os.path.splitext(os.path.basename(path))[0]
+            own = [k for k in de if stem.isdigit() and k[1:].split("_")[0].lstrip("0") ==
+                   stem.lstrip("0")]
+            if len(own) == 1:
+                de = own
         if len(de) != 1:
             why = "no variable ends with '_DE_time'" if not de else f"several end with '_DE_time' {sorted(de)}"
             raise ValueError(

@@ -216,3 +216,16 @@ def test_unknown_extension_and_bad_fs(tmp_path, x):
 def test_docstring_examples_run():
     res = doctest.testmod(signals)
     assert res.attempted > 0 and res.failed == 0
+
+
+def test_cwru_file_with_a_neighbouring_record_picks_its_own(tmp_path):
+    # CWRU's 99.mat carries X098_* beside its own X099_* record
+    p = tmp_path / "99.mat"
+    own = np.sin(np.arange(2000) * 0.01)
+    savemat(p, {"X098_DE_time": np.zeros((2000, 1)) + 1.0, "X099_DE_time": own[:, None],
+                "X099RPM": np.array([[1750.0]])})
+    s = load_signal(str(p), fs=12000.0)
+    assert s.var == "X099_DE_time" and s.rpm == 1750.0
+    np.testing.assert_allclose(s.x, own)
+    with pytest.raises(ValueError, match="several"):
+        load_signal(str(tmp_path.joinpath("99.mat").rename(tmp_path / "data.mat")))
