@@ -591,6 +591,37 @@ def fault_bands(
     return [out[i] for i in order]
 
 
+def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
+    """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and BSF
+    with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below ``fmax``
+    (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within 0-500 Hz), with
+    the sidebands of :func:`fault_bands`.
+
+    Parameters
+    ----------
+    freqs : dict
+        ``fr, ftf, bsf, bpfo, bpfi`` in Hz (e.g. ``Bearing.frequencies(omega_s)``).
+    fmax : float
+        Highest band centre, Hz.
+
+    Examples
+    --------
+    >>> b = spectrum_bands({"fr": 25.0, "ftf": 9.66, "bsf": 52.18, "bpfo": 77.28,
+    ...                     "bpfi": 122.72}, 500.0)
+    >>> [x.label for x in b if x.family == "BPFO"]
+    ['1xBPFO', '2xBPFO', '3xBPFO', '4xBPFO', '5xBPFO', '6xBPFO']
+    """
+    fr = freqs["fr"]
+    n_def = max(n_harmonics, int(fmax // min(freqs["bpfo"], freqs["bpfi"])))
+    bands = fault_bands(fr, freqs["ftf"], freqs["bsf"], freqs["bpfo"], freqs["bpfi"],
+                        n_harmonics=n_harmonics, n_sidebands=n_sidebands,
+                        include=("FTF", "BSF"), shaft=True)
+    bands += fault_bands(fr, freqs["ftf"], freqs["bsf"], freqs["bpfo"], freqs["bpfi"],
+                         n_harmonics=n_def, n_sidebands=n_sidebands,
+                         include=("BPFO", "BPFI"), shaft=False)
+    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+
+
 # --------------------------------------------------------------------------- peaks
 
 

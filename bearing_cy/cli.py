@@ -275,6 +275,18 @@ def _analyze(a):
     freqs = b.frequencies(rpm * 2 * math.pi / 60)
     res = analyze_signal(sig.x, sig.fs, freqs["fr"], freqs,
                          band=tuple(a.band_hz) if a.band_hz else None)
+    # label the envelope lines up to 3.5 x BPFI, defect harmonics as many as fit there
+    from .analysis import peak_table, spectrum_bands
+    fmax = min(sig.fs / 2, 3.5 * freqs["bpfi"])
+    bands = spectrum_bands(freqs, fmax)
+    res = res._replace(bands=bands, table=peak_table(res.f, res.A, bands))
+    if a.png:
+        from viz.figures import measured_envelope_png
+        measured_envelope_png(res.f, res.A, res.bands, res.table, a.png, fmax=fmax,
+                              title=f"Envelope spectrum of {os.path.basename(a.file)}"
+                                    f"{' (' + sig.var + ')' if sig.var else ''}, band "
+                                    f"{res.band[0]:.0f}-{res.band[1]:.0f} Hz - {b.name}, "
+                                    f"{rpm:g} rpm")
     if a.json:
         print(json.dumps({"file": a.file, "var": sig.var, "fs": sig.fs, "rpm": rpm,
                           "bearing": b.name, "band_hz": list(res.band), "frequencies": freqs,
@@ -286,6 +298,8 @@ def _analyze(a):
     print(f"  {'label':<16} {'freq, Hz':>9}  amplitude (signal units)")
     for p in res.table[:a.top]:
         print(f"  {p['label']:<16} {p['freq_hz']:9.2f}  {p['amplitude']:.4g}")
+    if a.png:
+        print(f"  wrote {a.png}")
     return 0
 
 
@@ -368,6 +382,7 @@ def build_parser():
     z.add_argument("--band-hz", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                    help="envelope band-pass, Hz")
     z.add_argument("--top", type=int, default=12, help="rows of the peak table")
+    z.add_argument("--png", default=None, help="also draw the labelled envelope spectrum here")
     z.add_argument("--json", action="store_true")
     w = sub.add_parser("sweep", help="amplitudes over loads, defect sizes and lubrication")
     _scenario_args(w)

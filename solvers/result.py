@@ -240,17 +240,10 @@ class Result:
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
     def spectrum_bands(self, fmax=500.0, n_harmonics=3, n_sidebands=1):
-        """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and
-        BSF with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below
-        ``fmax`` (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within the
-        paper's 0-500 Hz), sidebands as :func:`bearing_cy.analysis.fault_bands` places them."""
-        fr = self.scenario.frequencies()
-        n_def = max(n_harmonics, int(fmax // min(fr["bpfo"], fr["bpfi"])))
-        bands = self.fault_bands(n_harmonics=n_harmonics, n_sidebands=n_sidebands,
-                                 include=("FTF", "BSF"), shaft=True)
-        bands += self.fault_bands(n_harmonics=n_def, n_sidebands=n_sidebands,
-                                  include=("BPFO", "BPFI"), shaft=False)
-        return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+        """:func:`bearing_cy.analysis.spectrum_bands` for this scenario: fault bands up to
+        ``fmax`` Hz, BPFO and BPFI harmonics as many as fit."""
+        from bearing_cy.analysis import spectrum_bands
+        return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
     def peaks(self, kind="velocity", fs=None, fmax=500.0, **kw):
         """Labelled peak table, strongest first: of the velocity spectrum (mm/s; at the

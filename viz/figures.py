@@ -323,3 +323,24 @@ def sweep_png(rows, path):
     axes[0].legend(fontsize=8, ncol=2)
     fig.suptitle(f"Amplitude at 1x{name} against defect size, load and lubrication")
     return _save(fig, path)
+
+
+def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit="signal units",
+                          n_labels=6):
+    """Envelope spectrum of a measured signal (``bearing-cy analyze --png``) with the fault lines
+    of ``bands`` and the ``peaks`` table of :func:`bearing_cy.analysis.peak_table` labelled."""
+    f = np.asarray(f)
+    A = np.asarray(A)
+    fmax = float(f[-1]) if fmax is None else float(fmax)
+    keep = f <= fmax
+    fig = _figure((11, 4.8))
+    ax = fig.add_subplot()
+    ax.plot(f[keep], A[keep], color="#7a3b00", lw=0.9, zorder=3)
+    ax.set_xlim(0, fmax)
+    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-30))
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel(f"Envelope amplitude ({unit})")
+    ax.grid(alpha=0.25)
+    _fault_lines(ax, bands, fmax, peaks, n_labels, unit)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)

@@ -67,8 +67,10 @@ def test_analyze_cwru_like_mat(tmp_path, capsys):
     assert top["label"] == "1xBPFO"
     assert abs(top["freq_hz"] - bpfo) <= 0.5 + 1e-9        # one bin of a 2 s record
     assert doc["rpm"] == 1797.0 and doc["var"] == "X130_DE_time"
-    assert main(["analyze", str(p), "--fs", "12000"]) == 0
+    png = tmp_path / "env.png"
+    assert main(["analyze", str(p), "--fs", "12000", "--png", str(png)]) == 0
     assert "1xBPFO" in capsys.readouterr().out
+    assert png.stat().st_size > 10000
 
 
 def test_analyze_errors(tmp_path, capsys):
