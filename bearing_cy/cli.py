@@ -198,7 +198,8 @@ def _simulate(a, s):
         if a.max_steps is not None:
             opts["max_num_steps"] = a.max_steps
     if a.solver == "rk4":
-        opts["dt"] = a.dt if a.dt is not None else (2.5e-7 if s.lubricated else 1e-6)
+        if a.dt is not None:
+            opts["dt"] = a.dt
     observer = None
     if a.rrd:
         from viz import RerunObserver

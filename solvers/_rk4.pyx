@@ -260,7 +260,7 @@ cdef class Rk4Integrator:
                 self.status = -1
                 self.message = (f"RK4_NONFINITE: the state became NaN or inf near t = {self.t:.9g}"
                                 f" s; dt = {h:g} s is beyond RK4's stability limit for this model "
-                                f"(lubricated contacts need dt <= 5e-7 s)")
+                                f"(lubricated contacts: stable below 5e-7 s, accurate at 2.5e-7 s)")
                 return Y[:j].copy()
             if time.monotonic() - wall > 0.2:
                 wall = time.monotonic()

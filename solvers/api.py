@@ -56,6 +56,7 @@ class Progress:
 
 
 DEFAULT_RTOL = 1e-4
+LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
 
 
 def default_atol(nb):
@@ -82,6 +83,9 @@ def make_integrator(solver, kernel, t0, y0, **options):
     if solver != "rk4":
         options.setdefault("rtol", DEFAULT_RTOL)
         options.setdefault("atol", default_atol(kernel.nb))
+    elif kernel.info.get("coupling", "dry") != "dry":
+        # the film's damping needs a finer step: 1e-6 s chatters, 5e-7 s is ~10 % off
+        options.setdefault("dt", LUBRICATED_RK4_DT)
     if solver == "cvode":
         from ._cvode import CvodeIntegrator
         return CvodeIntegrator(kernel, t0, y0, **options)
@@ -105,7 +109,8 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         The case; default: the paper's default case (outer race, 0.5 mm, 22 kg, dry, 1500 rpm).
     solver : {"cvode", "rk4", "sksundae", "scipy"}
         ``cvode``: SUNDIALS CVODE from Cython (adaptive BDF, events at every defect entry and
-        exit). ``rk4``: fixed-step RK4, the paper's method (option ``dt``, default 1e-6 s).
+        exit). ``rk4``: fixed-step RK4, the paper's method (option ``dt``, default 1e-6 s
+        dry and 2.5e-7 s lubricated, the steps its spectrum needs).
         ``sksundae`` and ``scipy``: independent cross-checks (slower).
     duration : float
         Simulated time kept after settling, s.
