@@ -76,9 +76,10 @@ def _event_log(ev):
     return ev if isinstance(ev, EventLog) else EventLog.from_dict(ev)
 
 
-def make_integrator(solver, kernel, t0, y0, **options):
-    """Build the integrator of ``solver`` (see :data:`SOLVERS`). Adaptive solvers get
-    ``rtol = DEFAULT_RTOL`` and ``atol = default_atol(nb)`` unless given."""
+def solver_options(solver, kernel, **options):
+    """``options`` with the defaults :func:`make_integrator` applies: ``rtol = DEFAULT_RTOL``
+    and ``atol = default_atol(nb)`` for the adaptive solvers, ``dt = LUBRICATED_RK4_DT`` for
+    RK4 on lubricated contacts."""
     check_choice("solver", solver, SOLVERS)
     if solver != "rk4":
         options.setdefault("rtol", DEFAULT_RTOL)
@@ -86,6 +87,13 @@ def make_integrator(solver, kernel, t0, y0, **options):
     elif kernel.info.get("coupling", "dry") != "dry":
         # the film's damping needs a finer step: 1e-6 s chatters, 5e-7 s is ~10 % off
         options.setdefault("dt", LUBRICATED_RK4_DT)
+    return options
+
+
+def make_integrator(solver, kernel, t0, y0, **options):
+    """Build the integrator of ``solver`` (see :data:`SOLVERS`) with the defaults of
+    :func:`solver_options`."""
+    options = solver_options(solver, kernel, **options)
     if solver == "cvode":
         from ._cvode import CvodeIntegrator
         return CvodeIntegrator(kernel, t0, y0, **options)
@@ -169,6 +177,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     kernel = scenario.kernel()
     if y0 is None:
         y0 = equilibrium(scenario, 0.0, kernel)
+    options = solver_options(solver, kernel, **options)     # recorded in the Result
     wall0 = time.perf_counter()
     integ = make_integrator(solver, kernel, 0.0, y0, **options)
     if progress is None:
