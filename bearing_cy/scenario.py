@@ -118,8 +118,8 @@ class Options:
     ----------
     housing : {"hanging", "grounded"}
         D1. "hanging" (default): the housing is carried by the bearing only. "grounded": the
-        printed model, the housing tied to ground by K_h (the bearing then carries ~0.1 % of the
-        load and its clearance does not close).
+        printed model, the housing tied to ground by K_h: K_h takes the load (the housing moves
+        0.01 um), the 5 um clearance never closes and the balls carry only their own weight.
     weights : bool
         D3. Add the housing and hanger weights to the radial load, and gravity on shaft and balls
         (default True). The shaft weight goes straight into its support, not through the bearing.
