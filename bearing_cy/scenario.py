@@ -36,6 +36,13 @@ class Rig:
         ``Options(housing="grounded")`` (MODEL.md D1).
     loss_factor : float
         Structural loss factor eta of steel for C = eta K / omega (Genta, eq. 18), 2e-4 ... 1e-3.
+
+    Examples
+    --------
+    >>> from bearing_cy import Rig, Scenario
+    >>> Cs, _ = Scenario(rig=Rig(loss_factor=6e-4)).structural_damping()
+    >>> round(Cs / 1e3, 3)          # N s/mm at 1500 rpm
+    0.101
     """
 
     M_s: float = 1.79
@@ -72,6 +79,13 @@ class Lubricant:
     k_ehl, c_ehl : float, tuple of two floats, or None
         Override the film stiffness (N/m) and damping (N s/m), one value for both contacts or
         (inner, outer). Overridden values are constants (not load dependent).
+
+    Examples
+    --------
+    >>> from bearing_cy import Lubricant, Scenario
+    >>> f = Scenario(lubricated=True, lubricant=Lubricant(eta0=0.05)).film_summary()
+    >>> f["h_min_in"] < Scenario(lubricated=True).film_summary()["h_min_in"]
+    True
     """
 
     eta0: float = 0.1
@@ -140,6 +154,13 @@ class Options:
         static Q_max values.
     centrifugal : bool
         D7. Centrifugal force on the balls (default False, as the paper).
+
+    Examples
+    --------
+    >>> from bearing_cy import Options, Scenario
+    >>> s = Scenario(options=Options(weights=False, dry_damping="none"))
+    >>> round(s.radial_load, 2)      # 22 kg only
+    215.75
     """
 
     housing: str = "hanging"

@@ -103,6 +103,16 @@ class Result:
     success : bool
     solver : str
     scenario : bearing_cy.scenario.Scenario
+
+    Examples
+    --------
+    >>> from solvers import simulate
+    >>> r = simulate(duration=0.2, settle=0.0)
+    >>> r.v_h.shape, r.f_out.shape, len(r.events) > 0
+    ((4000,), (4000, 8), True)
+    >>> t, v = r.sensor("velocity", fs=1000.0)      # the 1 kHz instrument, anti-aliased
+    >>> len(v)
+    200
     """
 
     t: np.ndarray
