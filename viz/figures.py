@@ -147,19 +147,9 @@ def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, f
     peaks = peak_table(f[keep], A[keep], bands)
     lo, hi = band if band is not None else default_envelope_band(result.fs)
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
-
-    fig = _figure((11, 4.8))
-    ax = fig.add_subplot()
-    ax.plot(f[keep], A[keep], color="#7a3b00", lw=1.0, zorder=3)
-    ax.set_xlim(0, fmax)
-    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-12))
-    ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel(f"Envelope amplitude ({unit})")
-    ax.grid(alpha=0.25)
-    _fault_lines(ax, bands, fmax, peaks, n_labels, unit)
-    ax.set_title(_title(result, f"Envelope spectrum of housing {quantity}, band "
-                                f"{lo:g}-{hi:g} Hz"), fontsize=9)
-    return _save(fig, path)
+    return measured_envelope_png(
+        f, A, bands, peaks, path, fmax=fmax, unit=unit, n_labels=n_labels,
+        title=_title(result, f"Envelope spectrum of housing {quantity}, band {lo:g}-{hi:g} Hz"))
 
 
 def _default_window(result):
@@ -327,8 +317,9 @@ def sweep_png(rows, path):
 
 def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit="signal units",
                           n_labels=6):
-    """Envelope spectrum of a measured signal (``bearing-cy analyze --png``) with the fault lines
-    of ``bands`` and the ``peaks`` table of :func:`bearing_cy.analysis.peak_table` labelled."""
+    """An envelope spectrum (a measured signal's for ``bearing-cy analyze --png``, or a Result's
+    through :func:`envelope_spectrum_png`) with the fault lines of ``bands`` and the ``peaks``
+    table of :func:`bearing_cy.analysis.peak_table` labelled."""
     f = np.asarray(f)
     A = np.asarray(A)
     fmax = float(f[-1]) if fmax is None else float(fmax)
