@@ -79,6 +79,10 @@ class Lubricant:
     k_ehl, c_ehl : float, tuple of two floats, or None
         Override the film stiffness (N/m) and damping (N s/m), one value for both contacts or
         (inner, outer). Overridden values are constants (not load dependent).
+    k_ehl_scale, c_ehl_scale : float
+        Factors on the reconstructed film regressions (MODEL.md §6, confidence [L]): k_EHL(Q)
+        and c_EHL(Q) are multiplied by them at every load (default 1). They state the model's
+        uncertainty (a sensitivity study uses 0.5 and 2); they do not touch overrides.
 
     Examples
     --------
@@ -96,9 +100,13 @@ class Lubricant:
     gamma_s: float = 1.0
     k_ehl: object = None
     c_ehl: object = None
+    k_ehl_scale: float = 1.0
+    c_ehl_scale: float = 1.0
 
     def __post_init__(self):
         check_real("lubricant.eta0", self.eta0, "Pa s", 1e-4, 100.0)
+        check_real("lubricant.k_ehl_scale", self.k_ehl_scale, "", 1e-3, 1e3)
+        check_real("lubricant.c_ehl_scale", self.c_ehl_scale, "", 0.0, 1e3)
         check_real("lubricant.alpha_p", self.alpha_p, "1/Pa", 1e-9, 1e-7)
         check_real("lubricant.sigma_race", self.sigma_race, "m", 1e-9, 1e-5)
         check_real("lubricant.sigma_ball", self.sigma_ball, "m", 0.0, 1e-5)
@@ -295,9 +303,14 @@ class Scenario:
     def films(self):
         """Film coefficients (inner, outer) of :mod:`bearing_cy.lubrication`."""
         lub = self.lubricant
-        return tuple(lubrication.film_coefficients(self.bearing, c, self.speed, lub.eta0,
-                                                   lub.alpha_p, lub.sigma, lub.K_d, lub.gamma_s)
-                     for c in self.contacts())
+        out = tuple(lubrication.film_coefficients(self.bearing, c, self.speed, lub.eta0,
+                                                  lub.alpha_p, lub.sigma, lub.K_d, lub.gamma_s)
+                    for c in self.contacts())
+        ks, cs = lub.k_ehl_scale, lub.c_ehl_scale
+        if ks != 1.0 or cs != 1.0:
+            # the scales multiply the load-independent factors: k_EHL(Q), c_EHL(Q) scale exactly
+            out = tuple(replace(fc, kl1=fc.kl1 * ks, kc1=fc.kc1 * ks, c1=fc.c1 * cs) for fc in out)
+        return out
 
     def film_summary(self):
         """Film values at the most loaded ball (static Q_max), or None when dry."""

@@ -52,3 +52,21 @@ def test_coefficients_vanish_with_the_load(films):
         c = lubrication.c_ehl(f, q)
         assert np.all(np.diff(k) > 0) and np.all(np.diff(c) > 0)
         assert k[0] < 1e-6 * k[-1] and c[0] < 1e-6 * c[-1]
+
+
+def test_regression_scales_multiply_film_stiffness_and_damping_only():
+    from bearing_cy.scenario import Lubricant
+    base = Scenario(lubricated=True).film_summary()
+    s = Scenario(lubricated=True, lubricant=Lubricant(k_ehl_scale=2.0, c_ehl_scale=0.5))
+    f = s.film_summary()
+    for tag in ("in", "out"):
+        assert f[f"k_ehl_{tag}"] == pytest.approx(2.0 * base[f"k_ehl_{tag}"], rel=1e-12)
+        assert f[f"c_ehl_{tag}"] == pytest.approx(0.5 * base[f"c_ehl_{tag}"], rel=1e-12)
+        assert f[f"h_min_{tag}"] == base[f"h_min_{tag}"]
+    # the kernel gets the scaled factors, also when the coefficients are frozen
+    fz = Scenario(lubricated=True, lubricant=Lubricant(c_ehl_scale=2.0),
+                  options=Options(ehl="frozen")).kernel_params()["film_out"]
+    assert fz["c_const"] == pytest.approx(2.0 * base["c_ehl_out"], rel=1e-9)
+    assert Scenario.from_json(s.to_json()) == s
+    with pytest.raises(ValueError, match="k_ehl_scale"):
+        Lubricant(k_ehl_scale=0.0)
