@@ -1,4 +1,4 @@
-"""Command line: ``bearing-cy describe | simulate | analyze | view``.
+"""Command line: ``bearing-cy describe | simulate | analyze | sweep | reproduce | view``.
 
 The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
 Everything it hands to the library is converted to SI.
@@ -349,6 +349,26 @@ def _sweep(a):
     return 0
 
 
+def _reproduce(a):
+    """``bearing-cy reproduce shah2019``: the paper's study, its report and figures."""
+    import time
+    from solvers.reproduce import reproduce, write_report
+    if a.workers is not None and a.workers < 1:
+        raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
+    t0 = time.perf_counter()
+    doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
+                             workers=a.workers, progress=None if not a.no_progress else False,
+                             speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity)
+    paths = write_report(doc, spectra, a.out)
+    print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
+          f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
+          f"{time.perf_counter() - t0:.1f} s in all")
+    for c in doc["claims"]:
+        print(f"  {c['n']}. {c['verdict']:<9} {c['number']}")
+    print(f"wrote {', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+    return 0
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -399,6 +419,21 @@ def build_parser():
     w.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
     w.add_argument("--out", default="sweep_out", help="output folder")
     w.add_argument("--no-progress", action="store_true")
+    rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
+    rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
+    rp.add_argument("--out", default=os.path.join("docs", "reproduction"),
+                    help="report folder (default docs/reproduction)")
+    rp.add_argument("--reduced", action="store_true",
+                    help="the CI-sized study (2 loads x 2 widths, short runs)")
+    rp.add_argument("--duration", type=float, default=None,
+                    help="simulated s kept per case (default 4.2: 4096 samples at 1 kHz; "
+                         "reduced 0.1)")
+    rp.add_argument("--settle", type=float, default=None,
+                    help="settling s discarded per case (default 0.2; reduced 0.05)")
+    rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
+    rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
+    rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
+    rp.add_argument("--no-progress", action="store_true")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
@@ -423,6 +458,8 @@ def main(argv=None):
             return _analyze(a)
         if a.cmd == "sweep":
             return _sweep(a)
+        if a.cmd == "reproduce":
+            return _reproduce(a)
         if a.cmd == "view":
             from viz import view
             return view(a.path, web=a.web, port=a.port) or 0
