@@ -1,4 +1,4 @@
-"""Command line: ``bearing-cy describe | simulate | analyze | sweep | reproduce | view``.
+"""Command line: ``bearing-cy describe | simulate | analyze | view``.
 
 The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
 Everything it hands to the library is converted to SI.
@@ -355,6 +355,12 @@ def _reproduce(a):
     from solvers.reproduce import reproduce, write_report
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
+    if a.report_only:
+        from solvers.reproduce import report_from
+        doc, paths = report_from(a.out)
+        print(f"re-analysed {len(doc['cases'])} stored cases; wrote "
+              f"{', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+        return 0
     t0 = time.perf_counter()
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
@@ -433,6 +439,8 @@ def build_parser():
     rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
+    rp.add_argument("--report-only", action="store_true",
+                    help="re-analyse the stored results.json/spectra.npz in --out, no new runs")
     rp.add_argument("--no-progress", action="store_true")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")

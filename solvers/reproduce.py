@@ -62,14 +62,16 @@ PAPER = {
 CLAIMS = (
     ("A healthy bearing shows f_s and its harmonics.", "§5.1, Fig. 8; §6"),
     ("An outer-race defect shows BPFO and its harmonics.", "§5.2.2, Figs. 21-24"),
-    ("An inner-race defect shows BPFI, its harmonics and BPFI ± f_s.", "§5.2.1, Figs. 9, 11-13; §6"),
+    ("An inner-race defect shows BPFI, its harmonics and BPFI ± f_s.",
+     "§5.2.1, Figs. 9, 11-13; §6"),
     ("The BPFO amplitude falls as the load rises, and the f_s amplitude rises.",
      "§5.2.2.1, Figs. 25-28; §6"),
     ("There is no clear trend of the BPFI amplitude with load.", "§5.2.1.1, Figs. 10, 14-16; §6"),
     ("The amplitude rises with defect size on both races, dry and lubricated.",
      "§5.2.1.2, §5.2.2.2, Figs. 17-20, 29-31; §6"),
     ("Lubricated amplitudes are lower than dry ones.", "§5.2.1.2, §5.2.2.2; §6"),
-    ("An outer-race defect gives more amplitude than an inner-race defect of the same size.", "§6"),
+    ("An outer-race defect gives more amplitude than an inner-race defect of the same size.",
+     "§6"),
 )
 
 PRESENT_FACTOR = 10.0     # a line is present when >= this x the spectrum's floor ...
@@ -448,9 +450,14 @@ def analyse(doc):
     doc["frequency_table"] = frequency_table(doc)
     doc["sensitivity"] = sensitivity(doc)
     doc["claims"] = claims(doc)
-    doc["speed"] = [{k: r[k] for k in ("race", "lubricated", "rpm", "fault", "fault_hz",
-                                       "fault_mm_s", "velocity_rms_mm_s")}
-                    for r in _select(doc, group="speed")]
+    mode = doc["physics"]["mode_hz"]
+    doc["speed"] = []
+    for r in _select(doc, group="speed"):
+        n = max(1, int(round(mode / r["fault_hz"])))
+        doc["speed"].append({**{k: r[k] for k in ("race", "lubricated", "rpm", "fault",
+                                                 "fault_hz", "fault_mm_s",
+                                                 "velocity_rms_mm_s")},
+                             "near_mode_n": n, "near_mode_hz": n * r["fault_hz"]})
     return doc
 
 
@@ -581,6 +588,18 @@ def claims(doc):
         w0 = min(lo["force_lost_N"], key=float)
         parts = []
         if s4 < TREND_SHARE:
+            # the BPFO line also carries the ball-pass (varying compliance) excitation
+            hv = sorted((r["load_kg"], A(r, "1xBPFO")) for r in healthy if not r["lubricated"])
+            w_min = min(r["width_mm"] for r in outer)
+            dv = sorted((r["load_kg"], r["fault_mm_s"]) for r in outer
+                        if not r["lubricated"] and r["width_mm"] == w_min)
+            vc = (" At 1×BPFO the defect adds to the ball-pass (varying-compliance) line "
+                  "that a healthy bearing has too: healthy, dry "
+                  + ", ".join(f"{a:.3g}" for _, a in hv) + " mm/s at "
+                  + ", ".join(f"{m:g}" for m, _ in hv) + " kg, against "
+                  + ", ".join(f"{a:.3g}" for _, a in dv) + f" mm/s with the {w_min:g} mm "
+                  f"defect. The two add with their phases, so the small-defect line need not "
+                  f"follow either.") if hv and dv else ""
             parts.append(
                 f"BPFO: the defect takes ψ = {ph['psi_um'][w0]:.2f} µm ({w0} mm) out of a ball's "
                 f"contact, whose Hertz approach grows with the load (most loaded ball "
@@ -590,7 +609,8 @@ def claims(doc):
                 f"({lo['force_lost_N'][w0]:.1f} N to {hi['force_lost_N'][w0]:.1f} N), so the "
                 f"excitation does not fall with the load. The paper's reasons (less ball-speed "
                 f"fluctuation, a closing clearance) need ball slip and speed variation; the "
-                f"equations prescribe θ_i(t).")
+                f"equations prescribe θ_i(t). The line rises in {_pct(1 - s4)} of the "
+                f"steps." + vc)
         if s4f < TREND_SHARE:
             parts.append(
                 f"f_s: an outer-race defect does not turn, and nothing else in the outer-race "
@@ -601,8 +621,8 @@ def claims(doc):
                           f"{k4f}/{n4f} ({_pct(s4f)})",
                 "values": {"share_bpfo_falls": s4, "share_fs_rises": s4f,
                            "fs_over_floor": fs_floor},
-                "rule": "both shares ≥ " + _pct(TREND_SHARE) + " (an f_s step counts as rising only "
-                        "if the line is present at the higher load); " + RULES["trend"],
+                "rule": "both shares ≥ " + _pct(TREND_SHARE) + " (an f_s step counts as rising "
+                        "only if the line is present at the higher load); " + RULES["trend"],
                 "verdict": v, "why": why})
 
     # 5 no clear BPFI trend with load
@@ -670,7 +690,8 @@ def claims(doc):
                f"(inner/outer) against the dry law's {fl['c_dry_in'] / 1e3:.3g} / "
                f"{fl['c_dry_out'] / 1e3:.3g} N s/mm, and its compliance in series "
                f"({fl['film_compliance_um']:.3g} µm at the outer contact) is small beside the "
-               f"defect's ψ ({min(ph['psi_um'].values()):.2f} µm and more), so the film does not soften the step into the defect. A defect is "
+               f"defect's ψ ({min(ph['psi_um'].values()):.2f} µm and more), so the film does "
+               f"not soften the step into the defect. A defect is "
                f"a displacement imposed on the contact: more contact damping transmits a larger "
                f"force c·δ̇ at the step instead of removing energy before it." + _c_note(doc))
     out.append({"number": f"lubricated below dry in {k7}/{n7} cases ({_pct(s7)}); median "
@@ -824,7 +845,8 @@ def render(doc):
     for fig, d in figure_cases(doc).items():
         w(f"### {titles[fig]}\n")
         w(f"![{titles[fig]}](fig{fig}_spectra.png)\n")
-        w("| contact | strongest lines in 2-400 Hz (Hz: mm/s) | velocity RMS, mm/s |")
+        w("| contact | strongest lines in 2-400 Hz (bin frequency, Hz: mm/s) | velocity RMS, "
+          "mm/s |")
         w("|---|---|---|")
         for contact, r in d.items():
             w(f"| {contact} | " + ", ".join(f"{_hz(a)}: {_f(b)}" for a, b in r["top_peaks"])
@@ -936,12 +958,20 @@ def render(doc):
           f"{rp[0]:g}-{rp[-1]:g} rpm. The structural damping C = ηK/ω falls as the speed "
           f"rises (Genta's law, MODEL.md §7), and a harmonic of the defect frequency crossing "
           f"the {ph['mode_hz']:.0f} Hz mode raises the RMS.\n")
+        st = _steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
+        sh = _share(b > a for *_, a, b in st)
+        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({_pct(sh[0])}). "
+          f"The RMS follows the harmonic of the defect frequency nearest the mode (the last "
+          f"columns) and how much of it the 1 kHz instrument passes (its anti-alias filter "
+          f"cuts above 400 Hz). For the inner race the sidebands n·BPFI ± m·f_s fill the "
+          f"band as well, so its column explains less.\n")
         w("![speed](amplitude_vs_speed.png)\n")
         w("| rpm | " + " | ".join(f"{race} {'lub.' if lub else 'dry'}, 1× mm/s"
                                    for race in ("outer", "inner") for lub in (False, True))
           + " | " + " | ".join(f"{race} {'lub.' if lub else 'dry'}, RMS mm/s"
-                               for race in ("outer", "inner") for lub in (False, True)) + " |")
-        w("|---" * 9 + "|")
+                               for race in ("outer", "inner") for lub in (False, True))
+          + " | harmonic nearest the mode, outer | … inner |")
+        w("|---" * 11 + "|")
         for n in rp:
             cells = []
             for key in ("fault_mm_s", "velocity_rms_mm_s"):
@@ -950,6 +980,10 @@ def render(doc):
                         rs = [r for r in doc["speed"] if r["rpm"] == n and r["race"] == race
                               and r["lubricated"] == lub]
                         cells.append(_f(rs[0][key]) if rs else "–")
+            for race in ("outer", "inner"):
+                rs = [r for r in doc["speed"] if r["rpm"] == n and r["race"] == race]
+                cells.append(f"{rs[0]['near_mode_n']}× = {rs[0]['near_mode_hz']:.1f} Hz"
+                             if rs else "–")
             w(f"| {_f(n, 4)} | " + " | ".join(cells) + " |")
         w("")
     else:
@@ -983,6 +1017,20 @@ def write_report(doc, spectra, out):
         fh.write(render(stored))
     paths.append(p)
     return paths
+
+
+def report_from(out):
+    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``out``) and rewrite
+    its report and figures: the cases are not simulated again; the claims, tables and
+    explanations are recomputed from them with this module's rules."""
+    import json
+    with open(os.path.join(out, "results.json")) as fh:
+        doc = json.load(fh)
+    doc["paper"], doc["rules"] = PAPER, RULES
+    analyse(doc)
+    with np.load(os.path.join(out, "spectra.npz")) as z:
+        spectra = {k: z[k] for k in z.files}
+    return doc, write_report(doc, spectra, out)
 
 
 def _json_default(o):

@@ -158,3 +158,12 @@ def test_bad_input_is_refused_before_running(tmp_path, capsys):
     assert not os.listdir(tmp_path)
     assert main(["reproduce", "shah2019", "--workers", "0", "--out", str(tmp_path)]) == 2
     assert math.isfinite(rp.TREND_SHARE)
+
+
+def test_reanalysis_of_the_stored_cases_gives_the_same_report(run):
+    # what --report-only does, without the figures: the claims come from the stored cases
+    _, doc, text = run
+    again = {k: copy.deepcopy(v) for k, v in doc.items()
+             if k not in ("claims", "frequency_table", "sensitivity", "speed", "physics")}
+    rp.analyse(again)
+    assert rp.render(again) == text
