@@ -1,4 +1,4 @@
-"""Command line: ``bearing-cy describe | simulate | analyze | view``.
+"""Command line: ``bearing-cy describe | simulate | analyze | sweep | view``.
 
 The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
 Everything it hands to the library is converted to SI.
@@ -304,49 +304,165 @@ def _analyze(a):
     return 0
 
 
-def _sweep(a):
-    from solvers.sweep import grid, sweep
-    base = scenario_from_args(a)
-    if not base.defects and a.widths_mm:
-        raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
+def _parse_value(s):
+    low = s.strip().lower()
+    if low in ("true", "yes", "on"):
+        return True
+    if low in ("false", "no", "off"):
+        return False
+    for conv in (int, float):
+        try:
+            return conv(s)
+        except ValueError:
+            pass
+    return s.strip()
+
+
+def sweep_cases_from_args(a):
+    """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
+    case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
+    command line laid over all."""
+    from solvers.campaign import expand, load_config
+    cases = load_config(a.config) if a.config else [{}]
     axes = {}
-    if a.loads_kg:
-        axes["load"] = [m * G for m in a.loads_kg]
-    if a.widths_mm:
-        axes["width"] = [w * 1e-3 for w in a.widths_mm]
-    axes["lubricated"] = [c == "lubricated" for c in a.contacts]
-    cases = grid(base, **axes)
-    print(f"sweep: {len(cases)} cases, {a.duration:g} s each after {a.settle:g} s settling, "
-          f"solver {a.solver}", file=sys.stderr)
-    rows = sweep(cases, solver=a.solver, duration=a.duration, settle=a.settle,
-                 workers=a.workers, progress=None if not a.no_progress else False)
-    table = []
-    for r in rows:
-        s = r["scenario"]
-        table.append({"load_kg": s.load / G, "width_mm": s.defects[0].width * 1e3 if s.defects
-                      else 0.0, "race": s.defects[0].race if s.defects else "none",
-                      "lubricated": s.lubricated,
-                      **{k: v for k, v in r.items() if k != "scenario"}})
+    for spec in a.vary or ():
+        name, sep, vals = spec.partition("=")
+        if not sep or not name.strip() or not vals.strip():
+            raise ValueError(f"--vary {spec!r}: expected NAME=V1,V2,... (e.g. rpm=1000,1500)")
+        axes[name.strip()] = [_parse_value(v) for v in vals.split(",") if v.strip()]
+    legacy = a.loads_kg is not None or a.widths_mm is not None or a.contacts is not None
+    if not a.config and not a.vary and not legacy:
+        # no grid given: the paper's (loads x widths x contacts)
+        a.loads_kg, a.widths_mm, a.contacts = [0, 12, 22, 32], [0.3, 0.5, 1.0, 1.5], \
+            ["dry", "lubricated"]
+    if a.loads_kg is not None:
+        axes["load_kg"] = list(a.loads_kg)
+    if a.widths_mm is not None:
+        axes["width_mm"] = list(a.widths_mm)
+    if a.contacts is not None:
+        axes["lubricated"] = [c == "lubricated" for c in a.contacts]
+    run = {k: v for k, v in (("solver", a.solver), ("duration", a.duration),
+                             ("settle", a.settle), ("output_rate", a.output_rate),
+                             ("rtol", a.rtol), ("dt", a.dt), ("max_num_steps", a.max_steps))
+           if v is not None}
+    combos = expand(None, axes) if axes else [{}]
+    return [{**c, **x, **run} for c in cases for x in combos]
+
+
+def _sweep(a):
+    from solvers.campaign import DatasetSpec, run_sweep
+    base = scenario_from_args(a)
+    cases = sweep_cases_from_args(a)
+    if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
+            c.get("race", "none") != "none" for c in cases):
+        raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
     os.makedirs(a.out, exist_ok=True)
-    keys = list(table[0])
-    with open(os.path.join(a.out, "sweep.csv"), "w") as fh:
-        fh.write(",".join(keys) + "\n")
-        for row in table:
-            fh.write(",".join(str(row.get(k, "")) for k in keys) + "\n")
-    with open(os.path.join(a.out, "sweep.json"), "w") as fh:
-        json.dump(table, fh, indent=2, default=float)
-    from viz.figures import sweep_png
-    png = sweep_png(table, os.path.join(a.out, "sweep.png"))
-    name = table[0].get("fault", "BPFO")
-    print(f"  {'load kg':>8} {'width mm':>9} {'contacts':>10} {'1x' + name + ' mm/s':>14} "
-          f"{'RMS mm/s':>9}")
-    for row in table:
-        print(f"  {row['load_kg']:8.1f} {row['width_mm']:9.2f} "
-              f"{'lubricated' if row['lubricated'] else 'dry':>10} "
-              f"{row.get('1x' + name + '_mm_s', float('nan')):14.4g} "
-              f"{row.get('velocity_rms_mm_s', float('nan')):9.4g}")
-    print(f"wrote {a.out}/sweep.csv, sweep.json, {os.path.basename(png)}")
-    return 0
+    table = os.path.join(a.out, "sweep.parquet")
+    csv = os.path.join(a.out, "sweep.csv") if a.csv else None
+    dataset = None
+    if a.dataset:
+        dataset = DatasetSpec(a.dataset, rate=a.dataset_rate, window=a.window, hop=a.hop,
+                              channels=tuple(a.channels))
+    where = f"Dask scheduler {a.scheduler}" if a.scheduler else \
+        f"{a.workers or os.cpu_count()} local process(es)"
+    print(f"sweep: {len(cases)} case(s) on {where}; table {table}", file=sys.stderr)
+    rep = run_sweep(cases, table, base=base, workers=a.workers, scheduler=a.scheduler,
+                    results_dir=os.path.join(a.out, "results") if a.keep_results else None,
+                    dataset=dataset, retry_failed=a.retry_failed, max_cases=a.max_cases,
+                    progress=None if not a.no_progress else False, fs=a.fs_instrument,
+                    n_harmonics=a.harmonics, csv=csv)
+    print(f"  {'case_id':<16} {'race':>5} {'load kg':>8} {'width mm':>9} {'contacts':>10} "
+          f"{'1x fault mm/s':>14} {'RMS mm/s':>9}  status")
+    for r in rep.rows:
+        fault = r.get("fault") or ""
+        state = "ok" if r.get("ok") else f"{r.get('error_type')}: {str(r.get('message'))[:60]}"
+        print(f"  {r['case_id']:<16} {str(r.get('race', '')):>5} "
+              f"{_num(r.get('load_kg')):>8} {_num(r.get('width_mm')):>9} "
+              f"{('lubricated' if r.get('lubricated') else 'dry'):>10} "
+              f"{_num(r.get('amp_1x_mm_s'), '.4g') + ' ' + fault:>14} "
+              f"{_num(r.get('velocity_rms_mm_s'), '.4g'):>9}  {state}")
+    print(f"{len(rep.computed)} computed, {len(rep.skipped)} already in the table, "
+          f"{len(rep.failed)} failed, {len(rep.lost)} lost; {rep.wall_s:.1f} s")
+    wrote = [table] + ([csv] if csv else [])
+    if a.png:
+        from viz.figures import sweep_png
+        rows = [{**r, f"1x{r['fault']}_mm_s": r["amp_1x_mm_s"]} for r in rep.rows if r.get("ok")]
+        if rows:
+            wrote.append(sweep_png(rows, os.path.join(a.out, "sweep.png")))
+    if dataset is not None:
+        wrote.append(os.path.join(a.dataset, "index.parquet"))
+    print("wrote " + ", ".join(str(p) for p in wrote))
+    if rep.lost:
+        print(f"{len(rep.lost)} case(s) lost to a dead worker: run the same command again to "
+              f"resume", file=sys.stderr)
+        return 4
+    return 3 if rep.failed else 0
+
+
+def _num(v, fmt=".2f"):
+    try:
+        return format(float(v), fmt)
+    except (TypeError, ValueError):
+        return "-"
+
+
+def _sweep_args(w):
+    _scenario_args(w)
+    g = w.add_argument_group("cases (CLI units in the names: rpm, load_kg, width_mm, depth_mm, "
+                             "angle_deg; SI otherwise)")
+    g.add_argument("--config", default=None,
+                   help="TOML file with [base] (fixed parameters), [grid] (name = [values]) and "
+                        "[[case]] tables; overrides the scenario options above")
+    g.add_argument("--vary", action="append", default=None, metavar="NAME=V1,V2,...",
+                   help="a grid axis over any case parameter, repeatable: rpm=1000,1500 "
+                        "race=inner,outer dry_damping=tangent,sqrt rtol=1e-4,1e-5 ...")
+    g.add_argument("--loads-kg", type=float, nargs="+", default=None,
+                   help="grid axis: applied loads, kg (with no grid at all: the paper's "
+                        "0 12 22 32 x widths 0.3 0.5 1.0 1.5 mm x dry, lubricated)")
+    g.add_argument("--widths-mm", type=float, nargs="+", default=None,
+                   help="grid axis: defect widths, mm")
+    g.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"), default=None,
+                   help="grid axis: dry and/or lubricated contacts")
+    r = w.add_argument_group("run (given here, these override the TOML file)")
+    r.add_argument("--solver", choices=("cvode", "rk4", "sksundae", "scipy"), default=None,
+                   help="default cvode")
+    r.add_argument("--duration", type=float, default=None,
+                   help="simulated s per case after settling (default 1.0)")
+    r.add_argument("--settle", type=float, default=None, help="settling s per case (default 0.2)")
+    r.add_argument("--output-rate", type=float, default=None, help="output rate, Hz (20000)")
+    r.add_argument("--rtol", type=float, default=None, help="relative tolerance (1e-4)")
+    r.add_argument("--dt", type=float, default=None, help="RK4 step, s")
+    r.add_argument("--max-steps", type=int, default=None, help="cvode max_num_steps")
+    x = w.add_argument_group("execution and outputs")
+    x.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
+    x.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on this Dask distributed scheduler (tcp://host:8786) instead")
+    x.add_argument("--out", default="sweep_out",
+                   help="output folder: sweep.parquet (resumable), sweep.csv, results/, sweep.png")
+    x.add_argument("--csv", action="store_true", help="also write sweep.csv")
+    x.add_argument("--png", action="store_true",
+                   help="also draw sweep.png (1x fault amplitude against width, per load)")
+    x.add_argument("--keep-results", action="store_true",
+                   help="keep each case's Result as results/<case_id>.npz")
+    x.add_argument("--retry-failed", action="store_true",
+                   help="recompute the cases the table records as failed")
+    x.add_argument("--max-cases", type=int, default=None,
+                   help="compute at most this many new cases now (resume later)")
+    x.add_argument("--fs-instrument", type=float, default=1000.0,
+                   help="instrument rate of the amplitude columns, Hz (default 1000)")
+    x.add_argument("--harmonics", type=int, default=3,
+                   help="fault-frequency harmonics in the table (default 3)")
+    x.add_argument("--no-progress", action="store_true")
+    d = w.add_argument_group("dataset export (ML): windowed, labelled housing signals")
+    d.add_argument("--dataset", default=None, metavar="DIR",
+                   help="write DIR/<case_id>.npz and DIR/index.parquet (schema: README, Sweeps)")
+    d.add_argument("--dataset-rate", type=float, default=20000.0,
+                   help="sample rate of the dataset signals, Hz (default 20000; <= output rate)")
+    d.add_argument("--window", type=int, default=2048, help="samples per window (default 2048)")
+    d.add_argument("--hop", type=int, default=None,
+                   help="samples between window starts (default: the window, no overlap)")
+    d.add_argument("--channels", nargs="+", choices=("acceleration", "velocity", "displacement"),
+                   default=["acceleration"], help="housing signals (default acceleration)")
 
 
 def build_parser():
@@ -385,20 +501,9 @@ def build_parser():
     z.add_argument("--top", type=int, default=12, help="rows of the peak table")
     z.add_argument("--png", default=None, help="also draw the labelled envelope spectrum here")
     z.add_argument("--json", action="store_true")
-    w = sub.add_parser("sweep", help="amplitudes over loads, defect sizes and lubrication")
-    _scenario_args(w)
-    w.add_argument("--loads-kg", type=float, nargs="+", default=[0, 12, 22, 32],
-                   help="applied loads, kg (default: the paper's 0 12 22 32)")
-    w.add_argument("--widths-mm", type=float, nargs="+", default=[0.3, 0.5, 1.0, 1.5],
-                   help="defect widths, mm (default: the paper's 0.3 0.5 1.0 1.5)")
-    w.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"),
-                   default=["dry", "lubricated"])
-    w.add_argument("--solver", choices=("cvode", "rk4"), default="cvode")
-    w.add_argument("--duration", type=float, default=1.0, help="simulated s per case")
-    w.add_argument("--settle", type=float, default=0.2, help="settling s per case")
-    w.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
-    w.add_argument("--out", default="sweep_out", help="output folder")
-    w.add_argument("--no-progress", action="store_true")
+    w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
+                                     "(Parquet), locally or on a Dask cluster")
+    _sweep_args(w)
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
