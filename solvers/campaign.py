@@ -869,6 +869,8 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
         if ex is not None:
             ex.close(cancel=cancel)
         bar.close()
+        # the table in this sweep's case order, rows of earlier sweeps after them
+        table.rows = {**{c: table.rows[c] for c in order if c in table.rows}, **table.rows}
         table.flush()
         if csv:
             table.write_csv(csv)
