@@ -350,9 +350,11 @@ def sweep_cases_from_args(a):
 
 
 def _sweep(a):
-    from solvers.campaign import DatasetSpec, run_sweep
+    from solvers.campaign import DatasetSpec, canonical_params, run_sweep
     base = scenario_from_args(a)
     cases = sweep_cases_from_args(a)
+    for c in cases:
+        canonical_params(c)          # unknown names: an error before anything is written
     if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
             c.get("race", "none") != "none" for c in cases):
         raise ValueError("--widths-mm needs a defect (--defect inner|outer)")

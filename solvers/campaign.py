@@ -778,6 +778,7 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     order, seen, jobs, early = [], set(), {}, {}
     for params in cases:
         params = dict(params)
+        canonical_params(params)       # an unknown name is a mistake in the spec: stop here
         try:
             s, run = build_case(params, base)
             if dataset is not None and dataset.rate > float(run["output_rate"]) * (1 + 1e-12):

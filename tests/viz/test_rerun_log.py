@@ -24,7 +24,8 @@ def test_core_and_viz_import_without_rerun_or_matplotlib():
             "from solvers import simulate\n"
             "simulate(solver='rk4', duration=0.002, settle=0.0, output_rate=10000.0)\n"
             "viz.__all__\n"
-            "bad = [m for m in ('rerun', 'rerun_bindings', 'matplotlib') if m in sys.modules]\n"
+            "bad = [m for m in ('rerun', 'rerun_bindings', 'matplotlib', 'dask', 'distributed')\n"
+            "       if m in sys.modules]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
