@@ -138,6 +138,13 @@ def test_sweep_same_rows_on_local_cores_and_on_a_dask_cluster(tmp_path):
                                   host="127.0.0.1", dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         dask = run_sweep(GRID4, tmp_path / "dask.parquet", scheduler=client, progress=False)
+        # the CLI with a scheduler address (its own Client): the same cases, the same rows
+        from bearing_cy.cli import main
+        assert main(["sweep", "--vary", "race=outer,inner", "--loads-kg", "12", "32",
+                     "--duration", "0.1", "--settle", "0.05", "--out", str(tmp_path / "cli"),
+                     "--scheduler", cluster.scheduler_address, "--no-progress"]) == 0
+    cli = ResultsTable(tmp_path / "cli" / "sweep.parquet").load()
+    _numeric_equal(local.rows, [cli[r["case_id"]] for r in local.rows])
     assert all(r["ok"] for r in local.rows + dask.rows)
     assert len({r["worker"] for r in dask.rows}) >= 1
     assert all(not r["worker"].endswith(f":{os.getpid()}") for r in dask.rows)
