@@ -43,7 +43,8 @@ Table schema (one row per case; Parquet ``<out>``, CSV on request):
   ``err_test_fails``, ``newton_fails``, ... as the solver reports them, ``wall_s`` (solver wall
   time, s), ``case_wall_s`` (the whole case in the worker, s), ``worker`` (host:pid).
 * amplitudes (housing velocity spectrum through the instrument at ``fs`` = 1 kHz by default,
-  Hann window, mm/s, the largest bin within +-1 bin of the line, as :func:`solvers.sweep.summarize`):
+  Hann window, mm/s, the largest bin within +-1 bin of the line, as
+  :func:`solvers.sweep.summarize`):
   ``fault`` (BPFO, BPFI, or VC = N_b x FTF when healthy), ``fault_hz``, ``amp_1x_mm_s`` ..
   ``amp_<n>x_mm_s`` (harmonics of the fault frequency; NaN above the instrument's Nyquist),
   ``shaft_hz`` (f_s), ``amp_shaft_mm_s``.
@@ -234,9 +235,8 @@ def scenario_columns(s):
 
 
 def _param_columns(params, scenario, run):
-    row = scenario_columns(scenario) if scenario is not None else {}
-    p = canonical_params(params) if scenario is not None else {}
-    for k, v in p.items():
+    row = scenario_columns(scenario)
+    for k, v in canonical_params(params).items():
         if k.startswith(("rig.", "lubricant.")):
             row[k] = float(v)
     for k, v in run.items():
@@ -593,7 +593,16 @@ class ResultsTable:
     def arrow(self, rows=None):
         import pyarrow as pa
         rows = list(self.rows.values()) if rows is None else rows
-        return pa.Table.from_pylist([{k: r.get(k) for k in _column_order(rows)} for r in rows])
+        cols = {}
+        for k in _column_order(rows):
+            vals = [r.get(k) for r in rows]
+            try:
+                cols[k] = pa.array(vals)
+            except (pa.ArrowInvalid, pa.ArrowTypeError):
+                # mixed types (a bad value of a failed case next to good ones): keep as text
+                cols[k] = pa.array([v if v is None or isinstance(v, str) else json.dumps(v)
+                                    for v in vals], type=pa.string())
+        return pa.table(cols) if cols else pa.table({"case_id": pa.array([], pa.string())})
 
     def flush(self):
         """Rewrite the Parquet file atomically, then empty the journal."""
@@ -628,9 +637,10 @@ def _column_order(rows):
     from bearing_cy.scenario import Scenario
     scen = list(scenario_columns(Scenario()))
     metrics = list(_nan_metrics(3))
-    keys = []
+    first = {}
     for r in rows:
-        keys += [k for k in r if k not in keys]
+        for k in r:
+            first.setdefault(k, len(first))
 
     def rank(k):
         if k in _HEAD:
@@ -653,7 +663,7 @@ def _column_order(rows):
             return (1, len(scen))
         return (6, 0)
 
-    return sorted(keys, key=lambda k: (rank(k), keys.index(k)))
+    return sorted(first, key=lambda k: (rank(k), first[k]))
 
 
 # ----------------------------------------------------------------------------- the sweep

@@ -217,6 +217,26 @@ def test_a_killed_sweep_keeps_its_finished_rows(tmp_path):
         assert rows[cid]["case_wall_s"] == r["case_wall_s"]
 
 
+def test_a_killed_worker_loses_only_its_cases(tmp_path):
+    import signal
+    cases = expand({"duration": 0.2, "settle": 0.05}, {"load_kg": [0, 12, 22, 32, 42, 52]})
+    out = tmp_path / "t.parquet"
+    killed = []
+
+    def kill_a_worker(row):
+        if not killed:
+            killed.append(int(row["worker"].split(":")[1]))
+            os.kill(killed[0], signal.SIGKILL)
+
+    first = run_sweep(cases, out, workers=2, progress=False, on_row=kill_a_worker)
+    ids = [r["case_id"] for r in first.rows] + first.lost
+    assert len(set(ids)) == 6 and len(first.computed) == len(first.rows)
+    assert all(r["ok"] for r in first.rows)          # a dead worker is not the case's fault
+    second = run_sweep(cases, out, workers=2, progress=False)
+    assert sorted(second.computed) == sorted(first.lost)
+    assert sorted(second.skipped) == sorted(first.computed)
+
+
 def test_failing_cases_are_recorded_and_the_others_finish(tmp_path):
     out = tmp_path / "t.parquet"
     cases = [GRID4[0], {**GRID4[0], "max_num_steps": 10}, {**GRID4[1], "width_mm": 20.0},
