@@ -368,11 +368,15 @@ def _sweep(a):
     where = f"Dask scheduler {a.scheduler}" if a.scheduler else \
         f"{a.workers or os.cpu_count()} local process(es)"
     print(f"sweep: {len(cases)} case(s) on {where}; table {table}", file=sys.stderr)
-    rep = run_sweep(cases, table, base=base, workers=a.workers, scheduler=a.scheduler,
-                    results_dir=os.path.join(a.out, "results") if a.keep_results else None,
-                    dataset=dataset, retry_failed=a.retry_failed, max_cases=a.max_cases,
-                    progress=None if not a.no_progress else False, fs=a.fs_instrument,
-                    n_harmonics=a.harmonics, csv=csv)
+    try:
+        rep = run_sweep(cases, table, base=base, workers=a.workers, scheduler=a.scheduler,
+                        results_dir=os.path.join(a.out, "results") if a.keep_results else None,
+                        dataset=dataset, retry_failed=a.retry_failed, max_cases=a.max_cases,
+                        progress=None if not a.no_progress else False, fs=a.fs_instrument,
+                        n_harmonics=a.harmonics, csv=csv)
+    except ImportError as e:          # --scheduler without dask.distributed installed
+        print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
+        return 2
     print(f"  {'case_id':<16} {'race':>5} {'load kg':>8} {'width mm':>9} {'contacts':>10} "
           f"{'1x fault mm/s':>14} {'RMS mm/s':>9}  status")
     for r in rep.rows:

@@ -512,7 +512,11 @@ class DaskExecutor:
     no shared file system is needed."""
 
     def __init__(self, scheduler):
-        import distributed
+        try:
+            import distributed
+        except ImportError as e:
+            raise ImportError("a Dask scheduler needs dask.distributed: pip install "
+                              "'bearing_cy[sweep]' (dask, distributed)") from e
         self._distributed = distributed
         if isinstance(scheduler, distributed.Client):
             self.client, self._own = scheduler, False
