@@ -13,6 +13,8 @@ import sys
 
 import numpy as np
 
+from ._io import atomic_path, atomic_write
+
 G = 9.80665
 
 
@@ -215,15 +217,17 @@ def _simulate(a, s):
     doc = summary(r)
     if a.out:
         os.makedirs(a.out, exist_ok=True)
-        with open(os.path.join(a.out, "summary.json"), "w") as fh:
+        with atomic_write(os.path.join(a.out, "summary.json")) as fh:
             json.dump(doc, fh, indent=2, default=float)
         t, v = r.sensor("velocity", 1000.0)
         _, x = r.sensor("displacement", 1000.0)
         _, acc = r.sensor("acceleration", 1000.0)
-        np.savez_compressed(os.path.join(a.out, "signal.npz"), t=r.t, x_h=r.x_h, v_h=r.v_h,
-                            a_h=r.a_h, fs=r.fs, t_1k=t, v_1k=v, x_1k=x, a_1k=acc)
-        np.savetxt(os.path.join(a.out, "signal.csv"), np.column_stack([r.t, r.x_h, r.v_h, r.a_h]),
-                   delimiter=",", header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
+        with atomic_path(os.path.join(a.out, "signal.npz")) as tmp:
+            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
+                                v_1k=v, x_1k=x, a_1k=acc)
+        with atomic_path(os.path.join(a.out, "signal.csv")) as tmp:
+            np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
+                       header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
         r.save(os.path.join(a.out, "result.npz"))
         try:
             from viz.figures import write_figures
@@ -257,7 +261,8 @@ def _spectrum_png(r, path):
     ax.plot(f, A, lw=0.8)
     ax.set_xlabel("frequency, Hz")
     ax.set_ylabel("velocity amplitude, mm/s")
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return path
 
@@ -329,11 +334,11 @@ def _sweep(a):
                       **{k: v for k, v in r.items() if k != "scenario"}})
     os.makedirs(a.out, exist_ok=True)
     keys = list(table[0])
-    with open(os.path.join(a.out, "sweep.csv"), "w") as fh:
+    with atomic_write(os.path.join(a.out, "sweep.csv")) as fh:
         fh.write(",".join(keys) + "\n")
         for row in table:
             fh.write(",".join(str(row.get(k, "")) for k in keys) + "\n")
-    with open(os.path.join(a.out, "sweep.json"), "w") as fh:
+    with atomic_write(os.path.join(a.out, "sweep.json")) as fh:
         json.dump(table, fh, indent=2, default=float)
     from viz.figures import sweep_png
     png = sweep_png(table, os.path.join(a.out, "sweep.png"))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 
@@ -14,14 +15,58 @@ SOLVERS = ("cvode", "rk4", "sksundae", "scipy")
 
 
 class SolverError(RuntimeError):
-    """An integration failed. ``flag`` is SUNDIALS' flag name (or the backend's), ``status`` its
-    value, ``result`` the partial :class:`~solvers.result.Result` up to the failure."""
+    """An integration failed. ``flag`` is SUNDIALS' flag name (``CV_TOO_MUCH_WORK``,
+    ``CV_ERR_FAILURE``, ``CV_CONV_FAILURE``, ``CV_RHSFUNC_FAIL`` ...) or the backend's
+    (``RK4_NONFINITE``, ``SCIPY_FAILED``, ``NONFINITE``), ``status`` its value, ``t`` the time
+    reached (s), ``result`` the partial :class:`~solvers.result.Result` up to the failure (every
+    finite row computed before it)."""
 
-    def __init__(self, message, flag, status, result=None):
+    def __init__(self, message, flag, status, result=None, t=None):
         super().__init__(message)
         self.flag = flag
         self.status = status
         self.result = result
+        self.t = t
+
+
+# Options each integrator takes (simulate(**options)); a name not here is refused before any C
+# runs, with the close matches suggested. tests/solvers/test_reliability.py checks these lists
+# against the integrators' signatures.
+SOLVER_OPTIONS = {
+    "cvode": ("rtol", "atol", "method", "max_step", "first_step", "max_num_steps", "jacobian",
+              "max_order", "linear_solver"),
+    "rk4": ("dt",),
+    "sksundae": ("rtol", "atol", "method", "max_num_steps", "max_step", "first_step",
+                 "jacobian"),
+    "scipy": ("method", "rtol", "atol", "max_step", "first_step", "jacobian"),
+}
+KEEP = ("all", "none")
+
+
+def unknown_name_message(what, name, accepted):
+    """``what`` 'name' is not accepted, with the close matches (difflib) and the accepted list."""
+    import difflib
+    close = difflib.get_close_matches(str(name), accepted, n=3, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else "."
+    return (f"{what} {name!r} is not accepted{hint} Accepted: "
+            f"{', '.join(accepted) if accepted else 'none'}")
+
+
+def check_option_names(solver, options):
+    """TypeError naming an option ``solver`` does not take, with the close matches."""
+    accepted = SOLVER_OPTIONS[solver]
+    for k in options:
+        if k not in accepted:
+            others = [s for s, names in SOLVER_OPTIONS.items() if k in names]
+            also = f" (it is an option of {', '.join(others)})" if others else ""
+            raise TypeError(unknown_name_message(f"{solver} option", k, accepted) + also)
+
+
+def highest_fault_frequency(scenario):
+    """The highest frequency the result's spectra are labelled with, Hz: the third harmonic of
+    the fastest defect frequency plus its shaft sideband (3 max(BPFO, BPFI, 2 BSF) + f_r)."""
+    f = scenario.frequencies()
+    return 3.0 * max(f["bpfo"], f["bpfi"], 2.0 * f["bsf"]) + f["fr"]
 
 
 class Progress:
@@ -81,6 +126,7 @@ def solver_options(solver, kernel, **options):
     and ``atol = default_atol(nb)`` for the adaptive solvers, ``dt = LUBRICATED_RK4_DT`` for
     RK4 on lubricated contacts."""
     check_choice("solver", solver, SOLVERS)
+    check_option_names(solver, options)
     if solver != "rk4":
         options.setdefault("rtol", DEFAULT_RTOL)
         options.setdefault("atol", default_atol(kernel.nb))
@@ -108,7 +154,8 @@ def make_integrator(solver, kernel, t0, y0, **options):
 
 
 def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0,
-             observer=None, progress=None, chunk=4096, raise_on_failure=True, y0=None, **options):
+             observer=None, progress=None, chunk=4096, raise_on_failure=True, y0=None,
+             keep="all", stream_to=None, **options):
     """Simulate a scenario from its static equilibrium and return a :class:`Result`.
 
     Parameters
@@ -135,10 +182,18 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     chunk : int
         Output samples per chunk handed to the observer (bounds memory of streaming).
     raise_on_failure : bool
-        Raise :class:`SolverError` (with the SUNDIALS flag name and the partial result) when the
-        integration fails; False returns the partial result with ``status`` and ``message``.
+        Raise :class:`SolverError` (with the SUNDIALS flag name, the time reached and the
+        partial result) when the integration fails; False returns the partial result with
+        ``status`` and ``message``.
     y0 : array_like, optional
         Initial state; default: the static equilibrium.
+    keep : {"all", "none"}
+        ``"all"``: the Result holds every sample in memory. ``"none"``: nothing is accumulated
+        (needs ``stream_to``); the Result's arrays are memory maps of the streamed files, so
+        memory stays flat however long the run.
+    stream_to : str or Path, optional
+        Stream every chunk to this run folder (:class:`solvers.stream.ChunkWriter`); it appears
+        when the run ends (atomically; an interrupted run leaves nothing).
     **options
         Passed to the integrator: ``rtol, atol, method ("bdf" | "adams"), max_step,
         first_step, max_num_steps, jacobian ("analytic" | "dq"), max_order, linear_solver
@@ -165,14 +220,32 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         raise TypeError(f"scenario must be a bearing_cy.scenario.Scenario, got "
                         f"{type(scenario).__name__}")
     check_choice("solver", solver, SOLVERS)
+    check_option_names(solver, options)
     duration = check_real("duration", duration, "s", 0.0, 1e4, lo_open=True)
     settle = check_real("settle", settle, "s", 0.0, 1e4)
     output_rate = check_real("output_rate", output_rate, "Hz", 100.0, 1e7)
-    if not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunk (samples) must be a positive integer, got {chunk!r}")
+    f_hi = highest_fault_frequency(scenario)
+    if output_rate < 2.0 * f_hi:
+        raise ValueError(f"output_rate (Hz) = {output_rate:g} is below twice the highest fault "
+                         f"frequency of this scenario (3 x max(BPFO, BPFI, 2 BSF) + f_r = "
+                         f"{f_hi:.6g} Hz); accepted range [{2 * f_hi:.6g}, 1e+07]")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10**7:
+        raise ValueError(f"chunk (samples) = {chunk!r} is out of range; accepted: an integer in "
+                         f"[1, 1e7]")
     n_out = int(round(duration * output_rate))
     if n_out < 2:
         raise ValueError(f"duration * output_rate = {duration * output_rate:g} samples; need >= 2")
+    check_choice("keep", keep, KEEP)
+    if keep == "none" and stream_to is None:
+        raise ValueError("keep = 'none' needs stream_to = a run folder: the samples would be "
+                         "lost")
+    if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
+        raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
+                        f"{type(stream_to).__name__}")
+    for meth in ("start", "chunk", "finish"):
+        if observer is not None and not callable(getattr(observer, meth, None)):
+            raise TypeError(f"observer must have start, chunk and finish methods (see "
+                            f"docs/architecture.md); {type(observer).__name__} has no {meth}")
 
     kernel = scenario.kernel()
     if y0 is None:
@@ -184,6 +257,13 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         progress = sys.stderr.isatty() and duration + settle >= 0.5
     bar = Progress(settle + duration, f"{solver}", enabled=bool(progress))
 
+    writer = None
+    if stream_to is not None:
+        from .stream import ChunkWriter, Tee
+        writer = ChunkWriter(stream_to)
+        observer = Tee(writer, observer)
+    keep_all = keep == "all"
+    t_bad = None
     if observer is not None:
         observer.start(scenario, kernel.nb)
     try:
@@ -207,7 +287,17 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                 tc = tc[:len(Y)]
                 fi, fo, dY = kernel.on_grid(tc, Y)
                 acc = dY[:, [2 + nb, 3 + nb]]
-                ts_.append(tc); ys_.append(Y); fi_.append(fi); fo_.append(fo); acc_.append(acc)
+                # a non-finite value is reported, never handed on (the integrators refuse NaN
+                # states; this also covers forces and accelerations)
+                ok = (np.isfinite(Y).all(axis=1) & np.isfinite(fi).all(axis=1)
+                      & np.isfinite(fo).all(axis=1) & np.isfinite(acc).all(axis=1))
+                if not ok.all():
+                    k = int(np.argmin(ok))
+                    t_bad = float(tc[k])
+                    tc, Y, fi, fo, acc = tc[:k], Y[:k], fi[:k], fo[:k], acc[:k]
+                if keep_all:
+                    ts_.append(tc); ys_.append(Y); fi_.append(fi); fo_.append(fo)
+                    acc_.append(acc)
                 if observer is not None:
                     new = _event_log(integ.events).select(slice(n_ev_seen, None))
                     n_ev_seen += len(new)
@@ -216,8 +306,17 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                 if len(Y) < len(grid[a:a + chunk]):
                     failed = True
                     break
+    except BaseException as exc:
+        # Ctrl-C or an error: free the C memory now (not when the traceback dies) and drop
+        # any partial output file of the observers
+        free = getattr(integ, "_free", None)
+        if free is not None:
+            free()
+        abort = getattr(observer, "abort", None)
+        if abort is not None:
+            abort(exc)
+        raise
     finally:
-        # Ctrl-C: leave the terminal tidy; the integrator frees its C memory itself
         bar.close()
     wall = time.perf_counter() - wall0
 
@@ -227,17 +326,36 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     stats = dict(integ.stats())
     stats["events"] = len(events)
     stats["wall_s"] = wall
+    status, message, t_reached = int(integ.status), str(integ.message), float(integ.t)
+    if t_bad is not None:
+        failed = True
+        status, t_reached = -1, t_bad
+        message = (f"NONFINITE: the state, a contact force or an acceleration became NaN or inf "
+                   f"at t = {t_bad:.9g} s; the rows before it are kept")
+    free = getattr(integ, "_free", None)
+    if free is not None:
+        free()            # C memory back now; events and stats stay readable
     res = Result(t=cat(ts_, (0,)), y=cat(ys_, (0, n)), f_in=cat(fi_, (0, nb)),
                  f_out=cat(fo_, (0, nb)), acc=cat(acc_, (0, 2)), events=events, stats=stats,
-                 status=int(integ.status), message=str(integ.message), solver=solver,
+                 status=status, message=message, solver=solver,
                  scenario=scenario,
                  options={"duration": duration, "settle": settle, "output_rate": output_rate,
                           **{k: (v.tolist() if isinstance(v, np.ndarray) else v)
                              for k, v in options.items()}})
     if observer is not None:
+        if writer is not None and not keep_all:
+            # the run folder first; then the Result is its memory maps and the other observers
+            # (e.g. the Rerun spectra) see the whole signal without it being in memory
+            try:
+                writer.finish(res)
+            except BaseException as exc:
+                observer.abort(exc)
+                raise
+            observer.observers.remove(writer)
+            res = Result.load(stream_to)
         observer.finish(res)
     if failed and raise_on_failure:
         flag = res.message.split(":")[0].strip()
-        raise SolverError(f"{solver} failed at t = {integ.t:.9g} s: {res.message}", flag,
-                          res.status, res)
+        raise SolverError(f"{solver} failed at t = {t_reached:.9g} s: {res.message}", flag,
+                          res.status, res, t=t_reached)
     return res

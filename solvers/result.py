@@ -270,17 +270,39 @@ class Result:
 
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):
-        """Write to a compressed ``.npz`` with the scenario as JSON metadata."""
-        meta = {"solver": self.solver, "status": self.status, "message": self.message,
-                "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options}
+        """Write to a compressed ``.npz`` with the scenario as JSON metadata, atomically (a
+        temporary file renamed onto ``path``: a crash or Ctrl-C leaves no partial file)."""
+        meta = self._meta()
         ev = {f"ev_{k}": v for k, v in self.events.as_dict().items()}
-        np.savez_compressed(path, t=self.t, y=self.y, f_in=self.f_in, f_out=self.f_out,
-                            acc=self.acc, meta=np.array(json.dumps(meta, default=float)), **ev)
+        from bearing_cy._io import atomic_path
+        path = str(path)
+        if not path.endswith(".npz"):
+            path += ".npz"              # what np.savez_compressed would write
+        # written whole or not at all: a temporary in the same folder, renamed on success
+        with atomic_path(path) as tmp:
+            np.savez_compressed(tmp, t=self.t, y=self.y, f_in=self.f_in, f_out=self.f_out,
+                                acc=self.acc, meta=np.array(json.dumps(meta, default=float)),
+                                **ev)
+
+    def _meta(self):
+        return {"solver": self.solver, "status": self.status, "message": self.message,
+                "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options}
 
     @classmethod
     def load(cls, path):
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`, or a run folder streamed by
+        :class:`solvers.stream.ChunkWriter` (``simulate(stream_to=...)``): its arrays are then
+        read-only memory maps, so a long run opens without loading it into memory."""
         from bearing_cy.scenario import Scenario
+        import os
+        if os.path.isdir(path):
+            from .stream import load_run
+            a, ev, meta = load_run(path)
+            return cls(t=a["t"], y=a["y"], f_in=a["f_in"], f_out=a["f_out"], acc=a["acc"],
+                       events=ev, stats=meta["stats"], status=meta["status"],
+                       message=meta["message"], solver=meta["solver"],
+                       scenario=Scenario.from_dict(meta["scenario"]),
+                       options=meta.get("options", {}))
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})

@@ -41,9 +41,10 @@ def _figure(figsize, polar=False):
 
 
 def _save(fig, path):
+    from bearing_cy._io import atomic_path
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png")
+    with atomic_path(path) as tmp:          # a whole PNG or none
+        fig.savefig(tmp, format="png")
     return path
 
 

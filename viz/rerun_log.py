@@ -261,6 +261,7 @@ class RerunObserver:
         self.spectra = bool(spectra)
         self.with_blueprint = bool(with_blueprint)
         self._rec = None
+        self._tmp = None
         self._n_samples = 0
         self._n_events = 0
         self._t_first = None
@@ -285,9 +286,13 @@ class RerunObserver:
         self._n_events = 0
         self._t_first = None
 
+        from bearing_cy._io import _tmp_name
         self.path.parent.mkdir(parents=True, exist_ok=True)
         rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
-        rec.save(str(self.path),
+        # the recording goes to a temporary file next to the target, renamed onto it by
+        # close(); abort() (an interrupted or failed run) removes it: no half-written .rrd
+        self._tmp = _tmp_name(self.path, ".rrd")
+        rec.save(str(self._tmp),
                  default_blueprint=blueprint(self.exaggeration) if self.with_blueprint else None)
         self._rec = rec
         self._log_static()
@@ -340,17 +345,46 @@ class RerunObserver:
             self._rec.flush()
 
     def close(self):
-        """Flush and close the file (idempotent). ``finish`` calls it."""
+        """Flush and close the file and move it onto ``path`` (idempotent). ``finish`` calls
+        it."""
         rec, self._rec = self._rec, None
         if rec is not None:
-            rec.flush()
-            rec.disconnect()
+            try:
+                rec.flush()
+                rec.disconnect()
+            except BaseException:
+                self._drop_tmp()
+                raise
+            tmp, self._tmp = self._tmp, None
+            if tmp is not None:
+                os.replace(tmp, self.path)
+
+    def abort(self, exc=None):
+        """Drop the recording: close it and delete the temporary file; ``path`` is untouched
+        (:func:`solvers.simulate` calls it when the run raises, e.g. on Ctrl-C)."""
+        rec, self._rec = self._rec, None
+        try:
+            if rec is not None:
+                rec.disconnect()
+        finally:
+            self._drop_tmp()
+
+    def _drop_tmp(self):
+        tmp, self._tmp = getattr(self, "_tmp", None), None
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort(exc)
         return False
 
     # ----- pieces ----------------------------------------------------------------------------
