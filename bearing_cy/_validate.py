@@ -43,3 +43,32 @@ def check_bool(name, value):
     if not isinstance(value, bool):
         raise TypeError(f"{name} must be True or False, got {value!r}")
     return value
+
+
+def close_matches_hint(name, accepted):
+    """'; did you mean 'x'?' from difflib's close matches, or ''."""
+    import difflib
+    close = difflib.get_close_matches(str(name), list(accepted), n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+
+
+def reject_unknown_fields(cls):
+    """Class decorator for a dataclass: an unknown keyword raises TypeError naming it, with the
+    close matches (difflib) and the accepted fields, instead of Python's bare message."""
+    import dataclasses
+    import functools
+
+    names = tuple(f.name for f in dataclasses.fields(cls) if f.init)
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kw):
+        for k in kw:
+            if k not in names:
+                hint = close_matches_hint(k, names) or "."
+                raise TypeError(f"{cls.__name__}: unknown field {k!r}{hint} Accepted: "
+                                f"{', '.join(names)}")
+        init(self, *args, **kw)
+
+    cls.__init__ = __init__
+    return cls

@@ -354,6 +354,22 @@ def _sweep(a):
     return 0
 
 
+def _reject_unknown(ap, a, extra):
+    """argparse's 'unrecognized arguments' error (exit code 2, no traceback) with the close
+    matches among the subcommand's own options."""
+    import difflib
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices[a.cmd]
+    known = sorted({o for x in sub._actions for o in x.option_strings})
+    hints = []
+    for bad in extra:
+        if bad.startswith("-"):
+            close = difflib.get_close_matches(bad.split("=")[0], known, n=3, cutoff=0.6)
+            if close:
+                hints.append(f"{bad}: did you mean {' or '.join(close)}?")
+    sub.error(f"unrecognized arguments: {' '.join(extra)}"
+              + (" (" + "; ".join(hints) + ")" if hints else ""))
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -413,7 +429,9 @@ def build_parser():
 
 def main(argv=None):
     ap = build_parser()
-    a = ap.parse_args(argv)
+    a, extra = ap.parse_known_args(argv)
+    if extra:
+        _reject_unknown(ap, a, extra)
     try:
         if a.cmd == "describe":
             d = describe(scenario_from_args(a))

@@ -7,11 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_choice, check_real
+from ._validate import check_choice, check_real, reject_unknown_fields
 
 RACES = ("inner", "outer")
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Defect:
     """A rectangular spall on one race (SI units).

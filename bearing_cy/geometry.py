@@ -7,11 +7,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from ._validate import check_int, check_real
+from ._validate import check_int, check_real, reject_unknown_fields
 
 STEEL_DENSITY = 7850.0  # kg/m^3, bearing steel (AISI 52100 ~ 7810-7850)
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Bearing:
     """Geometry and material of a deep-groove ball bearing (SI units).

@@ -10,13 +10,14 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 
 from . import hertz, lubrication
-from ._validate import check_bool, check_choice, check_real
+from ._validate import check_bool, check_choice, check_real, reject_unknown_fields
 from .defects import Defect
 from .geometry import Bearing, preset
 
 G = 9.80665  # m/s^2
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Rig:
     """Shaft, housing and load path of the test rig (Shah & Patel 2019, §2 and Table 1).
@@ -59,6 +60,7 @@ class Rig:
             check_real(f"rig.{nm}", getattr(self, nm), unit, lo, hi)
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Lubricant:
     """Lubricant and surface data for the EHL film (MODEL.md §5-6; defaults: lithium NLGI-3
@@ -124,6 +126,7 @@ class Lubricant:
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Options:
     """Modelling decisions where the paper is wrong or silent (MODEL.md §10).
@@ -184,6 +187,7 @@ class Options:
         check_bool("options.centrifugal", self.centrifugal)
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Scenario:
     """One simulation case. The defaults are the paper's default case: SKF BB1B420206

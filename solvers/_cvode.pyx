@@ -23,6 +23,7 @@ from libc.string cimport memcpy, strncpy, strlen
 from libc.math cimport isfinite, fabs, fmax
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 from cpython.exc cimport PyErr_CheckSignals
+from cpython.ref cimport PyObject
 
 from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
                                 bearing_forces, set_modes_from_geometry, MAXB, MAXD, MAXR)
@@ -147,6 +148,12 @@ cdef str _cstr(const char* s):
     return s[:strlen(s)].decode("utf-8", "replace")
 
 
+cdef inline double _now() noexcept nogil:
+    cdef timespec ts
+    clock_gettime(CLOCK_MONOTONIC, &ts)
+    return ts.tv_sec + 1e-9 * ts.tv_nsec
+
+
 cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
     cdef Py_ssize_t i
     for i in range(m):
@@ -155,10 +162,69 @@ cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
     return True
 
 
+# Ctrl-C inside one long CVode call: the right-hand side polls the signal handlers every
+# SIG_EVERY calls once SIG_WALL s of wall time have passed. A pending exception (KeyboardInterrupt)
+# is fetched into this thread's slots and the trampoline returns -1, so CVODE stops at once;
+# advance() restores and raises it. Thread-local, so integrators in other threads are unaffected
+# (signal handlers only run in the main thread anyway).
+cdef extern from *:
+    """
+    static __thread int bcy_sig_count = 0;
+    static __thread int bcy_sig_pending = 0;
+    static __thread double bcy_sig_last = 0.0;
+    static __thread PyObject *bcy_sig_type = NULL, *bcy_sig_value = NULL, *bcy_sig_tb = NULL;
+    """
+    int bcy_sig_count
+    int bcy_sig_pending
+    double bcy_sig_last
+    PyObject* bcy_sig_type
+    PyObject* bcy_sig_value
+    PyObject* bcy_sig_tb
+    int _check_signals_nx "PyErr_CheckSignals"() noexcept
+    void _err_fetch "PyErr_Fetch"(PyObject**, PyObject**, PyObject**) noexcept
+    void _err_restore "PyErr_Restore"(PyObject*, PyObject*, PyObject*) noexcept
+
+cdef enum:
+    SIG_EVERY = 32                 # RHS calls between two looks at the clock
+cdef double SIG_WALL = 0.01        # s of wall time between two polls of the signal handlers
+
+
+cdef bint _poll_signals() noexcept nogil:
+    """True when a signal handler raised (the exception is stashed, see above)."""
+    global bcy_sig_count, bcy_sig_pending, bcy_sig_last
+    cdef double now
+    bcy_sig_count += 1
+    if bcy_sig_count < SIG_EVERY:
+        return bcy_sig_pending
+    bcy_sig_count = 0
+    now = _now()
+    if now - bcy_sig_last < SIG_WALL or bcy_sig_pending:
+        return bcy_sig_pending
+    bcy_sig_last = now
+    with gil:
+        if _check_signals_nx() != 0:
+            _err_fetch(&bcy_sig_type, &bcy_sig_value, &bcy_sig_tb)
+            bcy_sig_pending = 1
+    return bcy_sig_pending
+
+
+cdef int _raise_pending() except -1:
+    """Re-raise the exception a poll stashed (no-op when none)."""
+    global bcy_sig_pending, bcy_sig_type, bcy_sig_value, bcy_sig_tb
+    if not bcy_sig_pending:
+        return 0
+    bcy_sig_pending = 0
+    _err_restore(bcy_sig_type, bcy_sig_value, bcy_sig_tb)
+    bcy_sig_type = bcy_sig_value = bcy_sig_tb = NULL
+    return -1
+
+
 cdef int _rhs_tramp(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) noexcept nogil:
     cdef Params* p = <Params*>ud
     cdef double* yd = NV_DATA_S(y)
     cdef double* dy = NV_DATA_S(ydot)
+    if _poll_signals():
+        return -1                  # Ctrl-C: stop CVODE now (advance raises KeyboardInterrupt)
     if not _all_finite(yd, p.n):
         return -1                  # unrecoverable: never let NaN/inf propagate
     bearing_rhs(t, yd, dy, p)
@@ -197,12 +263,6 @@ cdef void _err_tramp(int error_code, const char* module, const char* function, c
         return
     strncpy(buf, msg, _ERRBUF - 1)
     buf[_ERRBUF - 1] = 0
-
-
-cdef inline double _now() noexcept nogil:
-    cdef timespec ts
-    clock_gettime(CLOCK_MONOTONIC, &ts)
-    return ts.tv_sec + 1e-9 * ts.tv_nsec
 
 
 # --------------------------------------------------------------------------------------------
@@ -668,7 +728,7 @@ ctypedef struct EventRec:
 cdef enum:
     CHECK_EVERY = 200              # outputs between Ctrl-C checks
 
-cdef double CHECK_WALL = 0.25      # s of wall time between Ctrl-C checks (checked per CVode return)
+cdef double CHECK_WALL = 0.01      # s of wall time between Ctrl-C checks (checked per CVode return)
 
 _METHODS = ("bdf", "adams")
 _JACOBIANS = ("analytic", "dq")
@@ -750,9 +810,10 @@ cdef class CvodeIntegrator:
       about 100 ulp of t. At a crossing the driver records the event, flips the flag and calls
       ``CVodeReInit`` (the multistep history is invalid across the jump); ``stats()`` keeps
       running totals across these restarts.
-    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.25 s of wall time
-      has passed, at the next return of ``CVode`` (an output time or a crossing): one very long
-      output interval without crossings delays the check until it ends.
+    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.01 s of wall time
+      has passed, at the next return of ``CVode`` (an output time or a crossing), and inside a
+      long ``CVode`` call by the right-hand side (every 32 calls, at most every 0.01 s), which
+      then stops CVODE; the run restarts cleanly from CVODE's last step (``t``).
     - After a failure ``advance`` may be called again (from ``t``); ``status`` and ``message``
       always describe the last call.
     - The right-hand side trampoline returns -1 (unrecoverable) when the state holds NaN/inf and
@@ -1245,6 +1306,13 @@ cdef class CvodeIntegrator:
             else:
                 kp[0] = k
                 tfail[0] = t
+                if bcy_sig_pending:
+                    # interrupted from the RHS: restart cleanly from CVODE's last step (t, y)
+                    self._t = t
+                    self._harvest()
+                    CVodeReInit(self.mem, t, self._yv)
+                    self.n_reinit += 1
+                    return 0
                 return flag
             if _now() - start > CHECK_WALL:
                 break
@@ -1272,8 +1340,8 @@ cdef class CvodeIntegrator:
         RuntimeError
             The integrator has been freed.
         KeyboardInterrupt
-            Ctrl-C (checked every 200 outputs and every 0.25 s of wall time). The integrator
-            stays consistent at ``t``; the finished rows are in ``partial``.
+            Ctrl-C (polled about every 0.01 s of wall time). The integrator stays consistent
+            at ``t``; the finished rows are in ``partial``.
 
         Examples
         --------
@@ -1313,6 +1381,7 @@ cdef class CvodeIntegrator:
                 if flag < 0:
                     break
                 try:
+                    _raise_pending()
                     PyErr_CheckSignals()
                 except BaseException:
                     self.partial = (tt[:k].copy(), out[:k].copy())

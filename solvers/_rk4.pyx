@@ -12,6 +12,7 @@ import numpy as np
 cimport numpy as cnp
 from cpython.exc cimport PyErr_CheckSignals
 from libc.string cimport memcpy
+from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 from bearing_cy.c_math cimport fabs, isfinite
 from bearing_cy._model cimport (Kernel, Params, MAXB, MAXR, MAXN, bearing_rhs, bearing_roots,
@@ -20,6 +21,17 @@ from bearing_cy._model cimport (Kernel, Params, MAXB, MAXR, MAXN, bearing_rhs, b
 cnp.import_array()
 
 
+
+
+cdef inline double _now() noexcept nogil:
+    cdef timespec ts
+    clock_gettime(CLOCK_MONOTONIC, &ts)
+    return ts.tv_sec + 1e-9 * ts.tv_nsec
+
+
+cdef enum:
+    SIG_STEPS = 256                # steps between two looks at the clock
+cdef double SIG_WALL = 0.01        # s of wall time between two Ctrl-C checks
 
 
 cdef inline void hermite(double th, double h, const double* y0, const double* f0,
@@ -177,7 +189,7 @@ cdef class Rk4Integrator:
         cdef double fi2[MAXB]
         cdef double fo2[MAXB]
         cdef long long chk = 0
-        cdef double wall = time.monotonic()
+        cdef double wall = _now()
         cdef Params* p = &self.p
         cdef list newev = []
         cdef int ball, dfc, kind, cross
@@ -250,9 +262,11 @@ cdef class Rk4Integrator:
                         for r in range(nr):
                             self.g[r] = g1[r]
                     chk += 1
-                    if chk >= 20000:
+                    if chk >= SIG_STEPS:
                         chk = 0
-                        break
+                        if _now() - wall >= SIG_WALL:
+                            break          # take the GIL: events, Ctrl-C
+
             if newev:
                 self._events.extend(newev)
                 newev = []
@@ -262,7 +276,6 @@ cdef class Rk4Integrator:
                                 f" s; dt = {h:g} s is beyond RK4's stability limit for this model "
                                 f"(lubricated contacts: stable below 5e-7 s, accurate at 2.5e-7 s)")
                 return Y[:j].copy()
-            if time.monotonic() - wall > 0.2:
-                wall = time.monotonic()
-                PyErr_CheckSignals()
+            wall = _now()
+            PyErr_CheckSignals()
         return Y
