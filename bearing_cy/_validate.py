@@ -35,7 +35,9 @@ def check_int(name, value, unit, lo, hi):
 
 def check_choice(name, value, choices):
     if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{name} = {value!r} is not accepted; choose one of: {', '.join(choices)}")
+        hint = close_matches_hint(value, choices) if isinstance(value, str) else ""
+        raise ValueError(f"{name} = {value!r} is not accepted{hint}; choose one of: "
+                         f"{', '.join(choices)}")
     return value
 
 

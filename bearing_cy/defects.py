@@ -28,6 +28,14 @@ class Defect:
     angle : float
         Angular position of its centre at t = 0, rad, from the load-zone centre (theta = 0, +X).
 
+    Notes
+    -----
+    ``width < d`` keeps an outer-race defect narrower than the spacing between balls
+    (2 b / (D + d) < 2 pi / N_b follows from N_b d < pi D), so one ball at a time is inside it.
+    An inner-race window 2 b / (D - d) can be wider than the spacing on a tightly packed bearing;
+    that is accepted: each ball has its own mode flag, so two balls are then inside at once, and
+    every entry and exit is still located.
+
     Examples
     --------
     >>> from bearing_cy.defects import Defect

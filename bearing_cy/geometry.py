@@ -68,8 +68,9 @@ class Bearing:
         check_real("bearing.d", self.d, "m", 1e-4, 0.5, lo_open=False)
         check_real("bearing.D", self.D, "m", 1e-3, 2.0)
         if not self.D > self.d:
-            raise ValueError(f"bearing.D (pitch diameter, m) must exceed the ball diameter d = "
-                             f"{self.d:g} m; got {self.D:g} m: the ball cannot fit between the races")
+            raise ValueError(f"bearing.D (pitch diameter, m) = {self.D:g} must exceed the ball "
+                             f"diameter d = {self.d:g} m (D - d > 0: the ball cannot fit between "
+                             f"the races); accepted range ({self.d:g}, 2]")
         # balls must not overlap on the pitch circle
         if self.n_balls * self.d >= math.pi * self.D:
             raise ValueError(f"bearing.n_balls: {self.n_balls} balls of d = {self.d:g} m do not fit "

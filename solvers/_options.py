@@ -34,7 +34,9 @@ def _choice(name, value, choices):
         for c in choices:
             if value.lower() == c.lower():
                 return c
-    raise ValueError(f"{name} = {value!r} is not accepted; choose one of: "
+    from bearing_cy._validate import close_matches_hint
+    hint = close_matches_hint(value, choices) if isinstance(value, str) else ""
+    raise ValueError(f"{name} = {value!r} is not accepted{hint}; choose one of: "
                      f"{', '.join(repr(c) for c in choices)}")
 
 
@@ -56,3 +58,40 @@ def _atol(value, n):
         raise ValueError("atol entries must be finite and > 0; accepted range (0, inf) for each "
                          "of the n states")
     return a
+
+
+_METHODS = {"cvode": ("bdf", "adams"), "sksundae": ("BDF", "Adams"),
+            "scipy": ("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853")}
+
+
+def validate_options(solver, options, n):
+    """Check the values of ``simulate``'s solver options in Python, before any compiled code
+    runs (the integrators check them again). ``options`` names were checked already."""
+    o = options
+    if "rtol" in o:
+        _real("rtol", o["rtol"], "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
+    if "atol" in o:
+        _atol(o["atol"], n)
+    if "method" in o:
+        _choice("method", o["method"], _METHODS[solver])
+    if "jacobian" in o:
+        _choice("jacobian", o["jacobian"], ("analytic", "dq"))
+    if "linear_solver" in o:
+        _choice("linear_solver", o["linear_solver"], ("arrowhead", "dense"))
+    if "max_num_steps" in o:
+        _integer("max_num_steps", o["max_num_steps"], 1, 2**31 - 1)
+    if "max_order" in o:
+        adams = str(o.get("method", "bdf")).lower() == "adams"
+        _integer("max_order", o["max_order"], 0, 12 if adams else 5)
+    if "dt" in o:
+        _real("dt (s)", o["dt"], "(0, 1e-3]", 0.0, 1e-3, lo_open=True)
+    if solver == "scipy":
+        if "max_step" in o:
+            _real("max_step", o["max_step"], "(0, inf] s", 0.0, lo_open=True, allow_inf=True)
+        if o.get("first_step") is not None:
+            _real("first_step", o["first_step"], "(0, inf) s", 0.0, lo_open=True)
+    else:
+        if "max_step" in o:
+            _real("max_step", o["max_step"], "[0, inf) s, 0 = no limit", 0.0)
+        if "first_step" in o:
+            _real("first_step", o["first_step"], "[0, inf) s, 0 = CVODE's estimate", 0.0)

@@ -242,6 +242,8 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
         raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
                         f"{type(stream_to).__name__}")
+    from ._options import validate_options
+    validate_options(solver, options, 2 * (2 + scenario.bearing.n_balls))
     for meth in ("start", "chunk", "finish"):
         if observer is not None and not callable(getattr(observer, meth, None)):
             raise TypeError(f"observer must have start, chunk and finish methods (see "
