@@ -368,6 +368,13 @@ class Scenario:
             # an override, like the "frozen" option, makes both film coefficients constants
             frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
             qmax = _qmax(self) if frozen else None
+            if frozen and (k_in is None or c_in is None) and not qmax > 1e-9:
+                raise ValueError(
+                    f"options.ehl = 'frozen' takes the film at the static Q_max, which is "
+                    f"{qmax:g} N here (radial load {self.radial_load:g} N): no ball is loaded "
+                    f"and the film regressions have no value at Q = 0. Use "
+                    f"ehl = 'instantaneous', a load > 0 N (load + weights), or give "
+                    f"lubricant.k_ehl and c_ehl")
             for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
                                                (k_in, k_out), (c_in, c_out)):
                 f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
@@ -377,6 +384,7 @@ class Scenario:
                     f["c_const"] = c_over if c_over is not None else float(
                         lubrication.c_ehl(fc, qmax))
                 p[tag] = f
+        _check_finite(p)
         return p
 
     def kernel(self):
@@ -410,6 +418,20 @@ class Scenario:
     @classmethod
     def from_json(cls, s: str) -> "Scenario":
         return cls.from_dict(json.loads(s))
+
+
+def _check_finite(p, where="kernel parameter"):
+    """No NaN or inf reaches the compiled kernel: name the derived parameter that is not
+    finite (a combination of valid inputs can still overflow)."""
+    for k, v in p.items():
+        if isinstance(v, dict):
+            _check_finite(v, f"{where} {k}.")
+        elif isinstance(v, list):
+            for i, x in enumerate(v):
+                _check_finite(x, f"{where} {k}[{i}].")
+        elif isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{where}{'' if where.endswith('.') else ' '}{k} = {v} is not "
+                             f"finite: this combination of inputs is outside the model's range")
 
 
 def _qmax(s: Scenario) -> float:

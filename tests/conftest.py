@@ -43,3 +43,20 @@ def energy(Y, p, t):
            + np.sum(p["g_ball"] * c * q - p["f_centrifugal"] * q, axis=1))
     kin = 0.5 * p["Ms"] * Vs ** 2 + 0.5 * p["Mh"] * Vh ** 2 + 0.5 * p["Mb"] * np.sum(v ** 2, axis=1)
     return kin + pot + strain, kin + strain + 0.5 * p["Ks"] * Xs ** 2
+
+
+# Hypothesis profiles (tests/test_properties.py): "ci" (default) is bounded and deterministic;
+# "long" is run by hand: HYPOTHESIS_PROFILE=long python -m pytest tests/test_properties.py
+try:
+    from datetime import timedelta
+
+    from hypothesis import HealthCheck, settings
+
+    settings.register_profile("ci", max_examples=24, deadline=timedelta(seconds=30),
+                              derandomize=True, database=None, print_blob=True,
+                              suppress_health_check=[HealthCheck.too_slow])
+    settings.register_profile("long", max_examples=400, deadline=timedelta(seconds=120),
+                              print_blob=True, suppress_health_check=[HealthCheck.too_slow])
+    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+except ImportError:        # hypothesis is a test dependency (scripts/install.sh)
+    pass
