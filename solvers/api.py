@@ -279,12 +279,13 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                 if len(Y) < 1:
                     failed = True
                     break
-        grid = settle + np.arange(1, n_out + 1) / output_rate
+        # the output times chunk by chunk (not one n_out array: memory flat on long runs)
         ts_, ys_, fi_, fo_, acc_ = [], [], [], [], []
         nb = kernel.nb
         if not failed:
             for a in range(0, n_out, chunk):
-                tc = grid[a:a + chunk]
+                tc = settle + np.arange(a + 1, min(a + chunk, n_out) + 1) / output_rate
+                m_req = len(tc)
                 Y = integ.advance(tc)
                 tc = tc[:len(Y)]
                 fi, fo, dY = kernel.on_grid(tc, Y)
@@ -305,7 +306,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                     n_ev_seen += len(new)
                     observer.chunk(tc, Y, fi, fo, acc[:, 0], acc[:, 1], new)
                 bar.update(tc[-1] if len(tc) else settle)
-                if len(Y) < len(grid[a:a + chunk]):
+                if len(Y) < m_req:
                     failed = True
                     break
     except BaseException as exc:

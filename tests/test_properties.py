@@ -138,8 +138,12 @@ def test_defect_puts_a_line_at_its_kinematic_frequency(name, race, rpm, load, wi
                                                         lubricated):
     """The envelope spectrum of the housing acceleration has a line at BPFO (outer defect) or
     BPFI (inner) at least 10x the same bearing's without the defect (measured on 65 draws while
-    writing this test: >= 200x), and for an outer defect in the load zone it is the largest line
-    in [0.5, 1.5] x BPFO."""
+    writing this test: >= 200x).
+
+    Not used, because not robust: "the largest line in [0.5, 1.5] x BPFO is at BPFO" failed on
+    2 of 99 draws of the long profile (light load, high speed: shah2019, 2860 rpm, 50 N, largest
+    line 186.7 Hz against BPFO 147.3 Hz), and for inner defects the load-zone modulation often
+    puts BPFI - 2 f_r or a shaft harmonic above BPFI itself."""
     b = preset(name)
     s = Scenario(bearing=name, speed=rpm * math.pi / 30, load=load, lubricated=lubricated,
                  defects=(Defect(race, width * b.d, 1e-4, angle),))
@@ -151,6 +155,3 @@ def test_defect_puts_a_line_at_its_kinematic_frequency(name, race, rpm, load, wi
     tol = max(1.5 * (ff[1] - ff[0]), 0.01 * fd)
     near = np.abs(ff - fd) <= tol
     assert A[near].max() >= 10 * A0[near].max()
-    if race == "outer":
-        win = (ff > 0.5 * fd) & (ff < 1.5 * fd)
-        assert abs(ff[win][np.argmax(A[win])] - fd) <= tol
