@@ -210,7 +210,8 @@ def _simulate(a, s):
     try:
         r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
                      output_rate=a.output_rate, observer=observer,
-                     progress=None if not a.no_progress else False, **opts)
+                     progress=None if not a.no_progress else False,
+                     stream_to=a.stream_to, keep="none" if a.stream_to else "all", **opts)
     except SolverError as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
@@ -393,6 +394,9 @@ def build_parser():
                         "spectrum needs)")
     s.add_argument("--out", default=None, help="output folder")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
+    s.add_argument("--stream-to", default=None, metavar="DIR",
+                   help="stream the outputs to this run folder as they are computed and keep "
+                        "none in memory (long runs; reopen with solvers.Result.load(DIR))")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     z = sub.add_parser("analyze", help="envelope analysis of a measured signal (csv, npy, mat)")
