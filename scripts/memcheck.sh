@@ -16,7 +16,8 @@ if ! command -v valgrind >/dev/null; then
 fi
 SUPP=()
 [ -f /usr/lib/valgrind/python3.supp ] && SUPP=(--suppressions=/usr/lib/valgrind/python3.supp)
-PY=${PYTHON:-python3}
+# the interpreter itself, not a wrapper script (pyenv shims): valgrind must run Python
+PY=$("${PYTHON:-python3}" -c "import sys; print(sys.executable)")
 PYTHONMALLOC=malloc valgrind --tool=memcheck --leak-check=full --show-leak-kinds=definite \
   --errors-for-leak-kinds=definite --num-callers=40 "${SUPP[@]}" --log-file="$LOG" \
   "$PY" scripts/memcheck_cases.py
