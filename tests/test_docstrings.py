@@ -8,7 +8,7 @@ MODULES = ["bearing_cy", "bearing_cy.geometry", "bearing_cy.hertz", "bearing_cy.
            "bearing_cy.scenario", "bearing_cy.static", "bearing_cy.analysis",
            "bearing_cy.signals", "bearing_cy._model", "solvers", "solvers.api", "solvers.result",
            "solvers.sweep", "solvers.backends", "solvers._rk4", "solvers._cvode",
-           "viz.rerun_log", "viz.figures"]
+           "viz.rerun_log", "viz.figures", "bearing_cy._io", "solvers.stream"]
 
 
 @pytest.mark.parametrize("name", MODULES)
