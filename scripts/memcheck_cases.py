@@ -7,6 +7,7 @@ freeing twice, constructing and dropping many integrators.
 """
 import _thread
 import os
+import signal
 import sys
 import threading
 
@@ -20,6 +21,10 @@ from bearing_cy.static import equilibrium  # noqa: E402
 from solvers import SolverError, simulate  # noqa: E402
 from solvers._cvode import CvodeIntegrator  # noqa: E402
 from solvers._rk4 import Rk4Integrator  # noqa: E402
+
+
+# a shell's background job starts with SIGINT ignored, and interrupt_main() then does nothing
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def say(*a):

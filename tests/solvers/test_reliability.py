@@ -28,6 +28,15 @@ from solvers.stream import ChunkWriter, _read_header_shape
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(autouse=True)
+def _sigint_raises():
+    """SIGINT raises KeyboardInterrupt here even when the runner was started with SIGINT
+    ignored (a background job of a non-interactive shell)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def _no_temp_files(d):
     return [p.name for p in Path(d).iterdir() if ".tmp" in p.name or p.name.endswith(".old")]
 

@@ -10,6 +10,13 @@ from bearing_cy import Scenario
 from solvers import simulate
 
 
+@pytest.fixture(autouse=True)
+def _sigint_raises():
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)   # even if started ignored
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def test_interrupted_streaming_run_leaves_the_old_recording(tmp_path):
     from viz import RerunObserver
     p = tmp_path / "run.rrd"
