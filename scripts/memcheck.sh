@@ -23,14 +23,34 @@ PYTHONMALLOC=malloc valgrind --tool=memcheck --leak-check=full --show-leak-kinds
   "$PY" scripts/memcheck_cases.py
 rc=$?
 echo "python exit code: $rc"
-grep -E "ERROR SUMMARY|definitely lost|indirectly lost|possibly lost|still reachable|Invalid (read|write)" "$LOG" | sort | uniq -c | sed 's/^/  /'
-# error records (blank-line separated blocks) that have one of our frames
-ours=$(awk -v RS= '/(_model|_cvode|_rk4)\.cpython/ && /(Invalid|uninitialised|Mismatched|free\(\)|definitely lost)/' "$LOG")
-n=$(printf '%s' "$ours" | grep -cE "Invalid (read|write)|uninitialised|Mismatched|Invalid free|definitely lost")
-echo "records with a frame in bearing_cy/_model, solvers/_cvode or solvers/_rk4: $n"
-if [ "$n" -gt 0 ]; then
-  printf '%s\n' "$ours" | head -80
-  exit 1
-fi
-[ $rc -eq 0 ] || exit 1
+# valgrind's records are blocks of "==PID== " lines separated by an empty one; keep the summary
+# and the error or definite-leak records that have a frame in our extensions (or in SUNDIALS,
+# which only they call)
+"$PY" - "$LOG" <<'PYEOF'
+import re, sys
+text = open(sys.argv[1], errors="replace").read()
+lines = [re.sub(r"^==\d+== ?", "", l) for l in text.splitlines()]
+for l in lines:
+    if re.match(r"\s*(definitely|indirectly|possibly) lost:|\s*still reachable:|ERROR SUMMARY", l):
+        print("  " + l.strip())
+blocks, cur = [], []
+for l in lines:
+    if l.strip():
+        cur.append(l)
+    elif cur:
+        blocks.append(cur)
+        cur = []
+kinds = re.compile(r"Invalid (read|write|free)|uninitialised|Mismatched|definitely lost in loss")
+ours = re.compile(r"_model\.|_cvode\.|_rk4\.|7solvers_|10bearing_cy|sundials|CVode|N_V|SUNLinSol|SUNMat")
+hits = [b for b in blocks if kinds.search(b[0]) and any(ours.search(x) for x in b)]
+other = sum(1 for b in blocks if kinds.search(b[0])) - len(hits)
+print(f"  error or definite-leak records elsewhere (CPython, numpy, ld.so): {other}")
+print(f"  records with a frame in bearing_cy/_model, solvers/_cvode, solvers/_rk4 or SUNDIALS: "
+      f"{len(hits)}")
+for b in hits[:10]:
+    print("\n".join("    " + x for x in b[:25]))
+sys.exit(1 if hits else 0)
+PYEOF
+found=$?
+[ $found -eq 0 ] && [ $rc -eq 0 ] || exit 1
 echo "memcheck: no invalid read or write, no uninitialised use and no definite leak in our extensions"
