@@ -41,7 +41,7 @@ for l in lines:
         blocks.append(cur)
         cur = []
 kinds = re.compile(r"Invalid (read|write|free)|uninitialised|Mismatched|definitely lost in loss")
-ours = re.compile(r"_model\.|_cvode\.|_rk4\.|7solvers_|10bearing_cy|sundials|CVode|N_V|SUNLinSol|SUNMat")
+ours = re.compile(r"_model\.|_cvode\.|_rk4\.|7solvers_|10bearing_cy|pymod_exec__(cvode|rk4|model)|sundials|CVode|N_V|SUNLinSol|SUNMat")
 hits = [b for b in blocks if kinds.search(b[0]) and any(ours.search(x) for x in b)]
 other = sum(1 for b in blocks if kinds.search(b[0])) - len(hits)
 print(f"  error or definite-leak records elsewhere (CPython, numpy, ld.so): {other}")
