@@ -456,6 +456,9 @@ def main(argv=None):
     except (ValueError, TypeError, FileNotFoundError) as e:
         print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:            # cannot write an output (not a directory, disk full ...)
+        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130

@@ -189,3 +189,12 @@ def test_cli_prints_the_error_without_traceback_and_exits_2(argv, parts, capsys)
     assert "Traceback" not in err
     for p in parts:
         assert p in err, f"{p!r} not in {err!r}"
+
+
+def test_cli_output_error_is_reported_without_traceback(tmp_path, capsys):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    rc = cli_main(["simulate", "--duration", "0.01", "--settle", "0", "--no-progress",
+                   "--out", str(f)])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err and "a_file" in err
