@@ -13,6 +13,8 @@ import sys
 
 import numpy as np
 
+from ._io import atomic_path, atomic_write
+
 G = 9.80665
 
 
@@ -208,22 +210,25 @@ def _simulate(a, s):
     try:
         r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
                      output_rate=a.output_rate, observer=observer,
-                     progress=None if not a.no_progress else False, **opts)
+                     progress=None if not a.no_progress else False,
+                     stream_to=a.stream_to, keep="none" if a.stream_to else "all", **opts)
     except SolverError as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
     doc = summary(r)
     if a.out:
         os.makedirs(a.out, exist_ok=True)
-        with open(os.path.join(a.out, "summary.json"), "w") as fh:
+        with atomic_write(os.path.join(a.out, "summary.json")) as fh:
             json.dump(doc, fh, indent=2, default=float)
         t, v = r.sensor("velocity", 1000.0)
         _, x = r.sensor("displacement", 1000.0)
         _, acc = r.sensor("acceleration", 1000.0)
-        np.savez_compressed(os.path.join(a.out, "signal.npz"), t=r.t, x_h=r.x_h, v_h=r.v_h,
-                            a_h=r.a_h, fs=r.fs, t_1k=t, v_1k=v, x_1k=x, a_1k=acc)
-        np.savetxt(os.path.join(a.out, "signal.csv"), np.column_stack([r.t, r.x_h, r.v_h, r.a_h]),
-                   delimiter=",", header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
+        with atomic_path(os.path.join(a.out, "signal.npz")) as tmp:
+            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
+                                v_1k=v, x_1k=x, a_1k=acc)
+        with atomic_path(os.path.join(a.out, "signal.csv")) as tmp:
+            np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
+                       header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
         r.save(os.path.join(a.out, "result.npz"))
         try:
             from viz.figures import write_figures
@@ -257,7 +262,8 @@ def _spectrum_png(r, path):
     ax.plot(f, A, lw=0.8)
     ax.set_xlabel("frequency, Hz")
     ax.set_ylabel("velocity amplitude, mm/s")
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return path
 
@@ -471,6 +477,22 @@ def _sweep_args(w):
                    default=["acceleration"], help="housing signals (default acceleration)")
 
 
+def _reject_unknown(ap, a, extra):
+    """argparse's 'unrecognized arguments' error (exit code 2, no traceback) with the close
+    matches among the subcommand's own options."""
+    import difflib
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices[a.cmd]
+    known = sorted({o for x in sub._actions for o in x.option_strings})
+    hints = []
+    for bad in extra:
+        if bad.startswith("-"):
+            close = difflib.get_close_matches(bad.split("=")[0], known, n=3, cutoff=0.6)
+            if close:
+                hints.append(f"{bad}: did you mean {' or '.join(close)}?")
+    sub.error(f"unrecognized arguments: {' '.join(extra)}"
+              + (" (" + "; ".join(hints) + ")" if hints else ""))
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -494,6 +516,9 @@ def build_parser():
                         "spectrum needs)")
     s.add_argument("--out", default=None, help="output folder")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
+    s.add_argument("--stream-to", default=None, metavar="DIR",
+                   help="stream the outputs to this run folder as they are computed and keep "
+                        "none in memory (long runs; reopen with solvers.Result.load(DIR))")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     z = sub.add_parser("analyze", help="envelope analysis of a measured signal (csv, npy, mat)")
@@ -519,7 +544,9 @@ def build_parser():
 
 def main(argv=None):
     ap = build_parser()
-    a = ap.parse_args(argv)
+    a, extra = ap.parse_known_args(argv)
+    if extra:
+        _reject_unknown(ap, a, extra)
     try:
         if a.cmd == "describe":
             d = describe(scenario_from_args(a))
@@ -540,6 +567,9 @@ def main(argv=None):
     except (ValueError, TypeError, FileNotFoundError) as e:
         print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:            # cannot write an output (not a directory, disk full ...)
+        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130

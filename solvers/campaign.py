@@ -101,6 +101,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bearing_cy._io import atomic_path
+
 from .api import Progress, SolverError, simulate
 
 G = 9.80665
@@ -612,9 +614,8 @@ class ResultsTable:
         """Rewrite the Parquet file atomically, then empty the journal."""
         import pyarrow.parquet as pq
         os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        tmp = f"{self.path}.tmp{os.getpid()}"
-        pq.write_table(self.arrow(), tmp)
-        os.replace(tmp, self.path)
+        with atomic_path(self.path) as tmp:
+            pq.write_table(self.arrow(), str(tmp))
         if self._fh is not None:
             self._fh.close()
             self._fh = None
@@ -624,7 +625,8 @@ class ResultsTable:
 
     def write_csv(self, path):
         import pyarrow.csv as pcsv
-        pcsv.write_csv(self.arrow(), path)
+        with atomic_path(path) as tmp:
+            pcsv.write_csv(self.arrow(), str(tmp))
 
     def close(self):
         if self._fh is not None:
@@ -909,10 +911,9 @@ def _params_of(row):
 
 
 def _atomic_bytes(path, data):
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
 
 
 def _write_index(spec, rows):
@@ -933,6 +934,6 @@ def _write_index(spec, rows):
         keys = []
         for r in out:
             keys += [k for k in r if k not in keys]
-        tmp = os.path.join(spec.path, f"index.parquet.tmp{os.getpid()}")
-        pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in out]), tmp)
-        os.replace(tmp, os.path.join(spec.path, "index.parquet"))
+        with atomic_path(os.path.join(spec.path, "index.parquet")) as tmp:
+            pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in out]),
+                           str(tmp))
