@@ -271,18 +271,22 @@ class Result:
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):
         """Write to a compressed ``.npz`` with the scenario as JSON metadata, atomically (a
-        temporary file renamed onto ``path``: a crash or Ctrl-C leaves no partial file)."""
+        temporary file renamed onto ``path``: a crash or Ctrl-C leaves no partial file).
+        ``path`` may also be an open binary file, written as it is."""
         meta = self._meta()
         ev = {f"ev_{k}": v for k, v in self.events.as_dict().items()}
+        arrays = dict(t=self.t, y=self.y, f_in=self.f_in, f_out=self.f_out, acc=self.acc,
+                      meta=np.array(json.dumps(meta, default=float)), **ev)
+        if hasattr(path, "write"):      # an open binary file (a sweep worker's BytesIO)
+            np.savez_compressed(path, **arrays)
+            return
         from bearing_cy._io import atomic_path
         path = str(path)
         if not path.endswith(".npz"):
             path += ".npz"              # what np.savez_compressed would write
         # written whole or not at all: a temporary in the same folder, renamed on success
         with atomic_path(path) as tmp:
-            np.savez_compressed(tmp, t=self.t, y=self.y, f_in=self.f_in, f_out=self.f_out,
-                                acc=self.acc, meta=np.array(json.dumps(meta, default=float)),
-                                **ev)
+            np.savez_compressed(tmp, **arrays)
 
     def _meta(self):
         return {"solver": self.solver, "status": self.status, "message": self.message,

@@ -247,9 +247,9 @@ def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     from bearing_cy.cli import main
     out = tmp_path / "out"
     monkeypatch.setattr(np, "savetxt", _half_then_crash())
-    with pytest.raises(OSError):
-        main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
-              "--no-progress"])
+    # the CLI reports the failed write without a traceback and exits 1
+    assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
+                 "--no-progress"]) == 1
     # summary.json and signal.npz were complete before the crash; signal.csv is absent
     assert sorted(os.listdir(out)) == ["signal.npz", "summary.json"]
     json.loads((out / "summary.json").read_text())
