@@ -22,6 +22,7 @@ import numpy as np
 cimport numpy as cnp
 
 from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, fabs, M_PI
+from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
 
@@ -472,3 +473,67 @@ cdef class Kernel:
                 set_modes_from_geometry(tt[r], &q)
                 _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
         return fi, fo, dY
+
+
+# ---------------------------------------------------------------------------------------------
+# timing loops for bench/run.py: the kernels called from C, without the GIL or Python in between
+
+def time_rhs(Kernel kernel not None, y, long n=1000000, str what="rhs"):
+    """Mean cost of one compiled kernel call, ns, over ``n`` calls in a nogil C loop.
+
+    Parameters
+    ----------
+    kernel : Kernel
+    y : array_like, (kernel.n,)
+        State at which to evaluate (e.g. the static equilibrium).
+    n : int
+        Number of calls (>= 1).
+    what : {"rhs", "jac", "roots"}
+        Which kernel to time.
+
+    Returns
+    -------
+    float
+        Wall time per call, ns. The time advances by 1e-9 s per call, so the cage angle (and
+        its sin/cos) changes from call to call as it does inside a solver.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bearing_cy.scenario import Scenario
+    >>> from bearing_cy.static import equilibrium
+    >>> s = Scenario()
+    >>> time_rhs(s.kernel(), equilibrium(s), n=1000) > 0
+    True
+    """
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] a = kernel._state(y)
+    if n < 1:
+        raise ValueError(f"n = {n}: accepted range n >= 1")
+    if what not in ("rhs", "jac", "roots"):
+        raise ValueError(f"what = {what!r}: accepted 'rhs', 'jac' or 'roots'")
+    cdef int w = 0 if what == "rhs" else (1 if what == "jac" else 2)
+    cdef Params q = kernel.p
+    cdef double dy[MAXN]
+    cdef double g[MAXR]
+    cdef double* J = NULL
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] Jbuf = np.empty(q.n * q.n)
+    cdef long i
+    cdef double sink = 0.0
+    cdef timespec t0, t1
+    J = &Jbuf[0]
+    with nogil:
+        clock_gettime(CLOCK_MONOTONIC, &t0)
+        for i in range(n):
+            if w == 0:
+                bearing_rhs(1e-9 * i, &a[0], dy, &q)
+                sink += dy[q.n - 1]
+            elif w == 1:
+                bearing_jac(1e-9 * i, &a[0], J, &q)
+                sink += J[q.n * q.n - 1]
+            else:
+                bearing_roots(1e-9 * i, &a[0], g, &q)
+                sink += g[0]
+        clock_gettime(CLOCK_MONOTONIC, &t1)
+    if sink != sink:
+        raise FloatingPointError("the kernel returned NaN at this state")
+    return ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / n
