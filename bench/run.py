@@ -1,67 +1,567 @@
-"""Speed, measured side by side in one run (no thresholds: machines are noisy).
+"""Speed and accuracy of every solver, side by side in one process run (no thresholds).
 
-    python bench/run.py [--duration 1.0] [--short 0.05] [--repeat 1]
+    python bench/run.py                      # full run: bench/results.json, docs/figures/bench.png
+    python bench/run.py --smoke --json tmp   # CI: 0.02 s spans, two solvers, every JSON field
+    python bench/report.py                   # docs/performance.md from the JSON
 
-For the paper's default case (outer race 0.5 mm, 22 kg, 1500 rpm), dry and lubricated, it runs
-every solver from the same static equilibrium and prints wall time per simulated second, steps,
-RHS evaluations, Jacobians and events, and each solver's speed as a ratio to RK4 (the paper's
-method: dt = 1e-6 s dry, 2.5e-7 s lubricated, the step its spectrum needs there). The Python-callback
-cross-checks (scikit-sundae, SciPy) run a shorter span and are scaled per simulated second.
+For the paper's default case (outer race, 0.5 mm, 22 kg, 1500 rpm), dry and lubricated, every
+solver starts from the same settled state (RK4 from the static equilibrium over ``--settle`` s)
+and integrates ``--duration`` s with outputs at 20 kHz. Only that span is timed. Errors are
+against a fine reference (RK4 at 1e-7 s from the same state): the amplitude error of 1x-3x BPFO in
+the 1 kHz instrument's velocity spectrum (%, the largest of the three) and the RMS error of the
+decimated 1 kHz housing velocity (% of the reference's RMS). The Python-callback solvers run a
+shorter span (``--py-span``; the NumPy RHS ``--np-span``), scaled per simulated second, and their
+errors are taken on that span. Ratios are taken within this run.
+
+Further sections: the CVODE accuracy-cost curve over rtol (atol scaled with it), the cost of one
+kernel call (nogil C loop, :func:`bearing_cy._model.time_rhs`), cost against ball count and span
+(with peak RSS, each in a fresh process), sweep throughput on 2 workers (extrapolated to the
+paper's grid), and CVODE's levers (linear solver, Jacobian, order, method, tolerances per state).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import math
 import os
+import platform
+import resource
+import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, ROOT)
+sys.path.insert(0, HERE)
 
+import numpy as np  # noqa: E402
+
+from bearing_cy.analysis import amplitude_spectrum, decimate_to  # noqa: E402
 from bearing_cy.scenario import Scenario  # noqa: E402
-from solvers import simulate  # noqa: E402
+from bearing_cy.static import equilibrium  # noqa: E402
+from solvers.api import DEFAULT_RTOL, default_atol, make_integrator  # noqa: E402
+
+OUTPUT_RATE = 20000.0
+SENSOR_FS = 1000.0
+REF_DT = 1e-7
+CHUNK = 4096
 
 
-def run(scenario, solver, duration, **opt):
-    t0 = time.perf_counter()
-    r = simulate(scenario, solver=solver, duration=duration, settle=0.0, output_rate=20000.0,
-                 progress=False, **opt)
-    wall = time.perf_counter() - t0
+# ---------------------------------------------------------------------------------------------
+# one timed run from a given state
+
+def scenario_for(lubricated, nb=8):
+    """The default case; nb != 8 keeps the pitch circle and scales the ball diameter by 8/nb
+    (so that the balls fit), for the cost-against-size measurement only."""
+    s = Scenario(lubricated=lubricated)
+    if nb != s.bearing.n_balls:
+        b = dataclasses.replace(s.bearing, n_balls=nb, d=s.bearing.d * s.bearing.n_balls / nb)
+        s = dataclasses.replace(s, bearing=b)
+    return s
+
+
+def _numpy_integrator(scenario, kernel, t0, y0, **opt):
+    """solve_ivp with the pure-NumPy RHS (bench/numpy_model.py), the same event handling as the
+    SciPy backend (its kinematic roots, mode flips and restarts)."""
+    from numpy_model import NumpyModel
+    from solvers.backends import ScipyIntegrator
+
+    class NumpyScipy(ScipyIntegrator):
+        def __init__(self, *a, **k):
+            self._model = NumpyModel(scenario)
+            super().__init__(*a, **k)
+
+        def _rhs(self, t, y):
+            self._n_rhs += 1
+            self._model.inside = self._k.modes.astype(bool)
+            return self._model.rhs(t, y)
+
+    opt.setdefault("rtol", DEFAULT_RTOL)
+    opt.setdefault("atol", default_atol(kernel.nb))
+    return NumpyScipy(kernel, t0, y0, jacobian="dq", **opt)
+
+
+def run_span(scenario, kernel, solver, t0, y0, span, **opt):
+    """Integrate [t0, t0 + span] with outputs at OUTPUT_RATE; return (record, t, Y)."""
+    n_out = int(round(span * OUTPUT_RATE))
+    grid = t0 + np.arange(1, n_out + 1) / OUTPUT_RATE
+    t_start = time.perf_counter()
+    if solver == "numpy":
+        integ = _numpy_integrator(scenario, kernel, t0, y0, **opt)
+    else:
+        integ = make_integrator(solver, kernel, t0, y0, **opt)
+    rows = []
+    for a in range(0, n_out, CHUNK):
+        Y = integ.advance(grid[a:a + CHUNK])
+        rows.append(Y)
+        if len(Y) < len(grid[a:a + CHUNK]):
+            break
+    wall = time.perf_counter() - t_start
+    Y = np.concatenate(rows) if rows else np.zeros((0, kernel.n))
+    st = integ.stats()
+    done = Y.shape[0] / OUTPUT_RATE
+    rec = {"solver": solver, "options": {k: (v if np.isscalar(v) else "per-state")
+                                         for k, v in opt.items()},
+           "span_s": span, "status": int(integ.status), "message": str(integ.message),
+           "wall_s": wall, "wall_per_sim_s": wall / span,
+           "steps_per_sim_s": st["steps"] / span, "rhs_per_sim_s": st["rhs_evals"] / span,
+           "jac_per_sim_s": st["jac_evals"] / span, "events": int(st["events"]),
+           "events_per_sim_s": st["events"] / span,
+           "err_test_fails": int(st.get("err_test_fails", 0)),
+           "newton_fails": int(st.get("newton_fails", 0)),
+           "lin_setups": int(st.get("lin_setups", 0)), "completed_s": done}
+    return rec, grid[:Y.shape[0]], Y
+
+
+def sensor_velocity(Y, nb):
+    """Housing velocity at the 1 kHz instrument (anti-alias filtered, MODEL.md D8), m/s."""
+    return decimate_to(Y[:, 3 + nb], OUTPUT_RATE, SENSOR_FS)
+
+
+def harmonic_amplitudes(v, f0, n=3):
+    """1..n x f0 amplitudes in the velocity spectrum (mm/s), as tests/solvers/test_cvode.py."""
+    f, A = amplitude_spectrum(v * 1e3, SENSOR_FS, window="hann")
+    df = f[1] - f[0]
+    return np.array([A[np.abs(f - h * f0) <= 1.01 * df].max() for h in range(1, n + 1)])
+
+
+def errors(Y, Yref, nb, f0):
+    """Spectral (1x-3x f0) and RMS errors of Y against the reference rows of the same times."""
+    out = {"harmonic_err_pct": None, "harmonic_err_max_pct": None, "rms_err_pct": None,
+           "harmonics_mm_s": None}
+    m = Y.shape[0]
+    if m < 200:
+        return out
+    v, vr = sensor_velocity(Y, nb), sensor_velocity(Yref[:m], nb)
+    vr0, v0 = vr - vr.mean(), v - v.mean()
+    out["rms_err_pct"] = float(100 * np.sqrt(np.mean((v0 - vr0) ** 2) / np.mean(vr0 ** 2)))
+    a, ar = harmonic_amplitudes(v, f0), harmonic_amplitudes(vr, f0)
+    e = 100 * np.abs(a - ar) / ar
+    out["harmonic_err_pct"] = [float(x) for x in e]
+    out["harmonic_err_max_pct"] = float(e.max())
+    out["harmonics_mm_s"] = [float(x) for x in a]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# sections
+
+def settled_state(scenario, kernel, settle):
+    """RK4 from the static equilibrium to t = settle (1e-6 s dry, 2.5e-7 s lubricated)."""
+    y0 = equilibrium(scenario, 0.0, kernel)
+    if settle <= 0:
+        return 0.0, y0
+    integ = make_integrator("rk4", kernel, 0.0, y0, dt=2.5e-7 if scenario.lubricated else 1e-6)
+    return settle, integ.advance(np.array([settle]))[0]
+
+
+def solver_table(lub, a, log):
+    s = scenario_for(lub)
+    k = s.kernel()
+    nb = k.nb
+    f0 = s.frequencies()["bpfo"]
+    t0, y0 = settled_state(s, k, a.settle)
+    log(f"  reference RK4 {REF_DT:g} s over {a.duration:g} s")
+    ref, _, Yref = run_span(s, k, "rk4", t0, y0, a.duration, dt=REF_DT)
+    rows = []
+    if a.smoke:
+        plan = [("rk4", {"dt": 1e-6 if not lub else 2.5e-7}, a.duration, "rk4"),
+                ("cvode", {}, a.duration, "cvode")]
+    else:
+        plan = [("rk4", {"dt": 1e-6}, a.duration, "rk4 1e-6")]
+        if lub:
+            plan = [("rk4", {"dt": 2.5e-7}, a.duration, "rk4 2.5e-7 (accurate)"),
+                    ("rk4", {"dt": 5e-7}, a.duration, "rk4 5e-7 (largest stable)"),
+                    ("rk4", {"dt": 1e-6}, min(a.duration, 0.05), "rk4 1e-6 (unstable?)")]
+        plan += [("cvode", {}, a.duration, "cvode"),
+                 ("sksundae", {}, a.py_span, "sksundae (Python callback)"),
+                 ("scipy", {"method": "LSODA"}, a.py_span, "solve_ivp LSODA (Python callback)"),
+                 ("numpy", {"method": "LSODA"}, a.np_span, "solve_ivp LSODA (NumPy RHS)")]
+    for solver, opt, span, label in plan:
+        if solver in ("sksundae", "scipy", "cvode"):
+            opt = {"rtol": DEFAULT_RTOL, "atol": default_atol(nb), **opt}
+        log(f"  {label} over {span:g} s")
+        rec, _, Y = run_span(s, k, solver, t0, y0, span, **opt)
+        rec["label"] = label
+        rec.update(errors(Y, Yref, nb, f0))
+        rows.append(rec)
+    base = rows[0]["wall_per_sim_s"]          # RK4 at its accurate step
+    npy = [r for r in rows if r["solver"] == "numpy"]
+    for r in rows:
+        r["x_vs_rk4"] = base / r["wall_per_sim_s"]
+        r["x_vs_numpy"] = (npy[0]["wall_per_sim_s"] / r["wall_per_sim_s"]) if npy else None
+    ref["label"] = f"reference rk4 {REF_DT:g}"
+    return {"lubricated": lub, "settle_s": t0, "bpfo_hz": f0, "reference": ref, "rows": rows,
+            "reference_harmonics_mm_s": [float(x) for x in
+                                         harmonic_amplitudes(sensor_velocity(Yref, nb), f0)]
+            if Yref.shape[0] >= 200 else None}, (s, k, t0, y0, Yref)
+
+
+def rtol_curve(ctx, a, log, rtols):
+    """CVODE over rtol, atol = default_atol * rtol / DEFAULT_RTOL; the cheapest within 1 %."""
+    s, k, t0, y0, Yref = ctx
+    f0 = s.frequencies()["bpfo"]
+    pts = []
+    for rt in rtols:
+        opt = {"rtol": rt, "atol": default_atol(k.nb) * (rt / DEFAULT_RTOL)}
+        log(f"  cvode rtol={rt:g}")
+        rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **opt)
+        rec["rtol"] = rt
+        rec.update(errors(Y, Yref, k.nb, f0))
+        pts.append(rec)
+    ok = [p for p in pts if p["status"] == 0 and p["harmonic_err_max_pct"] is not None
+          and p["harmonic_err_max_pct"] <= 1.0]
+    best = min(ok, key=lambda p: p["wall_per_sim_s"]) if ok else None
+    return {"points": pts, "cheapest_within_1pct": None if best is None else
+            {"rtol": best["rtol"], "wall_per_sim_s": best["wall_per_sim_s"],
+             "steps_per_sim_s": best["steps_per_sim_s"],
+             "harmonic_err_max_pct": best["harmonic_err_max_pct"]}}
+
+
+def levers(ctx, a, log):
+    """CVODE options one at a time against the default (same run, same start)."""
+    s, k, t0, y0, Yref = ctx
+    f0 = s.frequencies()["bpfo"]
+    atol = default_atol(k.nb)
+    base = {"rtol": DEFAULT_RTOL, "atol": atol}
+    plan = [("default (BDF, arrowhead, analytic J)", {}),
+            ("dense LU", {"linear_solver": "dense"}),
+            ("difference-quotient J", {"jacobian": "dq"}),
+            ("Adams", {"method": "adams"}),
+            ("max order 2", {"max_order": 2}),
+            ("max order 3", {"max_order": 3}),
+            ("ball atol x10", {"atol": atol * np.where(np.arange(k.n) % (2 + k.nb) >= 2, 10, 1)}),
+            ("scalar atol 1e-9", {"atol": 1e-9}),
+            ("Newton matrix kept longer (dgmax_lsetup 1.0)", {"dgmax_lsetup": 1.0}),
+            ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200})]
+    out = []
+    for label, o in plan:
+        log(f"  lever: {label}")
+        rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **{**base, **o})
+        rec["label"] = label
+        rec.update(errors(Y, Yref, k.nb, f0))
+        out.append(rec)
+    return out
+
+
+def diagnostics(a, log):
+    """What limits CVODE's step: the same solver on variants of the physics (NOT defaults, never
+    used for speed; MODEL.md's parameters stay as they are). Steps only, no error."""
+    from bearing_cy.scenario import Options
+    plan = [("default case", Scenario()),
+            ("no defect", Scenario(defects=())),
+            ("centrifugal force on (D7 option)", Scenario(options=Options(centrifugal=True))),
+            ("dry damping beta 1e-4 s (10x the default)",
+             Scenario(options=Options(dry_damping_value=1e-4)))]
+    out = []
+    for label, s in plan:
+        k = s.kernel()
+        t0, y0 = settled_state(s, k, a.settle)
+        log(f"  diagnostic: {label}")
+        rec, _, _ = run_span(s, k, "cvode", t0, y0, a.duration, rtol=DEFAULT_RTOL,
+                             atol=default_atol(k.nb))
+        rec["label"] = label
+        out.append(rec)
+    return out
+
+
+def step_profile(ctx, a):
+    """Where CVODE's steps go: steps per defect-event interval and the step sizes (from the
+    counters at every event: one advance per crossing interval)."""
+    s, k, t0, y0, _ = ctx
+    from bearing_cy.defects import crossing_times  # noqa: F401  (kinematic, exact)
+    integ = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb))
+    n_out = int(round(a.duration * 2000))
+    grid = t0 + np.arange(1, n_out + 1) / 2000.0     # 0.5 ms bins
+    steps = []
+    prev = 0
+    for tt in grid:
+        integ.advance(np.array([tt]))
+        st = integ.stats()["steps"]
+        steps.append(st - prev)
+        prev = st
+    ev = integ.events
+    ev_t = np.asarray(ev["t"] if isinstance(ev, dict) else ev.t)
+    steps = np.array(steps)
+    # steps in the 0.5 ms bins just after a crossing, against the others
+    after = np.zeros(n_out, dtype=bool)
+    for te in ev_t:
+        i = int(np.searchsorted(grid, te))
+        after[i:i + 2] = True
+    return {"bin_s": 5e-4, "steps_per_bin": steps.tolist(), "events": int(len(ev_t)),
+            "mean_step_s": a.duration / max(1, steps.sum()),
+            "steps_per_s_within_1ms_after_event": float(steps[after].sum() / (after.sum() * 5e-4))
+            if after.any() else None,
+            "steps_per_s_elsewhere": float(steps[~after].sum() / ((~after).sum() * 5e-4))
+            if (~after).any() else None,
+            "fraction_of_steps_within_1ms_after_event": float(steps[after].sum() / steps.sum())}
+
+
+def rhs_cost(n_calls, log):
+    from bearing_cy._model import time_rhs
+    out = []
+    for lub in (False, True):
+        for nb in (8, 16, 32):
+            s = scenario_for(lub, nb)
+            k = s.kernel()
+            y = equilibrium(s, 0.0, k)
+            # 10^6 calls for the 8-ball RHS; 10^5 (best of 2) for the rest, to keep the run short
+            rec = {"lubricated": lub, "nb": nb, "calls": n_calls}
+            for what in ("rhs", "jac", "roots"):
+                if nb == 8 and what == "rhs":
+                    rec[f"{what}_ns"] = min(time_rhs(k, y, n_calls, what) for _ in range(3))
+                else:
+                    rec[f"{what}_ns"] = min(time_rhs(k, y, max(1, n_calls // 10), what)
+                                            for _ in range(2))
+                    rec[f"{what}_calls"] = max(1, n_calls // 10)
+            log(f"  {'lub' if lub else 'dry'} nb={nb}: rhs {rec['rhs_ns']:.0f} ns")
+            out.append(rec)
+    return out
+
+
+def _worker(spec):
+    """Run in a fresh process: one simulate() call; print its cost and peak RSS as JSON."""
+    from solvers import simulate
+    s = scenario_for(spec["lubricated"], spec["nb"])
+    t = time.perf_counter()
+    r = simulate(s, solver=spec["solver"], duration=spec["duration"], settle=spec["settle"],
+                 progress=False, **spec.get("options", {}))
+    wall = time.perf_counter() - t
     st = r.stats
-    return {"solver": solver, "span": duration, "wall_per_s": wall / duration,
-            "steps_per_s": st["steps"] / duration, "rhs_per_s": st["rhs_evals"] / duration,
-            "jac_per_s": st["jac_evals"] / duration, "events": st["events"],
-            "opts": ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
-                             for k, v in opt.items())}
+    rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(json.dumps({**spec, "wall_s": wall,
+                      "wall_per_sim_s": wall / (spec["duration"] + spec["settle"]),
+                      "steps_per_sim_s": st["steps"] / (spec["duration"] + spec["settle"]),
+                      "status": r.status, "peak_rss_mb": rss_kb / 1024.0}))
+
+
+def in_subprocess(spec):
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", json.dumps(spec)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def scaling(a, log):
+    balls, spans = [], []
+    nbs = (8, 16) if a.smoke else (8, 16, 32)
+    for lub in (False, True):
+        for nb in nbs:
+            for solver in ("cvode", "rk4"):
+                if solver == "rk4" and lub and not a.smoke:
+                    dur = 0.1      # 2.5e-7 s steps: a shorter span, per simulated second
+                else:
+                    dur = a.duration
+                spec = {"lubricated": lub, "nb": nb, "solver": solver, "duration": dur,
+                        "settle": 0.0}
+                log(f"  {solver} {'lub' if lub else 'dry'} nb={nb}")
+                balls.append(in_subprocess(spec))
+    durs = (0.02, 0.04) if a.smoke else (1.0, 4.0, 16.0)
+    for lub in (False, True):
+        for d in durs:
+            log(f"  cvode {'lub' if lub else 'dry'} {d:g} s")
+            spans.append(in_subprocess({"lubricated": lub, "nb": 8, "solver": "cvode",
+                                        "duration": d, "settle": 0.0}))
+    return {"balls": balls, "duration": spans,
+            "note": "nb != 8 keeps the pitch circle and scales the ball diameter by 8/nb; "
+                    "each point is a fresh process (simulate() with 20 kHz output, settle 0), "
+                    "peak RSS of that process"}
+
+
+def sweep_throughput(a, log):
+    from bearing_cy import G
+    from bearing_cy.defects import Defect
+    from solvers.sweep import sweep
+    dur = 0.05 if a.smoke else a.duration
+    cases = [Scenario(load=0.0, defects=(Defect("outer", 0.3e-3),)),
+             Scenario(load=32 * G, defects=(Defect("outer", 1.5e-3),), lubricated=True),
+             Scenario(load=12 * G, defects=(Defect("inner", 0.5e-3),)),
+             Scenario(load=22 * G, defects=(Defect("inner", 1.0e-3),), lubricated=True)]
+    if a.smoke:
+        cases = cases[:2]
+    log(f"  {len(cases)} cases on 2 workers, {dur:g} s + 0.2 s settle each")
+    t = time.perf_counter()
+    rows = sweep(cases, duration=dur, settle=0.2, workers=2, progress=False)
+    wall = time.perf_counter() - t
+    n_grid = 4 * 4 * 2 * 2      # loads x widths x dry/lubricated x races (bench/paper_trends.py)
+    cpm = 60.0 * len(cases) / wall
+    return {"cases": len(cases), "workers": 2, "duration_s": dur, "settle_s": 0.2,
+            "wall_s": wall, "cases_per_min": cpm, "paper_grid_cases": n_grid,
+            "paper_grid_minutes_extrapolated": n_grid / cpm,
+            "ok": int(sum(1 for r in rows if "status" not in r)),
+            "note": "measured on these cases (outer/inner, dry/lubricated, 0-32 kg, 0.3-1.5 mm) "
+                    "and extrapolated linearly to the paper's grid of "
+                    f"{n_grid} cases (bench/paper_trends.py)"}
+
+
+# ---------------------------------------------------------------------------------------------
+
+def plot(res, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    for c, tab in zip(("C0", "C1"), res["cases"]):
+        name = "lubricated" if tab["lubricated"] else "dry"
+        rows = [r for r in tab["rows"] if r["status"] == 0]
+        x = [r["wall_per_sim_s"] for r in rows]
+        y = [max(r["harmonic_err_max_pct"] or np.nan, 1e-3) for r in rows]
+        ax[0, 0].scatter(x, y, color=c, label=f"solvers, {name}")
+        for r, xi, yi in zip(rows, x, y):
+            ax[0, 0].annotate(r["label"].split(" (")[0], (xi, yi), fontsize=7, color=c)
+        cur = res.get("rtol_curve", {}).get(name)
+        if cur:
+            pts = [p for p in cur["points"] if p["status"] == 0]
+            ax[0, 0].plot([p["wall_per_sim_s"] for p in pts],
+                          [max(p["harmonic_err_max_pct"] or np.nan, 1e-3) for p in pts], "-",
+                          color=c, alpha=0.6, label=f"CVODE over rtol, {name}")
+            for p in pts:
+                ax[0, 0].annotate(f"{p['rtol']:g}", (p["wall_per_sim_s"],
+                                  max(p["harmonic_err_max_pct"] or np.nan, 1e-3)), fontsize=6)
+    ax[0, 0].axhline(1.0, color="k", lw=0.5, ls="--")
+    ax[0, 0].set(xscale="log", yscale="log", xlabel="wall time per simulated second, s",
+                 ylabel="max error of 1x-3x BPFO, %", title="accuracy against cost")
+    ax[0, 0].legend(fontsize=7)
+    labels, dry, lub = [], [], []
+    rows_d = {r["label"].split(" (")[0]: r for r in res["cases"][0]["rows"]}
+    rows_l = {r["label"].split(" (")[0]: r for r in res["cases"][1]["rows"]}
+    for lab in dict.fromkeys(list(rows_d) + list(rows_l)):
+        labels.append(lab)
+        dry.append(rows_d[lab]["wall_per_sim_s"] if lab in rows_d else np.nan)
+        lub.append(rows_l[lab]["wall_per_sim_s"] if lab in rows_l else np.nan)
+    xx = np.arange(len(labels))
+    ax[0, 1].barh(xx - 0.2, dry, 0.4, label="dry")
+    ax[0, 1].barh(xx + 0.2, lub, 0.4, label="lubricated")
+    ax[0, 1].set_yticks(xx, labels, fontsize=7)
+    ax[0, 1].set(xscale="log", xlabel="wall time per simulated second, s",
+                 title="solvers side by side (one run)")
+    ax[0, 1].legend(fontsize=7)
+    sc = res.get("scaling")
+    if sc:
+        for lub, ls in ((False, "-"), (True, "--")):
+            for solver, c in (("cvode", "C0"), ("rk4", "C3")):
+                pts = [p for p in sc["balls"] if p["lubricated"] == lub and p["solver"] == solver]
+                ax[1, 0].plot([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                              ls, marker="o", color=c,
+                              label=f"{solver} {'lubricated' if lub else 'dry'}")
+        nb = np.array([8, 32])
+        ax[1, 0].plot(nb, 0.05 * nb / 8, ":", color="gray", label="linear")
+        ax[1, 0].set(xscale="log", yscale="log", xlabel="balls",
+                     ylabel="wall per simulated second, s", title="cost against ball count")
+        ax[1, 0].legend(fontsize=7)
+        for lub, c in ((False, "C0"), (True, "C1")):
+            pts = [p for p in sc["duration"] if p["lubricated"] == lub]
+            ax[1, 1].plot([p["duration"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                          "-o", color=c, label=f"wall/sim s, {'lubricated' if lub else 'dry'}")
+        ax2 = ax[1, 1].twinx()
+        for lub, c in ((False, "C0"), (True, "C1")):
+            pts = [p for p in sc["duration"] if p["lubricated"] == lub]
+            ax2.plot([p["duration"] for p in pts], [p["peak_rss_mb"] for p in pts], ":s",
+                     color=c, alpha=0.6)
+        ax2.set_ylabel("peak RSS, MB (dotted)")
+        ax[1, 1].set(xscale="log", xlabel="simulated span, s", ylabel="wall per simulated s",
+                     title="CVODE cost against span")
+        ax[1, 1].legend(fontsize=7)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--duration", type=float, default=1.0, help="span for cvode and rk4, s")
-    ap.add_argument("--short", type=float, default=0.05, help="span for sksundae/scipy, s")
-    ap.add_argument("--no-python-backends", action="store_true")
+    ap.add_argument("--smoke", action="store_true", help="CI mode: 0.02 s spans, two solvers")
+    ap.add_argument("--json", default=None, help="output JSON file, or a directory for "
+                    "results.json (default bench/results.json; smoke: required)")
+    ap.add_argument("--png", default=None, help="output PNG (default docs/figures/bench.png, "
+                    "or next to the JSON in smoke mode)")
+    ap.add_argument("--duration", type=float, default=1.0, help="span for CVODE and RK4, s")
+    ap.add_argument("--settle", type=float, default=0.2, help="settling before the span, s")
+    ap.add_argument("--py-span", type=float, default=0.05, help="span, Python-callback solvers")
+    ap.add_argument("--np-span", type=float, default=0.01, help="span, NumPy-RHS solve_ivp")
+    ap.add_argument("--skip", nargs="*", default=[],
+                    choices=["curve", "levers", "profile", "diagnostics", "rhs", "scaling",
+                             "sweep"])
+    ap.add_argument("--note", default="", help="free text stored in the JSON (e.g. what changed)")
+    ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.worker:
+        return _worker(json.loads(a.worker))
+    if a.smoke:
+        a.duration, a.settle, a.py_span, a.np_span = 0.02, 0.005, 0.02, 0.02
+    jpath = a.json or os.path.join(HERE, "results.json")
+    if os.path.isdir(jpath) or not jpath.endswith(".json"):
+        os.makedirs(jpath, exist_ok=True)
+        jpath = os.path.join(jpath, "results.json")
+    ppath = a.png or (os.path.join(os.path.dirname(jpath), "bench.png") if (a.smoke or a.json)
+                      else os.path.join(ROOT, "docs", "figures", "bench.png"))
+    t_all = time.perf_counter()
+
+    def log(msg):
+        print(f"[{time.perf_counter() - t_all:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    try:
+        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True).stdout.strip()
+    except OSError:
+        commit = ""
+    res = {"meta": {"smoke": a.smoke, "duration_s": a.duration, "settle_s": a.settle,
+                    "py_span_s": a.py_span, "np_span_s": a.np_span, "reference_dt_s": REF_DT,
+                    "output_rate_hz": OUTPUT_RATE, "sensor_fs_hz": SENSOR_FS,
+                    "default_rtol": DEFAULT_RTOL, "cpus": os.cpu_count(),
+                    "load_avg_start": list(os.getloadavg()), "python": platform.python_version(),
+                    "machine": platform.machine(), "commit": commit, "note": a.note,
+                    "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+           "cases": [], "rtol_curve": {}, "levers": {}, "step_profile": {}}
+    rtols = [1e-3, 1e-4] if a.smoke else [3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5]
     for lub in (False, True):
-        s = Scenario(lubricated=lub)
-        # RK4 at the step that gives the converged spectrum: 1e-6 s dry; lubricated 2.5e-7 s
-        # (5e-7 s is stable but ~10 % off at 1x-3x BPFO; 1e-6 s chatters)
-        rows = [run(s, "rk4", a.duration, dt=2.5e-7 if lub else 1e-6)]
-        if lub:
-            rows.append(run(s, "rk4", a.duration, dt=5e-7))
-        rows += [run(s, "cvode", a.duration),
-                 run(s, "cvode", a.duration, rtol=1e-3),
-                 run(s, "cvode", a.duration, method="adams")]
-        if not a.no_python_backends:
-            rows.append(run(s, "sksundae", a.short))
-            rows.append(run(s, "scipy", a.short, ))
-        ref = rows[0]["wall_per_s"]
-        print(f"\n=== default case, {'lubricated' if lub else 'dry'} "
-              f"(per simulated second; ratio = RK4 wall / solver wall) ===")
-        print(f"{'solver':<10}{'options':<16}{'span s':>7}{'wall s':>9}{'steps':>11}{'RHS':>11}"
-              f"{'Jac':>9}{'events':>8}{'x RK4':>8}")
-        for r in rows:
-            print(f"{r['solver']:<10}{r['opts']:<16}{r['span']:>7.3g}{r['wall_per_s']:>9.3f}"
-                  f"{r['steps_per_s']:>11.0f}{r['rhs_per_s']:>11.0f}{r['jac_per_s']:>9.0f}"
-                  f"{r['events']:>8d}{ref / r['wall_per_s']:>8.2f}")
+        name = "lubricated" if lub else "dry"
+        log(f"default case, {name}")
+        tab, ctx = solver_table(lub, a, log)
+        res["cases"].append(tab)
+        if "curve" not in a.skip:
+            res["rtol_curve"][name] = rtol_curve(ctx, a, log, rtols)
+        if "levers" not in a.skip and not a.smoke:
+            res["levers"][name] = levers(ctx, a, log)
+        if "profile" not in a.skip:
+            res["step_profile"][name] = step_profile(ctx, a)
+    if "diagnostics" not in a.skip and not a.smoke:
+        log("diagnostics (physics variants, dry)")
+        res["diagnostics"] = diagnostics(a, log)
+    if "rhs" not in a.skip:
+        log("RHS cost")
+        res["rhs_cost"] = rhs_cost(10 ** 4 if a.smoke else 10 ** 6, log)
+    if "scaling" not in a.skip:
+        log("scaling")
+        res["scaling"] = scaling(a, log)
+    if "sweep" not in a.skip:
+        log("sweep throughput")
+        res["sweep"] = sweep_throughput(a, log)
+    res["meta"]["load_avg_end"] = list(os.getloadavg())
+    res["meta"]["total_wall_s"] = time.perf_counter() - t_all
+    os.makedirs(os.path.dirname(os.path.abspath(jpath)), exist_ok=True)
+    with open(jpath, "w") as fh:
+        json.dump(res, fh, indent=1, default=float)
+    plot(res, ppath)
+    log(f"wrote {jpath} and {ppath}")
+    print_table(res)
+    return res
+
+
+def print_table(res):
+    for tab in res["cases"]:
+        print(f"\n=== default case, {'lubricated' if tab['lubricated'] else 'dry'} "
+              f"(per simulated second; x = ratio of wall times in this run) ===")
+        print(f"{'solver':<36}{'span':>6}{'wall s':>9}{'steps':>10}{'RHS':>10}{'Jac':>8}"
+              f"{'ev':>6}{'1-3x %':>8}{'RMS %':>7}{'xRK4':>8}{'xNumPy':>8}")
+        for r in tab["rows"]:
+            fmt = (lambda v, w, p: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}}")
+            print(f"{r['label'][:35]:<36}{r['span_s']:>6.3g}{r['wall_per_sim_s']:>9.3f}"
+                  f"{r['steps_per_sim_s']:>10.0f}{r['rhs_per_sim_s']:>10.0f}"
+                  f"{r['jac_per_sim_s']:>8.0f}{r['events']:>6d}"
+                  f"{fmt(r['harmonic_err_max_pct'], 8, 2)}{fmt(r['rms_err_pct'], 7, 2)}"
+                  f"{r['x_vs_rk4']:>8.2f}{fmt(r['x_vs_numpy'], 8, 0)}")
 
 
 if __name__ == "__main__":

@@ -723,6 +723,12 @@ cdef class CvodeIntegrator:
         the model's structure (each ball couples only to the shaft and the housing) and solves
         in O(nb) from the same dense matrix; ``"dense"`` is SUNDIALS' dense LU, O(n^3). Both
         give the same trajectory to rounding.
+    lsetup_frequency, jac_eval_frequency : int, optional
+        Most steps between Newton-matrix setups and between Jacobian evaluations
+        (``CVodeSetLSetupFrequency``, ``CVodeSetJacEvalFrequency``; 0 = SUNDIALS' 20 and 51).
+    dgmax_lsetup : float, optional
+        Relative change of gamma that forces a new Newton matrix
+        (``CVodeSetDeltaGammaMaxLSetup``; 0 = SUNDIALS' 0.3).
 
     Attributes
     ----------
@@ -817,7 +823,8 @@ cdef class CvodeIntegrator:
 
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
-                 jacobian="analytic", max_order=0, linear_solver="arrowhead"):
+                 jacobian="analytic", max_order=0, linear_solver="arrowhead",
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -848,6 +855,10 @@ cdef class CvodeIntegrator:
         mxsteps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)
         qmax = 5 if method == "bdf" else 12
         maxord = _integer("max_order", max_order, 0, qmax)
+        # Newton-matrix reuse (performance knobs; 0 = SUNDIALS' defaults 20, 51 and 0.3)
+        msbp = _integer("lsetup_frequency", lsetup_frequency, 0, 2**31 - 1)
+        msbj = _integer("jac_eval_frequency", jac_eval_frequency, 0, 2**31 - 1)
+        dgmax = _real("dgmax_lsetup", dgmax_lsetup, "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
 
         # ---- C setup (a second __init__ starts from scratch) ------------------------------
         self._not_busy("__init__")
@@ -873,6 +884,13 @@ cdef class CvodeIntegrator:
         try:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
                         first_step_v, mxsteps, maxord, linear_solver)
+            if msbp > 0:
+                self._check(CVodeSetLSetupFrequency(self.mem, msbp), "CVodeSetLSetupFrequency")
+            if msbj > 0:
+                self._check(CVodeSetJacEvalFrequency(self.mem, msbj), "CVodeSetJacEvalFrequency")
+            if dgmax > 0.0:
+                self._check(CVodeSetDeltaGammaMaxLSetup(self.mem, dgmax),
+                            "CVodeSetDeltaGammaMaxLSetup")
         except BaseException:
             self._release()
             raise

@@ -55,20 +55,21 @@ class Progress:
             self.stream.flush()
 
 
-DEFAULT_RTOL = 1e-4
+DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
 LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
 
 
 def default_atol(nb):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
-    Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1 % of the in-band motion a housing sensor sees
-    (0.1-1 um, 0.1-1 mm/s). Balls: 1e-9 m and 1e-5 m/s; a ball matters through its contact force,
-    and 1 nm is 0.03 % of a ~3 um Hertz deflection. With rtol = 1e-4 the 1x-3x BPFO amplitudes
-    of the default case agree with RK4 (1e-6 s) within 0.25 % (1e-4 m/s on the ball velocities:
-    0.6 %, at 2/3 of the cost; tests/solvers/test_cvode.py).
+    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
+    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
+    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
+    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
+    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
+    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
     """
-    return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb)
+    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
 
 
 def _event_log(ev):
@@ -143,7 +144,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         Passed to the integrator: ``rtol, atol, method ("bdf" | "adams"), max_step,
         first_step, max_num_steps, jacobian ("analytic" | "dq"), max_order, linear_solver
         ("arrowhead" | "dense")`` (cvode); ``dt`` (rk4); ``method`` ("LSODA", "Radau", "BDF",
-        ...) for scipy. Adaptive solvers default to ``rtol = 1e-4`` and :func:`default_atol`.
+        ...) for scipy. Adaptive solvers default to ``rtol = 3e-4`` and :func:`default_atol`.
 
     Returns
     -------

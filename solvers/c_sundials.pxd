@@ -160,6 +160,8 @@ cdef extern from "cvode/cvode.h" nogil:
     int CVodeSetInitStep(void* cvode_mem, sunrealtype hin)
     int CVodeSetMaxNumSteps(void* cvode_mem, long int mxsteps)
     int CVodeSetMaxOrd(void* cvode_mem, int maxord)
+    int CVodeSetLSetupFrequency(void* cvode_mem, long int msbp)
+    int CVodeSetDeltaGammaMaxLSetup(void* cvode_mem, sunrealtype dgmax_lsetup)
     int CVodeSetMaxStep(void* cvode_mem, sunrealtype hmax)
     int CVodeSetMaxHnilWarns(void* cvode_mem, int mxhnil)
     int CVodeSetStopTime(void* cvode_mem, sunrealtype tstop)
@@ -206,6 +208,7 @@ cdef extern from "cvode/cvode_ls.h" nogil:
 
     int CVodeSetLinearSolver(void* cvode_mem, SUNLinearSolver LS, SUNMatrix A)
     int CVodeSetJacFn(void* cvode_mem, CVLsJacFn jac)
+    int CVodeSetJacEvalFrequency(void* cvode_mem, long int msbj)
     int CVodeGetNumJacEvals(void* cvode_mem, long int* njevals)
     int CVodeGetNumLinRhsEvals(void* cvode_mem, long int* nfevalsLS)
     int CVodeGetLastLinFlag(void* cvode_mem, long int* flag)
