@@ -23,6 +23,7 @@ cdef enum Coupling:
 ctypedef struct Film:
     # load-dependent film coefficients of one contact (see bearing_cy.lubrication)
     double lam1, kl1, kc1, c1
+    double log_lam1       # log(lam1), precomputed (saves two logs per contact)
     int frozen            # 1: use k_const, c_const whatever the load
     double k_const, c_const
 

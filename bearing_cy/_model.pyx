@@ -21,7 +21,7 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, fabs, M_PI
+from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, cbrt, fabs, M_PI
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
@@ -52,7 +52,7 @@ cdef inline void film_k(const Film* f, double Q, double* k, double* dk) noexcept
         dk[0] = 0.0
         return
     lq = log(Q)
-    ll = log(f.lam1) + W_H * lq           # ln lambda
+    ll = f.log_lam1 + W_H * lq           # ln lambda
     lam_e = exp(KL_LE * ll)               # lambda^-0.928
     kl = f.kl1 * exp(KL_W * lq - lam_e + KL_LP * ll)
     lk = exp(KC_LE * ll)                  # lambda^1.6221
@@ -74,7 +74,7 @@ cdef inline void film_c(const Film* f, double Q, double* c, double* dc) noexcept
         dc[0] = 0.0
         return
     lq = log(Q)
-    ll = log(f.lam1) + W_H * lq
+    ll = f.log_lam1 + W_H * lq
     lam_e = exp(CC_LE * ll)
     c[0] = f.c1 * exp(CC_W * lq - lam_e + CC_LP * ll)
     dc[0] = c[0] * (CC_W + W_H * (-CC_LE * lam_e + CC_LP)) / Q
@@ -122,7 +122,7 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             # is convex, so Newton from an upper bound converges monotonically
             a = K / k
             s = sd
-            g = pow(d / a, 1.0 / 3.0)
+            g = cbrt(d / a)
             if g < s:
                 s = g
             for it in range(100):
@@ -291,6 +291,7 @@ _COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
 
 cdef void _fill_film(Film* f, dict d):
     f.lam1 = d.get("lam1", 1.0)
+    f.log_lam1 = np.log(f.lam1) if f.lam1 > 0 else -np.inf
     f.kl1 = d.get("kl1", 0.0)
     f.kc1 = d.get("kc1", 0.0)
     f.c1 = d.get("c1", 0.0)

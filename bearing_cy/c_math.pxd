@@ -6,6 +6,7 @@ cdef extern from "math.h" nogil:
     double exp(double x)
     double log(double x)
     double pow(double x, double y)
+    double cbrt(double x)
     double fabs(double x)
     bint isfinite(double x)
     double M_PI

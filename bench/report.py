@@ -104,6 +104,75 @@ def targets(res):
     return out
 
 
+def why(res):
+    """Sentences computed from the measurements: where CVODE's time goes."""
+    out = []
+    dry = res["cases"][0]
+    cv, rk = _row(dry, "cvode"), dry["rows"][0]
+    if not cv:
+        return out
+    per_step = 1e6 * cv["wall_per_sim_s"] / cv["steps_per_sim_s"]
+    rc = {(c["lubricated"], c["nb"]): c for c in res.get("rhs_cost", [])}
+    c8 = rc.get((False, 8))
+    if c8:
+        model = 1e-3 * (cv["rhs_per_sim_s"] * c8["rhs_ns"] + cv["jac_per_sim_s"] * c8["jac_ns"]
+                        + cv["steps_per_sim_s"] * 1.2 * c8["roots_ns"]) / cv["steps_per_sim_s"]
+        out.append(f"- **Where the dry CVODE time goes.** {_f(cv['steps_per_sim_s'])} steps per "
+                   f"simulated second (mean step {_f(1e6 / cv['steps_per_sim_s'])} us), "
+                   f"{_f(per_step)} us of wall time per step, of which the model (RHS, Jacobian "
+                   f"and roots at their measured cost) is about {_f(model)} us: the rest is "
+                   f"SUNDIALS' own per-step work (prediction, Newton vectors, error test, root "
+                   f"check, interpolation to the outputs). At that cost, 10x RK4 "
+                   f"({_f(rk['wall_per_sim_s'] / 10)} s per simulated second) would need at most "
+                   f"{_f(rk['wall_per_sim_s'] / 10 / (per_step * 1e-6))} steps per simulated "
+                   f"second, a mean step of "
+                   f"{_f(1e6 * per_step * 1e-6 * 10 / rk['wall_per_sim_s'])} us.")
+    prof = res.get("step_profile", {}).get("dry")
+    if prof:
+        out.append(f"- **The steps are not spent at the defect.** In the 1 ms after each of the "
+                   f"{prof['events']} crossings CVODE steps at "
+                   f"{_f(prof['steps_per_s_within_1ms_after_event'])} per second, elsewhere at "
+                   f"{_f(prof['steps_per_s_elsewhere'])} per second; the crossings account for "
+                   f"{_f(100 * prof['fraction_of_steps_within_1ms_after_event'])} % of the "
+                   f"steps. Cheaper events and restarts cannot buy 10x.")
+    if prof and "limiting_ball_zone" in prof:
+        z = prof["limiting_ball_zone"]
+        tz = max(1, sum(z.values()))
+        ts = max(1, sum(prof["limiting_state"].values()))
+        out.append(f"- **The balls' velocities limit the step** in "
+                   f"{_f(100 * prof['limiting_state']['ball velocity'] / ts)} % of the steps; the "
+                   f"limiting ball is on the unloaded side (|theta| >= 90 deg, rattling in the "
+                   f"clearance) in "
+                   f"{_f(100 * z['unloaded side |theta| >= 90 deg'] / tz)} % of them, at the "
+                   f"load-zone edge in {_f(100 * z['zone edge 45-90 deg'] / tz)} %, inside the "
+                   f"load zone in {_f(100 * z['load zone |theta| < 45 deg'] / tz)} %.")
+    dg = {r["label"]: r for r in res.get("diagnostics", [])}
+    if dg:
+        parts = [f"{k}: {_f(v['steps_per_sim_s'])} steps/s" for k, v in dg.items()]
+        out.append("- **What sets the step (diagnostic variants of the physics, not defaults):** "
+                   + "; ".join(parts) + ". The step is set by the contact dynamics that remain "
+                   "without the defect (balls entering and leaving the load zone, unloaded "
+                   "balls rattling in the clearance, the light contact damping beta = 1e-5 s), "
+                   "which the physics rule keeps as they are.")
+    cur = res.get("rtol_curve", {}).get("dry")
+    if cur and cur["points"]:
+        lo = min(cur["points"], key=lambda p: p["steps_per_sim_s"])
+        out.append(f"- **Looser tolerances do not get there either:** at rtol = {lo['rtol']:g} "
+                   f"CVODE still takes {_f(lo['steps_per_sim_s'])} steps/s "
+                   f"({_f(lo['wall_per_sim_s'])} s per simulated second) and the 1x-3x error "
+                   f"is already {_f(lo['harmonic_err_max_pct'])} %.")
+    npy = _row(dry, "solve_ivp LSODA (NumPy")
+    if npy and c8:
+        out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
+                   f"{_f(npy['rhs_per_sim_s'])} RHS calls per simulated second at about "
+                   f"{_f(1e6 * npy['wall_per_sim_s'] / npy['rhs_per_sim_s'])} us each (the "
+                   f"compiled RHS: {c8['rhs_ns']:.0f} ns); CVODE's wall time is dominated by "
+                   f"its per-step overhead, so the ratio is the NumPy call's cost over "
+                   f"SUNDIALS' per-step cost, not over the compiled RHS.")
+    out.append("")
+    return out
+
+
 def render(res, history, png_rel):
     m = res["meta"]
     L = []
@@ -129,6 +198,7 @@ def render(res, history, png_rel):
     for t, v, ok in targets(res):
         L.append(f"| {t} | {v} | {'yes' if ok else '**no**'} |")
     L.append("")
+    L.extend(why(res))
     L.append("## Solvers side by side\n")
     for tab in res["cases"]:
         name = "lubricated" if tab["lubricated"] else "dry"
@@ -190,6 +260,24 @@ def render(res, history, png_rel):
                      f"{_f(p['steps_per_s_elsewhere'])} | "
                      f"{_f(100 * p['fraction_of_steps_within_1ms_after_event'])} % |")
         L.append("")
+    for name, p in res.get("step_profile", {}).items():
+        if "limiting_state" not in p:
+            continue
+        tot = sum(p["limiting_state"].values())
+        totz = sum(p["limiting_ball_zone"].values())
+        L.append(f"**{name}: which state limits the step** (largest weighted local error "
+                 f"estimate, CVODE one step at a time, {tot:,} steps; median step "
+                 f"{_f(1e6 * p['median_step_s'])} us): "
+                 + ", ".join(f"{k} {100 * v / tot:.0f} %" for k, v in p["limiting_state"].items())
+                 + ". Where the limiting ball is: "
+                 + ", ".join(f"{k} {100 * v / max(1, totz):.0f} %"
+                             for k, v in p["limiting_ball_zone"].items())
+                 + ". Step sizes: "
+                 + ", ".join(f"{_f(1e6 * a)}-{_f(1e6 * b)} us: {c:,}" for a, b, c in
+                             zip(p["step_hist_edges_s"][:-1], p["step_hist_edges_s"][1:],
+                                 p["step_hist"]))
+                 + ". BDF orders 1-5: " + ", ".join(f"{c:,}" for c in p["order_counts"][1:])
+                 + ".\n")
     if res.get("diagnostics"):
         L.append("### What limits the step: CVODE on variants of the physics (diagnostics only)\n")
         L.append("These variants change the model and are never defaults; they show where the "

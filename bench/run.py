@@ -235,7 +235,8 @@ def levers(ctx, a, log):
             ("ball atol x10", {"atol": atol * np.where(np.arange(k.n) % (2 + k.nb) >= 2, 10, 1)}),
             ("scalar atol 1e-9", {"atol": 1e-9}),
             ("Newton matrix kept longer (dgmax_lsetup 1.0)", {"dgmax_lsetup": 1.0}),
-            ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200})]
+            ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200}),
+            ("fused vector kernels", {"fused_ops": True})]
     out = []
     for label, o in plan:
         log(f"  lever: {label}")
@@ -290,7 +291,29 @@ def step_profile(ctx, a):
     for te in ev_t:
         i = int(np.searchsorted(grid, te))
         after[i:i + 2] = True
+    # which state limits each step (largest weighted local error), and where that ball is
+    integ2 = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb))
+    h, q, idx = integ2._step_profile(t0 + a.duration)
+    nb = k.nb
+    kind = np.where(idx < 2, 0, np.where(idx < 2 + nb, 1, np.where(idx < 4 + nb, 2, 3)))
+    kinds = {"shaft/housing position": int(np.sum(kind == 0)),
+             "ball position": int(np.sum(kind == 1)),
+             "shaft/housing velocity": int(np.sum(kind == 2)),
+             "ball velocity": int(np.sum(kind == 3))}
+    ball = np.where(kind == 1, idx - 2, np.where(kind == 3, idx - 4 - nb, -1))
+    tt = t0 + np.cumsum(h)
+    th = (k.info.get("theta0", 0.0) + k.info["omega_c"] * tt + 2 * np.pi * ball / nb)
+    ang = np.abs(np.degrees(np.angle(np.exp(1j * th))))[ball >= 0]
+    zones = {"load zone |theta| < 45 deg": int(np.sum(ang < 45)),
+             "zone edge 45-90 deg": int(np.sum((ang >= 45) & (ang < 90))),
+             "unloaded side |theta| >= 90 deg": int(np.sum(ang >= 90))}
+    edges = [0, 1e-6, 2e-6, 5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 1.0]
+    hist = np.histogram(h, bins=edges)[0]
     return {"bin_s": 5e-4, "steps_per_bin": steps.tolist(), "events": int(len(ev_t)),
+            "limiting_state": kinds, "limiting_ball_zone": zones,
+            "step_hist_edges_s": edges, "step_hist": hist.tolist(),
+            "median_step_s": float(np.median(h)) if len(h) else None,
+            "order_counts": np.bincount(q, minlength=6).tolist(),
             "mean_step_s": a.duration / max(1, steps.sum()),
             "steps_per_s_within_1ms_after_event": float(steps[after].sum() / (after.sum() * 5e-4))
             if after.any() else None,
@@ -389,7 +412,7 @@ def sweep_throughput(a, log):
     return {"cases": len(cases), "workers": 2, "duration_s": dur, "settle_s": 0.2,
             "wall_s": wall, "cases_per_min": cpm, "paper_grid_cases": n_grid,
             "paper_grid_minutes_extrapolated": n_grid / cpm,
-            "ok": int(sum(1 for r in rows if "status" not in r)),
+            "ok": int(sum(1 for r in rows if r.get("status") == 0 and "fault" in r)),
             "note": "measured on these cases (outer/inner, dry/lubricated, 0-32 kg, 0.3-1.5 mm) "
                     "and extrapolated linearly to the paper's grid of "
                     f"{n_grid} cases (bench/paper_trends.py)"}

@@ -729,6 +729,9 @@ cdef class CvodeIntegrator:
     dgmax_lsetup : float, optional
         Relative change of gamma that forces a new Newton matrix
         (``CVodeSetDeltaGammaMaxLSetup``; 0 = SUNDIALS' 0.3).
+    fused_ops : bool, optional
+        Use the serial vector's fused kernels (``N_VEnableFusedOps_Serial``; default False:
+        measured no faster here, bench/run.py).
 
     Attributes
     ----------
@@ -824,7 +827,7 @@ cdef class CvodeIntegrator:
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
-                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0):
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -883,7 +886,7 @@ cdef class CvodeIntegrator:
         self.linear_solver = linear_solver
         try:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
-                        first_step_v, mxsteps, maxord, linear_solver)
+                        first_step_v, mxsteps, maxord, linear_solver, bool(fused_ops))
             if msbp > 0:
                 self._check(CVodeSetLSetupFrequency(self.mem, msbp), "CVodeSetLSetupFrequency")
             if msbj > 0:
@@ -903,7 +906,7 @@ cdef class CvodeIntegrator:
 
     cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
                 str jacobian, double max_step, double first_step, long mxsteps, int maxord,
-                str linear_solver):
+                str linear_solver, bint fused_ops=True):
         cdef int n = self._n
         cdef double[::1] yv = np.ascontiguousarray(y0a)
         cdef double[::1] av
@@ -918,6 +921,10 @@ cdef class CvodeIntegrator:
         d = NV_DATA_S(self._yv)
         for i in range(n):
             d[i] = yv[i]
+        if fused_ops:
+            # fused vector kernels (one pass for CVODE's multi-vector sums: Nordsieck predictor,
+            # corrector, error weights); CVODE's work vectors are clones and inherit them
+            N_VEnableFusedOps_Serial(self._yv, 1)
         self.mem = CVodeCreate(CV_BDF if method == "bdf" else CV_ADAMS, self.ctx)
         if self.mem == NULL:
             raise MemoryError("CVodeCreate failed")
@@ -994,6 +1001,60 @@ cdef class CvodeIntegrator:
             self.ev = NULL
         self.n_ev = 0
         self.cap_ev = 0
+
+    def _step_profile(self, double t_end):
+        """Diagnostics for bench/run.py: step one internal step at a time up to ``t_end`` (s)
+        and return, per step, its size h (s), order q, and the state index with the largest
+        weighted local error estimate |ele_i| * ewt_i (the component that limits the step).
+        Roots are handled as in ``advance`` (event recorded, mode flipped, restart). It leaves
+        CVODE's stop time at ``t_end``: use the integrator for nothing else afterwards."""
+        self._not_busy("_step_profile")
+        if self.mem == NULL:
+            raise RuntimeError("this CvodeIntegrator has been freed")
+        cdef N_Vector ele = N_VNew_Serial(self._n, self.ctx)
+        cdef N_Vector ewt = N_VNew_Serial(self._n, self.ctx)
+        cdef double t = self._t, h, e, best
+        cdef int q, flag, i, ib, r
+        hs, qs, idx = [], [], []
+        try:
+            CVodeSetStopTime(self.mem, t_end)
+            while t < t_end:
+                flag = CVode(self.mem, t_end, self._yv, &t, CV_ONE_STEP)
+                self._fresh = False
+                if flag < 0:
+                    raise RuntimeError(flag_message(flag))
+                if flag == CV_ROOT_RETURN:
+                    self._t = t
+                    CVodeGetRootInfo(self.mem, self.rootsfound)
+                    for r in range(self.nroots):
+                        if self.rootsfound[r] != 0:
+                            self._push_event(t, r)
+                    self._harvest()
+                    CVodeReInit(self.mem, t, self._yv)
+                    CVodeSetStopTime(self.mem, t_end)
+                    self.n_reinit += 1
+                    continue
+                CVodeGetLastStep(self.mem, &h)
+                CVodeGetLastOrder(self.mem, &q)
+                CVodeGetEstLocalErrors(self.mem, ele)
+                CVodeGetErrWeights(self.mem, ewt)
+                best = -1.0
+                ib = 0
+                for i in range(self._n):
+                    e = fabs(NV_DATA_S(ele)[i]) * NV_DATA_S(ewt)[i]
+                    if e > best:
+                        best = e
+                        ib = i
+                hs.append(h)
+                qs.append(q)
+                idx.append(ib)
+                if flag == CV_TSTOP_RETURN:
+                    break
+            self._t = t
+        finally:
+            N_VDestroy(ele)
+            N_VDestroy(ewt)
+        return np.array(hs), np.array(qs), np.array(idx)
 
     def _linsol_debug(self, check=None, shadow=None):
         """Debug hook of the arrowhead solver, for tests only (None with the dense one).

@@ -31,6 +31,7 @@ cdef extern from "nvector/nvector_serial.h" nogil:
     void N_VDestroy(N_Vector v)
     # serial implementation
     N_Vector N_VNew_Serial(sunindextype vec_length, SUNContext sunctx)
+    int N_VEnableFusedOps_Serial(N_Vector v, int tf)
     sunrealtype* NV_DATA_S(N_Vector v)
     sunindextype NV_LENGTH_S(N_Vector v)
 
@@ -184,6 +185,8 @@ cdef extern from "cvode/cvode.h" nogil:
     int CVodeGetNumNonlinSolvConvFails(void* cvode_mem, long int* nnfails)
     int CVodeGetCurrentTime(void* cvode_mem, sunrealtype* tcur)
     int CVodeGetLastStep(void* cvode_mem, sunrealtype* hlast)
+    int CVodeGetEstLocalErrors(void* cvode_mem, N_Vector ele)
+    int CVodeGetErrWeights(void* cvode_mem, N_Vector eweight)
     int CVodeGetLastOrder(void* cvode_mem, int* qlast)
     char* CVodeGetReturnFlagName(long int flag)     # malloc'd: the caller frees it
 
