@@ -97,10 +97,14 @@ def targets(res):
         for lub_ in (False, True):
             pts = [p for p in sc["balls"] if p["solver"] == "cvode" and p["lubricated"] == lub_]
             if len(pts) >= 2:
-                k = slope([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts])
-                out.append((f"CVODE cost at most linear in balls "
+                nbs = [p["nb"] for p in pts]
+                k = slope(nbs, [p["wall_per_sim_s"] for p in pts])
+                ks = slope(nbs, [p["steps_per_sim_s"] for p in pts])
+                kp = slope(nbs, [p["wall_per_sim_s"] / p["steps_per_sim_s"] for p in pts])
+                out.append((f"CVODE cost per simulated second at most linear in balls "
                             f"({'lubricated' if lub_ else 'dry'})",
-                            f"exponent {k:.2f} over {[p['nb'] for p in pts]} balls", k <= 1.1))
+                            f"exponent {k:.2f} over {nbs} balls = steps/s exponent {ks:.2f} "
+                            f"x cost per step exponent {kp:.2f}", k <= 1.1))
     return out
 
 
@@ -305,11 +309,13 @@ def render(res, history, png_rel):
         L.append("## Cost against the number of balls and the span\n")
         L.append(sc["note"] + ".\n")
         L.append("| solver | contacts | balls | span s | wall s per sim s | steps/s | "
-                 "peak RSS MB |\n|---|---|---|---|---|---|---|")
+                 "us per step | peak RSS MB |\n|---|---|---|---|---|---|---|---|")
         for p in sc["balls"] + sc["duration"]:
             L.append(f"| {p['solver']} | {'lubricated' if p['lubricated'] else 'dry'} | "
                      f"{p['nb']} | {_f(p['duration'])} | {_f(p['wall_per_sim_s'])} | "
-                     f"{_f(p['steps_per_sim_s'])} | {p['peak_rss_mb']:.0f} |")
+                     f"{_f(p['steps_per_sim_s'])} | "
+                     f"{_f(1e6 * p['wall_per_sim_s'] / p['steps_per_sim_s'])} | "
+                     f"{p['peak_rss_mb']:.0f} |")
         L.append("")
     sw = res.get("sweep")
     if sw:

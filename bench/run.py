@@ -236,7 +236,8 @@ def levers(ctx, a, log):
             ("scalar atol 1e-9", {"atol": 1e-9}),
             ("Newton matrix kept longer (dgmax_lsetup 1.0)", {"dgmax_lsetup": 1.0}),
             ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200}),
-            ("fused vector kernels", {"fused_ops": True})]
+            ("fused vector kernels", {"fused_ops": True}),
+            ("first step 2e-6 s after each restart", {"first_step": 2e-6})]
     out = []
     for label, o in plan:
         log(f"  lever: {label}")
