@@ -133,12 +133,13 @@ def why(res):
                    f"{_f(1e6 * per_step * 1e-6 * 10 / rk['wall_per_sim_s'])} us.")
     prof = res.get("step_profile", {}).get("dry")
     if prof:
-        out.append(f"- **The steps are not spent at the defect.** In the 1 ms after each of the "
-                   f"{prof['events']} crossings CVODE steps at "
+        out.append(f"- **Few steps are spent at the crossings themselves.** In the 1 ms after "
+                   f"each of the {prof['events']} crossings CVODE steps at "
                    f"{_f(prof['steps_per_s_within_1ms_after_event'])} per second, elsewhere at "
-                   f"{_f(prof['steps_per_s_elsewhere'])} per second; the crossings account for "
-                   f"{_f(100 * prof['fraction_of_steps_within_1ms_after_event'])} % of the "
-                   f"steps. Cheaper events and restarts cannot buy 10x.")
+                   f"{_f(prof['steps_per_s_elsewhere'])} per second; that first millisecond "
+                   f"holds {_f(100 * prof['fraction_of_steps_within_1ms_after_event'])} % of "
+                   f"the steps, so cheaper events and restarts cannot buy 10x (the restart "
+                   f"levers below measure no gain).")
     if prof and "limiting_ball_zone" in prof:
         z = prof["limiting_ball_zone"]
         tz = max(1, sum(z.values()))
@@ -154,10 +155,12 @@ def why(res):
     if dg:
         parts = [f"{k}: {_f(v['steps_per_sim_s'])} steps/s" for k, v in dg.items()]
         out.append("- **What sets the step (diagnostic variants of the physics, not defaults):** "
-                   + "; ".join(parts) + ". The step is set by the contact dynamics that remain "
-                   "without the defect (balls entering and leaving the load zone, unloaded "
-                   "balls rattling in the clearance, the light contact damping beta = 1e-5 s), "
-                   "which the physics rule keeps as they are.")
+                   + "; ".join(parts) + ". Without a defect the balls entering and leaving the "
+                   "load zone and rattling in the clearance already cost that many steps; each "
+                   "defect impact then sets the balls ringing (lightly damped contacts, "
+                   "beta = 1e-5 s) for longer than a millisecond. Keeping the unloaded balls on "
+                   "the outer race (centrifugal force) or 10x the contact damping removes only "
+                   "part of it, and the physics rule keeps both as they are.")
     cur = res.get("rtol_curve", {}).get("dry")
     if cur and cur["points"]:
         lo = min(cur["points"], key=lambda p: p["steps_per_sim_s"])
@@ -239,6 +242,38 @@ def render(res, history, png_rel):
             L.append("\nCheapest within 1 %: " + (f"rtol = {b['rtol']:g} "
                      f"({_f(b['wall_per_sim_s'])} s per simulated second, "
                      f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
+        # one setting for both cases: the loosest rtol within 1 % in every case, tighter ones too
+        ok = None
+        rts = sorted({p["rtol"] for c in res["rtol_curve"].values() for p in c["points"]})
+        for rt in rts:
+            errs = [p["harmonic_err_max_pct"] for c in res["rtol_curve"].values()
+                    for p in c["points"] if p["rtol"] <= rt]
+            if errs and all(e is not None and e <= 1.0 for e in errs):
+                ok = rt
+        L.append(f"**Loosest rtol within 1 % in both cases (and at every tighter rtol): "
+                 f"{ok if ok is None else format(ok, 'g')}**; the default is "
+                 f"{m['default_rtol']:g}.")
+        # the same point in the recorded earlier runs: how much the error moves run to run
+        import glob
+        seen = []
+        for fn in sorted(glob.glob(os.path.join(HERE, "history", "*_results.json"))):
+            with open(fn) as fh:
+                old = json.load(fh)
+            for name, c in old.get("rtol_curve", {}).items():
+                for p in c["points"]:
+                    if p["rtol"] == 1e-3 and p["harmonic_err_max_pct"] is not None:
+                        seen.append(f"{name} {p['harmonic_err_max_pct']:.2f} % in "
+                                    f"bench/history/{os.path.basename(fn)}")
+        if seen:
+            now = [f"{name} {p['harmonic_err_max_pct']:.2f} %"
+                   for name, c in res["rtol_curve"].items() for p in c["points"]
+                   if p["rtol"] == 1e-3 and p["harmonic_err_max_pct"] is not None]
+            L.append(f" At rtol = 1e-3 the error was {', '.join(now)} in this run and "
+                     f"{', '.join(seen)} (atol equal up to rounding): near 1 % it moves by "
+                     f"tenths of a percent between runs (the rattling balls make the trajectory "
+                     f"sensitive; see the RMS column, where even RK4 differs from the "
+                     f"reference in the time domain), hence the margin.")
+        L.append("\n")
     if res.get("levers"):
         L.append("## CVODE levers, one at a time (same run, same start)\n")
         for name, rows in res["levers"].items():
