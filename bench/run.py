@@ -174,7 +174,7 @@ def solver_table(lub, a, log):
         if lub:
             plan = [("rk4", {"dt": 2.5e-7}, a.duration, "rk4 2.5e-7 (accurate)"),
                     ("rk4", {"dt": 5e-7}, a.duration, "rk4 5e-7 (largest stable)"),
-                    ("rk4", {"dt": 1e-6}, min(a.duration, 0.05), "rk4 1e-6 (unstable?)")]
+                    ("rk4", {"dt": 1e-6}, min(a.duration, 0.05), "rk4 1e-6 (unstable: chatters)")]
         plan += [("cvode", {}, a.duration, "cvode"),
                  ("sksundae", {}, a.py_span, "sksundae (Python callback)"),
                  ("scipy", {"method": "LSODA"}, a.py_span, "solve_ivp LSODA (Python callback)"),
@@ -425,7 +425,7 @@ def plot(res, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    fig, ax = plt.subplots(2, 2, figsize=(13, 9))
     for c, tab in zip(("C0", "C1"), res["cases"]):
         name = "lubricated" if tab["lubricated"] else "dry"
         rows = [r for r in tab["rows"] if r["status"] == 0]
@@ -433,7 +433,11 @@ def plot(res, path):
         y = [max(r["harmonic_err_max_pct"] or np.nan, 1e-3) for r in rows]
         ax[0, 0].scatter(x, y, color=c, label=f"solvers, {name}")
         for r, xi, yi in zip(rows, x, y):
-            ax[0, 0].annotate(r["label"].split(" (")[0], (xi, yi), fontsize=7, color=c)
+            ax[0, 0].annotate(r["label"].replace("solve_ivp LSODA", "LSODA")
+                              .replace(" (Python callback)", " (py)")
+                              .replace(" (NumPy RHS)", " (NumPy)").split(" (acc")[0]
+                              .split(" (lar")[0].split(" (uns")[0], (xi, yi), fontsize=7,
+                              color=c)
         cur = res.get("rtol_curve", {}).get(name)
         if cur:
             pts = [p for p in cur["points"] if p["status"] == 0]
@@ -448,8 +452,10 @@ def plot(res, path):
                  ylabel="max error of 1x-3x BPFO, %", title="accuracy against cost")
     ax[0, 0].legend(fontsize=7)
     labels, dry, lub = [], [], []
-    rows_d = {r["label"].split(" (")[0]: r for r in res["cases"][0]["rows"]}
-    rows_l = {r["label"].split(" (")[0]: r for r in res["cases"][1]["rows"]}
+    rows_d = {r["label"].split(" (accurate")[0].split(" (largest")[0]: r
+              for r in res["cases"][0]["rows"]}
+    rows_l = {r["label"].split(" (accurate")[0].split(" (largest")[0]: r
+              for r in res["cases"][1]["rows"]}
     for lab in dict.fromkeys(list(rows_d) + list(rows_l)):
         labels.append(lab)
         dry.append(rows_d[lab]["wall_per_sim_s"] if lab in rows_d else np.nan)
@@ -457,7 +463,7 @@ def plot(res, path):
     xx = np.arange(len(labels))
     ax[0, 1].barh(xx - 0.2, dry, 0.4, label="dry")
     ax[0, 1].barh(xx + 0.2, lub, 0.4, label="lubricated")
-    ax[0, 1].set_yticks(xx, labels, fontsize=7)
+    ax[0, 1].set_yticks(xx, labels, fontsize=6)
     ax[0, 1].set(xscale="log", xlabel="wall time per simulated second, s",
                  title="solvers side by side (one run)")
     ax[0, 1].legend(fontsize=7)
