@@ -86,7 +86,7 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
 
     Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
     cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, a, s, g, gp, ds, x, sx, dadd, dxdd
-    cdef double c, dc, F, kk
+    cdef double c, dc, F, kk, e
     cdef int it
     dFd[0] = 0.0
     dFv[0] = 0.0
@@ -121,16 +121,24 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             # solve x + a x^1.5 = d for the Hertz part x, in s = sqrt(x): g(s) = s^2 + a s^3 - d
             # is convex, so Newton from an upper bound converges monotonically
             a = K / k
-            s = sd
-            g = cbrt(d / a)
-            if g < s:
-                s = g
+            e = a * sd                      # film compliance against Hertz's, at this approach
+            if e < 0.25:
+                # Hertz-dominated (the usual case): s = sqrt(d) (1 - e/2 + 5 e^2/8 + O(e^3)),
+                # a start within ~1e-3, so Newton needs two or three steps and no cbrt
+                s = sd * (1.0 - 0.5 * e + 0.625 * e * e)
+            else:
+                s = sd
+                g = cbrt(d / a)
+                if g < s:
+                    s = g
             for it in range(100):
                 g = s * s + a * s * s * s - d
                 gp = 2.0 * s + 3.0 * a * s * s
                 ds = g / gp
                 s -= ds
-                if fabs(ds) <= 1e-15 * s:
+                # quadratic convergence: after a correction below 1e-8 s the next one is below
+                # ~1e-16 s (g''/(2 g') s <= 1 here), i.e. rounding
+                if fabs(ds) <= 1e-8 * s:
                     break
             x = s * s
             sx = s
