@@ -124,7 +124,7 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             e = a * sd                      # film compliance against Hertz's, at this approach
             if e < 0.25:
                 # Hertz-dominated (the usual case): s = sqrt(d) (1 - e/2 + 5 e^2/8 + O(e^3)),
-                # a start within ~1e-3, so Newton needs two or three steps and no cbrt
+                # a start within ~1e-3 (Newton: three or four steps, no cbrt)
                 s = sd * (1.0 - 0.5 * e + 0.625 * e * e)
             else:
                 s = sd
@@ -136,9 +136,7 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
                 gp = 2.0 * s + 3.0 * a * s * s
                 ds = g / gp
                 s -= ds
-                # quadratic convergence: after a correction below 1e-8 s the next one is below
-                # ~1e-16 s (g''/(2 g') s <= 1 here), i.e. rounding
-                if fabs(ds) <= 1e-8 * s:
+                if fabs(ds) <= 1e-15 * s:
                     break
             x = s * s
             sx = s
