@@ -359,7 +359,7 @@ def render(res, history, png_rel):
                  f"{sw['duration_s']:g} s + {sw['settle_s']:g} s settling each: "
                  f"{sw['wall_s']:.1f} s wall, **{sw['cases_per_min']:.1f} cases per minute**. "
                  f"Extrapolated (not measured) to the paper's grid of {sw['paper_grid_cases']} "
-                 f"cases: {sw['paper_grid_minutes_extrapolated']:.1f} min. {sw['note']}.\n")
+                 f"cases: {sw['paper_grid_minutes_extrapolated']:.1f} min. {sw['note'][:1].upper() + sw['note'][1:]}.\n")
     if history:
         L.append("## What each change bought (bench/history.json)\n")
         L.append("Each row is a full `bench/run.py` run recorded with "
@@ -378,13 +378,18 @@ def render(res, history, png_rel):
                      f"{_f(lb.get('cvode_err_max_pct'))} | {_f(h.get('rhs_ns_dry'))} | "
                      f"{_f(h.get('rhs_ns_lubricated'))} |")
         L.append("")
-    extra = os.path.join(HERE, "findings.json")
-    if os.path.exists(extra):
-        with open(extra) as fh:
-            fnd = json.load(fh)
-        L.append("## Findings\n")
-        for item in fnd:
-            L.append(f"- {item}")
+    import glob
+    abs_ = sorted(glob.glob(os.path.join(HERE, "history", "ab_*.json")))
+    if abs_:
+        L.append("### A/B measurements of single kernel changes\n")
+        L.append("| change | quantity | before | after | method |\n|---|---|---|---|---|")
+        for fn in abs_:
+            with open(fn) as fh:
+                ab = json.load(fh)
+            b, a_ = min(ab["before_ns"]), min(ab["after_ns"])
+            L.append(f"| {ab['label']} | {ab['what']} | {b:.0f} (best of "
+                     f"{len(ab['before_ns'])}) | {a_:.0f} ({100 * (a_ / b - 1):+.0f} %) | "
+                     f"{ab['method']} |")
         L.append("")
     return "\n".join(L)
 
