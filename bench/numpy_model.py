@@ -62,7 +62,8 @@ class NumpyModel:
         return self.p.get("theta0", 0.0) + self.p["omega_c"] * t + self.pitch
 
     def modes_from_geometry(self, t):
-        """(nb, nd) bool: ball i inside defect k at t (MODEL.md §8: |wrap(angle)| <= half-angle)."""
+        """(nb, nd) bool: ball i inside defect k at t (MODEL.md §8: |wrap(angle)| <= half
+        angle)."""
         th = self.theta(t)
         out = np.zeros((self.nb, len(self.defects)), dtype=bool)
         for k, d in enumerate(self.defects):

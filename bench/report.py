@@ -359,7 +359,8 @@ def render(res, history, png_rel):
                  f"{sw['duration_s']:g} s + {sw['settle_s']:g} s settling each: "
                  f"{sw['wall_s']:.1f} s wall, **{sw['cases_per_min']:.1f} cases per minute**. "
                  f"Extrapolated (not measured) to the paper's grid of {sw['paper_grid_cases']} "
-                 f"cases: {sw['paper_grid_minutes_extrapolated']:.1f} min. {sw['note'][:1].upper() + sw['note'][1:]}.\n")
+                 f"cases: {sw['paper_grid_minutes_extrapolated']:.1f} min. "
+                 f"{sw['note'][:1].upper() + sw['note'][1:]}.\n")
     if history:
         L.append("## What each change bought (bench/history.json)\n")
         L.append("Each row is a full `bench/run.py` run recorded with "
