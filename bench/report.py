@@ -168,6 +168,23 @@ def why(res):
                    f"CVODE still takes {_f(lo['steps_per_sim_s'])} steps/s "
                    f"({_f(lo['wall_per_sim_s'])} s per simulated second) and the 1x-3x error "
                    f"is already {_f(lo['harmonic_err_max_pct'])} %.")
+    lub = res["cases"][1] if len(res["cases"]) > 1 else None
+    cvl = _row(lub, "cvode") if lub else None
+    st = _row(lub, "rk4 5e-7") if lub else None
+    if cvl and st:
+        bound = st["rhs_per_sim_s"] / cvl["rhs_per_sim_s"]
+        x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
+        r_ns = 1e9 * st["wall_per_sim_s"] / st["rhs_per_sim_s"]
+        o_us = (1e6 * cvl["wall_per_sim_s"] - 1e-3 * r_ns * cvl["rhs_per_sim_s"]) \
+            / cvl["steps_per_sim_s"]
+        out.append(f"- **Lubricated, against RK4 at 5e-7 s.** RK4 makes "
+                   f"{_f(st['rhs_per_sim_s'])} RHS calls per simulated second (about "
+                   f"{_f(r_ns)} ns each inside RK4: the film law), CVODE "
+                   f"{_f(cvl['rhs_per_sim_s'])} in {_f(cvl['steps_per_sim_s'])} steps. Even "
+                   f"with no per-step overhead CVODE could be at most {_f(bound)}x faster; it "
+                   f"is {_f(x)}x because each step also costs about {_f(o_us)} us of SUNDIALS' "
+                   f"own work. The ratio grows with the RHS cost: making the film law cheaper "
+                   f"speeds up both solvers, and RK4 more.")
     npy = _row(dry, "solve_ivp LSODA (NumPy")
     if npy and c8:
         out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
