@@ -21,7 +21,8 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, fabs, M_PI
+from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, cbrt, fabs, M_PI
+from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
 
@@ -51,7 +52,7 @@ cdef inline void film_k(const Film* f, double Q, double* k, double* dk) noexcept
         dk[0] = 0.0
         return
     lq = log(Q)
-    ll = log(f.lam1) + W_H * lq           # ln lambda
+    ll = f.log_lam1 + W_H * lq           # ln lambda
     lam_e = exp(KL_LE * ll)               # lambda^-0.928
     kl = f.kl1 * exp(KL_W * lq - lam_e + KL_LP * ll)
     lk = exp(KC_LE * ll)                  # lambda^1.6221
@@ -73,7 +74,7 @@ cdef inline void film_c(const Film* f, double Q, double* c, double* dc) noexcept
         dc[0] = 0.0
         return
     lq = log(Q)
-    ll = log(f.lam1) + W_H * lq
+    ll = f.log_lam1 + W_H * lq
     lam_e = exp(CC_LE * ll)
     c[0] = f.c1 * exp(CC_W * lq - lam_e + CC_LP * ll)
     dc[0] = c[0] * (CC_W + W_H * (-CC_LE * lam_e + CC_LP)) / Q
@@ -85,7 +86,7 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
 
     Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
     cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, a, s, g, gp, ds, x, sx, dadd, dxdd
-    cdef double c, dc, F, kk
+    cdef double c, dc, F, kk, e
     cdef int it
     dFd[0] = 0.0
     dFv[0] = 0.0
@@ -120,10 +121,16 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             # solve x + a x^1.5 = d for the Hertz part x, in s = sqrt(x): g(s) = s^2 + a s^3 - d
             # is convex, so Newton from an upper bound converges monotonically
             a = K / k
-            s = sd
-            g = pow(d / a, 1.0 / 3.0)
-            if g < s:
-                s = g
+            e = a * sd                      # film compliance against Hertz's, at this approach
+            if e < 0.25:
+                # Hertz-dominated (the usual case): s = sqrt(d) (1 - e/2 + 5 e^2/8 + O(e^3)),
+                # a start within ~1e-3 (Newton: three or four steps, no cbrt)
+                s = sd * (1.0 - 0.5 * e + 0.625 * e * e)
+            else:
+                s = sd
+                g = cbrt(d / a)
+                if g < s:
+                    s = g
             for it in range(100):
                 g = s * s + a * s * s * s - d
                 gp = 2.0 * s + 3.0 * a * s * s
@@ -290,6 +297,7 @@ _COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
 
 cdef void _fill_film(Film* f, dict d):
     f.lam1 = d.get("lam1", 1.0)
+    f.log_lam1 = np.log(f.lam1) if f.lam1 > 0 else -np.inf
     f.kl1 = d.get("kl1", 0.0)
     f.kc1 = d.get("kc1", 0.0)
     f.c1 = d.get("c1", 0.0)
@@ -472,3 +480,67 @@ cdef class Kernel:
                 set_modes_from_geometry(tt[r], &q)
                 _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
         return fi, fo, dY
+
+
+# ---------------------------------------------------------------------------------------------
+# timing loops for bench/run.py: the kernels called from C, without the GIL or Python in between
+
+def time_rhs(Kernel kernel not None, y, long n=1000000, str what="rhs"):
+    """Mean cost of one compiled kernel call, ns, over ``n`` calls in a nogil C loop.
+
+    Parameters
+    ----------
+    kernel : Kernel
+    y : array_like, (kernel.n,)
+        State at which to evaluate (e.g. the static equilibrium).
+    n : int
+        Number of calls (>= 1).
+    what : {"rhs", "jac", "roots"}
+        Which kernel to time.
+
+    Returns
+    -------
+    float
+        Wall time per call, ns. The time advances by 1e-9 s per call, so the cage angle (and
+        its sin/cos) changes from call to call as it does inside a solver.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bearing_cy.scenario import Scenario
+    >>> from bearing_cy.static import equilibrium
+    >>> s = Scenario()
+    >>> time_rhs(s.kernel(), equilibrium(s), n=1000) > 0
+    True
+    """
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] a = kernel._state(y)
+    if n < 1:
+        raise ValueError(f"n = {n}: accepted range n >= 1")
+    if what not in ("rhs", "jac", "roots"):
+        raise ValueError(f"what = {what!r}: accepted 'rhs', 'jac' or 'roots'")
+    cdef int w = 0 if what == "rhs" else (1 if what == "jac" else 2)
+    cdef Params q = kernel.p
+    cdef double dy[MAXN]
+    cdef double g[MAXR]
+    cdef double* J = NULL
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] Jbuf = np.empty(q.n * q.n)
+    cdef long i
+    cdef double sink = 0.0
+    cdef timespec t0, t1
+    J = &Jbuf[0]
+    with nogil:
+        clock_gettime(CLOCK_MONOTONIC, &t0)
+        for i in range(n):
+            if w == 0:
+                bearing_rhs(1e-9 * i, &a[0], dy, &q)
+                sink += dy[q.n - 1]
+            elif w == 1:
+                bearing_jac(1e-9 * i, &a[0], J, &q)
+                sink += J[q.n * q.n - 1]
+            else:
+                bearing_roots(1e-9 * i, &a[0], g, &q)
+                sink += g[0]
+        clock_gettime(CLOCK_MONOTONIC, &t1)
+    if sink != sink:
+        raise FloatingPointError("the kernel returned NaN at this state")
+    return ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / n

@@ -7,11 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_choice, check_real
+from ._validate import check_choice, check_real, reject_unknown_fields
 
 RACES = ("inner", "outer")
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Defect:
     """A rectangular spall on one race (SI units).
@@ -26,6 +27,14 @@ class Defect:
         Depth h_d, m; the extra deflection is capped at it.
     angle : float
         Angular position of its centre at t = 0, rad, from the load-zone centre (theta = 0, +X).
+
+    Notes
+    -----
+    ``width < d`` keeps an outer-race defect narrower than the spacing between balls
+    (2 b / (D + d) < 2 pi / N_b follows from N_b d < pi D), so one ball at a time is inside it.
+    An inner-race window 2 b / (D - d) can be wider than the spacing on a tightly packed bearing;
+    that is accepted: each ball has its own mode flag, so two balls are then inside at once, and
+    every entry and exit is still located.
 
     Examples
     --------

@@ -10,13 +10,14 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 
 from . import hertz, lubrication
-from ._validate import check_bool, check_choice, check_real
+from ._validate import check_bool, check_choice, check_real, reject_unknown_fields
 from .defects import Defect
 from .geometry import Bearing, preset
 
 G = 9.80665  # m/s^2
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Rig:
     """Shaft, housing and load path of the test rig (Shah & Patel 2019, §2 and Table 1).
@@ -59,6 +60,7 @@ class Rig:
             check_real(f"rig.{nm}", getattr(self, nm), unit, lo, hi)
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Lubricant:
     """Lubricant and surface data for the EHL film (MODEL.md §5-6; defaults: lithium NLGI-3
@@ -132,6 +134,7 @@ class Lubricant:
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Options:
     """Modelling decisions where the paper is wrong or silent (MODEL.md §10).
@@ -192,6 +195,7 @@ class Options:
         check_bool("options.centrifugal", self.centrifugal)
 
 
+@reject_unknown_fields
 @dataclass(frozen=True)
 class Scenario:
     """One simulation case. The defaults are the paper's default case: SKF BB1B420206
@@ -377,6 +381,13 @@ class Scenario:
             # an override, like the "frozen" option, makes both film coefficients constants
             frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
             qmax = _qmax(self) if frozen else None
+            if frozen and (k_in is None or c_in is None) and not qmax > 1e-9:
+                raise ValueError(
+                    f"options.ehl = 'frozen' takes the film at the static Q_max, which is "
+                    f"{qmax:g} N here (radial load {self.radial_load:g} N): no ball is loaded "
+                    f"and the film regressions have no value at Q = 0. Use "
+                    f"ehl = 'instantaneous', a load > 0 N (load + weights), or give "
+                    f"lubricant.k_ehl and c_ehl")
             for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
                                                (k_in, k_out), (c_in, c_out)):
                 f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
@@ -386,6 +397,7 @@ class Scenario:
                     f["c_const"] = c_over if c_over is not None else float(
                         lubrication.c_ehl(fc, qmax))
                 p[tag] = f
+        _check_finite(p)
         return p
 
     def kernel(self):
@@ -419,6 +431,20 @@ class Scenario:
     @classmethod
     def from_json(cls, s: str) -> "Scenario":
         return cls.from_dict(json.loads(s))
+
+
+def _check_finite(p, where="kernel parameter"):
+    """No NaN or inf reaches the compiled kernel: name the derived parameter that is not
+    finite (a combination of valid inputs can still overflow)."""
+    for k, v in p.items():
+        if isinstance(v, dict):
+            _check_finite(v, f"{where} {k}.")
+        elif isinstance(v, list):
+            for i, x in enumerate(v):
+                _check_finite(x, f"{where} {k}[{i}].")
+        elif isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{where}{'' if where.endswith('.') else ' '}{k} = {v} is not "
+                             f"finite: this combination of inputs is outside the model's range")
 
 
 def _qmax(s: Scenario) -> float:

@@ -23,6 +23,7 @@ from libc.string cimport memcpy, strncpy, strlen
 from libc.math cimport isfinite, fabs, fmax
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 from cpython.exc cimport PyErr_CheckSignals
+from cpython.ref cimport PyObject
 
 from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
                                 bearing_forces, set_modes_from_geometry, MAXB, MAXD, MAXR)
@@ -147,6 +148,12 @@ cdef str _cstr(const char* s):
     return s[:strlen(s)].decode("utf-8", "replace")
 
 
+cdef inline double _now() noexcept nogil:
+    cdef timespec ts
+    clock_gettime(CLOCK_MONOTONIC, &ts)
+    return ts.tv_sec + 1e-9 * ts.tv_nsec
+
+
 cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
     cdef Py_ssize_t i
     for i in range(m):
@@ -155,10 +162,69 @@ cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
     return True
 
 
+# Ctrl-C inside one long CVode call: the right-hand side polls the signal handlers every
+# SIG_EVERY calls once SIG_WALL s of wall time have passed. A pending exception (KeyboardInterrupt)
+# is fetched into this thread's slots and the trampoline returns -1, so CVODE stops at once;
+# advance() restores and raises it. Thread-local, so integrators in other threads are unaffected
+# (signal handlers only run in the main thread anyway).
+cdef extern from *:
+    """
+    static __thread int bcy_sig_count = 0;
+    static __thread int bcy_sig_pending = 0;
+    static __thread double bcy_sig_last = 0.0;
+    static __thread PyObject *bcy_sig_type = NULL, *bcy_sig_value = NULL, *bcy_sig_tb = NULL;
+    """
+    int bcy_sig_count
+    int bcy_sig_pending
+    double bcy_sig_last
+    PyObject* bcy_sig_type
+    PyObject* bcy_sig_value
+    PyObject* bcy_sig_tb
+    int _check_signals_nx "PyErr_CheckSignals"() noexcept
+    void _err_fetch "PyErr_Fetch"(PyObject**, PyObject**, PyObject**) noexcept
+    void _err_restore "PyErr_Restore"(PyObject*, PyObject*, PyObject*) noexcept
+
+cdef enum:
+    SIG_EVERY = 32                 # RHS calls between two looks at the clock
+cdef double SIG_WALL = 0.01        # s of wall time between two polls of the signal handlers
+
+
+cdef bint _poll_signals() noexcept nogil:
+    """True when a signal handler raised (the exception is stashed, see above)."""
+    global bcy_sig_count, bcy_sig_pending, bcy_sig_last
+    cdef double now
+    bcy_sig_count += 1
+    if bcy_sig_count < SIG_EVERY:
+        return bcy_sig_pending
+    bcy_sig_count = 0
+    now = _now()
+    if now - bcy_sig_last < SIG_WALL or bcy_sig_pending:
+        return bcy_sig_pending
+    bcy_sig_last = now
+    with gil:
+        if _check_signals_nx() != 0:
+            _err_fetch(&bcy_sig_type, &bcy_sig_value, &bcy_sig_tb)
+            bcy_sig_pending = 1
+    return bcy_sig_pending
+
+
+cdef int _raise_pending() except -1:
+    """Re-raise the exception a poll stashed (no-op when none)."""
+    global bcy_sig_pending, bcy_sig_type, bcy_sig_value, bcy_sig_tb
+    if not bcy_sig_pending:
+        return 0
+    bcy_sig_pending = 0
+    _err_restore(bcy_sig_type, bcy_sig_value, bcy_sig_tb)
+    bcy_sig_type = bcy_sig_value = bcy_sig_tb = NULL
+    return -1
+
+
 cdef int _rhs_tramp(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) noexcept nogil:
     cdef Params* p = <Params*>ud
     cdef double* yd = NV_DATA_S(y)
     cdef double* dy = NV_DATA_S(ydot)
+    if _poll_signals():
+        return -1                  # Ctrl-C: stop CVODE now (advance raises KeyboardInterrupt)
     if not _all_finite(yd, p.n):
         return -1                  # unrecoverable: never let NaN/inf propagate
     bearing_rhs(t, yd, dy, p)
@@ -197,12 +263,6 @@ cdef void _err_tramp(int error_code, const char* module, const char* function, c
         return
     strncpy(buf, msg, _ERRBUF - 1)
     buf[_ERRBUF - 1] = 0
-
-
-cdef inline double _now() noexcept nogil:
-    cdef timespec ts
-    clock_gettime(CLOCK_MONOTONIC, &ts)
-    return ts.tv_sec + 1e-9 * ts.tv_nsec
 
 
 # --------------------------------------------------------------------------------------------
@@ -668,7 +728,7 @@ ctypedef struct EventRec:
 cdef enum:
     CHECK_EVERY = 200              # outputs between Ctrl-C checks
 
-cdef double CHECK_WALL = 0.25      # s of wall time between Ctrl-C checks (checked per CVode return)
+cdef double CHECK_WALL = 0.01      # s of wall time between Ctrl-C checks (checked per CVode return)
 
 _METHODS = ("bdf", "adams")
 _JACOBIANS = ("analytic", "dq")
@@ -723,6 +783,15 @@ cdef class CvodeIntegrator:
         the model's structure (each ball couples only to the shaft and the housing) and solves
         in O(nb) from the same dense matrix; ``"dense"`` is SUNDIALS' dense LU, O(n^3). Both
         give the same trajectory to rounding.
+    lsetup_frequency, jac_eval_frequency : int, optional
+        Most steps between Newton-matrix setups and between Jacobian evaluations
+        (``CVodeSetLSetupFrequency``, ``CVodeSetJacEvalFrequency``; 0 = SUNDIALS' 20 and 51).
+    dgmax_lsetup : float, optional
+        Relative change of gamma that forces a new Newton matrix
+        (``CVodeSetDeltaGammaMaxLSetup``; 0 = SUNDIALS' 0.3).
+    fused_ops : bool, optional
+        Use the serial vector's fused kernels (``N_VEnableFusedOps_Serial``; default False:
+        measured no faster here, bench/run.py).
 
     Attributes
     ----------
@@ -750,9 +819,10 @@ cdef class CvodeIntegrator:
       about 100 ulp of t. At a crossing the driver records the event, flips the flag and calls
       ``CVodeReInit`` (the multistep history is invalid across the jump); ``stats()`` keeps
       running totals across these restarts.
-    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.25 s of wall time
-      has passed, at the next return of ``CVode`` (an output time or a crossing): one very long
-      output interval without crossings delays the check until it ends.
+    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.01 s of wall time
+      has passed, at the next return of ``CVode`` (an output time or a crossing), and inside a
+      long ``CVode`` call by the right-hand side (every 32 calls, at most every 0.01 s), which
+      then stops CVODE; the run restarts cleanly from CVODE's last step (``t``).
     - After a failure ``advance`` may be called again (from ``t``); ``status`` and ``message``
       always describe the last call.
     - The right-hand side trampoline returns -1 (unrecoverable) when the state holds NaN/inf and
@@ -817,7 +887,8 @@ cdef class CvodeIntegrator:
 
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
-                 jacobian="analytic", max_order=0, linear_solver="arrowhead"):
+                 jacobian="analytic", max_order=0, linear_solver="arrowhead",
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -848,6 +919,10 @@ cdef class CvodeIntegrator:
         mxsteps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)
         qmax = 5 if method == "bdf" else 12
         maxord = _integer("max_order", max_order, 0, qmax)
+        # Newton-matrix reuse (performance knobs; 0 = SUNDIALS' defaults 20, 51 and 0.3)
+        msbp = _integer("lsetup_frequency", lsetup_frequency, 0, 2**31 - 1)
+        msbj = _integer("jac_eval_frequency", jac_eval_frequency, 0, 2**31 - 1)
+        dgmax = _real("dgmax_lsetup", dgmax_lsetup, "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
 
         # ---- C setup (a second __init__ starts from scratch) ------------------------------
         self._not_busy("__init__")
@@ -872,7 +947,14 @@ cdef class CvodeIntegrator:
         self.linear_solver = linear_solver
         try:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
-                        first_step_v, mxsteps, maxord, linear_solver)
+                        first_step_v, mxsteps, maxord, linear_solver, bool(fused_ops))
+            if msbp > 0:
+                self._check(CVodeSetLSetupFrequency(self.mem, msbp), "CVodeSetLSetupFrequency")
+            if msbj > 0:
+                self._check(CVodeSetJacEvalFrequency(self.mem, msbj), "CVodeSetJacEvalFrequency")
+            if dgmax > 0.0:
+                self._check(CVodeSetDeltaGammaMaxLSetup(self.mem, dgmax),
+                            "CVodeSetDeltaGammaMaxLSetup")
         except BaseException:
             self._release()
             raise
@@ -885,7 +967,7 @@ cdef class CvodeIntegrator:
 
     cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
                 str jacobian, double max_step, double first_step, long mxsteps, int maxord,
-                str linear_solver):
+                str linear_solver, bint fused_ops=True):
         cdef int n = self._n
         cdef double[::1] yv = np.ascontiguousarray(y0a)
         cdef double[::1] av
@@ -900,6 +982,10 @@ cdef class CvodeIntegrator:
         d = NV_DATA_S(self._yv)
         for i in range(n):
             d[i] = yv[i]
+        if fused_ops:
+            # fused vector kernels (one pass for CVODE's multi-vector sums: Nordsieck predictor,
+            # corrector, error weights); CVODE's work vectors are clones and inherit them
+            N_VEnableFusedOps_Serial(self._yv, 1)
         self.mem = CVodeCreate(CV_BDF if method == "bdf" else CV_ADAMS, self.ctx)
         if self.mem == NULL:
             raise MemoryError("CVodeCreate failed")
@@ -976,6 +1062,60 @@ cdef class CvodeIntegrator:
             self.ev = NULL
         self.n_ev = 0
         self.cap_ev = 0
+
+    def _step_profile(self, double t_end):
+        """Diagnostics for bench/run.py: step one internal step at a time up to ``t_end`` (s)
+        and return, per step, its size h (s), order q, and the state index with the largest
+        weighted local error estimate |ele_i| * ewt_i (the component that limits the step).
+        Roots are handled as in ``advance`` (event recorded, mode flipped, restart). It leaves
+        CVODE's stop time at ``t_end``: use the integrator for nothing else afterwards."""
+        self._not_busy("_step_profile")
+        if self.mem == NULL:
+            raise RuntimeError("this CvodeIntegrator has been freed")
+        cdef N_Vector ele = N_VNew_Serial(self._n, self.ctx)
+        cdef N_Vector ewt = N_VNew_Serial(self._n, self.ctx)
+        cdef double t = self._t, h, e, best
+        cdef int q, flag, i, ib, r
+        hs, qs, idx = [], [], []
+        try:
+            CVodeSetStopTime(self.mem, t_end)
+            while t < t_end:
+                flag = CVode(self.mem, t_end, self._yv, &t, CV_ONE_STEP)
+                self._fresh = False
+                if flag < 0:
+                    raise RuntimeError(flag_message(flag))
+                if flag == CV_ROOT_RETURN:
+                    self._t = t
+                    CVodeGetRootInfo(self.mem, self.rootsfound)
+                    for r in range(self.nroots):
+                        if self.rootsfound[r] != 0:
+                            self._push_event(t, r)
+                    self._harvest()
+                    CVodeReInit(self.mem, t, self._yv)
+                    CVodeSetStopTime(self.mem, t_end)
+                    self.n_reinit += 1
+                    continue
+                CVodeGetLastStep(self.mem, &h)
+                CVodeGetLastOrder(self.mem, &q)
+                CVodeGetEstLocalErrors(self.mem, ele)
+                CVodeGetErrWeights(self.mem, ewt)
+                best = -1.0
+                ib = 0
+                for i in range(self._n):
+                    e = fabs(NV_DATA_S(ele)[i]) * NV_DATA_S(ewt)[i]
+                    if e > best:
+                        best = e
+                        ib = i
+                hs.append(h)
+                qs.append(q)
+                idx.append(ib)
+                if flag == CV_TSTOP_RETURN:
+                    break
+            self._t = t
+        finally:
+            N_VDestroy(ele)
+            N_VDestroy(ewt)
+        return np.array(hs), np.array(qs), np.array(idx)
 
     def _linsol_debug(self, check=None, shadow=None):
         """Debug hook of the arrowhead solver, for tests only (None with the dense one).
@@ -1245,6 +1385,13 @@ cdef class CvodeIntegrator:
             else:
                 kp[0] = k
                 tfail[0] = t
+                if bcy_sig_pending:
+                    # interrupted from the RHS: restart cleanly from CVODE's last step (t, y)
+                    self._t = t
+                    self._harvest()
+                    CVodeReInit(self.mem, t, self._yv)
+                    self.n_reinit += 1
+                    return 0
                 return flag
             if _now() - start > CHECK_WALL:
                 break
@@ -1272,8 +1419,8 @@ cdef class CvodeIntegrator:
         RuntimeError
             The integrator has been freed.
         KeyboardInterrupt
-            Ctrl-C (checked every 200 outputs and every 0.25 s of wall time). The integrator
-            stays consistent at ``t``; the finished rows are in ``partial``.
+            Ctrl-C (polled about every 0.01 s of wall time). The integrator stays consistent
+            at ``t``; the finished rows are in ``partial``.
 
         Examples
         --------
@@ -1313,6 +1460,7 @@ cdef class CvodeIntegrator:
                 if flag < 0:
                     break
                 try:
+                    _raise_pending()
                     PyErr_CheckSignals()
                 except BaseException:
                     self.partial = (tt[:k].copy(), out[:k].copy())

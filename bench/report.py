@@ -1,0 +1,459 @@
+"""docs/performance.md from the benchmark JSON (nothing hand-typed).
+
+    python bench/report.py [--json bench/results.json] [--out docs/performance.md]
+    python bench/report.py --add-history RESULTS.json "label of the change"   # record a run
+
+``bench/history.json`` keeps one summary per recorded run (before/after each optimisation);
+the report renders it as the table of what each change bought.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+HISTORY = os.path.join(HERE, "history.json")
+
+
+def _f(v, p=3):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, int):
+        return str(v)
+    if abs(v) >= 1000:
+        return f"{v:,.0f}"
+    return f"{v:.{p}g}"
+
+
+def _row(tab, startswith):
+    for r in tab["rows"]:
+        if r["label"].startswith(startswith):
+            return r
+    return None
+
+
+def summary(res):
+    """The few numbers a history entry keeps."""
+    out = {"commit": res["meta"].get("commit"), "date_utc": res["meta"].get("date_utc"),
+           "note": res["meta"].get("note", "")}
+    for tab in res["cases"]:
+        name = "lubricated" if tab["lubricated"] else "dry"
+        cv = _row(tab, "cvode")
+        rk = tab["rows"][0]
+        out[name] = {"rk4_wall_per_sim_s": rk["wall_per_sim_s"],
+                     "cvode_wall_per_sim_s": cv["wall_per_sim_s"],
+                     "cvode_steps_per_sim_s": cv["steps_per_sim_s"],
+                     "cvode_err_max_pct": cv["harmonic_err_max_pct"],
+                     "cvode_x_vs_rk4": cv["x_vs_rk4"],
+                     "cvode_rtol": cv["options"].get("rtol")}
+        st = _row(tab, "rk4 5e-7")
+        if st:
+            out[name]["cvode_x_vs_rk4_stable_step"] = st["wall_per_sim_s"] / cv["wall_per_sim_s"]
+    for c in res.get("rhs_cost", []):
+        if c["nb"] == 8:
+            out[f"rhs_ns_{'lubricated' if c['lubricated'] else 'dry'}"] = c["rhs_ns"]
+    return out
+
+
+def slope(xs, ys):
+    """Least-squares exponent of y ~ x^k."""
+    lx = [math.log(x) for x in xs]
+    ly = [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    den = sum((a - mx) ** 2 for a in lx)
+    return sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / den if den else float("nan")
+
+
+def targets(res):
+    """(target, measured, met) rows."""
+    out = []
+    dry, lub = res["cases"][0], res["cases"][1]
+    cvd, cvl = _row(dry, "cvode"), _row(lub, "cvode")
+    out.append(("CVODE >= 10x RK4 1e-6 s, dry, at <= 1 % on 1x-3x BPFO",
+                f"{cvd['x_vs_rk4']:.2f}x, error {_f(cvd['harmonic_err_max_pct'])} %",
+                cvd["x_vs_rk4"] >= 10 and (cvd["harmonic_err_max_pct"] or 99) <= 1))
+    st = _row(lub, "rk4 5e-7")
+    if st:
+        x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
+        out.append(("CVODE >= 30x RK4 at its largest stable step (5e-7 s), lubricated, <= 1 %",
+                    f"{x:.1f}x (and {cvl['x_vs_rk4']:.1f}x RK4 2.5e-7 s), error "
+                    f"{_f(cvl['harmonic_err_max_pct'])} %",
+                    x >= 30 and (cvl["harmonic_err_max_pct"] or 99) <= 1))
+    rc = [c for c in res.get("rhs_cost", []) if c["nb"] == 8 and not c["lubricated"]]
+    if rc:
+        out.append(("one RHS <= 150 ns, 8 balls dry", f"{rc[0]['rhs_ns']:.0f} ns",
+                    rc[0]["rhs_ns"] <= 150))
+    for tab in (dry, lub):
+        c = _row(tab, "cvode")
+        if c and c.get("x_vs_numpy"):
+            out.append((f"CVODE >= 300x solve_ivp with a NumPy RHS "
+                        f"({'lubricated' if tab['lubricated'] else 'dry'})",
+                        f"{c['x_vs_numpy']:.0f}x", c["x_vs_numpy"] >= 300))
+    sc = res.get("scaling")
+    if sc:
+        for lub_ in (False, True):
+            pts = [p for p in sc["balls"] if p["solver"] == "cvode" and p["lubricated"] == lub_]
+            if len(pts) >= 2:
+                nbs = [p["nb"] for p in pts]
+                k = slope(nbs, [p["wall_per_sim_s"] for p in pts])
+                ks = slope(nbs, [p["steps_per_sim_s"] for p in pts])
+                kp = slope(nbs, [p["wall_per_sim_s"] / p["steps_per_sim_s"] for p in pts])
+                out.append((f"CVODE cost per simulated second at most linear in balls "
+                            f"({'lubricated' if lub_ else 'dry'})",
+                            f"exponent {k:.2f} over {nbs} balls = steps/s exponent {ks:.2f} "
+                            f"x cost per step exponent {kp:.2f}", k <= 1.1))
+    return out
+
+
+def why(res):
+    """Sentences computed from the measurements: where CVODE's time goes."""
+    out = []
+    dry = res["cases"][0]
+    cv, rk = _row(dry, "cvode"), dry["rows"][0]
+    if not cv:
+        return out
+    per_step = 1e6 * cv["wall_per_sim_s"] / cv["steps_per_sim_s"]
+    rc = {(c["lubricated"], c["nb"]): c for c in res.get("rhs_cost", [])}
+    c8 = rc.get((False, 8))
+    if c8:
+        model = 1e-3 * (cv["rhs_per_sim_s"] * c8["rhs_ns"] + cv["jac_per_sim_s"] * c8["jac_ns"]
+                        + cv["steps_per_sim_s"] * 1.2 * c8["roots_ns"]) / cv["steps_per_sim_s"]
+        out.append(f"- **Where the dry CVODE time goes.** {_f(cv['steps_per_sim_s'])} steps per "
+                   f"simulated second (mean step {_f(1e6 / cv['steps_per_sim_s'])} us), "
+                   f"{_f(per_step)} us of wall time per step, of which the model (RHS, Jacobian "
+                   f"and roots at their measured cost) is about {_f(model)} us: the rest is "
+                   f"SUNDIALS' own per-step work (prediction, Newton vectors, error test, root "
+                   f"check, interpolation to the outputs). At that cost, 10x RK4 "
+                   f"({_f(rk['wall_per_sim_s'] / 10)} s per simulated second) would need at most "
+                   f"{_f(rk['wall_per_sim_s'] / 10 / (per_step * 1e-6))} steps per simulated "
+                   f"second, a mean step of "
+                   f"{_f(1e6 * per_step * 1e-6 * 10 / rk['wall_per_sim_s'])} us.")
+    prof = res.get("step_profile", {}).get("dry")
+    if prof:
+        out.append(f"- **Few steps are spent at the crossings themselves.** In the 1 ms after "
+                   f"each of the {prof['events']} crossings CVODE steps at "
+                   f"{_f(prof['steps_per_s_within_1ms_after_event'])} per second, elsewhere at "
+                   f"{_f(prof['steps_per_s_elsewhere'])} per second; that first millisecond "
+                   f"holds {_f(100 * prof['fraction_of_steps_within_1ms_after_event'])} % of "
+                   f"the steps, so cheaper events and restarts cannot buy 10x (the restart "
+                   f"levers below measure no gain).")
+    if prof and "limiting_ball_zone" in prof:
+        z = prof["limiting_ball_zone"]
+        tz = max(1, sum(z.values()))
+        ts = max(1, sum(prof["limiting_state"].values()))
+        out.append(f"- **The balls' velocities limit the step** in "
+                   f"{_f(100 * prof['limiting_state']['ball velocity'] / ts)} % of the steps; the "
+                   f"limiting ball is on the unloaded side (|theta| >= 90 deg, rattling in the "
+                   f"clearance) in "
+                   f"{_f(100 * z['unloaded side |theta| >= 90 deg'] / tz)} % of them, at the "
+                   f"load-zone edge in {_f(100 * z['zone edge 45-90 deg'] / tz)} %, inside the "
+                   f"load zone in {_f(100 * z['load zone |theta| < 45 deg'] / tz)} %.")
+    dg = {r["label"]: r for r in res.get("diagnostics", [])}
+    if dg:
+        parts = [f"{k}: {_f(v['steps_per_sim_s'])} steps/s" for k, v in dg.items()]
+        out.append("- **What sets the step (diagnostic variants of the physics, not defaults):** "
+                   + "; ".join(parts) + ". Without a defect the balls entering and leaving the "
+                   "load zone and rattling in the clearance already cost that many steps; each "
+                   "defect impact then sets the balls ringing (lightly damped contacts, "
+                   "beta = 1e-5 s) for longer than a millisecond. Keeping the unloaded balls on "
+                   "the outer race (centrifugal force) or 10x the contact damping removes only "
+                   "part of it, and the physics rule keeps both as they are.")
+    cur = res.get("rtol_curve", {}).get("dry")
+    if cur and cur["points"]:
+        lo = min(cur["points"], key=lambda p: p["steps_per_sim_s"])
+        out.append(f"- **Looser tolerances do not get there either:** at rtol = {lo['rtol']:g} "
+                   f"CVODE still takes {_f(lo['steps_per_sim_s'])} steps/s "
+                   f"({_f(lo['wall_per_sim_s'])} s per simulated second) and the 1x-3x error "
+                   f"is already {_f(lo['harmonic_err_max_pct'])} %.")
+    lub = res["cases"][1] if len(res["cases"]) > 1 else None
+    cvl = _row(lub, "cvode") if lub else None
+    st = _row(lub, "rk4 5e-7") if lub else None
+    if cvl and st:
+        bound = st["rhs_per_sim_s"] / cvl["rhs_per_sim_s"]
+        x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
+        r_ns = 1e9 * st["wall_per_sim_s"] / st["rhs_per_sim_s"]
+        o_us = (1e6 * cvl["wall_per_sim_s"] - 1e-3 * r_ns * cvl["rhs_per_sim_s"]) \
+            / cvl["steps_per_sim_s"]
+        out.append(f"- **Lubricated, against RK4 at 5e-7 s.** RK4 makes "
+                   f"{_f(st['rhs_per_sim_s'])} RHS calls per simulated second (about "
+                   f"{_f(r_ns)} ns each inside RK4: the film law), CVODE "
+                   f"{_f(cvl['rhs_per_sim_s'])} in {_f(cvl['steps_per_sim_s'])} steps. Even "
+                   f"with no per-step overhead CVODE could be at most {_f(bound)}x faster; it "
+                   f"is {_f(x)}x because each step also costs about {_f(o_us)} us of SUNDIALS' "
+                   f"own work. The ratio grows with the RHS cost: making the film law cheaper "
+                   f"speeds up both solvers, and RK4 more.")
+    npy = _row(dry, "solve_ivp LSODA (NumPy")
+    if npy and c8:
+        out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
+                   f"{_f(npy['rhs_per_sim_s'])} RHS calls per simulated second at about "
+                   f"{_f(1e6 * npy['wall_per_sim_s'] / npy['rhs_per_sim_s'])} us each (the "
+                   f"compiled RHS: {c8['rhs_ns']:.0f} ns); CVODE's wall time is dominated by "
+                   f"its per-step overhead, so the ratio is the NumPy call's cost over "
+                   f"SUNDIALS' per-step cost, not over the compiled RHS.")
+    out.append("")
+    return out
+
+
+def render(res, history, png_rel):
+    m = res["meta"]
+    L = []
+    L.append("# Performance\n")
+    L.append(f"Generated by `python bench/report.py` from `{os.path.relpath(res['_path'], ROOT)}`"
+             f" (run `python bench/run.py`, commit `{m.get('commit')}`, {m.get('date_utc')}, "
+             f"{m.get('cpus')} CPUs, load average {m['load_avg_start'][0]:.2f} at start, "
+             f"{m.get('load_avg_end', [float('nan')])[0]:.2f} at end; the machine is shared, "
+             f"so timings are noisy: compare ratios within the run). Nothing here is typed by "
+             f"hand.\n")
+    L.append(f"Case: the paper's default (outer race, 0.5 mm, 22 kg, 1500 rpm), every solver from "
+             f"the same state after {m['settle_s']:g} s of settling, {m['duration_s']:g} s timed, "
+             f"outputs at {m['output_rate_hz']:g} Hz. Error: against RK4 at "
+             f"{m['reference_dt_s']:g} s from the same state; *1-3x %* is the largest relative "
+             f"error of the 1x, 2x, 3x BPFO amplitudes in the {m['sensor_fs_hz']:g} Hz "
+             f"instrument's velocity spectrum, *RMS %* the RMS of the difference of the "
+             f"decimated 1 kHz housing velocities over the reference's RMS. Python-callback "
+             f"solvers run {m['py_span_s']:g} s, the NumPy RHS {m['np_span_s']:g} s (errors on "
+             f"those spans; cost per simulated second).\n")
+    L.append(f"![benchmark]({png_rel})\n")
+    L.append("## Targets\n")
+    L.append("| target | measured | met |\n|---|---|---|")
+    for t, v, ok in targets(res):
+        L.append(f"| {t} | {v} | {'yes' if ok else '**no**'} |")
+    L.append("")
+    L.extend(why(res))
+    L.append("## Solvers side by side\n")
+    for tab in res["cases"]:
+        name = "lubricated" if tab["lubricated"] else "dry"
+        L.append(f"### {name} (BPFO {tab['bpfo_hz']:.2f} Hz; reference 1-3x amplitudes "
+                 f"{', '.join(_f(x, 4) for x in tab['reference_harmonics_mm_s'] or [])} mm/s)\n")
+        L.append("| solver | span s | wall s per sim s | steps/s | RHS/s | Jac/s | events | "
+                 "1-3x % | RMS % | x RK4 | x NumPy | status |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for r in tab["rows"]:
+            st = "ok" if r["status"] == 0 else r["message"].split(":")[0]
+            L.append(f"| {r['label']} | {_f(r['span_s'])} | {_f(r['wall_per_sim_s'])} | "
+                     f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
+                     f"{_f(r['jac_per_sim_s'])} | {r['events']} | "
+                     f"{_f(r['harmonic_err_max_pct'])} | {_f(r['rms_err_pct'])} | "
+                     f"{_f(r['x_vs_rk4'])} | {_f(r['x_vs_numpy'])} | {st} |")
+        ref = tab["reference"]
+        L.append(f"\nReference RK4 {m['reference_dt_s']:g} s: {_f(ref['wall_per_sim_s'])} s per "
+                 f"simulated second. *x RK4* is relative to the first row (RK4 at the step its "
+                 f"spectrum needs).\n")
+    if res.get("rtol_curve"):
+        L.append("## CVODE accuracy against cost (rtol, atol scaled with it)\n")
+        L.append("`atol = default_atol(nb) * rtol / DEFAULT_RTOL` "
+                 f"(DEFAULT_RTOL = {m['default_rtol']:g} in this run).\n")
+        for name, cur in res["rtol_curve"].items():
+            L.append(f"### {name}\n")
+            L.append("| rtol | wall s per sim s | steps/s | Jac/s | 1-3x % | RMS % | status |")
+            L.append("|---|---|---|---|---|---|---|")
+            for p in cur["points"]:
+                L.append(f"| {p['rtol']:g} | {_f(p['wall_per_sim_s'])} | "
+                         f"{_f(p['steps_per_sim_s'])} | {_f(p['jac_per_sim_s'])} | "
+                         f"{_f(p['harmonic_err_max_pct'])} | {_f(p['rms_err_pct'])} | "
+                         f"{'ok' if p['status'] == 0 else p['message'].split(':')[0]} |")
+            b = cur["cheapest_within_1pct"]
+            L.append("\nCheapest within 1 %: " + (f"rtol = {b['rtol']:g} "
+                     f"({_f(b['wall_per_sim_s'])} s per simulated second, "
+                     f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
+        # one setting for both cases: the loosest rtol within 1 % in every case, tighter ones too
+        ok = None
+        rts = sorted({p["rtol"] for c in res["rtol_curve"].values() for p in c["points"]})
+        for rt in rts:
+            errs = [p["harmonic_err_max_pct"] for c in res["rtol_curve"].values()
+                    for p in c["points"] if p["rtol"] <= rt]
+            if errs and all(e is not None and e <= 1.0 for e in errs):
+                ok = rt
+        L.append(f"**Loosest rtol within 1 % in both cases (and at every tighter rtol): "
+                 f"{ok if ok is None else format(ok, 'g')}**; the default is "
+                 f"{m['default_rtol']:g}.")
+        # the same point in the recorded earlier runs: how much the error moves run to run
+        import glob
+        seen = []
+        for fn in sorted(glob.glob(os.path.join(HERE, "history", "*_results.json"))):
+            with open(fn) as fh:
+                old = json.load(fh)
+            for name, c in old.get("rtol_curve", {}).items():
+                for p in c["points"]:
+                    if p["rtol"] == 1e-3 and p["harmonic_err_max_pct"] is not None:
+                        seen.append(f"{name} {p['harmonic_err_max_pct']:.2f} % in "
+                                    f"bench/history/{os.path.basename(fn)}")
+        if seen:
+            now = [f"{name} {p['harmonic_err_max_pct']:.2f} %"
+                   for name, c in res["rtol_curve"].items() for p in c["points"]
+                   if p["rtol"] == 1e-3 and p["harmonic_err_max_pct"] is not None]
+            L.append(f" At rtol = 1e-3 the error was {', '.join(now)} in this run and "
+                     f"{', '.join(seen)} (atol equal up to rounding): near 1 % it moves by "
+                     f"tenths of a percent between runs (the rattling balls make the trajectory "
+                     f"sensitive; see the RMS column, where even RK4 differs from the "
+                     f"reference in the time domain), hence the margin.")
+        L.append("\n")
+    if res.get("levers"):
+        L.append("## CVODE levers, one at a time (same run, same start)\n")
+        for name, rows in res["levers"].items():
+            L.append(f"### {name}\n")
+            L.append("| variant | wall s per sim s | steps/s | RHS/s | Jac/s | lin. setups | "
+                     "1-3x % | status |")
+            L.append("|---|---|---|---|---|---|---|---|")
+            for r in rows:
+                L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | "
+                         f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
+                         f"{_f(r['jac_per_sim_s'])} | {_f(r['lin_setups'] / r['span_s'])} | "
+                         f"{_f(r['harmonic_err_max_pct'])} | "
+                         f"{'ok' if r['status'] == 0 else r['message'].split(':')[0]} |")
+            L.append("")
+    if res.get("step_profile"):
+        L.append("## Where CVODE's steps go\n")
+        L.append("| case | events | mean step, us | steps/s within 1 ms after a crossing | "
+                 "steps/s elsewhere | share of steps after crossings |")
+        L.append("|---|---|---|---|---|---|")
+        for name, p in res["step_profile"].items():
+            L.append(f"| {name} | {p['events']} | {_f(1e6 * p['mean_step_s'])} | "
+                     f"{_f(p['steps_per_s_within_1ms_after_event'])} | "
+                     f"{_f(p['steps_per_s_elsewhere'])} | "
+                     f"{_f(100 * p['fraction_of_steps_within_1ms_after_event'])} % |")
+        L.append("")
+    for name, p in res.get("step_profile", {}).items():
+        if "limiting_state" not in p:
+            continue
+        tot = sum(p["limiting_state"].values())
+        totz = sum(p["limiting_ball_zone"].values())
+        L.append(f"**{name}: which state limits the step** (largest weighted local error "
+                 f"estimate, CVODE one step at a time, {tot:,} steps; median step "
+                 f"{_f(1e6 * p['median_step_s'])} us): "
+                 + ", ".join(f"{k} {100 * v / tot:.0f} %" for k, v in p["limiting_state"].items())
+                 + ". Where the limiting ball is: "
+                 + ", ".join(f"{k} {100 * v / max(1, totz):.0f} %"
+                             for k, v in p["limiting_ball_zone"].items())
+                 + ". Step sizes: "
+                 + ", ".join(f"{_f(1e6 * a)}-{_f(1e6 * b)} us: {c:,}" for a, b, c in
+                             zip(p["step_hist_edges_s"][:-1], p["step_hist_edges_s"][1:],
+                                 p["step_hist"]))
+                 + ". BDF orders 1-5: " + ", ".join(f"{c:,}" for c in p["order_counts"][1:])
+                 + ".\n")
+    if res.get("diagnostics"):
+        L.append("### What limits the step: CVODE on variants of the physics (diagnostics only)\n")
+        L.append("These variants change the model and are never defaults; they show where the "
+                 "steps come from.\n")
+        L.append("| variant (dry) | wall s per sim s | steps/s | events/s | error-test fails | "
+                 "Newton fails |\n|---|---|---|---|---|---|")
+        for r in res["diagnostics"]:
+            L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | {_f(r['steps_per_sim_s'])}"
+                     f" | {_f(r['events_per_sim_s'])} | {_f(r['err_test_fails'])} | "
+                     f"{_f(r['newton_fails'])} |")
+        L.append("")
+    if res.get("rhs_cost"):
+        L.append("## Cost of one kernel call (RHS, Jacobian, roots)\n")
+        L.append(f"Best of 3 nogil C loops of {res['rhs_cost'][0]['calls']:,} calls each for "
+                 f"the 8-ball RHS, best of 2 loops of {res['rhs_cost'][0]['calls'] // 10:,} "
+                 "calls for the others (`bearing_cy._model.time_rhs`), at the static "
+                 "equilibrium.\n")
+        L.append("| contacts | balls | RHS ns | Jacobian ns | roots ns |\n|---|---|---|---|---|")
+        for c in res["rhs_cost"]:
+            L.append(f"| {'lubricated' if c['lubricated'] else 'dry'} | {c['nb']} | "
+                     f"{c['rhs_ns']:.0f} | {c['jac_ns']:.0f} | {c['roots_ns']:.0f} |")
+        L.append("")
+    sc = res.get("scaling")
+    if sc:
+        L.append("## Cost against the number of balls and the span\n")
+        L.append(sc["note"] + ".\n")
+        L.append("| solver | contacts | balls | span s | wall s per sim s | steps/s | "
+                 "us per step | peak RSS MB |\n|---|---|---|---|---|---|---|---|")
+        for p in sc["balls"] + sc["duration"]:
+            L.append(f"| {p['solver']} | {'lubricated' if p['lubricated'] else 'dry'} | "
+                     f"{p['nb']} | {_f(p['duration'])} | {_f(p['wall_per_sim_s'])} | "
+                     f"{_f(p['steps_per_sim_s'])} | "
+                     f"{_f(1e6 * p['wall_per_sim_s'] / p['steps_per_sim_s'])} | "
+                     f"{p['peak_rss_mb']:.0f} |")
+        L.append("")
+    sw = res.get("sweep")
+    if sw:
+        L.append("## Sweep throughput\n")
+        L.append(f"`solvers.sweep.sweep` on {sw['cases']} cases, {sw['workers']} workers, "
+                 f"{sw['duration_s']:g} s + {sw['settle_s']:g} s settling each: "
+                 f"{sw['wall_s']:.1f} s wall, **{sw['cases_per_min']:.1f} cases per minute**. "
+                 f"Extrapolated (not measured) to the paper's grid of {sw['paper_grid_cases']} "
+                 f"cases: {sw['paper_grid_minutes_extrapolated']:.1f} min. "
+                 f"{sw['note'][:1].upper() + sw['note'][1:]}.\n")
+    if history:
+        L.append("## What each change bought (bench/history.json)\n")
+        L.append("Each row is a full `bench/run.py` run recorded with "
+                 "`bench/report.py --add-history`; ratios within each run.\n")
+        L.append("| change | commit | dry: CVODE s/s | dry: x RK4 | dry err % | "
+                 "lub: CVODE s/s | lub: x RK4 2.5e-7 | lub: x RK4 5e-7 | lub err % | "
+                 "RHS ns dry | RHS ns lub |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        for h in history:
+            d, lb = h.get("dry", {}), h.get("lubricated", {})
+            L.append(f"| {h['label']} | `{h.get('commit')}` | "
+                     f"{_f(d.get('cvode_wall_per_sim_s'))} | {_f(d.get('cvode_x_vs_rk4'))} | "
+                     f"{_f(d.get('cvode_err_max_pct'))} | {_f(lb.get('cvode_wall_per_sim_s'))} | "
+                     f"{_f(lb.get('cvode_x_vs_rk4'))} | "
+                     f"{_f(lb.get('cvode_x_vs_rk4_stable_step'))} | "
+                     f"{_f(lb.get('cvode_err_max_pct'))} | {_f(h.get('rhs_ns_dry'))} | "
+                     f"{_f(h.get('rhs_ns_lubricated'))} |")
+        L.append("")
+    import glob
+    abs_ = sorted(glob.glob(os.path.join(HERE, "history", "ab_*.json")))
+    if abs_:
+        L.append("### A/B measurements of single kernel changes\n")
+        L.append("| change | quantity | before | after | method |\n|---|---|---|---|---|")
+        for fn in abs_:
+            with open(fn) as fh:
+                ab = json.load(fh)
+            b, a_ = min(ab["before_ns"]), min(ab["after_ns"])
+            L.append(f"| {ab['label']} | {ab['what']} | {b:.0f} (best of "
+                     f"{len(ab['before_ns'])}) | {a_:.0f} ({100 * (a_ / b - 1):+.0f} %) | "
+                     f"{ab['method']} |")
+        L.append("")
+    return "\n".join(L)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--json", default=os.path.join(HERE, "results.json"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "performance.md"))
+    ap.add_argument("--png", default=None, help="figure path as linked from the report "
+                    "(default: bench.png next to the JSON for other paths, "
+                    "docs/figures/bench.png for bench/results.json)")
+    ap.add_argument("--history", default=HISTORY, help="history file, or 'none'")
+    ap.add_argument("--add-history", nargs=2, metavar=("RESULTS_JSON", "LABEL"))
+    a = ap.parse_args(argv)
+    if a.add_history:
+        with open(a.add_history[0]) as fh:
+            res = json.load(fh)
+        hist = []
+        if os.path.exists(a.history):
+            with open(a.history) as fh:
+                hist = json.load(fh)
+        hist.append({"label": a.add_history[1], **summary(res)})
+        with open(a.history, "w") as fh:
+            json.dump(hist, fh, indent=1)
+        print(f"{a.history}: {len(hist)} entries")
+        return
+    with open(a.json) as fh:
+        res = json.load(fh)
+    res["_path"] = os.path.abspath(a.json)
+    history = []
+    if a.history != "none" and os.path.exists(a.history):
+        with open(a.history) as fh:
+            history = json.load(fh)
+    if a.png is None:
+        if os.path.abspath(a.json) == os.path.join(HERE, "results.json"):
+            png = os.path.join(ROOT, "docs", "figures", "bench.png")
+        else:
+            png = os.path.join(os.path.dirname(os.path.abspath(a.json)), "bench.png")
+    else:
+        png = a.png
+    png_rel = os.path.relpath(png, os.path.dirname(os.path.abspath(a.out)))
+    text = render(res, history, png_rel)
+    with open(a.out, "w") as fh:
+        fh.write(text)
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
