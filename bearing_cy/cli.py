@@ -508,7 +508,8 @@ def _reproduce(a):
     t0 = time.perf_counter()
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
-                             speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity)
+                             speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
+                             scheduler=a.scheduler)
     paths = write_report(doc, spectra, a.out)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
           f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
@@ -573,6 +574,8 @@ def build_parser():
     rp.add_argument("--settle", type=float, default=None,
                     help="settling s discarded per case (default 0.2; reduced 0.05)")
     rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
+    rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",

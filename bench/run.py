@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import os
 import platform
 import resource
@@ -273,7 +272,6 @@ def step_profile(ctx, a):
     """Where CVODE's steps go: steps per defect-event interval and the step sizes (from the
     counters at every event: one advance per crossing interval)."""
     s, k, t0, y0, _ = ctx
-    from bearing_cy.defects import crossing_times  # noqa: F401  (kinematic, exact)
     integ = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb))
     n_out = int(round(a.duration * 2000))
     grid = t0 + np.arange(1, n_out + 1) / 2000.0     # 0.5 ms bins

@@ -19,7 +19,6 @@ kinematic frequency (:func:`solvers.sweep.summarize`'s rule).
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import os
 import platform
 import sys
@@ -228,38 +227,33 @@ def _work(job):
         return i, {"status": e.status, "message": str(e)}
 
 
-def run_cases(cases, *, duration, settle, workers=None, progress=None, label="cases",
-              solver="cvode"):
-    """Simulate :func:`case` dicts in parallel processes (fork) with a progress bar; returns one
-    summary per case, in order.
+def run_cases(cases, *, duration, settle, workers=None, scheduler=None, progress=None,
+              label="cases", solver="cvode"):
+    """Simulate :func:`case` dicts on the sweep engine's executors (local processes, or a Dask
+    cluster when ``scheduler`` is given) with a progress bar; returns one summary per case, in
+    order.
 
-    (:func:`solvers.sweep.sweep` takes Scenarios and returns its own fixed summary; the report
-    needs more lines per case, so this runs the same kind of pool with :func:`case_summary`.)
+    (:func:`solvers.campaign.run_sweep` keeps a fixed set of columns per case; the report needs
+    every named line and the spectrum, so the jobs here return :func:`case_summary`.)
     """
+    from .campaign import make_executor
     kw = dict(solver=solver, duration=duration, settle=settle)
     jobs = [(i, c, kw) for i, c in enumerate(cases)]
     if progress is None:
         progress = sys.stderr.isatty()
     bar = Progress(len(jobs), label, enabled=bool(progress))
     out = [None] * len(jobs)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    done = 0
-    if workers == 1:
-        for job in jobs:
-            i, row = _work(job)
+    ex = make_executor(workers, scheduler, n_jobs=len(jobs))
+    try:
+        futs = [ex.submit(_work, job) for job in jobs]
+        for done, fut in enumerate(ex.as_completed(futs), 1):
+            i, row = fut.result()
             out[i] = row
-            done += 1
             bar.update(done)
-    else:
-        with mp.get_context("fork").Pool(workers) as pool:
-            try:
-                for i, row in pool.imap_unordered(_work, jobs):
-                    out[i] = row
-                    done += 1
-                    bar.update(done)
-            except KeyboardInterrupt:
-                pool.terminate()
-                raise
+    except BaseException:
+        ex.close(cancel=True)       # Ctrl-C: stop the running cases too
+        raise
+    ex.close()
     bar.close()
     return out
 
@@ -291,7 +285,7 @@ def study_cases(reduced=False):
 
 
 def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
-              speed_sweep=True, sensitivity=True):
+              speed_sweep=True, sensitivity=True, scheduler=None):
     """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
     and the per-case spectra ``{"f": ..., "A_<i>": ...}`` (i indexes ``doc["cases"]``).
 
@@ -307,6 +301,8 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
         Processes (default: the CPU count).
     speed_sweep, sensitivity : bool
         Run those parts.
+    scheduler : str or distributed.Client, optional
+        Run the cases on this Dask cluster instead of local processes.
 
     Examples
     --------
@@ -337,7 +333,7 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
             continue
         t0 = time.perf_counter()
         rows += run_cases(cs, duration=duration, settle=settle, workers=workers,
-                          progress=progress, label=part)
+                          scheduler=scheduler, progress=progress, label=part)
         wall[part] = time.perf_counter() - t0
     spectra = {}
     out = []

@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import itertools
-import multiprocessing as mp
-import os
 
 import numpy as np
 
@@ -82,25 +80,18 @@ def sweep(scenarios, solver="cvode", duration=1.0, settle=0.2, workers=None, pro
         progress = sys.stderr.isatty()
     bar = Progress(len(jobs), "sweep", enabled=bool(progress))
     out = [None] * len(jobs)
-    workers = workers or os.cpu_count() or 1
-    done = 0
-    if workers == 1 or len(jobs) == 1:
-        for job in jobs:
-            i, row = _one(job)
+    from .campaign import make_executor
+    ex = make_executor(workers, None, n_jobs=len(jobs))
+    try:
+        futs = [ex.submit(_one, job) for job in jobs]
+        for done, fut in enumerate(ex.as_completed(futs), 1):
+            i, row = fut.result()
             out[i] = row
-            done += 1
             bar.update(done)
-    else:
-        ctx = mp.get_context("fork")
-        with ctx.Pool(min(workers, len(jobs))) as pool:
-            try:
-                for i, row in pool.imap_unordered(_one, jobs):
-                    out[i] = row
-                    done += 1
-                    bar.update(done)
-            except KeyboardInterrupt:
-                pool.terminate()
-                raise
+    except BaseException:
+        ex.close(cancel=True)
+        raise
+    ex.close()
     bar.close()
     return [{"scenario": s, **row} for s, row in zip(scenarios, out)]
 

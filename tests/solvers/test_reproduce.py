@@ -167,3 +167,22 @@ def test_reanalysis_of_the_stored_cases_gives_the_same_report(run):
              if k not in ("claims", "frequency_table", "sensitivity", "speed", "physics")}
     rp.analyse(again)
     assert rp.render(again) == text
+
+
+def test_study_cases_run_the_same_on_a_dask_cluster():
+    """The reproduction goes through the sweep engine's executors: a Dask LocalCluster gives the
+    same per-case summaries (line amplitudes, floor, spectrum) as local processes."""
+    distributed = pytest.importorskip("distributed")
+    grid, _, _ = rp.study_cases(reduced=True)
+    dry = [c for c in grid if not c["lubricated"]]
+    cases = [next(c for c in dry if c["race"] == r) for r in ("none", "outer", "inner")]
+    local = rp.run_cases(cases, duration=0.05, settle=0.02, workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = rp.run_cases(cases, duration=0.05, settle=0.02, scheduler=client, progress=False)
+    for a, b in zip(local, dask):
+        assert a["status"] == b["status"] == 0
+        assert a["fault_mm_s"] == b["fault_mm_s"] and a["floor_mm_s"] == b["floor_mm_s"]
+        np.testing.assert_array_equal(a["_spectrum"], b["_spectrum"])
+    assert {a["fault"] for a in local} == {"VC", "BPFO", "BPFI"}
