@@ -3,6 +3,8 @@ import os
 import sys
 
 import numpy as np
+import signal
+
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -60,3 +62,13 @@ try:
     settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 except ImportError:        # hypothesis is a test dependency (scripts/install.sh)
     pass
+
+
+@pytest.fixture
+def sigint_raises():
+    """SIGINT raises KeyboardInterrupt during the test even when the runner was started with
+    SIGINT ignored (a background job of a non-interactive shell): interrupt_main and
+    pthread_kill would otherwise do nothing and an interrupt test would run to its end."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)

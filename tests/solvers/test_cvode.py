@@ -103,7 +103,7 @@ def test_save_and_load_round_trip(tmp_path):
 
 
 @pytest.mark.parametrize("solver", ["cvode", "rk4"])
-def test_ctrl_c_stops_a_long_run_cleanly(solver):
+def test_ctrl_c_stops_a_long_run_cleanly(solver, sigint_raises):
     import _thread
     import threading
     import time

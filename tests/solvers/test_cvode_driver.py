@@ -591,7 +591,7 @@ def test_linear_solver_option(case):
 # ----------------------------------------------------------------------------------------------
 # Ctrl-C
 
-def test_keyboard_interrupt_is_prompt_and_leaves_a_usable_state(case):
+def test_keyboard_interrupt_is_prompt_and_leaves_a_usable_state(case, sigint_raises):
     sc, k, y0 = case
     integ = CvodeIntegrator(k, 0.0, y0)
     t_out = np.linspace(1e-5, 5.0, 500_000)     # ~20 s of wall time if not interrupted

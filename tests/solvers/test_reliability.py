@@ -20,21 +20,17 @@ import pytest
 
 import solvers.api as api
 from bearing_cy import Defect, Scenario
-from bearing_cy._io import atomic_path, atomic_write
+from bearing_cy._io import atomic_write
 from bearing_cy.static import equilibrium
 from solvers import Result, SolverError, simulate
-from solvers.stream import ChunkWriter, _read_header_shape
+from solvers.stream import _read_header_shape
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True)
-def _sigint_raises():
-    """SIGINT raises KeyboardInterrupt here even when the runner was started with SIGINT
-    ignored (a background job of a non-interactive shell)."""
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, old)
+def _sigint_raises(sigint_raises):
+    """Every test here sends SIGINT (tests/conftest.py)."""
 
 
 def _no_temp_files(d):

@@ -11,10 +11,8 @@ from solvers import simulate
 
 
 @pytest.fixture(autouse=True)
-def _sigint_raises():
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)   # even if started ignored
-    yield
-    signal.signal(signal.SIGINT, old)
+def _sigint_raises(sigint_raises):
+    """Every test here sends SIGINT (tests/conftest.py)."""
 
 
 def test_interrupted_streaming_run_leaves_the_old_recording(tmp_path):
