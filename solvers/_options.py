@@ -85,6 +85,14 @@ def validate_options(solver, options, n):
         _integer("max_order", o["max_order"], 0, 12 if adams else 5)
     if "dt" in o:
         _real("dt (s)", o["dt"], "(0, 1e-3]", 0.0, 1e-3, lo_open=True)
+    # CVODE's Newton-matrix reuse knobs (0 = SUNDIALS' defaults)
+    for k in ("lsetup_frequency", "jac_eval_frequency"):
+        if k in o:
+            _integer(k, o[k], 0, 2**31 - 1)
+    if "dgmax_lsetup" in o:
+        _real("dgmax_lsetup", o["dgmax_lsetup"], "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
+    if "fused_ops" in o and not isinstance(o["fused_ops"], (bool, np.bool_)):
+        raise TypeError(f"fused_ops = {o['fused_ops']!r}: give True or False")
     if solver == "scipy":
         if "max_step" in o:
             _real("max_step", o["max_step"], "(0, inf] s", 0.0, lo_open=True, allow_inf=True)

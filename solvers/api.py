@@ -34,7 +34,8 @@ class SolverError(RuntimeError):
 # against the integrators' signatures.
 SOLVER_OPTIONS = {
     "cvode": ("rtol", "atol", "method", "max_step", "first_step", "max_num_steps", "jacobian",
-              "max_order", "linear_solver"),
+              "max_order", "linear_solver", "lsetup_frequency", "jac_eval_frequency",
+              "dgmax_lsetup", "fused_ops"),
     "rk4": ("dt",),
     "sksundae": ("rtol", "atol", "method", "max_num_steps", "max_step", "first_step",
                  "jacobian"),

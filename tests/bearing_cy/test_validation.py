@@ -115,6 +115,12 @@ RULES = [
      ["max_order", "6", "[0, 5]"]),
     ("dt", lambda: simulate(solver="rk4", duration=D, dt=1e-2), ValueError,
      ["dt (s)", "0.01", "(0, 1e-3]"]),
+    ("lsetup_frequency", lambda: simulate(duration=D, lsetup_frequency=-1), ValueError,
+     ["lsetup_frequency", "-1", "[0, 2147483647]"]),
+    ("dgmax_lsetup", lambda: simulate(duration=D, dgmax_lsetup=-0.5), ValueError,
+     ["dgmax_lsetup", "-0.5", "0.3"]),
+    ("fused_ops", lambda: simulate(duration=D, fused_ops="yes"), TypeError,
+     ["fused_ops", "'yes'", "True or False"]),
 ]
 
 
