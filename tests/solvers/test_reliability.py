@@ -347,3 +347,30 @@ def test_10000_solvers_keep_rss_flat():
     after = _rss_mb()
     print(f"RSS before {before:.1f} MB, after 10,000 solvers {after:.1f} MB")
     assert after - before < 8.0              # one CvodeIntegrator holds ~20 kB of C memory
+
+
+def _keyword_names(cls):
+    """Keyword arguments of an integrator: from inspect (Python classes) or from the signature
+    Cython embeds as the class docstring's first line (embedsignature=True)."""
+    try:
+        params = list(inspect.signature(cls.__init__).parameters)
+        if params[-2:] != ["args", "kwargs"]:
+            return set(params[4:])                  # self, kernel, t0, y0
+    except (TypeError, ValueError):
+        pass
+    first = cls.__doc__.splitlines()[0]
+    inner = first[first.index("(") + 1:first.rindex(")")]
+    return {p.split("=")[0].split()[-1] for p in inner.split(",") if "=" in p}   # "double dt=1e-6"
+
+
+@pytest.mark.parametrize("solver", ["cvode", "rk4", "sksundae", "scipy"])
+def test_api_accepts_exactly_the_integrators_options(solver):
+    """simulate() rejects unknown option names before any C code runs, so its list must be the
+    integrator's keyword list: a missing name would refuse a real option, an extra one would
+    reach the integrator as an unexpected keyword."""
+    from solvers._cvode import CvodeIntegrator
+    from solvers._rk4 import Rk4Integrator
+    from solvers.backends import ScipyIntegrator, SksundaeIntegrator
+    cls = {"cvode": CvodeIntegrator, "rk4": Rk4Integrator, "sksundae": SksundaeIntegrator,
+           "scipy": ScipyIntegrator}[solver]
+    assert set(api.SOLVER_OPTIONS[solver]) == _keyword_names(cls)
