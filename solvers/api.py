@@ -101,6 +101,7 @@ class Progress:
             self.stream.flush()
 
 
+MIN_SETTLE = 1e-9           # s: the smallest settling time accepted (0 skips settling)
 DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
 LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
 
@@ -225,6 +226,11 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     check_option_names(solver, options)
     duration = check_real("duration", duration, "s", 0.0, 1e4, lo_open=True)
     settle = check_real("settle", settle, "s", 0.0, 1e4)
+    if 0.0 < settle < MIN_SETTLE:
+        # a settle far below any time scale of the model only reaches CVODE as round-off (a
+        # subnormal 5e-324 s made it fail with CV_ILL_INPUT): refuse it, as a range
+        raise ValueError(f"settle (s) = {settle!r} is out of range; accepted: 0 or "
+                         f"[{MIN_SETTLE:g}, 1e+04]")
     output_rate = check_real("output_rate", output_rate, "Hz", 100.0, 1e7)
     f_hi = highest_fault_frequency(scenario)
     if output_rate < 2.0 * f_hi:

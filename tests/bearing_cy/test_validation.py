@@ -115,6 +115,8 @@ RULES = [
      ["max_order", "6", "[0, 5]"]),
     ("dt", lambda: simulate(solver="rk4", duration=D, dt=1e-2), ValueError,
      ["dt (s)", "0.01", "(0, 1e-3]"]),
+    ("settle 0 or >= 1e-9 s", lambda: simulate(duration=D, settle=5e-324), ValueError,
+     ["settle (s)", "5e-324", "0 or [1e-09, 1e+04]"]),
     ("lsetup_frequency", lambda: simulate(duration=D, lsetup_frequency=-1), ValueError,
      ["lsetup_frequency", "-1", "[0, 2147483647]"]),
     ("dgmax_lsetup", lambda: simulate(duration=D, dgmax_lsetup=-0.5), ValueError,
