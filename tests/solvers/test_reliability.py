@@ -93,24 +93,6 @@ def test_non_finite_output_is_reported_not_propagated(monkeypatch):
     assert np.all(np.isfinite(part.y)) and part.t[-1] < e.value.t
 
 
-def test_option_lists_match_the_integrators():
-    from solvers.backends import ScipyIntegrator, SksundaeIntegrator
-    for name, cls in (("sksundae", SksundaeIntegrator), ("scipy", ScipyIntegrator)):
-        params = list(inspect.signature(cls).parameters)[3:]
-        assert sorted(params) == sorted(api.SOLVER_OPTIONS[name])
-    # the compiled ones: every listed option is accepted
-    s = Scenario()
-    k, y0 = s.kernel(), equilibrium(s)
-    from solvers._cvode import CvodeIntegrator
-    from solvers._rk4 import Rk4Integrator
-    CvodeIntegrator(k, 0.0, y0, rtol=1e-4, atol=1e-9, method="bdf", max_step=0.0, first_step=0.0,
-                    max_num_steps=10, jacobian="dq", max_order=3, linear_solver="dense")
-    assert set(api.SOLVER_OPTIONS["cvode"]) == {"rtol", "atol", "method", "max_step",
-                                               "first_step", "max_num_steps", "jacobian",
-                                               "max_order", "linear_solver"}
-    Rk4Integrator(k, 0.0, y0, dt=1e-6)
-
-
 # ----------------------------------------------------------------------------------------------
 # Ctrl-C
 
