@@ -39,7 +39,9 @@ fi
 echo "[install] building the Cython extensions (setup.py build_ext --inplace)"
 $PY setup.py -q build_ext --inplace >/dev/null
 # console script `bearing-cy`: an editable install without rebuilding isolation
-if ! command -v bearing-cy >/dev/null 2>&1 || ! $PY -c "import bearing_cy, sys; sys.exit(0 if bearing_cy.__file__.startswith('$(pwd)') else 1)" 2>/dev/null; then
+# (checked from / so that this folder's own bearing_cy does not hide where the installed one is)
+HERE=$(pwd)
+if ! command -v bearing-cy >/dev/null 2>&1 || ! (cd / && $PY -c "import bearing_cy, sys; sys.exit(0 if bearing_cy.__file__.startswith('$HERE/') else 1)") 2>/dev/null; then
   echo "[install] pip install -e . (console script bearing-cy)"
   $PY -m pip install -q --disable-pip-version-check $PIPX --no-build-isolation --no-deps -e .
 fi

@@ -149,8 +149,12 @@ def canonical_params(params):
     ok = set(accepted_names())
     for k, v in dict(params).items():
         if k not in ok:
-            raise ValueError(f"sweep parameter {k!r} is not known; accepted: "
-                             f"{', '.join(accepted_names())}")
+            import difflib
+            close = difflib.get_close_matches(str(k), accepted_names(), n=3, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+            # an unknown name is TypeError, as everywhere in the API (README, Errors)
+            raise TypeError(f"sweep parameter {k!r} is not known{hint} Accepted: "
+                            f"{', '.join(accepted_names())}")
         if k.startswith("options."):
             k = k[len("options."):]
         if k in ALIASES:

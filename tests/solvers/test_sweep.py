@@ -124,7 +124,7 @@ def test_case_ids_are_canonical():
     assert a == b                                   # the same case, spelled two ways
     assert a != case_id(*build_case({"load_kg": 22, "duration": 0.2, "settle": 0.05}))
     assert a != case_id(*build_case({"load_kg": 22, **FAST}), {"fs": 2000.0})
-    with pytest.raises(ValueError, match="not known"):
+    with pytest.raises(TypeError, match="'lod_kg' is not known; did you mean 'load_kg'"):
         build_case({"lod_kg": 3})
     with pytest.raises(ValueError, match="given twice"):
         build_case({"load_kg": 3, "load": 30.0})
