@@ -557,6 +557,35 @@ def make_executor(workers=None, scheduler=None, n_jobs=None):
     return InlineExecutor() if workers == 1 else LocalExecutor(workers)
 
 
+def _indexed(fn, i, job):
+    # the index travels with the job: results are put back in order whatever the executor
+    return i, fn(job)
+
+
+def map_jobs(fn, jobs, *, workers=None, scheduler=None, progress=None, label="cases"):
+    """``[fn(job) for job in jobs]`` on a sweep executor (:func:`make_executor`), in job order,
+    with a progress bar; Ctrl-C or an error stops the running jobs too. For callers that want
+    their own per-case summary instead of the table of :func:`run_sweep`."""
+    jobs = list(jobs)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = Progress(len(jobs), label, enabled=bool(progress))
+    ex = make_executor(workers, scheduler, n_jobs=len(jobs))
+    try:
+        futs = [ex.submit(_indexed, fn, i, job) for i, job in enumerate(jobs)]
+        out = [None] * len(jobs)
+        for done, fut in enumerate(ex.as_completed(futs), 1):
+            i, value = fut.result()
+            out[i] = value
+            bar.update(done)
+    except BaseException:
+        ex.close(cancel=True)
+        raise
+    ex.close()
+    bar.close()
+    return out
+
+
 # ----------------------------------------------------------------------------- table
 class ResultsTable:
     """The Parquet table of a sweep with its append-only journal (see module docstring)."""

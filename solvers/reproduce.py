@@ -21,12 +21,11 @@ from __future__ import annotations
 import math
 import os
 import platform
-import sys
 import time
 
 import numpy as np
 
-from .api import Progress, SolverError, simulate
+from .api import SolverError, simulate
 
 # ----------------------------------------------------------------------------------------------
 # The paper's published numbers (data, cited). Section numbers are those of the paper.
@@ -219,12 +218,12 @@ def case_summary(result, fs=1000.0, n=4096):
 
 
 def _work(job):
-    i, c, kw = job
+    c, kw = job
     try:
         r = simulate(scenario_of(c), progress=False, **kw)
-        return i, case_summary(r)
+        return case_summary(r)
     except SolverError as e:
-        return i, {"status": e.status, "message": str(e)}
+        return {"status": e.status, "message": str(e)}
 
 
 def run_cases(cases, *, duration, settle, workers=None, scheduler=None, progress=None,
@@ -236,26 +235,10 @@ def run_cases(cases, *, duration, settle, workers=None, scheduler=None, progress
     (:func:`solvers.campaign.run_sweep` keeps a fixed set of columns per case; the report needs
     every named line and the spectrum, so the jobs here return :func:`case_summary`.)
     """
-    from .campaign import make_executor
+    from .campaign import map_jobs
     kw = dict(solver=solver, duration=duration, settle=settle)
-    jobs = [(i, c, kw) for i, c in enumerate(cases)]
-    if progress is None:
-        progress = sys.stderr.isatty()
-    bar = Progress(len(jobs), label, enabled=bool(progress))
-    out = [None] * len(jobs)
-    ex = make_executor(workers, scheduler, n_jobs=len(jobs))
-    try:
-        futs = [ex.submit(_work, job) for job in jobs]
-        for done, fut in enumerate(ex.as_completed(futs), 1):
-            i, row = fut.result()
-            out[i] = row
-            bar.update(done)
-    except BaseException:
-        ex.close(cancel=True)       # Ctrl-C: stop the running cases too
-        raise
-    ex.close()
-    bar.close()
-    return out
+    return map_jobs(_work, [(c, kw) for c in cases], workers=workers, scheduler=scheduler,
+                    progress=progress, label=label)
 
 
 # ----------------------------------------------------------------------------------------------

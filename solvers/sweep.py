@@ -5,7 +5,7 @@ import itertools
 
 import numpy as np
 
-from .api import Progress, SolverError, simulate
+from .api import SolverError, simulate
 
 
 def fault_frequency(scenario):
@@ -35,12 +35,12 @@ def summarize(result, fs=1000.0, n_harmonics=3):
 
 
 def _one(job):
-    i, scenario, kw = job
+    scenario, kw = job
     try:
         r = simulate(scenario, progress=False, **kw)
-        return i, summarize(r)
+        return summarize(r)
     except SolverError as e:
-        return i, {"status": e.status, "message": str(e)}
+        return {"status": e.status, "message": str(e)}
 
 
 def sweep(scenarios, solver="cvode", duration=1.0, settle=0.2, workers=None, progress=None,
@@ -74,26 +74,10 @@ def sweep(scenarios, solver="cvode", duration=1.0, settle=0.2, workers=None, pro
     """
     scenarios = list(scenarios)
     kw = dict(solver=solver, duration=duration, settle=settle, **options)
-    jobs = [(i, s, kw) for i, s in enumerate(scenarios)]
-    if progress is None:
-        import sys
-        progress = sys.stderr.isatty()
-    bar = Progress(len(jobs), "sweep", enabled=bool(progress))
-    out = [None] * len(jobs)
-    from .campaign import make_executor
-    ex = make_executor(workers, None, n_jobs=len(jobs))
-    try:
-        futs = [ex.submit(_one, job) for job in jobs]
-        for done, fut in enumerate(ex.as_completed(futs), 1):
-            i, row = fut.result()
-            out[i] = row
-            bar.update(done)
-    except BaseException:
-        ex.close(cancel=True)
-        raise
-    ex.close()
-    bar.close()
-    return [{"scenario": s, **row} for s, row in zip(scenarios, out)]
+    from .campaign import map_jobs
+    rows = map_jobs(_one, [(s, kw) for s in scenarios], workers=workers, progress=progress,
+                    label="sweep")
+    return [{"scenario": s, **row} for s, row in zip(scenarios, rows)]
 
 
 def grid(base, **axes):

@@ -123,18 +123,10 @@ def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_label
     from bearing_cy.analysis import peak_table
     peaks = peak_table(f[keep], A[keep], bands)
 
-    fig = _figure((11, 4.8))
-    ax = fig.add_subplot()
-    ax.plot(f[keep], A[keep], color="#1f3b73", lw=1.0, zorder=3)
-    ax.set_xlim(0, fmax)
-    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-12))
-    ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel("Velocity amplitude (mm/s)")
-    ax.grid(alpha=0.25)
-    _fault_lines(ax, bands, fmax, peaks, n_labels, "mm/s")
-    ax.set_title(_title(result, f"Housing velocity spectrum at {fs:g} Hz "
-                                f"(Δf = {f[1] - f[0]:.3g} Hz)"), fontsize=9)
-    return _save(fig, path)
+    title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)")
+    return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
+                                  ylabel="Velocity amplitude (mm/s)", unit="mm/s",
+                                  n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12)
 
 
 def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, fmax=500.0,
@@ -322,16 +314,24 @@ def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit
     through :func:`envelope_spectrum_png`) with the fault lines of ``bands`` and the ``peaks``
     table of :func:`bearing_cy.analysis.peak_table` labelled."""
     f = np.asarray(f)
-    A = np.asarray(A)
     fmax = float(f[-1]) if fmax is None else float(fmax)
+    return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
+                                  ylabel=f"Envelope amplitude ({unit})", unit=unit,
+                                  n_labels=n_labels, color="#7a3b00", lw=0.9, floor=1e-30)
+
+
+def _labelled_spectrum_png(f, A, bands, peaks, path, *, title, fmax, ylabel, unit, n_labels,
+                           color, lw, floor):
+    """The one spectrum layout of the figures: 0 .. fmax, fault lines and labelled peaks."""
+    f, A = np.asarray(f), np.asarray(A)
     keep = f <= fmax
     fig = _figure((11, 4.8))
     ax = fig.add_subplot()
-    ax.plot(f[keep], A[keep], color="#7a3b00", lw=0.9, zorder=3)
+    ax.plot(f[keep], A[keep], color=color, lw=lw, zorder=3)
     ax.set_xlim(0, fmax)
-    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), 1e-30))
+    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), floor))
     ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel(f"Envelope amplitude ({unit})")
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.25)
     _fault_lines(ax, bands, fmax, peaks, n_labels, unit)
     ax.set_title(title, fontsize=9)
