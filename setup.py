@@ -30,6 +30,8 @@ def extensions():
     exts = [
         Extension("bearing_cy._model", ["bearing_cy/_model.pyx"], libraries=["m"], **common),
         Extension("solvers._rk4", ["solvers/_rk4.pyx"], libraries=["m"], **common),
+        Extension("solvers._arrowhead", ["solvers/_arrowhead.pyx"],
+                  libraries=SUNDIALS_LIBS + ["m"], **common),
         Extension("solvers._cvode", ["solvers/_cvode.pyx"], libraries=SUNDIALS_LIBS + ["m"],
                   **common),
     ]

@@ -1,15 +1,27 @@
 # cython: language_level=3
 """C structs and nogil kernels of the bearing model (tier 2).
 
-State vector (n = 2 (2 + nb)):
-    y = [X_s, X_h, q_0 .. q_{nb-1}, V_s, V_h, v_0 .. v_{nb-1}]
+State vector, n = 2 (2 + nb) + nz::
+
+    y = [X_s, X_h, q_0 .. q_{nb-1},            positions (m)
+         V_s, V_h, v_0 .. v_{nb-1},            velocities (m/s)
+         z_in_0 .. z_in_{nb-1}, z_out_0 .. z_out_{nb-1}]   film compressions (m)
+
+The film compressions are present (nz = 2 nb) only on lubricated runs with the film element
+(``Options(film_coupling="series")``, the default); otherwise nz = 0.
+
+Root functions, nroots = nb nd (1 + path):
+    g[i nd + k]          = sin^2(h_k / 2) - sin^2(Delta_ik / 2)   > 0 while ball i is inside defect k
+    g[nb nd + i nd + k]  = sin(Delta_ik / 2)    (ball path only) changes sign at the defect centre
 """
 
 cdef enum:
     MAXB = 64        # most balls a bearing may have
     MAXD = 8         # most defects a bearing may carry
     MAXR = MAXB * MAXD
-    MAXN = 2 * (2 + MAXB)   # most states
+    MAXG = 2 * MAXR  # most root functions (window + centre)
+    MAXN = 4 + 4 * MAXB   # most states: 2 (2 + nb) mechanical + 2 nb film
+    MAXT = 448       # most nodes of a film table
 
 cdef enum Race:
     INNER = 0
@@ -17,8 +29,13 @@ cdef enum Race:
 
 cdef enum Coupling:
     DRY = 0          # Hertz only (+ dry contact damping law)
-    SERIES = 1       # Hertz and film in series on the same force (MODEL.md D5 default)
+    SERIES = 1       # Hertz spring in series with the film element k_EHL || c_EHL (state z)
     PAPER = 2        # paper's eq. 17: (K_H + k_EHL) delta^1.5, N-mm units
+    LEGACY = 3       # first implementation: series springs, c_EHL across the whole approach
+
+cdef enum Profile:
+    STEP = 0         # the paper's rectangle: psi appears/vanishes at the edges
+    PATH = 1         # the ball's path over the gap (MODEL.md D11)
 
 ctypedef struct Film:
     # load-dependent film coefficients of one contact (see bearing_cy.lubrication)
@@ -26,14 +43,22 @@ ctypedef struct Film:
     double log_lam1       # log(lam1), precomputed (saves two logs per contact)
     int frozen            # 1: use k_const, c_const whatever the load
     double k_const, c_const
+    double q_reg          # N: the film element takes its coefficients at F + q_reg
+    # the film element's elastic law P(z) (SERIES, not frozen): nodes of z(P) = int_0^P dF /
+    # k_EHL(F + q_reg), cubic Hermite in z with the exact slopes dP/dz = k_EHL(P + q_reg)
+    int nt
+    double tp[MAXT]       # P_j, N (tp[0] = 0)
+    double tz[MAXT]       # z_j, m
+    double tk[MAXT]       # k_j = k_EHL(P_j + q_reg), N/m
 
 ctypedef struct Params:
-    int nb, nd, n
+    int nb, nd, n, nz, nroots
     double Ms, Mh, Mb
     double Ks, Cs, Kh, Ch          # shaft support; housing ground spring/damper (0 when hanging)
     double K[2]                    # Hertz constants, N/m^1.5, [inner, outer]
-    double cdry[2]                 # dry damping coefficient: D = cdry * delta^pdry
+    double cdry[2]                 # contact damping coefficient: D = cdry * x^pdry
     double pdry
+    int dtangent                   # 1: the "tangent" law; on film contacts D = beta dF/d(delta)
     double Pd                      # diametral clearance, m
     double Fr                      # radial load on the housing, N (acts along -X)
     double g_shaft                 # shaft weight, N (acts along -X)
@@ -43,16 +68,25 @@ ctypedef struct Params:
     double omega_s, omega_c, theta0
     double cstep, sstep            # cos, sin of the ball spacing 2 pi / nb
     int coupling
+    int profile
     Film film[2]
     double inv_sqrt_mm             # 1/sqrt(1 mm) in m^-1/2, for the paper coupling
+    double rb                      # ball radius, m
     # defects
     int d_race[MAXD]
     double d_angle[MAXD]           # centre at t = 0, rad
-    double d_s2[MAXD]              # sin^2(half_angle / 2)
-    double d_psi[MAXD]             # extra deflection, m (already capped at the depth)
-    # mode: inside[i * nd + k] = 1 while ball i is inside defect k. The RHS trusts it; the
-    # integrators set it (RK4 from the geometry at every stage, CVODE at its roots).
+    double d_half[MAXD]            # half-angle h of the window, rad
+    double d_s2[MAXD]              # sin^2(h / 2)
+    double d_psi[MAXD]             # peak extra deflection, m (already capped at the depth)
+    double d_depth[MAXD]           # depth, m (caps the path)
+    double d_R[MAXD]               # radius of the defective race at the contact, m
+    double d_w[MAXD]               # angular speed of the balls relative to the defect, rad/s
+    # modes: inside[i * nd + k] = 1 while ball i is inside defect k; side[i * nd + k] = +1 or -1,
+    # the sign of the angle from the defect centre on the branch in use (ball path: which edge
+    # is nearer). The RHS trusts them; the integrators set them (RK4 from the geometry at every
+    # stage, CVODE at its roots).
     int inside[MAXR]
+    int side[MAXR]
 
 cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil
@@ -60,6 +94,7 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil
+cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil
 
 cdef class Kernel:
     cdef Params p

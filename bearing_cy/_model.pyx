@@ -1,19 +1,31 @@
 # cython: language_level=3, embedsignature=True
 """Compiled kernels of the bearing model (tier 2) and the thin :class:`Kernel` wrapper.
 
-Equations of motion (MODEL.md §9), SI units, state
-``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}]``::
+Equations of motion (MODEL.md §9, docs/model.md §5), SI units, state
+``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}, (z_in_0..z_in_{nb-1},
+z_out_0..z_out_{nb-1})]``::
 
-    delta_in,i  = X_s cos th_i - q_i - C_r,i - beta_in,i psi
-    delta_out,i = q_i - X_h cos th_i - beta_out,i psi
+    delta_in,i  = X_s cos th_i - q_i - C_r,i - psi_in,i(t)
+    delta_out,i = q_i - X_h cos th_i - psi_out,i(t)
     M_s X_s'' = -C_s V_s - K_s X_s - sum F_in,i cos th_i - W_s + F_unb cos(w_s t + phi)
     M_b q_i'' = F_in,i - F_out,i + F_c - W_b cos th_i
     M_h X_h'' = sum F_out,i cos th_i - F_r - K_h X_h - C_h V_h
 
-Each contact force is ``F = max(0, S(delta) + D(delta) delta')`` for ``delta > 0`` and 0 otherwise:
-``S`` is the elastic law (Hertz, or Hertz and film in series, or the paper's sum) and ``D`` the
-damping coefficient (dry law ``c delta^p``, or the film's ``c_EHL``). Both vanish as delta -> 0, so
-the force is continuous at contact onset.
+Contact laws (``F >= 0`` always, every force continuous at contact onset):
+
+- dry: ``F = K delta^1.5 + D(delta) delta'``, ``D = c delta^p`` (the D4 law);
+- film element (``series``, the default when lubricated): Hertz compression ``x = delta - z``,
+  ``F_H = K x^1.5``; the film (massless) carries the same force, ``F_H = P(z) + c_EHL z'``, with
+  ``P`` the film's elastic law, whose tangent ``dP/dz`` is ``k_EHL`` at the film's force; so
+  ``z' = (F_H - P(z)) / c_EHL(F_H)``. The D4 damper acts across the whole approach:
+  ``F = F_H + D delta'`` with ``D = beta dF/d(delta)``, the quasi-static series tangent
+  ``K_H' k / (K_H' + k)``. Film coefficients are taken at ``F + q_reg`` so that an unloaded
+  film relaxes to ``z = 0`` with a bounded time constant.
+- ``legacy``: the first implementation, series springs ``delta = (S/K)^(2/3) + S/k_EHL`` and
+  ``c_EHL`` across the whole approach (kept only for comparison); ``paper``: eq. 17 as printed.
+
+``psi`` is the defect's extra deflection: the rectangle (``step``) or the ball's path over the
+gap (``path``, MODEL.md D11), whose rate ``psi'`` enters ``delta'``.
 
 All kernels are ``noexcept nogil`` and trust their inputs: validation happens once, in Python, in
 :mod:`bearing_cy.scenario`.
@@ -21,7 +33,8 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport sqrt, sin, cos, exp, log, pow, cbrt, fabs, M_PI
+from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, pow, cbrt, fabs, nearbyint, isfinite,
+                                M_PI)
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
@@ -37,6 +50,11 @@ DEF KC_LE = 1.6221
 DEF CC_W = 1.1963
 DEF CC_LE = -0.8472
 DEF CC_LP = 0.3521
+
+# film tables: nodes per decade of the film force, and the range they cover (N)
+DEF TABLE_PPD = 32
+DEF TABLE_PLO = 1e-4          # x q_reg
+DEF TABLE_PHI = 1e6
 
 
 # ---------------------------------------------------------------------------------------------
@@ -80,11 +98,118 @@ cdef inline void film_c(const Film* f, double Q, double* c, double* dc) noexcept
     dc[0] = c[0] * (CC_W + W_H * (-CC_LE * lam_e + CC_LP)) / Q
 
 
+# ---------------------------------------------------------------------------------------------
+# the film element's elastic law P(z) and its inverse
+
+cdef inline int _seg(const double* a, int nt, double v) noexcept nogil:
+    """j with a[j] <= v < a[j + 1] (a increasing, a[0] <= v < a[nt - 1])."""
+    cdef int lo = 0, hi = nt - 1, mid
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if a[mid] <= v:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+cdef inline double film_elastic(const Film* f, double z, double* kf, double* kf2) noexcept nogil:
+    """Film force P (N) at compression z (m), its tangent dP/dz (N/m) and d2P/dz2."""
+    cdef int j, nt = f.nt
+    cdef double h, u, P0, P1, k0, k1, P
+    if f.frozen:
+        kf[0] = f.k_const
+        kf2[0] = 0.0
+        return f.k_const * z
+    if z <= 0.0:
+        # tension only from round-off on the way back to z = 0: continue the first tangent
+        kf[0] = f.tk[0]
+        kf2[0] = 0.0
+        return f.tk[0] * z
+    if z >= f.tz[nt - 1]:
+        kf[0] = f.tk[nt - 1]
+        kf2[0] = 0.0
+        return f.tp[nt - 1] + f.tk[nt - 1] * (z - f.tz[nt - 1])
+    j = _seg(f.tz, nt, z)
+    h = f.tz[j + 1] - f.tz[j]
+    u = (z - f.tz[j]) / h
+    P0 = f.tp[j]
+    P1 = f.tp[j + 1]
+    k0 = f.tk[j] * h
+    k1 = f.tk[j + 1] * h
+    P = ((1 + 2 * u) * (1 - u) * (1 - u) * P0 + u * (1 - u) * (1 - u) * k0
+         + u * u * (3 - 2 * u) * P1 + u * u * (u - 1) * k1)
+    kf[0] = ((6 * u * u - 6 * u) * (P0 - P1) + (3 * u * u - 4 * u + 1) * k0
+             + (3 * u * u - 2 * u) * k1) / h
+    kf2[0] = ((12 * u - 6) * (P0 - P1) + (6 * u - 4) * k0 + (6 * u - 2) * k1) / (h * h)
+    return P
+
+
+cdef inline double film_compression(const Film* f, double P) noexcept nogil:
+    """The compression z (m) at which the film's elastic force is P (N): the inverse of
+    film_elastic, exact to rounding (Newton on the same cubic)."""
+    cdef int j, it, nt = f.nt
+    cdef double h, u, du, P0, P1, k0, k1, g, gp
+    if f.frozen:
+        return P / f.k_const if f.k_const > 0.0 else 0.0
+    if P <= 0.0:
+        return P / f.tk[0]
+    if P >= f.tp[nt - 1]:
+        return f.tz[nt - 1] + (P - f.tp[nt - 1]) / f.tk[nt - 1]
+    j = _seg(f.tp, nt, P)
+    h = f.tz[j + 1] - f.tz[j]
+    P0 = f.tp[j]
+    P1 = f.tp[j + 1]
+    k0 = f.tk[j] * h
+    k1 = f.tk[j + 1] * h
+    u = (P - P0) / (P1 - P0)
+    for it in range(60):
+        g = ((1 + 2 * u) * (1 - u) * (1 - u) * P0 + u * (1 - u) * (1 - u) * k0
+             + u * u * (3 - 2 * u) * P1 + u * u * (u - 1) * k1) - P
+        gp = (6 * u * u - 6 * u) * (P0 - P1) + (3 * u * u - 4 * u + 1) * k0 + (3 * u * u - 2 * u) * k1
+        if gp <= 0.0:
+            break
+        du = g / gp
+        u -= du
+        if u < 0.0:
+            u = 0.0
+        elif u > 1.0:
+            u = 1.0
+        if fabs(du) <= 1e-16:
+            break
+    return f.tz[j] + u * h
+
+
+cdef inline void film_damping(const Film* f, double FH, double P, double kf, double* c,
+                              double* dcF, double* dcz) noexcept nogil:
+    """Film damping c_EHL (N s/m) of a film carrying the contact force FH while its elastic
+    force is P (N): c_EHL at min(FH, P+) + q_reg, and its derivatives with respect to FH and to
+    z (through P, tangent kf).
+
+    Either argument alone leaves the element ill-posed on one side, because c_EHL grows faster
+    than the force (c ~ Q^1.2): at FH alone a film being loaded compresses the slower the harder
+    it is pushed (z' = (FH - P) / c(FH) falls with FH once FH >> P), at P alone an unloading
+    film speeds up its own collapse in z. The lesser of the two is stable on both sides; at
+    rest (FH = P, z' = 0) the choice does not matter, and it keeps z' and its derivatives
+    continuous there (they multiply FH - P = 0)."""
+    cdef double Pp = P if P > 0.0 else 0.0, dc
+    if FH <= Pp:
+        film_c(f, FH + f.q_reg, c, &dc)
+        dcF[0] = dc
+        dcz[0] = 0.0
+    else:
+        film_c(f, Pp + f.q_reg, c, &dc)
+        dcF[0] = 0.0
+        dcz[0] = dc * kf if P > 0.0 else 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# contact laws
+
 cdef inline double contact_law(const Params* p, int r, double d, double dd,
                                double* dFd, double* dFv) noexcept nogil:
-    """Force of one contact (race r) at approach d (m) and approach rate dd (m/s).
-
-    Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
+    """Force of one contact without a film state (dry, legacy, paper), race r, at approach d (m)
+    and approach rate dd (m/s). Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
     cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, a, s, g, gp, ds, x, sx, dadd, dxdd
     cdef double c, dc, F, kk, e
     cdef int it
@@ -110,12 +235,12 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             Dc = 0.0
             Dp = 0.0
     else:
-        # film coefficients follow the dry Hertz load of the same approach (MODEL.md D5; this
-        # keeps the series law well-posed, see docs/model.md)
+        # film coefficients follow the dry Hertz load of the same approach (the first
+        # implementation's rule, which keeps its series law well-posed; docs/model.md)
         FH = K * d * sd
         dFH = 1.5 * K * sd
         film_k(&p.film[r], FH, &k, &dk)
-        if p.coupling == SERIES:
+        if p.coupling == LEGACY:
             if k <= 0.0:
                 return 0.0
             # solve x + a x^1.5 = d for the Hertz part x, in s = sqrt(x): g(s) = s^2 + a s^3 - d
@@ -161,63 +286,266 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
     return F
 
 
-cdef inline void ball_psi(const Params* p, int i, double* psi_in, double* psi_out) noexcept nogil:
-    # extra deflection of ball i from the defects it is inside (the deepest one counts)
-    cdef int k
+cdef inline double _damp_coef(const Params* p, int r, double x, double KH, double kf,
+                              double kf2, double* Dx, double* Dz) noexcept nogil:
+    """The D4 damper across a film contact: D (N s/m) at Hertz compression x > 0, with
+    dD/dx and dD/dz at fixed delta. "tangent": D = beta K_H' kf / (K_H' + kf)."""
+    cdef double Dl, Dlx, s, sx, w
+    if p.cdry[r] <= 0.0:
+        Dx[0] = 0.0
+        Dz[0] = 0.0
+        return 0.0
+    sx = sqrt(x)
+    if p.pdry == 0.5:
+        Dl = p.cdry[r] * sx
+    elif p.pdry == 1.5:
+        Dl = p.cdry[r] * x * sx
+    else:
+        Dl = p.cdry[r] * pow(x, p.pdry)
+    Dlx = p.pdry * Dl / x
+    if not p.dtangent:
+        Dx[0] = Dlx
+        Dz[0] = -Dlx
+        return Dl
+    w = 1.0 / (KH + kf)
+    s = kf * w
+    # ds/dx = -kf (dK_H'/dx) / (K_H' + kf)^2 with dK_H'/dx = 0.75 K / sqrt(x); Dl/sqrt(x) is
+    # finite as x -> 0, so the product is formed from it
+    Dx[0] = Dlx * s - kf * w * w * 0.75 * p.K[r] * (Dl / sx)
+    Dz[0] = -Dx[0] + Dl * KH * w * w * kf2
+    return Dl * s
+
+
+cdef inline double film_contact(const Params* p, int r, double d, double dd, double z,
+                                double* zd, double* dFd, double* dFv, double* dFz,
+                                double* dzd, double* dzz) noexcept nogil:
+    """Film-element contact (SERIES) of race r: force F (N) at approach d, rate dd and film
+    compression z, and the film's rate zd = z'. With dFd != NULL also the derivatives
+    dF/d(delta), dF/d(delta'), dF/dz, dz'/d(delta), dz'/dz.
+
+    A film cannot be in tension: z < 0 comes only from the integrator's overshoot on the way
+    back to z = 0, and then the Hertz compression is x = delta (a negative z that advanced the
+    contact's onset, x = delta - z, let CVODE's BDF run away on unloaded balls)."""
+    cdef const Film* f = &p.film[r]
+    cdef double K = p.K[r]
+    cdef double x = d - (z if z > 0.0 else 0.0), sx, FH, KH, P, kf, kf2, c, dcF, dcz, zdot, gF
+    cdef double D, Dx, Dz, F
+    cdef double zp = 1.0 if z > 0.0 else 0.0
+    if x > 0.0:
+        sx = sqrt(x)
+        FH = K * x * sx
+        KH = 1.5 * K * sx
+    else:
+        FH = 0.0
+        KH = 0.0
+    P = film_elastic(f, z, &kf, &kf2)
+    film_damping(f, FH, P, kf, &c, &dcF, &dcz)
+    zdot = (FH - P) / c
+    zd[0] = zdot
+    if dFd != NULL:
+        gF = (1.0 - zdot * dcF) / c         # d z' / d F_H
+        dzd[0] = gF * KH
+        dzz[0] = -zp * gF * KH - (kf + zdot * dcz) / c
+        dFd[0] = 0.0
+        dFv[0] = 0.0
+        dFz[0] = 0.0
+    if x <= 0.0:
+        return 0.0
+    D = _damp_coef(p, r, x, KH, kf, kf2, &Dx, &Dz)
+    F = FH + D * dd
+    if F <= 0.0:
+        return 0.0
+    if dFd != NULL:
+        dFd[0] = KH + Dx * dd
+        dFz[0] = zp * (-KH - Dx * dd) + (Dz + Dx) * dd
+        dFv[0] = D
+    return F
+
+
+cdef inline double static_film(const Params* p, int r, double d, double* zq,
+                               double* kt) noexcept nogil:
+    """Quasi-static film contact (z' = 0): the Hertz force at approach d when the film carries
+    it, F_H(d - z) = P(z). Returns F (N), the film compression zq (m) and the series tangent
+    stiffness kt = K_H' k / (K_H' + k) (N/m). Safeguarded Newton on x + z(F_H(x)) = d."""
+    cdef const Film* f = &p.film[r]
+    cdef double K = p.K[r], lo, hi, x, xn, sx, F, z, g, KH, kf, kf2
+    cdef int it
+    zq[0] = 0.0
+    kt[0] = 0.0
+    if d <= 0.0:
+        return 0.0
+    # z(F_H(d)) bounds the film compression, so x in [d - z(F_H(d)), d]
+    hi = d
+    lo = d - film_compression(f, K * d * sqrt(d))
+    if lo < 0.0:
+        lo = 0.0
+    x = lo
+    for it in range(200):
+        sx = sqrt(x)
+        F = K * x * sx
+        z = film_compression(f, F)
+        g = x + z - d
+        if g < 0.0:
+            lo = x
+        else:
+            hi = x
+        KH = 1.5 * K * sx
+        film_elastic(f, z, &kf, &kf2)
+        xn = x - g / (1.0 + KH / kf)
+        if not (xn > lo and xn < hi):
+            xn = 0.5 * (lo + hi)
+        if fabs(xn - x) <= 1e-15 * d:
+            x = xn
+            break
+        x = xn
+    sx = sqrt(x)
+    F = K * x * sx
+    zq[0] = film_compression(f, F)
+    KH = 1.5 * K * sx
+    film_elastic(f, zq[0], &kf, &kf2)
+    kt[0] = KH * kf / (KH + kf)
+    return F
+
+
+# ---------------------------------------------------------------------------------------------
+# defects: extra deflection and its rate
+
+cdef inline double psi_curved(int race, double R, double rb, double phi,
+                              double* dpsi) noexcept nogil:
+    """Drop of the ball centre (m) when the nearer edge of the gap is at angle phi from it, on a
+    race of radius R (outer: concave, inner: convex), and d psi / d phi. Written without the
+    cancellation of R cos(phi) - (R - r_b) for small phi."""
+    cdef double sh = sin(0.5 * phi), ch = cos(0.5 * phi)
+    cdef double s = 2.0 * sh * ch, c = 1.0 - 2.0 * sh * sh
+    cdef double a = rb * rb - R * R * s * s, S, v
+    S = sqrt(a) if a > 0.0 else 0.0
+    v = R * R * s * s / (rb + S)
+    if race == OUTER:
+        dpsi[0] = -R * s + (R * R * s * c / S if S > 0.0 else 0.0)
+        return v - 2.0 * R * sh * sh
+    dpsi[0] = R * s + (R * R * s * c / S if S > 0.0 else 0.0)
+    return v + 2.0 * R * sh * sh
+
+
+cdef inline double _wrap(double a) noexcept nogil:
+    return a - 2.0 * M_PI * nearbyint(a / (2.0 * M_PI))
+
+
+cdef inline double _delta(double t, int i, int k, const Params* p) noexcept nogil:
+    # unwrapped angle of ball i from the centre of defect k
+    cdef double dlt = p.theta0 + p.omega_c * t + 2.0 * M_PI * i / p.nb - p.d_angle[k]
+    if p.d_race[k] == INNER:
+        dlt -= p.omega_s * t
+    return dlt
+
+
+cdef inline void ball_psi(double t, const Params* p, int i, double* psi_in, double* psi_out,
+                          double* dpsi_in, double* dpsi_out) noexcept nogil:
+    # extra deflection of ball i from the defects it is inside (the deepest one counts), and
+    # its rate (ball path only; the rectangle's is zero between its edges)
+    cdef int k, r
+    cdef double v, dv, phi, dphi
     psi_in[0] = 0.0
     psi_out[0] = 0.0
+    dpsi_in[0] = 0.0
+    dpsi_out[0] = 0.0
     for k in range(p.nd):
-        if p.inside[i * p.nd + k]:
-            if p.d_race[k] == INNER:
-                if p.d_psi[k] > psi_in[0]:
-                    psi_in[0] = p.d_psi[k]
-            elif p.d_psi[k] > psi_out[0]:
-                psi_out[0] = p.d_psi[k]
+        r = i * p.nd + k
+        if not p.inside[r]:
+            continue
+        if p.profile == STEP:
+            v = p.d_psi[k]
+            dv = 0.0
+        else:
+            # the nearer edge is at phi = h - side * Delta (the branch of this side, continued
+            # smoothly past the centre until the integrator flips it there)
+            phi = p.d_half[k] - p.side[r] * _wrap(_delta(t, i, k, p))
+            v = psi_curved(p.d_race[k], p.d_R[k], p.rb, phi, &dphi)
+            if v >= p.d_depth[k]:
+                v = p.d_depth[k]          # the ball touches the bottom
+                dv = 0.0
+            else:
+                dv = -p.side[r] * p.d_w[k] * dphi
+        if p.d_race[k] == INNER:
+            if v > psi_in[0]:
+                psi_in[0] = v
+                dpsi_in[0] = dv
+        elif v > psi_out[0]:
+            psi_out[0] = v
+            dpsi_out[0] = dv
+
+
+cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil:
+    """Sign of the wrapped angle of ball i from the centre of defect k at t; exactly at the
+    centre, the side the ball moves into."""
+    cdef double a = _wrap(_delta(t, i, k, p))
+    if a > 0.0:
+        return 1
+    if a < 0.0:
+        return -1
+    return 1 if p.d_w[k] > 0.0 else -1
 
 
 cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil:
-    cdef int r
-    cdef double g[MAXR]
+    cdef int r, i, k, nw = p.nb * p.nd
+    cdef double g[MAXG]
     bearing_roots(t, NULL, g, p)
-    for r in range(p.nb * p.nd):
+    for r in range(nw):
         p.inside[r] = 1 if g[r] > 0.0 else 0
+    for i in range(p.nb):
+        for k in range(p.nd):
+            p.side[i * p.nd + k] = geometric_side(t, i, k, p)
 
 
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil:
-    # g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside the window
-    cdef int i, k
-    cdef double base = p.theta0 + p.omega_c * t
-    cdef double dlt, s
+    # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
+    # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
+    # centre and nowhere else (it is +-1 opposite the defect)
+    cdef int i, k, nw = p.nb * p.nd
+    cdef double s
     for i in range(p.nb):
         for k in range(p.nd):
-            dlt = base + 2.0 * M_PI * i / p.nb - p.d_angle[k]
-            if p.d_race[k] == INNER:
-                dlt -= p.omega_s * t
-            s = sin(0.5 * dlt)
+            s = sin(0.5 * _delta(t, i, k, p))
             g[i * p.nd + k] = p.d_s2[k] - s * s
+            if p.profile == PATH:
+                g[nw + i * p.nd + k] = s
 
 
 cdef inline void _balls(double t, const double* y, double* dy, double* f_in, double* f_out,
                         const Params* p) noexcept nogil:
-    cdef int nb = p.nb
+    cdef int nb = p.nb, m = 2 + nb
     cdef int i
     cdef double Xs = y[0], Xh = y[1], Vs = y[2 + nb], Vh = y[3 + nb]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, d_in, d_out, Fi, Fo, a, b
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out, Fi, Fo, a, b
+    cdef double zdi, zdo
     cdef double sum_s = 0.0, sum_h = 0.0
+    cdef bint film = p.coupling == SERIES
     for i in range(nb):
-        ball_psi(p, i, &psi_in, &psi_out)
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[2 + i] - half_pd * (1.0 - c) - psi_in
         d_out = y[2 + i] - Xh * c - psi_out
-        Fi = contact_law(p, INNER, d_in, Vs * c - y[4 + nb + i], &a, &b)
-        Fo = contact_law(p, OUTER, d_out, y[4 + nb + i] - Vh * c, &a, &b)
+        # approach rates along the contact normal, with the race surface's own motion
+        dd_in = Vs * c - y[m + 2 + i] - dpsi_in
+        dd_out = y[m + 2 + i] - Vh * c - dpsi_out
+        if film:
+            Fi = film_contact(p, INNER, d_in, dd_in, y[2 * m + i], &zdi, NULL, NULL, NULL,
+                              NULL, NULL)
+            Fo = film_contact(p, OUTER, d_out, dd_out, y[2 * m + nb + i], &zdo, NULL, NULL,
+                              NULL, NULL, NULL)
+            if dy != NULL:
+                dy[2 * m + i] = zdi
+                dy[2 * m + nb + i] = zdo
+        else:
+            Fi = contact_law(p, INNER, d_in, dd_in, &a, &b)
+            Fo = contact_law(p, OUTER, d_out, dd_out, &a, &b)
         if f_in != NULL:
             f_in[i] = Fi
             f_out[i] = Fo
         if dy != NULL:
-            dy[4 + nb + i] = (Fi - Fo + p.f_centrifugal - p.g_ball * c) / p.Mb
+            dy[m + 2 + i] = (Fi - Fo + p.f_centrifugal - p.g_ball * c) / p.Mb
         sum_s += Fi * c
         sum_h += Fo * c
         # rotate (c, s) to the next ball: one sin/cos per call instead of one per ball
@@ -225,11 +553,11 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
         s = s * p.cstep + c * p.sstep
         c = ct
     if dy != NULL:
-        for i in range(2 + nb):
-            dy[i] = y[2 + nb + i]
-        dy[2 + nb] = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
-                      + p.unb_force * cos(p.omega_s * t + p.unb_phase)) / p.Ms
-        dy[3 + nb] = (sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh) / p.Mh
+        for i in range(m):
+            dy[i] = y[m + i]
+        dy[m] = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
+                 + p.unb_force * cos(p.omega_s * t + p.unb_phase)) / p.Ms
+        dy[m + 1] = (sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh) / p.Mh
 
 
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil:
@@ -243,31 +571,54 @@ cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
 
 cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
     # column-major, J[j * n + i] = d f_i / d y_j (the SUNDIALS dense layout)
-    cdef int nb = p.nb, n = p.n
-    cdef int i, j, iq, iv, ia
-    cdef int iXs = 0, iXh = 1, iVs = 2 + nb, iVh = 3 + nb, aS = 2 + nb, aH = 3 + nb
-    cdef double Xs = y[0], Xh = y[1], Vs = y[2 + nb], Vh = y[3 + nb]
+    cdef int nb = p.nb, n = p.n, m = 2 + nb
+    cdef int i, j, iq, iv, ia, izi, izo
+    cdef int iXs = 0, iXh = 1, iVs = m, iVh = m + 1, aS = m, aH = m + 1
+    cdef double Xs = y[0], Xh = y[1], Vs = y[m], Vh = y[m + 1]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, d_in, d_out, ai, bi, ao, bo
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
+    cdef double ai, bi, ei, ao, bo, eo, zd, gdi, gzi, gdo, gzo
+    cdef bint film = p.coupling == SERIES
     for j in range(n * n):
         J[j] = 0.0
-    for i in range(2 + nb):
-        J[(2 + nb + i) * n + i] = 1.0
+    for i in range(m):
+        J[(m + i) * n + i] = 1.0
     J[iXs * n + aS] = -p.Ks / p.Ms
     J[iVs * n + aS] = -p.Cs / p.Ms
     J[iXh * n + aH] = -p.Kh / p.Mh
     J[iVh * n + aH] = -p.Ch / p.Mh
+    ei = eo = 0.0
     for i in range(nb):
         iq = 2 + i
-        iv = 4 + nb + i
-        ia = 4 + nb + i
-        ball_psi(p, i, &psi_in, &psi_out)
+        iv = m + 2 + i
+        ia = m + 2 + i
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[iq] - half_pd * (1.0 - c) - psi_in
         d_out = y[iq] - Xh * c - psi_out
-        contact_law(p, INNER, d_in, Vs * c - y[iv], &ai, &bi)
-        contact_law(p, OUTER, d_out, y[iv] - Vh * c, &ao, &bo)
+        dd_in = Vs * c - y[iv] - dpsi_in
+        dd_out = y[iv] - Vh * c - dpsi_out
+        if film:
+            izi = 2 * m + i
+            izo = 2 * m + nb + i
+            film_contact(p, INNER, d_in, dd_in, y[izi], &zd, &ai, &bi, &ei, &gdi, &gzi)
+            film_contact(p, OUTER, d_out, dd_out, y[izo], &zd, &ao, &bo, &eo, &gdo, &gzo)
+            # film rows: z_in' depends on delta_in (X_s, q_i) and z_in; z_out' likewise
+            J[iXs * n + izi] = gdi * c
+            J[iq * n + izi] = -gdi
+            J[izi * n + izi] = gzi
+            J[iq * n + izo] = gdo
+            J[iXh * n + izo] = -gdo * c
+            J[izo * n + izo] = gzo
+            # the contact forces' dependence on the film states
+            J[izi * n + ia] += ei / p.Mb
+            J[izo * n + ia] -= eo / p.Mb
+            J[izi * n + aS] -= ei * c / p.Ms
+            J[izo * n + aH] += eo * c / p.Mh
+        else:
+            contact_law(p, INNER, d_in, dd_in, &ai, &bi)
+            contact_law(p, OUTER, d_out, dd_out, &ao, &bo)
         # ball row: (F_in - F_out) / M_b
         J[iXs * n + ia] += ai * c / p.Mb
         J[iq * n + ia] += (-ai - ao) / p.Mb
@@ -292,10 +643,13 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
 
 # ---------------------------------------------------------------------------------------------
 _RACES = {"inner": INNER, "outer": OUTER}
-_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
+_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER, "legacy": LEGACY}
+_PROFILES = {"step": STEP, "path": PATH}
 
 
-cdef void _fill_film(Film* f, dict d):
+cdef void _fill_film(Film* f, dict d, bint table):
+    cdef int j, nt, npts
+    cdef double kq, dkq
     f.lam1 = d.get("lam1", 1.0)
     f.log_lam1 = np.log(f.lam1) if f.lam1 > 0 else -np.inf
     f.kl1 = d.get("kl1", 0.0)
@@ -304,6 +658,30 @@ cdef void _fill_film(Film* f, dict d):
     f.frozen = 1 if d.get("frozen", False) else 0
     f.k_const = d.get("k_const", 0.0)
     f.c_const = d.get("c_const", 0.0)
+    f.q_reg = d.get("q_reg", 0.0)
+    f.nt = 0
+    if not table or f.frozen:
+        return
+    # nodes: 0, then log-spaced from TABLE_PLO q_reg to TABLE_PHI; z_j = int_0^P_j dF/k(F + q_reg)
+    # by 8-point Gauss-Legendre on each interval (1/k is smooth there)
+    dec = np.log10(TABLE_PHI / (TABLE_PLO * f.q_reg))
+    npts = min(int(np.ceil(dec * TABLE_PPD)) + 1, MAXT - 1)
+    P = np.concatenate([[0.0], TABLE_PLO * f.q_reg * np.logspace(0.0, dec, npts)])
+    xg, wg = np.polynomial.legendre.leggauss(8)
+    a, b = P[:-1], P[1:]
+    pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xg[None, :]
+    inv = np.empty_like(pts)
+    for j in range(pts.size):
+        film_k(f, pts.flat[j] + f.q_reg, &kq, &dkq)
+        inv.flat[j] = 1.0 / kq
+    z = np.concatenate([[0.0], np.cumsum(0.5 * (b - a) * (inv @ wg))])
+    nt = P.shape[0]
+    f.nt = nt
+    for j in range(nt):
+        f.tp[j] = P[j]
+        f.tz[j] = z[j]
+        film_k(f, P[j] + f.q_reg, &kq, &dkq)
+        f.tk[j] = kq
 
 
 cdef class Kernel:
@@ -323,8 +701,10 @@ cdef class Kernel:
     >>> import numpy as np
     >>> from bearing_cy.scenario import Scenario
     >>> k = Scenario().kernel()
-    >>> k.n, k.nb
-    (20, 8)
+    >>> k.n, k.nb, k.nz, k.nroots       # dry: no film states; ball path: 2 roots per ball
+    (20, 8, 0, 16)
+    >>> Scenario(lubricated=True).kernel().n          # + z_in, z_out of every ball
+    36
     >>> dy = k.rhs(0.0, np.zeros(k.n))
     """
 
@@ -340,13 +720,18 @@ cdef class Kernel:
         p = &self.p
         p.nb = nb
         p.nd = len(defects)
-        p.n = 2 * (2 + nb)
+        p.coupling = _COUPLINGS[params.get("coupling", "dry")]
+        p.profile = _PROFILES[params.get("profile", "step")]
+        p.nz = 2 * nb if p.coupling == SERIES else 0
+        p.n = 2 * (2 + nb) + p.nz
+        p.nroots = nb * p.nd * (2 if p.profile == PATH else 1)
         p.Ms, p.Mh, p.Mb = params["Ms"], params["Mh"], params["Mb"]
         p.Ks, p.Cs = params["Ks"], params["Cs"]
         p.Kh, p.Ch = params.get("Kh", 0.0), params.get("Ch", 0.0)
         p.K[0], p.K[1] = params["K_in"], params["K_out"]
         p.cdry[0], p.cdry[1] = params.get("cdry_in", 0.0), params.get("cdry_out", 0.0)
         p.pdry = params.get("pdry", 0.5)
+        p.dtangent = 1 if params.get("dtangent", False) else 0
         p.Pd = params["Pd"]
         p.Fr = params["Fr"]
         p.g_shaft = params.get("g_shaft", 0.0)
@@ -359,22 +744,33 @@ cdef class Kernel:
         p.theta0 = params.get("theta0", 0.0)
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
-        p.coupling = _COUPLINGS[params.get("coupling", "dry")]
-        _fill_film(&p.film[0], dict(params.get("film_in", {})))
-        _fill_film(&p.film[1], dict(params.get("film_out", {})))
+        p.rb = params.get("rb", 0.0)
+        table = p.coupling == SERIES
+        _fill_film(&p.film[0], dict(params.get("film_in", {})), table)
+        _fill_film(&p.film[1], dict(params.get("film_out", {})), table)
         p.inv_sqrt_mm = 1.0 / np.sqrt(1e-3)
         for k, d in enumerate(defects):
             p.d_race[k] = _RACES[d["race"]]
             p.d_angle[k] = d["angle"]
+            p.d_half[k] = d["half_angle"]
             p.d_s2[k] = np.sin(0.5 * d["half_angle"]) ** 2
             p.d_psi[k] = d["psi"]
+            p.d_depth[k] = d.get("depth", d["psi"])
+            p.d_R[k] = d.get("R", 0.0)
+            p.d_w[k] = p.omega_c - (p.omega_s if p.d_race[k] == INNER else 0.0)
+        if p.profile == PATH:
+            for k, d in enumerate(defects):
+                if not (p.d_R[k] > 0.0 and p.rb > 0.0):
+                    raise ValueError("the ball path needs the race radius 'R' of every defect "
+                                     "and the ball radius 'rb' (m)")
         for k in range(MAXR):
             p.inside[k] = 0
+            p.side[k] = 1
         set_modes_from_geometry(0.0, p)
 
     @property
     def n(self):
-        """Number of states, 2 (2 + nb)."""
+        """Number of states, 2 (2 + nb) + nz."""
         return self.p.n
 
     @property
@@ -384,6 +780,16 @@ cdef class Kernel:
     @property
     def nd(self):
         return self.p.nd
+
+    @property
+    def nz(self):
+        """Number of film states: 2 nb with the film element, else 0."""
+        return self.p.nz
+
+    @property
+    def nroots(self):
+        """Number of root functions: nb nd window roots, and as many centre roots on the path."""
+        return self.p.nroots
 
     def copy(self):
         """An independent kernel with the same parameters and modes."""
@@ -413,9 +819,34 @@ cdef class Kernel:
         for i in range(v.shape[0]):
             self.p.inside[i] = 1 if v[i] else 0
 
+    @property
+    def sides(self):
+        """Branch signs, int array (nb, nd) of +1 / -1: the side of the defect centre whose edge
+        the ball path uses (a copy)."""
+        out = np.zeros((self.p.nb, self.p.nd), dtype=np.int32)
+        for i in range(self.p.nb * self.p.nd):
+            out.flat[i] = self.p.side[i]
+        return out
+
+    @sides.setter
+    def sides(self, value):
+        v = np.asarray(value, dtype=np.int32).reshape(-1)
+        if v.shape[0] != self.p.nb * self.p.nd:
+            raise ValueError(f"sides: expected {self.p.nb * self.p.nd} signs, got {v.shape[0]}")
+        for i in range(v.shape[0]):
+            self.p.side[i] = 1 if v[i] > 0 else -1
+
     def set_modes_from_geometry(self, double t):
-        """Set the mode flags from the ball angles at time t (s)."""
+        """Set the mode flags and sides from the ball angles at time t (s)."""
         set_modes_from_geometry(t, &self.p)
+
+    def geometry_modes(self, double t):
+        """(inside, sides) from the ball angles at t, each (nb, nd), without changing the kernel."""
+        cdef Params q = self.p
+        set_modes_from_geometry(t, &q)
+        inside = np.array([q.inside[i] for i in range(q.nb * q.nd)], dtype=np.int32)
+        side = np.array([q.side[i] for i in range(q.nb * q.nd)], dtype=np.int32)
+        return inside.reshape(q.nb, q.nd), side.reshape(q.nb, q.nd)
 
     def rhs(self, double t, y):
         """dy/dt at (t, y) with the current modes."""
@@ -432,10 +863,11 @@ cdef class Kernel:
         return J.reshape(self.p.n, self.p.n).T.copy()
 
     def roots(self, double t, y=None):
-        """Root functions, (nb * nd,): > 0 while ball i is inside defect k (index i * nd + k)."""
-        cdef cnp.ndarray[cnp.float64_t, ndim=1] g = np.empty(max(1, self.p.nb * self.p.nd))
+        """Root functions, (nroots,): the window roots g[i * nd + k] (> 0 while ball i is
+        inside defect k), then on the ball path the centre roots g[nb nd + i nd + k]."""
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] g = np.empty(max(1, self.p.nroots))
         bearing_roots(t, NULL, &g[0], &self.p)
-        return g[: self.p.nb * self.p.nd].copy()
+        return g[: self.p.nroots].copy()
 
     def forces(self, double t, y):
         """Per-ball contact forces (f_in, f_out), N, with the current modes."""
@@ -445,11 +877,77 @@ cdef class Kernel:
         bearing_forces(t, &a[0], &fi[0], &fo[0], &self.p)
         return fi, fo
 
+    def psi(self, double t):
+        """Extra deflections and their rates with the current modes, four (nb,) arrays:
+        psi_in, psi_out (m), dpsi_in, dpsi_out (m/s)."""
+        out = np.zeros((4, self.p.nb))
+        cdef double a, b, c, d
+        cdef int i
+        for i in range(self.p.nb):
+            ball_psi(t, &self.p, i, &a, &b, &c, &d)
+            out[0, i], out[1, i], out[2, i], out[3, i] = a, b, c, d
+        return out[0], out[1], out[2], out[3]
+
     def contact_force(self, str race, double delta, double ddelta=0.0):
-        """One contact's force law: (F, dF/d delta, dF/d delta_dot) at approach delta (m)."""
-        cdef double a, b, F
-        F = contact_law(&self.p, _RACES[race], delta, ddelta, &a, &b)
-        return F, a, b
+        """One contact's force law: (F, dF/d delta, dF/d delta_dot) at approach delta (m).
+
+        With the film element the film is taken at rest (z' = 0, the quasi-static law):
+        dF/d delta is then the series tangent K_H' k / (K_H' + k)."""
+        cdef double a, b, F, z, kt, D, Dx, Dz, x, KH, kf, kf2
+        cdef int r = _RACES[race]
+        if self.p.coupling != SERIES:
+            F = contact_law(&self.p, r, delta, ddelta, &a, &b)
+            return F, a, b
+        F = static_film(&self.p, r, delta, &z, &kt)
+        if F <= 0.0:
+            return 0.0, 0.0, 0.0
+        x = delta - z
+        KH = 1.5 * self.p.K[r] * sqrt(x)
+        film_elastic(&self.p.film[r], z, &kf, &kf2)
+        D = _damp_coef(&self.p, r, x, KH, kf, kf2, &Dx, &Dz)
+        if F + D * ddelta <= 0.0:
+            return 0.0, 0.0, 0.0
+        return F + D * ddelta, kt, D
+
+    def film_contact(self, str race, double delta, double ddelta, double z):
+        """The film-element contact (``film_coupling="series"``) at approach delta (m), rate
+        ddelta (m/s) and film compression z (m).
+
+        Returns
+        -------
+        tuple
+            ``(F, zdot, dF/d delta, dF/d delta_dot, dF/dz, dzdot/d delta, dzdot/dz)``:
+            the contact force (N), the film's rate (m/s) and their derivatives (SI).
+        """
+        if self.p.coupling != SERIES:
+            raise ValueError("film_contact: this kernel has no film element "
+                             "(film_coupling = 'series' on a lubricated scenario)")
+        cdef double zd, a, b, e, gd, gz, F
+        F = film_contact(&self.p, _RACES[race], delta, ddelta, z, &zd, &a, &b, &e, &gd, &gz)
+        return F, zd, a, b, e, gd, gz
+
+    def film_force(self, str race, double z):
+        """The film's elastic law: (P, dP/dz), N and N/m, at compression z (m)."""
+        cdef double kf, kf2, P
+        if self.p.coupling != SERIES:
+            raise ValueError("film_force: this kernel has no film element")
+        P = film_elastic(&self.p.film[_RACES[race]], z, &kf, &kf2)
+        return P, kf
+
+    def film_compression(self, str race, double P):
+        """The film compression (m) at which the film carries P (N): the static z."""
+        if self.p.coupling != SERIES:
+            raise ValueError("film_compression: this kernel has no film element")
+        return film_compression(&self.p.film[_RACES[race]], P)
+
+    def film_table(self, str race):
+        """The film element's table, (P_j N, z_j m, k_j N/m) arrays, or None when the film
+        coefficients are constants (``ehl="frozen"`` or overrides)."""
+        cdef Film* f = &self.p.film[_RACES[race]]
+        if self.p.coupling != SERIES or f.frozen:
+            return None
+        return (np.array([f.tp[j] for j in range(f.nt)]), np.array([f.tz[j] for j in range(f.nt)]),
+                np.array([f.tk[j] for j in range(f.nt)]))
 
     def on_grid(self, t, Y):
         """Per-ball forces and accelerations on an output grid, modes from the geometry.
@@ -521,7 +1019,7 @@ def time_rhs(Kernel kernel not None, y, long n=1000000, str what="rhs"):
     cdef int w = 0 if what == "rhs" else (1 if what == "jac" else 2)
     cdef Params q = kernel.p
     cdef double dy[MAXN]
-    cdef double g[MAXR]
+    cdef double g[MAXG]
     cdef double* J = NULL
     cdef cnp.ndarray[cnp.float64_t, ndim=1] Jbuf = np.empty(q.n * q.n)
     cdef long i

@@ -8,5 +8,7 @@ cdef extern from "math.h" nogil:
     double pow(double x, double y)
     double cbrt(double x)
     double fabs(double x)
+    double floor(double x)
+    double nearbyint(double x)
     bint isfinite(double x)
     double M_PI

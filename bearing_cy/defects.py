@@ -1,5 +1,17 @@
 """Local race defects: extra deflection, angular windows and exact kinematic crossing times
-(MODEL.md §8)."""
+(MODEL.md §8).
+
+The extra deflection psi is the drop of the ball centre into the gap of a curved race: with the
+nearer edge of the gap at angle phi from the ball centre (seen from the bearing centre), a ball
+of radius r_b on a race of radius R drops by
+
+    outer (concave, R = d_o / 2):  psi = R cos(phi) - sqrt(r_b^2 - R^2 sin^2 phi) - (R - r_b)
+    inner (convex,  R = d_i / 2):  psi = (R + r_b) - R cos(phi) - sqrt(r_b^2 - R^2 sin^2 phi)
+
+capped at the depth. With phi the half-angle b / (2 R) this is the peak (the ball between both
+edges); on the ball path (``Options(defect_profile="path")``, MODEL.md D11) phi = h - |Delta|,
+Delta the ball's angle from the defect centre.
+"""
 from __future__ import annotations
 
 import math
@@ -40,8 +52,9 @@ class Defect:
     --------
     >>> from bearing_cy.defects import Defect
     >>> from bearing_cy.geometry import preset
-    >>> round(Defect("outer", 0.5e-3).psi(preset("shah2019")) * 1e6, 2)
-    6.03
+    >>> b = preset("shah2019")
+    >>> round(Defect("outer", 0.5e-3).psi(b) * 1e6, 3), round(Defect("inner", 0.5e-3).psi(b) * 1e6, 3)
+    (4.919, 7.809)
     """
 
     race: str = "outer"
@@ -60,13 +73,34 @@ class Defect:
             raise ValueError(f"defect.width (m) = {self.width:g} must be smaller than the ball "
                              f"diameter {bearing.d:g} m; accepted range (0, {bearing.d:g})")
 
-    def psi_geometric(self, bearing) -> float:
-        """(d/2)(1 - cos(b/d)), m: how far the ball centre drops into a gap of width b."""
-        return 0.5 * bearing.d * (1.0 - math.cos(self.width / bearing.d))
+    def race_radius(self, bearing) -> float:
+        """Radius of the defective race at the contact, m: d_o / 2 or d_i / 2."""
+        return 0.5 * (bearing.d_outer if self.race == "outer" else bearing.d_inner)
+
+    def psi_geometric(self, bearing, phi=None) -> float:
+        """Drop of the ball centre (m) with the nearer edge at angle ``phi`` (rad; default the
+        half-angle: the ball between both edges), on this defect's curved race, uncapped."""
+        return psi_curved(self.race, self.race_radius(bearing), 0.5 * bearing.d,
+                          self.half_angle(bearing) if phi is None else phi)
 
     def psi(self, bearing) -> float:
-        """Effective extra deflection min(psi, depth), m."""
+        """Peak extra deflection min(psi, depth), m, on the race the defect is on."""
         return min(self.psi_geometric(bearing), self.depth)
+
+    def psi_flat(self, bearing) -> float:
+        """The flat-race value (d/2)(1 - cos(b/d)), m, of the first implementation (for
+        comparison only: +-30 % off on the curved races)."""
+        return 0.5 * bearing.d * (1.0 - math.cos(self.width / bearing.d))
+
+    def psi_path(self, bearing, delta) -> np.ndarray:
+        """Extra deflection on the ball path (m) at angles ``delta`` (rad) of the ball from the
+        defect centre: min(psi(h - |delta|), depth) inside the window |delta| <= h, else 0."""
+        delta = np.asarray(delta, dtype=float)
+        h = self.half_angle(bearing)
+        phi = h - np.abs(delta)
+        out = np.where(phi >= 0, psi_curved(self.race, self.race_radius(bearing), 0.5 * bearing.d,
+                                            np.clip(phi, 0.0, None)), 0.0)
+        return np.minimum(out, self.depth)
 
     def half_angle(self, bearing) -> float:
         """Half of the angular window, rad: b / d_o (outer) or b / d_i (inner)."""
@@ -78,16 +112,30 @@ class Defect:
                 "psi": self.psi(bearing), "half_angle": self.half_angle(bearing)}
 
 
+def psi_curved(race, R, rb, phi):
+    """Drop of a ball of radius ``rb`` (m) whose centre is at angle ``phi`` (rad) from an edge
+    of a race of radius ``R`` (m): the module's formula, written without the cancellation of
+    R cos(phi) - (R - r_b) at small phi. Works on arrays."""
+    phi = np.asarray(phi, dtype=float)
+    sh = np.sin(0.5 * phi)
+    s2 = np.sin(phi) ** 2
+    v = R * R * s2 / (rb + np.sqrt(np.maximum(rb * rb - R * R * s2, 0.0)))
+    out = v - 2 * R * sh * sh if race == "outer" else v + 2 * R * sh * sh
+    return float(out) if out.ndim == 0 else out
+
+
 def relative_speed(race: str, omega_s: float, omega_c: float) -> float:
     """Angular speed of a ball relative to the defect, rad/s."""
     return omega_c if race == "outer" else omega_c - omega_s
 
 
-def crossing_times(defects, bearing, omega_s, omega_c, t0, t1, theta0=0.0):
-    """Exact entry and exit times of every ball into every defect in (t0, t1].
+def crossing_times(defects, bearing, omega_s, omega_c, t0, t1, theta0=0.0, profile="path"):
+    """Exact entry, centre and exit times of every ball over every defect in (t0, t1].
 
     Returns a dict of arrays sorted by time: ``t`` (s), ``ball``, ``defect``, ``kind`` (+1 entry,
-    -1 exit). Ball i is at ``theta0 + omega_c t + 2 pi i / N_b``.
+    0 the pass of the defect centre, where the ball strikes the trailing edge on the ball path,
+    -1 exit). Ball i is at ``theta0 + omega_c t + 2 pi i / N_b``. ``profile="step"`` (the
+    rectangle) has no centre event: only entries and exits are listed.
     """
     rows = []
     nb = bearing.n_balls
@@ -99,7 +147,10 @@ def crossing_times(defects, bearing, omega_s, omega_c, t0, t1, theta0=0.0):
         for i in range(nb):
             phi0 = theta0 + 2 * math.pi * i / nb - d.angle
             # entering the window happens at -h when moving forward, at +h when moving backward
-            for target, kind in ((-h, 1), (h, -1)) if w > 0 else ((h, 1), (-h, -1)):
+            targets = ((-h, 1), (h, -1)) if w > 0 else ((h, 1), (-h, -1))
+            if profile == "path":
+                targets = targets + ((0.0, 0),)
+            for target, kind in targets:
                 # solve phi0 + w t = target + 2 pi m
                 m_lo = math.floor((phi0 + w * t0 - target) / (2 * math.pi)) - 1 if w > 0 else \
                     math.floor((phi0 + w * t1 - target) / (2 * math.pi)) - 1

@@ -85,6 +85,13 @@ class Lubricant:
         Factors on the reconstructed film regressions (MODEL.md §6, confidence [L]): k_EHL(Q)
         and c_EHL(Q) are multiplied by them at every load (default 1). They state the model's
         uncertainty (a sensitivity study uses 0.5 and 2); they do not touch overrides.
+    q_reg : float
+        Regularising load of the film element, N (default 0.5 N, range [1e-3, 100]): the film
+        element takes k_EHL and c_EHL at the contact's force plus q_reg, so that both stay
+        finite as a contact unloads and an unloaded film relaxes to z = 0 with the time constant
+        c_EHL(q_reg) / k_EHL(q_reg) (4.0 / 2.3 us inner / outer, ``shah2019``). At a loaded
+        contact it moves k_EHL and c_EHL by about 1.1 q_reg / Q (0.3 % at 160 N): see
+        docs/model.md §5.
 
     Examples
     --------
@@ -104,9 +111,11 @@ class Lubricant:
     c_ehl: object = None
     k_ehl_scale: float = 1.0
     c_ehl_scale: float = 1.0
+    q_reg: float = 0.5
 
     def __post_init__(self):
         check_real("lubricant.eta0", self.eta0, "Pa s", 1e-4, 100.0)
+        check_real("lubricant.q_reg", self.q_reg, "N", 1e-3, 100.0)
         check_real("lubricant.k_ehl_scale", self.k_ehl_scale, "", 1e-3, 1e3)
         check_real("lubricant.c_ehl_scale", self.c_ehl_scale, "", 0.0, 1e3)
         check_real("lubricant.alpha_p", self.alpha_p, "1/Pa", 1e-9, 1e-7)
@@ -132,6 +141,10 @@ class Lubricant:
 
 
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
+FILM_COUPLINGS = ("series", "legacy", "paper")
+DEFECT_PROFILES = ("path", "step")
+HANGERS = ("force", "rigid")
+RIG_DAMPING = ("paper", "modal")
 
 
 @reject_unknown_fields
@@ -157,14 +170,41 @@ class Options:
     dry_damping_value : float or None
         The law's coefficient; None picks the default above (tangent: 1e-5 s; sqrt: the tangent
         default converted; hunt_crossley: 0.2 s/m, steel, Hunt & Crossley 1975 range 0.08-0.32).
-    film_coupling : {"series", "paper"}
-        D5. "series" (default): film and Hertz spring in series on the same force. "paper": the
-        printed sum (K_H + k_EHL) delta^1.5 in N-mm units.
+        On lubricated contacts with the film element the same law acts across the whole
+        approach ("tangent": beta times the series tangent K_H' k_EHL / (K_H' + k_EHL)): it
+        stands for the measured bearing damping, which lubrication hardly changes (MODEL.md D4).
+    film_coupling : {"series", "legacy", "paper"}
+        D5. "series" (default): the film element, the Hertz spring in series with k_EHL in
+        parallel with c_EHL, one film-compression state z per contact (MODEL.md §6): c_EHL damps
+        the film compression only. "legacy": the first implementation, series springs with
+        c_EHL across the whole approach, which damps the balls about 1000x too much; kept only
+        for comparison. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm units, with
+        c_EHL across the approach.
     ehl : {"instantaneous", "frozen"}
         D5. Film stiffness and damping follow each contact's load (default), or are frozen at the
         static Q_max values.
     centrifugal : bool
         D7. Centrifugal force on the balls (default False, as the paper).
+    defect_profile : {"path", "step"}
+        D11. "path" (default): the ball's contact point follows the gap; psi rises from 0 with
+        zero slope at the leading edge, peaks at the centre (where the ball strikes the trailing
+        edge, an event of kind 0) and falls back to 0 at the trailing edge. "step": the paper's
+        rectangle, the full psi from edge to edge.
+    hanger : {"force", "rigid"}
+        D10. "force" (default): the hanger and weights are a pure force on the housing. "rigid":
+        they are fixed to the housing and move with it: their mass (m_hanger + load / g) is added
+        to M_h (the shaft-and-housing mode falls from 430 Hz to 204 / 160 / 136 Hz at 12 / 22 /
+        32 kg).
+    rig_damping : {"paper", "modal"}
+        D12. "paper" (default): C = eta K / omega_s (Genta, eq. 18), which falls as 1/speed.
+        "modal": a damping ratio ``zeta`` independent of speed for the rig's own modes: the
+        shaft support gets C_s = 2 zeta sqrt(K_s (M_s + M_h)) (the shaft-and-housing mode on
+        the cantilever; with the grounded housing C_s = 2 zeta sqrt(K_s M_s) and
+        C_h = 2 zeta sqrt(K_h M_h), each body on its own support). The housing-on-bearing mode
+        takes its damping from the contacts (D4), not from this option.
+    zeta : float
+        Modal damping ratio for ``rig_damping="modal"`` (default 0.02, range [0, 0.5]; assembled
+        rigs show 0.01-0.05). Ignored with ``rig_damping="paper"``.
 
     Examples
     --------
@@ -181,6 +221,10 @@ class Options:
     film_coupling: str = "series"
     ehl: str = "instantaneous"
     centrifugal: bool = False
+    defect_profile: str = "path"
+    hanger: str = "force"
+    rig_damping: str = "paper"
+    zeta: float = 0.02
 
     def __post_init__(self):
         check_choice("options.housing", self.housing, ("hanging", "grounded"))
@@ -190,9 +234,13 @@ class Options:
             check_real("options.dry_damping_value", self.dry_damping_value,
                        {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
                         "none": ""}[self.dry_damping], 0.0, 1e12)
-        check_choice("options.film_coupling", self.film_coupling, ("series", "paper"))
+        check_choice("options.film_coupling", self.film_coupling, FILM_COUPLINGS)
         check_choice("options.ehl", self.ehl, ("instantaneous", "frozen"))
         check_bool("options.centrifugal", self.centrifugal)
+        check_choice("options.defect_profile", self.defect_profile, DEFECT_PROFILES)
+        check_choice("options.hanger", self.hanger, HANGERS)
+        check_choice("options.rig_damping", self.rig_damping, RIG_DAMPING)
+        check_real("options.zeta", self.zeta, "", 0.0, 0.5)
 
 
 @reject_unknown_fields
@@ -274,6 +322,19 @@ class Scenario:
         check_real("unbalance", self.unbalance, "kg m", 0.0, 10.0)
         check_real("unbalance_phase", self.unbalance_phase, "rad", -2 * math.pi, 2 * math.pi)
         check_real("theta0", self.theta0, "rad", -2 * math.pi, 2 * math.pi)
+        if self.film_element:
+            # the film element's rate is (F - P(z)) / c_EHL: it needs a damper and a spring
+            lub = self.lubricant
+            if lub.c_ehl_scale <= 0.0:
+                raise ValueError("lubricant.c_ehl_scale = 0 leaves the film element without "
+                                 "damping (z' = (F - P) / c_EHL); accepted range (0, 1000] with "
+                                 "options.film_coupling = 'series'")
+            for nm, unit in (("k_ehl", "N/m"), ("c_ehl", "N s/m")):
+                v = getattr(lub, nm)
+                if v is not None and min(v) <= 0.0:
+                    raise ValueError(f"lubricant.{nm} ({unit}) = {v}: the film element needs "
+                                     f"values > 0; accepted range (0, 1e+13] with "
+                                     f"options.film_coupling = 'series'")
 
     # ----- derived quantities -----------------------------------------------------------------
     def with_(self, **changes) -> "Scenario":
@@ -291,6 +352,28 @@ class Scenario:
         and housing weights (MODEL.md D3)."""
         extra = (self.rig.m_hanger + self.rig.M_h) * G if self.options.weights else 0.0
         return self.load + extra
+
+    @property
+    def film_element(self) -> bool:
+        """True when the contacts carry the film element (lubricated, ``film_coupling="series"``):
+        the state then holds the film compressions z_in, z_out of every ball."""
+        return self.lubricated and self.options.film_coupling == "series"
+
+    @property
+    def n_states(self) -> int:
+        """Length of the state vector: 2 (2 + N_b), plus 2 N_b film states with the film
+        element (docs/architecture.md)."""
+        nb = self.bearing.n_balls
+        return 2 * (2 + nb) + (2 * nb if self.film_element else 0)
+
+    @property
+    def housing_mass(self) -> float:
+        """Mass that moves with the housing, kg: M_h, plus the hanger and the applied load's
+        mass (load / g) with ``Options(hanger="rigid")`` (MODEL.md D10)."""
+        m = self.rig.M_h
+        if self.options.hanger == "rigid":
+            m += self.rig.m_hanger + self.load / G
+        return m
 
     def frequencies(self) -> dict:
         """Characteristic frequencies, Hz (``fr, ftf, bpfo, bpfi, bsf``)."""
@@ -317,18 +400,107 @@ class Scenario:
         return out
 
     def film_summary(self):
-        """Film values at the most loaded ball (static Q_max), or None when dry."""
+        """Film values at the most loaded ball (static Q_max), or None when dry.
+
+        Keys ``h_min_*`` (m), ``lambda_*``, ``k_ehl_*`` (N/m), ``c_ehl_*`` (N s/m) and
+        ``c_eff_*`` (N s/m) for * = in, out. ``c_eff = c_EHL (K_H' / (K_H' + k_EHL))^2`` is the
+        damping the film element adds to its contact at frequencies well below
+        (K_H' + k_EHL) / c_EHL, with K_H' = 1.5 K^(2/3) Q^(1/3) the Hertz tangent at Q_max
+        (MODEL.md §6).
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> f = Scenario(lubricated=True).film_summary()
+        >>> 5 < f["c_eff_in"] < 20 and f["c_eff_in"] < 1e-2 * f["c_ehl_in"]
+        True
+        """
         if not self.lubricated:
             return None
         from .static import load_distribution
         q = load_distribution(self)["q_max"]
         out = {}
-        for tag, fc, k_over, c_over in zip(("in", "out"), self.films(), *self._overrides()):
+        for tag, fc, con, k_over, c_over in zip(("in", "out"), self.films(), self.contacts(),
+                                                *self._overrides()):
             out[f"h_min_{tag}"] = float(lubrication.h_min(fc, q))
             out[f"lambda_{tag}"] = float(lubrication.film_lambda(fc, q))
-            out[f"k_ehl_{tag}"] = float(k_over if k_over is not None else lubrication.k_ehl(fc, q))
-            out[f"c_ehl_{tag}"] = float(c_over if c_over is not None else lubrication.c_ehl(fc, q))
+            k = float(k_over if k_over is not None else lubrication.k_ehl(fc, q))
+            c = float(c_over if c_over is not None else lubrication.c_ehl(fc, q))
+            out[f"k_ehl_{tag}"] = k
+            out[f"c_ehl_{tag}"] = c
+            kh = 1.5 * con.K ** (2.0 / 3.0) * q ** (1.0 / 3.0)
+            out[f"c_eff_{tag}"] = c * (kh / (kh + k)) ** 2 if kh + k > 0 else 0.0
         return out
+
+    def bearing_damping(self, t=0.0) -> dict:
+        """Radial stiffness and damping of the healthy bearing at its static equilibrium.
+
+        The model is linearised (its analytic Jacobian) about the static equilibrium of this
+        scenario without its defects, ball angles at time ``t`` (default 0: a ball at theta =
+        0). Holding the shaft and moving the housing by X_h e^(i w t), the balls and films
+        respond; the bearing's force on the housing is -(k + i w c) X_h at w -> 0 (1 rad/s,
+        where ball inertia and film lag are below 1e-9).
+
+        Returns
+        -------
+        dict
+            ``k_radial`` (N/m), ``c_radial`` (N s/m), and ``zeta_housing`` and ``f_housing``
+            (Hz): damping ratio and frequency of the housing-on-bearing mode of the linearised
+            shaft-bearing-housing system (the mode where shaft and housing move against each
+            other on the bearing, with rig damping and every contact).
+
+        Notes
+        -----
+        With the default D4 law every contact's damping is beta times its tangent stiffness,
+        so dry c_radial = beta k_radial (beta = 1e-5 s, Kraemer's range 0.25e-5 ... 2.5e-5 s);
+        the film element adds its c_eff on top (MODEL.md §6).
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> d = Scenario().bearing_damping()
+        >>> round(d["c_radial"] / d["k_radial"] * 1e5, 3)     # beta, in 1e-5 s
+        1.0
+        """
+        import numpy as np
+        from .static import equilibrium
+        check_real("t", t, "s", 0.0, 1e4)
+        healthy = self.with_(defects=())
+        k = healthy.kernel()
+        y0 = equilibrium(healthy, t, k)
+        kk = k.copy()
+        kk.set_modes_from_geometry(t)
+        J = kk.jac(t, y0)
+        n, nb = kk.n, kk.nb
+        m = 2 + nb
+        aH, iXh, iVh = m + 1, 1, m + 1
+        Mh = k.info["Mh"]
+        # bearing force on the housing, linearised: M_h (housing row of J) minus its own K_h, C_h
+        own = {iXh: -k.info.get("Kh", 0.0) / Mh, iVh: -k.info.get("Ch", 0.0) / Mh}
+        u = [j for j in range(n) if j not in (0, 1, m, m + 1)]     # balls and films
+        w = 1.0
+        A = 1j * w * np.eye(len(u)) - J[np.ix_(u, u)]
+        rhs = J[u, iXh] + 1j * w * J[u, iVh]
+        resp = np.linalg.solve(A, rhs)
+        row = J[aH].copy()
+        for j, v in own.items():
+            row[j] -= v
+        H = Mh * (row[iXh] + 1j * w * row[iVh] + row[u] @ resp)
+        k_rad, c_rad = float(-H.real), float(-H.imag / w)
+        lam, vec = np.linalg.eig(J)
+        best, zeta, f = -1.0, float("nan"), float("nan")
+        Ms, Mb = k.info["Ms"], k.info["Mb"]
+        for i in np.flatnonzero(lam.imag > 0):
+            v = vec[:, i]
+            ke = (Ms * abs(v[m]) ** 2 + Mh * abs(v[m + 1]) ** 2
+                  + Mb * np.sum(np.abs(v[m + 2:2 * m]) ** 2))
+            rel = abs(v[1] - v[0]) / (abs(v[1]) + abs(v[0]) + 1e-300)
+            score = (Ms * abs(v[m]) ** 2 + Mh * abs(v[m + 1]) ** 2) / ke * rel
+            if score > best:
+                best = score
+                zeta = float(-lam[i].real / abs(lam[i]))
+                f = float(abs(lam[i]) / (2 * np.pi))
+        return {"k_radial": k_rad, "c_radial": c_rad, "zeta_housing": zeta, "f_housing": f}
 
     def _overrides(self):
         lub = self.lubricant
@@ -337,9 +509,30 @@ class Scenario:
         return k, c
 
     def structural_damping(self):
-        """(C_s, C_h), N s/m, from C = eta K / omega_s (Genta, eq. 18)."""
-        eta = self.rig.loss_factor
-        return eta * self.rig.K_s / self.speed, eta * self.rig.K_h / self.speed
+        """(C_s, C_h), N s/m: the rig's own damping on the shaft support and on the housing's
+        ground spring (used only with the grounded housing).
+
+        ``rig_damping="paper"``: C = eta K / omega_s (Genta, eq. 18). ``"modal"`` (MODEL.md
+        D12): the damping ratio ``zeta`` on the rig's modes, whatever the speed: hanging housing,
+        C_s = 2 zeta sqrt(K_s (M_s + M_h)) for the shaft and housing moving together on the
+        cantilever; grounded housing, C_s = 2 zeta sqrt(K_s M_s) and C_h = 2 zeta sqrt(K_h M_h).
+        M_h is :attr:`housing_mass`.
+
+        Examples
+        --------
+        >>> from bearing_cy import Options, Scenario
+        >>> Cs, _ = Scenario(options=Options(rig_damping="modal", zeta=0.02)).structural_damping()
+        >>> round(Cs, 1)            # 2 0.02 sqrt(2.638e7 (1.79 + 1.82)), N s/m
+        390.3
+        """
+        rig, opt = self.rig, self.options
+        if opt.rig_damping == "paper":
+            eta = rig.loss_factor
+            return eta * rig.K_s / self.speed, eta * rig.K_h / self.speed
+        z, Mh = opt.zeta, self.housing_mass
+        if opt.housing == "grounded":
+            return 2 * z * math.sqrt(rig.K_s * rig.M_s), 2 * z * math.sqrt(rig.K_h * Mh)
+        return 2 * z * math.sqrt(rig.K_s * (rig.M_s + Mh)), 0.0
 
     def kernel_params(self) -> dict:
         """Plain dict of SI parameters for :class:`bearing_cy._model.Kernel`."""
@@ -348,7 +541,7 @@ class Scenario:
         Cs, Ch = self.structural_damping()
         grounded = opt.housing == "grounded"
         p = {
-            "nb": b.n_balls, "Ms": rig.M_s, "Mh": rig.M_h, "Mb": b.m_ball,
+            "nb": b.n_balls, "Ms": rig.M_s, "Mh": self.housing_mass, "Mb": b.m_ball,
             "Ks": rig.K_s, "Cs": Cs, "Kh": rig.K_h if grounded else 0.0,
             "Ch": Ch if grounded else 0.0,
             "K_in": ci.K, "K_out": co.K, "Pd": b.clearance, "Fr": self.radial_load,
@@ -357,12 +550,15 @@ class Scenario:
             "f_centrifugal": b.m_ball * 0.5 * b.D * self.omega_c ** 2 if opt.centrifugal else 0.0,
             "unb_force": self.unbalance * self.speed ** 2, "unb_phase": self.unbalance_phase,
             "omega_s": self.speed, "omega_c": self.omega_c, "theta0": self.theta0,
+            "profile": opt.defect_profile, "rb": 0.5 * b.d,
             "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
-                         "psi": d.psi(b)} for d in self.defects],
+                         "psi": d.psi(b), "depth": d.depth, "R": d.race_radius(b)}
+                        for d in self.defects],
         }
-        if not self.lubricated:
-            p["coupling"] = "dry"
+        if not self.lubricated or opt.film_coupling == "series":
+            # the D4 law: on dry contacts, and across the whole approach of film elements
             law, val = opt.dry_damping, opt.dry_damping_value
+            p["dtangent"] = law == "tangent"
             if law == "tangent":
                 beta = 1e-5 if val is None else val
                 p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * ci.K, 1.5 * beta * co.K, 0.5
@@ -375,6 +571,8 @@ class Scenario:
             else:
                 p["cdry_in"] = p["cdry_out"] = 0.0
                 p["pdry"] = 0.5
+        if not self.lubricated:
+            p["coupling"] = "dry"
         else:
             p["coupling"] = opt.film_coupling
             (k_in, k_out), (c_in, c_out) = self._overrides()
@@ -390,7 +588,8 @@ class Scenario:
                     f"lubricant.k_ehl and c_ehl")
             for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
                                                (k_in, k_out), (c_in, c_out)):
-                f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
+                f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
+                     "q_reg": self.lubricant.q_reg}
                 if frozen:
                     f["k_const"] = k_over if k_over is not None else float(
                         lubrication.k_ehl(fc, qmax))

@@ -68,12 +68,14 @@ def equilibrium(scenario, t=0.0, kernel=None):
 
     Every velocity is zero; shaft, housing and ball positions balance the load, the weights and
     the contact forces with the kernel's own contact law. A ball that touches neither race sits
-    in the middle of its gap.
+    in the middle of its gap. With the film element every film is at rest (z' = 0): it carries
+    its contact's force, z = P^-1(F) (the film's elastic law; z = F / k_EHL for constant
+    coefficients).
 
     Returns
     -------
     y0 : ndarray, (n,)
-        State vector ``[X_s, X_h, q..., 0...]``.
+        State vector ``[X_s, X_h, q..., 0..., (z_in..., z_out...)]``.
 
     Examples
     --------
@@ -89,12 +91,8 @@ def equilibrium(scenario, t=0.0, kernel=None):
     nb = p["nb"]
     th = p.get("theta0", 0.0) + p["omega_c"] * t + 2 * np.pi * np.arange(nb) / nb
     c = np.cos(th)
-    modes = k.modes
-    psi_in = np.zeros(nb)
-    psi_out = np.zeros(nb)
-    for j, d in enumerate(p["defects"]):
-        target = psi_in if d["race"] == "inner" else psi_out
-        target[:] = np.maximum(target, modes[:, j] * d["psi"])
+    # the defects' extra deflections at t (the path's rate plays no part at rest)
+    psi_in, psi_out, _, _ = k.psi(t)
     f_ext = p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
     Cr = 0.5 * p["Pd"] * (1 - c)
 
@@ -136,9 +134,13 @@ def equilibrium(scenario, t=0.0, kernel=None):
             return Ks * Xs + np.sum(balls(Xs, housing(Xs))[1] * c) + gs
         Xs = _bracketed_root(shaft, -(Fr + gs) / Ks, 1e-7, decreasing=False)
         Xh = housing(Xs)
-    q, _, _ = balls(Xs, Xh)
-    y0 = np.zeros(2 * (2 + nb))
+    q, fi, fo = balls(Xs, Xh)
+    y0 = np.zeros(k.n)
     y0[0], y0[1], y0[2:2 + nb] = Xs, Xh, q
+    if k.nz:
+        m = 2 * (2 + nb)
+        y0[m:m + nb] = [k.film_compression("inner", f) for f in fi]
+        y0[m + nb:m + 2 * nb] = [k.film_compression("outer", f) for f in fo]
     return y0
 
 

@@ -4,12 +4,15 @@
 The right-hand side, Jacobian and root functions are ``noexcept nogil`` trampolines that call the
 C kernels of :mod:`bearing_cy._model` directly, so no Python runs while CVODE integrates.
 The Newton systems (I - gamma J) z = r are solved by a custom SUNLinearSolver that exploits the
-model's arrowhead structure in O(nb) (the default), or by SUNDIALS' dense LU.
+model's arrowhead structure in O(nb) (:mod:`solvers._arrowhead`, the default), or by SUNDIALS'
+dense LU.
 
-Defect crossings are located by CVODE's root finder (one root function per ball and defect). At a
-root the driver flips that ball's mode flag (``Params.inside``), records the event with the
-ball's contact forces just before and just after the flip, and restarts CVODE there with
-``CVodeReInit`` because the right-hand side is discontinuous at a crossing.
+Defect crossings are located by CVODE's root finder (one root function per ball and defect for
+the window, and on the ball path one more for the pass of the defect centre). At a root the
+driver flips that ball's mode flag (``Params.inside`` at an entry or exit, ``Params.side`` at
+the centre), records the event with the ball's contact forces just before and just after the
+flip, and restarts CVODE there with ``CVodeReInit`` because the right-hand side (or, on the
+ball path, its derivative) is discontinuous at a crossing.
 
 Errors in the options raise ``TypeError``/``ValueError`` before any C call; failures during the
 integration are reported through ``status`` (the SUNDIALS return flag) and ``message``.
@@ -26,8 +29,14 @@ from cpython.exc cimport PyErr_CheckSignals
 from cpython.ref cimport PyObject
 
 from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
-                                bearing_forces, set_modes_from_geometry, MAXB, MAXD, MAXR)
+                                bearing_forces, set_modes_from_geometry, geometric_side, MAXB,
+                                MAXD, MAXR)
 from solvers.c_sundials cimport *
+from solvers._common cimport now as _now, all_finite as _all_finite, poll_signals, \
+    raise_pending, signal_pending
+from solvers._arrowhead cimport (arrow_new, arrow_stats, arrow_shadow_on, arrow_shadow_off,
+                                 arrow_set_check)
+from solvers._arrowhead import _arrowhead_solve  # noqa: F401  (test hook, kept here too)
 
 
 # --------------------------------------------------------------------------------------------
@@ -148,82 +157,11 @@ cdef str _cstr(const char* s):
     return s[:strlen(s)].decode("utf-8", "replace")
 
 
-cdef inline double _now() noexcept nogil:
-    cdef timespec ts
-    clock_gettime(CLOCK_MONOTONIC, &ts)
-    return ts.tv_sec + 1e-9 * ts.tv_nsec
-
-
-cdef inline bint _all_finite(const double* x, Py_ssize_t m) noexcept nogil:
-    cdef Py_ssize_t i
-    for i in range(m):
-        if not isfinite(x[i]):
-            return False
-    return True
-
-
-# Ctrl-C inside one long CVode call: the right-hand side polls the signal handlers every
-# SIG_EVERY calls once SIG_WALL s of wall time have passed. A pending exception (KeyboardInterrupt)
-# is fetched into this thread's slots and the trampoline returns -1, so CVODE stops at once;
-# advance() restores and raises it. Thread-local, so integrators in other threads are unaffected
-# (signal handlers only run in the main thread anyway).
-cdef extern from *:
-    """
-    static __thread int bcy_sig_count = 0;
-    static __thread int bcy_sig_pending = 0;
-    static __thread double bcy_sig_last = 0.0;
-    static __thread PyObject *bcy_sig_type = NULL, *bcy_sig_value = NULL, *bcy_sig_tb = NULL;
-    """
-    int bcy_sig_count
-    int bcy_sig_pending
-    double bcy_sig_last
-    PyObject* bcy_sig_type
-    PyObject* bcy_sig_value
-    PyObject* bcy_sig_tb
-    int _check_signals_nx "PyErr_CheckSignals"() noexcept
-    void _err_fetch "PyErr_Fetch"(PyObject**, PyObject**, PyObject**) noexcept
-    void _err_restore "PyErr_Restore"(PyObject*, PyObject*, PyObject*) noexcept
-
-cdef enum:
-    SIG_EVERY = 32                 # RHS calls between two looks at the clock
-cdef double SIG_WALL = 0.01        # s of wall time between two polls of the signal handlers
-
-
-cdef bint _poll_signals() noexcept nogil:
-    """True when a signal handler raised (the exception is stashed, see above)."""
-    global bcy_sig_count, bcy_sig_pending, bcy_sig_last
-    cdef double now
-    bcy_sig_count += 1
-    if bcy_sig_count < SIG_EVERY:
-        return bcy_sig_pending
-    bcy_sig_count = 0
-    now = _now()
-    if now - bcy_sig_last < SIG_WALL or bcy_sig_pending:
-        return bcy_sig_pending
-    bcy_sig_last = now
-    with gil:
-        if _check_signals_nx() != 0:
-            _err_fetch(&bcy_sig_type, &bcy_sig_value, &bcy_sig_tb)
-            bcy_sig_pending = 1
-    return bcy_sig_pending
-
-
-cdef int _raise_pending() except -1:
-    """Re-raise the exception a poll stashed (no-op when none)."""
-    global bcy_sig_pending, bcy_sig_type, bcy_sig_value, bcy_sig_tb
-    if not bcy_sig_pending:
-        return 0
-    bcy_sig_pending = 0
-    _err_restore(bcy_sig_type, bcy_sig_value, bcy_sig_tb)
-    bcy_sig_type = bcy_sig_value = bcy_sig_tb = NULL
-    return -1
-
-
 cdef int _rhs_tramp(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) noexcept nogil:
     cdef Params* p = <Params*>ud
     cdef double* yd = NV_DATA_S(y)
     cdef double* dy = NV_DATA_S(ydot)
-    if _poll_signals():
+    if poll_signals():
         return -1                  # Ctrl-C: stop CVODE now (advance raises KeyboardInterrupt)
     if not _all_finite(yd, p.n):
         return -1                  # unrecoverable: never let NaN/inf propagate
@@ -263,459 +201,6 @@ cdef void _err_tramp(int error_code, const char* module, const char* function, c
         return
     strncpy(buf, msg, _ERRBUF - 1)
     buf[_ERRBUF - 1] = 0
-
-
-# --------------------------------------------------------------------------------------------
-# the arrowhead linear solver (a custom SUNLinearSolver of type DIRECT on the dense SUNMatrix)
-#
-# With m = 2 + nb positions, CVODE hands the solver A = I - gamma J in the dense matrix, which
-# for y = [x; v] has the blocks
-#     A = [[A11, A12], [A21, A22]],  A11 = I,  A12 = diag(d) (= -gamma I),
-#     A21 = -gamma Kx,  A22 = I - gamma Kv,
-# where A21 and A22 are arrowheads: rows/columns 0, 1 (shaft, housing) dense, the ball block
-# diagonal (ball i's acceleration sees only X_s, X_h, q_i and V_s, V_h, v_i). The solver reads
-# d, A21 and A22 from A itself (never gamma), so it is exact for the analytic Jacobian and for
-# difference quotients (there d is -gamma times a rounded 1). For A [a; b] = [r1; r2]:
-#     a = r1 - d * b,   B b = r2 - A21 r1,   B = A22 - A21 diag(d)   (an arrowhead too)
-# and B b = c is solved in O(nb) by eliminating the balls onto the 2x2 shaft/housing Schur
-# complement, factored with partial pivoting. A zero or non-finite pivot makes setup return
-# SUNLS_LUFACT_FAIL (recoverable: CVODE retries with a smaller step, like the dense LU).
-
-ctypedef struct ArrowLS:
-    int nb, m, n              # balls; m = 2 + nb positions; n = 2 m states
-    bint ready                # the last setup succeeded: the factors are valid
-    bint check                # debug: verify A's sparsity pattern at every setup
-    long last_flag
-    long n_setups, n_solves
-    long n_bad                # setups that met a non-zero entry outside the pattern
-    double max_off            # the largest |entry| outside the pattern seen
-    double* d                 # (m)      d[k] = A(k, m + k)
-    double* a21t              # (2, m)   A21 rows 0, 1: a21t[r m + j] = A(m + r, j)
-    double* a21b              # (nb, 3)  A21 ball rows: columns X_s, X_h, q_i
-    double* w                 # (2, nb)  B(r, 2 + i) / B(2 + i, 2 + i)
-    double* lp                # (nb, 2)  B(2 + i, k) / B(2 + i, 2 + i)
-    double* pinv              # (nb)     1 / B(2 + i, 2 + i)
-    double* c                 # (m)      work
-    int swap                  # Schur LU: rows swapped
-    double u00, u01, l10, u11 # Schur LU: [[1, 0], [l10, 1]] [[u00, u01], [0, u11]]
-    # debug shadow (NULL unless switched on): SUNDIALS' dense LU on a copy of every matrix and
-    # right-hand side CVODE passes, to compare the two solutions solve by solve
-    SUNMatrix sh_A
-    SUNLinearSolver sh_LS
-    N_Vector sh_x
-    N_Vector sh_b
-    int sh_setup_flag         # the dense LU's flag for the current matrix
-    long sh_solves            # solves compared
-    long sh_disagree          # setups or solves where exactly one of the two solvers failed
-    double sh_err_x           # max over solves of the relative difference, position block
-    double sh_err_v           # the same, velocity block
-
-
-cdef SUNLinearSolver_Type _als_gettype(SUNLinearSolver S) noexcept nogil:
-    return SUNLINEARSOLVER_DIRECT
-
-
-cdef SUNLinearSolver_ID _als_getid(SUNLinearSolver S) noexcept nogil:
-    return SUNLINEARSOLVER_CUSTOM
-
-
-cdef int _als_initialize(SUNLinearSolver S) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    if L == NULL:
-        return SUNLS_MEM_NULL
-    L.ready = False
-    L.last_flag = SUNLS_SUCCESS
-    return SUNLS_SUCCESS
-
-
-cdef inline bint _pivot_ok(double p) noexcept nogil:
-    return isfinite(p) and p != 0.0
-
-
-cdef void _als_check_pattern(ArrowLS* L, sunrealtype** col) noexcept nogil:
-    """Debug only: record the largest |entry| of A outside the arrowhead pattern."""
-    cdef int m = L.m, n = L.n, i, j, r
-    cdef double e, worst = 0.0
-    for j in range(n):
-        for i in range(n):
-            e = col[j][i]
-            if i < m:
-                if j < m:
-                    e = e - (1.0 if i == j else 0.0)     # A11 = I
-                elif j == m + i:
-                    continue                             # A12 diagonal
-            else:
-                r = i - m
-                if r < 2 or j == 0 or j == 1 or j == r or j == m or j == m + 1 or j == m + r:
-                    continue                             # dense rows / arrowhead entries
-            if not fabs(e) <= worst:                     # NaN counts as off-pattern too
-                worst = fabs(e) if isfinite(e) else 1.0 / 0.0
-    if worst > 0.0:
-        L.n_bad += 1
-        if not worst <= L.max_off:
-            L.max_off = worst
-
-
-cdef void _als_shadow_free(ArrowLS* L) noexcept nogil:
-    if L.sh_LS != NULL:
-        SUNLinSolFree(L.sh_LS)
-        L.sh_LS = NULL
-    if L.sh_A != NULL:
-        SUNMatDestroy(L.sh_A)
-        L.sh_A = NULL
-    if L.sh_x != NULL:
-        N_VDestroy(L.sh_x)
-        L.sh_x = NULL
-    if L.sh_b != NULL:
-        N_VDestroy(L.sh_b)
-        L.sh_b = NULL
-
-
-cdef int _als_shadow_on(SUNLinearSolver S) noexcept nogil:
-    """Debug: create the dense shadow (idempotent). 0, or -1 on no memory (nothing kept)."""
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    if L.sh_LS != NULL:
-        return 0
-    L.sh_A = SUNDenseMatrix(L.n, L.n, S.sunctx)
-    L.sh_x = N_VNew_Serial(L.n, S.sunctx)
-    L.sh_b = N_VNew_Serial(L.n, S.sunctx)
-    if L.sh_A != NULL and L.sh_x != NULL and L.sh_b != NULL:
-        L.sh_LS = SUNLinSol_Dense(L.sh_x, L.sh_A, S.sunctx)
-    if L.sh_LS == NULL or SUNLinSolInitialize(L.sh_LS) != 0:
-        _als_shadow_free(L)
-        return -1
-    L.sh_setup_flag = -1                     # no matrix yet
-    return 0
-
-
-cdef double _block_rel_diff(const double* a, const double* b, int m) noexcept nogil:
-    """max |a - b| / max |b| over one block (absolute when b is zero there)."""
-    cdef int k
-    cdef double num = 0.0, den = 0.0
-    for k in range(m):
-        num = fmax(num, fabs(a[k] - b[k]))
-        den = fmax(den, fabs(b[k]))
-    if not isfinite(num):
-        return 1.0 / 0.0
-    return num / den if den > 0.0 else num
-
-
-cdef int _als_setup(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
-    cdef int flag = _als_factor(S, A)
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    if L != NULL and L.sh_LS != NULL and flag != SUNLS_ILL_INPUT and flag != SUNLS_MEM_NULL:
-        memcpy(SM_DATA_D(L.sh_A), SM_DATA_D(A), <size_t>L.n * L.n * sizeof(double))
-        L.sh_setup_flag = SUNLinSolSetup(L.sh_LS, L.sh_A)
-        if (L.sh_setup_flag == 0) != (flag == 0):
-            L.sh_disagree += 1
-    return flag
-
-
-cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    cdef sunrealtype** col
-    cdef int m, nb, i, j, r
-    cdef double* d
-    cdef double b00, b01, b10, b11, piv, pi, u0, u1, l0, l1, t
-    if L == NULL or A == NULL:
-        return SUNLS_MEM_NULL
-    m = L.m
-    nb = L.nb
-    d = L.d
-    L.ready = False
-    L.n_setups += 1
-    if SM_ROWS_D(A) != L.n or SM_COLUMNS_D(A) != L.n:
-        L.last_flag = SUNLS_ILL_INPUT
-        return SUNLS_ILL_INPUT
-    col = SM_COLS_D(A)                       # col[j][i] = A(i, j)
-    if L.check:
-        _als_check_pattern(L, col)
-    for j in range(m):
-        d[j] = col[m + j][j]
-    for r in range(2):
-        for j in range(m):
-            L.a21t[r * m + j] = col[j][m + r]
-    # B = A22 - A21 diag(d): the 2x2 corner, then eliminate every ball
-    b00 = col[m][m] - col[0][m] * d[0]
-    b01 = col[m + 1][m] - col[1][m] * d[1]
-    b10 = col[m][m + 1] - col[0][m + 1] * d[0]
-    b11 = col[m + 1][m + 1] - col[1][m + 1] * d[1]
-    for i in range(nb):
-        j = 2 + i
-        L.a21b[3 * i] = col[0][m + j]
-        L.a21b[3 * i + 1] = col[1][m + j]
-        L.a21b[3 * i + 2] = col[j][m + j]
-        piv = col[m + j][m + j] - col[j][m + j] * d[j]
-        if not _pivot_ok(piv):
-            L.last_flag = SUNLS_LUFACT_FAIL
-            return SUNLS_LUFACT_FAIL
-        pi = 1.0 / piv
-        u0 = col[m + j][m] - col[j][m] * d[j]            # B(0, j)
-        u1 = col[m + j][m + 1] - col[j][m + 1] * d[j]    # B(1, j)
-        l0 = col[m][m + j] - col[0][m + j] * d[0]        # B(j, 0)
-        l1 = col[m + 1][m + j] - col[1][m + j] * d[1]    # B(j, 1)
-        L.pinv[i] = pi
-        u0 *= pi
-        u1 *= pi
-        L.w[i] = u0
-        L.w[nb + i] = u1
-        L.lp[2 * i] = l0 * pi
-        L.lp[2 * i + 1] = l1 * pi
-        b00 -= u0 * l0
-        b01 -= u0 * l1
-        b10 -= u1 * l0
-        b11 -= u1 * l1
-    # LU of the Schur complement with partial pivoting
-    L.swap = fabs(b10) > fabs(b00)
-    if L.swap:
-        t = b00; b00 = b10; b10 = t
-        t = b01; b01 = b11; b11 = t
-    if not _pivot_ok(b00):
-        L.last_flag = SUNLS_LUFACT_FAIL
-        return SUNLS_LUFACT_FAIL
-    L.u00 = b00
-    L.u01 = b01
-    L.l10 = b10 / b00
-    L.u11 = b11 - L.l10 * b01
-    if not _pivot_ok(L.u11):
-        L.last_flag = SUNLS_LUFACT_FAIL
-        return SUNLS_LUFACT_FAIL
-    L.ready = True
-    L.last_flag = SUNLS_SUCCESS
-    return SUNLS_SUCCESS
-
-
-cdef int _als_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b,
-                    sunrealtype tol) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    cdef int flag, fd
-    cdef bint shadow = L != NULL and L.sh_LS != NULL and L.sh_setup_flag == 0 and b != NULL
-    if shadow:
-        memcpy(NV_DATA_S(L.sh_b), NV_DATA_S(b), <size_t>L.n * sizeof(double))
-    flag = _als_backsolve(S, x, b)
-    if shadow:
-        fd = SUNLinSolSolve(L.sh_LS, L.sh_A, L.sh_x, L.sh_b, 0.0)
-        if (fd == 0) != (flag == 0):
-            L.sh_disagree += 1
-        elif flag == 0:
-            L.sh_solves += 1
-            L.sh_err_x = fmax(L.sh_err_x,
-                              _block_rel_diff(NV_DATA_S(x), NV_DATA_S(L.sh_x), L.m))
-            L.sh_err_v = fmax(L.sh_err_v,
-                              _block_rel_diff(NV_DATA_S(x) + L.m, NV_DATA_S(L.sh_x) + L.m, L.m))
-    return flag
-
-
-cdef int _als_backsolve(SUNLinearSolver S, N_Vector x, N_Vector b) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    cdef int m, nb, i, j, r
-    cdef const double* r1
-    cdef const double* r2
-    cdef const double* row
-    cdef double* xd
-    cdef double* c
-    cdef double acc, ci, s0, s1, t, b0, b1
-    if L == NULL or x == NULL or b == NULL:
-        return SUNLS_MEM_NULL
-    if not L.ready:                          # no valid factors: let CVODE redo the setup
-        L.last_flag = SUNLS_PACKAGE_FAIL_REC
-        return SUNLS_PACKAGE_FAIL_REC
-    L.n_solves += 1
-    m = L.m
-    nb = L.nb
-    c = L.c
-    r1 = NV_DATA_S(b)
-    r2 = r1 + m
-    xd = NV_DATA_S(x)                        # may be b itself: b is read before it is written
-    # c = r2 - A21 r1, and the Schur right-hand side
-    for r in range(2):
-        acc = r2[r]
-        row = L.a21t + r * m
-        for j in range(m):
-            acc -= row[j] * r1[j]
-        c[r] = acc
-    s0 = c[0]
-    s1 = c[1]
-    for i in range(nb):
-        ci = r2[2 + i] - (L.a21b[3 * i] * r1[0] + L.a21b[3 * i + 1] * r1[1]
-                          + L.a21b[3 * i + 2] * r1[2 + i])
-        c[2 + i] = ci
-        s0 -= L.w[i] * ci
-        s1 -= L.w[nb + i] * ci
-    if L.swap:
-        t = s0; s0 = s1; s1 = t
-    b1 = (s1 - L.l10 * s0) / L.u11
-    b0 = (s0 - L.u01 * b1) / L.u00
-    c[0] = b0
-    c[1] = b1
-    for i in range(nb):
-        c[2 + i] = c[2 + i] * L.pinv[i] - L.lp[2 * i] * b0 - L.lp[2 * i + 1] * b1
-    for j in range(m):
-        xd[j] = r1[j] - L.d[j] * c[j]
-    for j in range(m):
-        xd[m + j] = c[j]
-    if not _all_finite(xd, L.n):
-        L.last_flag = SUNLS_PACKAGE_FAIL_REC
-        return SUNLS_PACKAGE_FAIL_REC
-    L.last_flag = SUNLS_SUCCESS
-    return SUNLS_SUCCESS
-
-
-cdef sunindextype _als_lastflag(SUNLinearSolver S) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    return L.last_flag if L != NULL else SUNLS_MEM_NULL
-
-
-cdef int _als_space(SUNLinearSolver S, long int* lenrw, long int* leniw) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    if L == NULL:
-        return SUNLS_MEM_NULL
-    lenrw[0] = 4 * L.m + 8 * L.nb + 4
-    leniw[0] = 8
-    return SUNLS_SUCCESS
-
-
-cdef int _als_free(SUNLinearSolver S) noexcept nogil:
-    # content and its arrays are one block (see _arrow_new)
-    if S == NULL:
-        return SUNLS_SUCCESS
-    if S.content != NULL:
-        _als_shadow_free(<ArrowLS*>S.content)
-        free(S.content)
-        S.content = NULL
-    SUNLinSolFreeEmpty(S)                    # the ops table and the object
-    return SUNLS_SUCCESS
-
-
-cdef SUNLinearSolver _arrow_new(int nb, SUNContext ctx) noexcept nogil:
-    """A new arrowhead solver for nb balls (n = 2 (2 + nb) states), or NULL (no memory)."""
-    cdef int m = 2 + nb
-    cdef size_t nd = 4 * m + 8 * nb
-    cdef size_t head = (sizeof(ArrowLS) + sizeof(double) - 1) // sizeof(double) * sizeof(double)
-    cdef ArrowLS* L
-    cdef double* p
-    cdef size_t k
-    cdef SUNLinearSolver S = SUNLinSolNewEmpty(ctx)
-    if S == NULL:
-        return NULL
-    L = <ArrowLS*>malloc(head + nd * sizeof(double))
-    if L == NULL:
-        SUNLinSolFreeEmpty(S)
-        return NULL
-    p = <double*>((<char*>L) + head)
-    for k in range(nd):
-        p[k] = 0.0
-    L.nb = nb
-    L.m = m
-    L.n = 2 * m
-    L.ready = False
-    L.check = False
-    L.last_flag = SUNLS_SUCCESS
-    L.n_setups = 0
-    L.n_solves = 0
-    L.n_bad = 0
-    L.max_off = 0.0
-    L.d = p
-    L.a21t = L.d + m
-    L.a21b = L.a21t + 2 * m
-    L.w = L.a21b + 3 * nb
-    L.lp = L.w + 2 * nb
-    L.pinv = L.lp + 2 * nb
-    L.c = L.pinv + nb                        # ends at 4 m + 8 nb
-    L.swap = 0
-    L.u00 = L.u01 = L.l10 = L.u11 = 0.0
-    L.sh_A = NULL
-    L.sh_LS = NULL
-    L.sh_x = NULL
-    L.sh_b = NULL
-    L.sh_setup_flag = -1
-    L.sh_solves = 0
-    L.sh_disagree = 0
-    L.sh_err_x = 0.0
-    L.sh_err_v = 0.0
-    S.content = <void*>L
-    S.ops.gettype = _als_gettype
-    S.ops.getid = _als_getid
-    S.ops.initialize = _als_initialize
-    S.ops.setup = _als_setup
-    S.ops.solve = _als_solve
-    S.ops.lastflag = _als_lastflag
-    S.ops.space = _als_space
-    S.ops.free = _als_free
-    return S
-
-
-cdef dict _als_stats(SUNLinearSolver S):
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    return {"setups": L.n_setups, "solves": L.n_solves, "bad_setups": L.n_bad,
-            "max_off_pattern": L.max_off, "check": bool(L.check),
-            "shadow_solves": L.sh_solves, "shadow_disagree": L.sh_disagree,
-            "shadow_rel_diff_x": L.sh_err_x, "shadow_rel_diff_v": L.sh_err_v}
-
-
-def _arrowhead_solve(M, r, bint check=True):
-    """Test hook: solve M z = r with the arrowhead solver's own setup and solve.
-
-    M must have the pattern CVODE produces (see the block comment above): n x n with
-    n = 2 (2 + nb). Returns ``(setup_flag, solve_flag, z, stats)``; z is None unless both
-    flags are 0.
-    """
-    Ma = np.ascontiguousarray(np.asarray(M, dtype=np.float64))
-    ra = np.ascontiguousarray(np.asarray(r, dtype=np.float64))
-    if Ma.ndim != 2 or Ma.shape[0] != Ma.shape[1] or Ma.shape[0] % 2 or Ma.shape[0] < 6:
-        raise ValueError(f"M must be n x n with n = 2 (2 + nb), nb >= 1; got {Ma.shape}")
-    cdef int n = Ma.shape[0]
-    cdef int nb = n // 2 - 2
-    if ra.shape != (n,):
-        raise ValueError(f"r must have shape ({n},), got {ra.shape}")
-    cdef double[:, ::1] mv = Ma
-    cdef double[::1] rv = ra
-    cdef SUNContext ctx = NULL
-    cdef SUNMatrix A = NULL
-    cdef N_Vector x = NULL
-    cdef N_Vector b = NULL
-    cdef SUNLinearSolver S = NULL
-    cdef sunrealtype** col
-    cdef int i, j, fs = 0, fv = -1
-    z = None
-    try:
-        if SUNContext_Create(NULL, &ctx) != 0 or ctx == NULL:
-            ctx = NULL
-            raise MemoryError("SUNContext_Create failed")
-        A = SUNDenseMatrix(n, n, ctx)
-        x = N_VNew_Serial(n, ctx)
-        b = N_VNew_Serial(n, ctx)
-        S = _arrow_new(nb, ctx)
-        if A == NULL or x == NULL or b == NULL or S == NULL:
-            raise MemoryError("cannot allocate the test objects")
-        (<ArrowLS*>S.content).check = check
-        col = SM_COLS_D(A)
-        for j in range(n):
-            for i in range(n):
-                col[j][i] = mv[i, j]
-        for i in range(n):
-            NV_DATA_S(b)[i] = rv[i]
-            NV_DATA_S(x)[i] = 0.0
-        fs = S.ops.initialize(S)
-        if fs == 0:
-            fs = S.ops.setup(S, A)
-        if fs == 0:
-            fv = S.ops.solve(S, A, x, b, 0.0)
-            if fv == 0:
-                z = _copy_doubles(NV_DATA_S(x), n)
-        stats = _als_stats(S)
-    finally:
-        if S != NULL:
-            SUNLinSolFree(S)
-        if b != NULL:
-            N_VDestroy(b)
-        if x != NULL:
-            N_VDestroy(x)
-        if A != NULL:
-            SUNMatDestroy(A)
-        if ctx != NULL:
-            SUNContext_Free(&ctx)
-    return fs, fv, z, stats
 
 
 # --------------------------------------------------------------------------------------------
@@ -888,15 +373,19 @@ cdef class CvodeIntegrator:
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
-                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False):
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,
+                 stability_limit=False):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
         cdef int nb = kernel.p.nb
         cdef int nd = kernel.p.nd
-        if n != 2 * (2 + nb) or nb < 1 or nb > MAXB or nd < 0 or nd > MAXD:
-            raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}; "
-                             f"expected n = 2 (2 + nb), 1 <= nb <= {MAXB}, 0 <= nd <= {MAXD}")
+        cdef int nz = kernel.p.nz
+        if (n != 2 * (2 + nb) + nz or nz not in (0, 2 * nb) or nb < 1 or nb > MAXB or nd < 0
+                or nd > MAXD):
+            raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}, nz={nz}; "
+                             f"expected n = 2 (2 + nb) + nz, nz = 0 or 2 nb, 1 <= nb <= {MAXB}, "
+                             f"0 <= nd <= {MAXD}")
         if not math.isfinite(t0):
             raise ValueError(f"t0 = {t0!r} must be finite (s)")
         y0a = _float_array("y0", y0)
@@ -930,7 +419,7 @@ cdef class CvodeIntegrator:
         self.p = kernel.p                       # struct copy: the caller's kernel never changes
         set_modes_from_geometry(t0, &self.p)
         self._n = n
-        self.nroots = nb * nd
+        self.nroots = kernel.p.nroots
         self._t = t0
         self._status = 0
         self._message = "CV_SUCCESS"
@@ -955,6 +444,8 @@ cdef class CvodeIntegrator:
             if dgmax > 0.0:
                 self._check(CVodeSetDeltaGammaMaxLSetup(self.mem, dgmax),
                             "CVodeSetDeltaGammaMaxLSetup")
+            if stability_limit:
+                self._check(CVodeSetStabLimDet(self.mem, 1), "CVodeSetStabLimDet")
         except BaseException:
             self._release()
             raise
@@ -1016,7 +507,7 @@ cdef class CvodeIntegrator:
         if self.A == NULL:
             raise MemoryError("SUNDenseMatrix failed")
         if linear_solver == "arrowhead":
-            self.LS = _arrow_new(self.p.nb, self.ctx)
+            self.LS = arrow_new(self.p.nb, self.p.nz, self.ctx)
         else:
             self.LS = SUNLinSol_Dense(self._yv, self.A, self.ctx)
         if self.LS == NULL:
@@ -1128,20 +619,21 @@ cdef class CvodeIntegrator:
         ``bad_setups`` (setups that met a non-zero entry outside the pattern),
         ``max_off_pattern``, ``check``, ``shadow_solves``, ``shadow_disagree`` (one solver
         failed, the other not), ``shadow_rel_diff_x`` and ``shadow_rel_diff_v`` (each the max
-        over solves of max|z_arrow - z_dense| / max|z_dense| over that block).
+        over solves of max|z_arrow - z_dense| / max|z_dense| over that block), and with film
+        states ``shadow_rel_diff_z``, the same over the film block.
         """
         self._not_busy("_linsol_debug")
         if self.LS == NULL or self.linear_solver != "arrowhead":
             return None
         if check is not None:
-            (<ArrowLS*>self.LS.content).check = bool(check)
+            arrow_set_check(self.LS, bool(check))
         if shadow is not None:
             if shadow:
-                if _als_shadow_on(self.LS) != 0:
+                if arrow_shadow_on(self.LS) != 0:
                     raise MemoryError("cannot create the dense shadow solver")
             else:
-                _als_shadow_free(<ArrowLS*>self.LS.content)
-        return _als_stats(self.LS)
+                arrow_shadow_off(self.LS)
+        return arrow_stats(self.LS)
 
     def _free(self):
         """Free all C memory now (idempotent). Events and stats stay readable afterwards.
@@ -1285,8 +777,9 @@ cdef class CvodeIntegrator:
         """All defect crossings so far, as a dict of numpy arrays (copies).
 
         Keys: ``t`` (s), ``ball``, ``defect``, ``race`` (0 inner, 1 outer), ``kind`` (+1 entry,
-        -1 exit), ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after`` (N, that
-        ball's inner/outer contact force just before and just after the mode flip).
+        0 the pass of the defect centre on the ball path, where the ball strikes the trailing
+        edge, -1 exit), ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after`` (N,
+        that ball's inner/outer contact force just before and just after the mode flip).
         """
         if self._frozen_events is not None:
             return {k: v.copy() for k, v in self._frozen_events.items()}
@@ -1295,11 +788,17 @@ cdef class CvodeIntegrator:
     # ---- integration ------------------------------------------------------------------------
 
     cdef int _push_event(self, double t, int r) noexcept nogil:
-        """Flip mode r at time t (state in self._yv) and record the event. 0, or -1 on no memory."""
+        """Flip mode r at time t (state in self._yv) and record the event. 0, or -1 on no memory.
+
+        r < nb nd: a window root (entry or exit: ``inside`` flips; at an entry the side is the
+        edge entered). r >= nb nd: a centre root of the ball path (``side`` flips, kind 0)."""
         cdef int nd = self.p.nd
-        cdef int i = r // nd
-        cdef int k = r % nd
-        cdef int kind = 1 if self.rootsfound[r] > 0 else -1
+        cdef int nw = self.p.nb * nd
+        cdef int centre = r >= nw
+        cdef int rr = r - nw if centre else r
+        cdef int i = rr // nd
+        cdef int k = rr % nd
+        cdef int kind = 0 if centre else (1 if self.rootsfound[r] > 0 else -1)
         cdef double f_in[MAXB]
         cdef double f_out[MAXB]
         cdef double* yd = NV_DATA_S(self._yv)
@@ -1322,7 +821,12 @@ cdef class CvodeIntegrator:
         bearing_forces(t, yd, f_in, f_out, &self.p)
         e.f_in_before = f_in[i]
         e.f_out_before = f_out[i]
-        self.p.inside[r] = 1 if kind > 0 else 0
+        if centre:
+            self.p.side[rr] = -self.p.side[rr]
+        else:
+            self.p.inside[rr] = 1 if kind > 0 else 0
+            if kind > 0:
+                self.p.side[rr] = geometric_side(t, i, k, &self.p)
         bearing_forces(t, yd, f_in, f_out, &self.p)
         e.f_in_after = f_in[i]
         e.f_out_after = f_out[i]
@@ -1385,7 +889,7 @@ cdef class CvodeIntegrator:
             else:
                 kp[0] = k
                 tfail[0] = t
-                if bcy_sig_pending:
+                if signal_pending():
                     # interrupted from the RHS: restart cleanly from CVODE's last step (t, y)
                     self._t = t
                     self._harvest()
@@ -1460,7 +964,7 @@ cdef class CvodeIntegrator:
                 if flag < 0:
                     break
                 try:
-                    _raise_pending()
+                    raise_pending()
                     PyErr_CheckSignals()
                 except BaseException:
                     self.partial = (tt[:k].copy(), out[:k].copy())

@@ -2,9 +2,9 @@
 """Fixed-step classical Runge-Kutta 4 over the compiled right-hand side: the paper's method.
 
 The defect modes are taken from the geometry at every stage time, as a fixed-step MATLAB script
-would. Entries and exits are located between steps from the purely kinematic root functions and
-refined inside the step by a bracketing root solve; the state at the event comes from the
-step's cubic Hermite interpolant.
+would. Entries, exits and (ball path) passes of the defect centre are located between steps from
+the purely kinematic root functions and refined inside the step by a bracketing root solve; the
+state at the event comes from the step's cubic Hermite interpolant.
 """
 import time
 
@@ -12,21 +12,13 @@ import numpy as np
 cimport numpy as cnp
 from cpython.exc cimport PyErr_CheckSignals
 from libc.string cimport memcpy
-from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 from bearing_cy.c_math cimport fabs, isfinite
-from bearing_cy._model cimport (Kernel, Params, MAXB, MAXR, MAXN, bearing_rhs, bearing_roots,
+from bearing_cy._model cimport (Kernel, Params, MAXB, MAXG, MAXN, bearing_rhs, bearing_roots,
                                 bearing_forces, set_modes_from_geometry)
+from solvers._common cimport now as _now
 
 cnp.import_array()
-
-
-
-
-cdef inline double _now() noexcept nogil:
-    cdef timespec ts
-    clock_gettime(CLOCK_MONOTONIC, &ts)
-    return ts.tv_sec + 1e-9 * ts.tv_nsec
 
 
 cdef enum:
@@ -46,9 +38,15 @@ cdef inline void hermite(double th, double h, const double* y0, const double* f0
         out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
 
 
+cdef inline bint _crossed(double g0, double g1) noexcept nogil:
+    # a sign change over the step; a root exactly zero at the step's start was counted by the
+    # step that ended there (or, at t0, is not an event: CVODE does not report it either)
+    return (g0 < 0.0 and g1 >= 0.0) or (g0 > 0.0 and g1 <= 0.0)
+
+
 cdef double refine_root(Params* p, int r, double a, double b, double ga, double gb) noexcept nogil:
     # Illinois (modified regula falsi) on the kinematic root function r in [a, b]
-    cdef double g[MAXR]
+    cdef double g[MAXG]
     cdef double c = a, gc
     cdef int it, side = 0
     for it in range(200):
@@ -107,7 +105,7 @@ cdef class Rk4Integrator:
     cdef long long nstep
     cdef double y[MAXN]
     cdef double f[MAXN]
-    cdef double g[MAXR]
+    cdef double g[MAXG]
     cdef readonly long long rhs_evals
     cdef readonly int status
     cdef readonly str message
@@ -124,7 +122,7 @@ cdef class Rk4Integrator:
             raise ValueError("y0: the initial state must be finite (no NaN or inf)")
         self.p = kernel.p
         self.n = kernel.n
-        self.nroots = kernel.nb * kernel.nd
+        self.nroots = kernel.nroots
         self.dt = dt
         self.t0 = t0
         self.nstep = 0
@@ -183,7 +181,7 @@ cdef class Rk4Integrator:
         cdef double k3[MAXN]
         cdef double k4[MAXN]
         cdef double tmp[MAXN]
-        cdef double g1[MAXR]
+        cdef double g1[MAXG]
         cdef double fi[MAXB]
         cdef double fo[MAXB]
         cdef double fi2[MAXB]
@@ -192,7 +190,7 @@ cdef class Rk4Integrator:
         cdef double wall = _now()
         cdef Params* p = &self.p
         cdef list newev = []
-        cdef int ball, dfc, kind, cross
+        cdef int ball, dfc, kind, cross, nw = p.nb * p.nd, rr
         while j < m:
             with nogil:
                 while j < m:
@@ -213,7 +211,7 @@ cdef class Rk4Integrator:
                     if nr:
                         bearing_roots(t1, NULL, g1, p)
                         for r in range(nr):
-                            if (g1[r] > 0) != (self.g[r] > 0):
+                            if _crossed(self.g[r], g1[r]):
                                 cross = 1
                     for i in range(n):
                         tmp[i] = y0[i] + 0.5 * h * f0[i]
@@ -243,15 +241,24 @@ cdef class Rk4Integrator:
                         j += 1
                     if cross:
                         for r in range(nr):
-                            if (g1[r] > 0) != (self.g[r] > 0):
+                            if _crossed(self.g[r], g1[r]):
                                 te = refine_root(p, r, tn, t1, self.g[r], g1[r])
                                 hermite((te - tn) / h, h, y0, f0, self.y, self.f, tmp, n)
-                                ball = r // p.nd
-                                dfc = r % p.nd
-                                kind = 1 if g1[r] > 0 else -1
-                                p.inside[r] = 0 if kind > 0 else 1
-                                bearing_forces(te, tmp, fi, fo, p)
-                                p.inside[r] = 1 if kind > 0 else 0
+                                # modes are those of t1 here (geometry): forces just before the
+                                # flip, then just after it
+                                rr = r - nw if r >= nw else r
+                                ball = rr // p.nd
+                                dfc = rr % p.nd
+                                if r >= nw:
+                                    kind = 0
+                                    p.side[rr] = -p.side[rr]
+                                    bearing_forces(te, tmp, fi, fo, p)
+                                    p.side[rr] = -p.side[rr]
+                                else:
+                                    kind = 1 if self.g[r] < 0 else -1
+                                    p.inside[rr] = 0 if kind > 0 else 1
+                                    bearing_forces(te, tmp, fi, fo, p)
+                                    p.inside[rr] = 1 if kind > 0 else 0
                                 bearing_forces(te, tmp, fi2, fo2, p)
                                 with gil:
                                     newev.append((te, ball, dfc, p.d_race[dfc], kind, fi[ball],

@@ -106,7 +106,7 @@ DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/
 LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
 
 
-def default_atol(nb):
+def default_atol(nb, nz=0):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
     Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
@@ -114,9 +114,11 @@ def default_atol(nb):
     and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
     rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
     finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
-    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
+    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md). Film compressions
+    (``nz`` = 2 nb states with the film element): 3e-9 m like the balls, for the same reason: an
+    error in z moves the contact force as much as the same error in q.
     """
-    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
+    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb + [3e-9] * nz)
 
 
 def _event_log(ev):
@@ -124,17 +126,36 @@ def _event_log(ev):
     return ev if isinstance(ev, EventLog) else EventLog.from_dict(ev)
 
 
+def shortest_passage(kernel):
+    """The shortest time a ball takes to cross a defect window, 2 h / |omega_rel| (s), or
+    None without defects."""
+    p = kernel.info
+    out = None
+    for d in p.get("defects", ()):
+        w = abs(p["omega_c"] - (p["omega_s"] if d["race"] == "inner" else 0.0))
+        if w > 0:
+            tp = 2.0 * d["half_angle"] / w
+            out = tp if out is None else min(out, tp)
+    return out
+
+
 def solver_options(solver, kernel, **options):
-    """``options`` with the defaults :func:`make_integrator` applies: ``rtol = DEFAULT_RTOL``
-    and ``atol = default_atol(nb)`` for the adaptive solvers, ``dt = LUBRICATED_RK4_DT`` for
-    RK4 on lubricated contacts."""
+    """``options`` with the defaults :func:`make_integrator` applies: ``rtol = DEFAULT_RTOL``,
+    ``atol = default_atol(nb, nz)`` and ``max_step`` = half the shortest defect passage
+    (:func:`shortest_passage`: a root function that changed sign twice within one step would be
+    missed) for the adaptive solvers; ``dt = LUBRICATED_RK4_DT`` for RK4 on the legacy and
+    paper film laws."""
     check_choice("solver", solver, SOLVERS)
     check_option_names(solver, options)
     if solver != "rk4":
         options.setdefault("rtol", DEFAULT_RTOL)
-        options.setdefault("atol", default_atol(kernel.nb))
-    elif kernel.info.get("coupling", "dry") != "dry":
-        # the film's damping needs a finer step: 1e-6 s chatters, 5e-7 s is ~10 % off
+        options.setdefault("atol", default_atol(kernel.nb, kernel.nz))
+        tp = shortest_passage(kernel)
+        if tp is not None:
+            options.setdefault("max_step", 0.5 * tp)
+    elif kernel.info.get("coupling", "dry") in ("legacy", "paper"):
+        # c_EHL across the whole approach needs a finer step: 1e-6 s chatters, 5e-7 s is ~10 %
+        # off; the film element (the default) is stable and accurate at 1e-6 s
         options.setdefault("dt", LUBRICATED_RK4_DT)
     return options
 
@@ -251,7 +272,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
                         f"{type(stream_to).__name__}")
     from ._options import validate_options
-    validate_options(solver, options, 2 * (2 + scenario.bearing.n_balls))
+    validate_options(solver, options, scenario.n_states)
     for meth in ("start", "chunk", "finish"):
         if observer is not None and not callable(getattr(observer, meth, None)):
             raise TypeError(f"observer must have start, chunk and finish methods (see "

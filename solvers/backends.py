@@ -7,11 +7,13 @@ Python call (about 5 us): they are slow, independent checks of the Cython CVODE 
 RK4, not production solvers.
 
 Defect crossings are events of the purely kinematic root functions ``kernel.roots(t)`` (one per
-ball and defect, > 0 inside the window). Every event is terminal: at a crossing the located time
+ball and defect, > 0 inside the window, and on the ball path one more per ball and defect that
+changes sign at the defect centre). Every event is terminal: at a crossing the located time
 is refined on ``g_r(t)`` (bracketing root solve, then moved to the first floating-point time on
-the far side of the root), the ball's mode flag is flipped, the event is logged with that ball's
-contact forces just before and just after the flip, and the backend is restarted there, because
-the right-hand side is discontinuous at a crossing.
+the far side of the root), the ball's mode flag (window) or side (centre) is flipped, the event
+is logged with that ball's contact forces just before and just after the flip, and the backend
+is restarted there, because the right-hand side (or its derivative) is discontinuous at a
+crossing.
 
 Examples
 --------
@@ -96,7 +98,8 @@ class _EventIntegrator:
         self._n = n
         self._nb = kernel.nb
         self._nd = kernel.nd
-        self._nr = kernel.nb * kernel.nd
+        self._nw = kernel.nb * kernel.nd          # window roots; then the centre roots
+        self._nr = kernel.nroots
         races = [d["race"] for d in kernel.info.get("defects", ())]
         self._race = [0 if r == "inner" else 1 for r in races]
         self._rows = []
@@ -113,15 +116,12 @@ class _EventIntegrator:
         self._y = y
         self._k.set_modes_from_geometry(t0)
         if self._nr:
-            # a root exactly zero at t0: take the mode from just after t0, and start where no
+            # a root exactly zero at t0: take the modes from just after t0, and start where no
             # root function vanishes (a backend may report or miss a root sitting on t0)
             g = self._g(t0)
             if np.any(g == 0.0):
                 t1 = self._clear_zero(t0)
-                modes = self._k.modes.reshape(-1)
-                g1 = self._g(t1)
-                modes[g == 0.0] = (g1[g == 0.0] > 0).astype(modes.dtype)
-                self._k.modes = modes
+                self._k.set_modes_from_geometry(t1)
                 self._y = self._y + (t1 - t0) * self._rhs(t0, self._y)
                 self._t = t1
 
@@ -143,7 +143,8 @@ class _EventIntegrator:
 
     @property
     def events(self):
-        """Every defect entry and exit found so far (:class:`~solvers.result.EventLog`)."""
+        """Every defect entry, centre pass and exit found so far
+        (:class:`~solvers.result.EventLog`)."""
         return EventLog.from_rows(self._rows)
 
     @property
@@ -311,12 +312,38 @@ class _EventIntegrator:
             te = float(np.nextafter(te, math.inf))
         return b
 
+    def _disagreeing(self, t):
+        """Root functions whose mode disagrees with the geometry at t: window roots whose
+        inside flag differs, centre roots whose side differs for a ball inside on both counts
+        (the side of a ball outside plays no part)."""
+        gi, gs = (a.reshape(-1) for a in self._k.geometry_modes(t))
+        ki, ks = self._k.modes.reshape(-1), self._k.sides.reshape(-1)
+        bad = list(np.flatnonzero(gi != ki))
+        if self._nr > self._nw:
+            bad += [self._nw + int(r) for r in np.flatnonzero((gi > 0) & (ki > 0) & (gs != ks))]
+        return [int(r) for r in bad]
+
+    def _flip(self, r, s):
+        """Flip mode r as its root crosses to sign s (window: enter / leave; centre: side)."""
+        if r < self._nw:
+            modes = self._k.modes.reshape(-1)
+            modes[r] = 1 if s > 0 else 0
+            self._k.modes = modes
+        else:
+            sides = self._k.sides.reshape(-1)
+            sides[r - self._nw] = -sides[r - self._nw]
+            self._k.sides = sides
+
     def _handle_event(self, t_ev, y_ev, roots, directions):
         """Refine, flip the modes, log, and set the restart point. False on inconsistency."""
         modes = self._k.modes.reshape(-1)
+        g0 = self._g(self._t)          # no root vanishes at the restart point (_clear_zero)
         batch = {}
         for r, dr in zip(roots, directions):
-            s = -1 if modes[r] else 1            # entering when outside, leaving when inside
+            if r < self._nw:
+                s = -1 if modes[r] else 1        # entering when outside, leaving when inside
+            else:
+                s = -1 if g0[r] > 0 else 1       # the centre root changes sign
             if dr and dr != s:
                 self._fail_event(r, t_ev, f"the backend reports direction {dr:+d} but the "
                                  f"mode says {s:+d}")
@@ -332,12 +359,11 @@ class _EventIntegrator:
         t_new = max(te for te, _ in batch.values())
         # roots that crossed at (almost) the same time but were not reported: the geometry
         # at the restart point disagrees with their mode
-        g = self._g(t_new)
-        for r in np.flatnonzero((g > 0) != (modes > 0)):
+        for r in self._disagreeing(t_new):
             r = int(r)
             if r in batch:
                 continue
-            s = -1 if modes[r] else 1
+            s = (-1 if modes[r] else 1) if r < self._nw else (-1 if g0[r] > 0 else 1)
             te = self._refine(r, t_new, s)
             if te is None:
                 self._fail_event(r, t_new, "an unreported crossing could not be located")
@@ -352,16 +378,21 @@ class _EventIntegrator:
         else:
             y_new = y_new.copy()
         for r, (te, s) in sorted(batch.items(), key=lambda kv: (kv[1][0], kv[0])):
-            ball, dfc = divmod(r, self._nd)
+            rr = r if r < self._nw else r - self._nw
+            ball, dfc = divmod(rr, self._nd)
             fi0, fo0 = self._k.forces(te, y_new)
-            modes[r] = 1 if s > 0 else 0
-            self._k.modes = modes
+            self._flip(r, s)
+            if r < self._nw and s > 0:
+                # entering: the ball path uses the edge it entered over
+                sides = self._k.sides.reshape(-1)
+                sides[r] = self._k.geometry_modes(t_new)[1].reshape(-1)[r]
+                self._k.sides = sides
             fi1, fo1 = self._k.forces(te, y_new)
-            self._rows.append((te, ball, dfc, self._race[dfc], s, fi0[ball], fi1[ball],
+            kind = 0 if r >= self._nw else s
+            self._rows.append((te, ball, dfc, self._race[dfc], kind, fi0[ball], fi1[ball],
                                fo0[ball], fo1[ball]))
         # the geometry must now agree with every mode
-        g = self._g(t_new)
-        if np.any((g > 0) != (self._k.modes.reshape(-1) > 0)):
+        if len(self._disagreeing(t_new)):
             self._fail_event(-1, t_new, "modes disagree with the geometry after the flip")
             return False
         self._t, self._y = float(t_new), y_new

@@ -161,6 +161,7 @@ cdef extern from "cvode/cvode.h" nogil:
     int CVodeSetInitStep(void* cvode_mem, sunrealtype hin)
     int CVodeSetMaxNumSteps(void* cvode_mem, long int mxsteps)
     int CVodeSetMaxOrd(void* cvode_mem, int maxord)
+    int CVodeSetStabLimDet(void* cvode_mem, int stldet)
     int CVodeSetLSetupFrequency(void* cvode_mem, long int msbp)
     int CVodeSetDeltaGammaMaxLSetup(void* cvode_mem, sunrealtype dgmax_lsetup)
     int CVodeSetMaxStep(void* cvode_mem, sunrealtype hmax)

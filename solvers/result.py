@@ -15,7 +15,8 @@ class EventLog:
     """Defect entries and exits: equal-length arrays, one row per event, sorted by time.
 
     Fields: ``t`` (s), ``ball``, ``defect`` (index into the scenario's defects), ``race``
-    (0 inner, 1 outer), ``kind`` (+1 entry, -1 exit), and that ball's contact forces (N)
+    (0 inner, 1 outer), ``kind`` (+1 entry, 0 the pass of the defect centre, where on the ball
+    path the ball strikes the trailing edge, -1 exit), and that ball's contact forces (N)
     ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after``.
 
     Examples
@@ -70,7 +71,8 @@ class EventLog:
 
     def label(self, i):
         race = "inner" if self.race[i] == 0 else "outer"
-        verb = "enters" if self.kind[i] > 0 else "leaves"
+        k = self.kind[i]
+        verb = "enters" if k > 0 else ("strikes the trailing edge of" if k == 0 else "leaves")
         return f"ball {self.ball[i]} {verb} {race}-race defect {self.defect[i]}"
 
     def __repr__(self):
@@ -86,7 +88,8 @@ class Result:
     t : ndarray (m,)
         Output times, s.
     y : ndarray (m, n)
-        States ``[X_s, X_h, q_0.., V_s, V_h, v_0..]`` (m, m/s).
+        States ``[X_s, X_h, q_0.., V_s, V_h, v_0.., (z_in_0.., z_out_0..)]`` (m, m/s, m): the
+        film compressions only with the film element (lubricated, ``film_coupling="series"``).
     f_in, f_out : ndarray (m, nb)
         Per-ball inner and outer contact forces, N.
     acc : ndarray (m, 2)
@@ -159,7 +162,19 @@ class Result:
 
     @property
     def qdot(self):
-        return self.y[:, 4 + self.nb:]
+        return self.y[:, 4 + self.nb:4 + 2 * self.nb]
+
+    @property
+    def z_in(self):
+        """Film compressions of the inner contacts, m, (m, nb); None without the film element."""
+        nb = self.nb
+        return self.y[:, 4 + 2 * nb:4 + 3 * nb] if self.y.shape[1] > 4 + 2 * nb else None
+
+    @property
+    def z_out(self):
+        """Film compressions of the outer contacts, m, (m, nb); None without the film element."""
+        nb = self.nb
+        return self.y[:, 4 + 3 * nb:4 + 4 * nb] if self.y.shape[1] > 4 + 2 * nb else None
 
     @property
     def a_s(self):

@@ -104,7 +104,7 @@ class ChunkWriter:
         self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".tmp",
                                           dir=self.path.parent))
         nb = int(nb)
-        n = 2 * (2 + nb)
+        n = scenario.n_states
         tails = {"t": (), "y": (n,), "f_in": (nb,), "f_out": (nb,), "acc": (2,)}
         self._files = {k: _NpyAppender(self._tmp / f"{k}.npy", tails[k]) for k in ARRAYS}
         self._events = []
