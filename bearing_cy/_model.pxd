@@ -5,10 +5,13 @@ State vector, n = 2 (2 + nb) + nz::
 
     y = [X_s, X_h, q_0 .. q_{nb-1},            positions (m)
          V_s, V_h, v_0 .. v_{nb-1},            velocities (m/s)
-         z_in_0 .. z_in_{nb-1}, z_out_0 .. z_out_{nb-1}]   film compressions (m)
+         P_in_0 .. P_in_{nb-1}, P_out_0 .. P_out_{nb-1}]   film forces (N)
 
-The film compressions are present (nz = 2 nb) only on lubricated runs with the film element
-(``Options(film_coupling="series")``, the default); otherwise nz = 0.
+The film states are present (nz = 2 nb) only on lubricated runs with the film element
+(``Options(film_coupling="series")``, the default); otherwise nz = 0. Each is the elastic
+force P of one contact's film; its compression is z = z(P), a monotone function (the state is
+the force rather than z because z(P) saturates as k_EHL grows faster than the load, which
+makes Newton's iteration in z ill-conditioned: docs/model.md §5).
 
 Root functions, nroots = nb nd (1 + path):
     g[i nd + k]          = sin^2(h_k / 2) - sin^2(Delta_ik / 2)   > 0 while ball i is inside defect k
@@ -43,13 +46,14 @@ ctypedef struct Film:
     double log_lam1       # log(lam1), precomputed (saves two logs per contact)
     int frozen            # 1: use k_const, c_const whatever the load
     double k_const, c_const
-    double q_reg          # N: the film element takes its coefficients at F + q_reg
-    # the film element's elastic law P(z) (SERIES, not frozen): nodes of z(P) = int_0^P dF /
-    # k_EHL(F + q_reg), cubic Hermite in z with the exact slopes dP/dz = k_EHL(P + q_reg)
+    double q_reg          # N: the film element takes its coefficients at P + q_reg
+    # the film element's elastic law (SERIES, not frozen): nodes of z(P) = int_0^P dF /
+    # k_EHL(F + q_reg), cubic Hermite in P with the exact slopes dz/dP = 1 / k_EHL(P + q_reg)
     int nt
-    double tp[MAXT]       # P_j, N (tp[0] = 0)
+    double idl            # 1 / ln(P_{j+1} / P_j), the log spacing of the nodes j >= 1
+    double tp[MAXT]       # P_j, N (tp[0] = 0, then log-spaced)
     double tz[MAXT]       # z_j, m
-    double tk[MAXT]       # k_j = k_EHL(P_j + q_reg), N/m
+    double tzp[MAXT]      # 1 / k_EHL(P_j + q_reg), m/N
 
 ctypedef struct Params:
     int nb, nd, n, nz, nroots

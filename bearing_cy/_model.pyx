@@ -99,108 +99,66 @@ cdef inline void film_c(const Film* f, double Q, double* c, double* dc) noexcept
 
 
 # ---------------------------------------------------------------------------------------------
-# the film element's elastic law P(z) and its inverse
+# the film element's elastic law: compression z (m) as a function of the film force P (N)
 
-cdef inline int _seg(const double* a, int nt, double v) noexcept nogil:
-    """j with a[j] <= v < a[j + 1] (a increasing, a[0] <= v < a[nt - 1])."""
-    cdef int lo = 0, hi = nt - 1, mid
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if a[mid] <= v:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+cdef inline double film_compression(const Film* f, double P, double* zp,
+                                    double* zpp) noexcept nogil:
+    """Film compression z(P) (m) at film force P (N), dz/dP = 1 / k (m/N) and d2z/dP2.
 
-
-cdef inline double film_elastic(const Film* f, double z, double* kf, double* kf2) noexcept nogil:
-    """Film force P (N) at compression z (m), its tangent dP/dz (N/m) and d2P/dz2."""
+    z(P) = int_0^P dF / k_EHL(F + q_reg): cubic Hermite on the table's nodes (log-spaced in
+    P, so the index is found in O(1)) with the exact slopes 1 / k_EHL; linear beyond the last
+    node and below 0 (a negative P comes only from an integrator's overshoot)."""
     cdef int j, nt = f.nt
-    cdef double h, u, P0, P1, k0, k1, P
+    cdef double h, u, z0, z1, s0, s1
     if f.frozen:
-        kf[0] = f.k_const
-        kf2[0] = 0.0
-        return f.k_const * z
-    if z <= 0.0:
-        # tension only from round-off on the way back to z = 0: continue the first tangent
-        kf[0] = f.tk[0]
-        kf2[0] = 0.0
-        return f.tk[0] * z
-    if z >= f.tz[nt - 1]:
-        kf[0] = f.tk[nt - 1]
-        kf2[0] = 0.0
-        return f.tp[nt - 1] + f.tk[nt - 1] * (z - f.tz[nt - 1])
-    j = _seg(f.tz, nt, z)
-    h = f.tz[j + 1] - f.tz[j]
-    u = (z - f.tz[j]) / h
-    P0 = f.tp[j]
-    P1 = f.tp[j + 1]
-    k0 = f.tk[j] * h
-    k1 = f.tk[j + 1] * h
-    P = ((1 + 2 * u) * (1 - u) * (1 - u) * P0 + u * (1 - u) * (1 - u) * k0
-         + u * u * (3 - 2 * u) * P1 + u * u * (u - 1) * k1)
-    kf[0] = ((6 * u * u - 6 * u) * (P0 - P1) + (3 * u * u - 4 * u + 1) * k0
-             + (3 * u * u - 2 * u) * k1) / h
-    kf2[0] = ((12 * u - 6) * (P0 - P1) + (6 * u - 4) * k0 + (6 * u - 2) * k1) / (h * h)
-    return P
-
-
-cdef inline double film_compression(const Film* f, double P) noexcept nogil:
-    """The compression z (m) at which the film's elastic force is P (N): the inverse of
-    film_elastic, exact to rounding (Newton on the same cubic)."""
-    cdef int j, it, nt = f.nt
-    cdef double h, u, du, P0, P1, k0, k1, g, gp
-    if f.frozen:
-        return P / f.k_const if f.k_const > 0.0 else 0.0
+        zp[0] = 1.0 / f.k_const
+        zpp[0] = 0.0
+        return P / f.k_const
     if P <= 0.0:
-        return P / f.tk[0]
+        zp[0] = f.tzp[0]
+        zpp[0] = 0.0
+        return P * f.tzp[0]
     if P >= f.tp[nt - 1]:
-        return f.tz[nt - 1] + (P - f.tp[nt - 1]) / f.tk[nt - 1]
-    j = _seg(f.tp, nt, P)
-    h = f.tz[j + 1] - f.tz[j]
-    P0 = f.tp[j]
-    P1 = f.tp[j + 1]
-    k0 = f.tk[j] * h
-    k1 = f.tk[j + 1] * h
-    u = (P - P0) / (P1 - P0)
-    for it in range(60):
-        g = ((1 + 2 * u) * (1 - u) * (1 - u) * P0 + u * (1 - u) * (1 - u) * k0
-             + u * u * (3 - 2 * u) * P1 + u * u * (u - 1) * k1) - P
-        gp = (6 * u * u - 6 * u) * (P0 - P1) + (3 * u * u - 4 * u + 1) * k0 + (3 * u * u - 2 * u) * k1
-        if gp <= 0.0:
-            break
-        du = g / gp
-        u -= du
-        if u < 0.0:
-            u = 0.0
-        elif u > 1.0:
-            u = 1.0
-        if fabs(du) <= 1e-16:
-            break
-    return f.tz[j] + u * h
-
-
-cdef inline void film_damping(const Film* f, double FH, double P, double kf, double* c,
-                              double* dcF, double* dcz) noexcept nogil:
-    """Film damping c_EHL (N s/m) of a film carrying the contact force FH while its elastic
-    force is P (N): c_EHL at min(FH, P+) + q_reg, and its derivatives with respect to FH and to
-    z (through P, tangent kf).
-
-    Either argument alone leaves the element ill-posed on one side, because c_EHL grows faster
-    than the force (c ~ Q^1.2): at FH alone a film being loaded compresses the slower the harder
-    it is pushed (z' = (FH - P) / c(FH) falls with FH once FH >> P), at P alone an unloading
-    film speeds up its own collapse in z. The lesser of the two is stable on both sides; at
-    rest (FH = P, z' = 0) the choice does not matter, and it keeps z' and its derivatives
-    continuous there (they multiply FH - P = 0)."""
-    cdef double Pp = P if P > 0.0 else 0.0, dc
-    if FH <= Pp:
-        film_c(f, FH + f.q_reg, c, &dc)
-        dcF[0] = dc
-        dcz[0] = 0.0
+        zp[0] = f.tzp[nt - 1]
+        zpp[0] = 0.0
+        return f.tz[nt - 1] + (P - f.tp[nt - 1]) * f.tzp[nt - 1]
+    if P < f.tp[1]:
+        j = 0
     else:
-        film_c(f, Pp + f.q_reg, c, &dc)
-        dcF[0] = 0.0
-        dcz[0] = dc * kf if P > 0.0 else 0.0
+        j = 1 + <int>(log(P / f.tp[1]) * f.idl)
+        if j > nt - 2:
+            j = nt - 2
+        while j > 1 and f.tp[j] > P:
+            j -= 1
+        while j < nt - 2 and f.tp[j + 1] <= P:
+            j += 1
+    h = f.tp[j + 1] - f.tp[j]
+    u = (P - f.tp[j]) / h
+    z0 = f.tz[j]
+    z1 = f.tz[j + 1]
+    s0 = f.tzp[j] * h
+    s1 = f.tzp[j + 1] * h
+    zp[0] = ((6 * u * u - 6 * u) * (z0 - z1) + (3 * u * u - 4 * u + 1) * s0
+             + (3 * u * u - 2 * u) * s1) / h
+    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) / (h * h)
+    return ((1 + 2 * u) * (1 - u) * (1 - u) * z0 + u * (1 - u) * (1 - u) * s0
+            + u * u * (3 - 2 * u) * z1 + u * u * (u - 1) * s1)
+
+
+cdef inline void film_damping(const Film* f, double P, double* c, double* dc) noexcept nogil:
+    """Film damping c_EHL (N s/m) and dc/dP of a film carrying the elastic force P: taken at
+    P+ + q_reg, like its stiffness (the film's coefficients follow its own load).
+
+    Taking c_EHL at the contact force F_H = P + c z' instead makes the damper ill-posed,
+    because c_EHL grows faster than the force (c ~ Q^1.2): a film being loaded would then
+    compress the slower, the harder it is pushed (docs/model.md §5)."""
+    cdef double dcq
+    if P > 0.0:
+        film_c(f, P + f.q_reg, c, &dcq)
+        dc[0] = dcq
+    else:
+        film_c(f, f.q_reg, c, &dcq)
+        dc[0] = 0.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -316,21 +274,23 @@ cdef inline double _damp_coef(const Params* p, int r, double x, double KH, doubl
     return Dl * s
 
 
-cdef inline double film_contact(const Params* p, int r, double d, double dd, double z,
-                                double* zd, double* dFd, double* dFv, double* dFz,
-                                double* dzd, double* dzz) noexcept nogil:
-    """Film-element contact (SERIES) of race r: force F (N) at approach d, rate dd and film
-    compression z, and the film's rate zd = z'. With dFd != NULL also the derivatives
-    dF/d(delta), dF/d(delta'), dF/dz, dz'/d(delta), dz'/dz.
+cdef inline double film_contact(const Params* p, int r, double d, double dd, double P,
+                                double* Pd, double* dFd, double* dFv, double* dFP,
+                                double* dPd, double* dPP) noexcept nogil:
+    """Film-element contact (SERIES) of race r: force F (N) at approach d (m), rate dd (m/s)
+    and film force P (N, the state), and the state's rate Pd = P' (N/s). With dFd != NULL also
+    the derivatives dF/d(delta), dF/d(delta'), dF/dP, dP'/d(delta), dP'/dP.
 
-    A film cannot be in tension: z < 0 comes only from the integrator's overshoot on the way
-    back to z = 0, and then the Hertz compression is x = delta (a negative z that advanced the
-    contact's onset, x = delta - z, let CVODE's BDF run away on unloaded balls)."""
+    The film carries the Hertz force through its spring and damper: F_H = P + c_EHL z', with
+    z = z(P) the film compression, so P' = z' / z'(P) = (F_H - P) / (c_EHL dz/dP). A film cannot
+    be in tension: z < 0 (from an overshoot only) leaves the Hertz compression at x = delta."""
     cdef const Film* f = &p.film[r]
     cdef double K = p.K[r]
-    cdef double x = d - (z if z > 0.0 else 0.0), sx, FH, KH, P, kf, kf2, c, dcF, dcz, zdot, gF
-    cdef double D, Dx, Dz, F
-    cdef double zp = 1.0 if z > 0.0 else 0.0
+    cdef double z, zp, zpp, zq, x, sx, FH, KH, c, dc, Pdot, kf, D, Dx, Dz, F, w, Dl, Dk
+    cdef double pos
+    z = film_compression(f, P, &zp, &zpp)
+    pos = 1.0 if z > 0.0 else 0.0
+    x = d - (z if z > 0.0 else 0.0)
     if x > 0.0:
         sx = sqrt(x)
         FH = K * x * sx
@@ -338,73 +298,76 @@ cdef inline double film_contact(const Params* p, int r, double d, double dd, dou
     else:
         FH = 0.0
         KH = 0.0
-    P = film_elastic(f, z, &kf, &kf2)
-    film_damping(f, FH, P, kf, &c, &dcF, &dcz)
-    zdot = (FH - P) / c
-    zd[0] = zdot
+    film_damping(f, P, &c, &dc)
+    Pdot = (FH - P) / (c * zp)
+    Pd[0] = Pdot
     if dFd != NULL:
-        gF = (1.0 - zdot * dcF) / c         # d z' / d F_H
-        dzd[0] = gF * KH
-        dzz[0] = -zp * gF * KH - (kf + zdot * dcz) / c
+        dPd[0] = KH / (c * zp)
+        dPP[0] = -pos * KH / c - 1.0 / (c * zp) - Pdot * (dc / c + zpp / zp)
         dFd[0] = 0.0
         dFv[0] = 0.0
-        dFz[0] = 0.0
+        dFP[0] = 0.0
     if x <= 0.0:
         return 0.0
-    D = _damp_coef(p, r, x, KH, kf, kf2, &Dx, &Dz)
+    kf = 1.0 / zp
+    D = _damp_coef(p, r, x, KH, kf, 0.0, &Dx, &Dz)
     F = FH + D * dd
     if F <= 0.0:
         return 0.0
     if dFd != NULL:
         dFd[0] = KH + Dx * dd
-        dFz[0] = zp * (-KH - Dx * dd) + (Dz + Dx) * dd
+        # through x (dz/dP = zp while z > 0) and through kf = 1 / zp (dkf/dP = -zpp / zp^2)
+        Dk = 0.0
+        if p.dtangent and p.cdry[r] > 0.0:
+            w = 1.0 / (KH + kf)
+            Dl = D / (kf * w)
+            Dk = Dl * KH * w * w
+        dFP[0] = -pos * zp * (KH + Dx * dd) - Dk * zpp / (zp * zp) * dd
         dFv[0] = D
     return F
 
 
-cdef inline double static_film(const Params* p, int r, double d, double* zq,
-                               double* kt) noexcept nogil:
-    """Quasi-static film contact (z' = 0): the Hertz force at approach d when the film carries
-    it, F_H(d - z) = P(z). Returns F (N), the film compression zq (m) and the series tangent
-    stiffness kt = K_H' k / (K_H' + k) (N/m). Safeguarded Newton on x + z(F_H(x)) = d."""
+cdef inline double static_film(const Params* p, int r, double d, double* kt) noexcept nogil:
+    """Quasi-static film contact (z' = 0): the force F = P (N) at approach d when the film
+    carries it, F_H(d - z(P)) = P, and the series tangent stiffness kt = K_H' k / (K_H' + k)
+    (N/m). g(P) = P - F_H(d - z(P)) rises with P: safeguarded Newton on [0, F_H(d)]."""
     cdef const Film* f = &p.film[r]
-    cdef double K = p.K[r], lo, hi, x, xn, sx, F, z, g, KH, kf, kf2
+    cdef double K = p.K[r], lo, hi, P, Pn, z, zp, zpp, x, sx, g, KH
     cdef int it
-    zq[0] = 0.0
     kt[0] = 0.0
     if d <= 0.0:
         return 0.0
-    # z(F_H(d)) bounds the film compression, so x in [d - z(F_H(d)), d]
-    hi = d
-    lo = d - film_compression(f, K * d * sqrt(d))
-    if lo < 0.0:
-        lo = 0.0
-    x = lo
+    lo = 0.0
+    hi = K * d * sqrt(d)
+    P = hi
     for it in range(200):
-        sx = sqrt(x)
-        F = K * x * sx
-        z = film_compression(f, F)
-        g = x + z - d
-        if g < 0.0:
-            lo = x
+        z = film_compression(f, P, &zp, &zpp)
+        x = d - z
+        if x > 0.0:
+            sx = sqrt(x)
+            g = P - K * x * sx
+            KH = 1.5 * K * sx
         else:
-            hi = x
-        KH = 1.5 * K * sx
-        film_elastic(f, z, &kf, &kf2)
-        xn = x - g / (1.0 + KH / kf)
-        if not (xn > lo and xn < hi):
-            xn = 0.5 * (lo + hi)
-        if fabs(xn - x) <= 1e-15 * d:
-            x = xn
+            g = P
+            KH = 0.0
+        if g > 0.0:
+            hi = P
+        else:
+            lo = P
+        Pn = P - g / (1.0 + KH * zp)
+        if not (Pn > lo and Pn < hi):
+            Pn = 0.5 * (lo + hi)
+        if fabs(Pn - P) <= 1e-15 * (fabs(P) + 1e-300) or hi - lo <= 1e-15 * hi:
+            P = Pn
             break
-        x = xn
-    sx = sqrt(x)
-    F = K * x * sx
-    zq[0] = film_compression(f, F)
-    KH = 1.5 * K * sx
-    film_elastic(f, zq[0], &kf, &kf2)
-    kt[0] = KH * kf / (KH + kf)
-    return F
+        P = Pn
+    z = film_compression(f, P, &zp, &zpp)
+    x = d - z
+    if x <= 0.0:
+        return 0.0
+    KH = 1.5 * K * sqrt(x)
+    kt[0] = KH / (1.0 + KH * zp)
+    return P
 
 
 # ---------------------------------------------------------------------------------------------
@@ -604,7 +567,7 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
             izo = 2 * m + nb + i
             film_contact(p, INNER, d_in, dd_in, y[izi], &zd, &ai, &bi, &ei, &gdi, &gzi)
             film_contact(p, OUTER, d_out, dd_out, y[izo], &zd, &ao, &bo, &eo, &gdo, &gzo)
-            # film rows: z_in' depends on delta_in (X_s, q_i) and z_in; z_out' likewise
+            # film rows: P_in' depends on delta_in (X_s, q_i) and P_in; P_out' likewise
             J[iXs * n + izi] = gdi * c
             J[iq * n + izi] = -gdi
             J[izi * n + izi] = gzi
@@ -660,6 +623,7 @@ cdef void _fill_film(Film* f, dict d, bint table):
     f.c_const = d.get("c_const", 0.0)
     f.q_reg = d.get("q_reg", 0.0)
     f.nt = 0
+    f.idl = 0.0
     if not table or f.frozen:
         return
     # nodes: 0, then log-spaced from TABLE_PLO q_reg to TABLE_PHI; z_j = int_0^P_j dF/k(F + q_reg)
@@ -677,11 +641,12 @@ cdef void _fill_film(Film* f, dict d, bint table):
     z = np.concatenate([[0.0], np.cumsum(0.5 * (b - a) * (inv @ wg))])
     nt = P.shape[0]
     f.nt = nt
+    f.idl = (npts - 1) / (dec * np.log(10.0))
     for j in range(nt):
         f.tp[j] = P[j]
         f.tz[j] = z[j]
         film_k(f, P[j] + f.q_reg, &kq, &dkq)
-        f.tk[j] = kq
+        f.tzp[j] = 1.0 / kq
 
 
 cdef class Kernel:
@@ -893,52 +858,55 @@ cdef class Kernel:
 
         With the film element the film is taken at rest (z' = 0, the quasi-static law):
         dF/d delta is then the series tangent K_H' k / (K_H' + k)."""
-        cdef double a, b, F, z, kt, D, Dx, Dz, x, KH, kf, kf2
+        cdef double a, b, F, kt, D, Dx, Dz, x, KH, zp, zpp, z
         cdef int r = _RACES[race]
         if self.p.coupling != SERIES:
             F = contact_law(&self.p, r, delta, ddelta, &a, &b)
             return F, a, b
-        F = static_film(&self.p, r, delta, &z, &kt)
+        F = static_film(&self.p, r, delta, &kt)
         if F <= 0.0:
             return 0.0, 0.0, 0.0
+        z = film_compression(&self.p.film[r], F, &zp, &zpp)
         x = delta - z
         KH = 1.5 * self.p.K[r] * sqrt(x)
-        film_elastic(&self.p.film[r], z, &kf, &kf2)
-        D = _damp_coef(&self.p, r, x, KH, kf, kf2, &Dx, &Dz)
+        D = _damp_coef(&self.p, r, x, KH, 1.0 / zp, 0.0, &Dx, &Dz)
         if F + D * ddelta <= 0.0:
             return 0.0, 0.0, 0.0
         return F + D * ddelta, kt, D
 
-    def film_contact(self, str race, double delta, double ddelta, double z):
+    def film_contact(self, str race, double delta, double ddelta, double P):
         """The film-element contact (``film_coupling="series"``) at approach delta (m), rate
-        ddelta (m/s) and film compression z (m).
+        ddelta (m/s) and film force P (N), the film's state.
 
         Returns
         -------
         tuple
-            ``(F, zdot, dF/d delta, dF/d delta_dot, dF/dz, dzdot/d delta, dzdot/dz)``:
-            the contact force (N), the film's rate (m/s) and their derivatives (SI).
+            ``(F, Pdot, dF/d delta, dF/d delta_dot, dF/dP, dPdot/d delta, dPdot/dP)``:
+            the contact force (N), the film state's rate (N/s) and their derivatives (SI).
         """
         if self.p.coupling != SERIES:
             raise ValueError("film_contact: this kernel has no film element "
                              "(film_coupling = 'series' on a lubricated scenario)")
-        cdef double zd, a, b, e, gd, gz, F
-        F = film_contact(&self.p, _RACES[race], delta, ddelta, z, &zd, &a, &b, &e, &gd, &gz)
-        return F, zd, a, b, e, gd, gz
+        cdef double Pd, a, b, e, gd, gz, F
+        F = film_contact(&self.p, _RACES[race], delta, ddelta, P, &Pd, &a, &b, &e, &gd, &gz)
+        return F, Pd, a, b, e, gd, gz
 
-    def film_force(self, str race, double z):
-        """The film's elastic law: (P, dP/dz), N and N/m, at compression z (m)."""
-        cdef double kf, kf2, P
-        if self.p.coupling != SERIES:
-            raise ValueError("film_force: this kernel has no film element")
-        P = film_elastic(&self.p.film[_RACES[race]], z, &kf, &kf2)
-        return P, kf
-
-    def film_compression(self, str race, double P):
-        """The film compression (m) at which the film carries P (N): the static z."""
+    def film_compression(self, str race, P):
+        """The film compression z(P) (m) at film force P (N, scalar or array), and its
+        tangent stiffness dP/dz (N/m): ``(z, k)``."""
         if self.p.coupling != SERIES:
             raise ValueError("film_compression: this kernel has no film element")
-        return film_compression(&self.p.film[_RACES[race]], P)
+        cdef Film* f = &self.p.film[_RACES[race]]
+        cdef double zp, zpp
+        a = np.asarray(P, dtype=np.float64)
+        z = np.empty(a.shape)
+        k = np.empty(a.shape)
+        for j in range(a.size):
+            z.flat[j] = film_compression(f, a.flat[j], &zp, &zpp)
+            k.flat[j] = 1.0 / zp
+        if a.ndim == 0:
+            return float(z), float(k)
+        return z, k
 
     def film_table(self, str race):
         """The film element's table, (P_j N, z_j m, k_j N/m) arrays, or None when the film
@@ -947,7 +915,7 @@ cdef class Kernel:
         if self.p.coupling != SERIES or f.frozen:
             return None
         return (np.array([f.tp[j] for j in range(f.nt)]), np.array([f.tz[j] for j in range(f.nt)]),
-                np.array([f.tk[j] for j in range(f.nt)]))
+                np.array([1.0 / f.tzp[j] for j in range(f.nt)]))
 
     def on_grid(self, t, Y):
         """Per-ball forces and accelerations on an output grid, modes from the geometry.

@@ -68,14 +68,14 @@ def equilibrium(scenario, t=0.0, kernel=None):
 
     Every velocity is zero; shaft, housing and ball positions balance the load, the weights and
     the contact forces with the kernel's own contact law. A ball that touches neither race sits
-    in the middle of its gap. With the film element every film is at rest (z' = 0): it carries
-    its contact's force, z = P^-1(F) (the film's elastic law; z = F / k_EHL for constant
+    in the middle of its gap. With the film element every film is at rest (z' = 0): its state,
+    the film force, is its contact's force (and its compression z(F), = F / k_EHL for constant
     coefficients).
 
     Returns
     -------
     y0 : ndarray, (n,)
-        State vector ``[X_s, X_h, q..., 0..., (z_in..., z_out...)]``.
+        State vector ``[X_s, X_h, q..., 0..., (P_in..., P_out...)]``.
 
     Examples
     --------
@@ -138,9 +138,10 @@ def equilibrium(scenario, t=0.0, kernel=None):
     y0 = np.zeros(k.n)
     y0[0], y0[1], y0[2:2 + nb] = Xs, Xh, q
     if k.nz:
+        # the film states are the films' forces: at rest each carries its contact's
         m = 2 * (2 + nb)
-        y0[m:m + nb] = [k.film_compression("inner", f) for f in fi]
-        y0[m + nb:m + 2 * nb] = [k.film_compression("outer", f) for f in fo]
+        y0[m:m + nb] = fi
+        y0[m + nb:m + 2 * nb] = fo
     return y0
 
 

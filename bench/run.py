@@ -78,7 +78,7 @@ def _numpy_integrator(scenario, kernel, t0, y0, **opt):
             return self._model.rhs(t, y)
 
     opt.setdefault("rtol", DEFAULT_RTOL)
-    opt.setdefault("atol", default_atol(kernel.nb))
+    opt.setdefault("atol", default_atol(kernel.nb, kernel.nz))
     return NumpyScipy(kernel, t0, y0, jacobian="dq", **opt)
 
 
@@ -180,7 +180,7 @@ def solver_table(lub, a, log):
                  ("numpy", {"method": "LSODA"}, a.np_span, "solve_ivp LSODA (NumPy RHS)")]
     for solver, opt, span, label in plan:
         if solver in ("sksundae", "scipy", "cvode"):
-            opt = {"rtol": DEFAULT_RTOL, "atol": default_atol(nb), **opt}
+            opt = {"rtol": DEFAULT_RTOL, "atol": default_atol(nb, k.nz), **opt}
         log(f"  {label} over {span:g} s")
         rec, _, Y = run_span(s, k, solver, t0, y0, span, **opt)
         rec["label"] = label
@@ -204,7 +204,7 @@ def rtol_curve(ctx, a, log, rtols):
     f0 = s.frequencies()["bpfo"]
     pts = []
     for rt in rtols:
-        opt = {"rtol": rt, "atol": default_atol(k.nb) * (rt / DEFAULT_RTOL)}
+        opt = {"rtol": rt, "atol": default_atol(k.nb, k.nz) * (rt / DEFAULT_RTOL)}
         log(f"  cvode rtol={rt:g}")
         rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **opt)
         rec["rtol"] = rt
@@ -223,7 +223,7 @@ def levers(ctx, a, log):
     """CVODE options one at a time against the default (same run, same start)."""
     s, k, t0, y0, Yref = ctx
     f0 = s.frequencies()["bpfo"]
-    atol = default_atol(k.nb)
+    atol = default_atol(k.nb, k.nz)
     base = {"rtol": DEFAULT_RTOL, "atol": atol}
     plan = [("default (BDF, arrowhead, analytic J)", {}),
             ("dense LU", {"linear_solver": "dense"}),
@@ -231,7 +231,8 @@ def levers(ctx, a, log):
             ("Adams", {"method": "adams"}),
             ("max order 2", {"max_order": 2}),
             ("max order 3", {"max_order": 3}),
-            ("ball atol x10", {"atol": atol * np.where(np.arange(k.n) % (2 + k.nb) >= 2, 10, 1)}),
+            ("ball atol x10", {"atol": atol * np.where(
+                (np.arange(k.n) < 2 * (2 + k.nb)) & (np.arange(k.n) % (2 + k.nb) >= 2), 10, 1)}),
             ("scalar atol 1e-9", {"atol": 1e-9}),
             ("Newton matrix kept longer (dgmax_lsetup 1.0)", {"dgmax_lsetup": 1.0}),
             ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200}),
@@ -262,7 +263,7 @@ def diagnostics(a, log):
         t0, y0 = settled_state(s, k, a.settle)
         log(f"  diagnostic: {label}")
         rec, _, _ = run_span(s, k, "cvode", t0, y0, a.duration, rtol=DEFAULT_RTOL,
-                             atol=default_atol(k.nb))
+                             atol=default_atol(k.nb, k.nz))
         rec["label"] = label
         out.append(rec)
     return out
@@ -272,7 +273,7 @@ def step_profile(ctx, a):
     """Where CVODE's steps go: steps per defect-event interval and the step sizes (from the
     counters at every event: one advance per crossing interval)."""
     s, k, t0, y0, _ = ctx
-    integ = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb))
+    integ = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb, k.nz))
     n_out = int(round(a.duration * 2000))
     grid = t0 + np.arange(1, n_out + 1) / 2000.0     # 0.5 ms bins
     steps = []
@@ -291,7 +292,7 @@ def step_profile(ctx, a):
         i = int(np.searchsorted(grid, te))
         after[i:i + 2] = True
     # which state limits each step (largest weighted local error), and where that ball is
-    integ2 = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb))
+    integ2 = make_integrator("cvode", k, t0, y0, rtol=DEFAULT_RTOL, atol=default_atol(k.nb, k.nz))
     h, q, idx = integ2._step_profile(t0 + a.duration)
     nb = k.nb
     kind = np.where(idx < 2, 0, np.where(idx < 2 + nb, 1, np.where(idx < 4 + nb, 2, 3)))

@@ -373,8 +373,7 @@ cdef class CvodeIntegrator:
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
-                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,
-                 stability_limit=False):
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -444,8 +443,6 @@ cdef class CvodeIntegrator:
             if dgmax > 0.0:
                 self._check(CVodeSetDeltaGammaMaxLSetup(self.mem, dgmax),
                             "CVodeSetDeltaGammaMaxLSetup")
-            if stability_limit:
-                self._check(CVodeSetStabLimDet(self.mem, 1), "CVodeSetStabLimDet")
         except BaseException:
             self._release()
             raise

@@ -114,11 +114,11 @@ def default_atol(nb, nz=0):
     and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
     rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
     finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
-    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md). Film compressions
-    (``nz`` = 2 nb states with the film element): 3e-9 m like the balls, for the same reason: an
-    error in z moves the contact force as much as the same error in q.
+    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md). Film forces (``nz`` =
+    2 nb states with the film element): 1e-2 N, the film force that an unloaded film's
+    stiffness (k_EHL(q_reg), about 3e6 N/m) turns into 3e-9 m of compression, the balls' atol.
     """
-    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb + [3e-9] * nz)
+    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb + [1e-2] * nz)
 
 
 def _event_log(ev):

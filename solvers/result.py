@@ -88,8 +88,8 @@ class Result:
     t : ndarray (m,)
         Output times, s.
     y : ndarray (m, n)
-        States ``[X_s, X_h, q_0.., V_s, V_h, v_0.., (z_in_0.., z_out_0..)]`` (m, m/s, m): the
-        film compressions only with the film element (lubricated, ``film_coupling="series"``).
+        States ``[X_s, X_h, q_0.., V_s, V_h, v_0.., (P_in_0.., P_out_0..)]`` (m, m/s, N): the
+        film forces only with the film element (lubricated, ``film_coupling="series"``).
     f_in, f_out : ndarray (m, nb)
         Per-ball inner and outer contact forces, N.
     acc : ndarray (m, 2)
@@ -165,16 +165,25 @@ class Result:
         return self.y[:, 4 + self.nb:4 + 2 * self.nb]
 
     @property
-    def z_in(self):
-        """Film compressions of the inner contacts, m, (m, nb); None without the film element."""
+    def film_in(self):
+        """Film forces of the inner contacts (the film states), N, (m, nb); None without the
+        film element."""
         nb = self.nb
         return self.y[:, 4 + 2 * nb:4 + 3 * nb] if self.y.shape[1] > 4 + 2 * nb else None
 
     @property
-    def z_out(self):
-        """Film compressions of the outer contacts, m, (m, nb); None without the film element."""
+    def film_out(self):
+        """Film forces of the outer contacts, N, (m, nb); None without the film element."""
         nb = self.nb
         return self.y[:, 4 + 3 * nb:4 + 4 * nb] if self.y.shape[1] > 4 + 2 * nb else None
+
+    def film_compression(self, race="outer"):
+        """Film compressions z (m), (m, nb), of the ``race`` contacts: z(P) of each film force
+        (docs/model.md §5); None without the film element."""
+        P = self.film_in if race == "inner" else self.film_out
+        if P is None:
+            return None
+        return self.scenario.kernel().film_compression(race, P)[0]
 
     @property
     def a_s(self):

@@ -101,7 +101,7 @@ def _check_result(r, s, run):
     assert np.all(np.diff(r.t) > 0)
     assert r.t[-1] <= run["settle"] + run["duration"] + 0.5 / run["output_rate"] + 1e-9
     ev = r.events
-    assert np.all(np.diff(ev.t) >= 0) and np.all(np.isin(ev.kind, (-1, 1)))
+    assert np.all(np.diff(ev.t) >= 0) and np.all(np.isin(ev.kind, (-1, 0, 1)))
     assert np.all((ev.ball >= 0) & (ev.ball < s.bearing.n_balls))
     assert np.all(ev.f_out_after >= 0) and np.all(ev.f_in_before >= 0)
 

@@ -29,7 +29,7 @@ def test_describe_json_defaults(capsys):
     assert d["film"] is None
     (df,) = d["defects"]
     assert df["race"] == "outer" and df["width"] == pytest.approx(0.5e-3)
-    assert df["psi"] == pytest.approx(6.03e-6, rel=5e-3)
+    assert df["psi"] == pytest.approx(4.919e-6, rel=1e-3)          # curved outer race (MODEL.md §8)
     assert df["half_angle"] == pytest.approx(0.5 / 55.96, rel=1e-9)
 
 

@@ -46,7 +46,7 @@ def test_json_round_trip():
 def test_several_defects_reach_the_kernel():
     s = Scenario(defects=(Defect("inner", 1e-3), Defect("outer", 0.5e-3, angle=math.pi)))
     k = s.kernel()
-    assert k.nd == 2 and len(k.roots(0.0)) == 16
+    assert k.nd == 2 and len(k.roots(0.0)) == 32     # window and centre roots (ball path)
 
 
 def test_overrides_become_constants():
