@@ -98,3 +98,32 @@ def contact_hamrock_brewe(bearing, race: str) -> Contact:
 def combined_stiffness(K_in: float, K_out: float) -> float:
     """Series combination of the two contacts of one ball (eq. 2, n = 3/2), N/m^1.5."""
     return (K_in ** (-2.0 / 3.0) + K_out ** (-2.0 / 3.0)) ** -1.5
+
+
+def contact_ellipse(contact: Contact, Q, e_prime: float):
+    """Semi-axes (a, b), m, of the contact ellipse under load Q (N): a = a* (3 Q / (Sum rho
+    E'))^(1/3), b = b* (...)^(1/3), with a* = (2 kappa^2 E / pi)^(1/3) and b* = (2 E /
+    (pi kappa))^(1/3) (Harris), E' = E / (1 - nu^2) of either body (steel on steel).
+
+    Examples
+    --------
+    >>> from bearing_cy.geometry import preset
+    >>> b = preset("shah2019")
+    >>> a, bb = contact_ellipse(contact(b, "outer"), 162.6, b.e_prime)
+    >>> round(a * 1e3, 3) > round(bb * 1e3, 3)      # the long axis across the groove
+    True
+    """
+    import numpy as np
+    k, E = contact.kappa, contact.ell_E
+    s = np.cbrt(3.0 * np.asarray(Q, dtype=float) / (contact.sum_rho * e_prime))
+    return (2 * k * k * E / math.pi) ** (1 / 3) * s, (2 * E / (math.pi * k)) ** (1 / 3) * s
+
+
+def max_pressure(contact: Contact, Q, e_prime: float):
+    """Hertz maximum contact pressure 3 Q / (2 pi a b), Pa, at load Q (N)."""
+    import numpy as np
+    a, b = contact_ellipse(contact, Q, e_prime)
+    Q = np.asarray(Q, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(Q > 0, 3.0 * Q / (2.0 * math.pi * a * b), 0.0)
+    return float(out) if out.ndim == 0 else out

@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from bearing_cy._validate import check_choice, check_real
+from .impacts import PeakTracker, fine_times as impact_times, merge as impact_merge
 from .result import EventLog, Result
 
 SOLVERS = ("cvode", "rk4", "sksundae", "scipy")
@@ -311,13 +312,22 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         # the output times chunk by chunk (not one n_out array: memory flat on long runs)
         ts_, ys_, fi_, fo_, acc_ = [], [], [], [], []
         nb = kernel.nb
+        # peak contact forces: a fine grid around every defect passage (solvers.impacts)
+        fine = impact_times(scenario, settle, settle + n_out / output_rate)
+        tracker = PeakTracker(settle)
+        t_prev = settle
         if not failed:
             for a in range(0, n_out, chunk):
                 tc = settle + np.arange(a + 1, min(a + chunk, n_out) + 1) / output_rate
                 m_req = len(tc)
-                Y = integ.advance(tc)
+                tm, is_out = impact_merge(tc, fine[(fine > t_prev) & (fine < tc[-1])])
+                t_prev = tc[-1]
+                Ym = integ.advance(tm)
+                fim, fom, dYm = kernel.on_grid(tm[:len(Ym)], Ym)
+                tracker.rows(tm[:len(Ym)], fim, fom)
+                keep = is_out[:len(Ym)]
+                Y, fi, fo, dY = Ym[keep], fim[keep], fom[keep], dYm[keep]
                 tc = tc[:len(Y)]
-                fi, fo, dY = kernel.on_grid(tc, Y)
                 acc = dY[:, [2 + nb, 3 + nb]]
                 # a non-finite value is reported, never handed on (the integrators refuse NaN
                 # states; this also covers forces and accelerations)
@@ -355,6 +365,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     n = kernel.n
     cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
     events = _event_log(integ.events)
+    tracker.events(events)
     stats = dict(integ.stats())
     stats["events"] = len(events)
     stats["wall_s"] = wall
@@ -373,7 +384,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                  scenario=scenario,
                  options={"duration": duration, "settle": settle, "output_rate": output_rate,
                           **{k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                             for k, v in options.items()}})
+                             for k, v in options.items()}}, peak=tracker.as_dict())
     if observer is not None:
         if writer is not None and not keep_all:
             # the run folder first; then the Result is its memory maps and the other observers

@@ -130,6 +130,19 @@ class Result:
     solver: str
     scenario: object
     options: dict = field(default_factory=dict)
+    peak: dict = field(default_factory=dict)
+
+    @property
+    def impacts(self) -> dict:
+        """The run's largest contact force after settling and its Hertz stress.
+
+        ``peak_force_n`` (N), ``peak_stress_pa`` (Pa, 3 Q / (2 pi a b) on that race's contact
+        ellipse), ``t`` (s), ``ball``, ``race``. :func:`~solvers.simulate` finds the peak on a
+        fine grid (2 us) around every defect passage as well as on the outputs and the event
+        log (:mod:`solvers.impacts`); a Result without that record (built by hand) uses its
+        outputs and events only."""
+        from .impacts import impacts
+        return impacts(self)
 
     @property
     def success(self) -> bool:
@@ -314,7 +327,8 @@ class Result:
 
     def _meta(self):
         return {"solver": self.solver, "status": self.status, "message": self.message,
-                "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options}
+                "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options,
+                "peak": self.peak}
 
     @classmethod
     def load(cls, path):
@@ -330,7 +344,7 @@ class Result:
                        events=ev, stats=meta["stats"], status=meta["status"],
                        message=meta["message"], solver=meta["solver"],
                        scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}))
+                       options=meta.get("options", {}), peak=meta.get("peak", {}))
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})
@@ -338,7 +352,7 @@ class Result:
                        events=ev, stats=meta["stats"], status=meta["status"],
                        message=meta["message"], solver=meta["solver"],
                        scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}))
+                       options=meta.get("options", {}), peak=meta.get("peak", {}))
 
     def __repr__(self):
         return (f"Result(solver={self.solver!r}, status={self.status}, {len(self.t)} samples "

@@ -43,7 +43,9 @@ EVENT_KEYS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_after"
 
 @pytest.fixture(scope="module")
 def case():
-    sc = Scenario()
+    # the paper's rectangle: entries and exits only (the ball path's centre events and its
+    # film element are checked in section 8)
+    sc = Scenario(options=Options(defect_profile="step"))
     k = sc.kernel()
     return sc, k, equilibrium(sc)
 
@@ -432,11 +434,12 @@ def exact_solve(M, r):
     return np.array([float(v) for v in z])
 
 
-def block_errors(z, ref):
-    """max |z - ref| / max |ref| over the position block and over the velocity block."""
-    m = len(ref) // 2
-    return tuple(np.max(np.abs(z[b] - ref[b])) / np.max(np.abs(ref[b]))
-                 for b in (slice(0, m), slice(m, None)))
+def block_errors(z, ref, nb=None):
+    """max |z - ref| / max |ref| over the position, the velocity and (with film states, nb
+    given) the film block."""
+    m = len(ref) // 2 if nb is None else 2 + nb
+    blocks = (slice(0, m), slice(m, 2 * m)) + ((slice(2 * m, None),) if len(ref) > 2 * m else ())
+    return tuple(np.max(np.abs(z[b] - ref[b])) / np.max(np.abs(ref[b])) for b in blocks)
 
 
 @pytest.mark.parametrize("nb", [1, 2, 8, 64])
@@ -454,12 +457,51 @@ def test_arrowhead_solve_matches_numpy_on_random_matrices(nb, dq):
         assert np.max(np.abs(M @ z - r)) <= 1e-12 * (np.abs(M) @ np.abs(z) + np.abs(r)).max()
 
 
+def random_film_newton_matrix(rng, nb, g):
+    """random_newton_matrix with 2 nb film states: film k of ball i couples to X_s, X_h, q_i
+    (its row) and to the shaft, housing and ball-i acceleration rows (its column)."""
+    m = 2 + nb
+    M0 = random_newton_matrix(rng, nb, g)
+    n = 2 * m + 2 * nb
+    M = np.zeros((n, n))
+    M[:2 * m, :2 * m] = M0
+    for k in range(2 * nb):
+        i, zk = k % nb, 2 * m + k
+        M[zk, [0, 1, 2 + i]] = -g * rng.normal(size=3) * 1e3
+        M[[m, m + 1, m + 2 + i], zk] = -g * rng.normal(size=3) * 1e-3
+        M[zk, zk] = 1.0 + g * rng.uniform(1e3, 1e6)
+    return M
+
+
+@pytest.mark.parametrize("nb", [1, 2, 8])
+def test_arrowhead_solve_with_film_states_matches_numpy(nb):
+    rng = np.random.default_rng(nb + 7)
+    for g in (1e-6, 1e-3, 0.1):
+        M = random_film_newton_matrix(rng, nb, g)
+        r = rng.normal(size=M.shape[0])
+        fs, fv, z, st = cv._arrowhead_solve(M, r, nb=nb)
+        assert (fs, fv) == (0, 0) and st["bad_setups"] == 0
+        ref = np.linalg.solve(M, r)
+        assert np.max(np.abs(z - ref)) <= 1e-11 * np.max(np.abs(ref))
+    # an entry outside the pattern: ball 0's inner film coupled to ball 1's position
+    O = M.copy()
+    O[2 * (2 + nb), 3] = 1e-3
+    if nb > 1:
+        assert cv._arrowhead_solve(O, r, nb=nb)[3]["bad_setups"] == 1
+    # a zero film pivot
+    Z = M.copy()
+    Z[2 * (2 + nb), 2 * (2 + nb)] = 0.0
+    assert cv._arrowhead_solve(Z, r, nb=nb)[0] == SUNLS_LUFACT_FAIL
+    with pytest.raises(ValueError, match="nb = "):
+        cv._arrowhead_solve(M, r, nb=2 * nb + 5)
+
+
 def test_arrowhead_solve_is_exact_on_model_newton_matrices(arrow_case):
     """I - gamma J from the kernel's Jacobian along a trajectory, with right-hand sides scaled
     like CVODE's (position residuals far below the velocity ones): the arrowhead solution is
     exact to 1e-12 in each block against rational arithmetic, for every gamma CVODE uses."""
     name, sc, k, y0 = arrow_case
-    n, m = k.n, k.n // 2
+    n, m = k.n, 2 + k.nb
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-6, atol=1e-9)
     t_out = np.linspace(2e-3, 0.02, 4)
     Y = integ.advance(t_out)
@@ -471,10 +513,11 @@ def test_arrowhead_solve_is_exact_on_model_newton_matrices(arrow_case):
         for g in (1e-10, 1e-7, 1e-5, 1e-3):
             M = np.eye(n) - g * J
             for scale_x in (1e-16, 1e-9):
-                r = rng.normal(size=n) * np.r_[np.full(m, scale_x), np.full(m, 1e-6)]
-                fs, fv, z, st = cv._arrowhead_solve(M, r)
+                r = rng.normal(size=n) * np.r_[np.full(m, scale_x), np.full(m, 1e-6),
+                                               np.full(n - 2 * m, 1e-3)]
+                fs, fv, z, st = cv._arrowhead_solve(M, r, nb=k.nb)
                 assert (fs, fv) == (0, 0) and st["bad_setups"] == 0
-                worst = max(worst, *block_errors(z, exact_solve(M, r)))
+                worst = max(worst, *block_errors(z, exact_solve(M, r), k.nb))
     assert worst < 1e-12, (name, worst)
 
 
@@ -527,8 +570,15 @@ def test_arrowhead_in_cvode_every_newton_system_matches_dense_lu(arrow_case, jac
     assert st["setups"] == integ.stats()["lin_setups"]
     assert st["bad_setups"] == 0 and st["max_off_pattern"] == 0.0
     assert st["shadow_disagree"] == 0 and st["shadow_solves"] == st["solves"]
-    assert st["shadow_rel_diff_v"] < 1e-10
-    assert st["shadow_rel_diff_x"] < 1e-3
+    if sc.film_element:
+        # with the film states A's condition number reaches 1e16-1e17 and the dense LU loses
+        # digits (measured against rational arithmetic: 1e-11 in x, 5e-14 in v on one matrix;
+        # the arrowhead 1e-16), so the two agree only as far as the dense LU is right
+        assert st["shadow_rel_diff_v"] < 1e-5 and st["shadow_rel_diff_z"] < 1e-6
+        assert st["shadow_rel_diff_x"] < 0.1
+    else:
+        assert st["shadow_rel_diff_v"] < 1e-10
+        assert st["shadow_rel_diff_x"] < 1e-3
     assert integ._linsol_debug(shadow=False)["shadow_solves"] == st["shadow_solves"]
 
 
@@ -641,3 +691,69 @@ def test_docstring_examples_run():
             runner.run(test)
     assert n_examples >= 4
     assert runner.failures == 0
+
+
+# ----------------------------------------------------------------------------------------------
+# (8) the ball path (centre events) and the film element (2 nb more states)
+
+PATH_CASES = {
+    "path dry": dict(),
+    "path lubricated": dict(lubricated=True),
+    "path lubricated inner": dict(lubricated=True, defects=(Defect("inner", 1.0e-3, angle=0.3),)),
+}
+
+
+@pytest.mark.parametrize("name", list(PATH_CASES))
+def test_path_events_entry_centre_exit_exact(name):
+    from bearing_cy.defects import crossing_times
+    sc = Scenario(**PATH_CASES[name])
+    k = sc.kernel()
+    integ = CvodeIntegrator(k, 0.0, equilibrium(sc), rtol=1e-6, atol=1e-9)
+    integ.advance(np.linspace(1e-3, 0.05, 50))
+    assert integ.status == 0, integ.message
+    ev = integ.events
+    ref = crossing_times(sc.defects, sc.bearing, sc.speed, sc.omega_c, 0.0, 0.05)
+    assert len(ev["t"]) == len(ref["t"]) and set(ref["kind"]) == {-1, 0, 1}
+    assert np.max(np.abs(ev["t"] - ref["t"])) < 1e-9
+    np.testing.assert_array_equal(ev["kind"], ref["kind"])
+    np.testing.assert_array_equal(ev["ball"], ref["ball"])
+    # the path is continuous at entry and exit: no force jumps there
+    edge = ev["kind"] != 0
+    for a, b in (("f_in_before", "f_in_after"), ("f_out_before", "f_out_after")):
+        np.testing.assert_allclose(ev[b][edge], ev[a][edge], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", list(PATH_CASES))
+def test_path_and_film_trajectory_matches_piecewise_radau(name):
+    """SciPy Radau between the exact entry, centre and exit times (modes and sides from the
+    geometry on each piece), on the whole state, film forces included."""
+    from bearing_cy.defects import crossing_times
+    sc = Scenario(**PATH_CASES[name])
+    k = sc.kernel()
+    y0 = equilibrium(sc)
+    T = 0.0135                        # exit, entry, strike, exit (the inner case: more)
+    t_out = np.linspace(T / 60, T, 60)
+    integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-9, atol=1e-13)
+    Y = integ.advance(t_out)
+    assert integ.status == 0
+    cross = list(crossing_times(sc.defects, sc.bearing, sc.speed, sc.omega_c, 0.0, T)["t"])
+    assert len(cross) >= 4
+    kk = k.copy()
+    edges = [0.0] + cross + [T]
+    ys = y0.copy()
+    Yr = np.full_like(Y, np.nan)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        kk.set_modes_from_geometry(0.5 * (lo + hi))
+        sel = (t_out > lo) & (t_out <= hi)
+        t_eval = np.append(t_out[sel], hi) if not (sel.any() and t_out[sel][-1] == hi) \
+            else t_out[sel]
+        sol = solve_ivp(lambda t, y: kk.rhs(t, y), (lo, hi), ys, method="Radau",
+                        jac=lambda t, y: kk.jac(t, y), rtol=1e-9, atol=1e-13, t_eval=t_eval)
+        assert sol.success
+        Yr[sel] = sol.y[:, : sel.sum()].T
+        ys = sol.y[:, -1]
+    nb = k.nb
+    cols = [0, 1, 2 + nb, 3 + nb] + list(range(2 * (2 + nb), k.n))
+    for j in cols:                      # X_s, X_h, V_s, V_h and every film force
+        scale = max(np.max(np.abs(Yr[:, j])), 1e-3 if j >= 2 * (2 + nb) else 0.0)
+        assert np.max(np.abs(Y[:, j] - Yr[:, j])) < 1e-4 * scale, j

@@ -1,0 +1,157 @@
+"""Peak contact forces of a run, resolved finer than the output grid (issue 11).
+
+Output samples at 20 kHz are 50 us apart; a defect impact builds and decays in tens to hundreds
+of microseconds. :func:`simulate` therefore adds a fine local grid (every
+:data:`FINE_DT` s) from each defect entry to :data:`TAIL` s after the exit, known in closed
+form from the kinematics (:func:`bearing_cy.defects.crossing_times`), and hands those extra
+rows, together with the output rows and the event log, to a :class:`PeakTracker`; the extra rows
+are not kept. On the ball path the largest force on the defective ball builds over about 0.3 ms
+after the strike (the contact re-forms as the trailing edge lifts the ball); on the rectangle it
+is the force jump at the exit itself, which the event log records exactly (``f_*_after``). The
+peak of the fine samples is refined by the parabola through the three samples around it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+FINE_DT = 2e-6     # s: 17 samples per period of the balls' ~30 kHz contact modes
+TAIL = 5e-4        # s after each exit (the strike's response peaks ~0.3 ms after the centre)
+
+
+def fine_times(scenario, t0, t1, dt=FINE_DT, tail=TAIL):
+    """Times (s) of the fine grid in (t0, t1]: every ``dt`` from each defect entry to ``tail``
+    after its exit (sorted, unique)."""
+    from bearing_cy.defects import crossing_times
+    if not scenario.defects or t1 <= t0:
+        return np.zeros(0)
+    lead = 2.0 * max(d.half_angle(scenario.bearing) for d in scenario.defects)
+    w = min(abs(scenario.omega_c - (scenario.speed if d.race == "inner" else 0.0))
+            for d in scenario.defects)
+    span = lead / w + tail                       # longest passage plus the tail
+    ct = crossing_times(scenario.defects, scenario.bearing, scenario.speed, scenario.omega_c,
+                        max(0.0, t0 - span), t1, scenario.theta0, profile="step")
+    windows = []
+    open_ = {}
+    for t, b, k, kind in zip(ct["t"], ct["ball"], ct["defect"], ct["kind"]):
+        if kind > 0:
+            open_[(b, k)] = t
+        else:
+            windows.append((open_.pop((b, k), t - lead / w), t + tail))
+    windows += [(t, t1) for t in open_.values()]
+    out = []
+    for a, b in windows:
+        a, b = max(a, t0), min(b, t1)
+        if b > a:
+            out.append(np.arange(np.ceil(a / dt), np.floor(b / dt) + 1) * dt)
+    if not out:
+        return np.zeros(0)
+    ft = np.unique(np.concatenate(out))
+    return ft[(ft > t0) & (ft <= t1)]
+
+
+def merge(t_out, fine):
+    """Merged increasing times and the mask of the output rows in them (fine times within
+    1e-12 s of an output time are dropped)."""
+    if not len(fine):
+        return t_out, np.ones(len(t_out), dtype=bool)
+    idx = np.searchsorted(t_out, fine)
+    near = np.zeros(len(fine), dtype=bool)
+    for off in (-1, 0):
+        j = np.clip(idx + off, 0, len(t_out) - 1)
+        near |= np.abs(t_out[j] - fine) <= 1e-12
+    fine = fine[~near]
+    tt = np.concatenate([t_out, fine])
+    order = np.argsort(tt, kind="stable")
+    is_out = np.concatenate([np.ones(len(t_out), bool), np.zeros(len(fine), bool)])[order]
+    return tt[order], is_out
+
+
+class PeakTracker:
+    """The largest contact force seen after ``t_from``: over sample rows (output and fine) and
+    over the event log's forces just before and after each flip."""
+
+    def __init__(self, t_from=0.0):
+        self.t_from = float(t_from)
+        self.f = 0.0
+        self.t = float("nan")
+        self.ball = -1
+        self.race = -1
+        self.source = None
+
+    def _take(self, f, t, ball, race, source):
+        if f > self.f:
+            self.f, self.t, self.ball, self.race, self.source = (float(f), float(t), int(ball),
+                                                               int(race), source)
+
+    def rows(self, t, f_in, f_out, source="samples"):
+        """Sample rows: times (m,), forces (m, nb) inner and outer (N)."""
+        t = np.asarray(t)
+        keep = t > self.t_from
+        if not np.any(keep):
+            return
+        t = t[keep]
+        for race, F in ((0, np.asarray(f_in)[keep]), (1, np.asarray(f_out)[keep])):
+            if not F.size:
+                continue
+            i, b = np.unravel_index(int(np.argmax(F)), F.shape)
+            f = F[i, b]
+            if 0 < i < len(t) - 1 and F[i - 1, b] < f and F[i + 1, b] < f:
+                f, tp = _parabola(t[i - 1:i + 2], F[i - 1:i + 2, b])
+            else:
+                tp = t[i]
+            self._take(f, tp, b, race, source)
+
+    def events(self, ev):
+        """An :class:`~solvers.result.EventLog` (the forces at each flip, N)."""
+        if not len(ev):
+            return
+        sel = ev.t > self.t_from
+        for race, names in ((0, ("f_in_before", "f_in_after")), (1, ("f_out_before",
+                                                                      "f_out_after"))):
+            for nm in names:
+                v = getattr(ev, nm)[sel]
+                if v.size:
+                    j = int(np.argmax(v))
+                    self._take(v[j], ev.t[sel][j], ev.ball[sel][j], race, "events")
+
+    def as_dict(self):
+        return {"f": self.f, "t": self.t, "ball": self.ball, "race": self.race,
+                "source": self.source, "t_from": self.t_from, "fine_dt": FINE_DT}
+
+
+def _parabola(t, f):
+    """Vertex of the parabola through three samples (the peak between them)."""
+    t0, t1, t2 = t
+    f0, f1, f2 = f
+    d = (t0 - t1) * (t0 - t2) * (t1 - t2)
+    a = (t2 * (f1 - f0) + t1 * (f0 - f2) + t0 * (f2 - f1)) / d
+    b = (t2 * t2 * (f0 - f1) + t1 * t1 * (f2 - f0) + t0 * t0 * (f1 - f2)) / d
+    if a >= 0:
+        return f1, t1
+    tv = -b / (2 * a)
+    if not t0 <= tv <= t2:
+        return f1, t1
+    c = f1 - a * t1 * t1 - b * t1
+    return max(f1, a * tv * tv + b * tv + c), tv
+
+
+def impacts(result):
+    """``peak_force_n`` (N), the largest contact force after settling, ``peak_stress_pa``
+    (Pa), its Hertz maximum pressure 3 Q / (2 pi a b) on the contact ellipse of its race
+    (:func:`bearing_cy.hertz.max_pressure`), and where: ``t`` (s), ``ball``, ``race``
+    ("inner" / "outer")."""
+    from bearing_cy import hertz
+    pk = result.peak if result.peak else None
+    if pk is None:
+        tr = PeakTracker(result.options.get("settle", 0.0) if result.options else 0.0)
+        if len(result.t):
+            tr.rows(result.t, result.f_in, result.f_out)
+        tr.events(result.events)
+        pk = tr.as_dict()
+    s = result.scenario
+    race = "inner" if pk["race"] == 0 else "outer"
+    f = float(pk["f"])
+    stress = float(hertz.max_pressure(hertz.contact(s.bearing, race), f, s.bearing.e_prime)) \
+        if f > 0 else 0.0
+    return {"peak_force_n": f, "peak_stress_pa": stress, "t": pk["t"], "ball": pk["ball"],
+            "race": race if pk["ball"] >= 0 else None}
