@@ -103,23 +103,25 @@ class Progress:
 
 
 MIN_SETTLE = 1e-9           # s: the smallest settling time accepted (0 skips settling)
-DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
-LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
+DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+LUBRICATED_RK4_DT = 2.5e-7   # s; for the legacy and paper film laws (c_EHL across the approach)
 
 
 def default_atol(nb, nz=0):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
-    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
-    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
-    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
-    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
-    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
-    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md). Film forces (``nz`` =
-    2 nb states with the film element): 1e-2 N, the film force that an unloaded film's
-    stiffness (k_EHL(q_reg), about 3e6 N/m) turns into 3e-9 m of compression, the balls' atol.
+    Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1-1 % of the in-band motion a housing sensor
+    sees (0.1-1 um, 0.01-0.1 mm/s on the ball path). Balls: 1e-9 m and 1e-5 m/s; a ball matters
+    through its contact force, and 1 nm is 0.03 % of a ~3 um Hertz deflection. Film forces
+    (``nz`` = 2 nb states with the film element): 3e-3 N, the film force that an unloaded
+    film's stiffness (k_EHL(q_reg), about 3e6 N/m) turns into 1e-9 m of compression, the balls'
+    atol. With rtol = DEFAULT_RTOL (1e-4) these are the cheapest setting that keeps the 1x-3x
+    BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
+    over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
+    62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
+    repeats the scan, docs/performance.md).
     """
-    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb + [1e-2] * nz)
+    return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
 
 
 def _event_log(ev):
@@ -188,9 +190,10 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     scenario : bearing_cy.scenario.Scenario, optional
         The case; default: the paper's default case (outer race, 0.5 mm, 22 kg, dry, 1500 rpm).
     solver : {"cvode", "rk4", "sksundae", "scipy"}
-        ``cvode``: SUNDIALS CVODE from Cython (adaptive BDF, events at every defect entry and
-        exit). ``rk4``: fixed-step RK4, the paper's method (option ``dt``, default 1e-6 s
-        dry and 2.5e-7 s lubricated, the steps its spectrum needs).
+        ``cvode``: SUNDIALS CVODE from Cython (adaptive BDF, events at every defect entry,
+        centre and exit). ``rk4``: fixed-step RK4, the paper's method (option ``dt``, default
+        1e-6 s, dry and with the film element; 2.5e-7 s with the legacy and paper film laws,
+        the steps their spectra need).
         ``sksundae`` and ``scipy``: independent cross-checks (slower).
     duration : float
         Simulated time kept after settling, s.
@@ -223,7 +226,8 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         Passed to the integrator: ``rtol, atol, method ("bdf" | "adams"), max_step,
         first_step, max_num_steps, jacobian ("analytic" | "dq"), max_order, linear_solver
         ("arrowhead" | "dense")`` (cvode); ``dt`` (rk4); ``method`` ("LSODA", "Radau", "BDF",
-        ...) for scipy. Adaptive solvers default to ``rtol = 3e-4`` and :func:`default_atol`.
+        ...) for scipy. Adaptive solvers default to ``rtol = 1e-4``, :func:`default_atol` and
+        a ``max_step`` of half the shortest defect passage.
 
     Returns
     -------

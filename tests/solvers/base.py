@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect, crossing_times
-from bearing_cy.scenario import Scenario
+from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
 
@@ -50,15 +50,28 @@ class SolverChecks:
         assert r.stats["events"] == len(ev)
 
     def test_outer_defect_entry_unloads_the_ball(self):
-        s = Scenario()
+        # the paper's rectangle: the full psi appears at the entry and vanishes at the exit
+        s = Scenario(options=Options(defect_profile="step"))
         r = self.run(s, duration=0.05, settle=0.0, output_rate=1e4)
         ev = r.events
+        assert set(ev.kind) == {-1, 1}
         entries = ev.select(ev.kind == 1)
         assert len(entries) >= 2
-        # psi = 6 um > the ball's outer Hertz deflection (~3 um): it drops out of contact
+        # psi = 4.9 um > the ball's outer Hertz deflection (~3 um): it drops out of contact
         assert np.all(entries.f_out_after < entries.f_out_before)
         exits = ev.select(ev.kind == -1)
         assert np.all(exits.f_out_after >= exits.f_out_before)
+
+    def test_ball_path_force_is_continuous_at_entry_and_exit(self):
+        # the ball path (default): psi rises from 0 with zero slope, so the contact force has no
+        # jump at the edges; at the centre the trailing edge starts to lift the ball
+        s = Scenario(defects=(Defect("outer", 1.0e-3, angle=0.2),))
+        r = self.run(s, duration=0.05, settle=0.0, output_rate=1e4)
+        ev = r.events
+        edge = ev.select(ev.kind != 0)
+        assert len(edge) >= 4 and np.sum(ev.kind == 0) >= 2
+        np.testing.assert_allclose(edge.f_out_after, edge.f_out_before, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(edge.f_in_after, edge.f_in_before, rtol=1e-9, atol=1e-9)
 
     def test_result_type(self):
         r = self.run(Scenario(), duration=0.01, settle=0.0, output_rate=1e4)

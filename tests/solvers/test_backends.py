@@ -98,9 +98,14 @@ class BackendChecks:
     def test_event_forces_jump_the_right_way(self, case):
         ev = self.run(case)[0].events
         # the state is continuous: the inner contact does not see an outer-race flip at once;
-        # the outer contact unloads on entry (deflection drops by psi) and reloads on exit
+        # on the ball path the outer force is continuous at the edges, and at the centre the
+        # trailing edge starts to rise under the ball (psi' changes sign): it can only grow
         np.testing.assert_array_equal(ev.f_in_before, ev.f_in_after)
-        assert np.all(np.sign(ev.f_out_after - ev.f_out_before) == -ev.kind)
+        edge = ev.kind != 0
+        assert np.any(edge) and np.any(~edge)
+        np.testing.assert_allclose(ev.f_out_after[edge], ev.f_out_before[edge], rtol=1e-9,
+                                   atol=1e-9)
+        assert np.all(ev.f_out_after[~edge] >= ev.f_out_before[~edge])
 
     # (b) agreement with the reference integrator
     def test_housing_velocity_matches_rk4(self, case):

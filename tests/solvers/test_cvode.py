@@ -35,12 +35,11 @@ def test_defect_harmonics_agree_with_rk4_dry(race):
 
 
 def test_defect_harmonics_agree_with_rk4_lubricated():
-    # RK4 needs 2.5e-7 s here: 1e-6 s chatters (test_rk4.py), and 5e-7 s, though stable, is ~10 %
-    # off on these amplitudes (measured: 0.0891/0.1608/0.3246 against 0.0977/0.1796/0.3594 mm/s)
+    # with the film element RK4 is accurate at 1e-6 s (1x-3x BPFO equal to 2.5e-7 s to 0.1 %)
     s = Scenario(lubricated=True)
     f0 = s.frequencies()["bpfo"]
     a_cv = harmonic_amplitudes(simulate(s, "cvode", duration=0.5, settle=0.2), f0)
-    a_rk = harmonic_amplitudes(simulate(s, "rk4", duration=0.5, settle=0.2, dt=2.5e-7), f0)
+    a_rk = harmonic_amplitudes(simulate(s, "rk4", duration=0.5, settle=0.2, dt=1e-6), f0)
     np.testing.assert_allclose(a_cv, a_rk, rtol=0.01)
 
 
