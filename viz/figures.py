@@ -160,8 +160,10 @@ def _default_window(result):
 
 def housing_velocity_png(result, path, *, window=None):
     """Housing velocity (mm/s) over a time ``window`` (s, default: about four impact periods from
-    the first defect event) with every defect entry (dashed) and exit (solid, the impact) marked
-    and labelled with the ball; below it the balls' contact forces on both races."""
+    the first defect event) with every defect entry (dashed) and impact (solid: the strike on
+    the trailing edge on the ball path, the exit on the rectangle) marked and labelled with the
+    ball, and on the path the exits (dotted); below it the balls' contact forces on both
+    races."""
     t0, t1 = _default_window(result) if window is None else map(float, window)
     sel = (result.t >= t0) & (result.t <= t1)
     if sel.sum() < 2:
@@ -184,20 +186,30 @@ def housing_velocity_png(result, path, *, window=None):
     axf.set_xlabel("Time (ms)")
     axf.grid(alpha=0.25)
     ytop = ax.get_ylim()[1]
+    # the impact: on the ball path the strike on the trailing edge (kind 0), on the paper's
+    # rectangle the exit (kind -1)
+    ball_path = result.scenario.options.defect_profile == "path"
+    impact_kind = 0 if ball_path else -1
+    style = {1: ("#2ca02c", "--"), impact_kind: ("#d62728", "-")}
     for j in np.nonzero(in_win)[0]:
-        entry = ev.kind[j] > 0
+        k = int(ev.kind[j])
+        col, ls = style.get(k, ("#7f7f7f", ":"))
         x = ev.t[j] * 1e3
         for a in (ax, axf):
-            a.axvline(x, color="#2ca02c" if entry else "#d62728", lw=0.8,
-                      ls="--" if entry else "-", alpha=0.8, zorder=2)
-        if not entry:
+            a.axvline(x, color=col, lw=0.8, ls=ls, alpha=0.8, zorder=2)
+        if k == impact_kind:
             ax.text(x, ytop, f" ball {ev.ball[j]}", fontsize=7, va="top", ha="left",
                     color="#d62728")
     from matplotlib.lines import Line2D
-    ax.legend(handles=[Line2D([], [], color="#1f3b73", lw=1, label="housing velocity"),
-                       Line2D([], [], color="#2ca02c", ls="--", label="ball enters defect"),
-                       Line2D([], [], color="#d62728", label="ball leaves defect (impact)")],
-              loc="lower right", fontsize=7, framealpha=0.9)
+    handles = [Line2D([], [], color="#1f3b73", lw=1, label="housing velocity"),
+               Line2D([], [], color="#2ca02c", ls="--", label="ball enters defect")]
+    if ball_path:
+        handles += [Line2D([], [], color="#d62728", label="ball strikes the trailing edge "
+                                                          "(impact)"),
+                    Line2D([], [], color="#7f7f7f", ls=":", label="ball leaves defect")]
+    else:
+        handles += [Line2D([], [], color="#d62728", label="ball leaves defect (impact)")]
+    ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.9)
     ax.set_xlim(t_ms[0], t_ms[-1])
     ax.set_title(_title(result, "Housing velocity and defect impacts"), fontsize=9)
     return _save(fig, path)

@@ -485,7 +485,8 @@ class RerunObserver:
                  f"({'F_in' if inner[j] else 'F_out'} {before[j]:.1f} -> {after[j]:.1f} N)"
                  + (" (settling)" if t_first is None or ev.t[j] < t_first else "")
                  for j in range(n)]
-        levels = ["INFO" if k > 0 else "DEBUG" for k in ev.kind]
+        # entries INFO, the strike on the trailing edge (ball path) WARN, exits DEBUG
+        levels = ["INFO" if k > 0 else ("WARN" if k == 0 else "DEBUG") for k in ev.kind]
         self._rec.send_columns(
             "events/log",
             indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)),
