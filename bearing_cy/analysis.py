@@ -12,18 +12,26 @@ The chain follows MODEL.md D8/D9:
    single-sided peak amplitude spectrum, corrected for the window's coherent gain;
 3. :func:`envelope_spectrum` band-passes, demodulates (Hilbert) and transforms
    the envelope;
-4. :func:`fault_bands` and :func:`peak_table` label the peaks with fault
-   frequencies, harmonics and sidebands in the style of MATLAB
-   ``bearingFaultBands``; :func:`analyze_signal` does 3 and 4 in one call.
+4. :func:`fault_bands` / :func:`spectrum_bands` build the fault bands (harmonics and
+   sidebands in the style of MATLAB ``bearingFaultBands``) and :func:`peak_table`, the one
+   line finder of the project, labels the *significant* lines only: a local maximum that
+   stands ``prominence_db`` above the local median floor and is not the leakage of a
+   stronger line; :func:`analyze_signal` does 3 and 4 in one call.
+
+The verdict (which fault, with what evidence and confidence) and the band selection by the
+fast kurtogram are in :mod:`bearing_cy.diagnosis`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from fractions import Fraction
 from typing import NamedTuple
 
 import numpy as np
+from scipy import ndimage as _ndi
 from scipy import signal as _sig
 
 __all__ = [
@@ -31,12 +39,17 @@ __all__ = [
     "EnvelopeAnalysis",
     "FAULT_NAMES",
     "ENVELOPE_LO_CAP_HZ",
+    "DEFAULT_PROMINENCE_DB",
+    "DEFAULT_FLOOR_BINS",
+    "MAX_HARMONICS",
     "decimate_to",
     "amplitude_spectrum",
     "velocity_spectrum_mm_s",
     "default_envelope_band",
     "envelope_spectrum",
     "fault_bands",
+    "spectrum_bands",
+    "line_floor",
     "peak_table",
     "top_peak",
     "analyze_signal",
@@ -47,6 +60,18 @@ FAULT_NAMES = ("FTF", "BSF", "BPFO", "BPFI")
 
 #: Upper limit (Hz) of the default envelope band's lower edge, see :func:`default_envelope_band`.
 ENVELOPE_LO_CAP_HZ = 2000.0
+
+#: Default significance of a spectral line, dB: its amplitude over the local median floor
+#: (:func:`line_floor`); 14 dB is a factor 5 in amplitude.  Measured on white noise (1 s at
+#: 12 kHz, squared envelope spectrum, the 98 bands of a 6205 at 1797 rpm up to 5 x BPFI):
+#: a fault band got a label in 35 % of 150 records at 10 dB, 3 % at 12 dB, none at 14 dB.
+DEFAULT_PROMINENCE_DB = 14.0
+
+#: Default width of the running-median floor of :func:`line_floor`, bins (odd).
+DEFAULT_FLOOR_BINS = 41
+
+#: Most harmonics per family that :func:`spectrum_bands` builds, however low the speed.
+MAX_HARMONICS = 50
 
 # Anti-alias filter of decimate_to: flat (ripple 1e-4) up to 0.8 of the output
 # Nyquist frequency, >= 80 dB down from the output Nyquist frequency on, so that
@@ -90,7 +115,7 @@ class EnvelopeAnalysis(NamedTuple):
     A : ndarray
         Envelope spectrum, peak amplitude in the units of the signal.
     table : list of dict
-        :func:`peak_table` of ``A`` over ``bands``, sorted by amplitude descending.
+        :func:`peak_table` of ``A`` over ``bands``: the significant lines, strongest first.
     bands : list of Band
         The bands that were searched.
     band : tuple of float
@@ -383,22 +408,25 @@ def _check_band(band, fs: float) -> tuple:
     except (TypeError, ValueError):
         raise ValueError(f"band must be a pair (lo, hi) in Hz; got {band!r}") from None
     nyq = fs / 2.0
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi < nyq):
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= nyq):
         raise ValueError(
-            f"band = ({lo:g}, {hi:g}) Hz must satisfy 0 < lo < hi < fs/2 = {nyq:g} Hz"
+            f"band = ({lo:g}, {hi:g}) Hz must satisfy 0 <= lo < hi <= fs/2 = {nyq:g} Hz"
         )
     return (lo, hi)
 
 
-def envelope_spectrum(x, fs, band=None, order=4, window="hann"):
+def envelope_spectrum(x, fs, band=None, order=4, window="hann", *, squared=False):
     """Envelope spectrum: band-pass, Hilbert envelope, amplitude spectrum of the envelope.
 
     Steps: zero-phase Butterworth band-pass (second-order sections,
     :func:`scipy.signal.sosfiltfilt`, so the effective order is ``2 * 2 * order``
-    and impacts are not shifted), envelope ``|hilbert(x_bp)|``, mean removed,
-    then :func:`amplitude_spectrum`.  Periodic impacts that excite a resonance
-    inside the band show up at their repetition rate (BPFO, BPFI, ...) and its
-    harmonics, with sidebands from any amplitude modulation.
+    and impacts are not shifted), envelope ``|hilbert(x_bp)|`` (``squared=True``:
+    the squared envelope ``|hilbert(x_bp)|**2``, whose spectrum, the SES, is what
+    Smith & Randall's benchmark reads), mean removed, then :func:`amplitude_spectrum`
+    (0-pk amplitudes).  Periodic impacts that excite a resonance inside the band show
+    up at their repetition rate (BPFO, BPFI, ...) and its harmonics, with sidebands
+    from any amplitude modulation.  A band from 0 Hz is a low-pass, one up to
+    ``fs / 2`` a high-pass, ``(0, fs / 2)`` the whole signal (the kurtogram's level 0).
 
     Parameters
     ----------
@@ -407,19 +435,22 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann"):
     fs : float
         Sample rate, Hz.
     band : (float, float), optional
-        Band-pass edges ``(lo, hi)`` in Hz with ``0 < lo < hi < fs / 2``.
+        Band-pass edges ``(lo, hi)`` in Hz with ``0 <= lo < hi <= fs / 2``.
         Default :func:`default_envelope_band`: ``(min(fs / 8, 2 kHz), 3 fs / 8)``.
     order : int, optional
         Butterworth prototype order (>= 1).
     window : str, tuple or array_like, optional
         Window of the final spectrum, see :func:`amplitude_spectrum`.
+    squared : bool, optional, keyword-only
+        The squared envelope spectrum (SES) instead of the envelope's.
 
     Returns
     -------
     f : ndarray
         Frequency, Hz.
     A : ndarray
-        Peak amplitude of the envelope's components, units of ``x``.
+        0-pk amplitude of the envelope's components, units of ``x`` (``squared``:
+        units of ``x`` squared).
 
     Raises
     ------
@@ -443,20 +474,56 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann"):
     band = default_envelope_band(fs) if band is None else _check_band(band, fs)
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
         raise ValueError(f"order must be an integer >= 1; got {order!r}")
-    sos = _sig.butter(int(order), band, btype="bandpass", fs=fs, output="sos")
-    padlen = 3 * (2 * len(sos) + 1)
-    if x.size <= padlen:
-        raise ValueError(
-            f"x has {x.size} samples; the order-{order} band-pass needs more than {padlen}"
-        )
-    xb = _sig.sosfiltfilt(sos, x)
+    lo, hi = band
+    nyq = fs / 2.0
+    if lo > 0.0 and hi < nyq:
+        sos = _sig.butter(int(order), band, btype="bandpass", fs=fs, output="sos")
+    elif lo > 0.0:
+        sos = _sig.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
+    elif hi < nyq:
+        sos = _sig.butter(int(order), hi, btype="lowpass", fs=fs, output="sos")
+    else:
+        sos = None                      # the whole band: no filter
+    if sos is not None:
+        padlen = 3 * (2 * len(sos) + 1)
+        if x.size <= padlen:
+            raise ValueError(
+                f"x has {x.size} samples; the order-{order} band-pass needs more than {padlen}"
+            )
+        xb = _sig.sosfiltfilt(sos, x)
+    else:
+        xb = x - x.mean()
     env = np.abs(_sig.hilbert(xb))
+    if squared:
+        env = env * env
     # The envelope's mean is the carrier's average level, not a modulation.
     env -= env.mean()
     return amplitude_spectrum(env, fs, window=window, detrend=False)
 
 
 # --------------------------------------------------------------------------- fault bands
+
+
+def _count(val, name: str, lo: int) -> int:
+    if isinstance(val, bool) or not isinstance(val, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer; got {val!r}")
+    if val < lo:
+        raise ValueError(f"{name} must be >= {lo}; got {val}")
+    return int(val)
+
+
+def _per_family(val, name: str, lo: int, families) -> dict:
+    """An int for every family, or a mapping ``{family: int}`` (missing families: ``lo``)."""
+    if isinstance(val, dict):
+        out = {k: lo for k in families}
+        for k, v in val.items():
+            key = str(k).upper() if str(k).lower() != "fr" else "fr"
+            if key not in out:
+                raise ValueError(f"{name}: unknown family {k!r}; choose from {tuple(families)}")
+            out[key] = _count(v, f"{name}[{k!r}]", lo)
+        return out
+    v = _count(val, name, lo)
+    return {k: v for k in families}
 
 
 def fault_bands(
@@ -501,10 +568,13 @@ def fault_bands(
     ftf, bsf, bpfo, bpfi : float or None
         Cage, ball-spin, outer-race and inner-race defect frequencies, Hz.  A
         family left out of ``include`` may be ``None``.
-    n_harmonics : int, optional
-        Harmonics per family (>= 1); also the number of shaft harmonics.
-    n_sidebands : int, optional
-        Sidebands on each side of each harmonic (>= 0).
+    n_harmonics : int or dict, optional
+        Harmonics per family (>= 1), or a mapping ``{"BPFO": 6, "fr": 3, ...}``
+        (families left out get 1); the ``"fr"`` entry (or the int) is also the
+        number of shaft harmonics.
+    n_sidebands : int or dict, optional
+        Sidebands on each side of each harmonic (>= 0), or a mapping
+        ``{"BPFI": 2, "BSF": 1}`` (families left out get 0).
     width : float, optional
         Full band width, Hz; default ``0.1 fr``.
     include : iterable of str, optional
@@ -533,13 +603,9 @@ def fault_bands(
     Band(label='1xBPFI', centre=163.0, lo=162.0, hi=164.0, family='BPFI')
     """
     fr = _positive_freq(fr, "fr")
-    for name, val in (("n_harmonics", n_harmonics), ("n_sidebands", n_sidebands)):
-        if isinstance(val, bool) or not isinstance(val, (int, np.integer)):
-            raise ValueError(f"{name} must be an integer; got {val!r}")
-    if n_harmonics < 1:
-        raise ValueError(f"n_harmonics must be >= 1; got {n_harmonics}")
-    if n_sidebands < 0:
-        raise ValueError(f"n_sidebands must be >= 0; got {n_sidebands}")
+    all_fams = ("fr",) + FAULT_NAMES
+    n_h = _per_family(n_harmonics, "n_harmonics", 1, all_fams)
+    n_s = _per_family(n_sidebands, "n_sidebands", 0, all_fams)
     width = 0.1 * fr if width is None else _positive_freq(width, "width")
     nyq = None if fs is None else _positive_rate(fs, "fs") / 2.0
     if isinstance(include, str):
@@ -564,7 +630,7 @@ def fault_bands(
         out.append(Band(label, centre, centre - half, centre + half, family))
 
     if shaft:
-        for h in range(1, int(n_harmonics) + 1):
+        for h in range(1, n_h["fr"] + 1):
             add(f"{h}xfr", h * fr, "fr")
     if sidebands == "matlab":
         mod = {"BPFI": "fr", "BSF": "FTF"}
@@ -579,23 +645,35 @@ def fault_bands(
             m_freq = _positive_freq(ftf, "ftf")
         else:
             m_freq = fr
-        for h in range(1, int(n_harmonics) + 1):
+        for h in range(1, n_h[key] + 1):
             c = h * F
+            if nyq is not None and c - n_s[key] * m_freq > nyq:
+                break                   # every further band is above fs/2 too
             add(f"{h}x{key}", c, key)
             if m_name is None:
                 continue
-            for s in range(1, int(n_sidebands) + 1):
+            for s in range(1, n_s[key] + 1):
                 add(f"{h}x{key}-{s}x{m_name}", c - s * m_freq, key)
                 add(f"{h}x{key}+{s}x{m_name}", c + s * m_freq, key)
     order = sorted(range(len(out)), key=lambda i: (out[i].centre, rank[out[i].family], i))
     return [out[i] for i in order]
 
 
-def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
-    """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and BSF
-    with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below ``fmax``
-    (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within 0-500 Hz), with
-    the sidebands of :func:`fault_bands`.
+#: Sidebands :func:`spectrum_bands` searches by default, as MATLAB ``bearingFaultBands``:
+#: BPFI +- 1, 2 fr (the defect turns through the load zone once a revolution), BSF +- FTF.
+DEFAULT_SIDEBANDS = {"BPFI": 2, "BSF": 1}
+
+
+def spectrum_bands(freqs, fmax, n_harmonics=None, n_sidebands=None, width=None):
+    """The fault bands to label a spectrum with, up to ``fmax`` Hz.
+
+    Every family (shaft harmonics, FTF, BSF, BPFO, BPFI) with as many harmonics as
+    fit below ``fmax`` (``n_harmonics=None``, the default) and the sidebands of
+    :data:`DEFAULT_SIDEBANDS` (BPFI +- 1, 2 fr; BSF +- FTF), searched as far as the band
+    allows.  Two limits keep the list meaningful and finite: at most
+    :data:`MAX_HARMONICS` harmonics per family (a very slow shaft does not build
+    millions of bands), and FTF harmonics below ``N_b FTF = BPFO`` only (the
+    ``N_b``-th cage harmonic *is* the ball-pass line).
 
     Parameters
     ----------
@@ -603,6 +681,18 @@ def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
         ``fr, ftf, bsf, bpfo, bpfi`` in Hz (e.g. ``Bearing.frequencies(omega_s)``).
     fmax : float
         Highest band centre, Hz.
+    n_harmonics : int, optional
+        Harmonics per family instead (FTF and the cap still apply).
+    n_sidebands : int or dict, optional
+        Sidebands instead of :data:`DEFAULT_SIDEBANDS` (an int: the same count on BPFI
+        and BSF).
+    width : float, optional
+        Full band width, Hz (default ``0.1 fr``, as ``bearingFaultBands``).
+
+    Returns
+    -------
+    list of Band
+        Sorted by centre.
 
     Examples
     --------
@@ -610,104 +700,242 @@ def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
     ...                     "bpfi": 122.72}, 500.0)
     >>> [x.label for x in b if x.family == "BPFO"]
     ['1xBPFO', '2xBPFO', '3xBPFO', '4xBPFO', '5xBPFO', '6xBPFO']
+    >>> [x.label for x in b if x.label.startswith("3xBPFI")]
+    ['3xBPFI-2xfr', '3xBPFI-1xfr', '3xBPFI', '3xBPFI+1xfr', '3xBPFI+2xfr']
+    >>> len(spectrum_bands({"fr": 1e-6, "ftf": 4e-7, "bsf": 2e-6, "bpfo": 3e-6,
+    ...                     "bpfi": 5e-6}, 500.0)) <= 5 * 50 * 5
+    True
     """
-    fr = freqs["fr"]
-    n_def = max(n_harmonics, int(fmax // min(freqs["bpfo"], freqs["bpfi"])))
-    bands = fault_bands(fr, freqs["ftf"], freqs["bsf"], freqs["bpfo"], freqs["bpfi"],
-                        n_harmonics=n_harmonics, n_sidebands=n_sidebands,
-                        include=("FTF", "BSF"), shaft=True)
-    bands += fault_bands(fr, freqs["ftf"], freqs["bsf"], freqs["bpfo"], freqs["bpfi"],
-                         n_harmonics=n_def, n_sidebands=n_sidebands,
-                         include=("BPFO", "BPFI"), shaft=False)
-    return sorted((b for b in bands if b.centre <= fmax), key=lambda b: b.centre)
+    fmax = _positive_freq(fmax, "fmax")
+    fr = _positive_freq(freqs["fr"], "fr")
+    F = {"fr": fr}
+    for k in FAULT_NAMES:
+        F[k] = _positive_freq(freqs[k.lower()], k.lower())
+    if n_harmonics is not None:
+        n_harmonics = _count(n_harmonics, "n_harmonics", 1)
+    n_h = {}
+    for k, v in F.items():
+        fit = fmax / v
+        n = MAX_HARMONICS if not fit < MAX_HARMONICS else max(1, int(math.floor(fit * (1 + 1e-12))))
+        if n_harmonics is not None:
+            n = min(n_harmonics, MAX_HARMONICS)
+        n_h[k] = n
+    nb = max(2, int(round(F["BPFO"] / F["FTF"])))
+    n_h["FTF"] = max(1, min(n_h["FTF"], nb - 1))
+    if n_sidebands is None:
+        n_sidebands = DEFAULT_SIDEBANDS
+    elif not isinstance(n_sidebands, dict):
+        n = _count(n_sidebands, "n_sidebands", 0)
+        n_sidebands = {"BPFI": n, "BSF": n}
+    bands = fault_bands(fr, F["FTF"], F["BSF"], F["BPFO"], F["BPFI"], n_harmonics=n_h,
+                        n_sidebands=n_sidebands, width=width, fs=2.0 * fmax, shaft=True)
+    return [b for b in bands if b.centre <= fmax]
 
 
 # --------------------------------------------------------------------------- peaks
 
+_LABEL_RE = re.compile(r"(\d+)x([A-Za-z]+)(?:([+-])(\d+)x[A-Za-z]+)?")
 
-def peak_table(f, A, bands, min_rel=0.0):
-    """Largest spectral value inside each band, each bin attributed to one band only.
 
-    A bin inside several (overlapping) bands belongs to the band whose centre is
-    nearest (ties: the band listed first), so one spectral line is never listed
-    under two labels.  A band then reports the maximum of ``A`` over its own
-    bins.  A band narrower than the bin spacing that contains no bin claims the
-    bin nearest its centre (if the centre lies within ``[f[0], f[-1]]``).  Bands
-    left without bins are omitted.
+def _label_order(label: str):
+    """(harmonic, signed sideband order) of a fault_bands label; (0, 0) if it is not one."""
+    m = _LABEL_RE.fullmatch(label)
+    if not m:
+        return 0, 0
+    s = int(m.group(4) or 0) * (-1 if m.group(3) == "-" else 1)
+    return int(m.group(1)), s
+
+
+@functools.lru_cache(maxsize=16)
+def _leakage_envelope(window_key) -> np.ndarray:
+    """Non-increasing envelope of a window's normalised amplitude response against the
+    distance from the line in bins, sampled every 1/16 bin out to 256 bins."""
+    n, pad = 1024, 16
+    w = _window_array(window_key if not isinstance(window_key, bytes) else
+                      np.frombuffer(window_key, dtype=np.float64), n)
+    W = np.abs(np.fft.rfft(w, n * pad))
+    W /= W[0]
+    W = W[: 256 * pad + 1]
+    return np.maximum.accumulate(W[::-1])[::-1]
+
+
+def _leak(window, dist_bins):
+    if isinstance(window, (str, tuple)):
+        key = window
+    else:
+        w = np.asarray(window, dtype=np.float64)
+        # resample a custom window to the envelope's length (its shape sets the leakage)
+        key = np.interp(np.linspace(0, 1, 1024, endpoint=False),
+                        np.linspace(0, 1, w.size, endpoint=False), w).tobytes()
+    env = _leakage_envelope(key)
+    i = np.clip(np.rint(np.asarray(dist_bins) * 16).astype(int), 0, env.size - 1)
+    out = env[i]
+    return np.where(np.asarray(dist_bins) > 256, 0.0, out)
+
+
+def line_floor(A, floor_bins=None):
+    """The local floor of a spectrum: its running median over ``floor_bins`` bins.
+
+    A median ignores the lines themselves as long as they fill less than half of the
+    window, so it follows the noise (or leakage) level under a comb of lines.
+
+    Parameters
+    ----------
+    A : array_like
+        Amplitude spectrum (1-D).
+    floor_bins : int, optional
+        Odd window length, bins (default :data:`DEFAULT_FLOOR_BINS` = 41; an even
+        number is raised by one).
+
+    Returns
+    -------
+    ndarray
+        The floor, same shape as ``A``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.ones(100); A[50] = 30.0
+    >>> float(line_floor(A)[50])
+    1.0
+    """
+    A = np.asarray(A, dtype=np.float64)
+    nb = DEFAULT_FLOOR_BINS if floor_bins is None else _count(floor_bins, "floor_bins", 3)
+    nb |= 1
+    return _ndi.median_filter(A, size=min(nb, max(3, A.size | 1)), mode="reflect")
+
+
+def _check_prominence(prominence_db) -> float:
+    p = DEFAULT_PROMINENCE_DB if prominence_db is None else prominence_db
+    try:
+        p = float(p)
+    except (TypeError, ValueError):
+        raise ValueError(f"prominence_db must be a number of dB in [0, 120]; got {prominence_db!r}") from None
+    if not (math.isfinite(p) and 0.0 <= p <= 120.0):
+        raise ValueError(f"prominence_db must be a number of dB in [0, 120]; got {prominence_db!r}")
+    return p
+
+
+def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann", min_rel=0.0):
+    """The significant lines of a spectrum, each labelled with the band it belongs to.
+
+    The one line finder of the project (``analyze``, :meth:`solvers.result.Result.peaks`,
+    summary.json, the figures and the Rerun peak table all call it).  The rule:
+
+    1. *Finding*: the local maxima of ``20 log10 A`` (:func:`scipy.signal.find_peaks`)
+       that stand at least ``prominence_db`` above the local floor, the running
+       median of :func:`line_floor`.  Each reports ``snr_db = 20 log10(A / floor)``.
+    2. *Leakage*: a line that is weaker than a stronger significant line's window
+       leakage at that distance (times 2, 6 dB of margin) is dropped.  Inside the
+       main lobe of a stronger line (+-2 bins for ``hann``) that leakage is the line
+       itself, so a bin in the main lobe of a stronger line is never a line of
+       another family; further out it removes the side lobes of noise-free spectra.
+    3. *Labelling*, strongest line first: the bands that contain the line (band
+       edges widened by half a bin) and are still free; the lowest order wins
+       (harmonic + sideband order: ``1xBPFO`` before ``9xFTF``, a carrier before a
+       sideband), then the nearest centre.  A band labels one line at most.
+       Significant lines in no band are not listed.
 
     Parameters
     ----------
     f : array_like
-        Increasing frequency axis, Hz.
+        Increasing, evenly spaced frequency axis, Hz.
     A : array_like
-        Spectrum on ``f`` (same length).
-    bands : sequence of Band or of (label, centre, lo, hi, ...) tuples
-        E.g. from :func:`fault_bands`.
-    min_rel : float, optional
-        Keep only entries with amplitude >= ``min_rel`` times the largest entry
-        (``0 <= min_rel <= 1``).
+        Amplitude spectrum on ``f`` (same length).
+    bands : sequence of Band or of (label, centre, lo, hi[, family]) tuples
+        E.g. from :func:`spectrum_bands` or :func:`fault_bands`.
+    prominence_db : float, optional
+        Significance threshold over the local median floor, dB of amplitude; default
+        :data:`DEFAULT_PROMINENCE_DB` (14 dB, a factor 5).
+    floor_bins : int, optional, keyword-only
+        Width of the running median, bins (default :data:`DEFAULT_FLOOR_BINS`).
+    window : str, tuple or array_like, optional, keyword-only
+        The window the spectrum was computed with (its leakage, step 2).
+    min_rel : float, optional, keyword-only
+        Also drop lines below ``min_rel`` times the strongest labelled line (0 .. 1).
 
     Returns
     -------
     list of dict
-        ``{"label": str, "freq_hz": float, "amplitude": float}``, sorted by
-        amplitude descending.
+        ``{"label", "family", "harmonic", "sideband", "freq_hz", "amplitude",
+        "snr_db"}``, strongest first.  ``harmonic`` and ``sideband`` (signed) are
+        parsed from the label (``"2xBPFI-1xfr"``: 2, -1).
 
     Examples
     --------
     >>> import numpy as np
     >>> f = np.arange(0.0, 200.0, 1.0)
-    >>> A = np.zeros_like(f); A[100] = 3.0; A[110] = 1.0
-    >>> bands = [("a", 100.0, 90.0, 115.0), ("b", 112.0, 105.0, 120.0)]
-    >>> peak_table(f, A, bands)  # 110 Hz is nearer to b's centre
-    [{'label': 'a', 'freq_hz': 100.0, 'amplitude': 3.0}, {'label': 'b', 'freq_hz': 110.0, 'amplitude': 1.0}]
+    >>> A = np.full_like(f, 0.01); A[100] = 3.0; A[110] = 0.012   # 110 Hz: at the floor
+    >>> bands = [("a", 100.0, 98.0, 102.0), ("b", 110.0, 108.0, 112.0)]
+    >>> [(r["label"], r["freq_hz"], round(r["snr_db"], 1)) for r in peak_table(f, A, bands)]
+    [('a', 100.0, 49.5)]
     """
     f = np.asarray(f, dtype=np.float64)
     A = np.asarray(A, dtype=np.float64)
     if f.ndim != 1 or A.shape != f.shape:
         raise ValueError(f"f and A must be 1-D of equal length; got shapes {f.shape} and {A.shape}")
-    if f.size == 0:
+    if f.size < 3:
         return []
-    if f.size > 1 and np.any(np.diff(f) <= 0):
+    df = np.diff(f)
+    if np.any(df <= 0):
         raise ValueError("f must be strictly increasing")
+    if not np.all(np.isfinite(A)):
+        raise ValueError("A contains NaN or infinite values")
+    prom = _check_prominence(prominence_db)
     min_rel = float(min_rel)
     if not 0.0 <= min_rel <= 1.0:
         raise ValueError(f"min_rel must be in [0, 1]; got {min_rel}")
+    step = float(np.median(df))
 
-    owner = np.full(f.size, -1, dtype=np.intp)
-    best = np.full(f.size, np.inf)
+    floor = line_floor(A, floor_bins)
+    tiny = max(float(np.max(np.abs(A))), 1e-300) * 1e-15     # a noise-free spectrum's floor
+    floor = np.maximum(floor, tiny)
+    with np.errstate(divide="ignore"):
+        A_db = 20.0 * np.log10(np.maximum(A, tiny * 1e-3))
+    floor_db = 20.0 * np.log10(floor)
+    idx, _ = _sig.find_peaks(A_db, height=floor_db + prom)
+    if idx.size == 0:
+        return []
+    idx = idx[np.argsort(-A[idx], kind="stable")]
+
+    # 2. leakage of stronger lines
+    kept = []
+    for k in idx:
+        if kept:
+            q = np.asarray(kept)
+            leak = A[q] * _leak(window, np.abs(f[k] - f[q]) / step)
+            if np.any(A[k] <= 2.0 * leak):
+                continue
+        kept.append(int(k))
+
+    # 3. labels
     parsed = []
-    for j, b in enumerate(bands):
+    for b in bands:
         label, c, lo, hi = str(b[0]), float(b[1]), float(b[2]), float(b[3])
         if not lo <= hi:
             raise ValueError(f"band {label!r}: lo = {lo:g} Hz must not exceed hi = {hi:g} Hz")
-        i0, i1 = np.searchsorted(f, lo, "left"), np.searchsorted(f, hi, "right")
-        if i0 == i1:
-            if not f[0] <= c <= f[-1]:
-                parsed.append(label)
-                continue
-            k = int(np.clip(np.searchsorted(f, c), 1, f.size - 1))
-            k = k - 1 if abs(f[k - 1] - c) <= abs(f[k] - c) else k
-            i0, i1 = k, k + 1
-        d = np.abs(f[i0:i1] - c)
-        take = d < best[i0:i1]  # strict: an earlier band keeps a tie
-        best[i0:i1][take] = d[take]
-        owner[i0:i1][take] = j
-        parsed.append(label)
-
-    # Bins of one band are contiguous only without overlaps, so gather by owner.
+        fam = str(b[4]) if len(b) > 4 else None
+        h, s = _label_order(label)
+        parsed.append((label, c, lo - 0.5 * step, hi + 0.5 * step, fam, h, s))
+    if not parsed:
+        return []
+    centres = np.array([p[1] for p in parsed])
+    los = np.array([p[2] for p in parsed])
+    his = np.array([p[3] for p in parsed])
+    order = np.array([p[5] + abs(p[6]) for p in parsed])
+    taken = np.zeros(len(parsed), bool)
     rows = []
-    idx = np.flatnonzero(owner >= 0)
-    if idx.size:
-        own = owner[idx]
-        srt = np.argsort(own, kind="stable")
-        idx, own = idx[srt], own[srt]
-        starts = np.flatnonzero(np.r_[True, own[1:] != own[:-1]])
-        for s0, s1 in zip(starts, np.r_[starts[1:], own.size]):
-            seg = idx[s0:s1]
-            k = seg[np.argmax(A[seg])]
-            rows.append({"label": parsed[own[s0]], "freq_hz": float(f[k]), "amplitude": float(A[k])})
-    rows.sort(key=lambda r: -r["amplitude"])
+    for k in kept:
+        fk = f[k]
+        cand = np.flatnonzero((los <= fk) & (fk <= his) & ~taken)
+        if cand.size == 0:
+            continue
+        j = cand[np.lexsort((np.abs(centres[cand] - fk), order[cand]))[0]]
+        taken[j] = True
+        label, c, _, _, fam, h, s = parsed[j]
+        rows.append({"label": label, "family": fam, "harmonic": h, "sideband": s,
+                     "freq_hz": float(fk), "amplitude": float(A[k]),
+                     "snr_db": float(A_db[k] - floor_db[k])})
     if rows and min_rel > 0.0:
         thr = min_rel * rows[0]["amplitude"]
         rows = [r for r in rows if r["amplitude"] >= thr]
@@ -743,8 +971,11 @@ def top_peak(table):
 
 
 def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1, width=None, order=4,
-                   window="hann"):
-    """Envelope spectrum of ``x`` and its peak table labelled with the fault bands.
+                   window="hann", prominence_db=None):
+    """Envelope spectrum of ``x`` and its significant lines labelled with the fault bands.
+
+    (The verdict, with the band chosen by the kurtogram, is
+    :func:`bearing_cy.diagnosis.diagnose`.)
 
     Parameters
     ----------
@@ -765,6 +996,8 @@ def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1,
     n_sidebands, width, order, window : optional, keyword-only
         Passed to :func:`fault_bands` (``n_sidebands``, ``width``) and
         :func:`envelope_spectrum` (``order``, ``window``).
+    prominence_db : float, optional, keyword-only
+        Significance of a line, :func:`peak_table`.
 
     Returns
     -------
@@ -811,4 +1044,4 @@ def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1,
         include=include,
         fs=fs,
     )
-    return EnvelopeAnalysis(f, A, peak_table(f, A, bands), bands, band)
+    return EnvelopeAnalysis(f, A, peak_table(f, A, bands, prominence_db, window=window), bands, band)

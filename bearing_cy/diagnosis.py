@@ -1,0 +1,632 @@
+"""Bearing diagnosis from a vibration record: band from the fast kurtogram, squared envelope
+spectrum, significant lines, and a verdict with its evidence.
+
+Plain numpy/scipy (model layer; nothing compiled), SI units: Hz, s, the signal's own unit.
+
+The chain (docs/diagnostics.md):
+
+1. optional cepstral pre-whitening (:func:`cepstral_prewhiten`, Sawalhi & Randall; the
+   second method of Smith & Randall's CWRU benchmark, MSSP 64-65, 2015): the amplitude
+   spectrum is set to one, so discrete tones (gears, shaft harmonics) and resonances lose
+   their weight and impulses stand out;
+2. the demodulation band: :func:`kurtogram`, Antoni's fast kurtogram (MSSP 21, 2007), a
+   1/3-binary tree of quasi-analytic filters; the spectral kurtosis of each band's complex
+   envelope; the band of largest kurtosis wins (an explicit band overrides it);
+3. the squared envelope spectrum (SES) of that band
+   (:func:`bearing_cy.analysis.envelope_spectrum` with ``squared=True``);
+4. its significant lines, labelled (:func:`bearing_cy.analysis.peak_table` over
+   :func:`bearing_cy.analysis.spectrum_bands`: harmonics as far as the band allows,
+   BPFI +- 1, 2 fr, BSF +- FTF);
+5. the verdict (:func:`diagnose`): ``fault`` in ``outer, inner, ball, cage, none`` with the
+   evidence per family and a confidence ``clear / partial / not diagnosable`` by the rule of
+   :data:`RULES`.
+
+A fault is impulsive: a comb of ball-pass lines alone is *not* a fault, because a healthy
+bearing's varying compliance puts a line at ``N_b FTF = BPFO`` too.  So no fault is called
+unless the demodulation band is impulsive: its spectral kurtosis significantly above the
+Gaussian value 0 (:func:`sk_threshold`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from scipy import signal as _sig
+
+from .analysis import (
+    _check_band,
+    _check_prominence,
+    _positive_freq,
+    _positive_rate,
+    _signal_1d,
+    envelope_spectrum,
+    peak_table,
+    spectrum_bands,
+)
+
+__all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "Kurtogram", "Diagnosis", "kurtogram",
+           "cepstral_prewhiten", "sk_threshold", "band_kurtosis", "diagnose"]
+
+#: The verdicts, and the fault-frequency family that names each fault.
+FAULTS = ("outer", "inner", "ball", "cage", "none")
+FAMILY_OF = {"outer": "BPFO", "inner": "BPFI", "ball": "BSF", "cage": "FTF"}
+_FAULT_OF = {v: k for k, v in FAMILY_OF.items()}
+
+#: Critical z-score of the spectral kurtosis: a band is impulsive when its kurtosis exceeds
+#: ``SK_Z_CRIT`` standard deviations of the Gaussian-noise estimate (2 / sqrt(M) for M
+#: complex envelope samples).  Measured on white noise, 100 records each of 4096, 12000,
+#: 48000 and 120000 samples: the chosen band's z was at most 4.5 (99th percentile 4.4).
+SK_Z_CRIT = 6.0
+
+#: The stated rule of the confidence levels (in the manner of Smith & Randall 2015: Y clear,
+#: P partial, N not diagnosable).
+RULES = {
+    "impulsive": "the demodulation band's spectral kurtosis K exceeds sk_threshold(M) = "
+                 "SK_Z_CRIT * 2 / sqrt(M), M = samples of its complex envelope",
+    "present": "a line is present when it is significant (peak_table: prominence_db over the "
+               "local median floor) and labelled with the family's band",
+    "clear": "impulsive, the family's fundamental (ball: 1x or 2x BSF) and >= 3 of its first "
+             "5 harmonics present (as many as the band holds if fewer), inner race and ball "
+             "also a modulation sideband (BPFI +- fr, BSF +- FTF), and its score at least "
+             "twice any other family's",
+    "partial": "impulsive, the family leads the score by a factor 1.5, and has its "
+               "fundamental with a second harmonic or a modulation sideband, or 3 harmonics",
+    "not diagnosable": "impulsive but no family meets 'partial', or two families within a "
+                       "factor 1.5 of each other; or not impulsive while a fault family other "
+                       "than BPFO (the varying-compliance line) has a 'partial' pattern",
+    "none": "fault 'none': not impulsive (confidence 'clear' unless the line above applies), "
+            "or impulsive with no diagnosable family (confidence 'not diagnosable')",
+    "score": "sum of the snr_db of the family's present harmonics among the first 5, plus "
+             "half the snr_db of its present sidebands",
+}
+
+_N_EVAL = 5                 # harmonics of a family that the rule looks at
+_N_EVAL_CAGE = 3            # the cage's: 4 x and 5 x FTF fall near 2 x fr, BSF on many bearings
+
+
+# ----------------------------------------------------------------------------------- kurtosis
+
+def _kurt(c) -> float:
+    """Kurtosis of a complex envelope, E|c|^4 / (E|c|^2)^2 - 2 (real signal: - 3), mean
+    removed; 0 for a signal without power."""
+    c = np.asarray(c)
+    c = c - c.mean()
+    p = (c.real * c.real + c.imag * c.imag) if np.iscomplexobj(c) else c * c
+    E = p.mean()
+    if not E > 0.0:
+        return 0.0
+    return float(np.mean(p * p) / (E * E) - (2.0 if np.iscomplexobj(c) else 3.0))
+
+
+def sk_threshold(m, z=SK_Z_CRIT, real=False) -> float:
+    """Spectral kurtosis above which a band of ``m`` envelope samples is impulsive.
+
+    The kurtosis estimate of ``m`` samples of stationary Gaussian noise has standard deviation
+    ``2 / sqrt(m)`` for a complex envelope (``sqrt(24 / m)`` for a real signal): a band is
+    impulsive when its kurtosis exceeds ``z`` such deviations.
+
+    Examples
+    --------
+    >>> round(sk_threshold(10000), 3)
+    0.12
+    """
+    m = max(int(m), 1)
+    return float(z * (math.sqrt(24.0 / m) if real else 2.0 / math.sqrt(m)))
+
+
+def band_kurtosis(x, fs, band, order=4):
+    """Spectral kurtosis of the complex envelope of ``x`` in ``band`` (Hz), the
+    Butterworth band-pass of :func:`bearing_cy.analysis.envelope_spectrum`; returns
+    ``(K, m)`` with ``m`` the equivalent number of independent envelope samples
+    ``N (hi - lo) / (fs / 2)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).normal(size=20000)
+    >>> K, m = band_kurtosis(x, 10000.0, (1000.0, 2000.0))
+    >>> m, abs(K) < sk_threshold(m)
+    (4000, True)
+    """
+    fs = _positive_rate(fs, "fs")
+    x = _signal_1d(x, "x", 64)
+    lo, hi = _check_band(band, fs)
+    nyq = fs / 2.0
+    if lo > 0.0 and hi < nyq:
+        sos = _sig.butter(int(order), (lo, hi), btype="bandpass", fs=fs, output="sos")
+    elif lo > 0.0:
+        sos = _sig.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
+    elif hi < nyq:
+        sos = _sig.butter(int(order), hi, btype="lowpass", fs=fs, output="sos")
+    else:
+        sos = None
+    xb = _sig.sosfiltfilt(sos, x) if sos is not None else x - x.mean()
+    c = _sig.hilbert(xb)
+    m = int(round(x.size * (hi - lo) / nyq))
+    # the record ends carry the filter's start-up: leave 2 % out at each end
+    e = x.size // 50
+    return _kurt(c[e:x.size - e]), m
+
+
+# ----------------------------------------------------------------------------------- kurtogram
+
+@dataclass(frozen=True)
+class Kurtogram:
+    """The fast kurtogram of a signal (Antoni 2007).
+
+    Attributes
+    ----------
+    levels : ndarray
+        The levels ``0, 1, 1.6, 2, 2.6, ...`` (``k`` and ``k + log2(3) - 1``); level ``l``
+        splits ``[0, fs/2]`` into bands of ``fs / 2**(l + 1)``.
+    K : list of ndarray
+        Spectral kurtosis of each band's complex envelope, one array per level, bands in
+        frequency order (level 0: the kurtosis of the raw real signal).
+    m : ndarray
+        Envelope samples per band at each level (what the kurtosis was estimated from).
+    fs : float
+    level : float
+        Level of the chosen band.
+    band : (float, float)
+        The chosen band, Hz.
+    kurtosis : float
+        Its spectral kurtosis.
+    min_bandwidth : float
+        Narrowest band that could be chosen, Hz.
+    """
+
+    levels: np.ndarray
+    K: list
+    m: np.ndarray
+    fs: float
+    level: float
+    band: tuple
+    kurtosis: float
+    min_bandwidth: float
+    index: tuple = field(default=(0, 0))
+
+    @property
+    def bandwidth(self) -> float:
+        return self.band[1] - self.band[0]
+
+    @property
+    def centre(self) -> float:
+        return 0.5 * (self.band[0] + self.band[1])
+
+    @property
+    def threshold(self) -> float:
+        """:func:`sk_threshold` of the chosen band."""
+        i = self.index[0]
+        return sk_threshold(self.m[i], real=(i == 0))
+
+    def matrix(self, ncols=None):
+        """The kurtogram as a (levels x ncols) image, each band repeated over its columns
+        (as Antoni's display), negative values clipped to 0."""
+        n = int(ncols or 3 * 2 ** int(math.ceil(self.levels[-1])))
+        out = np.zeros((len(self.K), n))
+        for i, k in enumerate(self.K):
+            rep = np.repeat(np.clip(k, 0.0, None), int(math.ceil(n / k.size)))
+            out[i] = rep[:n] if rep.size >= n else np.resize(rep, n)
+        return out
+
+    def to_dict(self) -> dict:
+        return {"level": float(self.level), "band_hz": [float(self.band[0]), float(self.band[1])],
+                "kurtosis": float(self.kurtosis), "threshold": self.threshold,
+                "min_bandwidth_hz": float(self.min_bandwidth),
+                "levels": [float(v) for v in self.levels]}
+
+
+def _filters():
+    """Antoni's analytic generating filters: a 16th-order low-pass modulated to fs/8 (h) and
+    its quadrature mirror (g) for the binary split; a 24th-order one at fs/12, fs/4, 5 fs/12
+    (h1, h2, h3) for the ternary split.  Short filters are enough (and keep transients short)."""
+    n = 16
+    h = _sig.firwin(n + 1, 0.4) * np.exp(2j * np.pi * np.arange(n + 1) * 0.125)
+    k = np.arange(2, n + 2)
+    g = h[np.mod(1 - k, n)] * (-1.0) ** (1 - k)
+    n3 = 3 * n // 2
+    h1 = _sig.firwin(n3 + 1, 2.0 / 3.0 * 0.4) * np.exp(2j * np.pi * np.arange(n3 + 1) * 0.25 / 3)
+    h2 = h1 * np.exp(2j * np.pi * np.arange(n3 + 1) / 6.0)
+    h3 = h1 * np.exp(2j * np.pi * np.arange(n3 + 1) / 3.0)
+    return h, g, (h1, h2, h3)
+
+
+def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
+    """Fast kurtogram (Antoni, MSSP 21 (2007) 108-124) and the band of largest kurtosis.
+
+    The 1/3-binary tree: every node (a complex signal whose band sits in ``[0, rate/2]``)
+    is split in two by the quasi-analytic filters ``h`` and ``g`` and decimated by 2
+    (levels 1, 2, 3, ...), and, for the intermediate levels ``k + log2(3) - 1`` (1.6, 2.6,
+    ...), in three by ``h1, h2, h3`` and decimated by 3.  The high half of a binary split
+    is shifted back by ``(-1)**n`` so that every node keeps its band in frequency order.
+    Each band's kurtosis is ``E|c|^4 / (E|c|^2)^2 - 2`` of its complex envelope ``c``
+    (level 0: the raw real signal, ``- 3``), the filter start-up left out.  The band of
+    largest kurtosis is chosen among the bands at least ``min_bandwidth`` wide, except the
+    first and last band of each level (1, 1.6, ...): there the short filters overlap the
+    mirror image across 0 Hz or fs/2, and white noise reads a kurtosis well above 0.
+
+    Parameters
+    ----------
+    x : array_like
+        Real 1-D signal, at least 256 samples.
+    fs : float
+        Sample rate, Hz.
+    nlevel : int, optional
+        Deepest level; default and upper limit ``floor(log2(N)) - 7`` (at least 128
+        envelope samples per band), and no deeper than ``min_bandwidth`` allows.
+    min_bandwidth : float, optional, keyword-only
+        Narrowest band that may be chosen, Hz (default: none, ``fs / 2**(nlevel + 1)``).
+        :func:`diagnose` asks for 3 x the highest fault frequency, so that the band holds
+        the fault's modulation sidebands.
+
+    Returns
+    -------
+    Kurtogram
+
+    Examples
+    --------
+    A 2.5 kHz resonance rung 100 times a second, in noise, at 12 kHz: the band chosen holds
+    the resonance.
+
+    >>> import numpy as np
+    >>> fs = 12000.0
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(12000) / fs
+    >>> tau = np.mod(t, 0.01)
+    >>> x = np.exp(-1500 * tau) * np.sin(2 * np.pi * 2500 * tau) + 0.2 * rng.normal(size=t.size)
+    >>> kg = kurtogram(x, fs)
+    >>> bool(kg.band[0] < 2500 < kg.band[1]), bool(kg.kurtosis > kg.threshold)
+    (True, True)
+    """
+    fs = _positive_rate(fs, "fs")
+    x = _signal_1d(x, "x", 256)
+    n = x.size
+    top = int(math.floor(math.log2(n))) - 7
+    if top < 1:
+        raise ValueError(f"x has {n} samples; the kurtogram needs at least 256")
+    if min_bandwidth is not None:
+        min_bandwidth = _positive_freq(min_bandwidth, "min_bandwidth")
+        if min_bandwidth > fs / 2.0:
+            raise ValueError(f"min_bandwidth = {min_bandwidth:g} Hz exceeds fs/2 = {fs / 2:g} Hz")
+        top = min(top, max(1, int(math.floor(math.log2(fs / (2.0 * min_bandwidth)) + 1e-9))))
+    if nlevel is None:
+        nlevel = top
+    else:
+        if isinstance(nlevel, bool) or not isinstance(nlevel, (int, np.integer)) or nlevel < 1:
+            raise ValueError(f"nlevel must be an integer >= 1; got {nlevel!r}")
+        if nlevel > top:
+            raise ValueError(f"nlevel = {nlevel} is too deep for {n} samples"
+                             + (f" and min_bandwidth = {min_bandwidth:g} Hz" if min_bandwidth
+                                else "") + f"; at most {top}")
+        nlevel = int(nlevel)
+    h, g, (h1, h2, h3) = _filters()
+    lh, l3 = h.size, h1.size
+    x = x - x.mean()
+
+    levels, K, m = [0.0], [np.array([_kurt(x)])], [n]
+    nodes = [x.astype(np.complex128)]
+    for k in range(nlevel):
+        if k + math.log2(3.0) <= nlevel:          # ternary split of level k -> k + 1.585
+            ks = []
+            for c in nodes:
+                for hh in (h1, h2, h3):
+                    y = _sig.lfilter(hh, 1.0, c)[2::3]
+                    ks.append(_kurt(y[l3 - 1:]))
+            levels.append(k + math.log2(3.0))
+            K.append(np.array(ks))
+            m.append(max(1, nodes[0].size // 3 - l3 + 1))
+        new = []
+        for c in nodes:                            # binary split of level k -> k + 1
+            a = _sig.lfilter(h, 1.0, c)[1::2]
+            d = _sig.lfilter(g, 1.0, c)[1::2]
+            d = d * (-1.0) ** np.arange(1, d.size + 1)
+            new += [a, d]
+        nodes = new
+        levels.append(float(k + 1))
+        K.append(np.array([_kurt(c[lh - 1:]) for c in nodes]))
+        m.append(max(1, nodes[0].size - lh + 1))
+    levels = np.array(levels)
+    order = np.argsort(levels, kind="stable")
+    levels = levels[order]
+    K = [K[i] for i in order]
+    m = np.array([m[i] for i in order])
+
+    bw_min = fs / 2.0 ** (nlevel + 1) if min_bandwidth is None else min_bandwidth
+    best, where = -np.inf, (0, 0)
+    for i, (lev, k) in enumerate(zip(levels, K)):
+        bw = fs / 2.0 / k.size
+        if bw < bw_min * (1 - 1e-9):
+            continue
+        # not the first and last band of a level: their short quasi-analytic filters reach
+        # over 0 Hz (fs/2) into the band's mirror image, so even white noise reads a
+        # kurtosis far above 0 there (z about 14 at level 1 for 48000 samples)
+        cand = k if k.size == 1 else k[1:-1]
+        if cand.size == 0:
+            continue
+        j = int(np.argmax(cand)) + (0 if k.size == 1 else 1)
+        if k[j] > best + 1e-12:                   # ties: the wider band (lower level)
+            best, where = float(k[j]), (i, j)
+    i, j = where
+    bw = fs / 2.0 / K[i].size
+    return Kurtogram(levels=levels, K=K, m=m, fs=fs, level=float(levels[i]),
+                     band=(j * bw, (j + 1) * bw), kurtosis=best, min_bandwidth=float(bw_min),
+                     index=(i, j))
+
+
+def cepstral_prewhiten(x):
+    """Cepstral pre-whitening: the signal with its amplitude spectrum set to one.
+
+    ``irfft(X / |X|)``, the simplest form of the real-cepstrum liftering of Sawalhi & Randall
+    (all quefrencies but zero removed), used by Smith & Randall's CWRU benchmark before the
+    envelope analysis of the whole band: discrete tones, their harmonics and the resonances'
+    shapes lose their weight, the impulses (whose phases line up) remain.  The result is
+    scaled to the input's RMS.
+
+    Parameters
+    ----------
+    x : array_like
+        Real 1-D signal.
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.zeros(64); x[10] = 1.0          # an impulse is white already
+    >>> y = cepstral_prewhiten(x)
+    >>> int(np.argmax(np.abs(y)))
+    10
+    """
+    x = _signal_1d(x, "x", 4)
+    x = x - x.mean()
+    X = np.fft.rfft(x)
+    mag = np.abs(X)
+    ok = mag > mag.max() * 1e-12
+    Y = np.zeros_like(X)
+    Y[ok] = X[ok] / mag[ok]
+    Y[0] = 0.0
+    y = np.fft.irfft(Y, x.size)
+    s = y.std()
+    return y * (x.std() / s) if s > 0 else y
+
+
+# ----------------------------------------------------------------------------------- verdict
+
+@dataclass
+class Diagnosis:
+    """The verdict of :func:`diagnose` and everything it rests on.
+
+    Attributes
+    ----------
+    fault : str
+        ``outer``, ``inner``, ``ball``, ``cage`` or ``none``.
+    confidence : str
+        ``clear``, ``partial`` or ``not diagnosable`` (rule: :data:`RULES`).
+    reason : str
+        One sentence: why.
+    evidence : dict
+        Per family (``BPFO``, ``BPFI``, ``BSF``, ``FTF``): ``harmonics`` and ``sidebands``
+        present (label, freq_hz, snr_db), ``n_harmonics`` present among the first
+        ``n_eval``, ``fundamental`` (bool), ``score``, ``pattern`` (``clear``, ``partial``
+        or ``none``).
+    impulsive : bool
+    kurtosis, kurtosis_threshold : float
+        Spectral kurtosis of the demodulation band and the :func:`sk_threshold` it beats.
+    band : (float, float)
+        Demodulation band, Hz.
+    band_source : str
+        ``kurtogram`` or ``given``.
+    prewhitened : bool
+    lines : list of dict
+        Significant labelled lines of the SES (:func:`bearing_cy.analysis.peak_table`).
+    f, A : ndarray
+        The squared envelope spectrum (0-pk, signal units squared) up to ``fmax``.
+    kurtogram : Kurtogram or None
+    freqs : dict
+    prominence_db : float
+    """
+
+    fault: str
+    confidence: str
+    reason: str
+    evidence: dict
+    impulsive: bool
+    kurtosis: float
+    kurtosis_threshold: float
+    band: tuple
+    band_source: str
+    prewhitened: bool
+    lines: list
+    f: np.ndarray
+    A: np.ndarray
+    kurtogram: Optional[Kurtogram]
+    freqs: dict
+    prominence_db: float
+    bands: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary: verdict, rule, evidence, band, lines (no arrays)."""
+        return {
+            "fault": self.fault, "confidence": self.confidence, "reason": self.reason,
+            "impulsive": bool(self.impulsive), "spectral_kurtosis": float(self.kurtosis),
+            "kurtosis_threshold": float(self.kurtosis_threshold),
+            "band_hz": [float(self.band[0]), float(self.band[1])],
+            "band_source": self.band_source, "prewhitened": bool(self.prewhitened),
+            "prominence_db": float(self.prominence_db),
+            "kurtogram": None if self.kurtogram is None else self.kurtogram.to_dict(),
+            "evidence": self.evidence,
+            "lines": self.lines,
+            "spectrum": "squared envelope spectrum, 0-pk amplitude, signal units squared",
+        }
+
+    def summary(self) -> str:
+        """A few lines of text, the verdict first."""
+        out = [f"diagnosis: {self.fault} ({self.confidence}): {self.reason}"]
+        out.append(f"  demodulation band {self.band[0]:.0f}-{self.band[1]:.0f} Hz "
+                   f"({self.band_source}{', pre-whitened' if self.prewhitened else ''}), "
+                   f"spectral kurtosis {self.kurtosis:.3g} (impulsive above "
+                   f"{self.kurtosis_threshold:.3g})")
+        for fam in ("BPFO", "BPFI", "BSF", "FTF"):
+            ev = self.evidence[fam]
+            if not ev["harmonics"] and not ev["sidebands"]:
+                continue
+            hs = ", ".join(f"{r['label']} {r['snr_db']:.0f} dB" for r in ev["harmonics"])
+            sb = ", ".join(f"{r['label']} {r['snr_db']:.0f} dB" for r in ev["sidebands"])
+            out.append(f"  {_FAULT_OF[fam]:<5} ({fam}): {ev['pattern']}, score "
+                       f"{ev['score']:.0f}; {hs or 'no harmonic'}"
+                       + (f"; sidebands {sb}" if sb else ""))
+        return "\n".join(out)
+
+
+def _family_evidence(lines, freqs, f_use):
+    ev = {}
+    for fam in ("BPFO", "BPFI", "BSF", "FTF"):
+        F = freqs[fam.lower()]
+        n_max = _N_EVAL_CAGE if fam == "FTF" else _N_EVAL
+        n_eval = max(1, min(n_max, int(math.floor(f_use / F))))
+        harm = [r for r in lines if r["family"] == fam and r["sideband"] == 0]
+        side = [r for r in lines if r["family"] == fam and r["sideband"] != 0]
+        first = [r for r in harm if r["harmonic"] <= n_eval]
+        hs = {r["harmonic"] for r in first}
+        fundamental = 1 in hs or (fam == "BSF" and 2 in hs)
+        score = sum(r["snr_db"] for r in first) + 0.5 * sum(r["snr_db"] for r in side)
+        needs_sb = fam in ("BPFI", "BSF")
+        need = min(3, n_eval)
+        if fundamental and len(hs) >= need and (side or not needs_sb):
+            pattern = "clear"
+        elif (fundamental and (len(hs) >= 2 or side)) or len(hs) >= 3:
+            pattern = "partial"
+        else:
+            pattern = "none"
+        keep = ("label", "freq_hz", "amplitude", "snr_db")
+        ev[fam] = {"fault": _FAULT_OF[fam], "frequency_hz": F, "n_eval": n_eval,
+                   "harmonics": [{k: r[k] for k in keep} for r in harm],
+                   "sidebands": [{k: r[k] for k in keep} for r in side],
+                   "n_harmonics": len(hs), "fundamental": bool(fundamental),
+                   "score": float(score), "pattern": pattern}
+    return ev
+
+
+def _verdict(ev, impulsive, kurt, thr):
+    ranked = sorted(ev, key=lambda k: -ev[k]["score"])
+    cands = [k for k in ranked if ev[k]["pattern"] != "none"]
+    ks = f"spectral kurtosis {kurt:.3g} {'>' if impulsive else '<='} {thr:.3g}"
+    if not impulsive:
+        odd = [k for k in cands if k != "BPFO"]
+        if odd:
+            return "none", "not diagnosable", (
+                f"not impulsive ({ks}) although the {odd[0]} family shows a pattern")
+        extra = (" (ball-pass lines without impulsiveness: the varying compliance of a "
+                 "healthy bearing)" if "BPFO" in cands else "")
+        return "none", "clear", f"not impulsive ({ks}){extra}"
+    if not cands:
+        return "none", "not diagnosable", f"impulsive ({ks}) but no fault family's pattern"
+    top = cands[0]
+    s0 = ev[top]["score"]
+    others = [ev[k]["score"] for k in ranked if k != top]
+    s1 = max(others) if others else 0.0
+    if s1 > 0 and s0 < 1.5 * s1:
+        second = next(k for k in ranked if k != top and ev[k]["score"] == s1)
+        return "none", "not diagnosable", (
+            f"impulsive ({ks}); {top} and {second} families score alike "
+            f"({s0:.0f} and {s1:.0f})")
+    conf = "clear" if ev[top]["pattern"] == "clear" and (s1 == 0 or s0 >= 2.0 * s1) else "partial"
+    e = ev[top]
+    return _FAULT_OF[top], conf, (
+        f"impulsive ({ks}); {e['n_harmonics']} of the first {e['n_eval']} {top} harmonics"
+        + (f" and {len(e['sidebands'])} sideband(s)" if e["sidebands"] else "")
+        + f", score {s0:.0f} against {s1:.0f}")
+
+
+def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fmax=None,
+             nlevel=None, min_bandwidth=None, floor_bins=None):
+    """Is there a bearing fault in ``x``, and which one: the verdict with its evidence.
+
+    Parameters
+    ----------
+    x : array_like
+        The vibration record (acceleration is the usual), real 1-D, at least 256 samples.
+    fs : float
+        Sample rate, Hz.
+    freqs : mapping
+        ``fr, ftf, bsf, bpfo, bpfi`` in Hz (``Bearing.frequencies(omega_s)``).
+    band : (float, float), optional
+        Demodulation band, Hz; default: the fast kurtogram's (:func:`kurtogram`).
+    prewhiten : bool, optional, keyword-only
+        Cepstral pre-whitening first (:func:`cepstral_prewhiten`).
+    prominence_db : float, optional, keyword-only
+        Significance of a line (:func:`bearing_cy.analysis.peak_table`, default 14 dB).
+    fmax : float, optional, keyword-only
+        Highest frequency of the SES searched, Hz (default ``min(fs / 2, 5 BPFI)``).
+    nlevel, min_bandwidth : optional, keyword-only
+        Passed to :func:`kurtogram`; ``min_bandwidth`` defaults to
+        ``min(3 max(BPFI, BPFO, 2 BSF), fs / 4)``.
+    floor_bins : int, optional, keyword-only
+        Running-median floor width, bins.
+
+    Returns
+    -------
+    Diagnosis
+
+    Examples
+    --------
+    An outer-race fault of a 6205 at 1797 rpm: a 3 kHz resonance rung at BPFO, 1 % jitter,
+    in noise:
+
+    >>> import numpy as np
+    >>> from bearing_cy.geometry import preset
+    >>> fq = preset("skf6205").frequencies(1797 * 2 * np.pi / 60)
+    >>> fs, rng = 12000.0, np.random.default_rng(1)
+    >>> t = np.arange(12000) / fs
+    >>> x = 0.5 * rng.normal(size=t.size)
+    >>> for tk in np.arange(0, 1, 1 / fq["bpfo"]) + rng.normal(0, 0.01 / fq["bpfo"], 108):
+    ...     s = t - tk
+    ...     x += np.where(s >= 0, np.exp(-900 * s) * np.sin(2 * np.pi * 3000 * s), 0)
+    >>> d = diagnose(x, fs, fq)
+    >>> d.fault, d.confidence
+    ('outer', 'clear')
+    >>> diagnose(rng.normal(size=12000), fs, fq).fault
+    'none'
+    """
+    fs = _positive_rate(fs, "fs")
+    x = _signal_1d(x, "x", 256)
+    fq = {str(k).lower(): v for k, v in dict(freqs).items()}
+    for k in ("fr", "ftf", "bsf", "bpfo", "bpfi"):
+        if k not in fq:
+            raise ValueError(f"freqs must give {k!r} (Hz)")
+        fq[k] = _positive_freq(fq[k], f"freqs[{k!r}]")
+    fmax = min(fs / 2.0, 5.0 * fq["bpfi"]) if fmax is None else min(_positive_freq(fmax, "fmax"),
+                                                                     fs / 2.0)
+    y = cepstral_prewhiten(x) if prewhiten else x
+    kg = None
+    if band is None:
+        if min_bandwidth is None:
+            min_bandwidth = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
+        kg = kurtogram(y, fs, nlevel, min_bandwidth=min_bandwidth)
+        band, source = kg.band, "kurtogram"
+        i, _ = kg.index
+        kurt, thr = kg.kurtosis, kg.threshold
+    else:
+        band, source = _check_band(band, fs), "given"
+        kurt, m = band_kurtosis(y, fs, band)
+        thr = sk_threshold(m)
+    impulsive = bool(kurt > thr)
+    f, A = envelope_spectrum(y, fs, band=band, squared=True)
+    keep = f <= fmax
+    f, A = f[keep], A[keep]
+    bands = spectrum_bands(fq, fmax)
+    prom = _check_prominence(prominence_db)
+    lines = peak_table(f, A, bands, prom, floor_bins=floor_bins)
+    # the envelope of a band of width B holds modulations up to B only
+    f_use = min(fmax, band[1] - band[0])
+    ev = _family_evidence(lines, fq, f_use)
+    fault, conf, reason = _verdict(ev, impulsive, kurt, thr)
+    return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev,
+                     impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
+                     band=(float(band[0]), float(band[1])), band_source=source,
+                     prewhitened=bool(prewhiten), lines=lines, f=f, A=A, kurtogram=kg,
+                     freqs=fq, prominence_db=prom, bands=bands)
