@@ -249,16 +249,18 @@ class Result:
         fr = self.scenario.frequencies()
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
-    def spectrum_bands(self, fmax=500.0, n_harmonics=3, n_sidebands=1):
+    def spectrum_bands(self, fmax=500.0, n_harmonics=None, n_sidebands=None):
         """:func:`bearing_cy.analysis.spectrum_bands` for this scenario: fault bands up to
-        ``fmax`` Hz, BPFO and BPFI harmonics as many as fit."""
+        ``fmax`` Hz, every family's harmonics as far as fmax, BPFI +- 2 fr, BSF +- FTF."""
         from bearing_cy.analysis import spectrum_bands
         return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
-    def peaks(self, kind="velocity", fs=None, fmax=500.0, **kw):
-        """Labelled peak table, strongest first: of the velocity spectrum (mm/s; at the
-        instrument rate ``fs`` if given) or, ``kind="envelope"``, of the envelope spectrum of
-        the housing acceleration. Bands up to ``fmax`` Hz (:meth:`spectrum_bands`)."""
+    def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, **kw):
+        """The significant labelled lines, strongest first (:func:`bearing_cy.analysis.
+        peak_table`: ``prominence_db`` over the local median floor, default 14 dB): of the
+        velocity spectrum (mm/s 0-pk; at the instrument rate ``fs`` if given) or,
+        ``kind="envelope"``, of the envelope spectrum of the housing acceleration. Bands up
+        to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``)."""
         from bearing_cy.analysis import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
@@ -266,7 +268,100 @@ class Result:
             f, A = self.envelope_spectrum(fs=fs)
         else:
             raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
-        return peak_table(f, A, self.spectrum_bands(fmax, **kw))
+        keep = f <= fmax
+        return peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
+
+    def diagnose(self, fs=12000.0, quantity="acceleration", **kw):
+        """The verdict on the housing ``quantity`` as an accelerometer at ``fs`` Hz records it
+        (:meth:`sensor`, anti-aliased): :func:`bearing_cy.diagnosis.diagnose` (``kw``:
+        ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate."""
+        from bearing_cy.diagnosis import diagnose
+        if fs is None:
+            x, rate = self.signal(quantity), self.fs
+        else:
+            _, x = self.sensor(quantity, fs)
+            rate = fs
+        return diagnose(x, rate, self.scenario.frequencies(), **kw)
+
+    def write_signal(self, path, quantity="acceleration", fs=12000.0, *, noise=0.0, seed=None):
+        """Write the housing signal as an instrument records it, in a file ``bearing-cy
+        analyze`` reads.
+
+        The signal along X is brought to ``fs`` through the anti-alias filter of
+        :meth:`sensor` (MODEL.md D8). The format follows the extension:
+
+        - ``.npz``: the signal under its quantity's name (``acceleration``, ``velocity`` or
+          ``displacement``) with the scalars ``fs`` (Hz) and ``rpm``, and ``unit``;
+        - ``.mat``: CWRU's layout, ``SIM_DE_time`` (an n x 1 column) and ``SIMRPM``, plus
+          ``fs`` and ``unit``;
+        - ``.csv``: columns ``t_s`` and the signal with a header (the rate follows from the
+          time column; the speed does not travel: give ``--rpm``).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file (written whole or not at all).
+        quantity : str
+            ``acceleration`` (m/s^2, an accelerometer: the default), ``velocity`` (m/s) or
+            ``displacement`` (m).
+        fs : float
+            Instrument rate, Hz (default 12 kHz, CWRU's drive-end rate).
+        noise : float, keyword-only
+            RMS of white Gaussian sensor noise added, in the quantity's SI unit (default 0:
+            the model's signal as it is).
+        seed : int, keyword-only
+            Seed of that noise.
+
+        Returns
+        -------
+        str
+            The path written.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> from solvers import simulate
+        >>> from bearing_cy.signals import load_signal
+        >>> r = simulate(duration=0.1, settle=0.0)
+        >>> p = r.write_signal(os.path.join(tempfile.mkdtemp(), "acc.npz"), fs=12000.0)
+        >>> s = load_signal(p)
+        >>> s.x.shape, s.fs, s.rpm
+        ((1200,), 12000.0, 1500.0)
+        """
+        import os
+        import math
+        from bearing_cy._io import atomic_path
+        units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
+        if quantity not in units:
+            raise ValueError(f"quantity = {quantity!r}; choose acceleration, velocity or "
+                             f"displacement")
+        noise = float(noise)
+        if not (math.isfinite(noise) and noise >= 0.0):
+            raise ValueError(f"noise (RMS, {units[quantity]}) must be a finite number >= 0; "
+                             f"got {noise!r}")
+        t, x = self.sensor(quantity, fs)
+        if noise > 0.0:
+            x = x + np.random.default_rng(seed).normal(0.0, noise, x.size)
+        rpm = float(self.scenario.speed * 30.0 / np.pi)
+        path = os.fspath(path)
+        ext = os.path.splitext(path)[1].lower()
+        if ext not in (".npz", ".mat", ".csv"):
+            raise ValueError(f"{path!r}: write_signal writes .npz, .mat or .csv; got {ext!r}")
+        with atomic_path(path) as tmp:
+            if ext == ".npz":
+                with open(tmp, "wb") as fh:
+                    np.savez_compressed(fh, **{quantity: x}, fs=float(fs), rpm=rpm,
+                                        unit=np.array(units[quantity]))
+            elif ext == ".mat":
+                from scipy.io import savemat
+                with open(tmp, "wb") as fh:
+                    savemat(fh, {"SIM_DE_time": x[:, None], "SIMRPM": np.array([[rpm]]),
+                                 "fs": np.array([[float(fs)]]), "unit": units[quantity]})
+            else:
+                col = {"acceleration": "a_m_s2", "velocity": "v_m_s", "displacement": "x_m"}
+                np.savetxt(tmp, np.column_stack([np.arange(x.size) / fs, x]), delimiter=",",
+                           header=f"t_s,{col[quantity]}", comments="", fmt=("%.15g", "%.9g"))
+        return path
 
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):

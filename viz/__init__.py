@@ -18,7 +18,9 @@ See :mod:`viz.rerun_log` for the entity paths and units.
 Figures (PNG, matplotlib Agg)
 -----------------------------
 :func:`velocity_spectrum_png`, :func:`envelope_spectrum_png`, :func:`housing_velocity_png`,
-:func:`ball_load_polar_png` and :func:`write_figures` (all four), in :mod:`viz.figures`.
+:func:`ball_load_polar_png`, :func:`diagnosis_png` (kurtogram beside the squared envelope
+spectrum, the verdict in the title), :func:`result_diagnosis_png` and :func:`write_figures`
+(all five), in :mod:`viz.figures`.
 
 Rerun's usage analytics
 -----------------------
@@ -31,7 +33,7 @@ from __future__ import annotations
 _RERUN = ("write_rrd", "RerunObserver", "view", "blueprint", "ViewerProcess",
           "DEFAULT_EXAGGERATION", "ENTITIES", "rerun_executable", "spectrum_bands", "to_ns")
 _FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
-            "ball_load_polar_png", "write_figures")
+            "ball_load_polar_png", "diagnosis_png", "result_diagnosis_png", "write_figures")
 
 __all__ = list(_RERUN + _FIGURES)
 

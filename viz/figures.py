@@ -5,15 +5,19 @@ Nothing here touches pyplot or the global matplotlib backend: every figure is a
 scripts, servers and tests alike. matplotlib is imported inside the functions.
 
 - :func:`velocity_spectrum_png`: the housing velocity amplitude spectrum (mm/s) at the paper's
-  1 kHz instrument, 0-500 Hz, with the fault lines (shaft harmonics, FTF, BSF, BPFO, BPFI, their
-  harmonics and sidebands as bearing_cy.analysis.fault_bands gives them: BPFI +- fr,
-  BSF +- FTF) and the largest labelled peaks, as in the paper's figures.
+  1 kHz instrument, 0-500 Hz, with the lines of the defect's family and the significant
+  labelled lines (bands of bearing_cy.analysis.spectrum_bands: BPFI +- 2 fr, BSF +- FTF).
 - :func:`envelope_spectrum_png`: the envelope spectrum of the housing acceleration, same lines.
 - :func:`housing_velocity_png`: a time window of the housing velocity, with every defect entry
   and exit marked, over the outer- and inner-race contact forces of the balls.
 - :func:`ball_load_polar_png`: the static (Harris) ball-load distribution and the mean and
   peak dynamic outer-race contact loads against the ball angle, as a polar plot.
-- :func:`write_figures`: all four into a folder.
+- :func:`diagnosis_png` / :func:`result_diagnosis_png`: the fast kurtogram beside the squared
+  envelope spectrum of its band, the verdict of bearing_cy.diagnosis in the title.
+- :func:`write_figures`: all five into a folder.
+
+Only significant lines (bearing_cy.analysis.peak_table) are labelled; vertical lines mark the
+fault family in question only (the defect's, or the diagnosed fault's). Amplitudes are 0-pk.
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ FAMILY_NAMES = {"fr": "shaft harmonics", "FTF": "FTF (cage)", "BSF": "BSF (ball 
                 "BPFO": "BPFO (outer race)", "BPFI": "BPFI (inner race)"}
 
 FIGURE_NAMES = ("velocity_spectrum.png", "envelope_spectrum.png", "housing_velocity.png",
-                "ball_load_polar.png")
+                "ball_load_polar.png", "diagnosis.png")
 
 
 def _figure(figsize, polar=False):
@@ -52,52 +56,77 @@ def _is_sideband(label):
     return "+" in label or ("-" in label and "x" in label.split("-", 1)[1])
 
 
-def _fault_lines(ax, bands, fmax, peaks, n_labels, unit):
-    """Vertical fault lines (carriers dashed and named at the top, sidebands dotted) and the
-    ``n_labels`` largest labelled peaks annotated."""
-    from matplotlib.lines import Line2D
+def families_in_question(result):
+    """The fault families a Result is about: BPFO for an outer-race defect, BPFI for an
+    inner-race one (none for a healthy bearing)."""
+    fam = {"outer": "BPFO", "inner": "BPFI"}
+    out = []
+    for d in result.scenario.defects:
+        if fam[d.race] not in out:
+            out.append(fam[d.race])
+    return tuple(out)
 
-    families = []
-    ymax = ax.get_ylim()[1]
+
+def _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families=(), prominence_db=None):
+    """Vertical lines of the fault ``families`` in question only (carriers dashed, sidebands
+    dotted), a marker on every significant labelled line (``peaks``, from
+    bearing_cy.analysis.peak_table), and the ``n_labels`` strongest of them annotated in up to
+    three rows, each label placed where it does not overlap its neighbours (a label that
+    finds no room is left out: its marker stays)."""
+    from matplotlib.lines import Line2D
+    from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
+
     for b in bands:
-        if b.centre > fmax:
+        if b.centre > fmax or b.family not in families:
             continue
         col = FAMILY_COLOURS.get(b.family, "k")
         side = _is_sideband(b.label)
         ax.axvline(b.centre, color=col, lw=0.6 if side else 0.9, ls=":" if side else "--",
-                   alpha=0.45 if side else 0.7, zorder=1)
-        if not side:
-            ax.text(b.centre, ymax, " " + b.label, rotation=90, va="top", ha="center",
-                    fontsize=6.5, color=col, clip_on=True,
-                    bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.7))
-        if b.family not in families:
-            families.append(b.family)
-    # the largest labelled peaks, at least fmax/40 apart so that labels of a cluster of
-    # overlapping bands (1xBPFO next to 3xfr and 1xBSF+1xfr, say) do not pile up
-    shown = []
-    for p in peaks:
-        if len(shown) == n_labels:
-            break
-        if p["freq_hz"] <= fmax and p["amplitude"] > 0 and all(
-                abs(p["freq_hz"] - q["freq_hz"]) > fmax / 40 for q in shown):
-            shown.append(p)
-    for k, p in enumerate(sorted(shown, key=lambda p: p["freq_hz"])):
-        ax.plot(p["freq_hz"], p["amplitude"], "o", ms=4, mfc="none", mec="k", zorder=4)
-        ax.annotate(f"{p['label']}\n{p['freq_hz']:.1f} Hz, {p['amplitude']:.3g}",
-                    (p["freq_hz"], p["amplitude"]), xytext=(0, 10 + 24 * (k % 2)),
-                    textcoords="offset points", ha="center", va="bottom", fontsize=7,
-                    arrowprops=dict(arrowstyle="-", lw=0.6, color="k"), zorder=5,
-                    bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.6", lw=0.5))
-    order = [f for f in ("fr", "FTF", "BSF", "BPFO", "BPFI") if f in families]
-    handles = [Line2D([], [], color=FAMILY_COLOURS[f], ls="--", lw=1.0, label=FAMILY_NAMES[f])
-               for f in order]
-    handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="sidebands"))
+                   alpha=0.4 if side else 0.6, zorder=1)
+    shown = [p for p in peaks if p["freq_hz"] <= fmax]
+    for p in shown:
+        ax.plot(p["freq_hz"], p["amplitude"], "o", ms=4, mfc="none",
+                mec=FAMILY_COLOURS.get(p.get("family"), "k"), mew=1.0, zorder=4)
+    # labels: strongest first, three rows near the top, at least 12 % of the axis apart in a row
+    rows = [0.95, 0.80, 0.65]
+    placed = {r: [] for r in rows}
+    gap = 0.12 * fmax
+    for p in sorted(shown, key=lambda p: -p["amplitude"])[:n_labels]:
+        x = p["freq_hz"]
+        row = next((r for r in rows if all(abs(x - q) >= gap for q in placed[r])), None)
+        if row is None:
+            continue
+        placed[row].append(x)
+        col = FAMILY_COLOURS.get(p.get("family"), "k")
+        ax.annotate(f"{p['label']}\n{x:.1f} Hz, {p['snr_db']:.0f} dB",
+                    xy=(x, p["amplitude"]), xycoords="data",
+                    xytext=(x, row), textcoords=("data", "axes fraction"),
+                    ha="center", va="top", fontsize=6.5, color=col, zorder=5,
+                    arrowprops=dict(arrowstyle="-", lw=0.5, color=col, alpha=0.7),
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=col, lw=0.5,
+                              alpha=0.9))
+    fams = [f for f in ("fr", "FTF", "BSF", "BPFO", "BPFI")
+            if f in families or any(p.get("family") == f for p in shown)]
+    handles = []
+    for f in fams:
+        if f in families:
+            handles.append(Line2D([], [], color=FAMILY_COLOURS[f], ls="--", lw=1.0,
+                                  label=f"{FAMILY_NAMES[f]}: harmonics"))
+        if any(p.get("family") == f for p in shown):
+            handles.append(Line2D([], [], color=FAMILY_COLOURS[f], ls="none", marker="o",
+                                  mfc="none", ms=4, label=f"{FAMILY_NAMES[f]}: significant line"))
+    if any(f in families for f in ("BPFI", "BSF")):
+        handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="its sidebands"))
+    prom = DEFAULT_PROMINENCE_DB if prominence_db is None else prominence_db
+    if not shown:
+        handles.append(Line2D([], [], ls="none", label="no significant line"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7,
-              title=f"peak labels: band, f, amplitude ({unit})", title_fontsize=7)
+              title=f"labels: band, f, SNR\n(lines >= {prom:g} dB over\nthe local median floor)",
+              title_fontsize=7)
 
 
-def fault_lines_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
-    """The fault bands drawn (see :func:`viz.rerun_log.spectrum_bands`)."""
+def fault_lines_bands(result, fmax, fs=None, n_harmonics=None, n_sidebands=None):
+    """The fault bands searched (see :func:`viz.rerun_log.spectrum_bands`)."""
     from .rerun_log import spectrum_bands
     return spectrum_bands(result, fmax, fs, n_harmonics, n_sidebands)
 
@@ -111,37 +140,42 @@ def _title(result, what):
 
 
 def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_labels=6,
-                          n_harmonics=3, n_sidebands=1):
-    """Housing velocity amplitude spectrum (mm/s) at the instrument rate ``fs`` (default the
-    paper's 1 kHz: ``Result.spectrum(fs=1000)``, through the anti-alias filter), 0 .. ``fmax``
-    (default fs/2 = 500 Hz), with labelled fault lines. ``n``: keep the last n instrument samples
-    (the paper's 4096). Returns the path."""
+                          n_harmonics=None, n_sidebands=None, prominence_db=None):
+    """Housing velocity amplitude spectrum (mm/s, 0-pk) at the instrument rate ``fs`` (default
+    the paper's 1 kHz: ``Result.spectrum(fs=1000)``, through the anti-alias filter), 0 ..
+    ``fmax`` (default fs/2 = 500 Hz), with the lines of the defect's family and the
+    significant lines labelled. ``n``: keep the last n instrument samples (the paper's 4096).
+    Returns the path."""
     f, A = result.spectrum(fs=fs, n=n)
     fmax = fs / 2 if fmax is None else fmax
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, fs, n_harmonics, n_sidebands)
     from bearing_cy.analysis import peak_table
-    peaks = peak_table(f[keep], A[keep], bands)
+    peaks = peak_table(f[keep], A[keep], bands, prominence_db)
 
     title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)")
     return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
-                                  ylabel="Velocity amplitude (mm/s)", unit="mm/s",
-                                  n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12)
+                                  ylabel="Velocity amplitude, 0-pk (mm/s)", unit="mm/s",
+                                  n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12,
+                                  families=families_in_question(result),
+                                  prominence_db=prominence_db)
 
 
 def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, fmax=500.0,
-                          n_labels=6, n_harmonics=3, n_sidebands=1):
+                          n_labels=6, n_harmonics=None, n_sidebands=None, prominence_db=None):
     """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
-    band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with labelled fault lines."""
+    band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with the lines of the defect's
+    family and the significant lines labelled."""
     f, A = result.envelope_spectrum(quantity=quantity, band=band)
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
     from bearing_cy.analysis import default_envelope_band, peak_table
-    peaks = peak_table(f[keep], A[keep], bands)
+    peaks = peak_table(f[keep], A[keep], bands, prominence_db)
     lo, hi = band if band is not None else default_envelope_band(result.fs)
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
     return measured_envelope_png(
         f, A, bands, peaks, path, fmax=fmax, unit=unit, n_labels=n_labels,
+        families=families_in_question(result), prominence_db=prominence_db,
         title=_title(result, f"Envelope spectrum of housing {quantity}, band {lo:g}-{hi:g} Hz"))
 
 
@@ -255,9 +289,21 @@ def ball_load_polar_png(result, path, *, bins=72):
     return _save(fig, path)
 
 
+def result_diagnosis_png(result, path, *, fs=12000.0, **kw):
+    """:func:`diagnosis_png` of the housing acceleration as an accelerometer at ``fs`` Hz
+    records it (:meth:`solvers.result.Result.diagnose`; ``fs`` falls back to the output rate
+    when that is lower). ``kw``: ``band``, ``prewhiten``, ``prominence_db``."""
+    fs = fs if result.fs >= fs * (1 - 1e-9) else None
+    d = result.diagnose(fs=fs, **kw)
+    rate = fs or result.fs
+    return diagnosis_png(d, path, unit="m/s²", title=_title(
+        result, f"Diagnosis of the housing acceleration at {rate:g} Hz"))
+
+
 def write_figures(result, outdir, *, prefix=""):
-    """Write the four figures into ``outdir`` (created if needed); return their paths:
-    velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot.
+    """Write the five figures into ``outdir`` (created if needed); return their paths:
+    velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot, diagnosis
+    (kurtogram and squared envelope spectrum at 12 kHz).
 
     Examples
     --------
@@ -267,11 +313,11 @@ def write_figures(result, outdir, *, prefix=""):
     >>> paths = write_figures(simulate(duration=0.1, settle=0.0), tempfile.mkdtemp())
     >>> [p.name for p in paths]           # doctest: +NORMALIZE_WHITESPACE
     ['velocity_spectrum.png', 'envelope_spectrum.png', 'housing_velocity.png',
-     'ball_load_polar.png']"""
+     'ball_load_polar.png', 'diagnosis.png']"""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     funcs = (velocity_spectrum_png, envelope_spectrum_png, housing_velocity_png,
-             ball_load_polar_png)
+             ball_load_polar_png, result_diagnosis_png)
     return [fn(result, outdir / f"{prefix}{name}") for fn, name in zip(funcs, FIGURE_NAMES)]
 
 
@@ -309,30 +355,91 @@ def sweep_png(rows, path):
 
 
 def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit="signal units",
-                          n_labels=6):
-    """An envelope spectrum (a measured signal's for ``bearing-cy analyze --png``, or a Result's
-    through :func:`envelope_spectrum_png`) with the fault lines of ``bands`` and the ``peaks``
-    table of :func:`bearing_cy.analysis.peak_table` labelled."""
+                          n_labels=6, families=(), prominence_db=None, squared=False):
+    """An envelope spectrum (a measured signal's, or a Result's through
+    :func:`envelope_spectrum_png`) with the lines of the fault ``families`` in question and the
+    significant lines of ``peaks`` (:func:`bearing_cy.analysis.peak_table`) labelled.
+    ``squared``: the spectrum is the squared envelope's (unit squared)."""
     f = np.asarray(f)
     fmax = float(f[-1]) if fmax is None else float(fmax)
+    what = "Squared envelope" if squared else "Envelope"
+    u = f"({unit})²" if squared else unit
     return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
-                                  ylabel=f"Envelope amplitude ({unit})", unit=unit,
-                                  n_labels=n_labels, color="#7a3b00", lw=0.9, floor=1e-30)
+                                  ylabel=f"{what} amplitude, 0-pk ({u})", unit=u,
+                                  n_labels=n_labels, color="#7a3b00", lw=0.9, floor=1e-30,
+                                  families=families, prominence_db=prominence_db)
 
 
 def _labelled_spectrum_png(f, A, bands, peaks, path, *, title, fmax, ylabel, unit, n_labels,
-                           color, lw, floor):
+                           color, lw, floor, families=(), prominence_db=None):
     """The one spectrum layout of the figures: 0 .. fmax, fault lines and labelled peaks."""
     f, A = np.asarray(f), np.asarray(A)
-    keep = f <= fmax
     fig = _figure((11, 4.8))
     ax = fig.add_subplot()
+    _spectrum_axes(ax, f, A, bands, peaks, fmax=fmax, ylabel=ylabel, unit=unit,
+                   n_labels=n_labels, color=color, lw=lw, floor=floor, families=families,
+                   prominence_db=prominence_db)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)
+
+
+def _spectrum_axes(ax, f, A, bands, peaks, *, fmax, ylabel, unit, n_labels, color, lw, floor,
+                   families=(), prominence_db=None):
+    keep = f <= fmax
     ax.plot(f[keep], A[keep], color=color, lw=lw, zorder=3)
     ax.set_xlim(0, fmax)
-    ax.set_ylim(0, 1.45 * max(float(A[keep].max()), floor))
+    # head room for three rows of labels above the strongest line
+    ax.set_ylim(0, 1.8 * max(float(A[keep].max()), floor))
     ax.set_xlabel("Frequency (Hz)")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.25)
-    _fault_lines(ax, bands, fmax, peaks, n_labels, unit)
-    ax.set_title(title, fontsize=9)
+    _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families, prominence_db)
+
+
+def diagnosis_png(diag, path, *, title="", unit="m/s²", n_labels=8):
+    """The kurtogram beside the squared envelope spectrum of its chosen band: the band marked
+    on the kurtogram, the verdict in the title, the diagnosed family's lines and the
+    significant lines labelled (``diag``: a :class:`bearing_cy.diagnosis.Diagnosis`)."""
+    from matplotlib.patches import Rectangle
+    from bearing_cy.diagnosis import FAMILY_OF
+
+    fig = _figure((13, 4.9))
+    gs = fig.add_gridspec(1, 2, width_ratios=[1, 2.1])
+    axk = fig.add_subplot(gs[0])
+    axs = fig.add_subplot(gs[1])
+    kg = diag.kurtogram
+    if kg is not None:
+        img = kg.matrix()
+        nyq = kg.fs / 2.0
+        im = axk.imshow(img, aspect="auto", origin="upper", cmap="viridis",
+                        extent=(0, nyq, len(kg.levels) - 0.5, -0.5), interpolation="nearest")
+        axk.set_yticks(range(len(kg.levels)))
+        axk.set_yticklabels([f"{v:.1f}" for v in kg.levels], fontsize=7)
+        i, _ = kg.index
+        axk.add_patch(Rectangle((kg.band[0], i - 0.5), kg.bandwidth, 1.0, fill=False,
+                                ec="red", lw=1.6))
+        axk.set_xlabel("Frequency (Hz)")
+        axk.set_ylabel("Level (band = fs / 2^(level+1))")
+        cb = fig.colorbar(im, ax=axk, fraction=0.05, pad=0.02)
+        cb.set_label("spectral kurtosis (clipped at 0)", fontsize=7)
+        axk.set_title(f"Fast kurtogram: K = {kg.kurtosis:.3g} at level {kg.level:.1f},\n"
+                      f"band {kg.band[0]:.0f}-{kg.band[1]:.0f} Hz (impulsive above "
+                      f"{kg.threshold:.2g})", fontsize=8)
+    else:
+        axk.axis("off")
+        axk.text(0.5, 0.5, f"band given:\n{diag.band[0]:.0f}-{diag.band[1]:.0f} Hz\n"
+                           f"spectral kurtosis {diag.kurtosis:.3g}\n(impulsive above "
+                           f"{diag.kurtosis_threshold:.2g})", ha="center", va="center",
+                 fontsize=9, transform=axk.transAxes)
+    fam = FAMILY_OF.get(diag.fault)
+    u = f"({unit})²"
+    _spectrum_axes(axs, diag.f, diag.A, diag.bands, diag.lines, fmax=float(diag.f[-1]),
+                   ylabel=f"Squared envelope amplitude, 0-pk ({u})", unit=u, n_labels=n_labels,
+                   color="#7a3b00", lw=0.8, floor=1e-30, families=(fam,) if fam else (),
+                   prominence_db=diag.prominence_db)
+    axs.set_title(f"Verdict: {diag.fault} ({diag.confidence}) — SES of "
+                  f"{diag.band[0]:.0f}-{diag.band[1]:.0f} Hz"
+                  f"{', pre-whitened' if diag.prewhitened else ''}", fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=9)
     return _save(fig, path)

@@ -110,7 +110,7 @@ def ENTITIES(nb, defects=True, spectra=True):
 
 # ------------------------------------------------------------------------------- fault bands
 
-def spectrum_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
+def spectrum_bands(result, fmax, fs=None, n_harmonics=None, n_sidebands=None):
     """The fault bands to label a spectrum with, up to ``fmax`` Hz
     (:meth:`solvers.result.Result.spectrum_bands`)."""
     return result.spectrum_bands(fmax, n_harmonics=n_harmonics, n_sidebands=n_sidebands)
@@ -505,9 +505,12 @@ class RerunObserver:
         from bearing_cy.analysis import peak_table
 
         rec = self._rec
+        from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
         md = ["### Fault peaks", "",
-              "Largest value in each fault band (bearing_cy.analysis.peak_table), bands from "
-              "viz.rerun_log.spectrum_bands.", ""]
+              f"Significant lines only (bearing_cy.analysis.peak_table: at least "
+              f"{DEFAULT_PROMINENCE_DB:g} dB over the local median floor, not the leakage of a "
+              f"stronger line), labelled with the bands of viz.rerun_log.spectrum_bands "
+              f"(BPFI ± 2 fr, BSF ± FTF). Amplitudes 0-pk.", ""]
         fsi = self.instrument_fs
         try:
             f, A = result.spectrum(fs=fsi)
@@ -528,6 +531,12 @@ class RerunObserver:
                                       spectrum_bands(result, self.envelope_fmax, result.fs)))
         except Exception as exc:
             md += [f"envelope spectrum unavailable: {exc}", ""]
+        try:
+            d = result.diagnose(fs=12000.0 if result.fs >= 12000.0 else None)
+            md += ["#### Diagnosis (housing acceleration, bearing_cy.diagnosis)", "",
+                   "```", d.summary(), "```", ""]
+        except Exception as exc:
+            md += [f"diagnosis unavailable: {exc}", ""]
         fr = result.scenario.frequencies()
         md += ["Characteristic frequencies (Hz): " +
                ", ".join(f"{k} {v:.2f}" for k, v in fr.items())]
@@ -536,9 +545,12 @@ class RerunObserver:
 
 
 def _peak_md(title, table, top=12):
-    rows = [f"#### {title}", "", "| band | f (Hz) | amplitude |", "|---|---:|---:|"]
-    rows += [f"| {p['label']} | {p['freq_hz']:.1f} | {p['amplitude']:.4g} |"
+    rows = [f"#### {title}", "", "| band | f (Hz) | amplitude (0-pk) | SNR (dB) |",
+            "|---|---:|---:|---:|"]
+    rows += [f"| {p['label']} | {p['freq_hz']:.1f} | {p['amplitude']:.4g} | {p['snr_db']:.1f} |"
              for p in table[:top]]
+    if not table:
+        rows.append("| (no significant line) | | | |")
     return rows + [""]
 
 
