@@ -582,10 +582,10 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     >>> fq = preset("skf6205").frequencies(1797 * 2 * np.pi / 60)
     >>> fs, rng = 12000.0, np.random.default_rng(1)
     >>> t = np.arange(12000) / fs
-    >>> x = 0.5 * rng.normal(size=t.size)
+    >>> x = 0.2 * rng.normal(size=t.size)
     >>> for tk in np.arange(0, 1, 1 / fq["bpfo"]) + rng.normal(0, 0.01 / fq["bpfo"], 108):
     ...     s = t - tk
-    ...     x += np.where(s >= 0, np.exp(-900 * s) * np.sin(2 * np.pi * 3000 * s), 0)
+    ...     x += (s >= 0) * np.exp(-900 * np.abs(s)) * np.sin(2 * np.pi * 3000 * s)
     >>> d = diagnose(x, fs, fq)
     >>> d.fault, d.confidence
     ('outer', 'clear')

@@ -238,7 +238,7 @@ def test_envelope_inner_race_bpfi_and_fr_sidebands(inner_race):
     for s, sign in zip(side, (-1, 1)):
         assert abs(s["freq_hz"] - (BPFI + sign * FR)) <= df
     # the BPFO family must not light up on an inner-race signal
-    assert rows["1xBPFO"]["amplitude"] < 0.2 * bpfi["amplitude"]
+    assert "1xBPFO" not in rows or rows["1xBPFO"]["amplitude"] < 0.2 * bpfi["amplitude"]
 
 
 def test_envelope_of_am_carrier_reads_modulation_amplitude():
@@ -256,11 +256,26 @@ def test_default_envelope_band_rule():
     assert default_envelope_band(200000.0) == (2000.0, 75000.0)
 
 
-@pytest.mark.parametrize("band", [(0.0, 100.0), (200.0, 100.0), (100.0, 6000.0), (100.0, 7000.0), (np.nan, 10.0),
-                                  (1.0,)])
+@pytest.mark.parametrize("band", [(-1.0, 100.0), (200.0, 100.0), (100.0, 6000.1), (100.0, 7000.0), (np.nan, 10.0),
+                                  (1.0,), (100.0, 100.0)])
 def test_envelope_rejects_bad_band(band):
     with pytest.raises(ValueError, match="band"):
         envelope_spectrum(np.random.default_rng(0).normal(size=2000), 12000.0, band=band)
+
+
+def test_envelope_edge_bands_and_squared_envelope():
+    # a band from 0 Hz is a low-pass, one to fs/2 a high-pass, (0, fs/2) no filter at all
+    fs = 12000.0
+    t = np.arange(24000) / fs
+    m = 0.3
+    x = (1.0 + m * np.cos(2 * np.pi * 50 * t)) * np.sin(2 * np.pi * 2500 * t)
+    for band in ((0.0, 4000.0), (1000.0, 6000.0), (0.0, 6000.0)):
+        f, A = envelope_spectrum(x, fs, band=band)
+        assert A[f == 50.0][0] == pytest.approx(m, rel=0.01)
+    # squared envelope (1 + m cos)^2 = 1 + m^2/2 + 2 m cos + m^2/2 cos 2: lines 2m and m^2/2
+    f, A = envelope_spectrum(x, fs, band=(2000.0, 3000.0), squared=True)
+    assert A[f == 50.0][0] == pytest.approx(2 * m, rel=0.01)
+    assert A[f == 100.0][0] == pytest.approx(m * m / 2, rel=0.02)
 
 
 def test_envelope_rejects_bad_order_and_short_signal():
@@ -359,67 +374,121 @@ def test_fault_bands_property(fr, mult, n_h, n_s, width):
 
 def test_peak_table_overlap_attributes_to_nearest_centre():
     f = np.arange(0.0, 300.0, 0.5)
-    A = np.zeros_like(f)
+    A = np.full_like(f, 1e-3)
     A[f == 100.0] = 5.0  # inside both bands, nearer to "b"
     A[f == 92.0] = 1.0  # only in "a"
-    bands = [Band("a", 95.0, 90.0, 101.0, "x"), Band("b", 99.0, 97.0, 102.0, "x")]
+    bands = [Band("a", 95.0, 90.0, 101.0, "x"), Band("b", 99.0, 97.0, 102.0, "y")]
     table = peak_table(f, A, bands)
-    assert table == [{"label": "b", "freq_hz": 100.0, "amplitude": 5.0},
-                     {"label": "a", "freq_hz": 92.0, "amplitude": 1.0}]
+    assert [(r["label"], r["family"], r["freq_hz"], r["amplitude"]) for r in table] == [
+        ("b", "y", 100.0, 5.0), ("a", "x", 92.0, 1.0)]
+    # SNR over the flat floor of 1e-3: 20 log10(5000) and 20 log10(1000) dB
+    assert table[0]["snr_db"] == pytest.approx(20 * np.log10(5000.0), abs=1e-9)
+    assert table[1]["snr_db"] == pytest.approx(60.0, abs=1e-9)
 
 
-def test_peak_table_min_rel_narrow_band_and_outside():
-    f = np.arange(0.0, 100.0, 1.0)
-    A = np.linspace(0.0, 1.0, f.size)
-    bands = [("narrow", 10.3, 10.25, 10.35), ("wide", 50.0, 45.0, 55.0), ("outside", 500.0, 490.0, 510.0)]
-    table = peak_table(f, A, bands)
-    assert [r["label"] for r in table] == ["wide", "narrow"]
-    assert table[1]["freq_hz"] == 10.0  # nearest bin to a band narrower than a bin
-    assert table[0]["freq_hz"] == 55.0
-    assert [r["label"] for r in peak_table(f, A, bands, min_rel=0.5)] == ["wide"]
-    assert top_peak(table)["label"] == "wide"
-    assert top_peak([]) is None
+def test_peak_table_significance_threshold_is_the_rule():
+    f = np.arange(0.0, 400.0, 1.0)
+    A = np.full_like(f, 0.01)
+    # lines 20 dB, 13.5 dB and 14.5 dB over the floor
+    A[100], A[200], A[300] = 0.1, 0.01 * 10 ** (13.5 / 20), 0.01 * 10 ** (14.5 / 20)
+    bands = [(f"L{k}", float(k), k - 2.0, k + 2.0) for k in (100, 200, 300)]
+    labels = [r["label"] for r in peak_table(f, A, bands)]
+    assert labels == ["L100", "L300"]            # 14 dB default: 13.5 dB is not a line
+    assert {r["label"] for r in peak_table(f, A, bands, prominence_db=13.0)} == {"L100", "L200",
+                                                                                 "L300"}
+    assert [r["label"] for r in peak_table(f, A, bands, prominence_db=18.0)] == ["L100"]
+    assert analysis.DEFAULT_PROMINENCE_DB == 14.0
+    # a monotone spectrum has no local maximum: no line at all
+    assert peak_table(f, np.linspace(0.0, 1.0, f.size), bands) == []
+    with pytest.raises(ValueError, match="prominence_db"):
+        peak_table(f, A, bands, prominence_db=-1.0)
     with pytest.raises(ValueError, match="min_rel"):
         peak_table(f, A, bands, min_rel=2.0)
     with pytest.raises(ValueError, match="increasing"):
         peak_table(f[::-1], A, bands)
+    assert [r["label"] for r in peak_table(f, A, bands, min_rel=0.6)] == ["L100"]
+    assert top_peak(peak_table(f, A, bands))["label"] == "L100"
+    assert top_peak([]) is None
 
 
-def _brute_force_table(f, A, bands):
-    """Reference: loop over bins, each to the containing band with the nearest centre."""
-    claims = {}
-    for j, (label, c, lo, hi) in enumerate(bands):
-        ks = [k for k in range(len(f)) if lo <= f[k] <= hi]
-        if not ks and f[0] <= c <= f[-1]:
-            ks = [min(range(len(f)), key=lambda k: (abs(f[k] - c), k))]
-        for k in ks:
-            claims.setdefault(k, []).append((abs(f[k] - c), j))
-    best = {}
-    for k, cl in claims.items():
-        j = min(cl)[1]
-        if j not in best or A[k] > A[best[j]]:
-            best[j] = k
-    return {(bands[j][0], float(f[k]), float(A[k])) for j, k in best.items()}
+def test_peak_table_floor_follows_the_noise_under_a_line_comb():
+    # a comb of lines every 20 bins over a floor that rises tenfold: each line is read
+    # against its own neighbourhood's median
+    f = np.arange(0.0, 1000.0, 1.0)
+    floor = np.where(f < 500, 0.01, 0.1)
+    A = floor.copy()
+    k = np.arange(20, 1000, 20)
+    k = k[np.abs(k - 500) > 40]              # not across the step
+    A[k] = 10 * floor[k]                     # 20 dB everywhere
+    rows = peak_table(f, A, [(f"c{j}", float(j), j - 1.0, j + 1.0) for j in k])
+    assert len(rows) == k.size
+    np.testing.assert_allclose([r["snr_db"] for r in rows], 20.0, atol=1e-9)
 
 
-@settings(max_examples=80, deadline=None)
-@given(
-    n=st.integers(5, 60),
-    df=st.sampled_from([0.25, 0.5, 1.0]),
-    seed=st.integers(0, 2**16),
-    specs=st.lists(st.tuples(st.floats(-2.0, 20.0), st.floats(0.01, 8.0)), min_size=1, max_size=12),
-)
-def test_peak_table_property(n, df, seed, specs):
-    f = np.arange(n) * df
-    A = np.random.default_rng(seed).random(n)  # distinct values almost surely
-    bands = [(f"b{i}", c, c - w / 2, c + w / 2) for i, (c, w) in enumerate(specs)]
-    table = peak_table(f, A, bands)
-    freqs = [r["freq_hz"] for r in table]
-    labels = [r["label"] for r in table]
-    assert len(set(freqs)) == len(freqs)
-    assert len(set(labels)) == len(labels)
-    assert [r["amplitude"] for r in table] == sorted((r["amplitude"] for r in table), reverse=True)
-    assert {(r["label"], r["freq_hz"], r["amplitude"]) for r in table} == _brute_force_table(f, A, bands)
+def _hann_sine(fs, n, lines, noise=1e-7, seed=0):
+    t = np.arange(n) / fs
+    x = sum(a * np.sin(2 * np.pi * f0 * t + 0.7) for f0, a in lines)
+    x = x + np.random.default_rng(seed).normal(0.0, noise, n)
+    return amplitude_spectrum(x, fs)
+
+
+def test_leakage_and_main_lobe_of_a_stronger_line_are_not_lines():
+    # a line half-way between bins, far above a very low floor: its Hann side lobes are local
+    # maxima tens of dB over the floor, but they are its leakage, not lines
+    f, A = _hann_sine(1000.0, 1000, [(100.5, 1.0)])
+    bands = [(f"b{k}", float(k), k - 0.4, k + 0.4, f"F{k}") for k in range(90, 112)]
+    rows = peak_table(f, A, bands)
+    assert [r["freq_hz"] for r in rows] in ([100.0], [101.0])
+    # a second, weaker real line two bins away sits in the stronger line's main lobe: dropped
+    f, A = _hann_sine(1000.0, 1000, [(100.0, 1.0), (102.0, 0.3)])
+    assert [r["freq_hz"] for r in peak_table(f, A, bands)] == [100.0]
+    # ... while the same line eight bins away is a line of its own
+    f, A = _hann_sine(1000.0, 1000, [(100.0, 1.0), (108.0, 0.3)])
+    rows = peak_table(f, A, bands)
+    assert [r["freq_hz"] for r in rows] == [100.0, 108.0]
+    assert rows[1]["amplitude"] == pytest.approx(0.3, rel=5e-3)
+
+
+def test_lowest_order_label_wins_a_shared_line():
+    # 9 x FTF = BPFO on a 9-ball bearing, 1 x BSF next to 6 x FTF: the low order names the line
+    fq = {"fr": FR, "ftf": FTF, "bsf": BSF, "bpfo": 9 * FTF, "bpfi": BPFI}
+    bands = analysis.spectrum_bands(fq, 500.0)
+    assert "9xFTF" not in {b.label for b in bands}      # FTF stops below N_b x FTF = BPFO
+    f = np.arange(0.0, 500.0, 0.25)
+    A = np.full_like(f, 1e-3)
+    k = int(np.argmin(np.abs(f - 5 * FTF)))              # 5 x FTF = 59.66 Hz, 2 x fr = 59.90 Hz
+    A[k] = 1.0
+    (row,) = peak_table(f, A, bands)
+    assert row["label"] == "2xfr" and row["family"] == "fr"
+    assert (row["harmonic"], row["sideband"]) == (2, 0)
+
+
+def test_spectrum_bands_reach_fmax_with_matlab_sidebands():
+    # the lubricated inner-race case of the paper's bearing: a line at 3 x BPFI + 2 fr =
+    # 3 x 122.72 + 2 x 25 = 418.16 Hz must have a band (MATLAB's bearingFaultBands searches
+    # BPFI +- k fr, BSF +- k FTF)
+    fq = {"fr": 25.0, "ftf": 9.66, "bsf": 52.18, "bpfo": 77.28, "bpfi": 122.72}
+    by = {b.label: b for b in analysis.spectrum_bands(fq, 500.0)}
+    assert by["3xBPFI+2xfr"].centre == pytest.approx(418.16)
+    assert by["2xBSF+1xFTF"].centre == pytest.approx(2 * 52.18 + 9.66)
+    assert "1xBSF+2xFTF" not in by and "1xBPFO+1xfr" not in by
+    assert "6xBPFO" in by and "7xBPFO" not in by         # 463.7 Hz in, 541 Hz out
+    assert max(b.centre for b in by.values()) <= 500.0
+    assert "19xfr" in by and "21xfr" not in by
+    assert [k for k in by if k.endswith("xFTF") and "BSF" not in k] == [
+        f"{h}xFTF" for h in range(1, 8)]                # below N_b FTF = BPFO (8 balls)
+
+
+@pytest.mark.parametrize("fr", [1e-6, 1e-3, 0.5])
+def test_spectrum_bands_stay_finite_at_very_low_speed(fr):
+    fq = {"fr": fr, "ftf": 0.4 * fr, "bsf": 2.4 * fr, "bpfo": 3.6 * fr, "bpfi": 5.4 * fr}
+    bands = analysis.spectrum_bands(fq, 500.0)
+    per = {}
+    for b in bands:
+        per.setdefault((b.family, "+" in b.label or "-" in b.label), 0)
+        per[(b.family, "+" in b.label or "-" in b.label)] += 1
+    assert max(v for (fam, side), v in per.items() if not side) <= analysis.MAX_HARMONICS
+    assert len(bands) <= 5 * analysis.MAX_HARMONICS * 5
 
 
 # ------------------------------------------------------------------ analyze_signal

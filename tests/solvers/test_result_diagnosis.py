@@ -1,0 +1,94 @@
+"""Our own model as an accelerometer: SKF 6205 (CWRU drive end) at 1797 rpm with 0.18 mm outer
+and inner race defects and healthy, the housing acceleration written at 12 kHz by
+Result.write_signal, read back as a measured record (bearing_cy.signals.load_signal) and
+diagnosed (bearing_cy.diagnosis). The truth is the scenario's defect."""
+import math
+
+import numpy as np
+import pytest
+
+from bearing_cy.defects import Defect
+from bearing_cy.diagnosis import diagnose
+from bearing_cy.scenario import Scenario
+from bearing_cy.signals import load_signal
+from solvers import simulate
+
+RPM = 1797.0
+
+
+def _run(defects):
+    s = Scenario(bearing="skf6205", speed=RPM * 2 * math.pi / 60, defects=defects)
+    return simulate(s, duration=1.0, settle=0.2)
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory):
+    d = tmp_path_factory.mktemp("acc")
+    out = {}
+    for name, defects in (("outer", (Defect("outer", 0.18e-3),)),
+                          ("inner", (Defect("inner", 0.18e-3),)), ("healthy", ())):
+        r = _run(defects)
+        out[name] = (r, r.write_signal(d / f"{name}.npz", fs=12000.0))
+    return out
+
+
+def test_written_record_is_the_instrument_signal(records):
+    r, path = records["outer"]
+    sig = load_signal(path)
+    assert (sig.fs, sig.rpm, sig.var) == (12000.0, RPM, "acceleration")
+    _, x = r.sensor("acceleration", 12000.0)
+    np.testing.assert_array_equal(sig.x, x)
+    assert sig.x.size == 12000                       # 1 s at 12 kHz
+
+
+@pytest.mark.parametrize("name, fault", [("outer", "outer"), ("inner", "inner"),
+                                         ("healthy", "none")])
+def test_verdicts_on_the_simulated_6205(records, name, fault):
+    r, path = records[name]
+    sig = load_signal(path)
+    freqs = r.scenario.bearing.frequencies(sig.rpm * 2 * math.pi / 60)
+    d = diagnose(sig.x, sig.fs, freqs)
+    assert d.fault == fault, d.summary()
+    if fault != "none":
+        assert d.confidence == "clear", d.summary()
+        fam = {"outer": "BPFO", "inner": "BPFI"}[fault]
+        ev = d.evidence[fam]
+        assert ev["fundamental"] and ev["n_harmonics"] >= 3
+        assert abs(ev["harmonics"][0]["freq_hz"] / int(ev["harmonics"][0]["label"][0])
+                   - freqs[fam.lower()]) <= 1.0
+        # the other defect family is not what the evidence points at
+        other = {"BPFO": "BPFI", "BPFI": "BPFO"}[fam]
+        assert d.evidence[other]["score"] < 0.5 * ev["score"]
+    if fault == "inner":
+        sb = d.evidence["BPFI"]["sidebands"]
+        assert any(abs(s["freq_hz"] - (freqs["bpfi"] + k * freqs["fr"])) <= 1.0
+                   for s in sb for k in (-1, 1))
+    assert d.fault == r.diagnose(fs=12000.0).fault
+
+
+def test_healthy_with_sensor_noise_is_healthy(records, tmp_path):
+    # the healthy model is not quite quiet above 2 kHz: sporadic, aperiodic spikes (they stay
+    # with rtol 1e-7, so they are the model's, not the integrator's), so the band can read as
+    # impulsive; with no fault pattern in the SES the verdict is still none
+    r, _ = records["healthy"]
+    _, x = r.sensor("acceleration", 12000.0)
+    p = r.write_signal(tmp_path / "h.mat", fs=12000.0, noise=0.5 * float(x.std()), seed=3)
+    sig = load_signal(p)
+    assert sig.var == "SIM_DE_time" and sig.rpm == RPM
+    d = diagnose(sig.x, sig.fs, r.scenario.frequencies())
+    assert d.fault == "none", d.summary()
+    assert not [ln for ln in d.lines if ln["family"] in ("BPFI", "BSF", "FTF")]
+
+
+def test_write_signal_formats_and_rejects(records, tmp_path):
+    r, _ = records["healthy"]
+    sig = load_signal(r.write_signal(tmp_path / "v.csv", "velocity", fs=6000.0))
+    assert sig.fs == pytest.approx(6000.0, rel=1e-9) and sig.rpm is None
+    _, v = r.sensor("velocity", 6000.0)
+    np.testing.assert_allclose(sig.x, v, rtol=1e-8, atol=1e-12)
+    with pytest.raises(ValueError, match="quantity"):
+        r.write_signal(tmp_path / "x.npz", "jerk")
+    with pytest.raises(ValueError, match="noise"):
+        r.write_signal(tmp_path / "x.npz", noise=-1.0)
+    with pytest.raises(ValueError, match=".wav"):
+        r.write_signal(tmp_path / "x.wav")
