@@ -831,10 +831,11 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
        itself, so a bin in the main lobe of a stronger line is never a line of
        another family; further out it removes the side lobes of noise-free spectra.
     3. *Labelling*, strongest line first: the bands that contain the line (band
-       edges widened by half a bin) and are still free; the lowest order wins
-       (harmonic + sideband order: ``1xBPFO`` before ``9xFTF``, a carrier before a
-       sideband), then the nearest centre.  A band labels one line at most.
-       Significant lines in no band are not listed.
+       edges widened by half a bin) and are still free; the nearest centre wins, but
+       centres the spectrum cannot tell apart (within the same half bin of the line)
+       go by a carrier before a sideband, then the lower harmonic (``1xBPFO`` before
+       ``9xFTF``, ``5xBPFO`` before ``3xBPFI+1xfr`` on a coarse grid).  A band labels
+       one line at most.  Significant lines in no band are not listed.
 
     Parameters
     ----------
@@ -922,7 +923,8 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     centres = np.array([p[1] for p in parsed])
     los = np.array([p[2] for p in parsed])
     his = np.array([p[3] for p in parsed])
-    order = np.array([p[5] + abs(p[6]) for p in parsed])
+    harm = np.array([p[5] for p in parsed])
+    side = np.array([p[6] != 0 for p in parsed])
     taken = np.zeros(len(parsed), bool)
     rows = []
     for k in kept:
@@ -930,7 +932,11 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         cand = np.flatnonzero((los <= fk) & (fk <= his) & ~taken)
         if cand.size == 0:
             continue
-        j = cand[np.lexsort((np.abs(centres[cand] - fk), order[cand]))[0]]
+        dist = np.abs(centres[cand] - fk)
+        # nearest centre, but centres within the same half bin are not told apart by the
+        # spectrum: then a carrier before a sideband, then the lower harmonic
+        key = (dist, harm[cand], side[cand], np.floor(2.0 * dist / step))
+        j = cand[np.lexsort(key)[0]]
         taken[j] = True
         label, c, _, _, fam, h, s = parsed[j]
         rows.append({"label": label, "family": fam, "harmonic": h, "sideband": s,

@@ -449,18 +449,27 @@ def test_leakage_and_main_lobe_of_a_stronger_line_are_not_lines():
     assert rows[1]["amplitude"] == pytest.approx(0.3, rel=5e-3)
 
 
-def test_lowest_order_label_wins_a_shared_line():
-    # 9 x FTF = BPFO on a 9-ball bearing, 1 x BSF next to 6 x FTF: the low order names the line
+def test_nearest_centre_then_carrier_then_lowest_harmonic():
     fq = {"fr": FR, "ftf": FTF, "bsf": BSF, "bpfo": 9 * FTF, "bpfi": BPFI}
     bands = analysis.spectrum_bands(fq, 500.0)
     assert "9xFTF" not in {b.label for b in bands}      # FTF stops below N_b x FTF = BPFO
+    # 5 x FTF = 59.65 Hz and 2 x fr = 59.90 Hz: on a 0.25 Hz grid the line at 5 x FTF is
+    # nearer its own centre by more than half a bin ...
     f = np.arange(0.0, 500.0, 0.25)
     A = np.full_like(f, 1e-3)
-    k = int(np.argmin(np.abs(f - 5 * FTF)))              # 5 x FTF = 59.66 Hz, 2 x fr = 59.90 Hz
-    A[k] = 1.0
+    A[np.argmin(np.abs(f - 5 * FTF))] = 1.0
     (row,) = peak_table(f, A, bands)
-    assert row["label"] == "2xfr" and row["family"] == "fr"
-    assert (row["harmonic"], row["sideband"]) == (2, 0)
+    assert (row["label"], row["family"], row["harmonic"], row["sideband"]) == ("5xFTF", "FTF", 5, 0)
+    # ... on a 1 Hz grid both centres lie within half a bin of the 60 Hz line: the lower
+    # harmonic names it; and a carrier goes before a sideband it cannot be told from
+    f = np.arange(0.0, 500.0, 1.0)
+    A = np.full_like(f, 1e-3)
+    A[60] = 1.0
+    assert [r["label"] for r in peak_table(f, A, bands)] == ["2xfr"]
+    side = [("1xBPFI+1xfr", 100.4, 99.0, 101.8, "BPFI"), ("4xBPFO", 99.6, 98.2, 101.0, "BPFO")]
+    A = np.full_like(f, 1e-3)
+    A[100] = 1.0
+    assert [r["label"] for r in peak_table(f, A, side)] == ["4xBPFO"]
 
 
 def test_spectrum_bands_reach_fmax_with_matlab_sidebands():
