@@ -830,8 +830,9 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
        main lobe of a stronger line (+-2 bins for ``hann``) that leakage is the line
        itself, so a bin in the main lobe of a stronger line is never a line of
        another family; further out it removes the side lobes of noise-free spectra.
-    3. *Labelling*, strongest line first: the bands that contain the line (band
-       edges widened by half a bin) and are still free; the nearest centre wins, but
+    3. *Labelling*, strongest line first, at its interpolated frequency (a parabola
+       through the dB values of the peak bin and its neighbours): the bands that contain
+       it (edges widened by a tenth of a bin) and are still free; the nearest centre wins, but
        centres the spectrum cannot tell apart (within the same half bin of the line)
        go by a carrier before a sideband, then the lower harmonic (``1xBPFO`` before
        ``9xFTF``, ``5xBPFO`` before ``3xBPFI+1xfr`` on a coarse grid).  A band labels
@@ -859,7 +860,8 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     -------
     list of dict
         ``{"label", "family", "harmonic", "sideband", "freq_hz", "amplitude",
-        "snr_db"}``, strongest first.  ``harmonic`` and ``sideband`` (signed) are
+        "snr_db"}``, strongest first; ``freq_hz`` is the interpolated line frequency,
+        ``amplitude`` the peak bin's value.  ``harmonic`` and ``sideband`` (signed) are
         parsed from the label (``"2xBPFI-1xfr"``: 2, -1).
 
     Examples
@@ -917,9 +919,20 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
             raise ValueError(f"band {label!r}: lo = {lo:g} Hz must not exceed hi = {hi:g} Hz")
         fam = str(b[4]) if len(b) > 4 else None
         h, s = _label_order(label)
-        parsed.append((label, c, lo - 0.5 * step, hi + 0.5 * step, fam, h, s))
+        parsed.append((label, c, lo - 0.1 * step, hi + 0.1 * step, fam, h, s))
     if not parsed:
         return []
+    # the line's frequency between bins: a parabola through the dB values of the peak bin and
+    # its neighbours (a few % of a bin for the hann window), never more than half a bin off
+    fint = {}
+    for k in kept:
+        if 0 < k < f.size - 1:
+            y0, y1, y2 = A_db[k - 1], A_db[k], A_db[k + 1]
+            den = y0 - 2.0 * y1 + y2
+            d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+            fint[k] = float(f[k] + np.clip(d, -0.5, 0.5) * step)
+        else:
+            fint[k] = float(f[k])
     centres = np.array([p[1] for p in parsed])
     los = np.array([p[2] for p in parsed])
     his = np.array([p[3] for p in parsed])
@@ -928,7 +941,7 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     taken = np.zeros(len(parsed), bool)
     rows = []
     for k in kept:
-        fk = f[k]
+        fk = fint[k]
         cand = np.flatnonzero((los <= fk) & (fk <= his) & ~taken)
         if cand.size == 0:
             continue
@@ -940,7 +953,7 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         taken[j] = True
         label, c, _, _, fam, h, s = parsed[j]
         rows.append({"label": label, "family": fam, "harmonic": h, "sideband": s,
-                     "freq_hz": float(fk), "amplitude": float(A[k]),
+                     "freq_hz": fk, "amplitude": float(A[k]),
                      "snr_db": float(A_db[k] - floor_db[k])})
     if rows and min_rel > 0.0:
         thr = min_rel * rows[0]["amplitude"]
@@ -1022,8 +1035,8 @@ def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1,
     >>> res = analyze_signal(x, fs, 29.95, freqs)
     >>> res.band
     (1500.0, 4500.0)
-    >>> res.table[0]["label"], res.table[0]["freq_hz"]
-    ('1xBPFO', 107.0)
+    >>> res.table[0]["label"], round(res.table[0]["freq_hz"], 1)   # interpolated between bins
+    ('1xBPFO', 107.4)
     """
     fr = _positive_freq(fr, "fr")
     fs = _positive_rate(fs, "fs")

@@ -217,7 +217,7 @@ def test_envelope_outer_race_top_peak_is_bpfo(outer_race):
     assert abs(top["freq_hz"] - BPFO) <= df
     # and it is the largest line of the whole envelope spectrum below 1 kHz
     sel = (f > 5.0) & (f < 1000.0)
-    assert f[sel][np.argmax(A[sel])] == top["freq_hz"]
+    assert abs(f[sel][np.argmax(A[sel])] - top["freq_hz"]) <= 0.5 * df
     # the raw spectrum of the same signal shows nothing special at BPFO
     f2, A2 = amplitude_spectrum(outer_race, fs)
     raw = peak_table(f2, A2, _bands(fs))
@@ -438,14 +438,15 @@ def test_leakage_and_main_lobe_of_a_stronger_line_are_not_lines():
     f, A = _hann_sine(1000.0, 1000, [(100.5, 1.0)])
     bands = [(f"b{k}", float(k), k - 0.4, k + 0.4, f"F{k}") for k in range(90, 112)]
     rows = peak_table(f, A, bands)
-    assert [r["freq_hz"] for r in rows] in ([100.0], [101.0])
+    assert len(rows) == 1 and rows[0]["freq_hz"] == pytest.approx(100.5, abs=0.05)
     # a second, weaker real line two bins away sits in the stronger line's main lobe: dropped
     f, A = _hann_sine(1000.0, 1000, [(100.0, 1.0), (102.0, 0.3)])
-    assert [r["freq_hz"] for r in peak_table(f, A, bands)] == [100.0]
+    rows = peak_table(f, A, bands)
+    assert len(rows) == 1 and rows[0]["freq_hz"] == pytest.approx(100.0, abs=0.25)
     # ... while the same line eight bins away is a line of its own
     f, A = _hann_sine(1000.0, 1000, [(100.0, 1.0), (108.0, 0.3)])
     rows = peak_table(f, A, bands)
-    assert [r["freq_hz"] for r in rows] == [100.0, 108.0]
+    np.testing.assert_allclose([r["freq_hz"] for r in rows], [100.0, 108.0], atol=0.02)
     assert rows[1]["amplitude"] == pytest.approx(0.3, rel=5e-3)
 
 
