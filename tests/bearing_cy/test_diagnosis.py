@@ -2,8 +2,8 @@
 bands, and synthetic bearing records (tests/bearing_cy/synth.py) swept in SNR and masked by
 noise and a gear tone. The detection thresholds measured with scripts/diagnostics_sweep.py
 (docs/diagnostics.md): every family was diagnosed right in 5 of 5 records from -8 dB SNR up;
-these tests sit 4 dB above that, and 12 dB below it, where the verdict must be 'none' or
-'not diagnosable', never another fault."""
+these tests sit 4 dB above that, and 4 to 12 dB below it, where the verdict must be 'none'
+(or 'not diagnosable'), never another fault."""
 import doctest
 import math
 
