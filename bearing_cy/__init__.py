@@ -9,7 +9,8 @@ The model is Shah & Patel, Measurement 137 (2019), as cleaned up in docs/model.m
 """
 from .defects import Defect
 from .geometry import Bearing, preset, preset_names
-from .scenario import G, Lubricant, Options, Rig, Scenario
+from .scenario import Lubricant, Options, Rig, Scenario
+from .units import G
 
 __version__ = "0.1.0"
 __all__ = ["Bearing", "Defect", "Lubricant", "Options", "Rig", "Scenario", "preset",

@@ -14,7 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write", "atomic_dir", "replace_dir"]
+__all__ = ["atomic_path", "atomic_write", "replace_dir"]
 
 
 def _tmp_name(target: Path, suffix: str) -> Path:
@@ -120,19 +120,3 @@ def replace_dir(src, dst) -> None:
     _fsync_dir(dst.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def atomic_dir(path, *, mkdir=True):
-    """Yield a temporary folder next to ``path``; it becomes ``path`` when the block succeeds
-    (an old ``path`` is replaced) and is removed when it fails."""
-    target = Path(path)
-    if mkdir:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    try:
-        yield tmp
-        replace_dir(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise

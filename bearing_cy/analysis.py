@@ -26,6 +26,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy import signal as _sig
 
+from ._validate import positive_freq as _positive_freq
+from ._validate import positive_rate as _positive_rate
+from ._validate import signal_1d as _signal_1d
+
 __all__ = [
     "Band",
     "EnvelopeAnalysis",
@@ -102,43 +106,6 @@ class EnvelopeAnalysis(NamedTuple):
     table: list
     bands: list
     band: tuple
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _positive_rate(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a sample rate in Hz, a finite number > 0; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a sample rate in Hz, a finite number > 0; got {value!r}")
-    return v
-
-
-def _signal_1d(x, name: str = "x", min_len: int = 2) -> np.ndarray:
-    a = np.asarray(x)
-    if np.iscomplexobj(a):
-        raise ValueError(f"{name} must be real-valued")
-    a = np.asarray(a, dtype=np.float64)
-    if a.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D signal; got shape {a.shape}")
-    if a.size < min_len:
-        raise ValueError(f"{name} needs at least {min_len} samples; got {a.size}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite samples")
-    return a
-
-
-def _positive_freq(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a frequency in Hz, a finite number > 0; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a frequency in Hz, a finite number > 0; got {value!r}")
-    return v
 
 
 # --------------------------------------------------------------------------- decimation

@@ -13,8 +13,7 @@ from . import hertz, lubrication
 from ._validate import check_bool, check_choice, check_real, reject_unknown_fields
 from .defects import Defect
 from .geometry import Bearing, preset
-
-G = 9.80665  # m/s^2
+from .units import G
 
 
 @reject_unknown_fields

@@ -372,7 +372,8 @@ def render(res, history, png_rel):
     sw = res.get("sweep")
     if sw:
         L.append("## Sweep throughput\n")
-        L.append(f"`solvers.sweep.sweep` on {sw['cases']} cases, {sw['workers']} workers, "
+        L.append(f"`studies.sweep.run_sweep` (the results table included) on {sw['cases']} "
+                 f"cases, {sw['workers']} workers, "
                  f"{sw['duration_s']:g} s + {sw['settle_s']:g} s settling each: "
                  f"{sw['wall_s']:.1f} s wall, **{sw['cases_per_min']:.1f} cases per minute**. "
                  f"Extrapolated (not measured) to the paper's grid of {sw['paper_grid_cases']} "

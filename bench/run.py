@@ -40,7 +40,8 @@ import numpy as np  # noqa: E402
 from bearing_cy.analysis import amplitude_spectrum, decimate_to  # noqa: E402
 from bearing_cy.scenario import Scenario  # noqa: E402
 from bearing_cy.static import equilibrium  # noqa: E402
-from solvers.api import DEFAULT_RTOL, default_atol, make_integrator  # noqa: E402
+from solvers.integrators import make_integrator  # noqa: E402
+from solvers.options import DEFAULT_RTOL, default_atol  # noqa: E402
 
 OUTPUT_RATE = 20000.0
 SENSOR_FS = 1000.0
@@ -65,7 +66,7 @@ def _numpy_integrator(scenario, kernel, t0, y0, **opt):
     """solve_ivp with the pure-NumPy RHS (bench/numpy_model.py), the same event handling as the
     SciPy backend (its kinematic roots, mode flips and restarts)."""
     from numpy_model import NumpyModel
-    from solvers.backends import ScipyIntegrator
+    from solvers.crosscheck import ScipyIntegrator
 
     class NumpyScipy(ScipyIntegrator):
         def __init__(self, *a, **k):
@@ -368,9 +369,11 @@ def in_subprocess(spec):
 def scaling(a, log):
     balls, spans = [], []
     nbs = (8, 16) if a.smoke else (8, 16, 32)
+    # smoke: CVODE only, and the spans dry only (each point is a fresh process, ~1.5 s)
+    solvers = ("cvode",) if a.smoke else ("cvode", "rk4")
     for lub in (False, True):
         for nb in nbs:
-            for solver in ("cvode", "rk4"):
+            for solver in solvers:
                 if solver == "rk4" and lub and not a.smoke:
                     dur = 0.1      # 2.5e-7 s steps: a shorter span, per simulated second
                 else:
@@ -380,7 +383,7 @@ def scaling(a, log):
                 log(f"  {solver} {'lub' if lub else 'dry'} nb={nb}")
                 balls.append(in_subprocess(spec))
     durs = (0.02, 0.04) if a.smoke else (1.0, 4.0, 16.0)
-    for lub in (False, True):
+    for lub in (False,) if a.smoke else (False, True):
         for d in durs:
             log(f"  cvode {'lub' if lub else 'dry'} {d:g} s")
             spans.append(in_subprocess({"lubricated": lub, "nb": 8, "solver": "cvode",
@@ -392,29 +395,30 @@ def scaling(a, log):
 
 
 def sweep_throughput(a, log):
-    from bearing_cy import G
-    from bearing_cy.defects import Defect
-    from solvers.sweep import sweep
+    import tempfile
+    from studies.sweep import run_sweep
     dur = 0.05 if a.smoke else a.duration
-    cases = [Scenario(load=0.0, defects=(Defect("outer", 0.3e-3),)),
-             Scenario(load=32 * G, defects=(Defect("outer", 1.5e-3),), lubricated=True),
-             Scenario(load=12 * G, defects=(Defect("inner", 0.5e-3),)),
-             Scenario(load=22 * G, defects=(Defect("inner", 1.0e-3),), lubricated=True)]
+    base = {"duration": dur, "settle": 0.2}
+    cases = [{**base, "load_kg": 0.0, "race": "outer", "width_mm": 0.3},
+             {**base, "load_kg": 32.0, "race": "outer", "width_mm": 1.5, "lubricated": True},
+             {**base, "load_kg": 12.0, "race": "inner", "width_mm": 0.5},
+             {**base, "load_kg": 22.0, "race": "inner", "width_mm": 1.0, "lubricated": True}]
     if a.smoke:
         cases = cases[:2]
     log(f"  {len(cases)} cases on 2 workers, {dur:g} s + 0.2 s settle each")
-    t = time.perf_counter()
-    rows = sweep(cases, duration=dur, settle=0.2, workers=2, progress=False)
-    wall = time.perf_counter() - t
-    n_grid = 4 * 4 * 2 * 2      # loads x widths x dry/lubricated x races (bench/paper_trends.py)
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        rep = run_sweep(cases, os.path.join(d, "sweep.parquet"), workers=2, progress=False)
+        wall = time.perf_counter() - t
+    n_grid = 4 * 4 * 2 * 2      # loads x widths x dry/lubricated x races (studies.shah2019)
     cpm = 60.0 * len(cases) / wall
     return {"cases": len(cases), "workers": 2, "duration_s": dur, "settle_s": 0.2,
             "wall_s": wall, "cases_per_min": cpm, "paper_grid_cases": n_grid,
             "paper_grid_minutes_extrapolated": n_grid / cpm,
-            "ok": int(sum(1 for r in rows if r.get("status") == 0 and "fault" in r)),
+            "ok": int(sum(1 for r in rep.rows if r.get("ok"))),
             "note": "measured on these cases (outer/inner, dry/lubricated, 0-32 kg, 0.3-1.5 mm) "
                     "and extrapolated linearly to the paper's grid of "
-                    f"{n_grid} cases (bench/paper_trends.py)"}
+                    f"{n_grid} cases (studies.shah2019)"}
 
 
 # ---------------------------------------------------------------------------------------------

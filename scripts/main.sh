@@ -6,4 +6,4 @@ cd "$(dirname "$0")/.."
 bash scripts/install.sh
 export MPLBACKEND=Agg
 # 4.096 s after settling: the paper's instrument record, 4096 samples at 1 kHz
-exec ${PYTHON:-python3} -m bearing_cy.cli simulate --duration 4.096 --out out --rrd out/default.rrd "$@"
+exec ${PYTHON:-python3} -m studies.cli simulate --duration 4.096 --out out --rrd out/default.rrd "$@"

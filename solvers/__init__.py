@@ -1,11 +1,15 @@
-"""Integrators and the solver API of bearing_cy.
+"""Integration: the integrators, the options table, the solver API and the Result.
 
 >>> from solvers import simulate
 >>> r = simulate(duration=0.01, settle=0.0)     # the paper's default case, CVODE
 >>> r.success
 True
 """
-from .api import SOLVERS, SolverError, make_integrator, simulate
-from .result import EventLog, Result
+from .api import SolverError, simulate
+from .events import EventLog
+from .integrators import METHODS, Integrator, make_integrator
+from .options import OPTIONS, SOLVERS
+from .result import Result
 
-__all__ = ["simulate", "make_integrator", "Result", "EventLog", "SolverError", "SOLVERS"]
+__all__ = ["simulate", "make_integrator", "Result", "EventLog", "SolverError", "SOLVERS",
+           "OPTIONS", "METHODS", "Integrator"]

@@ -1,17 +1,27 @@
-"""The solver API: :func:`simulate` runs one scenario with any backend and returns a Result."""
+"""The solver API: :func:`simulate` runs one scenario with any integrator and returns a Result.
+
+A run is a few small steps: check every input (:func:`_checked_run`), build the kernel, the
+initial state and the integrator (:func:`_start`), settle (:func:`_settle`), integrate the
+output grid chunk by chunk (:func:`_integrate`), then assemble the :class:`Result`
+(:func:`_result`) and hand it to the observers (:func:`_finish`).
+"""
 from __future__ import annotations
 
 import math
 import os
 import sys
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from bearing_cy._validate import check_choice, check_real
-from .result import EventLog, Result
+from .integrators import make_integrator
+from .options import SOLVERS, check_option_names, solver_options, validate_options
+from .progress import Progress
+from .result import Result
 
-SOLVERS = ("cvode", "rk4", "sksundae", "scipy")
+__all__ = ["simulate", "SolverError", "MIN_SETTLE", "highest_fault_frequency"]
 
 
 class SolverError(RuntimeError):
@@ -29,38 +39,9 @@ class SolverError(RuntimeError):
         self.t = t
 
 
-# Options each integrator takes (simulate(**options)); a name not here is refused before any C
-# runs, with the close matches suggested. tests/solvers/test_reliability.py checks these lists
-# against the integrators' signatures.
-SOLVER_OPTIONS = {
-    "cvode": ("rtol", "atol", "method", "max_step", "first_step", "max_num_steps", "jacobian",
-              "max_order", "linear_solver", "lsetup_frequency", "jac_eval_frequency",
-              "dgmax_lsetup", "fused_ops"),
-    "rk4": ("dt",),
-    "sksundae": ("rtol", "atol", "method", "max_num_steps", "max_step", "first_step",
-                 "jacobian"),
-    "scipy": ("method", "rtol", "atol", "max_step", "first_step", "jacobian"),
-}
 KEEP = ("all", "none")
-
-
-def unknown_name_message(what, name, accepted):
-    """``what`` 'name' is not accepted, with the close matches (difflib) and the accepted list."""
-    import difflib
-    close = difflib.get_close_matches(str(name), accepted, n=3, cutoff=0.6)
-    hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else "."
-    return (f"{what} {name!r} is not accepted{hint} Accepted: "
-            f"{', '.join(accepted) if accepted else 'none'}")
-
-
-def check_option_names(solver, options):
-    """TypeError naming an option ``solver`` does not take, with the close matches."""
-    accepted = SOLVER_OPTIONS[solver]
-    for k in options:
-        if k not in accepted:
-            others = [s for s, names in SOLVER_OPTIONS.items() if k in names]
-            also = f" (it is an option of {', '.join(others)})" if others else ""
-            raise TypeError(unknown_name_message(f"{solver} option", k, accepted) + also)
+MIN_SETTLE = 1e-9           # s: the smallest settling time accepted (0 skips settling)
+SETTLE_PIECE = 0.05         # s: settling advances in pieces (Ctrl-C, progress stay responsive)
 
 
 def highest_fault_frequency(scenario):
@@ -70,90 +51,210 @@ def highest_fault_frequency(scenario):
     return 3.0 * max(f["bpfo"], f["bpfi"], 2.0 * f["bsf"]) + f["fr"]
 
 
-class Progress:
-    """A small text progress bar on stderr (no dependency)."""
+@dataclass
+class _Run:
+    """A checked run: what :func:`simulate` was asked, in SI."""
 
-    def __init__(self, total, label="simulate", enabled=True, stream=None):
-        self.total, self.label, self.enabled = float(total), label, enabled
-        self.stream = stream or sys.stderr
-        self.t0 = time.monotonic()
-        self._last = -1.0
-
-    def update(self, done):
-        if not self.enabled:
-            return
-        frac = min(1.0, done / self.total) if self.total > 0 else 1.0
-        now = time.monotonic()
-        if frac < 1.0 and now - self._last < 0.2:
-            return
-        self._last = now
-        el = now - self.t0
-        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  {el:6.1f} s elapsed"
-                          f"  ETA {eta:6.1f} s ")
-        self.stream.flush()
-
-    def close(self):
-        if self.enabled:
-            self.update(self.total)
-            self.stream.write("\n")
-            self.stream.flush()
+    scenario: object
+    solver: str
+    duration: float
+    settle: float
+    output_rate: float
+    chunk: int
+    n_out: int
+    keep_all: bool
+    stream_to: object
+    options: dict
 
 
-MIN_SETTLE = 1e-9           # s: the smallest settling time accepted (0 skips settling)
-DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
-LUBRICATED_RK4_DT = 2.5e-7   # s; dry contacts take the paper's 1e-6 s
+@dataclass
+class _Outputs:
+    """What the integration produced: the kept chunks, whether it stopped early, and the time
+    of the first non-finite output row (None: all finite)."""
+
+    chunks: list = field(default_factory=list)    # (t, y, f_in, f_out, acc) per chunk
+    failed: bool = False
+    t_bad: float = None
+    t_reached: float = None                       # s, where the integrator stopped
 
 
-def default_atol(nb):
-    """Per-state absolute tolerances for the adaptive solvers, SI.
+def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
+                 observer, options):
+    """Every input checked in Python, before any compiled code runs."""
+    from bearing_cy.scenario import Scenario
 
-    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
-    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
-    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
-    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
-    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
-    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
-    """
-    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
-
-
-def _event_log(ev):
-    """Integrators report events as an EventLog or a dict of arrays (the C driver)."""
-    return ev if isinstance(ev, EventLog) else EventLog.from_dict(ev)
-
-
-def solver_options(solver, kernel, **options):
-    """``options`` with the defaults :func:`make_integrator` applies: ``rtol = DEFAULT_RTOL``
-    and ``atol = default_atol(nb)`` for the adaptive solvers, ``dt = LUBRICATED_RK4_DT`` for
-    RK4 on lubricated contacts."""
+    if scenario is None:
+        scenario = Scenario()
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a bearing_cy.scenario.Scenario, got "
+                        f"{type(scenario).__name__}")
     check_choice("solver", solver, SOLVERS)
     check_option_names(solver, options)
-    if solver != "rk4":
-        options.setdefault("rtol", DEFAULT_RTOL)
-        options.setdefault("atol", default_atol(kernel.nb))
-    elif kernel.info.get("coupling", "dry") != "dry":
-        # the film's damping needs a finer step: 1e-6 s chatters, 5e-7 s is ~10 % off
-        options.setdefault("dt", LUBRICATED_RK4_DT)
-    return options
+    duration = check_real("duration", duration, "s", 0.0, 1e4, lo_open=True)
+    settle = check_real("settle", settle, "s", 0.0, 1e4)
+    if 0.0 < settle < MIN_SETTLE:
+        # a settle far below any time scale of the model only reaches CVODE as round-off (a
+        # subnormal 5e-324 s made it fail with CV_ILL_INPUT): refuse it, as a range
+        raise ValueError(f"settle (s) = {settle!r} is out of range; accepted: 0 or "
+                         f"[{MIN_SETTLE:g}, 1e+04]")
+    output_rate = check_real("output_rate", output_rate, "Hz", 100.0, 1e7)
+    f_hi = highest_fault_frequency(scenario)
+    if output_rate < 2.0 * f_hi:
+        raise ValueError(f"output_rate (Hz) = {output_rate:g} is below twice the highest fault "
+                         f"frequency of this scenario (3 x max(BPFO, BPFI, 2 BSF) + f_r = "
+                         f"{f_hi:.6g} Hz); accepted range [{2 * f_hi:.6g}, 1e+07]")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10**7:
+        raise ValueError(f"chunk (samples) = {chunk!r} is out of range; accepted: an integer in "
+                         f"[1, 1e7]")
+    n_out = int(round(duration * output_rate))
+    if n_out < 2:
+        raise ValueError(f"duration * output_rate = {duration * output_rate:g} samples; need >= 2")
+    check_choice("keep", keep, KEEP)
+    if keep == "none" and stream_to is None:
+        raise ValueError("keep = 'none' needs stream_to = a run folder: the samples would be "
+                         "lost")
+    if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
+        raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
+                        f"{type(stream_to).__name__}")
+    validate_options(solver, options, 2 * (2 + scenario.bearing.n_balls))
+    for meth in ("start", "chunk", "finish"):
+        if observer is not None and not callable(getattr(observer, meth, None)):
+            raise TypeError(f"observer must have start, chunk and finish methods (see "
+                            f"docs/architecture.md); {type(observer).__name__} has no {meth}")
+    return _Run(scenario, solver, duration, settle, output_rate, chunk, n_out, keep == "all",
+                stream_to, dict(options))
 
 
-def make_integrator(solver, kernel, t0, y0, **options):
-    """Build the integrator of ``solver`` (see :data:`SOLVERS`) with the defaults of
-    :func:`solver_options`."""
-    options = solver_options(solver, kernel, **options)
-    if solver == "cvode":
-        from ._cvode import CvodeIntegrator
-        return CvodeIntegrator(kernel, t0, y0, **options)
-    if solver == "rk4":
-        from ._rk4 import Rk4Integrator
-        return Rk4Integrator(kernel, t0, y0, **options)
-    if solver == "sksundae":
-        from .backends import SksundaeIntegrator
-        return SksundaeIntegrator(kernel, t0, y0, **options)
-    from .backends import ScipyIntegrator
-    return ScipyIntegrator(kernel, t0, y0, **options)
+def _start(run, y0):
+    """The kernel, the initial state (default: the static equilibrium) and the options the
+    integrator gets (the project's defaults added: recorded in the Result)."""
+    from bearing_cy.static import equilibrium
+
+    kernel = run.scenario.kernel()
+    if y0 is None:
+        y0 = equilibrium(run.scenario, 0.0, kernel)
+    return kernel, y0, solver_options(run.solver, kernel, **run.options)
+
+
+def _observers(run, observer):
+    """The observer to call (the stream writer teed in front of the user's) and the writer."""
+    if run.stream_to is None:
+        return observer, None
+    from .stream import ChunkWriter, Tee
+    writer = ChunkWriter(run.stream_to)
+    return Tee(writer, observer), writer
+
+
+def _free(integ):
+    free = getattr(integ, "_free", None)
+    if free is not None:
+        free()            # C memory back now; events and stats stay readable
+
+
+def _settle(integ, run, bar):
+    """Advance through the settling time in pieces; False if the integration stopped."""
+    if run.settle <= 0:
+        return True
+    n = max(2, int(math.ceil(run.settle / SETTLE_PIECE)) + 1)
+    for ts in np.linspace(0, run.settle, n)[1:]:
+        Y = integ.advance(np.array([ts]))
+        bar.update(ts)
+        if len(Y) < 1:
+            return False
+    return True
+
+
+def _output_chunk(integ, kernel, tc):
+    """States, contact forces and accelerations on the times ``tc``, cut before the first
+    non-finite row (returned as ``t_bad``, None when all are finite); ``short``: the integrator
+    stopped before the chunk's end."""
+    nb = kernel.nb
+    m_req = len(tc)
+    Y = integ.advance(tc)
+    tc = tc[:len(Y)]
+    fi, fo, dY = kernel.on_grid(tc, Y)
+    acc = dY[:, [2 + nb, 3 + nb]]
+    # a non-finite value is reported, never handed on (the integrators refuse NaN states;
+    # this also covers forces and accelerations)
+    ok = (np.isfinite(Y).all(axis=1) & np.isfinite(fi).all(axis=1)
+          & np.isfinite(fo).all(axis=1) & np.isfinite(acc).all(axis=1))
+    t_bad = None
+    if not ok.all():
+        k = int(np.argmin(ok))
+        t_bad = float(tc[k])
+        tc, Y, fi, fo, acc = tc[:k], Y[:k], fi[:k], fo[:k], acc[:k]
+    return (tc, Y, fi, fo, acc), t_bad, len(Y) < m_req
+
+
+def _integrate(integ, kernel, run, observer, bar):
+    """Settle, then the output times chunk by chunk (not one n_out array: memory stays flat on
+    long runs); every chunk goes to the observer with the events found since the last one."""
+    out = _Outputs()
+    if not _settle(integ, run, bar):
+        out.failed = True
+        return out
+    n_ev_seen = 0
+    for a in range(0, run.n_out, run.chunk):
+        tc = run.settle + np.arange(a + 1, min(a + run.chunk, run.n_out) + 1) / run.output_rate
+        arrays, t_bad, short = _output_chunk(integ, kernel, tc)
+        tc, Y, fi, fo, acc = arrays
+        if t_bad is not None:
+            out.t_bad = t_bad
+        if run.keep_all:
+            out.chunks.append(arrays)
+        if observer is not None:
+            new = integ.events.select(slice(n_ev_seen, None))
+            n_ev_seen += len(new)
+            observer.chunk(tc, Y, fi, fo, acc[:, 0], acc[:, 1], new)
+        bar.update(tc[-1] if len(tc) else run.settle)
+        if short:
+            out.failed = True
+            break
+    return out
+
+
+def _result(integ, kernel, run, options, out, wall):
+    """The Result of the run (the kept chunks; empty arrays with ``keep="none"``)."""
+    nb, n = kernel.nb, kernel.n
+    cols = list(zip(*out.chunks)) if out.chunks else [()] * 5
+    shapes = ((0,), (0, n), (0, nb), (0, nb), (0, 2))
+    t, y, f_in, f_out, acc = (np.concatenate(c) if c else np.zeros(s)
+                              for c, s in zip(cols, shapes))
+    events = integ.events
+    stats = dict(integ.stats())
+    stats["events"] = len(events)
+    stats["wall_s"] = wall
+    status, message = int(integ.status), str(integ.message)
+    out.t_reached = float(integ.t)
+    if out.t_bad is not None:
+        out.failed = True
+        status, out.t_reached = -1, out.t_bad
+        message = (f"NONFINITE: the state, a contact force or an acceleration became NaN or inf "
+                   f"at t = {out.t_bad:.9g} s; the rows before it are kept")
+    return Result(t=t, y=y, f_in=f_in, f_out=f_out, acc=acc, events=events, stats=stats,
+                  status=status, message=message, solver=run.solver, scenario=run.scenario,
+                  options={"duration": run.duration, "settle": run.settle,
+                           "output_rate": run.output_rate,
+                           **{k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                              for k, v in options.items()}})
+
+
+def _finish(res, run, observer, writer):
+    """Hand the Result to the observers; with ``keep="none"`` the run folder is written first
+    and the Result becomes its memory maps, so that the other observers (e.g. the Rerun
+    spectra) see the whole signal without it being in memory."""
+    if observer is None:
+        return res
+    if writer is not None and not run.keep_all:
+        try:
+            writer.finish(res)
+        except BaseException as exc:
+            observer.abort(exc)
+            raise
+        observer.observers.remove(writer)
+        res = Result.load(run.stream_to)
+    observer.finish(res)
+    return res
 
 
 def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0,
@@ -198,10 +299,13 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         Stream every chunk to this run folder (:class:`solvers.stream.ChunkWriter`); it appears
         when the run ends (atomically; an interrupted run leaves nothing).
     **options
-        Passed to the integrator: ``rtol, atol, method ("bdf" | "adams"), max_step,
+        Passed to the integrator; names, defaults and checks per solver in
+        :data:`solvers.options.OPTIONS`: ``rtol, atol, method ("bdf" | "adams"), max_step,
         first_step, max_num_steps, jacobian ("analytic" | "dq"), max_order, linear_solver
-        ("arrowhead" | "dense")`` (cvode); ``dt`` (rk4); ``method`` ("LSODA", "Radau", "BDF",
-        ...) for scipy. Adaptive solvers default to ``rtol = 3e-4`` and :func:`default_atol`.
+        ("arrowhead" | "dense"), lsetup_frequency, jac_eval_frequency, dgmax_lsetup,
+        fused_ops`` (cvode); ``dt`` (rk4); ``method`` ("LSODA", "Radau", "BDF", ...) for scipy.
+        Adaptive solvers default to ``rtol = 3e-4`` and
+        :func:`solvers.options.default_atol`.
 
     Returns
     -------
@@ -214,115 +318,23 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     >>> r.success, r.t.shape
     (True, (200,))
     """
-    from bearing_cy.scenario import Scenario
-    from bearing_cy.static import equilibrium
-
-    if scenario is None:
-        scenario = Scenario()
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a bearing_cy.scenario.Scenario, got "
-                        f"{type(scenario).__name__}")
-    check_choice("solver", solver, SOLVERS)
-    check_option_names(solver, options)
-    duration = check_real("duration", duration, "s", 0.0, 1e4, lo_open=True)
-    settle = check_real("settle", settle, "s", 0.0, 1e4)
-    if 0.0 < settle < MIN_SETTLE:
-        # a settle far below any time scale of the model only reaches CVODE as round-off (a
-        # subnormal 5e-324 s made it fail with CV_ILL_INPUT): refuse it, as a range
-        raise ValueError(f"settle (s) = {settle!r} is out of range; accepted: 0 or "
-                         f"[{MIN_SETTLE:g}, 1e+04]")
-    output_rate = check_real("output_rate", output_rate, "Hz", 100.0, 1e7)
-    f_hi = highest_fault_frequency(scenario)
-    if output_rate < 2.0 * f_hi:
-        raise ValueError(f"output_rate (Hz) = {output_rate:g} is below twice the highest fault "
-                         f"frequency of this scenario (3 x max(BPFO, BPFI, 2 BSF) + f_r = "
-                         f"{f_hi:.6g} Hz); accepted range [{2 * f_hi:.6g}, 1e+07]")
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10**7:
-        raise ValueError(f"chunk (samples) = {chunk!r} is out of range; accepted: an integer in "
-                         f"[1, 1e7]")
-    n_out = int(round(duration * output_rate))
-    if n_out < 2:
-        raise ValueError(f"duration * output_rate = {duration * output_rate:g} samples; need >= 2")
-    check_choice("keep", keep, KEEP)
-    if keep == "none" and stream_to is None:
-        raise ValueError("keep = 'none' needs stream_to = a run folder: the samples would be "
-                         "lost")
-    if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
-        raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
-                        f"{type(stream_to).__name__}")
-    from ._options import validate_options
-    validate_options(solver, options, 2 * (2 + scenario.bearing.n_balls))
-    for meth in ("start", "chunk", "finish"):
-        if observer is not None and not callable(getattr(observer, meth, None)):
-            raise TypeError(f"observer must have start, chunk and finish methods (see "
-                            f"docs/architecture.md); {type(observer).__name__} has no {meth}")
-
-    kernel = scenario.kernel()
-    if y0 is None:
-        y0 = equilibrium(scenario, 0.0, kernel)
-    options = solver_options(solver, kernel, **options)     # recorded in the Result
+    run = _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
+                       observer, options)
+    kernel, y0, options = _start(run, y0)
     wall0 = time.perf_counter()
-    integ = make_integrator(solver, kernel, 0.0, y0, **options)
+    integ = make_integrator(run.solver, kernel, 0.0, y0, **options)
     if progress is None:
-        progress = sys.stderr.isatty() and duration + settle >= 0.5
-    bar = Progress(settle + duration, f"{solver}", enabled=bool(progress))
-
-    writer = None
-    if stream_to is not None:
-        from .stream import ChunkWriter, Tee
-        writer = ChunkWriter(stream_to)
-        observer = Tee(writer, observer)
-    keep_all = keep == "all"
-    t_bad = None
+        progress = sys.stderr.isatty() and run.duration + run.settle >= 0.5
+    bar = Progress(run.settle + run.duration, f"{run.solver}", enabled=bool(progress))
+    observer, writer = _observers(run, observer)
     if observer is not None:
-        observer.start(scenario, kernel.nb)
+        observer.start(run.scenario, kernel.nb)
     try:
-        n_ev_seen = 0
-        failed = False
-        # settling: advance in pieces so that Ctrl-C and the progress bar stay responsive
-        if settle > 0:
-            for ts in np.linspace(0, settle, max(2, int(math.ceil(settle / 0.05)) + 1))[1:]:
-                Y = integ.advance(np.array([ts]))
-                bar.update(ts)
-                if len(Y) < 1:
-                    failed = True
-                    break
-        # the output times chunk by chunk (not one n_out array: memory flat on long runs)
-        ts_, ys_, fi_, fo_, acc_ = [], [], [], [], []
-        nb = kernel.nb
-        if not failed:
-            for a in range(0, n_out, chunk):
-                tc = settle + np.arange(a + 1, min(a + chunk, n_out) + 1) / output_rate
-                m_req = len(tc)
-                Y = integ.advance(tc)
-                tc = tc[:len(Y)]
-                fi, fo, dY = kernel.on_grid(tc, Y)
-                acc = dY[:, [2 + nb, 3 + nb]]
-                # a non-finite value is reported, never handed on (the integrators refuse NaN
-                # states; this also covers forces and accelerations)
-                ok = (np.isfinite(Y).all(axis=1) & np.isfinite(fi).all(axis=1)
-                      & np.isfinite(fo).all(axis=1) & np.isfinite(acc).all(axis=1))
-                if not ok.all():
-                    k = int(np.argmin(ok))
-                    t_bad = float(tc[k])
-                    tc, Y, fi, fo, acc = tc[:k], Y[:k], fi[:k], fo[:k], acc[:k]
-                if keep_all:
-                    ts_.append(tc); ys_.append(Y); fi_.append(fi); fo_.append(fo)
-                    acc_.append(acc)
-                if observer is not None:
-                    new = _event_log(integ.events).select(slice(n_ev_seen, None))
-                    n_ev_seen += len(new)
-                    observer.chunk(tc, Y, fi, fo, acc[:, 0], acc[:, 1], new)
-                bar.update(tc[-1] if len(tc) else settle)
-                if len(Y) < m_req:
-                    failed = True
-                    break
+        out = _integrate(integ, kernel, run, observer, bar)
     except BaseException as exc:
         # Ctrl-C or an error: free the C memory now (not when the traceback dies) and drop
         # any partial output file of the observers
-        free = getattr(integ, "_free", None)
-        if free is not None:
-            free()
+        _free(integ)
         abort = getattr(observer, "abort", None)
         if abort is not None:
             abort(exc)
@@ -330,43 +342,11 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     finally:
         bar.close()
     wall = time.perf_counter() - wall0
-
-    n = kernel.n
-    cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
-    events = _event_log(integ.events)
-    stats = dict(integ.stats())
-    stats["events"] = len(events)
-    stats["wall_s"] = wall
-    status, message, t_reached = int(integ.status), str(integ.message), float(integ.t)
-    if t_bad is not None:
-        failed = True
-        status, t_reached = -1, t_bad
-        message = (f"NONFINITE: the state, a contact force or an acceleration became NaN or inf "
-                   f"at t = {t_bad:.9g} s; the rows before it are kept")
-    free = getattr(integ, "_free", None)
-    if free is not None:
-        free()            # C memory back now; events and stats stay readable
-    res = Result(t=cat(ts_, (0,)), y=cat(ys_, (0, n)), f_in=cat(fi_, (0, nb)),
-                 f_out=cat(fo_, (0, nb)), acc=cat(acc_, (0, 2)), events=events, stats=stats,
-                 status=status, message=message, solver=solver,
-                 scenario=scenario,
-                 options={"duration": duration, "settle": settle, "output_rate": output_rate,
-                          **{k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                             for k, v in options.items()}})
-    if observer is not None:
-        if writer is not None and not keep_all:
-            # the run folder first; then the Result is its memory maps and the other observers
-            # (e.g. the Rerun spectra) see the whole signal without it being in memory
-            try:
-                writer.finish(res)
-            except BaseException as exc:
-                observer.abort(exc)
-                raise
-            observer.observers.remove(writer)
-            res = Result.load(stream_to)
-        observer.finish(res)
-    if failed and raise_on_failure:
+    res = _result(integ, kernel, run, options, out, wall)
+    _free(integ)
+    res = _finish(res, run, observer, writer)
+    if out.failed and raise_on_failure:
         flag = res.message.split(":")[0].strip()
-        raise SolverError(f"{solver} failed at t = {t_reached:.9g} s: {res.message}", flag,
-                          res.status, res, t=t_reached)
+        raise SolverError(f"{run.solver} failed at t = {out.t_reached:.9g} s: {res.message}",
+                          flag, res.status, res, t=out.t_reached)
     return res

@@ -1,4 +1,5 @@
-"""Cross-check backends with the integrator interface of docs/architecture.md.
+"""The cross-check integrators: scikit-sundae's CVODE and SciPy's solve_ivp over the compiled
+kernel, with the integrator interface of docs/architecture.md (:class:`solvers.Integrator`).
 
 :class:`SksundaeIntegrator` drives scikit-sundae's CVODE (its own bundled SUNDIALS 7) and
 :class:`ScipyIntegrator` drives :func:`scipy.integrate.solve_ivp`. Both call the compiled kernel
@@ -18,7 +19,7 @@ Examples
 >>> import numpy as np
 >>> from bearing_cy.scenario import Scenario
 >>> from bearing_cy.static import equilibrium
->>> from solvers.backends import SksundaeIntegrator
+>>> from solvers.crosscheck import SksundaeIntegrator
 >>> s = Scenario()
 >>> integ = SksundaeIntegrator(s.kernel(), 0.0, equilibrium(s), rtol=1e-6, atol=1e-9)
 >>> Y = integ.advance(np.linspace(1e-4, 1e-3, 10))
@@ -31,8 +32,9 @@ import math
 
 import numpy as np
 
-from ._options import _atol, _choice, _integer, _real
-from .result import EventLog
+from bearing_cy._validate import check_real
+from .events import EventLog
+from .options import DEFAULT_RTOL, OPTIONS, default_atol
 
 __all__ = ["SksundaeIntegrator", "ScipyIntegrator", "CV_FLAG_NAMES"]
 
@@ -53,10 +55,12 @@ CV_FLAG_NAMES = {
 # status of an event that the kinematics cannot confirm (a backend bug, never seen)
 EVENT_INCONSISTENT = -100
 
-_SCIPY_METHODS = ("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853")
 _SCIPY_IMPLICIT = ("LSODA", "Radau", "BDF")
-_SKS_METHODS = ("BDF", "Adams")
-_JACOBIANS = ("analytic", "dq")
+
+
+def _checked(solver, name, value, n, options=None):
+    """``value`` through the option's check of the options table (solvers.options)."""
+    return OPTIONS[solver][name].check(name, value, options or {}, n)
 
 
 
@@ -80,7 +84,7 @@ class _EventIntegrator:
         if not isinstance(kernel, Kernel):
             raise TypeError(f"kernel must be a bearing_cy._model.Kernel, got "
                             f"{type(kernel).__name__}")
-        t0 = _real("t0", t0, "a finite time (s)")
+        t0 = check_real("t0", t0, "s", accepted="a finite time")
         try:
             y = np.array(y0, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -386,9 +390,9 @@ class SksundaeIntegrator(_EventIntegrator):
     y0 : array_like, (n,)
         Initial state.
     rtol : float
-        Relative tolerance, (0, 1).
-    atol : float or array_like (n,)
-        Absolute tolerance(s), > 0.
+        Relative tolerance, (0, 1); default :data:`solvers.options.DEFAULT_RTOL`.
+    atol : float or array_like (n,), optional
+        Absolute tolerance(s), > 0; default :func:`solvers.options.default_atol`.
     method : {"BDF", "Adams"}
         Linear multistep method (case-insensitive).
     max_num_steps : int
@@ -421,17 +425,17 @@ class SksundaeIntegrator(_EventIntegrator):
     _ok_message = "CV_SUCCESS: the requested times were reached"
     _fail_name = "SKSUNDAE_FAILED"
 
-    def __init__(self, kernel, t0, y0, rtol=1e-6, atol=1e-9, method="BDF",
+    def __init__(self, kernel, t0, y0, rtol=DEFAULT_RTOL, atol=None, method="BDF",
                  max_num_steps=100000, max_step=0.0, first_step=0.0, jacobian="analytic"):
         super().__init__(kernel, t0, y0)
-        self.rtol = _real("rtol", rtol, "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
-        atol_v = _atol(atol, self._n)
-        self.method = _choice("method", method, _SKS_METHODS)
-        self.max_num_steps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)
-        self.max_step = _real("max_step", max_step, "[0, inf) s, 0 = no limit", 0.0)
-        self.first_step = _real("first_step", first_step, "[0, inf) s, 0 = CVODE's estimate",
-                                0.0)
-        self.jacobian = _choice("jacobian", jacobian, _JACOBIANS)
+        n = self._n
+        self.rtol = _checked("sksundae", "rtol", rtol, n)
+        atol_v = _checked("sksundae", "atol", default_atol(self._nb) if atol is None else atol, n)
+        self.method = _checked("sksundae", "method", method, n)
+        self.max_num_steps = _checked("sksundae", "max_num_steps", max_num_steps, n)
+        self.max_step = _checked("sksundae", "max_step", max_step, n)
+        self.first_step = _checked("sksundae", "first_step", first_step, n)
+        self.jacobian = _checked("sksundae", "jacobian", jacobian, n)
         if self.max_step and self.first_step > self.max_step:
             raise ValueError(f"first_step = {self.first_step!r} s exceeds max_step = "
                              f"{self.max_step!r} s")
@@ -554,9 +558,9 @@ class ScipyIntegrator(_EventIntegrator):
     method : {"LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853"}
         solve_ivp's method (case-insensitive). The model is stiff: use an implicit one.
     rtol : float
-        Relative tolerance, (0, 1).
-    atol : float or array_like (n,)
-        Absolute tolerance(s), > 0.
+        Relative tolerance, (0, 1); default :data:`solvers.options.DEFAULT_RTOL`.
+    atol : float or array_like (n,), optional
+        Absolute tolerance(s), > 0; default :func:`solvers.options.default_atol`.
     max_step : float
         Largest step, s, > 0 (inf: no limit).
     first_step : float or None
@@ -584,28 +588,25 @@ class ScipyIntegrator(_EventIntegrator):
     _ok_message = "SCIPY_SUCCESS: the requested times were reached"
     _fail_name = "SCIPY_FAILED"
 
-    def __init__(self, kernel, t0, y0, method="LSODA", rtol=1e-6, atol=1e-9, max_step=math.inf,
-                 first_step=None, jacobian="analytic"):
+    def __init__(self, kernel, t0, y0, method="LSODA", rtol=DEFAULT_RTOL, atol=None,
+                 max_step=math.inf, first_step=None, jacobian="analytic"):
         super().__init__(kernel, t0, y0)
         import scipy.integrate as si
 
-        self.method = _choice("method", method, _SCIPY_METHODS)
-        self.rtol = _real("rtol", rtol, "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
+        n = self._n
+        self.method = _checked("scipy", "method", method, n)
+        self.rtol = _checked("scipy", "rtol", rtol, n)
         if self.rtol < 100 * np.finfo(float).eps:
             raise ValueError(f"rtol = {rtol!r} is out of range; accepted range [2.2e-14, 1) "
                              f"(scipy raises smaller values to 100 eps)")
-        self.atol = _atol(atol, self._n)
-        self.max_step = _real("max_step", max_step, "(0, inf] s", 0.0, lo_open=True,
-                              allow_inf=True)
-        if first_step is None:
-            self.first_step = None
-        else:
-            self.first_step = _real("first_step", first_step, "(0, inf) s or None", 0.0,
-                                    lo_open=True)
+        self.atol = _checked("scipy", "atol", default_atol(self._nb) if atol is None else atol, n)
+        self.max_step = _checked("scipy", "max_step", max_step, n)
+        self.first_step = _checked("scipy", "first_step", first_step, n)
+        if self.first_step is not None:
             if self.first_step > self.max_step:
                 raise ValueError(f"first_step = {first_step!r} s exceeds max_step = "
                                  f"{max_step!r} s")
-        self.jacobian = _choice("jacobian", jacobian, _JACOBIANS)
+        self.jacobian = _checked("scipy", "jacobian", jacobian, n)
         self._box = [None]
         self._cls = _counting_solver(getattr(si, self.method), self._box)
         self._solve_ivp = si.solve_ivp

@@ -1,105 +1,223 @@
-"""Option checks shared by the integrators: TypeError for a wrong type, ValueError naming the
-option, its unit and the accepted range for a wrong value (before any C code runs)."""
+"""The solver options table: per solver, every option's name, default and check.
+
+:data:`OPTIONS` is read by :func:`solvers.simulate` (names, checks and defaults), by the command
+line (help texts) and by the sweeps (the accepted parameter names). An option's check runs in
+Python before any compiled code: TypeError for a wrong type, ValueError naming the option, its
+unit and the accepted range for a wrong value.
+
+The project's defaults that differ from an integrator's own are applied by
+:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL`` and ``atol =
+default_atol(nb)`` for the adaptive solvers, and RK4's ``dt`` (1e-6 s dry, the paper's;
+:data:`LUBRICATED_RK4_DT` lubricated). The other defaults are the integrators' own, stated here
+too (tests/solvers/test_reliability.py checks them against the signatures).
+
+Examples
+--------
+>>> from solvers.options import OPTIONS, DEFAULT_RTOL
+>>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 3e-4
+True
+>>> sorted(OPTIONS["rk4"])
+['dt']
+"""
+from __future__ import annotations
+
 import math
 import numbers
+from dataclasses import dataclass
 
 import numpy as np
 
+from bearing_cy._validate import (check_bool, check_choice, check_int, check_real,
+                                  unknown_name_message)
 
-def _real(name, value, accepted, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False,
-          allow_inf=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}; "
-                        f"accepted range {accepted}")
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not allow_inf) or v < lo or v > hi \
-            or (lo_open and v == lo) or (hi_open and v == hi):
-        raise ValueError(f"{name} = {value!r} is out of range; accepted range {accepted}")
-    return v
+DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+DRY_RK4_DT = 1e-6       # s: the paper's step
+LUBRICATED_RK4_DT = 2.5e-7   # s: the film's damping needs it (1e-6 s chatters, 5e-7 s ~10 % off)
+INT_MAX = 2**31 - 1
 
 
-def _integer(name, value, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__}; "
-                        f"accepted range [{lo}, {hi}]")
-    v = int(value)
-    if v < lo or v > hi:
-        raise ValueError(f"{name} = {v} is out of range; accepted range [{lo}, {hi}]")
-    return v
+def default_atol(nb):
+    """Per-state absolute tolerances for the adaptive solvers, SI.
+
+    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
+    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
+    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
+    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
+    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
+    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
+    """
+    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
 
 
-def _choice(name, value, choices):
-    """Case-insensitive choice; returns the canonical spelling."""
-    if isinstance(value, str):
-        for c in choices:
-            if value.lower() == c.lower():
-                return c
-    from bearing_cy._validate import close_matches_hint
-    hint = close_matches_hint(value, choices) if isinstance(value, str) else ""
-    raise ValueError(f"{name} = {value!r} is not accepted{hint}; choose one of: "
-                     f"{', '.join(repr(c) for c in choices)}")
+# ---- checks: check(name, value, options, n) -> the value to use --------------------------------
+def check_rtol(name, v, o, n):
+    return check_real(name, v, "", 0.0, 1.0, lo_open=True, hi_open=True, accepted="(0, 1)")
 
 
-def _atol(value, n):
+def check_atol(name, value, o, n):
+    """A scalar > 0 or an array of ``n`` such values."""
     acc = "(0, inf) or an array of n such values"
     if isinstance(value, numbers.Real) and not isinstance(value, bool):
-        return _real("atol", value, acc, 0.0, lo_open=True)
+        return check_real(name, value, "", 0.0, lo_open=True, accepted=acc)
     try:
         a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"atol must be a real number or an array of n = {n} real numbers "
+        raise TypeError(f"{name} must be a real number or an array of n = {n} real numbers "
                         f"({exc})") from None
     if a.ndim == 0:
-        return _real("atol", float(a), acc, 0.0, lo_open=True)
+        return check_real(name, float(a), "", 0.0, lo_open=True, accepted=acc)
     if a.ndim != 1 or a.shape[0] != n:
-        raise ValueError(f"atol must be a scalar or a 1-D array of length n = {n}, got shape "
+        raise ValueError(f"{name} must be a scalar or a 1-D array of length n = {n}, got shape "
                          f"{a.shape}")
     if not np.all(np.isfinite(a) & (a > 0)):
-        raise ValueError("atol entries must be finite and > 0; accepted range (0, inf) for each "
-                         "of the n states")
+        raise ValueError(f"{name} entries must be finite and > 0; accepted range (0, inf) for "
+                         f"each of the n states")
     return a
 
 
-_METHODS = {"cvode": ("bdf", "adams"), "sksundae": ("BDF", "Adams"),
-            "scipy": ("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853")}
+def choice(*choices):
+    """A case-insensitive choice; the check returns the canonical spelling."""
+    def check(name, v, o, n):
+        return check_choice(name, v, choices, ignore_case=True)
+    check.choices = choices
+    return check
+
+
+def integer(lo, hi=INT_MAX):
+    def check(name, v, o, n):
+        return check_int(name, v, "", lo, hi)
+    return check
+
+
+def real(unit, lo, accepted, lo_open=False, allow_inf=False):
+    def check(name, v, o, n):
+        return check_real(name, v, unit, lo, lo_open=lo_open, allow_inf=allow_inf,
+                          accepted=accepted)
+    return check
+
+
+def check_max_order(name, v, o, n):
+    adams = str(o.get("method", "bdf")).lower() == "adams"
+    return check_int(name, v, "", 0, 12 if adams else 5)
+
+
+def check_dt(name, v, o, n):
+    return check_real(name, v, "s", 0.0, 1e-3, lo_open=True, accepted="(0, 1e-3]")
+
+
+def check_flag(name, v, o, n):
+    return check_bool(name, v)
+
+
+def check_first_step_scipy(name, v, o, n):
+    return None if v is None else check_real(name, v, "s", 0.0, lo_open=True,
+                                             accepted="(0, inf) or None")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One solver option: ``default`` (a value, or a function of the kernel for the defaults
+    that depend on the case), ``check(name, value, options, n)``, ``doc`` (unit and meaning),
+    and ``applied``: :func:`solver_options` passes the default to the integrator (the project's
+    default, not the integrator's own)."""
+
+    default: object
+    check: object
+    doc: str
+    applied: bool = False
+
+    def default_for(self, kernel):
+        return self.default(kernel) if callable(self.default) else self.default
+
+
+_RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
+_ATOL = Option(lambda k: default_atol(k.nb), check_atol,
+               "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
+               applied=True)
+_JACOBIAN = Option("analytic", choice("analytic", "dq"),
+                   "analytic: the kernel's Jacobian; dq: difference quotients")
+_MAX_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = no limit"), "largest step, s")
+_FIRST_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = CVODE's estimate"),
+                       "first step, s")
+_MAX_NUM_STEPS = Option(100000, integer(1), "most internal steps between two outputs")
+
+OPTIONS = {
+    "cvode": {
+        "rtol": _RTOL, "atol": _ATOL,
+        "method": Option("bdf", choice("bdf", "adams"), "linear multistep method"),
+        "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0, "max_num_steps": _MAX_NUM_STEPS,
+        "jacobian": _JACOBIAN,
+        "max_order": Option(0, check_max_order, "largest order, 0 = CVODE's (BDF 5, Adams 12)"),
+        "linear_solver": Option("arrowhead", choice("arrowhead", "dense"),
+                                "arrowhead: O(N_b) structure-exploiting; dense: SUNDIALS' LU"),
+        # the Newton-matrix reuse knobs (0 = SUNDIALS' defaults)
+        "lsetup_frequency": Option(0, integer(0), "steps between linear-solver setups"),
+        "jac_eval_frequency": Option(0, integer(0), "steps between Jacobian evaluations"),
+        "dgmax_lsetup": Option(0.0, real("", 0.0, "[0, inf), 0 = SUNDIALS' 0.3"),
+                               "gamma change that forces a setup"),
+        "fused_ops": Option(False, check_flag, "fused N_Vector operations"),
+    },
+    "rk4": {
+        # dry: the integrator's own 1e-6 s (None: not passed)
+        "dt": Option(lambda k: None if k.info.get("coupling", "dry") == "dry"
+                     else LUBRICATED_RK4_DT, check_dt,
+                     "step, s (1e-6 dry, the paper's; 2.5e-7 lubricated)", applied=True),
+    },
+    "sksundae": {
+        "rtol": _RTOL, "atol": _ATOL,
+        "method": Option("BDF", choice("BDF", "Adams"), "linear multistep method"),
+        "max_num_steps": _MAX_NUM_STEPS, "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0,
+        "jacobian": _JACOBIAN,
+    },
+    "scipy": {
+        "method": Option("LSODA", choice("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853"),
+                         "solve_ivp's method"),
+        "rtol": _RTOL, "atol": _ATOL,
+        "max_step": Option(math.inf, real("s", 0.0, "(0, inf]", lo_open=True, allow_inf=True),
+                           "largest step, s"),
+        "first_step": Option(None, check_first_step_scipy, "first step, s; None: the solver's"),
+        "jacobian": _JACOBIAN,
+    },
+}
+SOLVERS = tuple(OPTIONS)
+
+
+def option_names(solver=None):
+    """The option names of ``solver``; None: of every solver, in table order, each once."""
+    if solver is not None:
+        return tuple(OPTIONS[solver])
+    out = []
+    for table in OPTIONS.values():
+        out += [k for k in table if k not in out]
+    return tuple(out)
+
+
+def check_option_names(solver, options):
+    """TypeError naming an option ``solver`` does not take, with the close matches."""
+    check_choice("solver", solver, SOLVERS)
+    accepted = option_names(solver)
+    for k in options:
+        if k not in accepted:
+            others = [s for s in SOLVERS if k in OPTIONS[s]]
+            also = f" (it is an option of {', '.join(others)})" if others else ""
+            raise TypeError(unknown_name_message(f"{solver} option", k, accepted) + also)
 
 
 def validate_options(solver, options, n):
-    """Check the values of ``simulate``'s solver options in Python, before any compiled code
-    runs (the integrators check them again). ``options`` names were checked already."""
-    o = options
-    if "rtol" in o:
-        _real("rtol", o["rtol"], "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
-    if "atol" in o:
-        _atol(o["atol"], n)
-    if "method" in o:
-        _choice("method", o["method"], _METHODS[solver])
-    if "jacobian" in o:
-        _choice("jacobian", o["jacobian"], ("analytic", "dq"))
-    if "linear_solver" in o:
-        _choice("linear_solver", o["linear_solver"], ("arrowhead", "dense"))
-    if "max_num_steps" in o:
-        _integer("max_num_steps", o["max_num_steps"], 1, 2**31 - 1)
-    if "max_order" in o:
-        adams = str(o.get("method", "bdf")).lower() == "adams"
-        _integer("max_order", o["max_order"], 0, 12 if adams else 5)
-    if "dt" in o:
-        _real("dt (s)", o["dt"], "(0, 1e-3]", 0.0, 1e-3, lo_open=True)
-    # CVODE's Newton-matrix reuse knobs (0 = SUNDIALS' defaults)
-    for k in ("lsetup_frequency", "jac_eval_frequency"):
-        if k in o:
-            _integer(k, o[k], 0, 2**31 - 1)
-    if "dgmax_lsetup" in o:
-        _real("dgmax_lsetup", o["dgmax_lsetup"], "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
-    if "fused_ops" in o and not isinstance(o["fused_ops"], (bool, np.bool_)):
-        raise TypeError(f"fused_ops = {o['fused_ops']!r}: give True or False")
-    if solver == "scipy":
-        if "max_step" in o:
-            _real("max_step", o["max_step"], "(0, inf] s", 0.0, lo_open=True, allow_inf=True)
-        if o.get("first_step") is not None:
-            _real("first_step", o["first_step"], "(0, inf) s", 0.0, lo_open=True)
-    else:
-        if "max_step" in o:
-            _real("max_step", o["max_step"], "[0, inf) s, 0 = no limit", 0.0)
-        if "first_step" in o:
-            _real("first_step", o["first_step"], "[0, inf) s, 0 = CVODE's estimate", 0.0)
+    """Check the names and values of ``solver``'s options in Python, before any compiled code
+    runs (the integrators check them again); ``n`` is the state size."""
+    check_option_names(solver, options)
+    table = OPTIONS[solver]
+    for k, v in options.items():
+        table[k].check(k, v, options, n)
+
+
+def solver_options(solver, kernel, **options):
+    """``options`` with the project's defaults (``Option.applied``) added where not given."""
+    check_option_names(solver, options)
+    for k, opt in OPTIONS[solver].items():
+        if opt.applied and k not in options:
+            d = opt.default_for(kernel)
+            if d is not None:
+                options[k] = d
+    return options

@@ -1,4 +1,4 @@
-"""The one result type every solver returns, and its event log."""
+"""The one result type every solver returns."""
 from __future__ import annotations
 
 import json
@@ -6,75 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-EVENT_FIELDS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_after",
-                "f_out_before", "f_out_after")
-_INT_FIELDS = ("ball", "defect", "race", "kind")
-
-
-class EventLog:
-    """Defect entries and exits: equal-length arrays, one row per event, sorted by time.
-
-    Fields: ``t`` (s), ``ball``, ``defect`` (index into the scenario's defects), ``race``
-    (0 inner, 1 outer), ``kind`` (+1 entry, -1 exit), and that ball's contact forces (N)
-    ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after``.
-
-    Examples
-    --------
-    >>> from solvers.result import EventLog
-    >>> ev = EventLog.from_rows([(0.1, 0, 0, 1, 1, 10.0, 0.0, 10.0, 0.0)])
-    >>> len(ev), float(ev.t[0]), ev.label(0)
-    (1, 0.1, 'ball 0 enters outer-race defect 0')
-    """
-
-    def __init__(self, **arrays):
-        n = None
-        for f in EVENT_FIELDS:
-            a = np.asarray(arrays.get(f, ()), dtype=int if f in _INT_FIELDS else float)
-            a = a.reshape(-1).copy()
-            if n is None:
-                n = a.shape[0]
-            elif a.shape[0] != n:
-                raise ValueError(f"EventLog: field {f} has {a.shape[0]} rows, expected {n}")
-            setattr(self, f, a)
-
-    @classmethod
-    def from_rows(cls, rows):
-        rows = list(rows)
-        if not rows:
-            return cls()
-        cols = list(zip(*rows))
-        return cls(**{f: cols[i] for i, f in enumerate(EVENT_FIELDS)})
-
-    @classmethod
-    def from_dict(cls, d):
-        return cls(**{f: d[f] for f in EVENT_FIELDS if f in d})
-
-    @classmethod
-    def concat(cls, logs):
-        logs = [lg for lg in logs if len(lg)]
-        if not logs:
-            return cls()
-        return cls(**{f: np.concatenate([getattr(lg, f) for lg in logs]) for f in EVENT_FIELDS})
-
-    def __len__(self):
-        return self.t.shape[0]
-
-    def select(self, mask):
-        return EventLog(**{f: getattr(self, f)[mask] for f in EVENT_FIELDS})
-
-    def after(self, t0):
-        return self.select(self.t > t0)
-
-    def as_dict(self):
-        return {f: getattr(self, f).copy() for f in EVENT_FIELDS}
-
-    def label(self, i):
-        race = "inner" if self.race[i] == 0 else "outer"
-        verb = "enters" if self.kind[i] > 0 else "leaves"
-        return f"ball {self.ball[i]} {verb} {race}-race defect {self.defect[i]}"
-
-    def __repr__(self):
-        return f"EventLog({len(self)} events)"
+from .events import EventLog
 
 
 @dataclass
@@ -280,8 +212,14 @@ class Result:
         if hasattr(path, "write"):      # an open binary file (a sweep worker's BytesIO)
             np.savez_compressed(path, **arrays)
             return
+        import os
+        if not isinstance(path, (str, os.PathLike)):
+            # never str() an arbitrary object into a file name: an old save did, and wrote
+            # '<_io.BytesIO object at 0x...>.npz' into the working folder
+            raise TypeError(f"Result.save: path must be a str, an os.PathLike or an open binary "
+                            f"file, got {type(path).__name__}")
         from bearing_cy._io import atomic_path
-        path = str(path)
+        path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"              # what np.savez_compressed would write
         # written whole or not at all: a temporary in the same folder, renamed on success
@@ -300,7 +238,7 @@ class Result:
         from bearing_cy.scenario import Scenario
         import os
         if os.path.isdir(path):
-            from .stream import load_run
+            from .stream import load_run          # stream imports events, not result
             a, ev, meta = load_run(path)
             return cls(t=a["t"], y=a["y"], f_in=a["f_in"], f_out=a["f_out"], acc=a["acc"],
                        events=ev, stats=meta["stats"], status=meta["status"],

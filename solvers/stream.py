@@ -130,7 +130,7 @@ class ChunkWriter:
         if self._files is None:
             return
         from bearing_cy._io import replace_dir
-        from .result import EventLog
+        from .events import EventLog
         try:
             for f in self._files.values():
                 f.close()
@@ -189,7 +189,7 @@ class Tee:
 
 def load_run(path):
     """The arrays (memory maps), event log and metadata of a run folder."""
-    from .result import EventLog
+    from .events import EventLog
     p = Path(path)
     arrays = {}
     for k in ARRAYS:

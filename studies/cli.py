@@ -1,4 +1,4 @@
-"""Command line: ``bearing-cy describe | simulate | analyze | sweep | view``.
+"""Command line: ``bearing-cy describe | simulate | analyze | sweep | reproduce | view``.
 
 The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
 Everything it hands to the library is converted to SI.
@@ -13,9 +13,10 @@ import sys
 
 import numpy as np
 
-from ._io import atomic_path, atomic_write
-
-G = 9.80665
+from bearing_cy._io import atomic_path, atomic_write
+from bearing_cy._validate import close_matches
+from bearing_cy.units import G
+from solvers.options import DEFAULT_RTOL, OPTIONS, SOLVERS
 
 
 # ----------------------------------------------------------------------------------------------
@@ -62,9 +63,9 @@ def _listarg(vals, i, default):
 
 
 def scenario_from_args(a):
-    """Build a validated Scenario (SI) from parsed CLI arguments."""
-    from .defects import Defect
-    from .scenario import Options, Scenario
+    """Build a validated Scenario (SI) from parsed CLI arguments (through the case vocabulary of
+    :mod:`studies.cases`: the flags are its CLI-unit names)."""
+    from .cases import scenario_of
     for flag, vals, lo in (("--width-mm", a.width_mm, 0.0), ("--depth-mm", a.depth_mm, 0.0)):
         for v in vals or ():
             if not (math.isfinite(v) and v > lo):
@@ -74,30 +75,32 @@ def scenario_from_args(a):
         if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
             raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
                              f"[0, {hi:.6g}]")
-    races = a.defect if a.defect else ["outer"]
-    defects = []
-    if "none" not in races:
-        for i, race in enumerate(races):
-            defects.append(Defect(race=race, width=_listarg(a.width_mm, i, 0.5) * 1e-3,
-                                  depth=_listarg(a.depth_mm, i, 0.1) * 1e-3,
-                                  angle=math.radians(_listarg(a.angle_deg, i, 0.0))))
-    if a.load_n is not None:
-        load = a.load_n
-    else:
-        load = (22.0 if a.load_kg is None else a.load_kg) * G
     if a.rpm <= 0 or not math.isfinite(a.rpm):
         raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range (0, 95000]")
-    opts = Options(housing=a.housing, weights=not a.no_weights, dry_damping=a.dry_damping,
-                   dry_damping_value=a.damping_value, film_coupling=a.film_coupling, ehl=a.ehl,
-                   centrifugal=a.centrifugal)
-    return Scenario(bearing=a.bearing, speed=a.rpm * 2 * math.pi / 60.0, load=load,
-                    lubricated=a.lubricated, defects=tuple(defects),
-                    unbalance=a.unbalance_gmm * 1e-6, options=opts)
+    races = a.defect if a.defect else ["outer"]
+    defects = [] if "none" in races else [
+        {"race": race, "width_mm": _listarg(a.width_mm, i, 0.5),
+         "depth_mm": _listarg(a.depth_mm, i, 0.1), "angle_deg": _listarg(a.angle_deg, i, 0.0)}
+        for i, race in enumerate(races)]
+    params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
+              "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
+              "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
+              "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal}
+    if a.load_n is not None:
+        params["load_n"] = a.load_n
+    else:
+        params["load_kg"] = 22.0 if a.load_kg is None else a.load_kg
+    if not defects:
+        return scenario_of({**params, "race": "none"})
+    s = scenario_of({**params, **defects[0]})
+    # the second and later defects: each built as the first one of a case, then appended
+    more = tuple(scenario_of(d).defects[0] for d in defects[1:])
+    return s.with_(defects=s.defects + more) if more else s
 
 
 def describe(s) -> dict:
     """Every derived quantity of a scenario, SI units (the ``describe --json`` document)."""
-    from .static import equilibrium, load_distribution
+    from bearing_cy.static import equilibrium, load_distribution
     dist = load_distribution(s)
     y0 = equilibrium(s)
     fi, fo = s.kernel().forces(0.0, y0)
@@ -165,43 +168,32 @@ def _print_describe(d):
 
 
 # ----------------------------------------------------------------------------------------------
-def summary(result, fs_instrument=1000.0, n_instrument=4096) -> dict:
-    """summary.json of a simulation: solver, stats, frequencies, labelled velocity peaks (mm/s
-    at the instrument), velocity RMS."""
-    _, v = result.sensor("velocity", fs_instrument)
-    n = min(n_instrument, len(v))          # the paper's record: the last 4096 samples
-    v = v[-n:]
-    f, A = result.spectrum(fs=fs_instrument, n=n)
-    from .analysis import peak_table
-    table = peak_table(f, A, result.spectrum_bands(fs_instrument / 2))
-    st = result.stats
-    return {
-        "solver": result.solver,
-        "status": result.status, "message": result.message,
-        "stats": {k: st.get(k) for k in ("steps", "rhs_evals", "jac_evals", "root_evals",
-                                         "events", "err_test_fails", "newton_fails", "wall_s")},
-        "frequencies": result.scenario.frequencies(),
-        "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"]}
-                  for p in table[:20]],
-        "velocity_rms_mm_s": float(np.sqrt(np.mean((v - v.mean()) ** 2)) * 1e3),
-        "instrument": {"fs_hz": fs_instrument, "samples": n},
-        "simulated": result.options,
-    }
+# the run flags that are solver options: flag attribute -> option name (solvers.options.OPTIONS)
+RUN_OPTION_FLAGS = {"rtol": "rtol", "atol": "atol", "max_steps": "max_num_steps", "dt": "dt"}
+
+
+def solver_options_from_args(a):
+    """The solver options given as flags; one the chosen solver does not take is an error
+    naming the flag (``--rtol`` with rk4, ``--dt`` with cvode)."""
+    table = OPTIONS[a.solver]
+    opts = {}
+    for flag, opt in RUN_OPTION_FLAGS.items():
+        v = getattr(a, flag, None)
+        if v is None:
+            continue
+        if opt not in table:
+            takes = [s for s in SOLVERS if opt in OPTIONS[s]]
+            raise ValueError(f"--{flag.replace('_', '-')} ({opt}) is not an option of "
+                             f"{a.solver}; it is one of {', '.join(takes)}")
+        opts[opt] = v
+    return opts
 
 
 def _simulate(a, s):
     from solvers import SolverError, simulate
-    opts = {}
-    if a.solver in ("cvode", "sksundae", "scipy"):
-        if a.rtol is not None:
-            opts["rtol"] = a.rtol
-        if a.atol is not None:
-            opts["atol"] = a.atol
-        if a.max_steps is not None:
-            opts["max_num_steps"] = a.max_steps
-    if a.solver == "rk4":
-        if a.dt is not None:
-            opts["dt"] = a.dt
+
+    from .metrics import summary
+    opts = solver_options_from_args(a)
     observer = None
     if a.rrd:
         from viz import RerunObserver
@@ -230,11 +222,8 @@ def _simulate(a, s):
             np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
                        header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
         r.save(os.path.join(a.out, "result.npz"))
-        try:
-            from viz.figures import write_figures
-            paths = write_figures(r, a.out)
-        except ImportError:
-            paths = [_spectrum_png(r, os.path.join(a.out, "velocity_spectrum.png"))]
+        from viz.figures import write_figures
+        paths = write_figures(r, a.out)
         if not a.json:
             print(f"wrote {a.out}/summary.json, signal.npz, signal.csv, result.npz, "
                   + ", ".join(os.path.basename(p) for p in paths))
@@ -253,25 +242,11 @@ def _simulate(a, s):
     return 0 if r.success else 3
 
 
-def _spectrum_png(r, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    f, A = r.spectrum(fs=1000.0)
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(f, A, lw=0.8)
-    ax.set_xlabel("frequency, Hz")
-    ax.set_ylabel("velocity amplitude, mm/s")
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return path
-
-
 def _analyze(a):
-    from .analysis import analyze_signal
-    from .geometry import preset
-    from .signals import load_signal
+    from bearing_cy.analysis import analyze_signal, peak_table, spectrum_bands
+    from bearing_cy.geometry import preset
+    from bearing_cy.signals import load_signal
+    from bearing_cy.units import RPM
     sig = load_signal(a.file, var=a.var, fs=a.fs)
     if sig.fs is None:
         raise ValueError("--fs (Hz): the file does not say its sampling rate; give --fs")
@@ -279,11 +254,10 @@ def _analyze(a):
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
     b = preset(a.bearing)
-    freqs = b.frequencies(rpm * 2 * math.pi / 60)
+    freqs = b.frequencies(rpm * RPM)
     res = analyze_signal(sig.x, sig.fs, freqs["fr"], freqs,
                          band=tuple(a.band_hz) if a.band_hz else None)
     # label the envelope lines up to 3.5 x BPFI, defect harmonics as many as fit there
-    from .analysis import peak_table, spectrum_bands
     fmax = min(sig.fs / 2, 3.5 * freqs["bpfi"])
     bands = spectrum_bands(freqs, fmax)
     res = res._replace(bands=bands, table=peak_table(res.f, res.A, bands))
@@ -328,7 +302,7 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
-    from solvers.campaign import expand, load_config
+    from .sweep import expand, load_config
     cases = load_config(a.config) if a.config else [{}]
     axes = {}
     for spec in a.vary or ():
@@ -356,7 +330,9 @@ def sweep_cases_from_args(a):
 
 
 def _sweep(a):
-    from solvers.campaign import DatasetSpec, canonical_params, run_sweep
+    from .cases import canonical_params
+    from .dataset import DatasetSpec
+    from .sweep import run_sweep
     base = scenario_from_args(a)
     cases = sweep_cases_from_args(a)
     for c in cases:
@@ -436,13 +412,14 @@ def _sweep_args(w):
     g.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"), default=None,
                    help="grid axis: dry and/or lubricated contacts")
     r = w.add_argument_group("run (given here, these override the TOML file)")
-    r.add_argument("--solver", choices=("cvode", "rk4", "sksundae", "scipy"), default=None,
+    r.add_argument("--solver", choices=SOLVERS, default=None,
                    help="default cvode")
     r.add_argument("--duration", type=float, default=None,
                    help="simulated s per case after settling (default 1.0)")
     r.add_argument("--settle", type=float, default=None, help="settling s per case (default 0.2)")
     r.add_argument("--output-rate", type=float, default=None, help="output rate, Hz (20000)")
-    r.add_argument("--rtol", type=float, default=None, help="relative tolerance (1e-4)")
+    r.add_argument("--rtol", type=float, default=None,
+                   help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
     r.add_argument("--dt", type=float, default=None, help="RK4 step, s")
     r.add_argument("--max-steps", type=int, default=None, help="cvode max_num_steps")
     x = w.add_argument_group("execution and outputs")
@@ -480,13 +457,12 @@ def _sweep_args(w):
 def _reject_unknown(ap, a, extra):
     """argparse's 'unrecognized arguments' error (exit code 2, no traceback) with the close
     matches among the subcommand's own options."""
-    import difflib
     sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices[a.cmd]
     known = sorted({o for x in sub._actions for o in x.option_strings})
     hints = []
     for bad in extra:
         if bad.startswith("-"):
-            close = difflib.get_close_matches(bad.split("=")[0], known, n=3, cutoff=0.6)
+            close = close_matches(bad.split("=")[0], known)
             if close:
                 hints.append(f"{bad}: did you mean {' or '.join(close)}?")
     sub.error(f"unrecognized arguments: {' '.join(extra)}"
@@ -496,11 +472,10 @@ def _reject_unknown(ap, a, extra):
 def _reproduce(a):
     """``bearing-cy reproduce shah2019``: the paper's study, its report and figures."""
     import time
-    from solvers.reproduce import reproduce, write_report
+    from .shah2019 import report_from, reproduce, write_report
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
     if a.report_only:
-        from solvers.reproduce import report_from
         doc, paths = report_from(a.out)
         print(f"re-analysed {len(doc['cases'])} stored cases; wrote "
               f"{', '.join(os.path.basename(p) for p in paths)} to {a.out}")
@@ -528,13 +503,14 @@ def build_parser():
     d.add_argument("--json", action="store_true", help="print JSON in SI units")
     s = sub.add_parser("simulate", help="simulate a scenario and write its outputs")
     _scenario_args(s)
-    s.add_argument("--solver", choices=("cvode", "rk4", "sksundae", "scipy"), default="cvode")
+    s.add_argument("--solver", choices=SOLVERS, default="cvode")
     s.add_argument("--duration", type=float, default=1.0,
                    help="simulated time after settling, s (default 1.0; 4.1 gives the paper's "
                         "4096 samples at 1 kHz)")
     s.add_argument("--settle", type=float, default=0.2, help="settling time discarded, s")
     s.add_argument("--output-rate", type=float, default=20000.0, help="output rate, Hz")
-    s.add_argument("--rtol", type=float, default=None, help="relative tolerance (cvode etc.)")
+    s.add_argument("--rtol", type=float, default=None,
+                   help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
     s.add_argument("--atol", type=float, default=None, help="absolute tolerance, SI units")
     s.add_argument("--max-steps", type=int, default=None,
                    help="most internal steps between two outputs (cvode, sksundae)")
@@ -610,7 +586,7 @@ def main(argv=None):
         if a.cmd == "reproduce":
             return _reproduce(a)
         if a.cmd == "view":
-            from viz import view
+            from viz.viewer import view
             return view(a.path, web=a.web, port=a.port) or 0
     except (ValueError, TypeError, FileNotFoundError) as e:
         print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)

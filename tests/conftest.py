@@ -1,15 +1,62 @@
-"""Shared fixtures. Tests mirror the packages: tests/bearing_cy, tests/solvers, tests/viz."""
+"""Shared fixtures. Tests mirror the packages: tests/bearing_cy, tests/solvers, tests/viz,
+tests/studies.
+
+Every test runs in its own temporary folder (:func:`_in_tmp_folder`), and the session fails if
+the repository tree changed while it ran (:func:`_repository_unchanged`): a test cannot litter
+the checkout. Child processes import this checkout (PYTHONPATH), whatever their folder.
+"""
 import os
+import shutil
+import signal
+import subprocess
 import sys
 
 import numpy as np
-import signal
-
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
+# tests run in temporary folders: children (python -m studies.cli, workers) must still import
+# this checkout, not whatever else is installed
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and p != ROOT])
+
+
+def _git_status():
+    """``git status --porcelain`` of the checkout (untracked files included), or None when this
+    is not a git checkout (an unpacked sdist, no git)."""
+    if shutil.which("git") is None:
+        return None
+    try:
+        p = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=all"],
+                           capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return p.stdout if p.returncode == 0 else None
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _repository_unchanged():
+    """Fail the session if the repository tree changed during it (files written into the
+    checkout, e.g. by a test that ran in it, or an old ``Result.save`` that turned a BytesIO
+    into a file name)."""
+    before = _git_status()
+    yield
+    after = _git_status()
+    if before is not None and after is not None and after != before:
+        new = sorted(set(after.splitlines()) - set(before.splitlines()))
+        gone = sorted(set(before.splitlines()) - set(after.splitlines()))
+        pytest.fail(f"the test session changed the repository tree: new or changed {new}, "
+                    f"no longer so {gone}", pytrace=False)
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp_folder(tmp_path, monkeypatch):
+    """Run every test in its own temporary folder: relative paths land there, never in the
+    checkout."""
+    monkeypatch.chdir(tmp_path)
+    yield
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -70,5 +117,7 @@ def sigint_raises():
     SIGINT ignored (a background job of a non-interactive shell): interrupt_main and
     pthread_kill would otherwise do nothing and an interrupt test would run to its end."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, old)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)

@@ -6,10 +6,14 @@ import pytest
 
 MODULES = ["bearing_cy", "bearing_cy.geometry", "bearing_cy.hertz", "bearing_cy.defects",
            "bearing_cy.scenario", "bearing_cy.static", "bearing_cy.analysis",
-           "bearing_cy.signals", "bearing_cy._model", "solvers", "solvers.api", "solvers.result",
-           "solvers.sweep", "solvers.campaign", "solvers.reproduce", "solvers.backends",
-           "solvers._rk4", "solvers._cvode",
-           "viz.rerun_log", "viz.figures", "bearing_cy._io", "solvers.stream"]
+           "bearing_cy.signals", "bearing_cy._model", "bearing_cy._io", "bearing_cy._validate",
+           "bearing_cy.units",
+           "solvers", "solvers.api", "solvers.result", "solvers.events", "solvers.options",
+           "solvers.integrators", "solvers.crosscheck", "solvers.stream", "solvers._rk4",
+           "solvers._cvode",
+           "viz.rerun_log", "viz.figures",
+           "studies.cases", "studies.metrics", "studies.jobs", "studies.sweep",
+           "studies.shah2019", "studies.shah2019.report"]
 
 
 @pytest.mark.parametrize("name", MODULES)

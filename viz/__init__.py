@@ -1,4 +1,5 @@
-"""Visualisation of bearing_cy results: Rerun recordings (``.rrd``) and matplotlib figures.
+"""Pictures of bearing_cy results: Rerun recordings (``.rrd``) and matplotlib figures. viz
+imports bearing_cy and solvers only.
 
 Importing :mod:`viz` is cheap: it imports neither rerun nor matplotlib. Rerun (the optional
 ``viz`` extra, ``pip install "bearing_cy[viz]"``) is imported inside the functions that need it,
@@ -10,7 +11,8 @@ Rerun
 - :func:`write_rrd` writes a finished :class:`~solvers.result.Result` to an ``.rrd`` file.
 - :class:`RerunObserver` streams a solve while it runs (``simulate(..., observer=...)``), one
   ``send_columns`` call per entity and chunk; it keeps no chunk, so memory stays bounded.
-- :func:`view` opens a recording in the native viewer or serves the web viewer on 127.0.0.1.
+- :func:`view` opens a recording in the native viewer or serves the web viewer on 127.0.0.1
+  (:mod:`viz.viewer`, the viewer process).
 - :func:`blueprint` is the default layout stored in every recording.
 
 See :mod:`viz.rerun_log` for the entity paths and units.
@@ -28,12 +30,13 @@ a single run). viz never changes that setting for you.
 """
 from __future__ import annotations
 
-_RERUN = ("write_rrd", "RerunObserver", "view", "blueprint", "ViewerProcess",
-          "DEFAULT_EXAGGERATION", "ENTITIES", "rerun_executable", "spectrum_bands", "to_ns")
+_RERUN = ("write_rrd", "RerunObserver", "blueprint", "DEFAULT_EXAGGERATION", "ENTITIES",
+          "spectrum_bands", "to_ns")
+_VIEWER = ("view", "ViewerProcess", "rerun_executable")
 _FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
             "ball_load_polar_png", "write_figures")
 
-__all__ = list(_RERUN + _FIGURES)
+__all__ = list(_RERUN + _VIEWER + _FIGURES)
 
 
 def __getattr__(name):
@@ -41,6 +44,9 @@ def __getattr__(name):
     if name in _RERUN:
         from . import rerun_log
         return getattr(rerun_log, name)
+    if name in _VIEWER:
+        from . import viewer
+        return getattr(viewer, name)
     if name in _FIGURES:
         from . import figures
         return getattr(figures, name)

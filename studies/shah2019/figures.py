@@ -1,4 +1,4 @@
-"""Figures of the paper reproduction (:mod:`solvers.reproduce`), matplotlib PNG on Agg canvases.
+"""Figures of the paper reproduction (:mod:`studies.shah2019`), matplotlib PNG on Agg canvases.
 
 - ``fig8_spectra.png``, ``fig9_spectra.png``, ``fig21_spectra.png``: the velocity spectra of the
   paper's Figs. 8, 9 and 21, dry and lubricated, on a linear scale (0-500 Hz, as the paper) and
@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .figures import FAMILY_COLOURS, _figure, _save
+from viz.figures import FAMILY_COLOURS, _figure, _save
+
+from .study import SPEED_CASE, _select
+from .tables import figure_cases
 
 _MARK = {"1xfr": ("f_s", "fr"), "2xfr": ("2f_s", "fr"), "3xfr": ("3f_s", "fr"),
          "fr-FTF": ("f_s-f_c", "FTF"),
@@ -71,7 +74,6 @@ def spectra_png(rows, spectra, path, title):
 
 
 def _amp_grid(doc, path, x_key, line_key, x_label, line_fmt, title):
-    from solvers.reproduce import _select
     fig = _figure((12, 7.5))
     grid = _select(doc, group="grid")
     for i, (race, name) in enumerate((("outer", "BPFO"), ("inner", "BPFI"))):
@@ -139,7 +141,6 @@ def speed_png(doc, path):
         ax.set_ylabel(lab + " (mm/s)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    from solvers.reproduce import SPEED_CASE
     fig.suptitle(f"Amplitude against speed: {SPEED_CASE['width_mm']:g} mm defect, "
                  f"{SPEED_CASE['load_kg']:g} kg")
     return _save(fig, path)
@@ -148,7 +149,6 @@ def speed_png(doc, path):
 def report_figures(doc, spectra, out):
     """Every figure of the reproduction report into ``out``; returns the paths."""
     from pathlib import Path
-    from solvers.reproduce import figure_cases
     out = Path(out)
     titles = {"8": "Paper's Fig. 8: healthy bearing, 1500 rpm, 12 kg",
               "9": "Paper's Fig. 9: inner race defect 0.3 mm, 1500 rpm, 12 kg",

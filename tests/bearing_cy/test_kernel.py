@@ -55,7 +55,8 @@ def _random_state(s, k, rng, t):
 def test_jacobian_matches_central_differences(name):
     s = CASES[name]
     k = s.kernel()
-    rng = np.random.default_rng(abs(hash(name)) % 2 ** 32)
+    # a fixed seed per case (hash(name) would change with PYTHONHASHSEED)
+    rng = np.random.default_rng(20190000 + sorted(CASES).index(name))
     n = k.n
     nb = k.nb
     for trial in range(4):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bearing_cy import Bearing, Defect, Lubricant, Options, Rig, Scenario, preset
-from bearing_cy.cli import main as cli_main
+from studies.cli import main as cli_main
 from solvers import simulate
 
 B = preset("shah2019")

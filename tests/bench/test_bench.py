@@ -1,4 +1,5 @@
-"""bench/run.py in smoke mode: it runs end to end and its JSON has every field (no timings)."""
+"""bench/run.py in smoke mode: it runs end to end, its JSON has every field, and its accuracy
+numbers say what the physics says (no timings)."""
 import json
 import math
 import os
@@ -36,15 +37,23 @@ def test_smoke_json_has_every_field(smoke):
         for r in case["rows"]:
             assert ROW_FIELDS <= set(r), ROW_FIELDS - set(r)
             assert r["status"] == 0 and r["steps_per_sim_s"] > 0 and r["events"] >= 1
-            # errors are against RK4 at 1e-7 s: finite, and RK4 1e-6 s dry is close to it
+            # errors are against RK4 at 1e-7 s: finite; every solver sees the same passages
             assert all(math.isfinite(e) for e in r["harmonic_err_pct"])
             assert math.isfinite(r["rms_err_pct"])
+            assert r["events"] == case["rows"][0]["events"]
         assert case["rows"][0]["x_vs_rk4"] == 1.0
         assert len(case["reference_harmonics_mm_s"]) == 3
+        # RK4 at its default step (1e-6 s dry, 2.5e-7 s lubricated) converges to the 1e-7 s
+        # reference: its 1x-3x BPFO amplitudes within 1 %
+        rk4 = next(r for r in case["rows"] if r["solver"] == "rk4")
+        assert max(rk4["harmonic_err_pct"]) < 1.0, rk4["harmonic_err_pct"]
     for name in ("dry", "lubricated"):
         curve = res["rtol_curve"][name]
         assert [p["rtol"] for p in curve["points"]] == [1e-3, 1e-4]
         assert "cheapest_within_1pct" in curve
+        # CVODE converges as rtol tightens: a tenth of the tolerance, less error
+        loose, tight = curve["points"]
+        assert tight["harmonic_err_max_pct"] < loose["harmonic_err_max_pct"]
         prof = res["step_profile"][name]
         assert sum(prof["steps_per_bin"]) > 0 and prof["events"] >= 1
     cost = res["rhs_cost"]

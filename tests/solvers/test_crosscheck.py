@@ -1,4 +1,4 @@
-"""Cross-check backends (solvers.backends): kinematic event times, agreement with RK4, counters,
+"""Cross-check backends (solvers.crosscheck): kinematic event times, agreement with RK4, counters,
 option checks, failures.
 
 One base class of checks (``BackendChecks``) is subclassed per backend. Each backend integrates
@@ -18,7 +18,7 @@ from bearing_cy.scenario import Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
 from solvers._rk4 import Rk4Integrator
-from solvers.backends import ScipyIntegrator, SksundaeIntegrator
+from solvers.crosscheck import ScipyIntegrator, SksundaeIntegrator
 from solvers.result import EventLog
 
 T = 0.03            # s; ball 0 leaves the defect at 0.15 ms, balls 7 and 6 enter and leave

@@ -110,9 +110,14 @@ def test_ctrl_c_stops_a_long_run_cleanly(solver, sigint_raises):
     timer = threading.Timer(0.5, _thread.interrupt_main)
     t0 = time.monotonic()
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        simulate(Scenario(), solver, duration=100.0, settle=0.0, output_rate=1e3)
-    assert time.monotonic() - t0 < 3.0          # stopped within a chunk, not after 100 s
-    timer.cancel()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            simulate(Scenario(), solver, duration=100.0, settle=0.0, output_rate=1e3)
+        elapsed = time.monotonic() - t0
+    finally:
+        # disarmed whatever happened: a failing test must not interrupt the rest of the session
+        timer.cancel()
+        timer.join()
+    assert elapsed < 3.0          # stopped within a chunk, not after 100 s
     # nothing is left in a bad state: the next run works
     assert simulate(Scenario(), solver, duration=0.01, settle=0.0).success

@@ -4,6 +4,7 @@ atomically, long runs stream with flat memory, and constructing many solvers doe
 
 No timing thresholds: the only time bound is a generous hang guard on Ctrl-C.
 """
+import ast
 import inspect
 import json
 import os
@@ -222,7 +223,7 @@ def test_png_crash_leaves_no_file(tmp_path, monkeypatch):
 
 
 def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
-    from bearing_cy.cli import main
+    from studies.cli import main
     out = tmp_path / "out"
     monkeypatch.setattr(np, "savetxt", _half_then_crash())
     # the CLI reports the failed write without a traceback and exits 1
@@ -331,28 +332,38 @@ def test_10000_solvers_keep_rss_flat():
     assert after - before < 8.0              # one CvodeIntegrator holds ~20 kB of C memory
 
 
-def _keyword_names(cls):
-    """Keyword arguments of an integrator: from inspect (Python classes) or from the signature
-    Cython embeds as the class docstring's first line (embedsignature=True)."""
+def _keyword_defaults(cls):
+    """Keyword arguments of an integrator and their defaults: from inspect (Python classes) or
+    from the signature Cython embeds as the class docstring's first line (embedsignature=True)."""
     try:
-        params = list(inspect.signature(cls.__init__).parameters)
-        if params[-2:] != ["args", "kwargs"]:
-            return set(params[4:])                  # self, kernel, t0, y0
+        params = inspect.signature(cls.__init__).parameters
+        if list(params)[-2:] != ["args", "kwargs"]:
+            return {k: p.default for k, p in list(params.items())[4:]}   # self, kernel, t0, y0
     except (TypeError, ValueError):
         pass
     first = cls.__doc__.splitlines()[0]
     inner = first[first.index("(") + 1:first.rindex(")")]
-    return {p.split("=")[0].split()[-1] for p in inner.split(",") if "=" in p}   # "double dt=1e-6"
+    out = {}
+    for p in inner.split(","):
+        if "=" in p:                                         # "double dt=1e-6"
+            name, default = p.split("=", 1)
+            try:
+                out[name.split()[-1]] = ast.literal_eval(default.strip())
+            except (ValueError, SyntaxError):
+                out[name.split()[-1]] = default.strip()
+    return out
 
 
 @pytest.mark.parametrize("solver", ["cvode", "rk4", "sksundae", "scipy"])
-def test_api_accepts_exactly_the_integrators_options(solver):
-    """simulate() rejects unknown option names before any C code runs, so its list must be the
-    integrator's keyword list: a missing name would refuse a real option, an extra one would
-    reach the integrator as an unexpected keyword."""
-    from solvers._cvode import CvodeIntegrator
-    from solvers._rk4 import Rk4Integrator
-    from solvers.backends import ScipyIntegrator, SksundaeIntegrator
-    cls = {"cvode": CvodeIntegrator, "rk4": Rk4Integrator, "sksundae": SksundaeIntegrator,
-           "scipy": ScipyIntegrator}[solver]
-    assert set(api.SOLVER_OPTIONS[solver]) == _keyword_names(cls)
+def test_options_table_matches_the_integrators(solver):
+    """simulate() rejects unknown option names before any C code runs, so the options table's
+    names must be the integrator's keyword list (a missing name would refuse a real option, an
+    extra one would reach the integrator as an unexpected keyword), and the defaults the table
+    states must be the integrator's own, except those simulate always passes (``applied``)."""
+    from solvers.integrators import integrator_class
+    from solvers.options import OPTIONS
+    kw = _keyword_defaults(integrator_class(solver))
+    assert set(OPTIONS[solver]) == set(kw)
+    for name, opt in OPTIONS[solver].items():
+        if not opt.applied:
+            assert kw[name] == opt.default, (solver, name, kw[name], opt.default)

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from bearing_cy.cli import main
+from studies.cli import main
 
 
 def _json(capsys, *args):
@@ -70,6 +70,6 @@ def test_bad_input_exit_code_and_message(capsys, args, field):
 
 
 def test_module_entry_point():
-    out = subprocess.run([sys.executable, "-m", "bearing_cy.cli", "describe", "--json"],
+    out = subprocess.run([sys.executable, "-m", "studies.cli", "describe", "--json"],
                          capture_output=True, text=True, check=True).stdout
     assert json.loads(out)["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)

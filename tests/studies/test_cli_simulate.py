@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.io
 
-from bearing_cy.cli import main
+from studies.cli import main
 
 
 def test_simulate_writes_outputs(tmp_path, capsys):

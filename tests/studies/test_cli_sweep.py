@@ -5,7 +5,7 @@ import math
 import pyarrow.parquet as pq
 import pytest
 
-from bearing_cy.cli import build_parser, main, sweep_cases_from_args
+from studies.cli import build_parser, main, sweep_cases_from_args
 
 G = 9.80665
 TOML = """

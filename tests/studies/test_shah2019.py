@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from bearing_cy import Scenario
-from bearing_cy.cli import main
-from solvers import reproduce as rp
+from studies.cli import main
+from studies import shah2019 as rp
 
 FIGURES = ("fig8_spectra.png", "fig9_spectra.png", "fig21_spectra.png", "amplitude_vs_load.png",
            "amplitude_vs_size.png", "sensitivity.png", "amplitude_vs_speed.png")
@@ -52,11 +52,10 @@ def test_report_figures_and_results_exist(run):
         for r in doc["cases"]:
             A = z[f"A_{r['id']}"]
             f = z[f"f_{len(A)}"]
-            # the stored spectrum is the one the lines were read from
-            i = int(np.argmin(np.abs(f - r["lines"]["1xBPFO"]["hz"])))
+            # the stored spectrum is the one the lines were read from, on the record's grid
             near = np.abs(f - r["lines"]["1xBPFO"]["hz"]) <= 1.01 * (f[1] - f[0])
             assert r["lines"]["1xBPFO"]["mm_s"] == pytest.approx(float(A[near].max()), rel=1e-6)
-            assert i >= 0
+            assert f[1] - f[0] == pytest.approx(r["df_hz"], rel=1e-12)
 
 
 def test_claims_table_has_all_eight_rows_with_a_verdict(run):

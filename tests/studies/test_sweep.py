@@ -1,5 +1,5 @@
-"""Sweeps over many cases: solvers.sweep (in memory) and the solvers.campaign engine (resumable
-table, local cores or Dask, Result and dataset export)."""
+"""The sweep engine (studies.sweep): a resumable table, local cores or Dask, Result and dataset
+export; the case vocabulary (studies.cases) and a run's numbers (studies.metrics)."""
 import json
 import math
 import os
@@ -13,29 +13,12 @@ import pytest
 from bearing_cy import G, Scenario
 from bearing_cy.analysis import amplitude_spectrum
 from solvers import simulate
-from solvers.campaign import (DatasetSpec, ResultsTable, amplitude_at, build_case, case_id,
-                              case_metrics, expand, run_sweep, signal_stats)
-from solvers.result import EventLog, Result
-from solvers.sweep import grid, summarize, sweep
-
-
-def test_grid_and_parallel_sweep_match_single_runs():
-    cases = grid(Scenario(), load=[12 * G, 32 * G], width=[0.5e-3, 1.0e-3])
-    assert [(round(c.load / G), c.defects[0].width) for c in cases] == [
-        (12, 0.5e-3), (12, 1.0e-3), (32, 0.5e-3), (32, 1.0e-3)]
-    rows = sweep(cases, duration=0.1, settle=0.05, workers=2, progress=False)
-    ref = summarize(simulate(cases[3], duration=0.1, settle=0.05))
-    assert rows[3]["scenario"] == cases[3]
-    assert rows[3]["1xBPFO_mm_s"] == pytest.approx(ref["1xBPFO_mm_s"], rel=1e-12)
-    # a wider spall is a deeper drop (psi 6 -> 24 um): more vibration at the same load
-    assert rows[1]["velocity_rms_mm_s"] > rows[0]["velocity_rms_mm_s"]
-    assert all(r["status"] == 0 for r in rows)
-
-
-def test_failed_case_does_not_stop_the_sweep():
-    rows = sweep([Scenario(), Scenario()], duration=0.02, settle=0.0, workers=1,
-                 progress=False, max_num_steps=5)
-    assert all(r["status"] == -1 and "CV_TOO_MUCH_WORK" in r["message"] for r in rows)
+from solvers.events import EventLog
+from solvers.result import Result
+from studies.cases import build_case, case_id
+from studies.dataset import DatasetSpec
+from studies.metrics import amplitude_at, case_metrics, signal_stats
+from studies.sweep import ResultsTable, expand, run_sweep
 
 
 # ============================================================================ the sweep engine
@@ -109,13 +92,22 @@ def test_case_metrics_of_a_synthetic_housing_signal():
     assert m["accel_crest"] == pytest.approx(math.sqrt(2), rel=1e-5)
 
 
-def test_engine_amplitudes_equal_summarize():
-    s, run = build_case({**FAST, "load_kg": 32})
-    r = simulate(s, **run)
-    m, ref = case_metrics(r), summarize(r)
-    for h in (1, 2, 3):
-        assert m[f"amp_{h}x_mm_s"] == ref[f"{h}xBPFO_mm_s"]
-    assert m["velocity_rms_mm_s"] == pytest.approx(ref["velocity_rms_mm_s"], rel=1e-12)
+def test_a_wider_spall_gives_more_vibration_and_the_rows_equal_single_runs(tmp_path):
+    cases = expand(FAST, {"width_mm": [0.5, 1.0]})
+    rep = run_sweep(cases, tmp_path / "t.parquet", workers=2, progress=False)
+    s, run = build_case(cases[1])
+    ref = case_metrics(simulate(s, **run))
+    assert rep.rows[1]["amp_1x_mm_s"] == ref["amp_1x_mm_s"]
+    # a wider spall is a deeper drop (psi 6 -> 24 um): more vibration at the same load
+    assert rep.rows[1]["velocity_rms_mm_s"] > rep.rows[0]["velocity_rms_mm_s"]
+
+
+def test_solver_options_of_every_solver_are_case_parameters():
+    # the four CVODE Newton knobs simulate accepts are sweep parameters too (one options table)
+    for k, v in (("lsetup_frequency", 10), ("jac_eval_frequency", 5), ("dgmax_lsetup", 0.2),
+                 ("fused_ops", True), ("dt", 1e-6), ("max_order", 3)):
+        s, run = build_case({k: v})
+        assert run[k] == v
 
 
 def test_case_ids_are_canonical():
@@ -139,7 +131,7 @@ def test_sweep_same_rows_on_local_cores_and_on_a_dask_cluster(tmp_path):
             distributed.Client(cluster) as client:
         dask = run_sweep(GRID4, tmp_path / "dask.parquet", scheduler=client, progress=False)
         # the CLI with a scheduler address (its own Client): the same cases, the same rows
-        from bearing_cy.cli import main
+        from studies.cli import main
         assert main(["sweep", "--vary", "race=outer,inner", "--loads-kg", "12", "32",
                      "--duration", "0.1", "--settle", "0.05", "--out", str(tmp_path / "cli"),
                      "--scheduler", cluster.scheduler_address, "--no-progress"]) == 0
@@ -151,8 +143,8 @@ def test_sweep_same_rows_on_local_cores_and_on_a_dask_cluster(tmp_path):
     assert _numeric_equal(local.rows, dask.rows) >= 25 * 4      # float columns compared
     # and the same numbers as a single run here
     s, run = build_case(GRID4[3])
-    ref = summarize(simulate(s, **run))
-    assert local.rows[3]["amp_1x_mm_s"] == ref["1xBPFI_mm_s"]
+    ref = case_metrics(simulate(s, **run))
+    assert local.rows[3]["amp_1x_mm_s"] == ref["amp_1x_mm_s"] and ref["fault"] == "BPFI"
     # a wider spread of numbers from the files as written
     import pyarrow.parquet as pq
     _numeric_equal(pq.read_table(tmp_path / "local.parquet").to_pylist(),
@@ -194,7 +186,7 @@ def test_a_killed_sweep_keeps_its_finished_rows(tmp_path):
     out = tmp_path / "sw"
     table = out / "sweep.parquet"
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    cmd = [sys.executable, "-m", "bearing_cy.cli", "sweep", "--loads-kg", "0", "12", "22", "32",
+    cmd = [sys.executable, "-m", "studies.cli", "sweep", "--loads-kg", "0", "12", "22", "32",
            "--contacts", "dry", "--duration", "0.3", "--settle", "0.05", "--workers", "1",
            "--out", str(out), "--no-progress"]
     p = subprocess.Popen(cmd, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -261,7 +253,7 @@ def test_results_kept_per_case(tmp_path):
     for r in rep.rows:
         res = Result.load(tmp_path / "res" / f"{r['case_id']}.npz")
         assert res.scenario.to_json() == r["scenario_json"]
-        assert summarize(res)[f"1x{r['fault']}_mm_s"] == r["amp_1x_mm_s"]
+        assert case_metrics(res)["amp_1x_mm_s"] == r["amp_1x_mm_s"]
 
 
 # ----------------------------------------------------------------------------- dataset export
@@ -321,7 +313,7 @@ def test_dataset_windows_and_labels_agree_with_the_event_log(tmp_path, rate):
 
 
 def test_core_imports_do_not_load_dask():
-    code = ("import sys, bearing_cy, solvers, solvers.sweep, solvers.campaign, bearing_cy.cli\n"
+    code = ("import sys, bearing_cy, solvers, studies.sweep, studies.jobs, studies.cli\n"
             "bad = [m for m in ('dask', 'distributed') if m in sys.modules]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -1,0 +1,198 @@
+"""One case vocabulary for the command line, the TOML sweeps and the reproduction, and one
+Scenario builder.
+
+A *case* is a flat dict of parameters laid over a base :class:`~bearing_cy.scenario.Scenario`.
+Parameter names (SI unless the name says otherwise):
+
+============================  =================================================================
+scenario                      ``bearing`` (preset name), ``speed`` (rad/s), ``load`` (N),
+                              ``lubricated``, ``unbalance`` (kg m), ``unbalance_phase`` (rad),
+                              ``theta0`` (rad)
+first defect                  ``race`` ("outer", "inner" or "none": healthy), ``width`` (m),
+                              ``depth`` (m), ``angle`` (rad)
+modelling options             ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value``,
+                              ``film_coupling``, ``ehl``, ``centrifugal`` (also as ``options.X``)
+rig, lubricant                ``rig.K_s``, ``rig.M_h``, ... ``lubricant.eta0``, ... (SI)
+run                           ``solver``, ``duration`` (s), ``settle`` (s), ``output_rate`` (Hz)
+solver options                every option of :data:`solvers.options.OPTIONS` (``rtol``,
+                              ``atol``, ``dt`` (s), ``method``, ``max_step`` (s), ...,
+                              ``lsetup_frequency``, ``fused_ops``)
+CLI-unit aliases              ``rpm``, ``load_kg``, ``load_n``, ``width_mm``, ``depth_mm``,
+                              ``angle_deg``, ``unbalance_gmm`` (:data:`bearing_cy.units.ALIASES`)
+============================  =================================================================
+
+The *case id* is the first 16 hex digits of the SHA-256 of the canonical case: the complete
+scenario (``Scenario.to_dict()``), the run and solver options given and the metric settings, as
+sorted JSON. Two specs of the same physical case share an id.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+
+import numpy as np
+
+from bearing_cy._validate import close_matches_hint
+from bearing_cy.units import ALIASES, G, to_si
+from solvers.options import option_names
+
+SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
+                   "theta0")
+DEFECT_FIELDS = ("race", "width", "depth", "angle")
+OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
+                 "centrifugal")
+RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
+SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
+RUN_DEFAULTS = {"solver": "cvode", "duration": 1.0, "settle": 0.2, "output_rate": 20000.0}
+
+
+def _sub_fields(prefix):
+    from bearing_cy.scenario import Lubricant, Options, Rig
+    cls = {"rig": Rig, "lubricant": Lubricant, "options": Options}[prefix]
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def accepted_names():
+    """Every parameter name a case may use."""
+    return (SCENARIO_FIELDS + DEFECT_FIELDS + OPTION_FIELDS + RUN_FIELDS + SOLVER_OPTION_FIELDS
+            + tuple(ALIASES) + tuple(f"rig.{n}" for n in _sub_fields("rig"))
+            + tuple(f"lubricant.{n}" for n in _sub_fields("lubricant"))
+            + tuple(f"options.{n}" for n in _sub_fields("options")))
+
+
+def canonical_params(params):
+    """A case's parameters with CLI-unit aliases converted to their SI names, checked.
+
+    Examples
+    --------
+    >>> p = canonical_params({"rpm": 1500, "load_kg": 10, "race": "inner"})
+    >>> round(p["speed"], 4), round(p["load"], 4), p["race"]
+    (157.0796, 98.0665, 'inner')
+    >>> canonical_params({"lsetup_frequency": 10})
+    {'lsetup_frequency': 10}
+    """
+    out = {}
+    names = accepted_names()
+    ok = set(names)
+    for k, v in dict(params).items():
+        if k not in ok:
+            # an unknown name is TypeError, as everywhere in the API (README, Errors)
+            raise TypeError(f"sweep parameter {k!r} is not known{close_matches_hint(k, names)} "
+                            f"Accepted: {', '.join(names)}")
+        if k.startswith("options."):
+            k = k[len("options."):]
+        try:
+            k, v = to_si(k, v)
+        except TypeError as e:
+            raise TypeError(f"sweep parameter {e}") from None
+        if k in out:
+            raise ValueError(f"sweep parameter {k!r} given twice (an alias and its SI name?)")
+        out[k] = v
+    return out
+
+
+def scenario_of(params, base=None):
+    """The Scenario of a case: ``params`` (names of the module docstring) laid over ``base``
+    (default ``Scenario()``). The one Scenario builder of the applications. Raises ValueError /
+    TypeError for a bad value.
+
+    Examples
+    --------
+    >>> s = scenario_of({"rpm": 1500, "load_kg": 12, "race": "inner", "width_mm": 0.3})
+    >>> s.defects[0].race, round(s.defects[0].width, 6), round(s.load / 9.80665, 6)
+    ('inner', 0.0003, 12.0)
+    """
+    from bearing_cy.defects import Defect
+    from bearing_cy.scenario import Scenario
+    p = canonical_params(params)
+    s = base if base is not None else Scenario()
+    sc = {k: p[k] for k in SCENARIO_FIELDS if k in p}
+    opt = {k: p[k] for k in OPTION_FIELDS if k in p}
+    rig = {k[4:]: v for k, v in p.items() if k.startswith("rig.")}
+    lub = {k[10:]: v for k, v in p.items() if k.startswith("lubricant.")}
+    dfx = {k: p[k] for k in DEFECT_FIELDS if k in p}
+    if opt:
+        sc["options"] = dataclasses.replace(s.options, **opt)
+    if rig:
+        sc["rig"] = dataclasses.replace(s.rig, **rig)
+    if lub:
+        sc["lubricant"] = dataclasses.replace(s.lubricant, **lub)
+    if dfx:
+        if dfx.get("race") == "none":
+            sc["defects"] = ()
+        else:
+            d0 = s.defects[0] if s.defects else Defect()
+            sc["defects"] = (dataclasses.replace(d0, **dfx),) + tuple(s.defects[1:])
+    return s.with_(**sc) if sc else s
+
+
+def run_of(params):
+    """The run and solver options of a case (``RUN_DEFAULTS`` where not given)."""
+    p = canonical_params(params)
+    run = dict(RUN_DEFAULTS)
+    run.update({k: p[k] for k in RUN_FIELDS if k in p})
+    run.update({k: p[k] for k in SOLVER_OPTION_FIELDS if k in p})
+    return run
+
+
+def build_case(params, base=None):
+    """(Scenario, run options) of one case: ``params`` laid over ``base``."""
+    return scenario_of(params, base), run_of(params)
+
+
+def jsonable(v):
+    """A numpy value as plain Python (JSON, Parquet)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    return v
+
+
+def case_id(scenario, run, metrics=None):
+    """Stable id of a case: 16 hex digits of the SHA-256 of its canonical JSON."""
+    doc = {"scenario": scenario.to_dict(), "run": {k: jsonable(v) for k, v in run.items()},
+           "metrics": metrics or {}}
+    txt = json.dumps(doc, sort_keys=True, default=jsonable)
+    return hashlib.sha256(txt.encode()).hexdigest()[:16]
+
+
+def bad_case_id(params):
+    """The id of a case whose parameters do not build (from the parameters as given)."""
+    txt = json.dumps({"invalid": {k: jsonable(v) for k, v in params.items()}}, sort_keys=True,
+                     default=repr)
+    return hashlib.sha256(txt.encode()).hexdigest()[:16]
+
+
+def scenario_columns(s):
+    """The table's parameter columns of a scenario (SI, plus rpm / kg / mm / degrees)."""
+    d = s.defects[0] if s.defects else None
+    nan = float("nan")
+    o = s.options
+    return {"bearing": s.bearing.name, "speed": float(s.speed),
+            "rpm": float(s.speed) * 60 / (2 * math.pi), "load": float(s.load),
+            "load_kg": float(s.load) / G, "lubricated": bool(s.lubricated),
+            "n_defects": len(s.defects), "race": d.race if d else "none",
+            "width": float(d.width) if d else nan, "width_mm": float(d.width) * 1e3 if d else nan,
+            "depth": float(d.depth) if d else nan, "depth_mm": float(d.depth) * 1e3 if d else nan,
+            "angle": float(d.angle) if d else nan,
+            "angle_deg": math.degrees(d.angle) if d else nan,
+            "unbalance": float(s.unbalance), "housing": o.housing, "weights": bool(o.weights),
+            "dry_damping": o.dry_damping,
+            "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
+            "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal)}
+
+
+def param_columns(params, scenario, run):
+    """A table row's parameter columns: the scenario's, the rig/lubricant fields given, the run."""
+    row = scenario_columns(scenario)
+    for k, v in canonical_params(params).items():
+        if k.startswith(("rig.", "lubricant.")):
+            row[k] = float(v)
+    for k, v in run.items():
+        if k == "atol" and not np.isscalar(v):
+            v = json.dumps(jsonable(v))
+        row[k] = float(v) if k in ("duration", "settle", "output_rate") else jsonable(v)
+    return row

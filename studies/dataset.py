@@ -1,0 +1,147 @@
+"""Dataset export for machine learning: each case's housing signals cut into windows, with
+per-sample labels from the event log (schema: :mod:`studies.sweep`, "Dataset export").
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from bearing_cy._io import atomic_path
+from bearing_cy._validate import check_real
+
+CHANNELS = ("acceleration", "velocity", "displacement")
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """Windowed, labelled signals for machine learning (schema: module docstring).
+
+    Parameters
+    ----------
+    path : str
+        Output folder.
+    rate : float
+        Sample rate of the signals, Hz (<= the cases' output rate; default 20 kHz).
+    window : int
+        Samples per window (default 2048).
+    hop : int or None
+        Samples between window starts (default: ``window``, no overlap).
+    channels : tuple of str
+        Housing signals: ``acceleration`` (m/s^2), ``velocity`` (m/s), ``displacement`` (m).
+    """
+
+    path: str
+    rate: float = 20000.0
+    window: int = 2048
+    hop: object = None
+    channels: tuple = ("acceleration",)
+
+    def __post_init__(self):
+        check_real("dataset rate", self.rate, "Hz", 100.0, 1e7)
+        for nm in ("window", "hop"):
+            v = getattr(self, nm)
+            if v is None and nm == "hop":
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"dataset {nm} (samples) = {v!r}; accepted: an integer >= 1")
+        ch = (self.channels,) if isinstance(self.channels, str) else tuple(self.channels)
+        if not ch or any(c not in CHANNELS for c in ch):
+            raise ValueError(f"dataset channels = {self.channels!r}; choose from "
+                             f"{', '.join(CHANNELS)}")
+        object.__setattr__(self, "channels", ch)
+
+    @property
+    def step(self):
+        return self.window if self.hop is None else int(self.hop)
+
+
+def passages(events):
+    """Defect passages of an event log: arrays ``ball, defect, race, entry, exit`` (s), in entry
+    order. A ball inside at the start gets entry -inf, one still inside at the end exit +inf."""
+    open_, rows = {}, []
+    for i in np.argsort(events.t, kind="stable"):
+        key = (int(events.ball[i]), int(events.defect[i]))
+        if events.kind[i] > 0:
+            open_[key] = (float(events.t[i]), int(events.race[i]))
+        else:
+            t_in, race = open_.pop(key, (-math.inf, int(events.race[i])))
+            rows.append((key[0], key[1], race, t_in, float(events.t[i])))
+    rows += [(b, d, race, t_in, math.inf) for (b, d), (t_in, race) in open_.items()]
+    rows.sort(key=lambda r: r[3])
+    cols = list(zip(*rows)) if rows else [()] * 5
+    return {"ball": np.array(cols[0], dtype=np.int16), "defect": np.array(cols[1], dtype=np.int16),
+            "race": np.array(cols[2], dtype=np.int8), "entry": np.array(cols[3], dtype=float),
+            "exit": np.array(cols[4], dtype=float)}
+
+
+def sample_labels(t, pas):
+    """Per-sample labels at times ``t`` from :func:`passages`: ``in_defect``, ``passage``,
+    ``last_passage``, ``ball``."""
+    passage = np.full(t.shape, -1, dtype=np.int32)
+    for k in range(len(pas["entry"])):      # entry order: the latest-entered passage wins
+        passage[(t >= pas["entry"][k]) & (t <= pas["exit"][k])] = k
+    last = (np.searchsorted(pas["entry"], t, side="right") - 1).astype(np.int32)
+    ball = np.where(passage >= 0, pas["ball"][np.maximum(passage, 0)] if len(pas["ball"])
+                    else -1, -1).astype(np.int16)
+    return {"in_defect": (passage >= 0).astype(np.uint8), "passage": passage,
+            "last_passage": last, "ball": ball}
+
+
+def dataset_arrays(result, spec):
+    """The arrays of one case's dataset file (schema: module docstring)."""
+    sigs = []
+    for ch in spec.channels:
+        if abs(spec.rate - result.fs) <= 1e-9 * spec.rate:
+            sigs.append(np.asarray(result.signal(ch)))
+        else:
+            sigs.append(result.sensor(ch, fs=spec.rate)[1])
+    n = min(len(x) for x in sigs)
+    X = np.stack([x[:n] for x in sigs])                   # (channels, n)
+    t = result.t[0] + np.arange(n) / spec.rate
+    step = spec.step
+    n_win = (n - spec.window) // step + 1 if n >= spec.window else 0
+    starts = np.arange(n_win) * step
+    idx = starts[:, None] + np.arange(spec.window)[None, :]
+    pas = passages(result.events)
+    lab = sample_labels(t[idx], pas) if n_win else sample_labels(np.zeros((0, spec.window)), pas)
+    return {"x": np.ascontiguousarray(X[:, idx].transpose(1, 0, 2), dtype=np.float32),
+            "t0": t[starts], "rate": np.float64(spec.rate), "window": np.int64(spec.window),
+            "hop": np.int64(step), "channels": np.array(spec.channels),
+            **lab, **{f"passage_{k}": v for k, v in pas.items()}}
+
+
+def write_case(spec, cid, params, data):
+    """``<spec.path>/<cid>.npz``: the arrays of :func:`dataset_arrays`, the case id and its
+    parameters (``params_json``), written atomically."""
+    with atomic_path(os.path.join(spec.path, f"{cid}.npz")) as tmp:
+        np.savez_compressed(tmp, case_id=np.array(cid),
+                            params_json=np.array(json.dumps(params)), **data)
+
+
+def write_index(spec, params_by_case):
+    """``<spec.path>/index.parquet``: one row per case file there (``case_id``, ``file``,
+    ``n_windows``, ``window``, ``hop``, ``rate``, ``channels`` and the case's parameters)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    out = []
+    for cid, params in params_by_case.items():
+        p = os.path.join(spec.path, f"{cid}.npz")
+        if not os.path.exists(p):
+            continue
+        with np.load(p, allow_pickle=False) as z:
+            nw, win, hop = int(z["x"].shape[0]), int(z["window"]), int(z["hop"])
+            rate, ch = float(z["rate"]), ",".join(str(c) for c in z["channels"])
+        out.append({"case_id": cid, "file": f"{cid}.npz", "n_windows": nw, "window": win,
+                    "hop": hop, "rate": rate, "channels": ch,
+                    **{k: v for k, v in params.items() if k != "case_id"}})
+    if out:
+        keys = []
+        for r in out:
+            keys += [k for k in r if k not in keys]
+        with atomic_path(os.path.join(spec.path, "index.parquet")) as tmp:
+            pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in out]),
+                           str(tmp))

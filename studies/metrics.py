@@ -1,0 +1,156 @@
+"""The numbers of a run, defined once: the instrument record, the amplitude at a line, the
+signal statistics, and the documents built from them (the CLI's ``summary.json``, the sweep
+table's metric columns; the reproduction reads its lines with :func:`line_bin` too).
+
+What is measured is what a housing sensor sees: the housing velocity through the instrument
+(``Result.sensor``, anti-aliased, mm/s), a Hann window, and the amplitude at a line read as the
+largest bin within one bin of its kinematic frequency.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+INSTRUMENT_FS = 1000.0       # Hz: the paper's instrument
+RECORD_SAMPLES = 4096        # the paper's record
+
+
+def fault_frequency(scenario):
+    """(name, Hz) of the line a scenario's first defect excites: BPFO or BPFI; for a healthy
+    bearing the varying-compliance line N_b x FTF (``VC``).
+
+    Examples
+    --------
+    >>> from bearing_cy import Scenario
+    >>> name, f = fault_frequency(Scenario())
+    >>> name, round(f, 2)
+    ('BPFO', 77.28)
+    """
+    fr = scenario.frequencies()
+    if not scenario.defects:
+        return "VC", scenario.bearing.n_balls * fr["ftf"]
+    return ("BPFO", fr["bpfo"]) if scenario.defects[0].race == "outer" else ("BPFI", fr["bpfi"])
+
+
+def velocity_record(result, fs=INSTRUMENT_FS, n=None, margin_s=0.0):
+    """The instrument's housing velocity record, m/s at ``fs``: the last ``n`` samples (None:
+    every sample) before a margin of ``margin_s`` at the end (the anti-alias filter's edge),
+    or every sample a run too short for both has."""
+    _, v = result.sensor("velocity", fs)
+    if n is None:
+        return v
+    margin = int(round(margin_s * fs))
+    if len(v) >= n + margin:
+        return v[len(v) - margin - n:len(v) - margin]
+    return v[-n:] if len(v) > n else v
+
+
+def line_bin(f, A, f0, tol_bins=1.0):
+    """Index of the largest bin within ``tol_bins`` bins of ``f0`` (None: no bin there)."""
+    df = f[1] - f[0]
+    near = np.flatnonzero(np.abs(f - f0) <= (tol_bins + 0.01) * df)
+    return int(near[np.argmax(A[near])]) if near.size else None
+
+
+def amplitude_at(f, A, f0, tol_bins=1.0):
+    """Largest amplitude within ``tol_bins`` bins of ``f0`` (NaN when no bin is there).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bearing_cy.analysis import amplitude_spectrum
+    >>> t = np.arange(1000) / 1000.0
+    >>> f, A = amplitude_spectrum(2.5 * np.sin(2 * np.pi * 50 * t), 1000.0)
+    >>> round(amplitude_at(f, A, 50.4), 6)
+    2.5
+    """
+    i = line_bin(f, A, f0, tol_bins)
+    return float("nan") if i is None else float(A[i])
+
+
+def signal_stats(x):
+    """RMS, peak |x|, kurtosis m4/m2^2 and crest factor peak/RMS of ``x`` with its mean removed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = signal_stats(np.sin(2 * np.pi * np.arange(400) / 40))
+    >>> round(s["rms"], 6), round(s["kurtosis"], 6), round(s["crest"], 6)
+    (0.707107, 1.5, 1.414214)
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        nan = float("nan")
+        return {"rms": nan, "peak": nan, "kurtosis": nan, "crest": nan}
+    x = x - x.mean()
+    m2 = float(np.mean(x * x))
+    rms = math.sqrt(m2)
+    peak = float(np.max(np.abs(x)))
+    kurt = float(np.mean(x ** 4) / m2 ** 2) if m2 > 0 else float("nan")
+    return {"rms": rms, "peak": peak, "kurtosis": kurt,
+            "crest": peak / rms if rms > 0 else float("nan")}
+
+
+def velocity_rms_mm_s(v):
+    """RMS of a velocity record (m/s), mean removed, in mm/s."""
+    return signal_stats(v)["rms"] * 1e3
+
+
+STAT_KEYS = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
+             "newton_fails", "wall_s")
+
+
+def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20):
+    """``summary.json`` of a simulation: solver, counters, frequencies, labelled velocity peaks
+    (mm/s at the instrument, over the last ``n`` samples: the paper's record) and the velocity
+    RMS of that record."""
+    from bearing_cy.analysis import peak_table
+    v = velocity_record(result, fs)
+    n = min(n, len(v))
+    f, A = result.spectrum(fs=fs, n=n)
+    table = peak_table(f, A, result.spectrum_bands(fs / 2))
+    st = result.stats
+    return {
+        "solver": result.solver,
+        "status": result.status, "message": result.message,
+        "stats": {k: st.get(k) for k in STAT_KEYS},
+        "frequencies": result.scenario.frequencies(),
+        "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"]}
+                  for p in table[:n_peaks]],
+        "velocity_rms_mm_s": velocity_rms_mm_s(v[-n:]),
+        "instrument": {"fs_hz": fs, "samples": n},
+        "simulated": result.options,
+    }
+
+
+def case_metrics(result, fs=INSTRUMENT_FS, n_harmonics=3):
+    """The sweep table's amplitude and signal-statistic columns of one Result (schema:
+    :mod:`studies.sweep`): the amplitudes at 1..n x the fault frequency and at the shaft
+    frequency (whole instrument record), the velocity statistics at the instrument and the
+    acceleration statistics at the output rate."""
+    s = result.scenario
+    name, f0 = fault_frequency(s)
+    f, A = result.spectrum(fs=fs)
+    fr = s.frequencies()["fr"]
+    out = {"fault": name, "fault_hz": float(f0)}
+    for h in range(1, n_harmonics + 1):
+        out[f"amp_{h}x_mm_s"] = amplitude_at(f, A, h * f0)
+    out["shaft_hz"] = float(fr)
+    out["amp_shaft_mm_s"] = amplitude_at(f, A, fr)
+    vs = signal_stats(velocity_record(result, fs))
+    out.update({"velocity_rms_mm_s": vs["rms"] * 1e3, "velocity_peak_mm_s": vs["peak"] * 1e3,
+                "velocity_kurtosis": vs["kurtosis"], "velocity_crest": vs["crest"]})
+    a = signal_stats(result.a_h)
+    out.update({"accel_rms_m_s2": a["rms"], "accel_peak_m_s2": a["peak"],
+                "accel_kurtosis": a["kurtosis"], "accel_crest": a["crest"]})
+    return out
+
+
+def nan_metrics(n_harmonics):
+    """The metric columns of a case that has none (failed): NaN, fault None."""
+    keys = (["fault_hz"] + [f"amp_{h}x_mm_s" for h in range(1, n_harmonics + 1)]
+            + ["shaft_hz", "amp_shaft_mm_s", "velocity_rms_mm_s", "velocity_peak_mm_s",
+               "velocity_kurtosis", "velocity_crest", "accel_rms_m_s2", "accel_peak_m_s2",
+               "accel_kurtosis", "accel_crest"])
+    return {"fault": None, **{k: float("nan") for k in keys}}

@@ -1,0 +1,396 @@
+"""Run the study and write its report: :func:`reproduce` (the cases, then :func:`analyse`),
+:func:`render` (Markdown, one function per section, every number from the run document),
+:func:`write_report` and :func:`report_from` (re-analyse a stored run).
+
+The report is written whole or not at all: the README is rendered from the JSON before any file
+is written, and every file goes through a temporary name renamed onto it when complete
+(``bearing_cy._io``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from bearing_cy._io import atomic_path, atomic_write
+from bearing_cy._validate import check_real
+
+from .figures import report_figures
+from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _share, _steps,
+                    run_cases, study_cases)
+from .tables import analyse, figure_cases
+
+
+def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
+              speed_sweep=True, sensitivity=True, scheduler=None):
+    """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
+    and the per-case spectra ``{"f": ..., "A_<i>": ...}`` (i indexes ``doc["cases"]``).
+
+    Parameters
+    ----------
+    reduced : bool
+        The CI-sized study: 2 loads x 2 widths x 2 races x 2 contacts + healthy, a smaller
+        sensitivity set and 2 speeds; default duration 0.1 s after 0.05 s settling.
+    duration, settle : float or None
+        Simulated s kept per case and s discarded first (full default: 4.2 s, so that 4096
+        instrument samples fit before the filter margin; settling 0.2 s, MODEL.md D6).
+    workers : int or None
+        Processes (default: the CPU count).
+    speed_sweep, sensitivity : bool
+        Run those parts.
+    scheduler : str or distributed.Client, optional
+        Run the cases on this Dask cluster instead of local processes.
+
+    Examples
+    --------
+    >>> from studies.shah2019 import study_cases
+    >>> grid, sens, speed = study_cases(reduced=True)
+    >>> len(grid), sorted({c["race"] for c in grid})
+    (20, ['inner', 'none', 'outer'])
+    """
+    duration = check_real("duration", (0.1 if reduced else 4.2) if duration is None
+                          else duration, "s", 0.0, 1e3, lo_open=True)
+    settle = check_real("settle", (0.05 if reduced else 0.2) if settle is None else settle,
+                        "s", 0.0, 1e3)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"workers = {workers!r}: give a positive integer")
+    grid, sens, speed = study_cases(reduced)
+    if not sensitivity:
+        sens = []
+    if not speed_sweep:
+        speed = []
+    cases = grid + sens + speed
+    load0 = os.getloadavg() if hasattr(os, "getloadavg") else None
+    wall = {}
+    rows = []
+    for part, cs in (("grid", grid), ("sensitivity", sens), ("speed", speed)):
+        if not cs:
+            continue
+        t0 = time.perf_counter()
+        rows += run_cases(cs, duration=duration, settle=settle, workers=workers,
+                          scheduler=scheduler, progress=progress, label=part)
+        wall[part] = time.perf_counter() - t0
+    spectra = {}
+    out = []
+    for i, (c, r) in enumerate(zip(cases, rows)):
+        r = dict(r)
+        A, f = r.pop("_spectrum", None), r.pop("_f", None)
+        if A is not None:
+            spectra[f"A_{i}"] = A
+            spectra.setdefault(f"f_{len(A)}", f.astype(np.float64))
+        out.append({"id": i, **c, **r})
+    load1 = os.getloadavg() if hasattr(os, "getloadavg") else None
+    doc = {
+        "command": "bearing-cy reproduce shah2019" + (" --reduced" if reduced else ""),
+        "settings": {"reduced": reduced, "duration_s": duration, "settle_s": settle,
+                     "solver": "cvode", "instrument_fs_hz": 1000.0, "record_samples": 4096,
+                     "window": "hann", "workers": workers or os.cpu_count()},
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
+                    "python": platform.python_version(), "loadavg_before": load0,
+                    "loadavg_after": load1},
+        "wall_s": {**wall, "total": sum(wall.values())},
+        "started_utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "paper": PAPER,
+        "rules": RULES,
+        "cases": out,
+    }
+    analyse(doc)
+    return doc, spectra
+
+
+# ----------------------------------------------------------------------------------------------
+def _f(x, nd=3):
+    """Numbers in the report: ``nd`` significant digits."""
+    if x is None:
+        return "–"
+    if isinstance(x, float) and x != x:
+        return "n/a"
+    return f"{x:.{nd}g}"
+
+
+def _hz(x):
+    return "–" if x is None else f"{x:.2f}"
+
+
+def _title(doc, c, w):
+    P = c.P
+    w("# Reproduction of Shah & Patel (2019)\n")
+    w(f"Generated by `{doc['command']}` on {doc['started_utc']}; every number below comes from "
+      f"that run ([results.json](results.json), spectra in `spectra.npz`). The paper's numbers "
+      f"are data in `studies/shah2019/study.py` (`PAPER`), each with the section it is printed in. "
+      f"Paper: {P['citation']}.\n")
+
+
+def _run(doc, c, w):
+    P, S, grid, loads, widths, nfail = c.P, c.S, c.grid, c.loads, c.widths, c.nfail
+    w("## The run\n")
+    w(f"- Grid: loads {', '.join(_f(m) for m in loads)} kg (applied; the housing and hanger "
+      f"weights are added, MODEL.md D3), defect widths {', '.join(_f(x) for x in widths)} mm "
+      f"(depth {P['depth_mm']:g} mm, at the load-zone centre), outer and inner race, dry and "
+      f"lubricated, and the healthy bearing, at {P['speed_rpm']:g} rpm: {len(grid)} cases.")
+    w(f"- Each case: CVODE (the project's default), {S['settle_s']:g} s settling discarded, "
+      f"{S['duration_s']:g} s kept; the housing velocity through the 1 kHz instrument "
+      f"(anti-aliased); a record of {_select(doc, group='grid')[0]['samples'] if grid else 0} "
+      f"samples (the paper's: {P['instrument']['samples']}), Hann window, resolution "
+      f"{_f(grid[0]['df_hz'] if grid else float('nan'))} Hz. Model defaults of docs/model.md "
+      f"(reconstructed EHL film, instantaneous coefficients, series coupling; dry tangent "
+      f"damping; loss factor 6e-4).")
+    wl = doc["wall_s"]
+    w(f"- Wall time: grid {_f(wl.get('grid', float('nan')))} s, sensitivity "
+      f"{_f(wl.get('sensitivity', float('nan')))} s, speed sweep "
+      f"{_f(wl.get('speed', float('nan')))} s, total {_f(wl['total'])} s with "
+      f"{S['workers']} worker processes on {doc['machine']['cpus']} CPUs "
+      f"(load average before/after: {_load(doc['machine']['loadavg_before'])} / "
+      f"{_load(doc['machine']['loadavg_after'])}; the machine was shared with other jobs).")
+    w(f"- Failed cases: {nfail}.\n")
+
+
+def _spectra(doc, c, w):
+    w("## Spectra of the paper's Figs. 8, 9 and 21\n")
+    titles = {"8": "Fig. 8: healthy bearing, 12 kg", "9": "Fig. 9: inner race 0.3 mm, 12 kg",
+              "21": "Fig. 21: outer race 0.3 mm, 22 kg"}
+    for fig, d in figure_cases(doc).items():
+        w(f"### {titles[fig]}\n")
+        w(f"![{titles[fig]}](fig{fig}_spectra.png)\n")
+        w("| contact | strongest lines in 2-400 Hz (bin frequency, Hz: mm/s) | velocity RMS, "
+          "mm/s |")
+        w("|---|---|---|")
+        for contact, r in d.items():
+            w(f"| {contact} | " + ", ".join(f"{_hz(a)}: {_f(b)}" for a, b in r["top_peaks"])
+              + f" | {_f(r['velocity_rms_mm_s'])} |")
+        w("")
+    ph = c.ph
+    w(f"The shaft and housing together on the cantilever have their mode at "
+      f"√(K_s/(M_s + M_h))/2π = {ph['mode_hz']:.1f} Hz; the harmonics of the defect frequency "
+      f"near it are amplified. The instrument band is exact to 400 Hz; 400-500 Hz is partly "
+      f"attenuated by the anti-alias filter, as in a real 1 kHz instrument.\n")
+
+
+def _frequencies(doc, c, w):
+    P, kin = c.P, c.kin
+    w("## Frequency table\n")
+    w(f"Kinematic frequencies at {P['speed_rpm']:g} rpm (`Scenario.frequencies()`): f_s = "
+      f"{_hz(kin['fr'])} Hz, FTF = {_hz(kin['ftf'])} Hz, BPFO = {_hz(kin['bpfo'])} Hz, BPFI = "
+      f"{_hz(kin['bpfi'])} Hz, f_s − FTF = {_hz(kin['fr_minus_ftf'])} Hz. Our peak: the "
+      f"largest bin within ±{100 * PEAK_WINDOW:g} % of the kinematic frequency, interpolated "
+      f"(Gaussian); \"(floor)\" marks a peak that is not a present line. Error: against the "
+      f"paper's measured value where it gives one, else against the kinematic value.\n")
+    w("| line | paper's figure | kinematic, Hz | paper computed, Hz | paper measured, Hz | "
+      "ours dry, Hz | error dry | ours lubricated, Hz | error lubricated |")
+    w("|---|---|---|---|---|---|---|---|---|")
+    for r in doc["frequency_table"]:
+        cells = []
+        for contact in ("dry", "lubricated"):
+            c = r.get(contact)
+            if c is None:
+                cells += ["–", "–"]
+            else:
+                cells += [f"{_hz(c['peak_hz'])}{'' if c['present'] else ' (floor)'}",
+                          f"{c['error_pct']:.2f} %"]
+        w(f"| {r['line']} | {r['figure']} | {_hz(r['kinematic_hz'])} | "
+          f"{_hz(r['paper_computed_hz'])} | {_hz(r['paper_measured_hz'])} | " + " | ".join(cells)
+          + " |")
+    me = P["max_frequency_error_pct"]
+    w(f"\nThe paper's largest simulated-against-measured defect-frequency differences "
+      f"({P['sources']['max_error']}): {me['dry']:g} % dry, {me['lubricated']:g} % lubricated; "
+      f"for f_s in the healthy spectra ({P['sources']['fs']}): {P['fs_error_pct']['dry']:g} % "
+      f"dry, {P['fs_error_pct']['lubricated']:g} % lubricated. Our simulated lines sit at the "
+      f"kinematic frequencies (the balls roll without slip in the model), so our differences "
+      f"from the paper's measured values are those of the kinematics.\n")
+
+
+def _amplitudes(doc, c, w):
+    loads, widths = c.loads, c.widths
+    w("## Amplitude at the defect frequency against load and defect size\n")
+    w("As the paper's Figs. 10, 14-16 (inner race, against load), 25-28 (outer race, against "
+      "load), 17-20 and 29-31 (against size); dry beside lubricated.\n")
+    w("![against load](amplitude_vs_load.png)\n")
+    w("![against size](amplitude_vs_size.png)\n")
+    for race, name in (("outer", "BPFO"), ("inner", "BPFI")):
+        w(f"1×{name} amplitude, mm/s, {race} race (rows: load; columns: width, dry | "
+          f"lubricated):\n")
+        w("| load, kg | " + " | ".join(f"{_f(x)} mm dry" for x in widths) + " | "
+          + " | ".join(f"{_f(x)} mm lub." for x in widths) + " |")
+        w("|---" * (1 + 2 * len(widths)) + "|")
+        for m in loads:
+            cells = []
+            for lub in (False, True):
+                for x in widths:
+                    rs = _select(doc, group="grid", race=race, load_kg=m, width_mm=x,
+                                 lubricated=lub)
+                    cells.append(_f(rs[0]["fault_mm_s"]) if rs else "–")
+            w(f"| {_f(m)} | " + " | ".join(cells) + " |")
+        w("")
+
+
+def _claims(doc, c, w):
+    w("## The paper's claims\n")
+    w("Rules: " + "; ".join(f"{v}" for v in doc["rules"].values()) + ".\n")
+    w("| # | the paper says | source | our number | verdict |")
+    w("|---|---|---|---|---|")
+    for c in doc["claims"]:
+        w(f"| {c['n']} | {c['claim']} | {c['source']} | {c['number']} | **{c['verdict']}** |")
+    w("")
+    dis = [c for c in doc["claims"] if c["why"]]
+    if dis:
+        w("### Where we disagree, and why (the model's physics)\n")
+        for c in dis:
+            w(f"- **Claim {c['n']}.** {c['why']}")
+        w("")
+
+
+def _sensitivity(doc, c, w):
+    w("## Sensitivity: the reconstructed film and the loss factor\n")
+    if doc["sensitivity"]:
+        sk = sorted({(r["race"], r["load_kg"], r["width_mm"]) for r in
+                     _select(doc, group="sensitivity")})
+        sl = sorted({k[1] for k in sk})
+        sw = sorted({k[2] for k in sk})
+        w(f"The film regressions (MODEL.md §6) are our reconstruction (confidence [L]); the loss "
+          f"factor (MODEL.md §7, η in C = ηK/ω) is not given by the paper (steel: 2e-4 to "
+          f"1e-3; default 6e-4). The lubricated cases at {', '.join(_f(m) for m in sl)} kg, "
+          f"widths {', '.join(_f(x) for x in sw)} mm, both races, rerun with each change "
+          f"(`Lubricant(k_ehl_scale=…, c_ehl_scale=…)`, `Options(ehl=\"frozen\")`, "
+          f"`Options(film_coupling=\"paper\")`, `Rig(loss_factor=…)`; the loss-factor rows "
+          f"rerun the dry cases too). Ratios are medians over the cases; the last columns decide "
+          f"claim 7 on this subset with the rule above. This is the model's uncertainty.\n")
+        w("| variant | cases | lubricated 1× line / default, outer | … inner | lubricated/dry, "
+          "outer | lubricated/dry, inner | RMS / default, outer | RMS / default, inner | "
+          "lubricated below dry | claim 7 |")
+        w("|---|---|---|---|---|---|---|---|---|---|")
+        for r in doc["sensitivity"]:
+            w(f"| {r['variant']} | {r['cases']} | {_f(r['ratio_to_baseline_outer'])} | "
+              f"{_f(r['ratio_to_baseline_inner'])} | {_f(r['lub_over_dry_outer'])} | "
+              f"{_f(r['lub_over_dry_inner'])} | {_f(r['rms_ratio_outer'])} | "
+              f"{_f(r['rms_ratio_inner'])} | {_pct(r['share_lub_below_dry'])} | "
+              f"{r['claim7']} |")
+        w("\n![sensitivity](sensitivity.png)\n")
+    else:
+        w("Not run.\n")
+
+
+def _speed(doc, c, w):
+    ph = c.ph
+    w("## Beyond the paper: amplitude against speed\n")
+    if doc["speed"]:
+        rp = sorted({r["rpm"] for r in doc["speed"]})
+        w(f"Defect {SPEED_CASE['width_mm']:g} mm, {SPEED_CASE['load_kg']:g} kg, "
+          f"{rp[0]:g}-{rp[-1]:g} rpm. The structural damping C = ηK/ω falls as the speed "
+          f"rises (Genta's law, MODEL.md §7), and a harmonic of the defect frequency crossing "
+          f"the {ph['mode_hz']:.0f} Hz mode raises the RMS.\n")
+        st = _steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
+        sh = _share(b > a for *_, a, b in st)
+        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({_pct(sh[0])}). "
+          f"The RMS follows the harmonic of the defect frequency nearest the mode (the last "
+          f"columns) and how much of it the 1 kHz instrument passes (its anti-alias filter "
+          f"cuts above 400 Hz). For the inner race the sidebands n·BPFI ± m·f_s fill the "
+          f"band as well, so its column explains less.\n")
+        w("![speed](amplitude_vs_speed.png)\n")
+        w("| rpm | " + " | ".join(f"{race} {'lub.' if lub else 'dry'}, 1× mm/s"
+                                   for race in ("outer", "inner") for lub in (False, True))
+          + " | " + " | ".join(f"{race} {'lub.' if lub else 'dry'}, RMS mm/s"
+                               for race in ("outer", "inner") for lub in (False, True))
+          + " | harmonic nearest the mode, outer | … inner |")
+        w("|---" * 11 + "|")
+        for n in rp:
+            cells = []
+            for key in ("fault_mm_s", "velocity_rms_mm_s"):
+                for race in ("outer", "inner"):
+                    for lub in (False, True):
+                        rs = [r for r in doc["speed"] if r["rpm"] == n and r["race"] == race
+                              and r["lubricated"] == lub]
+                        cells.append(_f(rs[0][key]) if rs else "–")
+            for race in ("outer", "inner"):
+                rs = [r for r in doc["speed"] if r["rpm"] == n and r["race"] == race]
+                cells.append(f"{rs[0]['near_mode_n']}× = {rs[0]['near_mode_hz']:.1f} Hz"
+                             if rs else "–")
+            w(f"| {_f(n, 4)} | " + " | ".join(cells) + " |")
+        w("")
+    else:
+        w("Not run.\n")
+
+
+@dataclass
+class _Context:
+    """What several sections of the report read."""
+
+    P: dict           # the paper's numbers
+    S: dict           # the run's settings
+    kin: dict         # kinematic frequencies
+    ph: dict          # the numbers the explanations quote
+    grid: list        # the grid cases that ran
+    loads: list
+    widths: list
+    nfail: int
+
+    @classmethod
+    def of(cls, doc):
+        grid = _select(doc, group="grid")
+        return cls(P=doc["paper"], S=doc["settings"], kin=doc["kinematics"], ph=doc["physics"],
+                   grid=grid, loads=sorted({r["load_kg"] for r in grid}),
+                   widths=sorted({r["width_mm"] for r in grid if r["race"] != "none"}),
+                   nfail=sum(1 for r in doc["cases"] if not _ok(r)))
+
+
+SECTIONS = (_title, _run, _spectra, _frequencies, _amplitudes, _claims, _sensitivity, _speed)
+
+
+def render(doc):
+    """The report (Markdown) of a run document: every number comes from ``doc``; one function
+    per section (:data:`SECTIONS`)."""
+    c = _Context.of(doc)
+    L = []
+    for section in SECTIONS:
+        section(doc, c, L.append)
+    return "\n".join(L) + "\n"
+
+
+def _load(x):
+    return "n/a" if not x else " ".join(f"{v:.2f}" for v in x)
+
+
+def write_report(doc, spectra, out):
+    """Write ``results.json``, ``spectra.npz``, the figures and ``README.md`` into ``out``;
+    returns the paths written. The README is rendered from the JSON as stored, before anything
+    is written (a failing render leaves the old report), and each file appears whole."""
+    text = json.dumps(doc, indent=1, default=_json_default, allow_nan=True)
+    readme = render(json.loads(text))      # render what is stored: the report is the JSON's
+    os.makedirs(out, exist_ok=True)
+    paths = [os.path.join(out, "results.json"), os.path.join(out, "spectra.npz")]
+    with atomic_write(paths[0]) as fh:
+        fh.write(text)
+    with atomic_path(paths[1]) as tmp:
+        np.savez_compressed(tmp, **spectra)
+    paths += [str(x) for x in report_figures(doc, spectra, out)]
+    paths.append(os.path.join(out, "README.md"))
+    with atomic_write(paths[-1]) as fh:
+        fh.write(readme)
+    return paths
+
+
+def report_from(out):
+    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``out``) and rewrite
+    its report and figures: the cases are not simulated again; the claims, tables and
+    explanations are recomputed from them with this package's rules."""
+    with open(os.path.join(out, "results.json")) as fh:
+        doc = json.load(fh)
+    doc["paper"], doc["rules"] = PAPER, RULES
+    analyse(doc)
+    with np.load(os.path.join(out, "spectra.npz")) as z:
+        spectra = {k: z[k] for k in z.files}
+    return doc, write_report(doc, spectra, out)
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)

@@ -1,0 +1,196 @@
+"""The Rerun viewer process: open a recording in the native viewer or serve the web viewer on
+127.0.0.1, as a child process that ends with its parent (``bearing-cy view``).
+
+Needs the ``rerun`` executable of rerun-sdk (the ``viz`` extra); nothing else of Rerun is
+imported.
+"""
+from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import webbrowser
+from pathlib import Path
+
+
+def rerun_executable():
+    """The ``rerun`` command: next to the running Python first, then on PATH."""
+    here = Path(sys.executable).parent
+    for name in ("rerun", "rerun.exe"):
+        p = here / name
+        if p.is_file() and os.access(p, os.X_OK):
+            return str(p)
+    p = shutil.which("rerun")
+    if p is None:
+        raise FileNotFoundError("the `rerun` executable was not found next to "
+                                f"{sys.executable} nor on PATH; pip install 'rerun-sdk==0.41.*'")
+    return p
+
+
+def _free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _port_open(port, host="127.0.0.1"):
+    try:
+        with socket.create_connection((host, port), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
+class ViewerProcess:
+    """A running Rerun viewer child (native or web). ``close()`` ends it and its children (the
+    ``rerun`` script starts the native binary as a child); also called at interpreter exit."""
+
+    def __init__(self, proc, web, port, grpc_port, url):
+        self.proc, self.web, self.port, self.grpc_port, self.url = proc, web, port, grpc_port, url
+        atexit.register(self.close)
+
+    @property
+    def pid(self):
+        return self.proc.pid
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def wait(self, timeout=None):
+        return self.proc.wait(timeout)
+
+    def close(self, timeout=5.0):
+        p = self.proc
+        if p is None:
+            return
+        self.proc = None
+        atexit.unregister(self.close)
+        _kill_tree(p, timeout)
+        self.proc = p  # keep returncode readable
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __repr__(self):
+        return (f"ViewerProcess(pid={self.proc.pid if self.proc else None}, web={self.web}, "
+                f"url={self.url!r})")
+
+
+def _kill_tree(p, timeout):
+    """End the child's process group (it was started in a new session), then reap it."""
+    if os.name == "posix":
+        try:
+            os.killpg(p.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+        deadline = time.monotonic() + timeout
+        while True:
+            p.poll()  # reap the leader, so that the group test below can turn false
+            try:
+                os.killpg(p.pid, 0)  # anyone of the group left?
+            except ProcessLookupError:
+                break
+            if time.monotonic() > deadline:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                break
+            time.sleep(0.05)
+    else:  # pragma: no cover
+        p.terminate()
+    try:
+        p.wait(timeout)
+    except subprocess.TimeoutExpired:  # pragma: no cover
+        p.kill()
+        p.wait(timeout)
+
+
+def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block=True,
+         renderer=None, startup_timeout=30.0):
+    """Open a recording in the Rerun viewer, bound to 127.0.0.1 only.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` file.
+    web : bool
+        False: the native viewer (``rerun FILE --bind 127.0.0.1 --port GRPC``). True: serve the
+        web viewer (``rerun FILE --web-viewer --bind 127.0.0.1 --web-viewer-port PORT --port
+        GRPC``): the page on ``port``, the recording over gRPC-web on ``grpc_port``.
+    port : int or None
+        Web viewer HTTP port (None: a free one).
+    open_browser : bool
+        Web: open the page in the default browser once it is served.
+    grpc_port : int or None
+        The viewer's gRPC port (None: a free one).
+    block : bool
+        True: wait until the viewer exits (Ctrl-C ends it) and return its exit code.
+        False: return a :class:`ViewerProcess` at once (a context manager; ``close()`` ends it).
+    renderer : str, optional
+        ``webgl`` or ``webgpu`` for the web viewer, added to the page URL.
+    startup_timeout : float
+        Seconds to wait for the web viewer's ports.
+
+    Returns
+    -------
+    int or ViewerProcess
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no recording at {path}")
+    port = _free_port() if (web and port is None) else port
+    grpc_port = _free_port() if grpc_port is None else grpc_port
+    cmd = [rerun_executable(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
+    env = dict(os.environ)
+    url = None
+    if web:
+        cmd += ["--web-viewer", "--web-viewer-port", str(port)]
+        if renderer:
+            cmd += ["--renderer", renderer]
+        # rerun would open a browser itself; we open it (or not) ourselves, with a known URL
+        env["BROWSER"] = shutil.which("true") or "true"
+        from urllib.parse import quote
+        url = (f"http://127.0.0.1:{port}/?url="
+               + quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe=""))
+        if renderer:
+            url += f"&renderer={renderer}"
+    proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
+                            start_new_session=(os.name == "posix"))
+    vp = ViewerProcess(proc, web, port, grpc_port, url)
+    try:
+        if web:
+            deadline = time.monotonic() + startup_timeout
+            while not (_port_open(port) and _port_open(grpc_port)):
+                if proc.poll() is not None:
+                    raise RuntimeError(f"the rerun viewer exited with code {proc.returncode} "
+                                       f"before serving (ports {port}, {grpc_port} in use?)")
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"the web viewer did not serve on 127.0.0.1:{port} "
+                                       f"within {startup_timeout:g} s")
+                time.sleep(0.1)
+            if open_browser:
+                webbrowser.open(url)
+            else:
+                print(f"Rerun web viewer: {url}", file=sys.stderr)
+        if not block:
+            return vp
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            return 130
+    except BaseException:
+        vp.close()
+        raise
+    finally:
+        if block:
+            vp.close()
