@@ -125,26 +125,25 @@ def reject_unknown_fields(cls):
 
 
 # ---- signals (bearing_cy.analysis): everything wrong with a rate or a signal is a ValueError
-def positive_rate(value, name: str) -> float:
-    """A sample rate, Hz: a finite number > 0 (ValueError otherwise, also for a non-number)."""
+def _positive_hz(value, name, what):
+    msg = f"{name} must be {what} in Hz, a finite number > 0; got {value!r}"
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a sample rate in Hz, a finite number > 0; got {value!r}") from None
+        raise ValueError(msg) from None
     if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a sample rate in Hz, a finite number > 0; got {value!r}")
+        raise ValueError(msg)
     return v
+
+
+def positive_rate(value, name: str) -> float:
+    """A sample rate, Hz: a finite number > 0 (ValueError otherwise, also for a non-number)."""
+    return _positive_hz(value, name, "a sample rate")
 
 
 def positive_freq(value, name: str) -> float:
     """A frequency, Hz: a finite number > 0 (ValueError otherwise, also for a non-number)."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a frequency in Hz, a finite number > 0; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a frequency in Hz, a finite number > 0; got {value!r}")
-    return v
+    return _positive_hz(value, name, "a frequency")
 
 
 def signal_1d(x, name: str = "x", min_len: int = 2) -> np.ndarray:

@@ -29,6 +29,11 @@ ALIASES = {"rpm": ("speed", RPM), "load_kg": ("load", G), "load_n": ("load", 1.0
            "unbalance_gmm": ("unbalance", GMM)}
 
 
+def rpm_of(speed):
+    """Shaft speed in rpm of ``speed`` in rad/s."""
+    return float(speed) * 60 / (2 * math.pi)
+
+
 def to_si(name, value):
     """``(SI name, SI value)`` of a CLI-unit parameter (:data:`ALIASES`); other names pass
     through unchanged. A non-number for an alias is a TypeError naming it."""

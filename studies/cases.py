@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from bearing_cy._validate import close_matches_hint
-from bearing_cy.units import ALIASES, G, to_si
+from bearing_cy.units import ALIASES, G, rpm_of, to_si
 from solvers.options import option_names
 
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
@@ -172,7 +172,7 @@ def scenario_columns(s):
     nan = float("nan")
     o = s.options
     return {"bearing": s.bearing.name, "speed": float(s.speed),
-            "rpm": float(s.speed) * 60 / (2 * math.pi), "load": float(s.load),
+            "rpm": rpm_of(s.speed), "load": float(s.load),
             "load_kg": float(s.load) / G, "lubricated": bool(s.lubricated),
             "n_defects": len(s.defects), "race": d.race if d else "none",
             "width": float(d.width) if d else nan, "width_mm": float(d.width) * 1e3 if d else nan,

@@ -15,7 +15,7 @@ import numpy as np
 
 from bearing_cy._io import atomic_path, atomic_write
 from bearing_cy._validate import close_matches
-from bearing_cy.units import G
+from bearing_cy.units import G, rpm_of
 from solvers.options import DEFAULT_RTOL, OPTIONS, SOLVERS
 
 
@@ -111,7 +111,7 @@ def describe(s) -> dict:
                     "D": s.bearing.D, "r_i": s.bearing.r_i, "r_o": s.bearing.r_o,
                     "clearance": s.bearing.clearance, "ball_mass": s.bearing.m_ball,
                     "source": s.bearing.source},
-        "operating": {"speed_rad_s": s.speed, "rpm": s.speed * 60 / (2 * math.pi),
+        "operating": {"speed_rad_s": s.speed, "rpm": rpm_of(s.speed),
                       "applied_load": s.load, "weights": s.options.weights,
                       "lubricated": s.lubricated, "housing": s.options.housing},
         "frequencies": s.frequencies(),

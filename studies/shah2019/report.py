@@ -186,12 +186,12 @@ def _frequencies(doc, c, w):
     for r in doc["frequency_table"]:
         cells = []
         for contact in ("dry", "lubricated"):
-            c = r.get(contact)
-            if c is None:
+            cell = r.get(contact)
+            if cell is None:
                 cells += ["–", "–"]
             else:
-                cells += [f"{_hz(c['peak_hz'])}{'' if c['present'] else ' (floor)'}",
-                          f"{c['error_pct']:.2f} %"]
+                cells += [f"{_hz(cell['peak_hz'])}{'' if cell['present'] else ' (floor)'}",
+                          f"{cell['error_pct']:.2f} %"]
         w(f"| {r['line']} | {r['figure']} | {_hz(r['kinematic_hz'])} | "
           f"{_hz(r['paper_computed_hz'])} | {_hz(r['paper_measured_hz'])} | " + " | ".join(cells)
           + " |")
