@@ -39,9 +39,16 @@ fi
 echo "[install] building the Cython extensions (setup.py build_ext --inplace)"
 $PY setup.py -q build_ext --inplace >/dev/null
 # console script `bearing-cy`: an editable install without rebuilding isolation
-# (checked from / so that this folder's own bearing_cy does not hide where the installed one is)
+# (checked from / so that this folder's own packages do not hide where the installed ones are;
+# an install of an older layout, without studies/ or with another entry point, is redone)
 HERE=$(pwd)
-if ! command -v bearing-cy >/dev/null 2>&1 || ! (cd / && $PY -c "import bearing_cy, sys; sys.exit(0 if bearing_cy.__file__.startswith('$HERE/') else 1)") 2>/dev/null; then
+if ! command -v bearing-cy >/dev/null 2>&1 || ! (cd / && $PY -c "
+import sys
+from importlib.metadata import entry_points
+import bearing_cy, studies
+ep = [e.value for e in entry_points(group='console_scripts') if e.name == 'bearing-cy']
+here = all(m.__file__.startswith('$HERE/') for m in (bearing_cy, studies))
+sys.exit(0 if here and ep == ['studies.cli:main'] else 1)") 2>/dev/null; then
   echo "[install] pip install -e . (console script bearing-cy)"
   $PY -m pip install -q --disable-pip-version-check $PIPX --no-build-isolation --no-deps -e .
 fi

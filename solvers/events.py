@@ -63,9 +63,6 @@ class EventLog:
     def select(self, mask):
         return EventLog(**{f: getattr(self, f)[mask] for f in EVENT_FIELDS})
 
-    def after(self, t0):
-        return self.select(self.t > t0)
-
     def as_dict(self):
         return {f: getattr(self, f).copy() for f in EVENT_FIELDS}
 
