@@ -211,6 +211,38 @@ def test_result_save_crash_keeps_the_old_file(tmp_path, monkeypatch):
     assert Result.load(p).t.shape == r.t.shape
 
 
+def test_result_save_refuses_what_is_neither_a_path_nor_a_file(tmp_path):
+    """An old save turned any object into a file name ('<_io.BytesIO object at 0x...>.npz' in
+    the working folder): now only a path or an open binary file is accepted."""
+    r = simulate(duration=0.01, settle=0.0)
+    with pytest.raises(TypeError, match="path must be"):
+        r.save(object())
+    assert os.listdir(tmp_path) == []
+    import io
+    buf = io.BytesIO()
+    r.save(buf)                                   # an open binary file: written as it is
+    assert buf.getvalue()[:2] == b"PK" and os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("solver", ["cvode", "rk4", "sksundae", "scipy"])
+def test_every_registered_integrator_follows_the_protocol(solver):
+    """make_integrator gives every solver of the registry the same interface, with events an
+    EventLog (the compiled CVODE driver's dict is converted), and the same first passage."""
+    from solvers import EventLog, Integrator, make_integrator
+    s = Scenario()
+    k = s.kernel()
+    integ = make_integrator(solver, k, 0.0, equilibrium(s, 0.0, k))
+    Y = integ.advance(np.array([5e-3, 1e-2]))
+    assert Y.shape == (2, k.n) and integ.status == 0 and integ.t >= 1e-2 - 1e-12
+    assert isinstance(integ, Integrator) and isinstance(integ.events, EventLog)
+    ev = integ.events
+    assert len(ev) >= 1 and integ.stats()["rhs_evals"] > 0
+    # the first event is kinematic: the same time (to 1e-9 s) whichever integrator found it
+    ref = make_integrator("rk4", k, 0.0, equilibrium(s, 0.0, k))
+    ref.advance(np.array([1e-2]))
+    assert abs(ev.t[0] - ref.events.t[0]) < 1e-9
+
+
 def test_png_crash_leaves_no_file(tmp_path, monkeypatch):
     from matplotlib.figure import Figure
 

@@ -73,3 +73,18 @@ def test_module_entry_point():
     out = subprocess.run([sys.executable, "-m", "studies.cli", "describe", "--json"],
                          capture_output=True, text=True, check=True).stdout
     assert json.loads(out)["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
+
+
+def test_help_states_the_options_tables_default_rtol():
+    from solvers.options import DEFAULT_RTOL
+    from studies.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.choices and "sweep" in a.choices).choices
+    for cmd in ("simulate", "sweep"):
+        rtol = next(a for a in sub[cmd]._actions if "--rtol" in a.option_strings)
+        assert f"default {DEFAULT_RTOL:g}" in rtol.help
+
+
+def test_a_flag_the_solver_does_not_take_is_an_error(capsys):
+    assert main(["simulate", "--solver", "rk4", "--rtol", "1e-5", "--duration", "0.01",
+                 "--no-progress"]) == 2
+    assert "--rtol (rtol) is not an option of rk4" in capsys.readouterr().err
