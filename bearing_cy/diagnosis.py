@@ -35,16 +35,10 @@ from typing import Optional
 import numpy as np
 from scipy import signal as _sig
 
-from .analysis import (
-    _check_band,
-    _check_prominence,
-    _positive_freq,
-    _positive_rate,
-    _signal_1d,
-    envelope_spectrum,
-    peak_table,
-    spectrum_bands,
-)
+from ._validate import positive_freq as _positive_freq
+from ._validate import positive_rate as _positive_rate
+from ._validate import signal_1d as _signal_1d
+from .analysis import _check_band, _check_prominence, envelope_spectrum, peak_table, spectrum_bands
 
 __all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "Kurtogram", "Diagnosis", "kurtogram",
            "cepstral_prewhiten", "sk_threshold", "band_kurtosis", "diagnose"]
