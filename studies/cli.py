@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from bearing_cy._io import atomic_path, atomic_write
+from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
 from bearing_cy._validate import close_matches
 from bearing_cy.units import G, rpm_of
 from solvers.options import DEFAULT_RTOL, OPTIONS, SOLVERS
@@ -208,6 +209,11 @@ def _simulate(a, s):
         print(f"error: {e}", file=sys.stderr)
         return 3
     doc = summary(r)
+    if a.record:
+        r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
+                       seed=0)
+        if not a.json:
+            print(f"wrote {a.record}: housing {a.record_quantity} at {a.record_fs:g} Hz")
     if a.out:
         os.makedirs(a.out, exist_ok=True)
         with atomic_write(os.path.join(a.out, "summary.json")) as fh:
@@ -235,15 +241,23 @@ def _simulate(a, s):
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
               f"{st['events']} events, {st['wall_s']:.2f} s wall")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
+        dg = doc.get("diagnosis") or {}
+        if dg.get("fault"):
+            print(f"  diagnosis of the housing acceleration at {dg['fs_hz']:g} Hz: {dg['fault']} "
+                  f"({dg['confidence']}): {dg['reason']}")
+        print("  significant velocity lines (mm/s 0-pk at the instrument):")
+        if not doc["peaks"]:
+            print("  (none)")
         for p in doc["peaks"][:8]:
-            print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s")
+            print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s  "
+                  f"{p['snr_db']:.0f} dB")
         if a.rrd:
             print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
     return 0 if r.success else 3
 
 
 def _analyze(a):
-    from bearing_cy.analysis import analyze_signal, peak_table, spectrum_bands
+    from bearing_cy.diagnosis import diagnose
     from bearing_cy.geometry import preset
     from bearing_cy.signals import load_signal
     from bearing_cy.units import RPM
@@ -253,32 +267,36 @@ def _analyze(a):
     rpm = a.rpm if a.rpm is not None else sig.rpm
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
+    if a.top < 0:
+        raise ValueError(f"--top = {a.top} is out of range; accepted: 0 or more rows")
     b = preset(a.bearing)
     freqs = b.frequencies(rpm * RPM)
-    res = analyze_signal(sig.x, sig.fs, freqs["fr"], freqs,
-                         band=tuple(a.band_hz) if a.band_hz else None)
-    # label the envelope lines up to 3.5 x BPFI, defect harmonics as many as fit there
-    fmax = min(sig.fs / 2, 3.5 * freqs["bpfi"])
-    bands = spectrum_bands(freqs, fmax)
-    res = res._replace(bands=bands, table=peak_table(res.f, res.A, bands))
+    d = diagnose(sig.x, sig.fs, freqs, band=tuple(a.band_hz) if a.band_hz else None,
+                 prewhiten=a.prewhiten, prominence_db=a.prominence_db)
+    unit = a.unit
     if a.png:
-        from viz.figures import measured_envelope_png
-        measured_envelope_png(res.f, res.A, res.bands, res.table, a.png, fmax=fmax,
-                              title=f"Envelope spectrum of {os.path.basename(a.file)}"
-                                    f"{' (' + sig.var + ')' if sig.var else ''}, band "
-                                    f"{res.band[0]:.0f}-{res.band[1]:.0f} Hz - {b.name}, "
-                                    f"{rpm:g} rpm")
+        from viz.figures import diagnosis_png
+        diagnosis_png(d, a.png, unit=unit,
+                      title=f"{os.path.basename(a.file)}{' (' + sig.var + ')' if sig.var else ''}"
+                            f", {sig.fs:g} Hz, {len(sig.x)} samples - {b.name}, {rpm:g} rpm")
     if a.json:
         print(json.dumps({"file": a.file, "var": sig.var, "fs": sig.fs, "rpm": rpm,
-                          "bearing": b.name, "band_hz": list(res.band), "frequencies": freqs,
-                          "peaks": res.table[:a.top]}, indent=2, default=float))
+                          "bearing": b.name, "frequencies": freqs,
+                          "diagnosis": d.to_dict(), "band_hz": list(d.band),
+                          "peaks": d.lines[:a.top]}, indent=2, default=float))
         return 0
+    print(d.summary())
     print(f"{a.file}: {len(sig.x)} samples at {sig.fs:g} Hz, {rpm:g} rpm, bearing {b.name}")
     print(f"  FTF {freqs['ftf']:.2f}  BPFO {freqs['bpfo']:.2f}  BPFI {freqs['bpfi']:.2f}  "
-          f"BSF {freqs['bsf']:.2f} Hz;  envelope band {res.band[0]:.0f}-{res.band[1]:.0f} Hz")
-    print(f"  {'label':<16} {'freq, Hz':>9}  amplitude (signal units)")
-    for p in res.table[:a.top]:
-        print(f"  {p['label']:<16} {p['freq_hz']:9.2f}  {p['amplitude']:.4g}")
+          f"BSF {freqs['bsf']:.2f} Hz")
+    print(f"  significant lines of the squared envelope spectrum (>= {d.prominence_db:g} dB "
+          f"over the local median floor), strongest first:")
+    if not d.lines:
+        print("  (none)")
+    else:
+        print(f"  {'label':<16} {'freq, Hz':>9} {'SNR, dB':>8}  amplitude 0-pk ({unit})^2")
+    for p in d.lines[:a.top]:
+        print(f"  {p['label']:<16} {p['freq_hz']:9.2f} {p['snr_db']:8.1f}  {p['amplitude']:.4g}")
     if a.png:
         print(f"  wrote {a.png}")
     return 0
@@ -522,19 +540,40 @@ def build_parser():
     s.add_argument("--stream-to", default=None, metavar="DIR",
                    help="stream the outputs to this run folder as they are computed and keep "
                         "none in memory (long runs; reopen with solvers.Result.load(DIR))")
+    s.add_argument("--record", default=None, metavar="PATH",
+                   help="write the housing signal as an instrument records it, a file analyze "
+                        "reads: .npz (with fs and rpm), .mat (CWRU layout) or .csv")
+    s.add_argument("--record-fs", type=float, default=12000.0, metavar="HZ",
+                   help="rate of that record, Hz (default 12000, anti-aliased)")
+    s.add_argument("--record-quantity", choices=("acceleration", "velocity", "displacement"),
+                   default="acceleration", help="quantity of that record (default acceleration, "
+                                                "m/s^2)")
+    s.add_argument("--record-noise", type=float, default=0.0, metavar="RMS",
+                   help="white sensor noise added to that record, RMS in its SI unit "
+                        "(default 0)")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
-    z = sub.add_parser("analyze", help="envelope analysis of a measured signal (csv, npy, mat)")
+    z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
+                                       "kurtogram band, squared envelope, verdict")
     z.add_argument("file")
     z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")
     z.add_argument("--fs", type=float, default=None, help="sampling rate, Hz")
     z.add_argument("--bearing", default="skf6205", help="bearing preset (default skf6205, CWRU)")
     z.add_argument("--rpm", type=float, default=None, help="shaft speed, rpm (default: from file)")
     z.add_argument("--band-hz", type=float, nargs=2, default=None, metavar=("LO", "HI"),
-                   help="envelope band-pass, Hz")
-    z.add_argument("--top", type=int, default=12, help="rows of the peak table")
-    z.add_argument("--png", default=None, help="also draw the labelled envelope spectrum here")
-    z.add_argument("--json", action="store_true")
+                   help="demodulation band, Hz (default: chosen by the fast kurtogram)")
+    z.add_argument("--prewhiten", action="store_true",
+                   help="cepstral pre-whitening before the kurtogram and the envelope")
+    z.add_argument("--prominence-db", type=float, default=None, metavar="DB",
+                   help=f"a line is significant this many dB over the local median floor "
+                        f"(default {DEFAULT_PROMINENCE_DB:g})")
+    z.add_argument("--unit", default="signal units",
+                   help="unit of the signal, for the axes and the table (e.g. m/s^2, g)")
+    z.add_argument("--top", type=int, default=12, help="rows of the line table")
+    z.add_argument("--png", default=None,
+                   help="also draw the kurtogram beside the squared envelope spectrum here")
+    z.add_argument("--json", action="store_true",
+                   help="print JSON: diagnosis (fault, confidence, evidence), lines")
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)

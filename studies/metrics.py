@@ -101,23 +101,49 @@ STAT_KEYS = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_tes
              "newton_fails", "wall_s")
 
 
-def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20):
-    """``summary.json`` of a simulation: solver, counters, frequencies, labelled velocity peaks
-    (mm/s at the instrument, over the last ``n`` samples: the paper's record) and the velocity
-    RMS of that record."""
+#: Rate of the accelerometer the diagnosis in summary.json reads, Hz (CWRU's drive-end rate).
+DIAGNOSIS_FS = 12000.0
+
+
+def diagnosis_of(result, fs=DIAGNOSIS_FS, **kw):
+    """The verdict (:func:`bearing_cy.diagnosis.diagnose`) on the housing acceleration as an
+    accelerometer at ``fs`` Hz records it (the output rate when that is lower), or ``None`` with
+    the reason when the record cannot be diagnosed (too short, a failed run)."""
+    try:
+        rate = fs if result.fs >= fs * (1 - 1e-9) else None
+        return result.diagnose(fs=rate, **kw), None
+    except (ValueError, ZeroDivisionError) as e:
+        return None, str(e)
+
+
+def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=True):
+    """``summary.json`` of a simulation: solver, counters, frequencies, the significant
+    labelled velocity lines (mm/s 0-pk at the instrument, over the last ``n`` samples: the
+    paper's record; :func:`bearing_cy.analysis.peak_table`, each with its ``snr_db``), the
+    velocity RMS of that record and (``diagnosis``) the verdict on the housing acceleration
+    at 12 kHz (:func:`diagnosis_of`)."""
     from bearing_cy.analysis import peak_table
     v = velocity_record(result, fs)
     n = min(n, len(v))
     f, A = result.spectrum(fs=fs, n=n)
     table = peak_table(f, A, result.spectrum_bands(fs / 2))
     st = result.stats
+    doc_diag = None
+    if diagnosis:
+        d, why = diagnosis_of(result)
+        doc_diag = d.to_dict() if d is not None else {"fault": None, "error": why}
+        if d is not None:
+            doc_diag["fs_hz"] = DIAGNOSIS_FS if result.fs >= DIAGNOSIS_FS * (1 - 1e-9) \
+                else float(result.fs)
+            doc_diag["quantity"] = "housing acceleration, m/s^2"
     return {
+        "diagnosis": doc_diag,
         "solver": result.solver,
         "status": result.status, "message": result.message,
         "stats": {k: st.get(k) for k in STAT_KEYS},
         "frequencies": result.scenario.frequencies(),
-        "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"]}
-                  for p in table[:n_peaks]],
+        "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"],
+                   "snr_db": p["snr_db"]} for p in table[:n_peaks]],
         "velocity_rms_mm_s": velocity_rms_mm_s(v[-n:]),
         "instrument": {"fs_hz": fs, "samples": n},
         "simulated": result.options,

@@ -80,3 +80,60 @@ def test_analyze_errors(tmp_path, capsys):
     np.save(p, np.random.default_rng(1).normal(size=4096))
     assert main(["analyze", str(p), "--fs", "12000"]) == 2
     assert "--rpm" in capsys.readouterr().err
+
+
+def test_analyze_prints_the_verdict_first_and_json_has_it(tmp_path, capsys):
+    p = tmp_path / "130.mat"
+    bpfo = _cwru_like(p)
+    assert main(["analyze", str(p), "--fs", "12000"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].startswith("diagnosis: outer (")
+    assert main(["analyze", str(p), "--fs", "12000", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    d = doc["diagnosis"]
+    assert d["fault"] == "outer" and d["band_source"] == "kurtogram"
+    assert d["band_hz"][0] < 3000 < d["band_hz"][1]                 # the ring's resonance
+    h = d["evidence"]["BPFO"]["harmonics"]
+    assert h and all(r["snr_db"] >= 14.0 for r in h)
+    assert abs(h[0]["freq_hz"] / int(h[0]["label"].split("x")[0]) - bpfo) <= 0.5
+    assert all("snr_db" in r for r in doc["peaks"])
+    # an explicit band overrides the kurtogram; options reach the verdict
+    assert main(["analyze", str(p), "--fs", "12000", "--json", "--band-hz", "2000", "4000",
+                 "--prewhiten", "--prominence-db", "20"]) == 0
+    d = json.loads(capsys.readouterr().out)["diagnosis"]
+    assert (d["band_hz"], d["band_source"], d["prewhitened"], d["prominence_db"]) == (
+        [2000.0, 4000.0], "given", True, 20.0)
+    assert d["kurtogram"] is None
+    assert all(r["snr_db"] >= 20.0 for r in d["lines"])
+
+
+def test_analyze_white_noise_says_none_and_labels_no_fault_line(tmp_path, capsys):
+    p = tmp_path / "noise.npz"
+    np.savez(p, x=np.random.default_rng(11).normal(size=24000), fs=12000.0, rpm=1797.0)
+    png = tmp_path / "n.png"
+    assert main(["analyze", str(p), "--json", "--png", str(png)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["diagnosis"]["fault"] == "none"
+    assert not [r for r in doc["peaks"] if r["family"] != "fr"]
+    assert png.stat().st_size > 10000
+
+
+def test_simulate_record_switch_and_diagnosis_in_summary(tmp_path, capsys):
+    # the outer-race main job, short: its summary labels no BPFI or BSF line, and the verdict on
+    # its housing acceleration (the paper's bearing at 1500 rpm) is an outer-race fault
+    rec = tmp_path / "acc.mat"
+    out = tmp_path / "run"
+    assert main(["simulate", "--duration", "1", "--out", str(out), "--json", "--no-progress",
+                 "--record", str(rec), "--record-fs", "12000"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    labels = [p["label"] for p in doc["peaks"]]
+    assert labels and not [lb for lb in labels if "BPFI" in lb or "BSF" in lb], labels
+    assert all(p["snr_db"] >= 14.0 for p in doc["peaks"])
+    assert doc["diagnosis"]["fault"] == "outer", doc["diagnosis"]["reason"]
+    assert doc["diagnosis"]["fs_hz"] == 12000.0
+    assert (out / "diagnosis.png").stat().st_size > 10000
+    sig = scipy.io.loadmat(rec)
+    assert sig["SIM_DE_time"].shape == (12000, 1) and float(sig["SIMRPM"][0, 0]) == 1500.0
+    # the record is what analyze reads: the same verdict from the file
+    assert main(["analyze", str(rec), "--bearing", "shah2019", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["diagnosis"]["fault"] == "outer"
