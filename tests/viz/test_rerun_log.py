@@ -132,10 +132,15 @@ def test_spectra_and_peak_labels(store, result):
     from viz.rerun_log import spectrum_bands
     doc = text_document(store, "/spectra/peaks")
     top = peak_table(f0, A0, spectrum_bands(result, 500.0, 1000.0))[0]
-    assert f"| {top['label']} | {top['freq_hz']:.1f} | {top['amplitude']:.4g} |" in doc
+    assert (f"| {top['label']} | {top['freq_hz']:.1f} | {top['amplitude']:.4g} | "
+            f"{top['snr_db']:.1f} |") in doc
     tope = peak_table(fe0[keep], Ae0[keep], spectrum_bands(result, 500.0, result.fs))[0]
     assert f"| {tope['label']} | {tope['freq_hz']:.1f} |" in doc
     assert "xBPFO" in doc
+    # significant lines only, and the verdict of bearing_cy.diagnosis on the same record
+    assert "Significant lines only" in doc
+    d = result.diagnose(fs=12000.0)
+    assert d.summary().splitlines()[0] in doc
 
 
 def test_static_races_and_defect_marker(store, result):
