@@ -737,7 +737,26 @@ _EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
                  "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
 
-from solvers._options import _atol, _choice, _integer, _real  # shared option checks
+from bearing_cy._validate import check_choice, check_int, check_real
+from solvers.options import check_atol
+
+
+# the shared option checks (bearing_cy._validate, solvers.options) in this class's call shapes:
+# CvodeIntegrator can be built directly, so it checks its own options too
+def _real(name, value, accepted, lo=-np.inf, hi=np.inf, lo_open=False, hi_open=False):
+    return check_real(name, value, "", lo, hi, lo_open, hi_open, accepted=accepted)
+
+
+def _integer(name, value, lo, hi):
+    return check_int(name, value, "", lo, hi)
+
+
+def _choice(name, value, choices):
+    return check_choice(name, value, choices, ignore_case=True)
+
+
+def _atol(value, n):
+    return check_atol("atol", value, None, n)
 
 
 def _float_array(name, value):
