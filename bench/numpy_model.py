@@ -1,12 +1,21 @@
 """The bearing model's right-hand side in plain NumPy: how peers write it, and a cross-check.
 
-An independent implementation of MODEL.md §8-9 and D4-D5 (written from the equations, not from
+An independent implementation of MODEL.md §8-9 and D1-D7 (written from the equations, not from
 ``bearing_cy/_model.pyx``): ball angles from ``np.cos`` of each ball's own angle (no rotation
-recurrence), defect windows from the wrapped angle (not the sin^2 root functions), the series film
-law solved for the force F in F-space by bisection-safeguarded Newton (the kernel solves for the
-Hertz approach in sqrt space). Parameters come from :meth:`Scenario.kernel_params` and the film
-regressions from :mod:`bearing_cy.lubrication` (pure Python). ``tests/bench/test_numpy_model.py``
-checks it equals the compiled ``Kernel.rhs`` on random states to ~1e-10 relative.
+recurrence), defect windows from the wrapped angle (not the sin^2 root functions), the deepest of
+overlapping defects by ``np.maximum``, the series film law solved for the force F in F-space by
+bisection-safeguarded Newton (the kernel solves for the Hertz approach in sqrt space).
+
+Its parameters come from the scenario's inputs and docs/model.md, not from
+:meth:`Scenario.kernel_params` (:func:`model_params`): so a wrong factor there (the damping law's
+coefficient, the unbalance force, C_s, the weights, the centrifugal force, the grounded
+housing's K_h and C_h) makes the two disagree. What it takes from the package: the Hertz
+constants (:mod:`bearing_cy.hertz`), the defect's psi and angular window
+(:class:`bearing_cy.defects.Defect`), the film regressions (:mod:`bearing_cy.lubrication`,
+pure Python, with the scenario's scale factors) and, for frozen film coefficients, the static
+Q_max (:func:`bearing_cy.static.load_distribution`); each is tested against MODEL.md's numbers
+on its own. ``tests/bench/test_numpy_model.py`` checks it equals the compiled ``Kernel.rhs`` on
+random states to ~1e-10 relative.
 
 State ``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}]``, SI units.
 """
@@ -16,7 +25,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from bearing_cy import lubrication
+from bearing_cy import hertz, lubrication
+
+G = 9.80665                 # m/s^2, standard gravity
+STEEL_DENSITY = 7850.0      # kg/m^3, the ball when the bearing gives no mass (docs/model.md §1)
+BETA_TANGENT = 1e-5         # s, the "tangent" dry law's default (docs/model.md §5, Kraemer)
+ALPHA_HC = 0.2              # s/m, the Hunt-Crossley default (docs/model.md §5)
 
 
 def _wrap(a):
@@ -40,7 +54,7 @@ class NumpyModel:
     """
 
     def __init__(self, scenario):
-        p = scenario.kernel_params()
+        p = model_params(scenario)
         self.p = p
         self.nb = nb = int(p["nb"])
         self.n = 2 * (2 + nb)
@@ -171,3 +185,61 @@ class NumpyModel:
         a_h = np.dot(F_out, c) - p["Fr"] - p.get("Kh", 0.0) * Xh - p.get("Ch", 0.0) * Vh
         a_b = F_in - F_out + p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
         return np.concatenate((y[2 + nb:], [a_s / p["Ms"], a_h / p["Mh"]], a_b / p["Mb"]))
+
+
+def model_params(s):
+    """The model's SI parameters, derived from the scenario's inputs as docs/model.md states
+    them (the same keys as :meth:`Scenario.kernel_params`, computed independently)."""
+    b, rig, opt = s.bearing, s.rig, s.options
+    w = opt.weights
+    m_ball = b.ball_mass if b.ball_mass is not None else STEEL_DENSITY * np.pi * b.d ** 3 / 6
+    omega_c = 0.5 * s.speed * (1.0 - b.d * np.cos(b.contact_angle) / b.D)    # MODEL.md §2
+    K_in, K_out = hertz.contact(b, "inner").K, hertz.contact(b, "outer").K
+    grounded = opt.housing == "grounded"           # D1: the printed K_h, C_h only when grounded
+    p = {
+        "nb": b.n_balls, "Ms": rig.M_s, "Mh": rig.M_h, "Mb": m_ball,
+        "Ks": rig.K_s, "Cs": rig.loss_factor * rig.K_s / s.speed,     # Genta, C = eta K / w_s
+        "Kh": rig.K_h if grounded else 0.0,
+        "Ch": rig.loss_factor * rig.K_h / s.speed if grounded else 0.0,
+        "K_in": K_in, "K_out": K_out, "Pd": b.clearance,
+        "Fr": s.load + ((rig.m_hanger + rig.M_h) * G if w else 0.0),   # D3
+        "g_shaft": rig.M_s * G if w else 0.0, "g_ball": m_ball * G if w else 0.0,
+        "f_centrifugal": m_ball * (b.D / 2) * omega_c ** 2 if opt.centrifugal else 0.0,  # D7
+        "unb_force": s.unbalance * s.speed ** 2, "unb_phase": s.unbalance_phase,
+        "omega_s": s.speed, "omega_c": omega_c, "theta0": s.theta0,
+        "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
+                     "psi": d.psi(b)} for d in s.defects],
+    }
+    if not s.lubricated:
+        p["coupling"] = "dry"
+        law, val = opt.dry_damping, opt.dry_damping_value
+        # D(delta) = cdry delta^pdry in F = K delta^1.5 + D(delta) delta'
+        if law == "tangent":             # beta dF/d(delta) = beta 1.5 K delta^(1/2)
+            beta = BETA_TANGENT if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * K_in, 1.5 * beta * K_out, 0.5
+        elif law == "sqrt":              # one c for both contacts, default the tangent's inner
+            c = 1.5 * BETA_TANGENT * K_in if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
+        elif law == "hunt_crossley":     # K delta^1.5 (1 + 1.5 alpha delta')
+            a = ALPHA_HC if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * a * K_in, 1.5 * a * K_out, 1.5
+        else:
+            p["cdry_in"], p["cdry_out"], p["pdry"] = 0.0, 0.0, 0.5
+        return p
+    p["coupling"] = opt.film_coupling
+    lub = s.lubricant
+    k_over = lub.k_ehl if lub.k_ehl is not None else (None, None)
+    c_over = lub.c_ehl if lub.c_ehl is not None else (None, None)
+    # an override is a constant; so is every coefficient with ehl = "frozen" (at the static Q_max)
+    frozen = opt.ehl == "frozen" or lub.k_ehl is not None or lub.c_ehl is not None
+    qmax = None
+    if frozen:
+        from bearing_cy.static import load_distribution
+        qmax = load_distribution(s)["q_max"]
+    for tag, fc, ko, co in zip(("film_in", "film_out"), s.films(), k_over, c_over):
+        f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
+        if frozen:
+            f["k_const"] = ko if ko is not None else float(lubrication.k_ehl(fc, qmax))
+            f["c_const"] = co if co is not None else float(lubrication.c_ehl(fc, qmax))
+        p[tag] = f
+    return p
