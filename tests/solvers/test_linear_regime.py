@@ -369,20 +369,10 @@ def _unbalance_reference(scenario):
     return Z[0], Z[1]
 
 
-@pytest.mark.parametrize("f_r, me, phase, span, rtol, ptol", [
-    (25.0, 1e-4, 0.0, 0.04, 1e-3, 1e-4),
-    (200.0, 1e-5, 0.5, 0.02, 1e-2, 2e-3),
-])
-def test_unbalance_response_at_the_shaft_frequency(f_r, me, phase, span, rtol, ptol):
-    """The housing's (the sensor's) 1 x f_r motion caused by an unbalance m e, against the
-    transfer function of the linearisation. Simulated: the difference of runs with and without
-    the unbalance from the same equilibrium; its 1 x f_r part is fitted together with the free
-    transients of the two rig modes the force's start excites.
-    1500 rpm, 100 g mm (2.47 N): |X_h| = 93.9 nm, 0.4 % above F/K_s (the rig's mass), phase
-    -6.0e-4 rad (C_s omega / K_s). 12000 rpm, 10 g mm (15.8 N): |X_h| = 806 nm, 1.35 x F/K_s.
-    Tolerances: amplitude 0.1 % at 25 Hz (measured 0.001 %), 1 % at 200 Hz (measured 0.4 %:
-    there the housing rides on the bearing's stiffness, which the cage angle modulates by
-    +-3 % at BPFO); phase 1e-4 rad (measured 2e-5), 2e-3 rad (measured 4e-4)."""
+def _unbalance_fit(f_r, me, phase, span):
+    """The simulated 1 x f_r housing motion from an unbalance m e at f_r (Hz), and its
+    reference. Returns (Z fitted, Z reference, rms residual of the fit, m e omega^2 / K_s,
+    the low mode's omega_n)."""
     s0 = Scenario(defects=(), speed=2 * math.pi * f_r)
     s1 = s0.with_(unbalance=me, unbalance_phase=phase)
     y_eq = equilibrium(s0)
@@ -403,8 +393,27 @@ def test_unbalance_response_at_the_shaft_frequency(f_r, me, phase, span, rtol, p
           0.01 * abs(Zh), high["zeta"] * high["wn"], high["wd"], 0.0]
     fit = least_squares(lambda p: model(p) - x, p0, x_scale="jac")
     Z = fit.x[0] - 1j * fit.x[1]
-    assert np.std(fit.fun) < 0.02 * abs(Zh)
+    return Z, Zh, np.std(fit.fun), me * w ** 2 / s0.rig.K_s, low["wn"]
+
+
+@pytest.mark.parametrize("f_r, me, phase, span, rtol, ptol", [
+    (25.0, 1e-4, 0.0, 0.04, 1e-3, 1e-4),
+    (200.0, 1e-5, 0.5, 0.02, 1e-2, 2e-3),
+])
+def test_unbalance_response_at_the_shaft_frequency(f_r, me, phase, span, rtol, ptol):
+    """The housing's (the sensor's) 1 x f_r motion caused by an unbalance m e, against the
+    transfer function of the linearisation. Simulated: the difference of runs with and without
+    the unbalance from the same equilibrium; its 1 x f_r part is fitted together with the free
+    transients of the two rig modes the force's start excites.
+    1500 rpm, 100 g mm (2.47 N): |X_h| = 93.9 nm, 0.4 % above F/K_s (the rig's mass), phase
+    -6.0e-4 rad (C_s omega / K_s). 12000 rpm, 10 g mm (15.8 N): |X_h| = 806 nm, 1.35 x F/K_s.
+    Tolerances: amplitude 0.1 % at 25 Hz (measured 0.001 %), 1 % at 200 Hz (measured 0.4 %:
+    there the housing rides on the bearing's stiffness, which the cage angle modulates by
+    +-3 % at BPFO); phase 1e-4 rad (measured 2e-5), 2e-3 rad (measured 4e-4)."""
+    Z, Zh, resid, static, wn = _unbalance_fit(f_r, me, phase, span)
+    assert resid < 0.02 * abs(Zh)
     assert abs(Z) == pytest.approx(abs(Zh), rel=rtol)
     assert abs(np.angle(Z / Zh)) < ptol
     # the reference is not just the static deflection: the rig's mass counts
-    assert abs(Zh) > (1 + 0.5 * (w / low["wn"]) ** 2) * me * w ** 2 / s0.rig.K_s
+    w = 2 * math.pi * f_r
+    assert abs(Zh) > (1 + 0.5 * (w / wn) ** 2) * static
