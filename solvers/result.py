@@ -1,4 +1,4 @@
-"""The one result type every solver returns, and its event log."""
+"""The one result type every solver returns."""
 from __future__ import annotations
 
 import json
@@ -6,77 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-EVENT_FIELDS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_after",
-                "f_out_before", "f_out_after")
-_INT_FIELDS = ("ball", "defect", "race", "kind")
-
-
-class EventLog:
-    """Defect entries and exits: equal-length arrays, one row per event, sorted by time.
-
-    Fields: ``t`` (s), ``ball``, ``defect`` (index into the scenario's defects), ``race``
-    (0 inner, 1 outer), ``kind`` (+1 entry, 0 the pass of the defect centre, where on the ball
-    path the ball strikes the trailing edge, -1 exit), and that ball's contact forces (N)
-    ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after``.
-
-    Examples
-    --------
-    >>> from solvers.result import EventLog
-    >>> ev = EventLog.from_rows([(0.1, 0, 0, 1, 1, 10.0, 0.0, 10.0, 0.0)])
-    >>> len(ev), float(ev.t[0]), ev.label(0)
-    (1, 0.1, 'ball 0 enters outer-race defect 0')
-    """
-
-    def __init__(self, **arrays):
-        n = None
-        for f in EVENT_FIELDS:
-            a = np.asarray(arrays.get(f, ()), dtype=int if f in _INT_FIELDS else float)
-            a = a.reshape(-1).copy()
-            if n is None:
-                n = a.shape[0]
-            elif a.shape[0] != n:
-                raise ValueError(f"EventLog: field {f} has {a.shape[0]} rows, expected {n}")
-            setattr(self, f, a)
-
-    @classmethod
-    def from_rows(cls, rows):
-        rows = list(rows)
-        if not rows:
-            return cls()
-        cols = list(zip(*rows))
-        return cls(**{f: cols[i] for i, f in enumerate(EVENT_FIELDS)})
-
-    @classmethod
-    def from_dict(cls, d):
-        return cls(**{f: d[f] for f in EVENT_FIELDS if f in d})
-
-    @classmethod
-    def concat(cls, logs):
-        logs = [lg for lg in logs if len(lg)]
-        if not logs:
-            return cls()
-        return cls(**{f: np.concatenate([getattr(lg, f) for lg in logs]) for f in EVENT_FIELDS})
-
-    def __len__(self):
-        return self.t.shape[0]
-
-    def select(self, mask):
-        return EventLog(**{f: getattr(self, f)[mask] for f in EVENT_FIELDS})
-
-    def after(self, t0):
-        return self.select(self.t > t0)
-
-    def as_dict(self):
-        return {f: getattr(self, f).copy() for f in EVENT_FIELDS}
-
-    def label(self, i):
-        race = "inner" if self.race[i] == 0 else "outer"
-        k = self.kind[i]
-        verb = "enters" if k > 0 else ("strikes the trailing edge of" if k == 0 else "leaves")
-        return f"ball {self.ball[i]} {verb} {race}-race defect {self.defect[i]}"
-
-    def __repr__(self):
-        return f"EventLog({len(self)} events)"
+from .events import EventLog
 
 
 @dataclass
@@ -286,16 +216,18 @@ class Result:
         fr = self.scenario.frequencies()
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
-    def spectrum_bands(self, fmax=500.0, n_harmonics=3, n_sidebands=1):
+    def spectrum_bands(self, fmax=500.0, n_harmonics=None, n_sidebands=None):
         """:func:`bearing_cy.analysis.spectrum_bands` for this scenario: fault bands up to
-        ``fmax`` Hz, BPFO and BPFI harmonics as many as fit."""
+        ``fmax`` Hz, every family's harmonics as far as fmax, BPFI +- 2 fr, BSF +- FTF."""
         from bearing_cy.analysis import spectrum_bands
         return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
-    def peaks(self, kind="velocity", fs=None, fmax=500.0, **kw):
-        """Labelled peak table, strongest first: of the velocity spectrum (mm/s; at the
-        instrument rate ``fs`` if given) or, ``kind="envelope"``, of the envelope spectrum of
-        the housing acceleration. Bands up to ``fmax`` Hz (:meth:`spectrum_bands`)."""
+    def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, **kw):
+        """The significant labelled lines, strongest first (:func:`bearing_cy.analysis.
+        peak_table`: ``prominence_db`` over the local median floor, default 14 dB): of the
+        velocity spectrum (mm/s 0-pk; at the instrument rate ``fs`` if given) or,
+        ``kind="envelope"``, of the envelope spectrum of the housing acceleration. Bands up
+        to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``)."""
         from bearing_cy.analysis import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
@@ -303,7 +235,100 @@ class Result:
             f, A = self.envelope_spectrum(fs=fs)
         else:
             raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
-        return peak_table(f, A, self.spectrum_bands(fmax, **kw))
+        keep = f <= fmax
+        return peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
+
+    def diagnose(self, fs=12000.0, quantity="acceleration", **kw):
+        """The verdict on the housing ``quantity`` as an accelerometer at ``fs`` Hz records it
+        (:meth:`sensor`, anti-aliased): :func:`bearing_cy.diagnosis.diagnose` (``kw``:
+        ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate."""
+        from bearing_cy.diagnosis import diagnose
+        if fs is None:
+            x, rate = self.signal(quantity), self.fs
+        else:
+            _, x = self.sensor(quantity, fs)
+            rate = fs
+        return diagnose(x, rate, self.scenario.frequencies(), **kw)
+
+    def write_signal(self, path, quantity="acceleration", fs=12000.0, *, noise=0.0, seed=None):
+        """Write the housing signal as an instrument records it, in a file ``bearing-cy
+        analyze`` reads.
+
+        The signal along X is brought to ``fs`` through the anti-alias filter of
+        :meth:`sensor` (MODEL.md D8). The format follows the extension:
+
+        - ``.npz``: the signal under its quantity's name (``acceleration``, ``velocity`` or
+          ``displacement``) with the scalars ``fs`` (Hz) and ``rpm``, and ``unit``;
+        - ``.mat``: CWRU's layout, ``SIM_DE_time`` (an n x 1 column) and ``SIMRPM``, plus
+          ``fs`` and ``unit``;
+        - ``.csv``: columns ``t_s`` and the signal with a header (the rate follows from the
+          time column; the speed does not travel: give ``--rpm``).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file (written whole or not at all).
+        quantity : str
+            ``acceleration`` (m/s^2, an accelerometer: the default), ``velocity`` (m/s) or
+            ``displacement`` (m).
+        fs : float
+            Instrument rate, Hz (default 12 kHz, CWRU's drive-end rate).
+        noise : float, keyword-only
+            RMS of white Gaussian sensor noise added, in the quantity's SI unit (default 0:
+            the model's signal as it is).
+        seed : int, keyword-only
+            Seed of that noise.
+
+        Returns
+        -------
+        str
+            The path written.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> from solvers import simulate
+        >>> from bearing_cy.signals import load_signal
+        >>> r = simulate(duration=0.1, settle=0.0)
+        >>> p = r.write_signal(os.path.join(tempfile.mkdtemp(), "acc.npz"), fs=12000.0)
+        >>> s = load_signal(p)
+        >>> s.x.shape, s.fs, s.rpm
+        ((1200,), 12000.0, 1500.0)
+        """
+        import os
+        import math
+        from bearing_cy._io import atomic_path
+        units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
+        if quantity not in units:
+            raise ValueError(f"quantity = {quantity!r}; choose acceleration, velocity or "
+                             f"displacement")
+        noise = float(noise)
+        if not (math.isfinite(noise) and noise >= 0.0):
+            raise ValueError(f"noise (RMS, {units[quantity]}) must be a finite number >= 0; "
+                             f"got {noise!r}")
+        t, x = self.sensor(quantity, fs)
+        if noise > 0.0:
+            x = x + np.random.default_rng(seed).normal(0.0, noise, x.size)
+        rpm = float(self.scenario.speed * 30.0 / np.pi)
+        path = os.fspath(path)
+        ext = os.path.splitext(path)[1].lower()
+        if ext not in (".npz", ".mat", ".csv"):
+            raise ValueError(f"{path!r}: write_signal writes .npz, .mat or .csv; got {ext!r}")
+        with atomic_path(path) as tmp:
+            if ext == ".npz":
+                with open(tmp, "wb") as fh:
+                    np.savez_compressed(fh, **{quantity: x}, fs=float(fs), rpm=rpm,
+                                        unit=np.array(units[quantity]))
+            elif ext == ".mat":
+                from scipy.io import savemat
+                with open(tmp, "wb") as fh:
+                    savemat(fh, {"SIM_DE_time": x[:, None], "SIMRPM": np.array([[rpm]]),
+                                 "fs": np.array([[float(fs)]]), "unit": units[quantity]})
+            else:
+                col = {"acceleration": "a_m_s2", "velocity": "v_m_s", "displacement": "x_m"}
+                np.savetxt(tmp, np.column_stack([np.arange(x.size) / fs, x]), delimiter=",",
+                           header=f"t_s,{col[quantity]}", comments="", fmt=("%.15g", "%.9g"))
+        return path
 
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):
@@ -317,8 +342,14 @@ class Result:
         if hasattr(path, "write"):      # an open binary file (a sweep worker's BytesIO)
             np.savez_compressed(path, **arrays)
             return
+        import os
+        if not isinstance(path, (str, os.PathLike)):
+            # never str() an arbitrary object into a file name: an old save did, and wrote
+            # '<_io.BytesIO object at 0x...>.npz' into the working folder
+            raise TypeError(f"Result.save: path must be a str, an os.PathLike or an open binary "
+                            f"file, got {type(path).__name__}")
         from bearing_cy._io import atomic_path
-        path = str(path)
+        path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"              # what np.savez_compressed would write
         # written whole or not at all: a temporary in the same folder, renamed on success
@@ -338,7 +369,7 @@ class Result:
         from bearing_cy.scenario import Scenario
         import os
         if os.path.isdir(path):
-            from .stream import load_run
+            from .stream import load_run          # stream imports events, not result
             a, ev, meta = load_run(path)
             return cls(t=a["t"], y=a["y"], f_in=a["f_in"], f_out=a["f_out"], acc=a["acc"],
                        events=ev, stats=meta["stats"], status=meta["status"],
