@@ -110,7 +110,7 @@ def contact_ellipse(contact: Contact, Q, e_prime: float):
     >>> from bearing_cy.geometry import preset
     >>> b = preset("shah2019")
     >>> a, bb = contact_ellipse(contact(b, "outer"), 162.6, b.e_prime)
-    >>> round(a * 1e3, 3) > round(bb * 1e3, 3)      # the long axis across the groove
+    >>> bool(a > bb)      # the long axis across the groove
     True
     """
     import numpy as np

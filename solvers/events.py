@@ -16,7 +16,8 @@ class EventLog:
     """Defect entries and exits: equal-length arrays, one row per event, sorted by time.
 
     Fields: ``t`` (s), ``ball``, ``defect`` (index into the scenario's defects), ``race``
-    (0 inner, 1 outer), ``kind`` (+1 entry, -1 exit), and that ball's contact forces (N)
+    (0 inner, 1 outer), ``kind`` (+1 entry, 0 the pass of the defect centre, where on the ball
+    path the ball strikes the trailing edge, -1 exit), and that ball's contact forces (N)
     ``f_in_before``, ``f_in_after``, ``f_out_before``, ``f_out_after``.
 
     Examples
@@ -68,7 +69,8 @@ class EventLog:
 
     def label(self, i):
         race = "inner" if self.race[i] == 0 else "outer"
-        verb = "enters" if self.kind[i] > 0 else "leaves"
+        k = self.kind[i]
+        verb = "enters" if k > 0 else ("strikes the trailing edge of" if k == 0 else "leaves")
         return f"ball {self.ball[i]} {verb} {race}-race defect {self.defect[i]}"
 
     def __repr__(self):

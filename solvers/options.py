@@ -6,15 +6,17 @@ Python before any compiled code: TypeError for a wrong type, ValueError naming t
 unit and the accepted range for a wrong value.
 
 The project's defaults that differ from an integrator's own are applied by
-:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL`` and ``atol =
-default_atol(nb)`` for the adaptive solvers, and RK4's ``dt`` (1e-6 s dry, the paper's;
-:data:`LUBRICATED_RK4_DT` lubricated). The other defaults are the integrators' own, stated here
-too (tests/solvers/test_reliability.py checks them against the signatures).
+:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL``, ``atol =
+default_atol(nb, nz)`` and ``max_step`` = half the shortest defect passage
+(:func:`shortest_passage`) for the adaptive solvers, and RK4's ``dt`` (1e-6 s, the paper's, dry
+and with the film element; :data:`LUBRICATED_RK4_DT` with the legacy and paper film laws). The
+other defaults are the integrators' own, stated here too (tests/solvers/test_reliability.py
+checks them against the signatures).
 
 Examples
 --------
 >>> from solvers.options import OPTIONS, DEFAULT_RTOL
->>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 3e-4
+>>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 1e-4
 True
 >>> sorted(OPTIONS["rk4"])
 ['dt']
@@ -30,23 +32,48 @@ import numpy as np
 from bearing_cy._validate import (check_bool, check_choice, check_int, check_real,
                                   unknown_name_message)
 
-DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
-DRY_RK4_DT = 1e-6       # s: the paper's step
-LUBRICATED_RK4_DT = 2.5e-7   # s: the film's damping needs it (1e-6 s chatters, 5e-7 s ~10 % off)
+DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+DRY_RK4_DT = 1e-6       # s: the paper's step (also right for the film element)
+LUBRICATED_RK4_DT = 2.5e-7   # s: the legacy and paper film laws, c_EHL across the whole approach
+#                              (1e-6 s chatters, 5e-7 s ~10 % off)
 INT_MAX = 2**31 - 1
 
 
-def default_atol(nb):
+def default_atol(nb, nz=0):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
-    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
-    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
-    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
-    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
-    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
-    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
+    Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1-1 % of the in-band motion a housing sensor
+    sees (0.1-1 um, 0.01-0.1 mm/s on the ball path). Balls: 1e-9 m and 1e-5 m/s; a ball matters
+    through its contact force, and 1 nm is 0.03 % of a ~3 um Hertz deflection. Film forces
+    (``nz`` = 2 nb states with the film element): 3e-3 N, the film force that an unloaded
+    film's stiffness (k_EHL(q_reg), about 3e6 N/m) turns into 1e-9 m of compression, the balls'
+    atol. With rtol = DEFAULT_RTOL (1e-4) these are the cheapest setting that keeps the 1x-3x
+    BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
+    over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
+    62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
+    repeats the scan, docs/performance.md).
     """
-    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
+    return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
+
+
+def shortest_passage(kernel):
+    """The shortest time a ball takes to cross a defect window, 2 h / |omega_rel| (s), or
+    None without defects."""
+    p = kernel.info
+    out = None
+    for d in p.get("defects", ()):
+        w = abs(p["omega_c"] - (p["omega_s"] if d["race"] == "inner" else 0.0))
+        if w > 0:
+            tp = 2.0 * d["half_angle"] / w
+            out = tp if out is None else min(out, tp)
+    return out
+
+
+def default_max_step(kernel):
+    """Half the shortest defect passage (s; None without defects): a root function that
+    changed sign twice within one step (a ball entering and leaving) would be missed."""
+    tp = shortest_passage(kernel)
+    return None if tp is None else 0.5 * tp
 
 
 # ---- checks: check(name, value, options, n) -> the value to use --------------------------------
@@ -131,12 +158,14 @@ class Option:
 
 
 _RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
-_ATOL = Option(lambda k: default_atol(k.nb), check_atol,
+_ATOL = Option(lambda k: default_atol(k.nb, k.nz), check_atol,
                "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
                applied=True)
 _JACOBIAN = Option("analytic", choice("analytic", "dq"),
                    "analytic: the kernel's Jacobian; dq: difference quotients")
-_MAX_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = no limit"), "largest step, s")
+_MAX_STEP_0 = Option(default_max_step, real("s", 0.0, "[0, inf), 0 = no limit"),
+                     "largest step, s (default: half the shortest defect passage)",
+                     applied=True)
 _FIRST_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = CVODE's estimate"),
                        "first step, s")
 _MAX_NUM_STEPS = Option(100000, integer(1), "most internal steps between two outputs")
@@ -158,10 +187,11 @@ OPTIONS = {
         "fused_ops": Option(False, check_flag, "fused N_Vector operations"),
     },
     "rk4": {
-        # dry: the integrator's own 1e-6 s (None: not passed)
-        "dt": Option(lambda k: None if k.info.get("coupling", "dry") == "dry"
-                     else LUBRICATED_RK4_DT, check_dt,
-                     "step, s (1e-6 dry, the paper's; 2.5e-7 lubricated)", applied=True),
+        # dry and the film element: the integrator's own 1e-6 s (None: not passed)
+        "dt": Option(lambda k: LUBRICATED_RK4_DT
+                     if k.info.get("coupling", "dry") in ("legacy", "paper") else None, check_dt,
+                     "step, s (1e-6 dry and film element, the paper's; 2.5e-7 with the legacy "
+                     "and paper film laws)", applied=True),
     },
     "sksundae": {
         "rtol": _RTOL, "atol": _ATOL,
@@ -173,8 +203,10 @@ OPTIONS = {
         "method": Option("LSODA", choice("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853"),
                          "solve_ivp's method"),
         "rtol": _RTOL, "atol": _ATOL,
-        "max_step": Option(math.inf, real("s", 0.0, "(0, inf]", lo_open=True, allow_inf=True),
-                           "largest step, s"),
+        "max_step": Option(lambda k: default_max_step(k) or math.inf,
+                           real("s", 0.0, "(0, inf]", lo_open=True, allow_inf=True),
+                           "largest step, s (default: half the shortest defect passage)",
+                           applied=True),
         "first_step": Option(None, check_first_step_scipy, "first step, s; None: the solver's"),
         "jacobian": _JACOBIAN,
     },

@@ -60,22 +60,28 @@ class DatasetSpec:
 
 
 def passages(events):
-    """Defect passages of an event log: arrays ``ball, defect, race, entry, exit`` (s), in entry
-    order. A ball inside at the start gets entry -inf, one still inside at the end exit +inf."""
-    open_, rows = {}, []
+    """Defect passages of an event log: arrays ``ball, defect, race, entry, strike, exit`` (s),
+    in entry order. ``strike`` is the pass of the defect centre, where on the ball path the ball
+    strikes the trailing edge (event kind 0; NaN on the paper's rectangle, which has none). A
+    ball inside at the start gets entry -inf, one still inside at the end exit +inf."""
+    open_, strikes, rows = {}, {}, []
     for i in np.argsort(events.t, kind="stable"):
         key = (int(events.ball[i]), int(events.defect[i]))
         if events.kind[i] > 0:
             open_[key] = (float(events.t[i]), int(events.race[i]))
+        elif events.kind[i] == 0:
+            strikes[key] = float(events.t[i])
         else:
             t_in, race = open_.pop(key, (-math.inf, int(events.race[i])))
-            rows.append((key[0], key[1], race, t_in, float(events.t[i])))
-    rows += [(b, d, race, t_in, math.inf) for (b, d), (t_in, race) in open_.items()]
+            rows.append((key[0], key[1], race, t_in, strikes.pop(key, math.nan),
+                         float(events.t[i])))
+    rows += [(b, d, race, t_in, strikes.pop((b, d), math.nan), math.inf)
+             for (b, d), (t_in, race) in open_.items()]
     rows.sort(key=lambda r: r[3])
-    cols = list(zip(*rows)) if rows else [()] * 5
+    cols = list(zip(*rows)) if rows else [()] * 6
     return {"ball": np.array(cols[0], dtype=np.int16), "defect": np.array(cols[1], dtype=np.int16),
             "race": np.array(cols[2], dtype=np.int8), "entry": np.array(cols[3], dtype=float),
-            "exit": np.array(cols[4], dtype=float)}
+            "strike": np.array(cols[4], dtype=float), "exit": np.array(cols[5], dtype=float)}
 
 
 def sample_labels(t, pas):

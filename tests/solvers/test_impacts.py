@@ -36,7 +36,8 @@ def test_path_peak_is_below_the_rectangles(runs):
     path, step = runs["cvode"].impacts, runs["step"].impacts
     assert path["peak_force_n"] < 0.6 * step["peak_force_n"]
     # the rectangle's peak is the force jump at an exit, which the event log holds exactly
-    ev = runs["step"].events.after(KW["settle"])
+    ev = runs["step"].events
+    ev = ev.select(ev.t > KW["settle"])
     jump = max(ev.f_out_after.max(), ev.f_in_after.max())
     assert step["peak_force_n"] == pytest.approx(jump, rel=1e-12)
 

@@ -264,7 +264,7 @@ def _log_intervals(ev):
         key = (ev.ball[i], ev.defect[i])
         if ev.kind[i] == 1:
             open_[key] = ev.t[i]
-        else:
+        elif ev.kind[i] == -1:              # kind 0: the strike at the centre, inside
             out.append((open_.pop(key, -np.inf), ev.t[i]))
     return out + [(t, np.inf) for t in open_.values()]
 
@@ -309,6 +309,13 @@ def test_dataset_windows_and_labels_agree_with_the_event_log(tmp_path, rate):
         entries = z["passage_entry"]
         lp = z["last_passage"]
         assert np.all(entries[lp[lp >= 0]] <= t[lp >= 0])
+        # the strike (ball path) lies half-way through its passage, where the log puts it
+        st, ex = z["passage_strike"], z["passage_exit"]
+        full = np.isfinite(entries) & np.isfinite(ex)
+        assert full.any() and np.all(np.isfinite(st[full]))
+        np.testing.assert_allclose(st[full], 0.5 * (entries[full] + ex[full]), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(np.sort(st[np.isfinite(st)]),
+                                   np.sort(res.events.t[res.events.kind == 0]), atol=0)
         assert json.loads(str(z["params_json"]))["race"] == d.race
 
 
