@@ -1,23 +1,29 @@
 """The bearing model's right-hand side in plain NumPy: how peers write it, and a cross-check.
 
-An independent implementation of MODEL.md §8-9 and D1-D7 (written from the equations, not from
-``bearing_cy/_model.pyx``): ball angles from ``np.cos`` of each ball's own angle (no rotation
-recurrence), defect windows from the wrapped angle (not the sin^2 root functions), the deepest of
-overlapping defects by ``np.maximum``, the series film law solved for the force F in F-space by
-bisection-safeguarded Newton (the kernel solves for the Hertz approach in sqrt space).
+An independent implementation of MODEL.md §6, §8-9 and D1-D12 (written from the equations, not
+from ``bearing_cy/_model.pyx``): ball angles from ``np.cos`` of each ball's own angle (no
+rotation recurrence), defect windows from the wrapped angle (not the sin^2 root functions), the
+deepest of overlapping defects by ``np.maximum``, the ball's drop into a curved gap from the
+quadratic of the ball-circle/edge-point distance (the kernel has a closed form in half-angles)
+and its rate by implicit differentiation, the film element's compression z(P) = int dF/k_EHL by
+an adaptive ODE solve in ln P (the kernel tabulates it with Gauss-Legendre and cubic Hermite),
+the legacy series film law solved for the force F in F-space by bisection-safeguarded Newton
+(the kernel solves for the Hertz approach in sqrt space).
 
 Its parameters come from the scenario's inputs and docs/model.md, not from
 :meth:`Scenario.kernel_params` (:func:`model_params`): so a wrong factor there (the damping law's
 coefficient, the unbalance force, C_s, the weights, the centrifugal force, the grounded
-housing's K_h and C_h) makes the two disagree. What it takes from the package: the Hertz
-constants (:mod:`bearing_cy.hertz`), the defect's psi and angular window
-(:class:`bearing_cy.defects.Defect`), the film regressions (:mod:`bearing_cy.lubrication`,
-pure Python, with the scenario's scale factors) and, for frozen film coefficients, the static
-Q_max (:func:`bearing_cy.static.load_distribution`); each is tested against MODEL.md's numbers
-on its own. ``tests/bench/test_numpy_model.py`` checks it equals the compiled ``Kernel.rhs`` on
+housing's K_h and C_h, the rigid hanger's mass, the modal rig damping, the defect's window and
+drop) makes the two disagree. What it takes from the package: the Hertz constants
+(:mod:`bearing_cy.hertz`), the film regressions (:mod:`bearing_cy.lubrication`, pure Python,
+with the scenario's scale factors) and, for frozen film coefficients, the static Q_max
+(:func:`bearing_cy.static.load_distribution`); each is tested against MODEL.md's numbers on its
+own. ``tests/bench/test_numpy_model.py`` checks it equals the compiled ``Kernel.rhs`` on
 random states to ~1e-10 relative.
 
-State ``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}]``, SI units.
+State ``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}]``, SI units, and with the
+film element (lubricated, ``film_coupling="series"``) the film forces ``P_in_0..P_in_{nb-1},
+P_out_0..P_out_{nb-1}`` (N).
 """
 from __future__ import annotations
 
@@ -26,6 +32,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from bearing_cy import hertz, lubrication
+from bearing_cy.defects import relative_speed
 
 G = 9.80665                 # m/s^2, standard gravity
 STEEL_DENSITY = 7850.0      # kg/m^3, the ball when the bearing gives no mass (docs/model.md §1)
@@ -57,16 +64,18 @@ class NumpyModel:
         p = model_params(scenario)
         self.p = p
         self.nb = nb = int(p["nb"])
-        self.n = 2 * (2 + nb)
+        self.coupling = p.get("coupling", "dry")
+        self.nz = 2 * nb if self.coupling == "series" else 0
+        self.n = 2 * (2 + nb) + self.nz
         self.pitch = 2 * np.pi * np.arange(nb) / nb
         self.defects = list(p.get("defects", ()))
-        self.coupling = p.get("coupling", "dry")
         self.K = np.array([p["K_in"], p["K_out"]])
-        if self.coupling == "dry":
+        if self.coupling in ("dry", "series"):
             self.cdry = np.array([p.get("cdry_in", 0.0), p.get("cdry_out", 0.0)])
             self.pdry = p.get("pdry", 0.5)
-        else:
+        if self.coupling != "dry":
             self.film = [p["film_in"], p["film_out"]]
+        self._zP = [None, None]
         # explicit modes (ball i inside defect k), as the integrators keep them; None: geometry
         self.inside = None
 
@@ -86,13 +95,87 @@ class NumpyModel:
         return out
 
     def _psi(self, t):
+        """Extra deflections (m) and their rates (m/s) of every ball, (psi_in, psi_out, rate_in,
+        rate_out): the deepest defect a ball is inside counts."""
         inside = self.modes_from_geometry(t) if self.inside is None else np.asarray(self.inside)
-        psi_in = np.zeros(self.nb)
-        psi_out = np.zeros(self.nb)
+        psi = [np.zeros(self.nb), np.zeros(self.nb)]
+        rate = [np.zeros(self.nb), np.zeros(self.nb)]
+        th = self.theta(t)
         for k, d in enumerate(self.defects):
-            tgt = psi_in if d["race"] == "inner" else psi_out
-            np.maximum(tgt, np.where(inside[:, k], d["psi"], 0.0), out=tgt)
-        return psi_in, psi_out
+            r = 0 if d["race"] == "inner" else 1
+            if self.p["profile"] == "step":
+                v, dv = np.full(self.nb, d["psi"]), np.zeros(self.nb)
+            else:
+                centre = d["angle"] + (self.p["omega_s"] * t if r == 0 else 0.0)
+                delta = _wrap(th - centre)
+                phi = d["half_angle"] - np.abs(delta)
+                v, dv_dphi = ball_drop(d["race"], d["R"], self.p["rb"], np.maximum(phi, 0.0))
+                # phi = h - |Delta|, Delta' = w: phi' = -sign(Delta) w
+                dv = dv_dphi * (-np.sign(delta) * d["w"])
+                capped = v >= d["depth"]
+                v = np.where(capped, d["depth"], v)
+                dv = np.where(capped, 0.0, dv)
+            v = np.where(inside[:, k], v, 0.0)
+            dv = np.where(inside[:, k], dv, 0.0)
+            deeper = v > psi[r]
+            psi[r] = np.where(deeper, v, psi[r])
+            rate[r] = np.where(deeper, dv, rate[r])
+        return psi[0], psi[1], rate[0], rate[1]
+
+    # ---- the film element ---------------------------------------------------------------------
+    def film_compression(self, r, P):
+        """Film compression z(P) = int_0^P dF / k_EHL(F + q_reg) (m) at film forces P (N): an
+        adaptive ODE solve of dz/du = P / k_EHL(P + q_reg) in u = ln P, once per race, its
+        dense output evaluated here; below 1e-6 N by quadrature; linear for P < 0."""
+        f = self.film[r]
+        P = np.asarray(P, dtype=float)
+        if f.get("frozen"):
+            return P / f["k_const"]
+        if self._zP[r] is None:
+            from scipy.integrate import quad, solve_ivp
+            q = f["q_reg"]
+            fc = self._film(r)
+            p0 = 1e-6
+            z0 = quad(lambda F: 1.0 / float(lubrication.k_ehl(fc, F + q)), 0.0, p0,
+                      epsabs=0.0, epsrel=1e-13)[0]
+            sol = solve_ivp(lambda u, z: [np.exp(u) / float(lubrication.k_ehl(fc, np.exp(u) + q))],
+                            (np.log(p0), np.log(1e7)), [z0], method="DOP853", rtol=1e-13,
+                            atol=1e-22, dense_output=True)
+            self._zP[r] = (p0, z0, sol.sol, 1.0 / float(lubrication.k_ehl(fc, q)))
+        p0, z0, sol, s0 = self._zP[r]
+        # below 1e-6 N (and for P < 0) 1/k is constant to ~2e-6 relative: z = P / k(q_reg)
+        out = np.atleast_1d(P * s0).astype(float)
+        Pa = np.atleast_1d(P)
+        big = Pa >= p0
+        if np.any(big):
+            out[big] = sol(np.log(Pa[big]))[0]
+        return out.reshape(P.shape)
+
+    def _film_contact(self, r, d, dd, P):
+        """Force (N) of the film-element contacts of race r at approaches d, rates dd and film
+        forces P, and the film forces' rates P' (N/s)."""
+        f = self.film[r]
+        K = self.K[r]
+        z = self.film_compression(r, P)
+        x = np.clip(d - np.maximum(z, 0.0), 0.0, None)
+        FH = K * x ** 1.5
+        Pp = np.maximum(P, 0.0)
+        if f.get("frozen"):
+            kf = np.full_like(P, f["k_const"])
+            c = np.full_like(P, f["c_const"])
+        else:
+            kf = lubrication.k_ehl(self._film(r), Pp + f["q_reg"])
+            c = lubrication.c_ehl(self._film(r), Pp + f["q_reg"])
+        # F_H = P + c z', z' = P' dz/dP = P' / k
+        Pdot = kf * (FH - P) / c
+        # the D4 damper across the whole approach ("tangent": beta times the series tangent)
+        kh = 1.5 * K * np.sqrt(x)
+        D = self.cdry[r] * x ** self.pdry
+        if self.p.get("dtangent"):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                D = np.where(x > 0, D * kf / (kh + kf), 0.0)
+        F = FH + D * dd
+        return np.where((x > 0) & (F > 0), F, 0.0), Pdot
 
     # ---- contact laws -------------------------------------------------------------------------
     def _film(self, r):
@@ -124,7 +207,7 @@ class NumpyModel:
         else:
             # film stiffness at the dry Hertz load of the same approach (MODEL.md D5)
             k = self._k_film(r, K * dp ** 1.5)
-            if self.coupling == "series":
+            if self.coupling == "legacy":
                 S = self._series(K, k, dp)
             else:   # "paper": (K_H + k_EHL) delta^1.5, k_EHL taken in N/mm over mm^1.5
                 S = (K + k / np.sqrt(1e-3)) * dp ** 1.5
@@ -159,32 +242,67 @@ class NumpyModel:
         return F
 
     # ---- equations of motion ------------------------------------------------------------------
-    def forces(self, t, y):
-        """Per-ball (F_in, F_out), N."""
+    def _contacts(self, t, y):
+        """(F_in, F_out, P'_in, P'_out): forces (N) and, with the film element, the film
+        forces' rates (N/s; None otherwise)."""
         p, nb = self.p, self.nb
+        m = 2 * (2 + nb)
         Xs, Xh = y[0], y[1]
         q = y[2:2 + nb]
         Vs, Vh = y[2 + nb], y[3 + nb]
-        v = y[4 + nb:]
+        v = y[4 + nb:m]
         c = np.cos(self.theta(t))
-        psi_in, psi_out = self._psi(t)
+        psi_in, psi_out, r_in, r_out = self._psi(t)
         Cr = 0.5 * p["Pd"] * (1.0 - c)          # radial clearance seen by ball i
-        F_in = self.force(0, Xs * c - q - Cr - psi_in, Vs * c - v)
-        F_out = self.force(1, q - Xh * c - psi_out, v - Vh * c)
-        return F_in, F_out
+        d_in, d_out = Xs * c - q - Cr - psi_in, q - Xh * c - psi_out
+        # approach rates along the normal, with the race surface's own motion (ball path)
+        dd_in, dd_out = Vs * c - v - r_in, v - Vh * c - r_out
+        if self.coupling == "series":
+            F_in, Pd_in = self._film_contact(0, d_in, dd_in, y[m:m + nb])
+            F_out, Pd_out = self._film_contact(1, d_out, dd_out, y[m + nb:m + 2 * nb])
+            return F_in, F_out, Pd_in, Pd_out
+        return self.force(0, d_in, dd_in), self.force(1, d_out, dd_out), None, None
+
+    def forces(self, t, y):
+        """Per-ball (F_in, F_out), N."""
+        return self._contacts(t, np.asarray(y, dtype=float))[:2]
 
     def rhs(self, t, y):
         """dy/dt (MODEL.md §9)."""
         p, nb = self.p, self.nb
+        m = 2 * (2 + nb)
         y = np.asarray(y, dtype=float)
-        F_in, F_out = self.forces(t, y)
+        F_in, F_out, Pd_in, Pd_out = self._contacts(t, y)
         c = np.cos(self.theta(t))
         Xs, Xh, Vs, Vh = y[0], y[1], y[2 + nb], y[3 + nb]
         a_s = (-p["Cs"] * Vs - p["Ks"] * Xs - np.dot(F_in, c) - p.get("g_shaft", 0.0)
                + p.get("unb_force", 0.0) * np.cos(p["omega_s"] * t + p.get("unb_phase", 0.0)))
         a_h = np.dot(F_out, c) - p["Fr"] - p.get("Kh", 0.0) * Xh - p.get("Ch", 0.0) * Vh
         a_b = F_in - F_out + p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
-        return np.concatenate((y[2 + nb:], [a_s / p["Ms"], a_h / p["Mh"]], a_b / p["Mb"]))
+        out = [y[2 + nb:m], [a_s / p["Ms"], a_h / p["Mh"]], a_b / p["Mb"]]
+        if Pd_in is not None:
+            out += [Pd_in, Pd_out]
+        return np.concatenate(out)
+
+
+def ball_drop(race, R, rb, phi):
+    """Drop of a ball of radius rb (m) into a gap on a race of radius R (m) when its nearer edge
+    is at angle phi (rad) from the ball centre, and d(drop)/d(phi). The ball centre sits on its
+    radius at rho with |centre - edge point| = rb, rho^2 - 2 rho R cos(phi) + R^2 - rb^2 = 0;
+    the root on the ball's side, by the product of the roots (no cancellation), and rho' from
+    differentiating the quadratic."""
+    c, s = np.cos(phi), np.sin(phi)
+    root = np.sqrt(np.maximum(rb * rb - R * R * s * s, 0.0))
+    if race == "outer":            # inside the outer race: the smaller root
+        rho = (R * R - rb * rb) / (R * c + root)
+        drop = rho - (R - rb)
+        sign = 1.0
+    else:                          # outside the inner race: the larger root
+        rho = R * c + root
+        drop = (R + rb) - rho
+        sign = -1.0
+    drho = -rho * R * s / (rho - R * c)
+    return drop, sign * drho
 
 
 def model_params(s):
@@ -196,23 +314,39 @@ def model_params(s):
     omega_c = 0.5 * s.speed * (1.0 - b.d * np.cos(b.contact_angle) / b.D)    # MODEL.md §2
     K_in, K_out = hertz.contact(b, "inner").K, hertz.contact(b, "outer").K
     grounded = opt.housing == "grounded"           # D1: the printed K_h, C_h only when grounded
+    # D10: a rigid hanger moves with the housing, its mass and the weights' with it
+    Mh = rig.M_h + ((rig.m_hanger + s.load / G) if opt.hanger == "rigid" else 0.0)
+    if opt.rig_damping == "paper":                 # Genta, C = eta K / w_s
+        Cs, Ch = rig.loss_factor * rig.K_s / s.speed, rig.loss_factor * rig.K_h / s.speed
+    elif grounded:                                 # D12: zeta on each body's own support
+        Cs, Ch = 2 * opt.zeta * np.sqrt(rig.K_s * rig.M_s), 2 * opt.zeta * np.sqrt(rig.K_h * Mh)
+    else:                                          # D12: the shaft and housing on K_s
+        Cs, Ch = 2 * opt.zeta * np.sqrt(rig.K_s * (rig.M_s + Mh)), 0.0
     p = {
-        "nb": b.n_balls, "Ms": rig.M_s, "Mh": rig.M_h, "Mb": m_ball,
-        "Ks": rig.K_s, "Cs": rig.loss_factor * rig.K_s / s.speed,     # Genta, C = eta K / w_s
-        "Kh": rig.K_h if grounded else 0.0,
-        "Ch": rig.loss_factor * rig.K_h / s.speed if grounded else 0.0,
+        "nb": b.n_balls, "Ms": rig.M_s, "Mh": Mh, "Mb": m_ball,
+        "Ks": rig.K_s, "Cs": Cs, "Kh": rig.K_h if grounded else 0.0, "Ch": Ch if grounded else 0.0,
         "K_in": K_in, "K_out": K_out, "Pd": b.clearance,
         "Fr": s.load + ((rig.m_hanger + rig.M_h) * G if w else 0.0),   # D3
         "g_shaft": rig.M_s * G if w else 0.0, "g_ball": m_ball * G if w else 0.0,
         "f_centrifugal": m_ball * (b.D / 2) * omega_c ** 2 if opt.centrifugal else 0.0,  # D7
         "unb_force": s.unbalance * s.speed ** 2, "unb_phase": s.unbalance_phase,
         "omega_s": s.speed, "omega_c": omega_c, "theta0": s.theta0,
-        "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
-                     "psi": d.psi(b)} for d in s.defects],
+        "profile": opt.defect_profile, "rb": 0.5 * b.d,
+        "defects": [],
     }
-    if not s.lubricated:
-        p["coupling"] = "dry"
+    for d in s.defects:
+        # the window's half-angle b / (2 R) with R = (D + d) / 2 outer, (D - d) / 2 inner; the
+        # peak drop is the ball between both edges (MODEL.md §8), capped at the depth
+        R = 0.5 * (b.D + b.d) if d.race == "outer" else 0.5 * (b.D - b.d)
+        h = d.width / (2 * R)
+        peak = float(ball_drop(d.race, R, 0.5 * b.d, h)[0])
+        p["defects"].append({"race": d.race, "angle": d.angle, "half_angle": h, "R": R,
+                             "depth": d.depth, "psi": min(peak, d.depth),
+                             "w": relative_speed(d.race, s.speed, omega_c)})
+    if not s.lubricated or opt.film_coupling == "series":
+        # the D4 law: on dry contacts, and across the whole approach of film elements
         law, val = opt.dry_damping, opt.dry_damping_value
+        p["dtangent"] = law == "tangent"
         # D(delta) = cdry delta^pdry in F = K delta^1.5 + D(delta) delta'
         if law == "tangent":             # beta dF/d(delta) = beta 1.5 K delta^(1/2)
             beta = BETA_TANGENT if val is None else val
@@ -225,6 +359,8 @@ def model_params(s):
             p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * a * K_in, 1.5 * a * K_out, 1.5
         else:
             p["cdry_in"], p["cdry_out"], p["pdry"] = 0.0, 0.0, 0.5
+    if not s.lubricated:
+        p["coupling"] = "dry"
         return p
     p["coupling"] = opt.film_coupling
     lub = s.lubricant
@@ -237,7 +373,8 @@ def model_params(s):
         from bearing_cy.static import load_distribution
         qmax = load_distribution(s)["q_max"]
     for tag, fc, ko, co in zip(("film_in", "film_out"), s.films(), k_over, c_over):
-        f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen}
+        f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
+             "q_reg": lub.q_reg}
         if frozen:
             f["k_const"] = ko if ko is not None else float(lubrication.k_ehl(fc, qmax))
             f["c_const"] = co if co is not None else float(lubrication.c_ehl(fc, qmax))

@@ -47,6 +47,17 @@ CASES = {
     "skf6205": Scenario(bearing="skf6205", defects=(Defect("inner", 0.5e-3),)),
     "skf6203": Scenario(bearing="skf6203", defects=(Defect("outer", 0.5e-3, angle=0.2),),
                         lubricated=True),
+    # issue 11: the film element, the ball path (default everywhere above) and the rectangle,
+    # a shallow path capped at its depth, the legacy film law, the rigid hanger, modal damping
+    "lub_inner_path": Scenario(lubricated=True, defects=(Defect("inner", 1.0e-3, angle=0.3),)),
+    "lub_sqrt": Scenario(lubricated=True, options=Options(dry_damping="sqrt")),
+    "lub_legacy": Scenario(lubricated=True, options=Options(film_coupling="legacy")),
+    "step_outer": Scenario(defects=(Defect("outer", 1.0e-3),), options=Options(
+        defect_profile="step")),
+    "path_capped": Scenario(defects=(Defect("outer", 1.5e-3, depth=10e-6),)),
+    "rigid_modal": Scenario(load=12 * 9.80665, options=Options(hanger="rigid",
+                                                                rig_damping="modal", zeta=0.03)),
+    "grounded_modal": Scenario(options=Options(housing="grounded", rig_damping="modal")),
 }
 
 
@@ -75,8 +86,10 @@ def test_parameters_are_derived_independently():
     s = Scenario(unbalance=1e-4, options=Options(centrifugal=True))
     p, q = model_params(s), s.kernel_params()
     for key in ("Ms", "Mh", "Mb", "Ks", "Cs", "K_in", "K_out", "Pd", "Fr", "g_shaft", "g_ball",
-                "f_centrifugal", "unb_force", "omega_c", "cdry_in", "cdry_out"):
+                "f_centrifugal", "unb_force", "omega_c", "cdry_in", "cdry_out", "rb"):
         assert p[key] == pytest.approx(q[key], rel=1e-12), key
+    for key in ("half_angle", "psi", "depth", "R"):
+        assert p["defects"][0][key] == pytest.approx(q["defects"][0][key], rel=1e-12), key
     # the documented numbers: C_s = 0.101 N s/mm at 1500 rpm, F_r = 22 kg + hanger + housing
     assert p["Cs"] == pytest.approx(100.8, abs=0.1)
     assert p["Fr"] == pytest.approx(238.5, abs=0.05)
@@ -103,7 +116,14 @@ def test_numpy_rhs_equals_compiled_kernel(name):
         # states around the equilibrium: +-2 um, +-5 mm/s, so contacts open, close and move
         # (+-0.5 um inside a defect: the ball in it keeps a contact or two)
         sd = 0.5e-6 if y_c is not y_eq else 2e-6
-        y = y_c + np.concatenate([rng.normal(0, sd, 2 + nb), rng.normal(0, 5e-3, 2 + nb)])
+        y = y_c + np.concatenate([rng.normal(0, sd, 2 + nb), rng.normal(0, 5e-3, 2 + nb),
+                                  np.zeros(k.nz)])
+        if k.nz:
+            # film forces off their rest values (loaded films +-30 %, unloaded ones relaxing)
+            P = y_c[4 + 2 * nb:]
+            y[4 + 2 * nb:] = np.where(P > 1.0, P * rng.uniform(0.7, 1.3, k.nz),
+                                      rng.uniform(0.0, 2.0, k.nz))
+        assert m.n == k.n
         k.set_modes_from_geometry(t)
         # the two implementations test the window differently (sin^2 root vs wrapped angle)
         modes = k.modes.astype(bool)
@@ -113,10 +133,19 @@ def test_numpy_rhs_equals_compiled_kernel(name):
         a, b = k.rhs(t, y), m.rhs(t, y)
         fi, fo = k.forces(t, y)
         n_contact += int(np.sum(fi > 0) + np.sum(fo > 0))
-        # each block relative to its own size (positions' derivatives, shaft/housing/ball acc)
-        for sl in (slice(0, 2 + nb), slice(2 + nb, 4 + nb), slice(4 + nb, None)):
+        # each block relative to its own size (positions' derivatives, shaft/housing/ball acc,
+        # film forces' rates). With the film element the kernel's film law is a table (z(P) to
+        # ~1e-7, its slope 1/k_EHL to ~2e-5, test_kernel.py): the film rows agree to 3e-5, the
+        # accelerations to 1e-5 of their block (the D4 damper's series tangent takes the table's
+        # slope: 2e-5 of a ~3 N damping force at 5 mm/s, the largest difference measured)
+        film = k.nz > 0
+        for sl, tol in ((slice(0, 2 + nb), 1e-10), (slice(2 + nb, 4 + nb), 1e-5 if film else 1e-10),
+                        (slice(4 + nb, 4 + 2 * nb), 1e-5 if film else 1e-10),
+                        (slice(4 + 2 * nb, None), 3e-5)):
+            if sl.start >= len(a):
+                continue
             scale = np.max(np.abs(a[sl]))
-            np.testing.assert_allclose(b[sl], a[sl], rtol=1e-10, atol=1e-10 * scale)
+            np.testing.assert_allclose(b[sl], a[sl], rtol=tol, atol=tol * scale)
     assert n_contact > 40 * nb // 2       # the states did load many contacts
     if s.defects:
         assert n_inside >= 15             # and put balls inside the defects
