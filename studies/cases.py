@@ -11,7 +11,8 @@ scenario                      ``bearing`` (preset name), ``speed`` (rad/s), ``lo
 first defect                  ``race`` ("outer", "inner" or "none": healthy), ``width`` (m),
                               ``depth`` (m), ``angle`` (rad)
 modelling options             ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value``,
-                              ``film_coupling``, ``ehl``, ``centrifugal`` (also as ``options.X``)
+                              ``film_coupling``, ``ehl``, ``centrifugal``, ``defect_profile``,
+                              ``hanger``, ``rig_damping``, ``zeta`` (also as ``options.X``)
 rig, lubricant                ``rig.K_s``, ``rig.M_h``, ... ``lubricant.eta0``, ... (SI)
 run                           ``solver``, ``duration`` (s), ``settle`` (s), ``output_rate`` (Hz)
 solver options                every option of :data:`solvers.options.OPTIONS` (``rtol``,
@@ -42,7 +43,7 @@ SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbal
                    "theta0")
 DEFECT_FIELDS = ("race", "width", "depth", "angle")
 OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
-                 "centrifugal")
+                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
 RUN_DEFAULTS = {"solver": "cvode", "duration": 1.0, "settle": 0.2, "output_rate": 20000.0}
@@ -182,7 +183,9 @@ def scenario_columns(s):
             "unbalance": float(s.unbalance), "housing": o.housing, "weights": bool(o.weights),
             "dry_damping": o.dry_damping,
             "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
-            "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal)}
+            "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal),
+            "defect_profile": o.defect_profile, "hanger": o.hanger,
+            "rig_damping": o.rig_damping, "zeta": float(o.zeta)}
 
 
 def param_columns(params, scenario, run):

@@ -53,8 +53,22 @@ def _scenario_args(ap):
                    default="tangent", help="dry contact damping law (default tangent)")
     g.add_argument("--damping-value", type=float, default=None,
                    help="dry damping coefficient in the law's SI unit (tangent: s, default 1e-5)")
-    g.add_argument("--film-coupling", choices=("series", "paper"), default="series")
+    g.add_argument("--film-coupling", choices=("series", "legacy", "paper"), default="series",
+                   help="series: the film element, Hertz in series with k_EHL || c_EHL (default); "
+                        "legacy: c_EHL across the whole approach (the first implementation, for "
+                        "comparison); paper: eq. 17 as printed")
     g.add_argument("--ehl", choices=("instantaneous", "frozen"), default="instantaneous")
+    g.add_argument("--defect-profile", choices=("path", "step"), default="path",
+                   help="path: the ball's path over the gap, with the strike on the trailing "
+                        "edge (default); step: the paper's rectangle")
+    g.add_argument("--hanger", choices=("force", "rigid"), default="force",
+                   help="force: the load is a pure force (default); rigid: hanger and weights "
+                        "move with the housing (their mass is added to it)")
+    g.add_argument("--rig-damping", choices=("paper", "modal"), default="paper",
+                   help="paper: C = eta K / omega (default); modal: a damping ratio --zeta for "
+                        "the shaft-and-housing mode, whatever the speed")
+    g.add_argument("--zeta", type=float, default=None,
+                   help="modal damping ratio with --rig-damping modal (default 0.02)")
 
 
 def _listarg(vals, i, default):
@@ -83,10 +97,16 @@ def scenario_from_args(a):
         {"race": race, "width_mm": _listarg(a.width_mm, i, 0.5),
          "depth_mm": _listarg(a.depth_mm, i, 0.1), "angle_deg": _listarg(a.angle_deg, i, 0.0)}
         for i, race in enumerate(races)]
+    if a.zeta is not None and a.rig_damping != "modal":
+        raise ValueError(f"--zeta = {a.zeta:g} is used only with --rig-damping modal")
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
               "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
               "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
-              "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal}
+              "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal,
+              "defect_profile": a.defect_profile, "hanger": a.hanger,
+              "rig_damping": a.rig_damping}
+    if a.zeta is not None:
+        params["zeta"] = a.zeta
     if a.load_n is not None:
         params["load_n"] = a.load_n
     else:
@@ -114,7 +134,10 @@ def describe(s) -> dict:
                     "source": s.bearing.source},
         "operating": {"speed_rad_s": s.speed, "rpm": rpm_of(s.speed),
                       "applied_load": s.load, "weights": s.options.weights,
-                      "lubricated": s.lubricated, "housing": s.options.housing},
+                      "lubricated": s.lubricated, "housing": s.options.housing,
+                      "defect_profile": s.options.defect_profile, "hanger": s.options.hanger,
+                      "housing_mass": s.housing_mass, "rig_damping": s.options.rig_damping,
+                      "film_coupling": s.options.film_coupling if s.lubricated else None},
         "frequencies": s.frequencies(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
         "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],
@@ -122,6 +145,7 @@ def describe(s) -> dict:
                    "ball_loads": dist["ball_loads"].tolist(), "delta_r": dist["delta_r"],
                    "x_s": float(y0[0]), "x_h": float(y0[1]),
                    "dynamic_ball_loads_in": fi.tolist(), "dynamic_ball_loads_out": fo.tolist()},
+        "damping": s.bearing_damping(),
         "film": s.film_summary(),
         "defects": [d.summary(s.bearing) for d in s.defects],
     }
@@ -144,7 +168,12 @@ def _print_describe(d):
                          f"N/mm^1.5"),
         ("K combined", f"{st['k_combined'] / 1e3 ** 1.5:.4g} N/mm^1.5 "
                        f"({st['k_combined']:.4g} N/m^1.5)"),
-        ("C_s (shaft)", f"{st['C_s'] / 1e3:.4g} N s/mm"),
+        ("C_s (shaft)", f"{st['C_s'] / 1e3:.4g} N s/mm ({op['rig_damping']} rig damping)"),
+        ("bearing k / c", f"{d['damping']['k_radial'] / 1e6:.4g} N/um / "
+                          f"{d['damping']['c_radial'] / 1e3:.4g} N s/mm (c/k = "
+                          f"{d['damping']['c_radial'] / d['damping']['k_radial']:.3g} s)"),
+        ("housing mode", f"{d['damping']['f_housing']:.0f} Hz, zeta "
+                         f"{100 * d['damping']['zeta_housing']:.2f} %"),
         ("Q_max", f"{sta['q_max']:.2f} N"),
         ("load zone", f"{sta['load_zone_deg']:.1f} deg"),
         ("ball loads", ", ".join(f"{q:.1f}" for q in sta["ball_loads"]) + " N"),
@@ -156,11 +185,14 @@ def _print_describe(d):
                  ("lambda in/out", f"{fl['lambda_in']:.2f} / {fl['lambda_out']:.2f}"),
                  ("k_EHL in/out", f"{fl['k_ehl_in'] / 1e3:.4g} / {fl['k_ehl_out'] / 1e3:.4g} N/mm"),
                  ("c_EHL in/out", f"{fl['c_ehl_in'] / 1e3:.4g} / {fl['c_ehl_out'] / 1e3:.4g} "
-                                  f"N s/mm")]
+                                  f"N s/mm"),
+                 ("c_eff in/out", f"{fl['c_eff_in']:.4g} / {fl['c_eff_out']:.4g} N s/m (the "
+                                  f"film element's damping of its contact)")]
     for i, df in enumerate(d["defects"]):
         rows.append((f"defect {i}", f"{df['race']} race, b = {df['width'] * 1e3:.3f} mm, "
                                     f"h = {df['depth'] * 1e3:.3f} mm, psi = {df['psi'] * 1e6:.3f} "
-                                    f"um, half-angle = {math.degrees(df['half_angle']):.4f} deg"))
+                                    f"um ({op['defect_profile']}), half-angle = "
+                                    f"{math.degrees(df['half_angle']):.4f} deg"))
     if not d["defects"]:
         rows.append(("defects", "none (healthy bearing)"))
     w = max(len(r[0]) for r in rows)
@@ -241,6 +273,10 @@ def _simulate(a, s):
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
               f"{st['events']} events, {st['wall_s']:.2f} s wall")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
+        im = doc.get("impacts") or {}
+        if im:
+            print(f"  peak contact force {im['peak_force_n']:.1f} N ({im['race']} race), Hertz "
+                  f"pressure {im['peak_stress_pa'] / 1e9:.3g} GPa")
         dg = doc.get("diagnosis") or {}
         if dg.get("fault"):
             print(f"  diagnosis of the housing acceleration at {dg['fs_hz']:g} Hz: {dg['fault']} "

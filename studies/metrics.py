@@ -120,8 +120,9 @@ def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=Tr
     """``summary.json`` of a simulation: solver, counters, frequencies, the significant
     labelled velocity lines (mm/s 0-pk at the instrument, over the last ``n`` samples: the
     paper's record; :func:`bearing_cy.analysis.peak_table`, each with its ``snr_db``), the
-    velocity RMS of that record and (``diagnosis``) the verdict on the housing acceleration
-    at 12 kHz (:func:`diagnosis_of`)."""
+    velocity RMS of that record, the ``impacts`` (:func:`impacts_of`: the peak contact force
+    after settling and its Hertz pressure) and (``diagnosis``) the verdict on the housing
+    acceleration at 12 kHz (:func:`diagnosis_of`)."""
     from bearing_cy.analysis import peak_table
     v = velocity_record(result, fs)
     n = min(n, len(v))
@@ -145,9 +146,19 @@ def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=Tr
         "peaks": [{"label": p["label"], "freq_hz": p["freq_hz"], "amplitude_mm_s": p["amplitude"],
                    "snr_db": p["snr_db"]} for p in table[:n_peaks]],
         "velocity_rms_mm_s": velocity_rms_mm_s(v[-n:]),
+        "impacts": impacts_of(result),
         "instrument": {"fs_hz": fs, "samples": n},
         "simulated": result.options,
     }
+
+
+def impacts_of(result):
+    """``peak_force_n`` (N), the largest contact force after settling, and ``peak_stress_pa``
+    (Pa), its Hertz maximum pressure (:attr:`solvers.Result.impacts`), with where: ``t`` (s),
+    ``ball``, ``race``."""
+    im = result.impacts
+    return {"peak_force_n": im["peak_force_n"], "peak_stress_pa": im["peak_stress_pa"],
+            "t": im["t"], "ball": im["ball"], "race": im["race"]}
 
 
 def case_metrics(result, fs=INSTRUMENT_FS, n_harmonics=3):

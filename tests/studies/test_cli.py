@@ -43,6 +43,38 @@ def test_describe_lubricated_no_weights(capsys):
     assert fl["c_ehl_out"] == pytest.approx(4.9e3, rel=0.03)               # N s/m
 
 
+def test_describe_json_psi_damping_and_film(capsys):
+    # psi of each defect on its own (curved) race, MODEL.md §8
+    d = _json(capsys, "--defect", "outer", "--defect", "inner", "--width-mm", "1.5")
+    assert [x["psi"] for x in d["defects"]] == pytest.approx([44.52e-6, 70.51e-6], abs=0.01e-6)
+    # bearing-level stiffness and damping at the static equilibrium (D4): c = beta k, dry
+    dm = d["damping"]
+    assert set(dm) >= {"k_radial", "c_radial", "zeta_housing"}
+    assert dm["c_radial"] == pytest.approx(1e-5 * dm["k_radial"], rel=1e-9)
+    assert 0.02 < dm["zeta_housing"] < 0.06
+    lub = _json(capsys, "--lubricated")
+    fl = lub["film"]
+    for tag in ("in", "out"):
+        kh = 1.5 * lub["stiffness"][f"k_{tag}"] ** (2 / 3) * lub["static"]["q_max"] ** (1 / 3)
+        assert fl[f"c_eff_{tag}"] == pytest.approx(
+            fl[f"c_ehl_{tag}"] * (kh / (kh + fl[f"k_ehl_{tag}"])) ** 2, rel=1e-9)
+    assert lub["damping"]["c_radial"] > 1e-5 * lub["damping"]["k_radial"]   # + the films' c_eff
+
+
+def test_describe_new_options(capsys):
+    d = _json(capsys, "--hanger", "rigid", "--load-kg", "12", "--rig-damping", "modal",
+              "--zeta", "0.03", "--defect-profile", "step", "--film-coupling", "legacy",
+              "--lubricated")
+    op = d["operating"]
+    assert op["housing_mass"] == pytest.approx(1.82 + 0.5 + 12, rel=1e-12)
+    assert (op["hanger"], op["rig_damping"], op["defect_profile"], op["film_coupling"]) == (
+        "rigid", "modal", "step", "legacy")
+    assert d["stiffness"]["C_s"] == pytest.approx(2 * 0.03 * (2.638e7 * (1.79 + 14.32)) ** 0.5,
+                                                  rel=1e-9)
+    assert main(["describe", "--zeta", "0.03"]) == 2
+    assert "--rig-damping modal" in capsys.readouterr().err
+
+
 def test_describe_table_and_units(capsys):
     assert main(["describe", "--defect", "inner", "--width-mm", "1.0", "--rpm", "1797",
                  "--bearing", "skf6205", "--load-n", "100"]) == 0

@@ -21,6 +21,10 @@ def test_simulate_writes_outputs(tmp_path, capsys):
     assert doc["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
     assert doc["peaks"] and {"label", "freq_hz", "amplitude_mm_s"} <= set(doc["peaks"][0])
     assert doc["velocity_rms_mm_s"] > 0
+    # the peak contact force after settling (fine grid around the passages) and its pressure
+    im = doc["impacts"]
+    assert im["peak_force_n"] > 162.6 and im["race"] in ("inner", "outer")
+    assert 1e9 < im["peak_stress_pa"] < 3e9
     assert json.loads((out / "summary.json").read_text()) == doc
     z = np.load(out / "signal.npz")
     assert len(z["t"]) == 6000 and len(z["v_1k"]) == 300

@@ -47,6 +47,16 @@ def test_toml_and_cli_lists_give_the_expected_grid(tmp_path):
         (1500, False, 0.5), (1500, False, 1.0), (1500, True, 0.5), (1500, True, 1.0)]
     # no grid at all: the paper's 4 loads x 4 widths x dry / lubricated
     assert len(_cases([])) == 32
+    # the issue 11 options are case parameters like the others
+    from studies.cases import scenario_of
+    cases = _cases(["--vary", "defect_profile=path,step", "--vary", "hanger=force,rigid",
+                    "--vary", "rig_damping=modal", "--vary", "zeta=0.01,0.03"])
+    assert len(cases) == 8
+    s = scenario_of({k: v for k, v in cases[-1].items() if k not in ("duration", "settle")})
+    o = s.options
+    assert (o.defect_profile, o.hanger, o.rig_damping, o.zeta) == ("step", "rigid", "modal", 0.03)
+    with pytest.raises(ValueError, match="options.defect_profile"):
+        scenario_of({"defect_profile": "rectangle"})
 
 
 def test_cli_sweep_writes_parquet_and_csv(tmp_path, capsys):
