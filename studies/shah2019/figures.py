@@ -102,7 +102,7 @@ def _amp_grid(doc, path, x_key, line_key, x_label, line_fmt, title):
 
 
 def sensitivity_png(doc, path):
-    fig = _figure((12, 4.5))
+    fig = _figure((14, 5.5))
     rows = doc["sensitivity"]
     names = [r["variant"] for r in rows]
     x = np.arange(len(rows))
@@ -119,8 +119,8 @@ def sensitivity_png(doc, path):
         ax.set_ylabel(lab + " (median)")
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle("Sensitivity of the lubricated results to the film coefficients and the loss "
-                 "factor")
+    fig.suptitle("Sensitivity of the lubricated results to the film coefficients, the loss "
+                 "factor and the model's decisions")
     return _save(fig, path)
 
 

@@ -245,7 +245,7 @@ def _claims(doc, c, w):
 
 
 def _sensitivity(doc, c, w):
-    w("## Sensitivity: the reconstructed film and the loss factor\n")
+    w("## Sensitivity: the reconstructed film, the loss factor and the model's decisions\n")
     if doc["sensitivity"]:
         sk = sorted({(r["race"], r["load_kg"], r["width_mm"]) for r in
                      _select(doc, group="sensitivity")})
@@ -256,16 +256,23 @@ def _sensitivity(doc, c, w):
           f"1e-3; default 6e-4). The lubricated cases at {', '.join(_f(m) for m in sl)} kg, "
           f"widths {', '.join(_f(x) for x in sw)} mm, both races, rerun with each change "
           f"(`Lubricant(k_ehl_scale=…, c_ehl_scale=…)`, `Options(ehl=\"frozen\")`, "
-          f"`Options(film_coupling=\"paper\")`, `Rig(loss_factor=…)`; the loss-factor rows "
-          f"rerun the dry cases too). Ratios are medians over the cases; the last columns decide "
-          f"claim 7 on this subset with the rule above. This is the model's uncertainty.\n")
-        w("| variant | cases | lubricated 1× line / default, outer | … inner | lubricated/dry, "
-          "outer | lubricated/dry, inner | RMS / default, outer | RMS / default, inner | "
-          "lubricated below dry | claim 7 |")
-        w("|---|---|---|---|---|---|---|---|---|---|")
+          f"`Options(film_coupling=\"paper\")`, `Options(film_coupling=\"legacy\")`, "
+          f"`Rig(loss_factor=…)`); the loss-factor rows and the model's decisions "
+          f"(`Options(defect_profile=\"step\")`, `Options(hanger=\"rigid\")`, "
+          f"`Options(rig_damping=\"modal\", zeta=…)`, "
+          f"`Options(dry_damping=\"hunt_crossley\")`) rerun the dry cases too. Ratios are "
+          f"medians over the cases; the last columns decide claim 7 on this subset with the "
+          f"rule above. This is the model's uncertainty.\n")
+        w("| variant | cases | lubricated 1× line / default, outer | … inner | dry 1× line / "
+          "default, outer | … inner | lubricated/dry, outer | lubricated/dry, inner | "
+          "RMS / default, outer | RMS / default, inner | lubricated below dry | claim 7 |")
+        w("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in doc["sensitivity"]:
             w(f"| {r['variant']} | {r['cases']} | {_f(r['ratio_to_baseline_outer'])} | "
-              f"{_f(r['ratio_to_baseline_inner'])} | {_f(r['lub_over_dry_outer'])} | "
+              f"{_f(r['ratio_to_baseline_inner'])} | "
+              f"{_f(r.get('dry_ratio_to_baseline_outer', float('nan')))} | "
+              f"{_f(r.get('dry_ratio_to_baseline_inner', float('nan')))} | "
+              f"{_f(r['lub_over_dry_outer'])} | "
               f"{_f(r['lub_over_dry_inner'])} | {_f(r['rms_ratio_outer'])} | "
               f"{_f(r['rms_ratio_inner'])} | {_pct(r['share_lub_below_dry'])} | "
               f"{r['claim7']} |")

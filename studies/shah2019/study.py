@@ -2,9 +2,10 @@
 (data, cited), the cases, how one case is read, and running them.
 
 :func:`studies.shah2019.reproduce` runs the paper's grid (4 loads x 4 defect widths x 2 races x dry/lubricated,
-with the healthy bearing, at 1500 rpm), a sensitivity study of the lubricated results to the
-reconstructed film regressions and to the structural loss factor, and an amplitude-against-speed
-sweep; :func:`studies.shah2019.write_report` turns the run into ``README.md``, figures (PNG) and ``results.json``
+with the healthy bearing, at 1500 rpm), a sensitivity study of the results to the reconstructed
+film regressions, the structural loss factor and the model's decisions (the defect profile, the
+hanger, modal rig damping, the contact damping law, the legacy film damper), and an
+amplitude-against-speed sweep; :func:`studies.shah2019.write_report` turns the run into ``README.md``, figures (PNG) and ``results.json``
 (every case's numbers) plus ``spectra.npz`` (every case's velocity spectrum). The command line is
 ``bearing-cy reproduce shah2019``.
 
@@ -99,24 +100,33 @@ FULL = {"loads_kg": PAPER["loads_kg"], "widths_mm": PAPER["widths_mm"],
         "sens_loads_kg": [12.0, 22.0], "sens_widths_mm": PAPER["widths_mm"]}
 SPEED_CASE = {"load_kg": 22.0, "width_mm": 0.5}          # the speed sweep's defect and load
 
-# sensitivity variants: name -> case fields (applied to lubricated cases; the loss factor to
-# dry and lubricated ones)
+# sensitivity variants: name -> case fields (the film variants applied to lubricated cases;
+# the loss factor and the model variants of issue 11 to dry and lubricated ones)
 EHL_VARIANTS = (("k_EHL x 0.5", {"k_scale": 0.5}), ("k_EHL x 2", {"k_scale": 2.0}),
                 ("c_EHL x 0.5", {"c_scale": 0.5}), ("c_EHL x 2", {"c_scale": 2.0}),
                 ("EHL frozen at Q_max", {"ehl": "frozen"}),
-                ("paper's coupling (eq. 17)", {"coupling": "paper"}))
+                ("paper's coupling (eq. 17)", {"coupling": "paper"}),
+                ("legacy film damper (c_EHL across the approach)", {"coupling": "legacy"}))
 LOSS_FACTORS = (2e-4, 1e-3)                               # MODEL.md §7: range of steel
+MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "step"}),
+                  ("hanger rigidly fixed to the housing", {"hanger": "rigid"}),
+                  ("modal rig damping, zeta 1 %", {"rig_damping": "modal", "zeta": 0.01}),
+                  ("modal rig damping, zeta 3 %", {"rig_damping": "modal", "zeta": 0.03}),
+                  ("Hunt-Crossley contact damping", {"dry_damping": "hunt_crossley"}))
 
 
 # ----------------------------------------------------------------------------------------------
 def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=1500.0,
          variant="baseline", k_scale=1.0, c_scale=1.0, ehl="instantaneous", coupling="series",
-         loss_factor=None):
+         loss_factor=None, profile="path", hanger="force", rig_damping="paper", zeta=0.02,
+         dry_damping="tangent"):
     """One case of the study as plain data (CLI units: mm, kg, rpm). ``race`` "none": healthy."""
     return {"group": group, "race": race, "width_mm": float(width_mm) if race != "none" else 0.0,
             "load_kg": float(load_kg), "lubricated": bool(lubricated), "rpm": float(rpm),
             "variant": variant, "k_scale": k_scale, "c_scale": c_scale, "ehl": ehl,
-            "coupling": coupling, "loss_factor": loss_factor}
+            "coupling": coupling, "loss_factor": loss_factor, "profile": profile,
+            "hanger": hanger, "rig_damping": rig_damping, "zeta": zeta,
+            "dry_damping": dry_damping}
 
 
 def scenario_of(c):
@@ -124,7 +134,10 @@ def scenario_of(c):
     vocabulary of :mod:`studies.cases`."""
     p = {"race": c["race"], "load_kg": c["load_kg"], "lubricated": c["lubricated"],
          "rpm": c["rpm"], "lubricant.k_ehl_scale": c["k_scale"],
-         "lubricant.c_ehl_scale": c["c_scale"], "ehl": c["ehl"], "film_coupling": c["coupling"]}
+         "lubricant.c_ehl_scale": c["c_scale"], "ehl": c["ehl"], "film_coupling": c["coupling"],
+         "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
+         "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
+         "dry_damping": c.get("dry_damping", "tangent")}
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
     if c["loss_factor"] is not None:
@@ -257,6 +270,9 @@ def study_cases(reduced=False):
                     for lub in (False, True):
                         sens.append(case("sensitivity", race, w, m, lub,
                                          variant=f"loss factor {eta:g}", loss_factor=eta))
+                for name, ch in MODEL_VARIANTS:
+                    for lub in (False, True):
+                        sens.append(case("sensitivity", race, w, m, lub, variant=name, **ch))
     speed = [case("speed", race, SPEED_CASE["width_mm"], SPEED_CASE["load_kg"], lub, rpm)
              for race in ("outer", "inner") for lub in (False, True) for rpm in p["speeds_rpm"]]
     return grid, sens, speed

@@ -112,7 +112,9 @@ def frequency_table(doc):
 
 
 def sensitivity(doc):
-    """How the lubricated results move with the film coefficients and the loss factor."""
+    """How the results move with the film coefficients, the loss factor and the model's
+    decisions (each variant's lubricated line against the default's, its dry line against the
+    default's when it reran the dry cases, and its lubricated/dry)."""
     base = {(r["race"], r["load_kg"], r["width_mm"], r["lubricated"]): r
             for r in _select(doc, group="grid")}
     sens = _select(doc, group="sensitivity")
@@ -133,7 +135,13 @@ def sensitivity(doc):
             lub = vr.get(k + (True,))
             dry = vr.get(k + (False,), base.get(k + (False,)))   # EHL variants: baseline dry
             triples.append((lub, base.get(k + (True,)), dry))
-        rows.append({"variant": var, **_sens_row(triples)})
+        row = {"variant": var, **_sens_row(triples)}
+        for race in ("outer", "inner"):
+            d = [vr[k + (False,)]["fault_mm_s"] / base[k + (False,)]["fault_mm_s"] for k in keys
+                 if k[0] == race and k + (False,) in vr and k + (False,) in base]
+            row[f"dry_ratio_to_baseline_{race}"] = float(np.median(d)) if d else float("nan")
+        rows.append(row)
+    rows[0]["dry_ratio_to_baseline_outer"] = rows[0]["dry_ratio_to_baseline_inner"] = 1.0
     return rows
 
 
