@@ -75,6 +75,9 @@ def targets(res):
     out.append(("CVODE >= 10x RK4 1e-6 s, dry, at <= 1 % on 1x-3x BPFO",
                 f"{cvd['x_vs_rk4']:.2f}x, error {_f(cvd['harmonic_err_max_pct'])} %",
                 cvd["x_vs_rk4"] >= 10 and (cvd["harmonic_err_max_pct"] or 99) <= 1))
+    out.append(("CVODE >= 10x RK4 1e-6 s, lubricated (the film element), at <= 1 %",
+                f"{cvl['x_vs_rk4']:.2f}x, error {_f(cvl['harmonic_err_max_pct'])} %",
+                cvl["x_vs_rk4"] >= 10 and (cvl["harmonic_err_max_pct"] or 99) <= 1))
     st = _row(lub, "rk4 5e-7")
     if st:
         x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
@@ -170,14 +173,14 @@ def why(res):
                    f"is already {_f(lo['harmonic_err_max_pct'])} %.")
     lub = res["cases"][1] if len(res["cases"]) > 1 else None
     cvl = _row(lub, "cvode") if lub else None
-    st = _row(lub, "rk4 5e-7") if lub else None
+    st = _row(lub, "rk4 1e-6") if lub else None
     if cvl and st:
         bound = st["rhs_per_sim_s"] / cvl["rhs_per_sim_s"]
         x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
         r_ns = 1e9 * st["wall_per_sim_s"] / st["rhs_per_sim_s"]
         o_us = (1e6 * cvl["wall_per_sim_s"] - 1e-3 * r_ns * cvl["rhs_per_sim_s"]) \
             / cvl["steps_per_sim_s"]
-        out.append(f"- **Lubricated, against RK4 at 5e-7 s.** RK4 makes "
+        out.append(f"- **Lubricated, against RK4 at 1e-6 s.** RK4 makes "
                    f"{_f(st['rhs_per_sim_s'])} RHS calls per simulated second (about "
                    f"{_f(r_ns)} ns each inside RK4: the film law), CVODE "
                    f"{_f(cvl['rhs_per_sim_s'])} in {_f(cvl['steps_per_sim_s'])} steps. Even "

@@ -149,11 +149,11 @@ def errors(Y, Yref, nb, f0):
 # sections
 
 def settled_state(scenario, kernel, settle):
-    """RK4 from the static equilibrium to t = settle (1e-6 s dry, 2.5e-7 s lubricated)."""
+    """RK4 at 1e-6 s from the static equilibrium to t = settle (dry and the film element)."""
     y0 = equilibrium(scenario, 0.0, kernel)
     if settle <= 0:
         return 0.0, y0
-    integ = make_integrator("rk4", kernel, 0.0, y0, dt=2.5e-7 if scenario.lubricated else 1e-6)
+    integ = make_integrator("rk4", kernel, 0.0, y0, dt=1e-6)
     return settle, integ.advance(np.array([settle]))[0]
 
 
@@ -167,14 +167,14 @@ def solver_table(lub, a, log):
     ref, _, Yref = run_span(s, k, "rk4", t0, y0, a.duration, dt=REF_DT)
     rows = []
     if a.smoke:
-        plan = [("rk4", {"dt": 1e-6 if not lub else 2.5e-7}, a.duration, "rk4"),
+        plan = [("rk4", {"dt": 1e-6}, a.duration, "rk4"),
                 ("cvode", {}, a.duration, "cvode")]
     else:
         plan = [("rk4", {"dt": 1e-6}, a.duration, "rk4 1e-6")]
         if lub:
-            plan = [("rk4", {"dt": 2.5e-7}, a.duration, "rk4 2.5e-7 (accurate)"),
-                    ("rk4", {"dt": 5e-7}, a.duration, "rk4 5e-7 (largest stable)"),
-                    ("rk4", {"dt": 1e-6}, min(a.duration, 0.05), "rk4 1e-6 (unstable: chatters)")]
+            # the film element: RK4 is stable and accurate at the paper's 1e-6 s
+            plan = [("rk4", {"dt": 1e-6}, a.duration, "rk4 1e-6"),
+                    ("rk4", {"dt": 2.5e-7}, a.duration, "rk4 2.5e-7")]
         plan += [("cvode", {}, a.duration, "cvode"),
                  ("sksundae", {}, a.py_span, "sksundae (Python callback)"),
                  ("scipy", {"method": "LSODA"}, a.py_span, "solve_ivp LSODA (Python callback)"),
@@ -375,10 +375,7 @@ def scaling(a, log):
     for lub in (False, True):
         for nb in nbs:
             for solver in solvers:
-                if solver == "rk4" and lub and not a.smoke:
-                    dur = 0.1      # 2.5e-7 s steps: a shorter span, per simulated second
-                else:
-                    dur = a.duration
+                dur = a.duration
                 spec = {"lubricated": lub, "nb": nb, "solver": solver, "duration": dur,
                         "settle": 0.0}
                 log(f"  {solver} {'lub' if lub else 'dry'} nb={nb}")

@@ -219,16 +219,22 @@ def _lubricated_below_dry(doc, g):
     why = ""
     if v == "disagrees":
         fl = ph["film_22kg"]
-        why = (f"The reconstructed film (MODEL.md §6, confidence [L]) is stiff and strongly "
-               f"damping: at the most loaded ball of 22 kg ({fl['q_max_N']:.1f} N), "
-               f"c_EHL = {fl['c_ehl_in'] / 1e3:.3g} / {fl['c_ehl_out'] / 1e3:.3g} N s/mm "
-               f"(inner/outer) against the dry law's {fl['c_dry_in'] / 1e3:.3g} / "
-               f"{fl['c_dry_out'] / 1e3:.3g} N s/mm, and its compliance in series "
-               f"({fl['film_compliance_um']:.3g} µm at the outer contact) is small beside the "
-               f"defect's ψ ({min(ph['psi_um'].values()):.2f} µm and more), so the film does "
-               f"not soften the step into the defect. A defect is "
-               f"a displacement imposed on the contact: more contact damping transmits a larger "
-               f"force c·δ̇ at the step instead of removing energy before it." + _c_note(doc))
+        why = (f"The film element (MODEL.md §6) puts c_EHL on the film's compression, in series "
+               f"with the Hertz spring that carries almost all the motion: at the most loaded "
+               f"ball of 22 kg ({fl['q_max_N']:.1f} N) it adds c_eff = "
+               f"{fl['c_eff_in']:.3g} / {fl['c_eff_out']:.3g} N s/m (inner/outer) to a contact "
+               f"whose D4 damping, the measured bearing damping it stands for and which grease "
+               f"hardly changes (Mitsuya), is {fl['c_dry_in'] / 1e3:.3g} / "
+               f"{fl['c_dry_out'] / 1e3:.3g} N s/mm: the bearing's radial damping goes from "
+               f"{fl['c_radial_dry'] / 1e3:.3g} to {fl['c_radial_lubricated'] / 1e3:.3g} N s/mm. "
+               f"What lubrication changes is compliance: the film adds "
+               f"{100 * fl['tangent_share_out']:.2g} % to the outer contact's tangent compliance "
+               f"and, at rest, {fl['film_compression_um']:.2g} µm of compression, which acts "
+               f"like extra clearance (the most loaded ball carries "
+               f"{fl['q_max_lubricated_N']:.1f} N lubricated against {fl['q_max_dry_N']:.1f} N "
+               f"dry). That moves the lines by some per cent either way, not down: the paper's "
+               f"lower lubricated amplitudes need damping this film does not have."
+               + _c_note(doc))
     return {"number": f"lubricated below dry in {k7}/{n7} cases ({_pct(s7)}); median "
                       f"lubricated/dry {rat7:.3g}",
             "values": {"share": s7, "median_ratio": rat7},

@@ -138,8 +138,10 @@ def _run(doc, c, w):
       f"(anti-aliased); a record of {_select(doc, group='grid')[0]['samples'] if grid else 0} "
       f"samples (the paper's: {P['instrument']['samples']}), Hann window, resolution "
       f"{_f(grid[0]['df_hz'] if grid else float('nan'))} Hz. Model defaults of docs/model.md "
-      f"(reconstructed EHL film, instantaneous coefficients, series coupling; dry tangent "
-      f"damping; loss factor 6e-4).")
+      f"(reconstructed EHL film as a film element in series with the Hertz spring, "
+      f"instantaneous coefficients; the ball's path over the defect, curved-race ψ; tangent "
+      f"contact damping β = 1e-5 s, dry and lubricated; the hanger as a pure force; loss factor "
+      f"6e-4).")
     wl = doc["wall_s"]
     w(f"- Wall time: grid {_f(wl.get('grid', float('nan')))} s, sensitivity "
       f"{_f(wl.get('sensitivity', float('nan')))} s, speed sweep "

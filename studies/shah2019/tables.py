@@ -39,10 +39,22 @@ def physics(doc):
     q22 = load_distribution(sl)["q_max"]
     ci, co = sl.contacts()
     beta = 1e-5           # the default dry law (Options.dry_damping "tangent")
+    kh_in = 1.5 * ci.K ** (2 / 3) * q22 ** (1 / 3)
+    kh_out = 1.5 * co.K ** (2 / 3) * q22 ** (1 / 3)
+    # the film element's static compression at Q_max, and the most loaded ball dry / lubricated
+    from bearing_cy.static import equilibrium
+    kl = sl.with_(defects=()).kernel()
+    q_lub = float(kl.forces(0.0, equilibrium(sl.with_(defects=()), 0.0, kl))[1].max())
+    kd = s0.with_(defects=()).kernel()
+    q_dry = float(kd.forces(0.0, equilibrium(s0.with_(defects=()), 0.0, kd))[1].max())
+    damp = {"dry": s0.bearing_damping(), "lubricated": sl.bearing_damping()}
     out["film_22kg"] = {**film, "q_max_N": q22,
-                        "c_dry_in": 1.5 * beta * ci.K * (q22 / ci.K) ** (1 / 3),
-                        "c_dry_out": 1.5 * beta * co.K * (q22 / co.K) ** (1 / 3),
-                        "film_compliance_um": q22 / film["k_ehl_out"] * 1e6}
+                        "c_dry_in": beta * kh_in, "c_dry_out": beta * kh_out,
+                        "tangent_share_out": kh_out / film["k_ehl_out"],
+                        "film_compression_um": kl.film_compression("outer", q22)[0] * 1e6,
+                        "q_max_dry_N": q_dry, "q_max_lubricated_N": q_lub,
+                        "c_radial_dry": damp["dry"]["c_radial"],
+                        "c_radial_lubricated": damp["lubricated"]["c_radial"]}
     rig = s0.rig
     out["mode_hz"] = math.sqrt(rig.K_s / (rig.M_s + rig.M_h)) / (2 * math.pi)
     return out
