@@ -226,7 +226,9 @@ def _lubricated_below_dry(doc, g):
                f"whose D4 damping, the measured bearing damping it stands for and which grease "
                f"hardly changes (Mitsuya), is {fl['c_dry_in'] / 1e3:.3g} / "
                f"{fl['c_dry_out'] / 1e3:.3g} N s/mm: the bearing's radial damping goes from "
-               f"{fl['c_radial_dry'] / 1e3:.3g} to {fl['c_radial_lubricated'] / 1e3:.3g} N s/mm. "
+               f"{fl['c_radial_dry'] / 1e3:.3g} N s/mm dry to "
+               f"{fl['c_radial_lubricated'] / 1e3:.3g} N s/mm lubricated (the film's compliance "
+               f"lowers the stiffness the D4 damping follows by more than c_eff adds). "
                f"What lubrication changes is compliance: the film adds "
                f"{100 * fl['tangent_share_out']:.2g} % to the outer contact's tangent compliance "
                f"and, at rest, {fl['film_compression_um']:.2g} µm of compression, which acts "
@@ -301,4 +303,17 @@ def _c_note(doc):
         txt += (f" Frozen at Q_max (no load-following film), lubricated/dry becomes "
                 f"{fz['lub_over_dry_outer']:.3g} / {fz['lub_over_dry_inner']:.3g}; claim 7 "
                 f"{fz['claim7']} on that subset.")
+    lg = next((r for k, r in rows.items() if k.startswith("legacy film damper")), None)
+    if lg:
+        txt += (f" With the first implementation's damper across the whole approach (about 1000× "
+                f"the film element's damping) lubricated/dry is {lg['lub_over_dry_outer']:.3g} / "
+                f"{lg['lub_over_dry_inner']:.3g} and the RMS {lg['rms_ratio_outer']:.3g} / "
+                f"{lg['rms_ratio_inner']:.3g} × the default's: claim 7 {lg['claim7']}.")
+    pc = rows.get("paper's coupling (eq. 17)")
+    if pc:
+        txt += (f" With the paper's own eq. 17 (K_H + k_EHL in N-mm units: a much stiffer "
+                f"contact, not more damping) lubricated/dry is {pc['lub_over_dry_outer']:.3g} / "
+                f"{pc['lub_over_dry_inner']:.3g}, claim 7 {pc['claim7']} on that subset"
+                + (": the paper's lower lubricated amplitudes follow from its coupling."
+                   if pc["claim7"] == "agrees" else "."))
     return txt
