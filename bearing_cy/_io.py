@@ -1,21 +1,65 @@
-"""Atomic output: every file the project writes appears whole or not at all.
+"""Safe output: every file the project writes appears whole or not at all, nothing a user owns
+is deleted or replaced, and one writer at a time owns an output folder.
 
+Files
+-----
 A writer gets a temporary path in the target's own folder (same file system, so
 :func:`os.replace` is an atomic rename); the temporary is renamed onto the target only when the
 writer finished without an exception, and removed otherwise (Ctrl-C, a full disk, a crash of the
 writer). A reader never sees a half-written file, and an old file is kept until the new one is
-complete.
+complete. The target decides how:
+
+* a regular file, or nothing yet: the atomic rename above (an existing file keeps its
+  permission bits);
+* a symbolic link: it is followed, as ``open()`` follows it: the link's final target is written
+  atomically as above (the temporary is made next to the target, not next to the link), and the
+  link stays a link. A dangling link is refused (``FileNotFoundError`` naming both ends);
+* a device, a FIFO or a socket (``/dev/null``, ``/dev/full``, a named pipe): written in place,
+  as ``open(path, "w")`` would; it is never renamed over. ``/dev/full`` therefore gives
+  ``OSError(ENOSPC)``, which the CLI reports with exit status 1;
+* a folder: ``IsADirectoryError``.
+
+Folders
+-------
+:func:`claim_output_dir` decides whether a folder may receive a run's files. A folder is *ours*
+when it holds the marker file ``.bearing-cy`` (JSON: ``{"kind": ..., "version": 1}``), which
+every folder the project creates or adopts gets. An absent or empty folder is created or adopted;
+an existing folder of ours of the same kind is reused; anything else (a non-empty folder of
+someone else, a regular file, a device) is refused with :class:`OutputExistsError` unless
+``overwrite=True``, which writes our files into the folder next to the user's and deletes
+nothing. A folder's permission bits are never changed.
+
+Locks
+-----
+:class:`OutputLock` is an exclusive ``fcntl.flock`` on ``<folder>/.bearing-cy.lock`` holding the
+holder's pid, host, start time and command. A second holder gets :class:`OutputLockedError`
+naming the first. The kernel drops a flock when its holder dies, so a lock file left by a
+killed process is stale by construction: the next holder takes it and reports the dead one
+(:attr:`OutputLock.stale`). Forked children (sweep workers) close their copy of the lock at fork,
+so an orphaned worker can never keep a folder locked.
 """
 from __future__ import annotations
 
 import contextlib
+import errno
+import json
 import os
-import shutil
+import socket
+import stat
+import sys
 import tempfile
+import time
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write", "atomic_dir", "replace_dir"]
+__all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "is_ours",
+           "OutputExistsError", "OutputLock", "OutputLockedError", "MARKER", "LOCK_NAME",
+           "replace_dir"]
 
+MARKER = ".bearing-cy"            # marks a folder the project created or adopted
+LOCK_NAME = ".bearing-cy.lock"    # the exclusive lock of an output folder
+
+
+# ----------------------------------------------------------------------------------- files
 
 def _tmp_name(target: Path, suffix: str) -> Path:
     # keep the target's extension last: numpy, matplotlib and rerun pick formats from it
@@ -47,14 +91,98 @@ def _fsync_dir(d: Path) -> None:
         os.close(fd)
 
 
+def _resolve_link(target: Path) -> Path:
+    """The final target of a symbolic link (followed as open() follows it)."""
+    real = Path(os.path.realpath(target))
+    if not real.exists() and not real.is_symlink():
+        if not real.parent.is_dir():
+            raise FileNotFoundError(errno.ENOENT, f"{target} is a symbolic link to {real}, "
+                                    f"whose folder does not exist", str(target))
+    return real
+
+
+class AtomicTarget:
+    """Where to write ``path`` and how to finish: the one decision behind :func:`atomic_path`
+    (see the module docstring), for writers that finish on their own schedule (a recording
+    closed later).
+
+    Attributes
+    ----------
+    target : Path
+        The file that receives the data (a symbolic link's final target).
+    write_path : Path
+        The path the writer writes: a temporary next to ``target``, or ``target`` itself when it
+        is a device, FIFO or socket (``in_place``).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from bearing_cy._io import AtomicTarget
+    >>> d = tempfile.mkdtemp()
+    >>> a = AtomicTarget(os.path.join(d, "x.txt"))
+    >>> _ = open(a.write_path, "w").write("hi")
+    >>> a.commit()
+    >>> os.listdir(d), open(os.path.join(d, "x.txt")).read()
+    (['x.txt'], 'hi')
+    """
+
+    def __init__(self, path, *, keep_suffix=True, mkdir=True):
+        target = Path(os.fspath(path))
+        if target.is_symlink():
+            target = _resolve_link(target)
+        self.requested = Path(os.fspath(path))
+        self.target = target
+        self.in_place = False
+        self._mode = None
+        try:
+            st = os.stat(target)
+        except FileNotFoundError:
+            st = None
+        if st is not None:
+            if stat.S_ISDIR(st.st_mode):
+                raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
+            if not stat.S_ISREG(st.st_mode):
+                # a device, FIFO or socket is written, never renamed over (/dev/null, /dev/full)
+                self.in_place = True
+            else:
+                self._mode = stat.S_IMODE(st.st_mode)
+        if mkdir and not self.in_place:
+            target.parent.mkdir(parents=True, exist_ok=True)
+        self.write_path = target if self.in_place else _tmp_name(
+            target, target.suffix if keep_suffix else "")
+        if self._mode is not None:
+            with contextlib.suppress(OSError):
+                os.chmod(self.write_path, self._mode)     # an existing file keeps its mode
+        self.done = False
+
+    def commit(self):
+        """Rename the finished temporary onto the target (nothing to do when in place)."""
+        if self.done:
+            return
+        self.done = True
+        if not self.in_place:
+            os.replace(self.write_path, self.target)
+            _fsync_dir(self.target.parent)
+
+    def discard(self):
+        """Remove the temporary (an interrupted or failed writer); a device is left alone."""
+        if self.done:
+            return
+        self.done = True
+        if not self.in_place:
+            with contextlib.suppress(OSError):
+                os.unlink(self.write_path)
+
+
 @contextlib.contextmanager
 def atomic_path(path, *, keep_suffix=True, mkdir=True):
-    """Yield a temporary path next to ``path``; rename it onto ``path`` when the block succeeds.
+    """Yield a path to write ``path`` through; it becomes ``path`` when the block succeeds.
 
     Parameters
     ----------
     path : str or Path
-        The final file.
+        The final file. A symbolic link is followed; a device, FIFO or socket is written in
+        place (module docstring).
     keep_suffix : bool
         The temporary name ends with ``path``'s suffix (``.npz``, ``.png`` ...), so that
         writers choosing a format from the name behave as for the target.
@@ -71,23 +199,19 @@ def atomic_path(path, *, keep_suffix=True, mkdir=True):
     >>> os.listdir(d)
     ['a.npy']
     """
-    target = Path(path)
-    if mkdir:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_name(target, target.suffix if keep_suffix else "")
+    a = AtomicTarget(path, keep_suffix=keep_suffix, mkdir=mkdir)
     try:
-        yield tmp
-        os.replace(tmp, target)
-        _fsync_dir(target.parent)
+        yield a.write_path
+        a.commit()
     except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+        a.discard()
         raise
 
 
 @contextlib.contextmanager
 def atomic_write(path, mode="w", **open_kw):
-    """``open(path, mode)`` that writes a temporary file and renames it onto ``path`` on success.
+    """``open(path, mode)`` that writes a temporary file and renames it onto ``path`` on success
+    (a device or FIFO is written in place: :func:`atomic_path`).
 
     Examples
     --------
@@ -105,15 +229,23 @@ def atomic_write(path, mode="w", **open_kw):
         with open(tmp, mode.replace("x", "w"), **open_kw) as fh:
             yield fh
             fh.flush()
-            os.fsync(fh.fileno())
+            with contextlib.suppress(OSError):     # a pipe or a character device cannot fsync
+                os.fsync(fh.fileno())
 
 
 def replace_dir(src, dst) -> None:
-    """Move the finished folder ``src`` onto ``dst``, replacing an old ``dst`` (two renames:
-    the old folder is set aside first and removed once the new one is in place)."""
+    """Move the finished folder ``src`` onto ``dst`` (the streamed run folder of the old
+    ChunkWriter). Superseded by :func:`claim_output_dir`; kept until the stream writer has moved
+    to it. Refuses, rather than deletes, a ``dst`` that is not ours."""
+    import shutil
     src, dst = Path(src), Path(dst)
+    if os.path.lexists(dst):
+        if not dst.is_dir() or dst.is_symlink() or (os.listdir(dst) and not is_ours(dst, "run")
+                                                    and not (dst / "meta.json").is_file()):
+            raise OutputExistsError(errno.EEXIST, f"{str(dst)!r} exists and is not a run "
+                                    f"folder of ours; nothing was replaced", str(dst))
     old = None
-    if dst.exists() or dst.is_symlink():
+    if os.path.lexists(dst):
         old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.", suffix=".old", dir=dst.parent))
         os.replace(dst, old / dst.name)
     os.replace(src, dst)
@@ -122,17 +254,250 @@ def replace_dir(src, dst) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-@contextlib.contextmanager
-def atomic_dir(path, *, mkdir=True):
-    """Yield a temporary folder next to ``path``; it becomes ``path`` when the block succeeds
-    (an old ``path`` is replaced) and is removed when it fails."""
-    target = Path(path)
-    if mkdir:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+# ----------------------------------------------------------------------------------- folders
+
+class OutputExistsError(FileExistsError):
+    """An output folder that is not ours (or not a folder at all) would be written into; the
+    message names it, what is there and how to go on (``--overwrite``, another folder)."""
+
+
+def is_ours(path, kind=None) -> bool:
+    """True if ``path`` is a folder holding our marker (of ``kind``, when given)."""
     try:
-        yield tmp
-        replace_dir(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        with open(Path(path) / MARKER) as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and (kind is None or doc.get("kind") == kind)
+
+
+def _write_marker(path: Path, kind: str):
+    with atomic_write(path / MARKER) as fh:
+        json.dump({"kind": kind, "version": 1, "by": "bearing_cy"}, fh)
+
+
+def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
+    """Make ``path`` a folder of ours that may receive the files of a ``kind`` output.
+
+    Parameters
+    ----------
+    path : str or Path
+        The folder (created with its parents if absent; ``.`` is a folder like any other).
+    kind : str
+        What the folder holds (``"run"``, ``"simulate"``, ``"sweep"``, ``"dataset"``,
+        ``"report"``); recorded in the marker.
+    overwrite : bool
+        Accept an existing non-empty folder that is not ours (or is ours for another kind):
+        our files are written into it, next to the user's, and nothing is deleted.
+    flag : str
+        How the caller names the folder in messages (``"--stream-to"``).
+
+    Returns
+    -------
+    Path
+        The folder. Its permission bits are never touched.
+
+    Raises
+    ------
+    OutputExistsError
+        ``path`` is not a folder (a file, a device), or is a non-empty folder that is not ours
+        and ``overwrite`` is False.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from bearing_cy._io import claim_output_dir, OutputExistsError
+    >>> d = tempfile.mkdtemp()
+    >>> _ = open(os.path.join(d, "thesis.txt"), "w").write("mine")
+    >>> try:
+    ...     claim_output_dir(d, "run")
+    ... except OutputExistsError as e:
+    ...     print("refused")
+    refused
+    >>> p = claim_output_dir(os.path.join(d, "new"), "run")      # created, marked ours
+    >>> sorted(os.listdir(p))
+    ['.bearing-cy']
+    """
+    p = Path(os.fspath(path))
+    if os.path.lexists(p) and not p.is_dir():
+        what = ("a symbolic link to nothing" if p.is_symlink() and not p.exists() else
+                "a file" if p.is_file() else "not a folder (a device, FIFO or socket)")
+        raise OutputExistsError(errno.EEXIST, f"{flag} {str(p)!r} is {what}; give a folder "
+                                f"(it is never replaced)", str(p))
+    if not p.exists():
+        p.mkdir(parents=True, exist_ok=True)
+    entries = [e for e in os.listdir(p) if e not in (MARKER, LOCK_NAME)]
+    if entries and not is_ours(p, kind) and not overwrite:
+        other = is_ours(p)
+        why = (f"it holds another bearing-cy output ({_marker_kind(p)})" if other else
+               f"it holds {len(entries)} entr{'y' if len(entries) == 1 else 'ies'} that "
+               f"bearing-cy did not write ({', '.join(sorted(entries)[:3])}"
+               f"{', ...' if len(entries) > 3 else ''})")
+        raise OutputExistsError(errno.ENOTEMPTY,
+                                f"{flag} {str(p)!r} is not empty and {why}; nothing was "
+                                f"written. Give a new or empty folder, or --overwrite to write "
+                                f"into it (nothing there is deleted)", str(p))
+    if not is_ours(p, kind):
+        _write_marker(p, kind)
+    return p
+
+
+def _marker_kind(p):
+    try:
+        with open(Path(p) / MARKER) as fh:
+            return json.load(fh).get("kind", "?")
+    except (OSError, ValueError, AttributeError):
+        return "?"
+
+
+# ----------------------------------------------------------------------------------- locks
+
+class OutputLockedError(BlockingIOError):
+    """Another live process holds the output folder's lock; ``holder`` is its record."""
+
+    def __init__(self, message, holder=None):
+        super().__init__(errno.EWOULDBLOCK, message)
+        self.holder = holder or {}
+
+    def __str__(self):
+        return self.strerror
+
+
+_HELD_FDS = set()           # lock fds of this process, closed in forked children
+
+
+def _close_held_in_child():
+    for fd in list(_HELD_FDS):
+        with contextlib.suppress(OSError):
+            os.close(fd)    # close only: LOCK_UN here would unlock the parent's lock too
+    _HELD_FDS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_held_in_child)
+
+
+def _pid_alive(pid) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except (OverflowError, ValueError, TypeError):
+        return False
+    return True
+
+
+class OutputLock:
+    """An exclusive lock on an output folder (``fcntl.flock`` on ``<folder>/.bearing-cy.lock``).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder (created if needed).
+    what : str
+        Who takes it, for the messages (``"bearing-cy sweep"``).
+
+    Attributes
+    ----------
+    stale : dict or None
+        The record of a previous holder that died without releasing (its pid is gone), when
+        this lock took over from it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from bearing_cy._io import OutputLock, OutputLockedError
+    >>> d = tempfile.mkdtemp()
+    >>> with OutputLock(d):
+    ...     try:
+    ...         OutputLock(d).acquire()
+    ...     except OutputLockedError:
+    ...         print("held")
+    held
+    """
+
+    def __init__(self, folder, what=None):
+        self.folder = Path(os.fspath(folder))
+        self.path = self.folder / LOCK_NAME
+        self.what = what or os.path.basename(sys.argv[0] or "python")
+        self.fd = None
+        self.stale = None
+
+    def _record(self):
+        return {"pid": os.getpid(), "host": socket.gethostname(),
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "what": self.what,
+                "argv": sys.argv[:8]}
+
+    def _read(self, fd):
+        try:
+            os.lseek(fd, 0, os.SEEK_SET)
+            raw = os.read(fd, 65536)
+            doc = json.loads(raw.decode() or "{}")
+            return doc if isinstance(doc, dict) else {}
+        except (OSError, ValueError):
+            return {}
+
+    def acquire(self):
+        import fcntl
+        self.folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = self._read(fd)
+                raise OutputLockedError(self._held_message(holder), holder) from None
+            except OSError as e:
+                if e.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+                    raise
+                # no flock on this file system (some network mounts): trust the pid record
+                holder = self._read(fd)
+                if holder and holder.get("host") == socket.gethostname() and \
+                        holder.get("pid") != os.getpid() and _pid_alive(holder.get("pid")):
+                    raise OutputLockedError(self._held_message(holder), holder) from None
+            old = self._read(fd)
+            if old.get("pid"):
+                # a record left behind (release() empties it): its holder died without
+                # releasing (SIGKILL, a crash), and the kernel dropped its flock
+                self.stale = old
+            os.ftruncate(fd, 0)
+            os.lseek(fd, 0, os.SEEK_SET)
+            os.write(fd, json.dumps(self._record()).encode())
+            with contextlib.suppress(OSError):
+                os.fsync(fd)
+        except BaseException:
+            os.close(fd)
+            raise
+        self.fd = fd
+        _HELD_FDS.add(fd)
+        return self
+
+    def _held_message(self, holder):
+        who = (f"pid {holder.get('pid', '?')} on {holder.get('host', '?')}, "
+               f"{holder.get('what', '?')}, since {holder.get('started', '?')}") if holder else \
+            "another process"
+        return (f"{self.folder} is in use by {who} (lock {self.path}); wait for it to finish, "
+                f"or give another output folder")
+
+    def release(self):
+        if self.fd is None:
+            return
+        import fcntl
+        fd, self.fd = self.fd, None
+        _HELD_FDS.discard(fd)
+        try:
+            # empty the record first: a later reader sees no holder, not a stale one
+            with contextlib.suppress(OSError):
+                os.ftruncate(fd, 0)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+        return False
