@@ -1,0 +1,223 @@
+"""The solver options table: per solver, every option's name, default and check.
+
+:data:`OPTIONS` is read by :func:`solvers.simulate` (names, checks and defaults), by the command
+line (help texts) and by the sweeps (the accepted parameter names). An option's check runs in
+Python before any compiled code: TypeError for a wrong type, ValueError naming the option, its
+unit and the accepted range for a wrong value.
+
+The project's defaults that differ from an integrator's own are applied by
+:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL`` and ``atol =
+default_atol(nb)`` for the adaptive solvers, and RK4's ``dt`` (1e-6 s dry, the paper's;
+:data:`LUBRICATED_RK4_DT` lubricated). The other defaults are the integrators' own, stated here
+too (tests/solvers/test_reliability.py checks them against the signatures).
+
+Examples
+--------
+>>> from solvers.options import OPTIONS, DEFAULT_RTOL
+>>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 3e-4
+True
+>>> sorted(OPTIONS["rk4"])
+['dt']
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from bearing_cy._validate import (check_bool, check_choice, check_int, check_real,
+                                  unknown_name_message)
+
+DEFAULT_RTOL = 3e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+DRY_RK4_DT = 1e-6       # s: the paper's step
+LUBRICATED_RK4_DT = 2.5e-7   # s: the film's damping needs it (1e-6 s chatters, 5e-7 s ~10 % off)
+INT_MAX = 2**31 - 1
+
+
+def default_atol(nb):
+    """Per-state absolute tolerances for the adaptive solvers, SI.
+
+    Shaft and housing: 3e-10 m and 3e-6 m/s, 0.3 % of the in-band motion a housing sensor sees
+    (0.1-1 um, 0.1-1 mm/s). Balls: 3e-9 m and 3e-5 m/s; a ball matters through its contact force,
+    and 3 nm is 0.1 % of a ~3 um Hertz deflection. These are 1e-10/1e-9/1e-6/1e-5 scaled with
+    rtol from 1e-4 to 3e-4: bench/run.py's accuracy-cost curve over rtol (atol scaled with it)
+    finds 3e-4 the cheapest setting that keeps the 1x-3x BPFO amplitudes of the default case
+    within 1 % of RK4 at 1e-7 s, dry and lubricated (docs/performance.md).
+    """
+    return np.array([3e-10] * 2 + [3e-9] * nb + [3e-6] * 2 + [3e-5] * nb)
+
+
+# ---- checks: check(name, value, options, n) -> the value to use --------------------------------
+def check_rtol(name, v, o, n):
+    return check_real(name, v, "", 0.0, 1.0, lo_open=True, hi_open=True, accepted="(0, 1)")
+
+
+def check_atol(name, value, o, n):
+    """A scalar > 0 or an array of ``n`` such values."""
+    acc = "(0, inf) or an array of n such values"
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return check_real(name, value, "", 0.0, lo_open=True, accepted=acc)
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a real number or an array of n = {n} real numbers "
+                        f"({exc})") from None
+    if a.ndim == 0:
+        return check_real(name, float(a), "", 0.0, lo_open=True, accepted=acc)
+    if a.ndim != 1 or a.shape[0] != n:
+        raise ValueError(f"{name} must be a scalar or a 1-D array of length n = {n}, got shape "
+                         f"{a.shape}")
+    if not np.all(np.isfinite(a) & (a > 0)):
+        raise ValueError(f"{name} entries must be finite and > 0; accepted range (0, inf) for "
+                         f"each of the n states")
+    return a
+
+
+def choice(*choices):
+    """A case-insensitive choice; the check returns the canonical spelling."""
+    def check(name, v, o, n):
+        return check_choice(name, v, choices, ignore_case=True)
+    check.choices = choices
+    return check
+
+
+def integer(lo, hi=INT_MAX):
+    def check(name, v, o, n):
+        return check_int(name, v, "", lo, hi)
+    return check
+
+
+def real(unit, lo, accepted, lo_open=False, allow_inf=False):
+    def check(name, v, o, n):
+        return check_real(name, v, unit, lo, lo_open=lo_open, allow_inf=allow_inf,
+                          accepted=accepted)
+    return check
+
+
+def check_max_order(name, v, o, n):
+    adams = str(o.get("method", "bdf")).lower() == "adams"
+    return check_int(name, v, "", 0, 12 if adams else 5)
+
+
+def check_dt(name, v, o, n):
+    return check_real(name, v, "s", 0.0, 1e-3, lo_open=True, accepted="(0, 1e-3]")
+
+
+def check_flag(name, v, o, n):
+    return check_bool(name, v)
+
+
+def check_first_step_scipy(name, v, o, n):
+    return None if v is None else check_real(name, v, "s", 0.0, lo_open=True,
+                                             accepted="(0, inf) or None")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One solver option: ``default`` (a value, or a function of the kernel for the defaults
+    that depend on the case), ``check(name, value, options, n)``, ``doc`` (unit and meaning),
+    and ``applied``: :func:`solver_options` passes the default to the integrator (the project's
+    default, not the integrator's own)."""
+
+    default: object
+    check: object
+    doc: str
+    applied: bool = False
+
+    def default_for(self, kernel):
+        return self.default(kernel) if callable(self.default) else self.default
+
+
+_RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
+_ATOL = Option(lambda k: default_atol(k.nb), check_atol,
+               "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
+               applied=True)
+_JACOBIAN = Option("analytic", choice("analytic", "dq"),
+                   "analytic: the kernel's Jacobian; dq: difference quotients")
+_MAX_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = no limit"), "largest step, s")
+_FIRST_STEP_0 = Option(0.0, real("s", 0.0, "[0, inf), 0 = CVODE's estimate"),
+                       "first step, s")
+_MAX_NUM_STEPS = Option(100000, integer(1), "most internal steps between two outputs")
+
+OPTIONS = {
+    "cvode": {
+        "rtol": _RTOL, "atol": _ATOL,
+        "method": Option("bdf", choice("bdf", "adams"), "linear multistep method"),
+        "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0, "max_num_steps": _MAX_NUM_STEPS,
+        "jacobian": _JACOBIAN,
+        "max_order": Option(0, check_max_order, "largest order, 0 = CVODE's (BDF 5, Adams 12)"),
+        "linear_solver": Option("arrowhead", choice("arrowhead", "dense"),
+                                "arrowhead: O(N_b) structure-exploiting; dense: SUNDIALS' LU"),
+        # the Newton-matrix reuse knobs (0 = SUNDIALS' defaults)
+        "lsetup_frequency": Option(0, integer(0), "steps between linear-solver setups"),
+        "jac_eval_frequency": Option(0, integer(0), "steps between Jacobian evaluations"),
+        "dgmax_lsetup": Option(0.0, real("", 0.0, "[0, inf), 0 = SUNDIALS' 0.3"),
+                               "gamma change that forces a setup"),
+        "fused_ops": Option(False, check_flag, "fused N_Vector operations"),
+    },
+    "rk4": {
+        # dry: the integrator's own 1e-6 s (None: not passed)
+        "dt": Option(lambda k: None if k.info.get("coupling", "dry") == "dry"
+                     else LUBRICATED_RK4_DT, check_dt,
+                     "step, s (1e-6 dry, the paper's; 2.5e-7 lubricated)", applied=True),
+    },
+    "sksundae": {
+        "rtol": _RTOL, "atol": _ATOL,
+        "method": Option("BDF", choice("BDF", "Adams"), "linear multistep method"),
+        "max_num_steps": _MAX_NUM_STEPS, "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0,
+        "jacobian": _JACOBIAN,
+    },
+    "scipy": {
+        "method": Option("LSODA", choice("LSODA", "Radau", "BDF", "RK45", "RK23", "DOP853"),
+                         "solve_ivp's method"),
+        "rtol": _RTOL, "atol": _ATOL,
+        "max_step": Option(math.inf, real("s", 0.0, "(0, inf]", lo_open=True, allow_inf=True),
+                           "largest step, s"),
+        "first_step": Option(None, check_first_step_scipy, "first step, s; None: the solver's"),
+        "jacobian": _JACOBIAN,
+    },
+}
+SOLVERS = tuple(OPTIONS)
+
+
+def option_names(solver=None):
+    """The option names of ``solver``; None: of every solver, in table order, each once."""
+    if solver is not None:
+        return tuple(OPTIONS[solver])
+    out = []
+    for table in OPTIONS.values():
+        out += [k for k in table if k not in out]
+    return tuple(out)
+
+
+def check_option_names(solver, options):
+    """TypeError naming an option ``solver`` does not take, with the close matches."""
+    check_choice("solver", solver, SOLVERS)
+    accepted = option_names(solver)
+    for k in options:
+        if k not in accepted:
+            others = [s for s in SOLVERS if k in OPTIONS[s]]
+            also = f" (it is an option of {', '.join(others)})" if others else ""
+            raise TypeError(unknown_name_message(f"{solver} option", k, accepted) + also)
+
+
+def validate_options(solver, options, n):
+    """Check the names and values of ``solver``'s options in Python, before any compiled code
+    runs (the integrators check them again); ``n`` is the state size."""
+    check_option_names(solver, options)
+    table = OPTIONS[solver]
+    for k, v in options.items():
+        table[k].check(k, v, options, n)
+
+
+def solver_options(solver, kernel, **options):
+    """``options`` with the project's defaults (``Option.applied``) added where not given."""
+    check_option_names(solver, options)
+    for k, opt in OPTIONS[solver].items():
+        if opt.applied and k not in options:
+            d = opt.default_for(kernel)
+            if d is not None:
+                options[k] = d
+    return options

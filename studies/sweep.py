@@ -1,0 +1,488 @@
+"""The sweep engine: a grid or list of cases -> a resumable results table (Parquet, CSV on request),
+on local cores or on a Dask cluster, optionally with each case's Result and an ML dataset.
+
+A *case* is a flat dict of parameters laid over a base Scenario; the names, the Scenario builder
+and the case id are those of :mod:`studies.cases` (one vocabulary for the command line, the TOML
+files and the reproduction). A case already in the table is not recomputed.
+
+Table schema (one row per case; Parquet ``<out>``, CSV on request):
+
+* ``case_id`` (str), ``ok`` (bool), ``status`` (int: 0 on success, the SUNDIALS flag value of a
+  solver failure, null when the case failed before the solver ran), ``error_type`` (str, e.g.
+  ``SolverError``, ``ValueError``; null when ok), ``message`` (solver message or error text).
+* parameters, resolved from the scenario: ``bearing``, ``speed`` (rad/s), ``rpm``, ``load`` (N),
+  ``load_kg``, ``lubricated``, ``n_defects``, ``race``, ``width`` (m), ``width_mm``, ``depth``
+  (m), ``depth_mm``, ``angle`` (rad), ``angle_deg`` (NaN for a healthy bearing), ``unbalance``
+  (kg m), ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value`` (NaN: the law's
+  default), ``film_coupling``, ``ehl``, ``centrifugal``, any ``rig.X`` / ``lubricant.X`` given,
+  ``solver``, ``duration``, ``settle``, ``output_rate``, and the solver options given (null where
+  another case gave one and this case took the default); ``scenario_json`` (the whole scenario,
+  ``Scenario.from_json`` rebuilds it) and ``options_json`` (solver options actually used).
+* solver stats: ``steps``, ``rhs_evals``, ``jac_evals``, ``root_evals``, ``events``,
+  ``err_test_fails``, ``newton_fails``, ... as the solver reports them, ``wall_s`` (solver wall
+  time, s), ``case_wall_s`` (the whole case in the worker, s), ``worker`` (host:pid).
+* amplitudes (housing velocity spectrum through the instrument at ``fs`` = 1 kHz by default,
+  Hann window, mm/s, the largest bin within +-1 bin of the line, as
+  :mod:`studies.metrics`):
+  ``fault`` (BPFO, BPFI, or VC = N_b x FTF when healthy), ``fault_hz``, ``amp_1x_mm_s`` ..
+  ``amp_<n>x_mm_s`` (harmonics of the fault frequency; NaN above the instrument's Nyquist),
+  ``shaft_hz`` (f_s), ``amp_shaft_mm_s``.
+* signal statistics, mean removed: ``velocity_rms_mm_s``, ``velocity_peak_mm_s``,
+  ``velocity_kurtosis``, ``velocity_crest`` of the housing velocity at the instrument rate, and
+  ``accel_rms_m_s2``, ``accel_peak_m_s2``, ``accel_kurtosis``, ``accel_crest`` of the housing
+  acceleration at the output rate. Kurtosis is m4 / m2^2 (3 for Gaussian noise, 1.5 for a
+  sine), crest factor peak / RMS (sqrt 2 for a sine).
+
+Failed cases keep their parameters, NaN metrics and (solver failures) the stats up to the
+failure.
+
+Writing: each finished row is appended to ``<out>.journal.jsonl`` (flushed and fsync'ed) and the
+Parquet file is rewritten atomically (temp file + ``os.replace``) every few seconds and at the
+end, after which the journal is emptied. An interrupted or killed sweep therefore keeps every
+finished row; the next run reads both files. One sweep at a time per table.
+
+Dataset export (``dataset=DatasetSpec(...)``): for each successful case ``<dir>/<case_id>.npz``
+holding
+
+* ``x`` float32 (n_windows, n_channels, window): the housing signals ``channels``
+  (acceleration m/s^2, velocity m/s, displacement m) at ``rate`` Hz (through the anti-alias
+  filter of :meth:`Result.sensor`; raw when ``rate`` is the output rate), cut into windows of
+  ``window`` samples every ``hop`` samples;
+* ``t0`` float64 (n_windows,): time of each window's first sample, s (sample k of a window is at
+  ``t0 + k / rate``); ``rate``, ``window``, ``hop`` and ``channels`` (str array);
+* labels, (n_windows, window): ``in_defect`` uint8 (1 iff some ball is inside some defect, i.e.
+  the sample time lies in an [entry, exit] interval of the event log), ``passage`` int32 (index
+  of the latest-entered passage containing the sample, -1 if none), ``last_passage`` int32 (the
+  latest passage entered at or before the sample, the "last impact", -1 if none), ``ball``
+  int16 (ball of ``passage``, -1 if none);
+* the passage table from ``Result.events``: ``passage_ball``, ``passage_defect``,
+  ``passage_race`` (0 inner, 1 outer), ``passage_entry``, ``passage_exit`` (s; -inf / +inf when
+  the ball was already inside at t = 0 or still inside at the end);
+* ``case_id`` and ``params_json`` (the table row's parameters).
+
+and ``<dir>/index.parquet``: one row per case file (``case_id``, ``file``, ``n_windows``,
+``window``, ``hop``, ``rate``, ``channels`` and the parameter columns).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bearing_cy._io import atomic_path
+from solvers import SolverError, simulate
+from solvers.progress import Progress
+
+from . import cases as C
+from .dataset import dataset_arrays, write_case, write_index
+from .jobs import make_executor
+from .metrics import case_metrics, nan_metrics
+
+
+def run_case(job):
+    """Run one case in a worker and return ``{"row", "npz", "dataset"}`` (never raises for a
+    failing case: the row records the error)."""
+    t0 = time.perf_counter()
+    row = dict(job["row"])
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    npz = data = None
+    res = None
+    try:
+        res = simulate(job["scenario"], progress=False, **job["run"])
+    except SolverError as e:
+        row.update(ok=False, status=int(e.status), error_type="SolverError", message=str(e))
+        if e.result is not None:
+            row.update(_stats(e.result.stats))
+        row.update(nan_metrics(job["n_harmonics"]))
+    except Exception as e:      # a bad option or a model error: record it, the sweep goes on
+        row.update(ok=False, status=None, error_type=type(e).__name__, message=str(e))
+        row.update(nan_metrics(job["n_harmonics"]))
+    if res is not None:
+        try:
+            row.update(ok=True, status=int(res.status), error_type=None, message=res.message)
+            row.update(_stats(res.stats))
+            row["options_json"] = json.dumps(res.options, default=C.jsonable)
+            row.update(case_metrics(res, job["fs"], job["n_harmonics"]))
+            if job.get("keep_result"):
+                buf = io.BytesIO()
+                res.save(buf)
+                npz = buf.getvalue()
+            if job.get("dataset") is not None:
+                data = dataset_arrays(res, job["dataset"])
+        except Exception as e:
+            row.update(ok=False, error_type=type(e).__name__, message=f"after the solve: {e}")
+    row["case_wall_s"] = time.perf_counter() - t0
+    return {"row": {k: C.jsonable(v) for k, v in row.items()}, "npz": npz, "dataset": data}
+
+
+def _stats(st):
+    return {k: (float(v) if k == "wall_s" else int(v)) for k, v in st.items()
+            if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)}
+
+
+# ----------------------------------------------------------------------------- table
+class ResultsTable:
+    """The Parquet table of a sweep with its append-only journal (see module docstring)."""
+
+    def __init__(self, path, flush_every=2.0):
+        self.path = os.fspath(path)
+        self.journal = self.path + ".journal.jsonl"
+        self.flush_every = flush_every
+        self.rows = {}
+        self._last_flush = time.monotonic()
+        self._fh = None
+
+    def load(self):
+        """Read the rows already there: Parquet, then the journal (newer)."""
+        self.rows = {}
+        if os.path.exists(self.path):
+            import pyarrow.parquet as pq
+            for r in pq.read_table(self.path).to_pylist():
+                self.rows[r["case_id"]] = r
+        if os.path.exists(self.journal):
+            with open(self.journal) as fh:
+                for line in fh:
+                    line = line.strip()
+                    if not line:
+                        continue
+                    try:
+                        r = json.loads(line)
+                    except json.JSONDecodeError:     # a line cut by a kill
+                        continue
+                    self.rows[r["case_id"]] = r
+        return self.rows
+
+    def add(self, row):
+        self.rows[row["case_id"]] = row
+        if self._fh is None:
+            os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+            self._fh = open(self.journal, "a")
+        self._fh.write(json.dumps(row, default=C.jsonable) + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        if time.monotonic() - self._last_flush >= self.flush_every:
+            self.flush()
+
+    def arrow(self, rows=None):
+        import pyarrow as pa
+        rows = list(self.rows.values()) if rows is None else rows
+        cols = {}
+        for k in _column_order(rows):
+            vals = [r.get(k) for r in rows]
+            try:
+                cols[k] = pa.array(vals)
+            except (pa.ArrowInvalid, pa.ArrowTypeError):
+                # mixed types (a bad value of a failed case next to good ones): keep as text
+                cols[k] = pa.array([v if v is None or isinstance(v, str) else json.dumps(v)
+                                    for v in vals], type=pa.string())
+        return pa.table(cols) if cols else pa.table({"case_id": pa.array([], pa.string())})
+
+    def flush(self):
+        """Rewrite the Parquet file atomically, then empty the journal."""
+        import pyarrow.parquet as pq
+        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        with atomic_path(self.path) as tmp:
+            pq.write_table(self.arrow(), str(tmp))
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+        if os.path.exists(self.journal):
+            os.remove(self.journal)
+        self._last_flush = time.monotonic()
+
+    def write_csv(self, path):
+        import pyarrow.csv as pcsv
+        with atomic_path(path) as tmp:
+            pcsv.write_csv(self.arrow(), str(tmp))
+
+    def close(self):
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+_HEAD = ("case_id", "ok", "status", "error_type", "message")
+
+
+def _column_order(rows):
+    """Union of the rows' keys in the documented order: status, parameters, run and solver
+    options, JSON, stats, metrics, then anything else."""
+    from bearing_cy.scenario import Scenario
+    scen = list(C.scenario_columns(Scenario()))
+    metrics = list(nan_metrics(3))
+    first = {}
+    for r in rows:
+        for k in r:
+            first.setdefault(k, len(first))
+
+    def rank(k):
+        if k in _HEAD:
+            return (0, _HEAD.index(k))
+        if k in scen:
+            return (1, scen.index(k))
+        if k.startswith(("rig.", "lubricant.")):
+            return (2, 0)
+        if k in C.RUN_FIELDS:
+            return (3, C.RUN_FIELDS.index(k))
+        if k in C.SOLVER_OPTION_FIELDS:
+            return (4, C.SOLVER_OPTION_FIELDS.index(k))
+        if k in ("scenario_json", "options_json"):
+            return (5, 0)
+        if k.startswith("amp_") or k in metrics:
+            return (7, 0)
+        if k in ("worker", "case_wall_s"):
+            return (8, 0)
+        if k in C.ALIASES:
+            return (1, len(scen))
+        return (6, 0)
+
+    return sorted(first, key=lambda k: (rank(k), first[k]))
+
+
+# ----------------------------------------------------------------------------- the sweep
+@dataclass
+class SweepReport:
+    """Outcome of :func:`run_sweep`: ``rows`` (this sweep's cases, in order), ``computed``
+    (case ids run now), ``skipped`` (already in the table), ``failed`` (ids recorded with an
+    error), ``lost`` (ids whose worker died: run again to resume), ``path``, ``wall_s``."""
+
+    rows: list
+    computed: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    failed: list = field(default_factory=list)
+    lost: list = field(default_factory=list)
+    path: str = ""
+    wall_s: float = 0.0
+
+    def to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.rows)
+
+
+def expand(fixed=None, grid=None, cases=None):
+    """Case parameter dicts: the Cartesian product of ``grid`` (name -> list of values, first
+    name slowest) followed by the explicit ``cases``, each laid over ``fixed``.
+
+    Examples
+    --------
+    >>> [c["load_kg"] for c in expand({"rpm": 1500}, {"load_kg": [12, 32]}, [{"load_kg": 0}])]
+    [12, 32, 0]
+    """
+    import itertools
+    fixed = dict(fixed or {})
+    out = []
+    if grid:
+        names = list(grid)
+        vals = [grid[n] if isinstance(grid[n], (list, tuple)) else [grid[n]] for n in names]
+        for combo in itertools.product(*vals):
+            out.append({**fixed, **dict(zip(names, combo))})
+    for c in cases or ():
+        out.append({**fixed, **dict(c)})
+    if not grid and not cases and fixed:
+        out.append(fixed)
+    return out
+
+
+def load_config(path):
+    """Read a sweep TOML file: tables ``[base]`` (fixed parameters), ``[grid]`` (name = list of
+    values) and ``[[case]]`` (explicit cases); returns the case parameter dicts.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "s.toml")
+    >>> _ = open(p, "w").write('[base]\\nrpm = 1500\\n[grid]\\nload_kg = [12, 32]\\n')
+    >>> load_config(p)
+    [{'rpm': 1500, 'load_kg': 12}, {'rpm': 1500, 'load_kg': 32}]
+    """
+    import tomllib
+    with open(path, "rb") as fh:
+        doc = tomllib.load(fh)
+    unknown = set(doc) - {"base", "grid", "case"}
+    if unknown:
+        raise ValueError(f"{path}: unknown table(s) {sorted(unknown)}; accepted: [base], [grid], "
+                         f"[[case]]")
+    return expand(doc.get("base"), doc.get("grid"), doc.get("case"))
+
+
+def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_dir=None,
+              dataset=None, retry_failed=False, max_cases=None, progress=None, on_row=None,
+              fs=1000.0, n_harmonics=3, csv=None):
+    """Run a sweep into a resumable results table.
+
+    Parameters
+    ----------
+    cases : iterable of dict
+        Case parameters (names in the module docstring; :func:`expand`, :func:`load_config`).
+    out : str or path
+        The Parquet table. Cases already in it are not recomputed.
+    base : Scenario, optional
+        The scenario the parameters are laid over (default ``Scenario()``).
+    workers : int, optional
+        Local processes (default: the CPU count; 1 runs in this process).
+    scheduler : str or distributed.Client, optional
+        Run on this Dask cluster instead (same code path; dask imported only then).
+    results_dir : str, optional
+        Keep each case's Result there as ``<case_id>.npz`` (:meth:`Result.save`).
+    dataset : DatasetSpec, optional
+        Write windowed, labelled signals per case (module docstring).
+    retry_failed : bool
+        Recompute the cases the table records as failed.
+    max_cases : int, optional
+        Compute at most this many cases now (the rest on a later run).
+    progress : bool or None
+        Progress bar on stderr (None: when stderr is a terminal).
+    on_row : callable, optional
+        Called with each finished row after it is saved.
+    fs, n_harmonics : float, int
+        Instrument rate (Hz) and number of fault harmonics of the amplitude columns.
+    csv : str, optional
+        Also write the table as CSV here.
+
+    Returns
+    -------
+    SweepReport
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from studies.sweep import expand, run_sweep
+    >>> out = os.path.join(tempfile.mkdtemp(), "t.parquet")
+    >>> cases = expand({"duration": 0.05, "settle": 0.02}, {"load_kg": [12, 32]})
+    >>> rep = run_sweep(cases, out, workers=1, progress=False)
+    >>> len(rep.computed), all(r["ok"] for r in rep.rows), rep.rows[0]["fault"]
+    (2, True, 'BPFO')
+    >>> len(run_sweep(cases, out, workers=1, progress=False).computed)   # resumed: nothing to do
+    0
+    """
+    wall0 = time.perf_counter()
+    metrics = {"fs": float(fs), "n_harmonics": int(n_harmonics)}
+    # resolve every case first: ids, parameter columns, early failures (bad values)
+    order, seen, jobs, early = [], set(), {}, {}
+    for params in cases:
+        params = dict(params)
+        C.canonical_params(params)       # an unknown name is a mistake in the spec: stop here
+        try:
+            s, run = C.build_case(params, base)
+            if dataset is not None and dataset.rate > float(run["output_rate"]) * (1 + 1e-12):
+                raise ValueError(f"dataset rate {dataset.rate:g} Hz is above the case's "
+                                 f"output_rate {run['output_rate']:g} Hz")
+            cid = C.case_id(s, run, metrics)
+            row = {"case_id": cid, **C.param_columns(params, s, run), "scenario_json": s.to_json()}
+            job = {"scenario": s, "run": run, "row": row, "fs": metrics["fs"],
+                   "n_harmonics": metrics["n_harmonics"], "keep_result": results_dir is not None,
+                   "dataset": dataset}
+        except (ValueError, TypeError) as e:
+            cid = C.bad_case_id(params)
+            early[cid] = {"case_id": cid, "ok": False, "status": None,
+                          "error_type": type(e).__name__, "message": str(e),
+                          **{k: (json.dumps(C.jsonable(v)) if not np.isscalar(v) else C.jsonable(v))
+                             for k, v in params.items()}}
+            job = None
+        if cid in seen:
+            continue                                   # the same case twice
+        seen.add(cid)
+        order.append(cid)
+        if job is not None:
+            jobs[cid] = job
+
+    table = ResultsTable(out)
+    have = table.load()
+
+    def needed(cid):
+        r = have.get(cid)
+        if r is None:
+            return True
+        if not r.get("ok"):
+            return bool(retry_failed)
+        if results_dir is not None and not os.path.exists(os.path.join(results_dir,
+                                                                        f"{cid}.npz")):
+            return True
+        if dataset is not None and not os.path.exists(os.path.join(dataset.path, f"{cid}.npz")):
+            return True
+        return False
+
+    todo = [c for c in order if needed(c)]
+    skipped = [c for c in order if c not in todo]
+    if max_cases is not None:
+        todo = todo[:max(0, int(max_cases))]
+    for d in (results_dir, dataset.path if dataset is not None else None):
+        if d:
+            os.makedirs(d, exist_ok=True)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = Progress(len(todo), "sweep", enabled=bool(progress))
+    computed, failed, lost = [], [], []
+
+    def record(row, npz=None, data=None):
+        cid = row["case_id"]
+        if npz is not None:
+            _atomic_bytes(os.path.join(results_dir, f"{cid}.npz"), npz)
+        if data is not None:
+            write_case(dataset, cid, _params_of(row), data)
+        table.add(row)
+        computed.append(cid)
+        if not row.get("ok"):
+            failed.append(cid)
+        bar.update(len(computed) + len(lost))
+        if on_row is not None:
+            on_row(row)
+
+    run_jobs = [c for c in todo if c in jobs]
+    ex = make_executor(workers, scheduler, n_jobs=len(run_jobs)) if run_jobs else None
+    cancel = True
+    try:
+        for cid in todo:
+            if cid in early:
+                record(early[cid])
+        if ex is not None:
+            futs = {ex.submit(run_case, jobs[c]): c for c in run_jobs}
+            for fut in ex.as_completed(list(futs)):
+                try:
+                    out_ = fut.result()
+                except Exception:       # the worker died (killed, crashed): not the case's fault
+                    lost.append(futs[fut])
+                    bar.update(len(computed) + len(lost))
+                    continue
+                record(out_["row"], out_["npz"], out_["dataset"])
+        cancel = False
+    finally:
+        if ex is not None:
+            ex.close(cancel=cancel)
+        bar.close()
+        # the table in this sweep's case order, rows of earlier sweeps after them
+        table.rows = {**{c: table.rows[c] for c in order if c in table.rows}, **table.rows}
+        table.flush()
+        if csv:
+            table.write_csv(csv)
+        if dataset is not None:
+            write_index(dataset, {c: _params_of(r) for c, r in table.rows.items()
+                                  if r.get("ok")})
+    rows = [table.rows[c] for c in order if c in table.rows]
+    return SweepReport(rows=rows, computed=computed, skipped=skipped, failed=failed, lost=lost,
+                       path=table.path, wall_s=time.perf_counter() - wall0)
+
+
+_NON_PARAMS = {"ok", "status", "error_type", "message", "worker", "case_wall_s", "options_json"}
+
+
+def _params_of(row):
+    stats_like = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
+                  "newton_fails", "newton_iters", "lin_setups", "reinits", "wall_s")
+    metric_like = set(nan_metrics(50))
+    return {k: v for k, v in row.items()
+            if k not in _NON_PARAMS and k not in stats_like and k not in metric_like
+            and not k.startswith("amp_")}
+
+
+def _atomic_bytes(path, data):
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
