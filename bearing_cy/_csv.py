@@ -1,5 +1,6 @@
-"""CSV signal files read with pandas in bounded memory: only the wanted column (and the time
-column, if any) is kept, as float64; the text is parsed in blocks, never held whole.
+"""CSV signal files read with numpy in bounded memory: only the wanted column (and the time
+column, if any) is kept, as float64; the text is parsed by :func:`numpy.loadtxt` in blocks,
+never held whole.
 
 The layout is sniffed from the first lines (comments ``#`` and blank lines skipped): the
 delimiter (``,`` ``;`` tab, or white space), an optional header line (any field that is not a
@@ -11,11 +12,11 @@ import os
 
 import numpy as np
 
-__all__ = ["load_csv", "sniff_csv", "read_csv_columns", "estimated_rows", "CSV_BLOCK_ROWS"]
+__all__ = ["load_csv", "sniff_csv", "read_csv_columns", "estimated_rows", "CSV_BLOCK_BYTES"]
 
 _TIME_NAMES = ("t", "time", "t_s", "time_s")
 
-CSV_BLOCK_ROWS = 1 << 18       # rows parsed per block
+CSV_BLOCK_BYTES = 4 << 20      # bytes of text parsed per block
 _SNIFF_BYTES = 1 << 16
 
 
@@ -76,53 +77,37 @@ def sniff_csv(path):
 
 
 def read_csv_columns(path, cols, layout):
-    """The columns ``cols`` (indices) of a CSV file as float64 arrays, parsed block by block.
+    """The columns ``cols`` (indices) of a CSV file as float64 arrays, parsed block by block by
+    :func:`numpy.loadtxt` (a block of about ``CSV_BLOCK_BYTES`` of text at a time).
 
     Raises ValueError naming the file for a non-numeric value or a row of another width.
     """
-    import pandas as pd
     cols = sorted(set(int(c) for c in cols))
-    delim = layout["delim"]
-    kw = dict(sep=delim if delim is not None else r"\s+", header=None, comment="#",
-              skiprows=layout["skip"], usecols=cols, names=list(range(layout["ncol"])),
-              dtype=np.float64, engine="c", chunksize=CSV_BLOCK_ROWS, encoding="utf-8-sig",
-              skip_blank_lines=True, quotechar='"', on_bad_lines="error")
     parts = {c: [] for c in cols}
-    try:
-        with pd.read_csv(path, **kw) as reader:
-            for block in reader:
-                for c in cols:
-                    parts[c].append(block[c].to_numpy(dtype=np.float64, copy=True))
-    except (ValueError, pd.errors.ParserError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        if "Expected" in msg and "fields" in msg:
-            raise ValueError(f"{path!r}: rows have different numbers of columns ({msg})") \
-                from None
-        raise ValueError(f"{path!r}: non-numeric data row ({msg})") from None
-    out = {c: (np.concatenate(parts[c]) if parts[c] else np.empty(0)) for c in cols}
-    # a short row is read as NaN by pandas: name it as what it is
-    for c, a in out.items():
-        bad = np.flatnonzero(np.isnan(a))
-        if bad.size and _short_row(path, layout, int(bad[0])):
-            raise ValueError(f"{path!r}: rows have different numbers of columns (data row "
-                             f"{int(bad[0]) + 1} has fewer than {layout['ncol']})")
-    return out
-
-
-def _short_row(path, layout, k):
-    """True if data row ``k`` has fewer fields than the file's columns."""
-    seen = -1
+    row0 = 0
     with open(path, "r", encoding="utf-8-sig") as fh:
-        for i, ln in enumerate(fh):
-            if i < layout["skip"]:
-                continue
-            s = ln.split("#", 1)[0].strip()
-            if not s:
-                continue
-            seen += 1
-            if seen == k:
-                return len(_split(s, layout["delim"])) < layout["ncol"]
-    return False
+        for _ in range(layout["skip"]):
+            fh.readline()
+        while True:
+            lines = fh.readlines(CSV_BLOCK_BYTES)
+            if not lines:
+                break
+            try:
+                block = np.loadtxt(lines, dtype=np.float64, delimiter=layout["delim"],
+                                   comments="#", usecols=cols, ndmin=2, quotechar='"')
+            except ValueError as exc:
+                msg = str(exc).splitlines()[0]
+                if "number of columns" in msg or "usecols" in msg or "columns" in msg:
+                    raise ValueError(f"{path!r}: rows have different numbers of columns "
+                                     f"(data rows from {row0 + 1}: {msg})") from None
+                raise ValueError(f"{path!r}: non-numeric data row (data rows from {row0 + 1}: "
+                                 f"{msg})") from None
+            if block.shape[1] != len(cols):      # pragma: no cover - loadtxt guarantees it
+                raise ValueError(f"{path!r}: rows have different numbers of columns")
+            for k, c in enumerate(cols):
+                parts[c].append(block[:, k].copy())
+            row0 += block.shape[0]
+    return {c: (np.concatenate(parts[c]) if parts[c] else np.empty(0)) for c in cols}
 
 
 def estimated_rows(path, layout):

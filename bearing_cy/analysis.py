@@ -36,6 +36,7 @@ __all__ = [
     "FAULT_NAMES",
     "ENVELOPE_LO_CAP_HZ",
     "decimate_to",
+    "decimation_factors",
     "amplitude_spectrum",
     "velocity_spectrum_mm_s",
     "default_envelope_band",
@@ -111,6 +112,36 @@ class EnvelopeAnalysis(NamedTuple):
 # --------------------------------------------------------------------------- decimation
 
 
+def decimation_factors(fs_in, fs_out):
+    """``(up, down)`` of :func:`decimate_to` from ``fs_in`` to ``fs_out`` (Hz): checked before
+    any data is read, so that a rate the instrument cannot be reached from is refused up front.
+
+    Examples
+    --------
+    >>> decimation_factors(20000.0, 1000.0), decimation_factors(12500.0, 1000.0)
+    ((1, 20), (2, 25))
+    """
+    fs_in = _positive_rate(fs_in, "fs_in")
+    fs_out = _positive_rate(fs_out, "fs_out")
+    if fs_out > fs_in:
+        raise ValueError(
+            f"fs_out must be in (0, fs_in] = (0, {fs_in:g}] Hz (this function only downsamples); "
+            f"got fs_out = {fs_out:g} Hz"
+        )
+    if fs_out == fs_in:
+        return 1, 1
+    ratio = Fraction(fs_out / fs_in).limit_denominator(1000)
+    up, down = ratio.numerator, ratio.denominator
+    achieved = fs_in * up / down
+    if up == 0 or abs(achieved - fs_out) > _DECIM_RATE_RTOL * fs_out:
+        raise ValueError(
+            f"fs_out = {fs_out:g} Hz: fs_out / fs_in = {fs_out / fs_in:.8g} is not close to a fraction "
+            f"with denominator <= 1000 (best {up}/{down} gives {achieved:.8g} Hz); choose fs_out so that "
+            f"fs_out / fs_in is such a fraction"
+        )
+    return up, down
+
+
 def decimate_to(x, fs_in, fs_out, axis=-1):
     """Downsample ``x`` from ``fs_in`` to ``fs_out`` through an anti-alias filter.
 
@@ -163,28 +194,13 @@ def decimate_to(x, fs_in, fs_out, axis=-1):
     >>> bool(np.max(np.abs(y - np.sin(2 * np.pi * 100 * t_out))[100:-100]) < 1e-3)
     True
     """
-    fs_in = _positive_rate(fs_in, "fs_in")
-    fs_out = _positive_rate(fs_out, "fs_out")
-    if fs_out > fs_in:
-        raise ValueError(
-            f"fs_out must be in (0, fs_in] = (0, {fs_in:g}] Hz (this function only downsamples); "
-            f"got fs_out = {fs_out:g} Hz"
-        )
+    up, down = decimation_factors(fs_in, fs_out)
+    fs_in, fs_out = float(fs_in), float(fs_out)
     x = np.asarray(x, dtype=np.float64)
     if x.ndim == 0 or x.shape[axis] == 0:
         raise ValueError("x must have at least one sample along axis")
     if fs_out == fs_in:
         return x.copy()
-
-    ratio = Fraction(fs_out / fs_in).limit_denominator(1000)
-    up, down = ratio.numerator, ratio.denominator
-    achieved = fs_in * up / down
-    if up == 0 or abs(achieved - fs_out) > _DECIM_RATE_RTOL * fs_out:
-        raise ValueError(
-            f"fs_out = {fs_out:g} Hz: fs_out / fs_in = {fs_out / fs_in:.8g} is not close to a fraction "
-            f"with denominator <= 1000 (best {up}/{down} gives {achieved:.8g} Hz); choose fs_out so that "
-            f"fs_out / fs_in is such a fraction"
-        )
     if up == down:
         return x.copy()
 
@@ -561,6 +577,7 @@ def fault_bands(
 def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
     """The fault bands to label a spectrum with, up to ``fmax`` Hz: shaft harmonics, FTF and BSF
     with ``n_harmonics`` harmonics, BPFO and BPFI with as many harmonics as fit below ``fmax``
+    (at most :data:`bearing_cy.limits.HARMONIC_CAP`)
     (at least ``n_harmonics``: an outer-race defect rings at 4-6 x BPFO within 0-500 Hz), with
     the sidebands of :func:`fault_bands`.
 
@@ -579,7 +596,10 @@ def spectrum_bands(freqs, fmax, n_harmonics=3, n_sidebands=1):
     ['1xBPFO', '2xBPFO', '3xBPFO', '4xBPFO', '5xBPFO', '6xBPFO']
     """
     fr = freqs["fr"]
-    n_def = max(n_harmonics, int(fmax // min(freqs["bpfo"], freqs["bpfi"])))
+    from .limits import harmonic_count
+    # as many as fit, but never more than HARMONIC_CAP: a slow shaft (1e-6 rpm) would put 1e10
+    # harmonics below fmax
+    n_def = harmonic_count(min(freqs["bpfo"], freqs["bpfi"]), fmax, n_harmonics)
     bands = fault_bands(fr, freqs["ftf"], freqs["bsf"], freqs["bpfo"], freqs["bpfi"],
                         n_harmonics=n_harmonics, n_sidebands=n_sidebands,
                         include=("FTF", "BSF"), shaft=True)

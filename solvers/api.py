@@ -21,7 +21,8 @@ from .options import SOLVERS, check_option_names, solver_options, validate_optio
 from .progress import Progress
 from .result import Result
 
-__all__ = ["simulate", "SolverError", "MIN_SETTLE", "highest_fault_frequency"]
+__all__ = ["simulate", "SolverError", "AliasingWarning", "MIN_SETTLE", "highest_fault_frequency",
+           "check_output_rate"]
 
 
 class SolverError(RuntimeError):
@@ -37,6 +38,11 @@ class SolverError(RuntimeError):
         self.status = status
         self.result = result
         self.t = t
+
+
+class AliasingWarning(UserWarning):
+    """The output rate is below the scenario's alias-free floor
+    (:func:`bearing_cy.rates.output_rate_floor`): spectra from these samples are aliased."""
 
 
 KEEP = ("all", "none")
@@ -65,6 +71,7 @@ class _Run:
     keep_all: bool
     stream_to: object
     options: dict
+    overwrite: bool = False
 
 
 @dataclass
@@ -125,6 +132,50 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
                 stream_to, dict(options))
 
 
+def _check_cost(run, allow_large):
+    """Refuse a run too large to finish (samples, steps, memory kept, disk), before the kernel
+    is even built (:mod:`solvers.cost`)."""
+    from .cost import check_run, estimate_run
+    cost = estimate_run(run.scenario, run.solver, run.duration, run.settle, run.output_rate,
+                        "all" if run.keep_all else "none", **run.options)
+    check_run(cost, allow_large=allow_large, stream_to=run.stream_to)
+    return cost
+
+
+def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=None, y0=None,
+                      what="output_rate"):
+    """ValueError if ``output_rate`` (Hz) is below the scenario's alias-free floor for an
+    instrument at ``fs_instrument`` (Hz), or if the instrument cannot be decimated to from it;
+    returns the :class:`bearing_cy.rates.OutputRateFloor`."""
+    from bearing_cy.analysis import decimation_factors
+    from bearing_cy.rates import output_rate_floor
+    fl = output_rate_floor(scenario, fs_instrument, kernel=kernel, y0=y0)
+    if output_rate < fl.floor:
+        why = {"carried": f"the outputs carry the model's response up to {fl.f_carried:.6g} Hz "
+                          f"(bearing_cy.rates), so samples below twice that alias",
+               "fault": f"twice the highest fault frequency {fl.f_fault:.6g} Hz",
+               "instrument": f"the instrument's own rate"}[fl.reason]
+        raise ValueError(f"{what} (Hz) = {output_rate:g} is below the alias-free floor of this "
+                         f"scenario, {fl.floor:.6g} Hz ({why}); accepted range "
+                         f"[{fl.floor:.6g}, 1e+07]")
+    try:
+        decimation_factors(output_rate, fs_instrument)
+    except ValueError as e:
+        raise ValueError(f"{what} (Hz) = {output_rate:g}: the {fs_instrument:g} Hz instrument "
+                         f"cannot be decimated to from it ({e})") from None
+    return fl
+
+
+def _warn_if_aliased(run, kernel, y0):
+    from bearing_cy.rates import output_rate_floor
+    fl = output_rate_floor(run.scenario, kernel=kernel, y0=y0)
+    if run.output_rate < fl.floor:
+        import warnings
+        warnings.warn(f"output_rate = {run.output_rate:g} Hz is below this scenario's "
+                      f"alias-free floor {fl.floor:.6g} Hz (bearing_cy.rates): its spectra are "
+                      f"aliased", AliasingWarning, stacklevel=3)
+
+
 def _start(run, y0):
     """The kernel, the initial state (default: the static equilibrium) and the options the
     integrator gets (the project's defaults added: recorded in the Result)."""
@@ -141,7 +192,7 @@ def _observers(run, observer):
     if run.stream_to is None:
         return observer, None
     from .stream import ChunkWriter, Tee
-    writer = ChunkWriter(run.stream_to)
+    writer = ChunkWriter(run.stream_to, overwrite=run.overwrite, rows=run.n_out)
     return Tee(writer, observer), writer
 
 
@@ -259,7 +310,7 @@ def _finish(res, run, observer, writer):
 
 def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0,
              observer=None, progress=None, chunk=4096, raise_on_failure=True, y0=None,
-             keep="all", stream_to=None, **options):
+             keep="all", stream_to=None, allow_large=False, overwrite=False, **options):
     """Simulate a scenario from its static equilibrium and return a :class:`Result`.
 
     Parameters
@@ -296,8 +347,16 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         (needs ``stream_to``); the Result's arrays are memory maps of the streamed files, so
         memory stays flat however long the run.
     stream_to : str or Path, optional
-        Stream every chunk to this run folder (:class:`solvers.stream.ChunkWriter`); it appears
-        when the run ends (atomically; an interrupted run leaves nothing).
+        Stream every chunk to this run folder (:class:`solvers.stream.ChunkWriter`): a new or
+        empty folder, or a run folder of ours; its files appear when the run ends (an
+        interrupted run leaves nothing).
+    allow_large : bool
+        Run even when the cost estimate (:mod:`solvers.cost`: samples, steps, memory kept) is
+        above :data:`bearing_cy.limits.LIMITS`; otherwise such a run is refused with a
+        :class:`~bearing_cy.limits.TooLargeError` (a ValueError) before it starts.
+    overwrite : bool
+        Let ``stream_to`` be a non-empty folder that is not ours (our files are added; nothing
+        there is deleted).
     **options
         Passed to the integrator; names, defaults and checks per solver in
         :data:`solvers.options.OPTIONS`: ``rtol, atol, method ("bdf" | "adams"), max_step,
@@ -311,16 +370,26 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     -------
     Result
 
+    Warns
+    -----
+    AliasingWarning
+        ``output_rate`` is below the scenario's alias-free floor
+        (:func:`bearing_cy.rates.output_rate_floor`, about 13 kHz for the default case): the
+        states and events are right, the spectra aliased. The CLI and the sweeps refuse it.
+
     Examples
     --------
     >>> from solvers import simulate
-    >>> r = simulate(duration=0.02, settle=0.0, output_rate=10000.0)
+    >>> r = simulate(duration=0.02, settle=0.0, output_rate=20000.0)
     >>> r.success, r.t.shape
-    (True, (200,))
+    (True, (400,))
     """
     run = _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
                        observer, options)
+    run.overwrite = bool(overwrite)
+    _check_cost(run, allow_large)
     kernel, y0, options = _start(run, y0)
+    _warn_if_aliased(run, kernel, y0)
     wall0 = time.perf_counter()
     integ = make_integrator(run.solver, kernel, 0.0, y0, **options)
     if progress is None:

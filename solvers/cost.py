@@ -22,7 +22,6 @@ __all__ = ["RunCost", "estimate_run", "check_run", "ADAPTIVE_STEPS_PER_S"]
 #: steps per simulated second of CVODE (and the other adaptive solvers) on the default case,
 #: rounded up from docs/performance.md (79,227 dry, 76,146 lubricated, 8 balls)
 ADAPTIVE_STEPS_PER_S = 1e5
-_RK4_DT_DRY = 1e-6
 
 
 @dataclass(frozen=True)
@@ -70,8 +69,8 @@ def estimate_run(scenario, solver="cvode", duration=1.0, settle=0.2, output_rate
     span = float(duration) + float(settle)
     if solver == "rk4":
         if dt is None:
-            from .api import LUBRICATED_RK4_DT
-            dt = LUBRICATED_RK4_DT if scenario.lubricated else _RK4_DT_DRY
+            from .options import DRY_RK4_DT, LUBRICATED_RK4_DT
+            dt = LUBRICATED_RK4_DT if scenario.lubricated else DRY_RK4_DT
         steps, exact = math.ceil(span / float(dt) - 1e-9), True
     else:
         steps, exact = ADAPTIVE_STEPS_PER_S * span, False

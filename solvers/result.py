@@ -9,6 +9,24 @@ import numpy as np
 from .events import EventLog
 
 
+def _column(a, j):
+    """Column ``j`` of a 2-D array; of a streamed file's memory map it is read block by block
+    (:func:`solvers.npyfile.read_column`), never through the map: a mapped page the process
+    touched counts in its memory, so a long run would grow it."""
+    if isinstance(a, np.memmap) and getattr(a, "filename", None) and a.ndim == 2:
+        from .npyfile import read_column
+        return read_column(a.filename, j)
+    return a[:, j]
+
+
+def _whole(a):
+    """A 1-D array; a streamed file's memory map read block by block (see :func:`_column`)."""
+    if isinstance(a, np.memmap) and getattr(a, "filename", None) and a.ndim == 1:
+        from .npyfile import read_column
+        return read_column(a.filename)
+    return a
+
+
 @dataclass
 class Result:
     """Outcome of :func:`solvers.simulate`, whatever the solver (like SciPy's OdeResult).
@@ -71,11 +89,11 @@ class Result:
     # ----- state views ------------------------------------------------------------------------
     @property
     def x_s(self):
-        return self.y[:, 0]
+        return _column(self.y, 0)
 
     @property
     def x_h(self):
-        return self.y[:, 1]
+        return _column(self.y, 1)
 
     @property
     def q(self):
@@ -83,11 +101,11 @@ class Result:
 
     @property
     def v_s(self):
-        return self.y[:, 2 + self.nb]
+        return _column(self.y, 2 + self.nb)
 
     @property
     def v_h(self):
-        return self.y[:, 3 + self.nb]
+        return _column(self.y, 3 + self.nb)
 
     @property
     def qdot(self):
@@ -95,11 +113,11 @@ class Result:
 
     @property
     def a_s(self):
-        return self.acc[:, 0]
+        return _column(self.acc, 0)
 
     @property
     def a_h(self):
-        return self.acc[:, 1]
+        return _column(self.acc, 1)
 
     @property
     def theta(self):
@@ -110,8 +128,9 @@ class Result:
 
     @property
     def fs(self) -> float:
-        """Output rate, Hz."""
-        return 1.0 / float(np.median(np.diff(self.t))) if len(self.t) > 1 else float("nan")
+        """Output rate, Hz (from the first 4096 output times: the grid is uniform)."""
+        t = np.asarray(self.t[:4097])
+        return 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else float("nan")
 
     # ----- signals and spectra ----------------------------------------------------------------
     def signal(self, quantity="velocity", body="housing"):
@@ -119,11 +138,11 @@ class Result:
         ``acceleration`` (m/s^2) of the ``housing`` (the sensor, MODEL.md D8) or ``shaft``."""
         idx = {"housing": (1, 3 + self.nb, 1), "shaft": (0, 2 + self.nb, 0)}[body]
         if quantity == "displacement":
-            return self.y[:, idx[0]]
+            return _column(self.y, idx[0])
         if quantity == "velocity":
-            return self.y[:, idx[1]]
+            return _column(self.y, idx[1])
         if quantity == "acceleration":
-            return self.acc[:, idx[2]]
+            return _column(self.acc, idx[2])
         raise ValueError(f"quantity = {quantity!r}; choose displacement, velocity or acceleration")
 
     def sensor(self, quantity="velocity", fs=1000.0, n=None, body="housing"):
@@ -234,27 +253,67 @@ class Result:
     def load(cls, path):
         """Read a file written by :meth:`save`, or a run folder streamed by
         :class:`solvers.stream.ChunkWriter` (``simulate(stream_to=...)``): its arrays are then
-        read-only memory maps, so a long run opens without loading it into memory."""
+        read-only memory maps, so a long run opens without loading it into memory.
+
+        Raises ValueError naming the file when it is not a Result, or when its arrays do not fit
+        its scenario (a row count that differs between arrays, force arrays of another ball
+        count, a state of another width): a damaged file is refused, never read from the wrong
+        columns."""
         from bearing_cy.scenario import Scenario
         import os
+        import zipfile
         if os.path.isdir(path):
             from .stream import load_run          # stream imports events, not result
             a, ev, meta = load_run(path)
-            return cls(t=a["t"], y=a["y"], f_in=a["f_in"], f_out=a["f_out"], acc=a["acc"],
-                       events=ev, stats=meta["stats"], status=meta["status"],
-                       message=meta["message"], solver=meta["solver"],
-                       scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}))
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})
-            return cls(t=z["t"], y=z["y"], f_in=z["f_in"], f_out=z["f_out"], acc=z["acc"],
-                       events=ev, stats=meta["stats"], status=meta["status"],
-                       message=meta["message"], solver=meta["solver"],
-                       scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}))
+            arrays = a
+        else:
+            try:
+                with np.load(path, allow_pickle=False) as z:
+                    files = set(z.files)
+                    need = {"t", "y", "f_in", "f_out", "acc", "meta"}
+                    if not need <= files:
+                        raise ValueError(f"{os.fspath(path)!r} is not a saved Result: "
+                                         f"{', '.join(sorted(need - files))} missing")
+                    meta = json.loads(str(z["meta"]))
+                    ev = EventLog.from_dict({k[3:]: z[k] for k in z.files
+                                             if k.startswith("ev_")})
+                    arrays = {k: z[k] for k in ("t", "y", "f_in", "f_out", "acc")}
+            except (zipfile.BadZipFile, EOFError, OSError) as e:
+                if isinstance(e, FileNotFoundError):
+                    raise
+                raise ValueError(f"{os.fspath(path)!r} is not a saved Result ({e})") from None
+        try:
+            scenario = Scenario.from_dict(meta["scenario"])
+            fields = dict(stats=meta["stats"], status=meta["status"], message=meta["message"],
+                          solver=meta["solver"], options=meta.get("options", {}))
+        except (KeyError, TypeError) as e:
+            raise ValueError(f"{os.fspath(path)!r}: its metadata is not a Result's "
+                             f"({type(e).__name__}: {e})") from None
+        _check_shapes(os.fspath(path), arrays, scenario)
+        return cls(**arrays, events=ev, scenario=scenario, **fields)
 
     def __repr__(self):
         return (f"Result(solver={self.solver!r}, status={self.status}, {len(self.t)} samples "
                 f"{self.t[0] if len(self.t) else 0:.4g}..{self.t[-1] if len(self.t) else 0:.4g} "
                 f"s, {len(self.events)} events, message={self.message!r})")
+
+
+def _state_width(scenario):
+    try:
+        return int(scenario.kernel().n)
+    except Exception:                 # noqa: BLE001 - the documented layout, if no kernel
+        return 2 * (2 + scenario.bearing.n_balls)
+
+
+def _check_shapes(where, a, scenario):
+    """The arrays of a loaded Result fit each other and the scenario (ValueError otherwise)."""
+    nb = scenario.bearing.n_balls
+    m = np.shape(a["t"])[0] if np.ndim(a["t"]) == 1 else None
+    want = {"t": (m,), "y": (m, _state_width(scenario)), "f_in": (m, nb), "f_out": (m, nb),
+            "acc": (m, 2)}
+    for k, shape in want.items():
+        got = tuple(np.shape(a[k]))
+        if m is None or got != shape:
+            raise ValueError(f"{where!r}: {k} has shape {got}, but its scenario "
+                             f"({scenario.bearing.name}, {nb} balls) needs {shape}: the file is "
+                             f"damaged or not a Result of this scenario; nothing was read from it")

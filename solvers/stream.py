@@ -6,68 +6,39 @@ kept in memory. ``simulate(..., stream_to=path, keep="none")`` uses it and retur
 :class:`~solvers.result.Result` whose arrays are read-only memory maps of those files.
 
 The run folder holds ``t.npy`` (m,), ``y.npy`` (m, n), ``f_in.npy``, ``f_out.npy`` (m, N_b),
-``acc.npy`` (m, 2), ``events.npz`` and ``meta.json`` (scenario, solver, status, stats,
-options); :meth:`Result.load(path) <solvers.result.Result.load>` reopens it. It is written in a
-temporary folder next to ``path`` and renamed onto ``path`` when the run finishes (also after a
-solver failure: the partial run is kept); an interrupted run (Ctrl-C, an exception) leaves
-nothing behind.
+``acc.npy`` (m, 2), ``events.npz``, ``meta.json`` (scenario, solver, status, stats, options)
+and the marker ``.bearing-cy`` (:func:`bearing_cy._io.claim_output_dir`);
+:meth:`Result.load(path) <solvers.result.Result.load>` reopens it. The ``.npy`` files are
+NumPy's own format, made by :func:`numpy.lib.format.open_memmap` (:mod:`solvers.npyfile`).
+
+Nothing a user owns is touched: the folder is claimed before the run starts (a new or empty
+folder, or a run folder of ours; anything else is refused unless ``overwrite=True``, which adds
+our files next to the user's and deletes nothing; a regular file is never turned into a
+folder), and the folder's permission bits are left alone. The arrays are written under
+temporary names inside the folder and renamed onto their names when the run finishes (also
+after a solver failure: the partial run is kept), ``meta.json`` last; an interrupted run
+(Ctrl-C, an exception) removes its temporaries, and the folder too if the run created it.
 """
 from __future__ import annotations
 
-import ast
+import contextlib
 import json
 import os
-import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .npyfile import NpyAppender, npy_info
+
 ARRAYS = ("t", "y", "f_in", "f_out", "acc")
-_HEADER = 256          # bytes reserved for the .npy header (rewritten with the final shape)
+RUN_FILES = tuple(f"{k}.npy" for k in ARRAYS) + ("events.npz", "meta.json")
 
 
-def _npy_header(shape) -> bytes:
-    d = {"descr": "<f8", "fortran_order": False, "shape": tuple(int(s) for s in shape)}
-    body = repr(d).encode("latin1")
-    pre = b"\x93NUMPY\x01\x00"
-    room = _HEADER - len(pre) - 2
-    if len(body) + 1 > room:
-        raise ValueError(f"npy header too long for shape {shape}")
-    body = body + b" " * (room - len(body) - 1) + b"\n"
-    return pre + len(body).to_bytes(2, "little") + body
-
-
-class _NpyAppender:
-    """A float64 C-order .npy file that grows along its first axis."""
-
-    def __init__(self, path, tail):
-        self.path, self.tail, self.rows = Path(path), tuple(tail), 0
-        self.fh = open(self.path, "wb")
-        self.fh.write(_npy_header((0, *self.tail)))
-
-    def append(self, a):
-        a = np.ascontiguousarray(a, dtype="<f8")
-        if a.shape[1:] != self.tail:
-            raise ValueError(f"{self.path.name}: chunk of shape {a.shape}, expected (m, "
-                             f"{', '.join(map(str, self.tail))})")
-        self.fh.write(a.tobytes())   # one chunk at a time: memory bounded by the chunk
-        self.rows += a.shape[0]
-
-    def close(self):
-        if self.fh is None:
-            return
-        self.fh.seek(0)
-        self.fh.write(_npy_header((self.rows, *self.tail)))
-        self.fh.flush()
-        os.fsync(self.fh.fileno())
-        self.fh.close()
-        self.fh = None
-
-    def discard(self):
-        if self.fh is not None:
-            self.fh.close()
-            self.fh = None
+def _tmp_in(folder, name):
+    fd, p = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    return Path(p)
 
 
 class ChunkWriter:
@@ -76,7 +47,13 @@ class ChunkWriter:
     Parameters
     ----------
     path : str or Path
-        The run folder to create (replaced if it exists, once the run has finished).
+        The run folder: created, or an empty folder, or a run folder of ours (its run files are
+        replaced when the new run has finished).
+    overwrite : bool
+        Also accept a non-empty folder that is not ours: the run's files are added to it and
+        nothing else there is touched.
+    rows : int
+        Output rows the run will produce, if known (the files are made at that size at once).
 
     Examples
     --------
@@ -90,25 +67,37 @@ class ChunkWriter:
     (True, True)
     """
 
-    def __init__(self, path):
-        self.path = Path(path)
-        self._tmp = None
+    def __init__(self, path, *, overwrite=False, rows=0):
+        self.path = Path(os.fspath(path))
+        self.overwrite = bool(overwrite)
+        self.capacity = int(rows)
         self._files = None
+        self._tmps = {}
         self._events = []
+        self._created = False
         self.rows = 0
 
     # ----- observer protocol -----------------------------------------------------------------
     def start(self, scenario, nb):
+        from bearing_cy._io import claim_output_dir
         self.abort()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".tmp",
-                                          dir=self.path.parent))
-        nb = int(nb)
-        n = 2 * (2 + nb)
-        tails = {"t": (), "y": (n,), "f_in": (nb,), "f_out": (nb,), "acc": (2,)}
-        self._files = {k: _NpyAppender(self._tmp / f"{k}.npy", tails[k]) for k in ARRAYS}
+        self._created = not os.path.lexists(self.path)
+        claim_output_dir(self.path, "run", overwrite=self.overwrite, flag="stream_to")
+        self._nb = int(nb)
+        self._files = {}
+        self._tmps = {}
         self._events = []
         self.rows = 0
+
+    def _open(self, k, tail):
+        tmp = _tmp_in(self.path, f"{k}.npy")
+        self._tmps[k] = tmp
+        self._files[k] = NpyAppender(tmp, tail, capacity=self.capacity)
+        return self._files[k]
+
+    def _file(self, k, tail):
+        f = self._files.get(k)
+        return f if f is not None else self._open(k, tail)
 
     def chunk(self, t, y, f_in, f_out, acc_s, acc_h, events):
         if self._files is None:
@@ -116,12 +105,13 @@ class ChunkWriter:
         t = np.asarray(t, float)
         m = t.shape[0]
         if m:
-            f = self._files
-            f["t"].append(t)
-            f["y"].append(np.asarray(y, float).reshape(m, -1))
-            f["f_in"].append(f_in)
-            f["f_out"].append(f_out)
-            f["acc"].append(np.column_stack([acc_s, acc_h]))
+            y = np.asarray(y, float).reshape(m, -1)
+            f_in, f_out = np.asarray(f_in, float), np.asarray(f_out, float)
+            self._file("t", ()).append(t)
+            self._file("y", y.shape[1:]).append(y)     # the state's width as the kernel has it
+            self._file("f_in", f_in.shape[1:]).append(f_in)
+            self._file("f_out", f_out.shape[1:]).append(f_out)
+            self._file("acc", (2,)).append(np.column_stack([acc_s, acc_h]))
             self.rows += m
         if events is not None and len(events):
             self._events.append(events)
@@ -129,36 +119,50 @@ class ChunkWriter:
     def finish(self, result):
         if self._files is None:
             return
-        from bearing_cy._io import replace_dir
+        from bearing_cy._io import atomic_path, atomic_write
         from .events import EventLog
         try:
-            for f in self._files.values():
-                f.close()
+            tails = {"t": (), "y": tuple(np.shape(result.y)[1:]), "f_in": (self._nb,),
+                     "f_out": (self._nb,), "acc": (2,)}
+            for k in ARRAYS:               # a run that stopped before its first output row
+                self._file(k, tails[k]).close()
             # the complete log (the chunks' events are the same rows; the result's is
             # authoritative, e.g. events found after the last chunk)
             ev = result.events if len(result.events) >= sum(map(len, self._events)) else \
                 EventLog.concat(self._events)
-            np.savez(self._tmp / "events.npz", **ev.as_dict())
-            meta = result._meta()
-            with open(self._tmp / "meta.json", "w") as fh:
-                json.dump(meta, fh, default=float)
-            replace_dir(self._tmp, self.path)
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.path / "meta.json")          # ours: the old run is incomplete now
+            for k in ARRAYS:
+                os.replace(self._tmps.pop(k), self.path / f"{k}.npy")
+            with atomic_path(self.path / "events.npz") as tmp:
+                np.savez(tmp, **ev.as_dict())
+            with atomic_write(self.path / "meta.json") as fh:
+                json.dump(result._meta(), fh, default=float)
         except BaseException:
             self.abort()
             raise
-        self._tmp = None
         self._files = None
         self._events = []
 
     def abort(self, exc=None):
-        """Drop the partial run folder (called by :func:`solvers.simulate` on an exception)."""
+        """Drop the partial run (called by :func:`solvers.simulate` on an exception): the
+        temporaries, and the folder if this run created it and nothing else is in it."""
+        from bearing_cy._io import LOCK_NAME, MARKER
         if self._files is not None:
             for f in self._files.values():
                 f.discard()
+        for tmp in self._tmps.values():
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if self._files is not None and self._created:
+            with contextlib.suppress(OSError):
+                left = set(os.listdir(self.path))
+                if left <= {MARKER, LOCK_NAME}:
+                    for name in left:
+                        os.unlink(self.path / name)
+                    os.rmdir(self.path)
         self._files = None
-        if self._tmp is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
-        self._tmp = None
+        self._tmps = {}
         self._events = []
 
 
@@ -188,24 +192,26 @@ class Tee:
 
 
 def load_run(path):
-    """The arrays (memory maps), event log and metadata of a run folder."""
+    """The arrays (read-only memory maps), event log and metadata of a run folder.
+
+    Raises ValueError naming the folder when it is not a complete run folder.
+    """
+    from numpy.lib.format import open_memmap
+
     from .events import EventLog
     p = Path(path)
+    missing = [n for n in RUN_FILES if not (p / n).is_file()]
+    if missing:
+        raise ValueError(f"{str(p)!r} is not a complete run folder of solvers.simulate("
+                         f"stream_to=...): {', '.join(missing)} missing")
     arrays = {}
     for k in ARRAYS:
-        shape = _read_header_shape(p / f"{k}.npy")
+        shape, _, _ = npy_info(p / f"{k}.npy")
         # numpy cannot memory-map an empty array
-        arrays[k] = np.load(p / f"{k}.npy", mmap_mode="r" if shape[0] else None)
+        arrays[k] = open_memmap(p / f"{k}.npy", mode="r") if shape[0] else \
+            np.load(p / f"{k}.npy")
     with np.load(p / "events.npz", allow_pickle=False) as z:
         ev = EventLog.from_dict({k: z[k] for k in z.files})
     with open(p / "meta.json") as fh:
         meta = json.load(fh)
     return arrays, ev, meta
-
-
-def _read_header_shape(path):
-    """Shape recorded in a .npy header (for tests)."""
-    with open(path, "rb") as fh:
-        fh.read(8)
-        hl = int.from_bytes(fh.read(2), "little")
-        return ast.literal_eval(fh.read(hl).decode("latin1"))["shape"]

@@ -24,7 +24,7 @@ from bearing_cy import Defect, Scenario
 from bearing_cy._io import atomic_write
 from bearing_cy.static import equilibrium
 from solvers import Result, SolverError, simulate
-from solvers.stream import _read_header_shape
+from solvers.npyfile import npy_info
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -282,7 +282,7 @@ def test_stream_to_round_trip_and_memory_maps(tmp_path):
     assert isinstance(q.y, np.memmap) and not q.y.flags.writeable
     for k in ("t", "y", "f_in", "f_out", "acc"):
         np.testing.assert_array_equal(getattr(q, k), getattr(r, k))
-        assert _read_header_shape(run / f"{k}.npy") == getattr(r, k).shape
+        assert npy_info(run / f"{k}.npy")[0] == getattr(r, k).shape
     np.testing.assert_array_equal(q.events.t, r.events.t)
     assert q.peaks()[:3] == r.peaks()[:3] and q.scenario == s and q.stats["steps"] > 0
     # keep="all" with stream_to: both; a second run replaces the folder atomically
