@@ -5,11 +5,11 @@
 >>> r.success
 True
 """
-from .api import SolverError, simulate
+from .api import AliasingWarning, SolverError, check_output_rate, simulate
 from .events import EventLog
 from .integrators import METHODS, Integrator, make_integrator
 from .options import OPTIONS, SOLVERS
 from .result import Result
 
 __all__ = ["simulate", "make_integrator", "Result", "EventLog", "SolverError", "SOLVERS",
-           "OPTIONS", "METHODS", "Integrator"]
+           "OPTIONS", "METHODS", "Integrator", "AliasingWarning", "check_output_rate"]

@@ -6,6 +6,7 @@ Everything it hands to the library is converted to SI.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -194,39 +195,26 @@ def _simulate(a, s):
 
     from .metrics import summary
     opts = solver_options_from_args(a)
-    observer = None
-    if a.rrd:
-        from viz import RerunObserver
-        os.makedirs(os.path.dirname(os.path.abspath(a.rrd)), exist_ok=True)
-        observer = RerunObserver(a.rrd)
-    try:
-        r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
-                     output_rate=a.output_rate, observer=observer,
-                     progress=None if not a.no_progress else False,
-                     stream_to=a.stream_to, keep="none" if a.stream_to else "all", **opts)
-    except SolverError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 3
-    doc = summary(r)
-    if a.out:
-        os.makedirs(a.out, exist_ok=True)
-        with atomic_write(os.path.join(a.out, "summary.json")) as fh:
-            json.dump(doc, fh, indent=2, default=float)
-        t, v = r.sensor("velocity", 1000.0)
-        _, x = r.sensor("displacement", 1000.0)
-        _, acc = r.sensor("acceleration", 1000.0)
-        with atomic_path(os.path.join(a.out, "signal.npz")) as tmp:
-            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
-                                v_1k=v, x_1k=x, a_1k=acc)
-        with atomic_path(os.path.join(a.out, "signal.csv")) as tmp:
-            np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
-                       header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
-        r.save(os.path.join(a.out, "result.npz"))
-        from viz.figures import write_figures
-        paths = write_figures(r, a.out)
-        if not a.json:
-            print(f"wrote {a.out}/summary.json, signal.npz, signal.csv, result.npz, "
-                  + ", ".join(os.path.basename(p) for p in paths))
+    check_simulate_inputs(a, s, opts)              # everything refused before anything runs
+    with claimed_outputs(a):
+        observer = None
+        if a.rrd:
+            from viz import RerunObserver
+            observer = RerunObserver(a.rrd)
+        try:
+            r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
+                         output_rate=a.output_rate, observer=observer,
+                         progress=None if not a.no_progress else False,
+                         stream_to=a.stream_to, keep="none" if a.stream_to else "all",
+                         allow_large=a.allow_large, overwrite=a.overwrite, **opts)
+        except SolverError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 3
+        doc = summary(r)
+        if a.out:
+            wrote = write_simulate_outputs(a, r, doc)
+            if not a.json:
+                print(f"wrote {a.out}/" + ", ".join(wrote))
     if a.json:
         print(json.dumps(doc, indent=2, default=float))
     else:
@@ -239,7 +227,76 @@ def _simulate(a, s):
             print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s")
         if a.rrd:
             print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
+        if a.stream_to:
+            print(f"  run folder: {a.stream_to} (reopen with solvers.Result.load)")
     return 0 if r.success else 3
+
+
+# the CLI's names of simulate's inputs, for the cost messages
+CLI_NAMES = {"duration": "--duration", "settle": "--settle", "output_rate": "--output-rate",
+             "dt": "--dt", "stream_to": "--stream-to"}
+#: fewest instrument samples a run must give (its summary's spectrum and statistics)
+MIN_RECORD_SAMPLES = 8
+
+
+def check_simulate_inputs(a, s, opts):
+    """``simulate``'s inputs that only fail after the solve, checked before it: the record
+    length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
+    the instrument reachable from it) and the cost (samples, steps, memory, disk)."""
+    from bearing_cy._validate import check_real
+    from solvers import check_output_rate
+    from solvers.cost import check_run, estimate_run
+
+    from .metrics import INSTRUMENT_FS
+    dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
+    check_real("--settle", a.settle, "s", 0.0, 1e4)
+    rate = check_real("--output-rate", a.output_rate, "Hz", 100.0, 1e7)
+    lo = MIN_RECORD_SAMPLES / INSTRUMENT_FS
+    if dur < lo:
+        raise ValueError(f"--duration (s) = {dur:g} gives {int(dur * INSTRUMENT_FS)} sample(s) "
+                         f"at the {INSTRUMENT_FS:g} Hz instrument; the summary needs at least "
+                         f"{MIN_RECORD_SAMPLES}: accepted range [{lo:g}, 10000]")
+    cost = estimate_run(s, a.solver, dur, a.settle, rate,
+                        "none" if a.stream_to else "all", **opts)
+    check_run(cost, allow_large=a.allow_large, stream_to=a.stream_to, names=CLI_NAMES)
+    check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+
+
+@contextlib.contextmanager
+def claimed_outputs(a):
+    """Claim (and lock, for the run) every output folder of ``simulate``: ``--out`` and
+    ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
+    ever deleted); an ``--rrd`` target that is a folder is refused here too."""
+    from bearing_cy._io import AtomicTarget, OutputLock, claim_output_dir
+    with contextlib.ExitStack() as stack:
+        for flag, path, kind in (("--stream-to", a.stream_to, "run"),
+                                 ("--out", a.out, "simulate")):
+            if path:
+                claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
+                stack.enter_context(OutputLock(path, f"bearing-cy simulate {flag}"))
+        if a.rrd and os.path.isdir(a.rrd):
+            AtomicTarget(a.rrd)                     # IsADirectoryError naming it
+        yield
+
+
+def write_simulate_outputs(a, r, doc):
+    """``--out``'s files; returns their names. A streamed run's are written block by block
+    from its files (memory flat however long the run), and its run folder is its result (no
+    ``result.npz`` copy)."""
+    from .metrics import INSTRUMENT_FS
+    from .runfiles import write_signal_csv, write_signal_npz
+    out = a.out
+    with atomic_write(os.path.join(out, "summary.json")) as fh:
+        json.dump(doc, fh, indent=2, default=float)
+    write_signal_npz(r, os.path.join(out, "signal.npz"), INSTRUMENT_FS)
+    write_signal_csv(r, os.path.join(out, "signal.csv"))
+    names = ["summary.json", "signal.npz", "signal.csv"]
+    if not a.stream_to:
+        r.save(os.path.join(out, "result.npz"))
+        names.append("result.npz")
+    from viz.figures import write_figures
+    names += [os.path.basename(p) for p in write_figures(r, out)]
+    return names
 
 
 def _analyze(a):
@@ -454,6 +511,16 @@ def _sweep_args(w):
                    default=["acceleration"], help="housing signals (default acceleration)")
 
 
+def _safety_args(p):
+    """``--overwrite`` and ``--allow-large``: the two ways past a refusal, never defaults."""
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into an existing non-empty output folder that bearing-cy did not "
+                        "make (its files are kept; only ours are written or replaced)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run even when the cost estimate (samples, steps, memory, cases) is "
+                        "above the limits of bearing_cy.limits")
+
+
 def _reject_unknown(ap, a, extra):
     """argparse's 'unrecognized arguments' error (exit code 2, no traceback) with the close
     matches among the subcommand's own options."""
@@ -524,6 +591,7 @@ def build_parser():
                         "none in memory (long runs; reopen with solvers.Result.load(DIR))")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _safety_args(s)
     z = sub.add_parser("analyze", help="envelope analysis of a measured signal (csv, npy, mat)")
     z.add_argument("file")
     z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")

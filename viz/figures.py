@@ -208,6 +208,32 @@ def _ball_rgb(i):
     return tuple(c / 255 for c in ball_colour(i))
 
 
+def _load_bins(result, bins, rows=8192):
+    """Count, mean and peak outer-race contact load of every ball in ``bins`` angle bins over
+    the record, accumulated over blocks of ``rows`` output rows (a streamed run's files are
+    read block by block, not mapped whole)."""
+    s, nb, m = result.scenario, result.nb, len(result.t)
+    cnt = np.zeros(bins, dtype=np.int64)
+    tot = np.zeros(bins)
+    peak = np.zeros(bins)
+    spacing = 2 * np.pi * np.arange(nb)[None, :] / nb
+    f_out_file = getattr(result.f_out, "filename", None) \
+        if isinstance(result.f_out, np.memmap) else None
+    t_file = getattr(result.t, "filename", None) if isinstance(result.t, np.memmap) else None
+    from solvers.npyfile import read_rows
+    for a in range(0, m, rows):
+        b = min(m, a + rows)
+        t = read_rows(t_file, a, b) if t_file else np.asarray(result.t[a:b])
+        F = (read_rows(f_out_file, a, b) if f_out_file else np.asarray(result.f_out[a:b]))
+        ang = np.mod(s.theta0 + s.omega_c * t[:, None] + spacing, 2 * np.pi).ravel()
+        k = np.minimum((ang / (2 * np.pi) * bins).astype(int), bins - 1)
+        F = F.ravel()
+        cnt += np.bincount(k, minlength=bins)
+        tot += np.bincount(k, weights=F, minlength=bins)
+        np.maximum.at(peak, k, F)
+    return cnt, tot / np.maximum(cnt, 1), peak
+
+
 def ball_load_polar_png(result, path, *, bins=72):
     """Ball-load distribution against the ball angle (theta = 0, the load-zone centre, at the
     top, clockwise as in the ring view): the static Harris distribution (curve, and the balls at
@@ -223,13 +249,7 @@ def ball_load_polar_png(result, path, *, bins=72):
     th = np.linspace(0, 2 * np.pi, 721)
     q_static = K * np.clip(ld["delta_r"] * np.cos(th) - 0.5 * s.bearing.clearance, 0, None) ** 1.5
 
-    ang = np.mod(result.theta, 2 * np.pi).ravel()
-    F = result.f_out.ravel()
-    k = np.minimum((ang / (2 * np.pi) * bins).astype(int), bins - 1)
-    cnt = np.bincount(k, minlength=bins)
-    mean = np.bincount(k, weights=F, minlength=bins) / np.maximum(cnt, 1)
-    peak = np.zeros(bins)
-    np.maximum.at(peak, k, F)
+    cnt, mean, peak = _load_bins(result, bins)
     centres = (np.arange(bins) + 0.5) * 2 * np.pi / bins
     ok = cnt > 0
 
