@@ -51,7 +51,8 @@ import tempfile
 import time
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "is_ours",
+__all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "check_output_dir",
+           "is_ours",
            "OutputExistsError", "OutputLock", "OutputLockedError", "MARKER", "LOCK_NAME",
            "replace_dir"]
 
@@ -276,6 +277,31 @@ def _write_marker(path: Path, kind: str):
         json.dump({"kind": kind, "version": 1, "by": "bearing_cy"}, fh)
 
 
+def check_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
+    """What :func:`claim_output_dir` would refuse, without creating or writing anything (so
+    that a command can refuse before it validates the rest of its inputs and runs)."""
+    p = Path(os.fspath(path))
+    if os.path.lexists(p) and not p.is_dir():
+        what = ("a symbolic link to nothing" if p.is_symlink() and not p.exists() else
+                "a file" if p.is_file() else "not a folder (a device, FIFO or socket)")
+        raise OutputExistsError(errno.EEXIST, f"{flag} {str(p)!r} is {what}; give a folder "
+                                f"(it is never replaced)", str(p))
+    if not p.exists():
+        return p
+    entries = [e for e in os.listdir(p) if e not in (MARKER, LOCK_NAME)]
+    if entries and not is_ours(p, kind) and not overwrite:
+        other = is_ours(p)
+        why = (f"it holds another bearing-cy output ({_marker_kind(p)})" if other else
+               f"it holds {len(entries)} entr{'y' if len(entries) == 1 else 'ies'} that "
+               f"bearing-cy did not write ({', '.join(sorted(entries)[:3])}"
+               f"{', ...' if len(entries) > 3 else ''})")
+        raise OutputExistsError(errno.ENOTEMPTY,
+                                f"{flag} {str(p)!r} is not empty and {why}; nothing was "
+                                f"written. Give a new or empty folder, or --overwrite to write "
+                                f"into it (nothing there is deleted)", str(p))
+    return p
+
+
 def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
     """Make ``path`` a folder of ours that may receive the files of a ``kind`` output.
 
@@ -318,25 +344,9 @@ def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
     >>> sorted(os.listdir(p))
     ['.bearing-cy']
     """
-    p = Path(os.fspath(path))
-    if os.path.lexists(p) and not p.is_dir():
-        what = ("a symbolic link to nothing" if p.is_symlink() and not p.exists() else
-                "a file" if p.is_file() else "not a folder (a device, FIFO or socket)")
-        raise OutputExistsError(errno.EEXIST, f"{flag} {str(p)!r} is {what}; give a folder "
-                                f"(it is never replaced)", str(p))
+    p = check_output_dir(path, kind, overwrite=overwrite, flag=flag)
     if not p.exists():
         p.mkdir(parents=True, exist_ok=True)
-    entries = [e for e in os.listdir(p) if e not in (MARKER, LOCK_NAME)]
-    if entries and not is_ours(p, kind) and not overwrite:
-        other = is_ours(p)
-        why = (f"it holds another bearing-cy output ({_marker_kind(p)})" if other else
-               f"it holds {len(entries)} entr{'y' if len(entries) == 1 else 'ies'} that "
-               f"bearing-cy did not write ({', '.join(sorted(entries)[:3])}"
-               f"{', ...' if len(entries) > 3 else ''})")
-        raise OutputExistsError(errno.ENOTEMPTY,
-                                f"{flag} {str(p)!r} is not empty and {why}; nothing was "
-                                f"written. Give a new or empty folder, or --overwrite to write "
-                                f"into it (nothing there is deleted)", str(p))
     if not is_ours(p, kind):
         _write_marker(p, kind)
     return p

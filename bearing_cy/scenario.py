@@ -15,6 +15,8 @@ from .defects import Defect
 from .geometry import Bearing, preset
 from .units import G
 
+SPEED_MAX = 1e4     # rad/s: the fastest shaft accepted (95,493 rpm)
+
 
 @reject_unknown_fields
 @dataclass(frozen=True)
@@ -256,7 +258,7 @@ class Scenario:
             if not isinstance(getattr(self, nm), cls):
                 raise TypeError(f"{nm} must be a {cls.__name__}, got "
                                 f"{type(getattr(self, nm)).__name__}")
-        check_real("speed", self.speed, "rad/s", 0.0, 1e4, lo_open=True)
+        check_real("speed", self.speed, "rad/s", 0.0, SPEED_MAX, lo_open=True)
         check_real("load", self.load, "N", 0.0, 1e6)
         check_bool("lubricated", self.lubricated)
         defects = self.defects

@@ -25,9 +25,9 @@ from typing import Optional
 
 import numpy as np
 
-__all__ = ["Signal", "SignalFileNotFoundError", "load_signal"]
+__all__ = ["Signal", "SignalFileNotFoundError", "load_signal", "estimated_samples",
+           "ANALYSIS_BYTES_PER_SAMPLE"]
 
-_TIME_NAMES = ("t", "time", "t_s", "time_s")
 _FS_NAMES = ("fs", "sample_rate", "sampling_rate")
 
 
@@ -79,6 +79,9 @@ def _where(path: str, var) -> str:
 
 def _finish(x, path: str, var, fs, rpm) -> Signal:
     """Validate the samples and build the Signal (one place for the data checks)."""
+    if np.iscomplexobj(x):
+        raise ValueError(f"{_where(path, var)}: the data are complex; a vibration signal is "
+                         f"real (give its real part, or the magnitude, explicitly)")
     try:
         a = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError):
@@ -137,79 +140,7 @@ def _pick_named_scalar(mapping: dict, names) -> Optional[float]:
 
 
 # --------------------------------------------------------------------------- csv
-
-
-def _split(line: str, delim):
-    parts = line.split(delim) if delim is not None else line.split()
-    return [p.strip().strip('"').strip("'").strip() for p in parts]
-
-
-def _is_number(s: str) -> bool:
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True
-
-
-def _load_csv(path: str, var, fs):
-    with open(path, "r", encoding="utf-8-sig") as fh:
-        lines = [ln.strip() for ln in fh]
-    lines = [ln for ln in lines if ln and not ln.startswith("#")]
-    if not lines:
-        raise ValueError(f"{path!r}: the file holds no data")
-    first = lines[0]
-    probe = lines[1] if len(lines) > 1 else first
-    delim = next((d for d in (",", ";", "\t") if d in probe or d in first), None)
-    head = _split(first, delim)
-    header = None if all(_is_number(h) for h in head) else head
-    body = lines[1:] if header is not None else lines
-    if not body:
-        raise ValueError(f"{path!r}: the file has a header but no data rows")
-    rows = [_split(ln, delim) for ln in body]
-    widths = {len(r) for r in rows}
-    if len(widths) != 1:
-        raise ValueError(f"{path!r}: rows have different numbers of columns {sorted(widths)}")
-    try:
-        data = np.array([[float(v) for v in r] for r in rows], dtype=np.float64)
-    except ValueError as exc:
-        raise ValueError(f"{path!r}: non-numeric data row ({exc})") from None
-    ncol = data.shape[1]
-    names = header if header is not None else [str(i) for i in range(ncol)]
-    if len(names) != ncol:
-        raise ValueError(f"{path!r}: header has {len(names)} fields but rows have {ncol}")
-
-    time_col = next((i for i, n in enumerate(names) if header is not None and n.lower() in _TIME_NAMES), None)
-    if var is None:
-        candidates = [i for i in range(ncol) if i != time_col]
-        if len(candidates) != 1:
-            raise ValueError(
-                f"{path!r} has {ncol} columns {names}; choose one with var (header name or index)"
-            )
-        col = candidates[0]
-    elif isinstance(var, (int, np.integer)) and not isinstance(var, bool):
-        col = int(var)
-        if not -ncol <= col < ncol:
-            raise ValueError(f"{path!r}: column index var={var} out of range for {ncol} columns {names}")
-        col %= ncol
-    else:
-        sv = str(var)
-        if header is not None and sv in header:
-            col = header.index(sv)
-        elif header is not None and sv.lower() in [h.lower() for h in header]:
-            col = [h.lower() for h in header].index(sv.lower())
-        elif sv.lstrip("-").isdigit() and -ncol <= int(sv) < ncol:
-            col = int(sv) % ncol
-        else:
-            raise ValueError(f"{path!r}: no column {var!r}; columns are {names}")
-
-    if fs is None and time_col is not None and time_col != col and data.shape[0] > 1:
-        dt = np.diff(data[:, time_col])
-        step = float(np.median(dt))
-        if step > 0 and np.allclose(dt, step, rtol=1e-3, atol=0.0):
-            fs = 1.0 / step
-    label = names[col] if (header is not None or ncol > 1) else None
-    return data[:, col], label, fs, None
+# bearing_cy._csv: parsed by numpy in blocks, only the wanted columns kept
 
 
 # --------------------------------------------------------------------------- npy / npz
@@ -262,6 +193,12 @@ def _load_mat(path: str, var, fs):
             f"{path!r} is a MATLAB v7.3 (HDF5) file, which scipy.io.loadmat cannot read; "
             f"re-save it with save(..., '-v7') or read it with h5py"
         ) from None
+    except (ValueError, TypeError, IndexError, KeyError, EOFError, OSError) as exc:
+        # scipy's MatReadError is a ValueError; a text file or a 0-byte file gives others
+        if os.path.getsize(path) == 0:
+            raise ValueError(f"{path!r} is empty (0 bytes), not a MATLAB .mat file") from None
+        raise ValueError(f"{path!r} is not a MATLAB .mat file scipy can read "
+                         f"({type(exc).__name__}: {exc})") from None
     variables = {k: v for k, v in mat.items() if not k.startswith("__")}
     if var is None:
         de = [k for k in variables if k.endswith("_DE_time")]
@@ -297,7 +234,34 @@ def _load_mat(path: str, var, fs):
     return variables[var], var, fs, rpm
 
 
-_READERS = {".csv": _load_csv, ".txt": _load_csv, ".npy": _load_npy, ".npz": _load_npz, ".mat": _load_mat}
+def _load_csv_bounded(path: str, var, fs):
+    from ._csv import load_csv
+    return load_csv(path, var, fs)
+
+
+_READERS = {".csv": _load_csv_bounded, ".txt": _load_csv_bounded, ".npy": _load_npy,
+            ".npz": _load_npz, ".mat": _load_mat}
+
+#: bytes of memory the envelope analysis of one sample takes (measured: 80 on 4 M samples)
+ANALYSIS_BYTES_PER_SAMPLE = 96
+
+
+def estimated_samples(path) -> int:
+    """Samples a signal file holds, estimated from its size or header without reading it
+    (CSV: the file size over the mean length of its first lines; .npy: its header; .mat and
+    .npz: the size over 8 bytes)."""
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if ext in (".csv", ".txt"):
+        from ._csv import estimated_rows, sniff_csv
+        return estimated_rows(p, sniff_csv(p))
+    if ext == ".npy":
+        with open(p, "rb") as fh:
+            version = np.lib.format.read_magic(fh)
+            shape = (np.lib.format.read_array_header_1_0(fh) if version == (1, 0) else
+                     np.lib.format.read_array_header_2_0(fh))[0]
+        return int(shape[0]) if shape else 1
+    return os.path.getsize(p) // 8
 
 
 def load_signal(path, var=None, fs=None) -> Signal:
@@ -350,8 +314,13 @@ def load_signal(path, var=None, fs=None) -> Signal:
     >>> import shutil; shutil.rmtree(d)
     """
     p = os.fspath(path)
-    if not os.path.isfile(p):
+    if not os.path.exists(p):
         raise SignalFileNotFoundError(2, "signal file not found", p)
+    if not os.path.isfile(p):
+        real = os.path.realpath(p)
+        what = "a folder" if os.path.isdir(p) else "not a regular file (a device, FIFO or socket)"
+        raise ValueError(f"{p!r}{' -> ' + repr(real) if real != os.path.abspath(p) else ''} "
+                         f"is {what}; give a signal file")
     ext = os.path.splitext(p)[1].lower()
     reader = _READERS.get(ext)
     if reader is None:

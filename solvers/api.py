@@ -22,7 +22,7 @@ from .progress import Progress
 from .result import Result
 
 __all__ = ["simulate", "SolverError", "AliasingWarning", "MIN_SETTLE", "highest_fault_frequency",
-           "check_output_rate"]
+           "check_output_rate", "validate_run"]
 
 
 class SolverError(RuntimeError):
@@ -140,6 +140,24 @@ def _check_cost(run, allow_large):
                         "all" if run.keep_all else "none", **run.options)
     check_run(cost, allow_large=allow_large, stream_to=run.stream_to)
     return cost
+
+
+def validate_run(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0, *,
+                 keep="all", stream_to=None, allow_large=False, chunk=4096, **options):
+    """Every check :func:`simulate` makes before it builds anything, without running: the
+    inputs (types, ranges, option names and values) and the cost (:mod:`solvers.cost`). Raises
+    what simulate would raise (ValueError, TypeError, :class:`~bearing_cy.limits.TooLargeError`);
+    returns the cost estimate. A sweep validates every case with it before anything is written.
+
+    Examples
+    --------
+    >>> from solvers.api import validate_run
+    >>> validate_run(duration=0.5, output_rate=20000.0).samples
+    10000
+    """
+    run = _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
+                       None, dict(options))
+    return _check_cost(run, allow_large)
 
 
 def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=None, y0=None,

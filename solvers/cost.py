@@ -123,8 +123,8 @@ def check_run(cost, *, allow_large=False, stream_to=None, names=None):
     nm = {"duration": "duration", "settle": "settle", "output_rate": "output_rate",
           "dt": "dt", "stream_to": "stream_to", "allow": "allow_large=True"}
     nm.update(names or {})
-    check_limit("samples", cost.samples, f"{nm['duration']} * {nm['output_rate']} = "
-                f"{cost.samples:.3g} samples, the output", allow_large=allow_large,
+    check_limit("samples", cost.samples, f"the output ({nm['duration']} * {nm['output_rate']})",
+                allow_large=allow_large,
                 hint=f"a lower {nm['output_rate']} or a shorter {nm['duration']}")
     if cost.steps_exact:
         what = f"the RK4 steps ({nm['settle']} + {nm['duration']}) / {nm['dt']}"

@@ -76,8 +76,11 @@ def scenario_from_args(a):
         if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
             raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
                              f"[0, {hi:.6g}]")
-    if a.rpm <= 0 or not math.isfinite(a.rpm):
-        raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range (0, 95000]")
+    from bearing_cy.scenario import SPEED_MAX
+    rpm_max = rpm_of(SPEED_MAX)
+    if not (math.isfinite(a.rpm) and 0 < a.rpm <= rpm_max):
+        raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range "
+                         f"(0, {rpm_max:.7g}]")
     races = a.defect if a.defect else ["outer"]
     defects = [] if "none" in races else [
         {"race": race, "width_mm": _listarg(a.width_mm, i, 0.5),
@@ -304,9 +307,12 @@ def _analyze(a):
     from bearing_cy.geometry import preset
     from bearing_cy.signals import load_signal
     from bearing_cy.units import RPM
+    check_analyze_args(a)
+    check_signal_cost(a)
     sig = load_signal(a.file, var=a.var, fs=a.fs)
     if sig.fs is None:
         raise ValueError("--fs (Hz): the file does not say its sampling rate; give --fs")
+    check_signal_rates(a, sig)
     rpm = a.rpm if a.rpm is not None else sig.rpm
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
@@ -341,6 +347,54 @@ def _analyze(a):
     return 0
 
 
+#: the fastest sampling rate analyze takes, Hz (no vibration instrument samples faster)
+MAX_SIGNAL_FS = 1e7
+
+
+def check_analyze_args(a):
+    """``analyze``'s flags that do not need the file."""
+    from bearing_cy._validate import check_int, check_real
+    if a.fs is not None:
+        check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
+    if a.rpm is not None:
+        from bearing_cy.scenario import SPEED_MAX
+        check_real("--rpm", a.rpm, "rpm", 0.0, rpm_of(SPEED_MAX), lo_open=True)
+    check_int("--top", a.top, "rows", 1, 10000)
+
+
+def check_signal_cost(a):
+    """The file is read whole (.mat, .npz) or by blocks (.csv), then analysed in memory: both
+    estimated from the file before it is read (:mod:`bearing_cy.limits`)."""
+    from bearing_cy.limits import check_limit
+    from bearing_cy.signals import ANALYSIS_BYTES_PER_SAMPLE, estimated_samples
+    if not os.path.isfile(a.file):
+        return                               # load_signal says what it is
+    ext = os.path.splitext(a.file)[1].lower()
+    if ext in (".mat", ".npz"):
+        check_limit("signal_bytes", os.path.getsize(a.file), f"{a.file!r} (read whole)",
+                    allow_large=a.allow_large)
+    n = estimated_samples(a.file)
+    check_limit("memory", n * ANALYSIS_BYTES_PER_SAMPLE,
+                f"the envelope analysis of {a.file!r} (about {n:.3g} samples, "
+                f"{ANALYSIS_BYTES_PER_SAMPLE} bytes each)", allow_large=a.allow_large,
+                hint="cut the record")
+
+
+def check_signal_rates(a, sig):
+    """The sample rate (given or the file's) and the envelope band, against the record."""
+    from bearing_cy._validate import check_real
+    fs = check_real("--fs" if a.fs is not None else f"the sample rate in {a.file!r}", sig.fs,
+                    "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
+    if a.band_hz:
+        lo, hi = a.band_hz
+        df = fs / len(sig.x)             # the record's frequency resolution
+        if not (math.isfinite(lo) and math.isfinite(hi) and df <= lo < hi < fs / 2
+                and hi - lo >= 2 * df):
+            raise ValueError(f"--band-hz (Hz) = ({lo:g}, {hi:g}) is out of range: the band must "
+                             f"lie in [fs/N, fs/2) = [{df:.4g}, {fs / 2:g}) and hold at least two "
+                             f"bins of the record ({2 * df:.4g} Hz)")
+
+
 def _parse_value(s):
     low = s.strip().lower()
     if low in ("true", "yes", "on"):
@@ -359,8 +413,10 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
+    from bearing_cy.limits import check_limit, grid_size
+
     from .sweep import expand, load_config
-    cases = load_config(a.config) if a.config else [{}]
+    cases = load_config(a.config, allow_large=a.allow_large) if a.config else [{}]
     axes = {}
     for spec in a.vary or ():
         name, sep, vals = spec.partition("=")
@@ -382,14 +438,42 @@ def sweep_cases_from_args(a):
                              ("settle", a.settle), ("output_rate", a.output_rate),
                              ("rtol", a.rtol), ("dt", a.dt), ("max_num_steps", a.max_steps))
            if v is not None}
+    # counted before anything is built: a grid of 1e9 cases is refused, not expanded
+    check_limit("cases", len(cases) * grid_size(axes), "the sweep (TOML cases x --vary axes)",
+                allow_large=a.allow_large)
     combos = expand(None, axes) if axes else [{}]
     return [{**c, **x, **run} for c in cases for x in combos]
 
 
+def check_sweep_args(a):
+    """The sweep's own flags, checked before any case is built or any file written."""
+    from bearing_cy._validate import check_int
+
+    from .sweep import check_metric_settings
+    check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
+    if a.workers is not None:
+        check_int("--workers", a.workers, "processes", 1, 4096)
+    if a.max_cases is not None:
+        check_int("--max-cases", a.max_cases, "cases", 1, 2**62)
+
+
+def claim_sweep_outputs(a):
+    """``--out`` (and ``--dataset``) must be new, empty or a sweep folder of ours unless
+    ``--overwrite``; the table's lock is taken by :func:`studies.sweep.run_sweep`."""
+    from bearing_cy._io import claim_output_dir
+    claim_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
+    if a.dataset:
+        claim_output_dir(a.dataset, "dataset", overwrite=a.overwrite, flag="--dataset")
+
+
 def _sweep(a):
+    from bearing_cy._io import check_output_dir
+
     from .cases import canonical_params
     from .dataset import DatasetSpec
     from .sweep import run_sweep
+    check_sweep_args(a)
+    check_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     base = scenario_from_args(a)
     cases = sweep_cases_from_args(a)
     for c in cases:
@@ -397,13 +481,13 @@ def _sweep(a):
     if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
             c.get("race", "none") != "none" for c in cases):
         raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
-    os.makedirs(a.out, exist_ok=True)
     table = os.path.join(a.out, "sweep.parquet")
     csv = os.path.join(a.out, "sweep.csv") if a.csv else None
     dataset = None
     if a.dataset:
         dataset = DatasetSpec(a.dataset, rate=a.dataset_rate, window=a.window, hop=a.hop,
                               channels=tuple(a.channels))
+    claim_sweep_outputs(a)
     where = f"Dask scheduler {a.scheduler}" if a.scheduler else \
         f"{a.workers or os.cpu_count()} local process(es)"
     print(f"sweep: {len(cases)} case(s) on {where}; table {table}", file=sys.stderr)
@@ -412,7 +496,7 @@ def _sweep(a):
                         results_dir=os.path.join(a.out, "results") if a.keep_results else None,
                         dataset=dataset, retry_failed=a.retry_failed, max_cases=a.max_cases,
                         progress=None if not a.no_progress else False, fs=a.fs_instrument,
-                        n_harmonics=a.harmonics, csv=csv)
+                        n_harmonics=a.harmonics, csv=csv, allow_large=a.allow_large)
     except ImportError as e:          # --scheduler without dask.distributed installed
         print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
         return 2
@@ -499,6 +583,7 @@ def _sweep_args(w):
     x.add_argument("--harmonics", type=int, default=3,
                    help="fault-frequency harmonics in the table (default 3)")
     x.add_argument("--no-progress", action="store_true")
+    _safety_args(x)
     d = w.add_argument_group("dataset export (ML): windowed, labelled housing signals")
     d.add_argument("--dataset", default=None, metavar="DIR",
                    help="write DIR/<case_id>.npz and DIR/index.parquet (schema: README, Sweeps)")
@@ -542,7 +627,13 @@ def _reproduce(a):
     from .shah2019 import report_from, reproduce, write_report
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
+    from bearing_cy._io import check_output_dir, claim_output_dir
+    if a.report_only and not os.path.isdir(a.out):
+        raise FileNotFoundError(f"--report-only: no stored run in {a.out!r} (results.json and "
+                                f"spectra.npz); run the study first")
+    check_output_dir(a.out, "report", overwrite=a.overwrite, flag="--out")
     if a.report_only:
+        claim_output_dir(a.out, "report", overwrite=a.overwrite, flag="--out")
         doc, paths = report_from(a.out)
         print(f"re-analysed {len(doc['cases'])} stored cases; wrote "
               f"{', '.join(os.path.basename(p) for p in paths)} to {a.out}")
@@ -552,6 +643,7 @@ def _reproduce(a):
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
                              scheduler=a.scheduler)
+    claim_output_dir(a.out, "report", overwrite=a.overwrite, flag="--out")
     paths = write_report(doc, spectra, a.out)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
           f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
@@ -603,6 +695,8 @@ def build_parser():
     z.add_argument("--top", type=int, default=12, help="rows of the peak table")
     z.add_argument("--png", default=None, help="also draw the labelled envelope spectrum here")
     z.add_argument("--json", action="store_true")
+    z.add_argument("--allow-large", action="store_true",
+                   help="analyse a record whose memory estimate is above the limit")
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
@@ -625,46 +719,89 @@ def build_parser():
     rp.add_argument("--report-only", action="store_true",
                     help="re-analyse the stored results.json/spectra.npz in --out, no new runs")
     rp.add_argument("--no-progress", action="store_true")
+    rp.add_argument("--overwrite", action="store_true",
+                    help="write the report into an existing folder bearing-cy did not make "
+                         "(its other files are kept)")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
-    v.add_argument("--port", type=int, default=9090, help="web viewer port (127.0.0.1)")
+    v.add_argument("--port", type=int, default=9090,
+                   help="web viewer page port on 127.0.0.1 (default 9090)")
+    v.add_argument("--grpc-port", type=int, default=9876,
+                   help="the viewer's gRPC port on 127.0.0.1 (default 9876)")
+    v.add_argument("--no-browser", action="store_true",
+                   help="only print the URL to open (web viewer)")
     return ap
 
 
 def main(argv=None):
+    from bearing_cy._io import OutputExistsError
+    from bearing_cy._proc import Terminated, sigterm_as_interrupt
     ap = build_parser()
     a, extra = ap.parse_known_args(argv)
     if extra:
         _reject_unknown(ap, a, extra)
+
+    def error(e, rc):
+        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
+        return rc
+
     try:
-        if a.cmd == "describe":
-            d = describe(scenario_from_args(a))
-            if a.json:
-                print(json.dumps(d, indent=2, default=float))
-            else:
-                _print_describe(d)
-            return 0
-        if a.cmd == "simulate":
-            return _simulate(a, scenario_from_args(a))
-        if a.cmd == "analyze":
-            return _analyze(a)
-        if a.cmd == "sweep":
-            return _sweep(a)
-        if a.cmd == "reproduce":
-            return _reproduce(a)
-        if a.cmd == "view":
-            from viz.viewer import view
-            return view(a.path, web=a.web, port=a.port) or 0
+        # SIGTERM (and SIGHUP) end a command as Ctrl-C does: children ended, partial files
+        # removed, the sweep table flushed
+        with sigterm_as_interrupt():
+            return _dispatch(a)
+    except OutputExistsError as e:          # an output folder of the user's: refused, exit 2
+        return error(e, 2)
     except (ValueError, TypeError, FileNotFoundError) as e:
-        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
-        return 2
+        return error(e, 2)
+    except MemoryError:
+        return error("out of memory (the cost limits of bearing_cy.limits let this through: "
+                     "please report it)", 1)
     except OSError as e:            # cannot write an output (not a directory, disk full ...)
-        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
-        return 1
+        return error(e, 1)
+    except Terminated as e:
+        print(f"\nterminated ({signal_name(e.signum)})", file=sys.stderr)
+        return 128 + e.signum
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130
+
+
+def _view(a):
+    """``bearing-cy view``: the viewer as our child (it ends with us: Ctrl-C, SIGTERM, or our
+    death); a port in use is an input error (exit 2), before the viewer starts."""
+    from viz.viewer import check_port_free, view
+    check_port_free(a.grpc_port, "--grpc-port")
+    if a.web:
+        check_port_free(a.port, "--port")
+    return view(a.path, web=a.web, port=a.port, grpc_port=a.grpc_port,
+                open_browser=not a.no_browser) or 0
+
+
+def signal_name(signum):
+    import signal
+    return signal.Signals(signum).name
+
+
+def _dispatch(a):
+    if a.cmd == "describe":
+        d = describe(scenario_from_args(a))
+        if a.json:
+            print(json.dumps(d, indent=2, default=float))
+        else:
+            _print_describe(d)
+        return 0
+    if a.cmd == "simulate":
+        return _simulate(a, scenario_from_args(a))
+    if a.cmd == "analyze":
+        return _analyze(a)
+    if a.cmd == "sweep":
+        return _sweep(a)
+    if a.cmd == "reproduce":
+        return _reproduce(a)
+    if a.cmd == "view":
+        return _view(a)
     return 0
 
 

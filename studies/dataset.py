@@ -16,6 +16,9 @@ from bearing_cy._validate import check_real
 CHANNELS = ("acceleration", "velocity", "displacement")
 
 
+MAX_WINDOW = 1 << 22        # samples: 4 M, 210 s at 20 kHz (one window's float32 x is 16 MB)
+
+
 @dataclass(frozen=True)
 class DatasetSpec:
     """Windowed, labelled signals for machine learning (schema: module docstring).
@@ -46,8 +49,10 @@ class DatasetSpec:
             v = getattr(self, nm)
             if v is None and nm == "hop":
                 continue
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"dataset {nm} (samples) = {v!r}; accepted: an integer >= 1")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not \
+                    1 <= v <= MAX_WINDOW:
+                raise ValueError(f"dataset {nm} (samples) = {v!r}; accepted: an integer in "
+                                 f"[1, {MAX_WINDOW}]")
         ch = (self.channels,) if isinstance(self.channels, str) else tuple(self.channels)
         if not ch or any(c not in CHANNELS for c in ch):
             raise ValueError(f"dataset channels = {self.channels!r}; choose from "

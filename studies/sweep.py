@@ -77,7 +77,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bearing_cy._io import atomic_path
-from solvers import SolverError, simulate
+from solvers import SolverError, check_output_rate, simulate
 from solvers.progress import Progress
 
 from . import cases as C
@@ -95,6 +95,8 @@ def run_case(job):
     npz = data = None
     res = None
     try:
+        # the alias-free floor needs the kernel: checked here, still before the solve
+        check_output_rate(job["scenario"], float(job["run"]["output_rate"]), job["fs"])
         res = simulate(job["scenario"], progress=False, **job["run"])
     except SolverError as e:
         row.update(ok=False, status=int(e.status), error_type="SolverError", message=str(e))
@@ -140,30 +142,53 @@ class ResultsTable:
         self._fh = None
 
     def load(self):
-        """Read the rows already there: Parquet, then the journal (newer)."""
+        """Read the rows already there: Parquet, then the journal (newer). A table of other
+        column types, a file that is not a sweep table and a journal line that is not a row
+        are refused with ValueError naming the file (nothing is written then)."""
+        from .schema import check_row, check_table_schema
         self.rows = {}
         if os.path.exists(self.path):
+            import pyarrow as pa
             import pyarrow.parquet as pq
-            for r in pq.read_table(self.path).to_pylist():
+            try:
+                tab = pq.read_table(self.path)
+            except (pa.ArrowException, OSError) as e:
+                raise ValueError(f"{self.path} is not a readable Parquet table ({e}); give "
+                                 f"another --out") from None
+            check_table_schema(tab.schema, self.path)
+            for r in tab.to_pylist():
                 self.rows[r["case_id"]] = r
         if os.path.exists(self.journal):
-            with open(self.journal) as fh:
-                for line in fh:
-                    line = line.strip()
-                    if not line:
-                        continue
-                    try:
-                        r = json.loads(line)
-                    except json.JSONDecodeError:     # a line cut by a kill
-                        continue
-                    self.rows[r["case_id"]] = r
+            try:
+                with open(self.journal, encoding="utf-8") as fh:
+                    lines = fh.readlines()
+            except (UnicodeDecodeError, OSError) as e:
+                raise ValueError(f"{self.journal}: not a journal of this table ({e})") from None
+            for i, line in enumerate(lines, 1):
+                line = line.strip()
+                if not line:
+                    continue
+                try:
+                    r = json.loads(line)
+                except json.JSONDecodeError:     # a line cut by a kill
+                    continue
+                r = check_row(r, f"{self.journal} line {i}")
+                self.rows[r["case_id"]] = r
         return self.rows
 
     def add(self, row):
         self.rows[row["case_id"]] = row
         if self._fh is None:
             os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-            self._fh = open(self.journal, "a")
+            self._fh = open(self.journal, "a+")
+            # a line cut by a kill has no newline: end it, or the next row would join it
+            self._fh.seek(0, os.SEEK_END)
+            if self._fh.tell():
+                self._fh.seek(self._fh.tell() - 1)
+                last = self._fh.read(1)
+                self._fh.seek(0, os.SEEK_END)
+                if last != "\n":
+                    self._fh.write("\n")
         self._fh.write(json.dumps(row, default=C.jsonable) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
@@ -171,18 +196,10 @@ class ResultsTable:
             self.flush()
 
     def arrow(self, rows=None):
-        import pyarrow as pa
+        """The rows as a pyarrow Table, every column in its fixed type (:mod:`studies.schema`)."""
+        from .schema import arrow_table
         rows = list(self.rows.values()) if rows is None else rows
-        cols = {}
-        for k in _column_order(rows):
-            vals = [r.get(k) for r in rows]
-            try:
-                cols[k] = pa.array(vals)
-            except (pa.ArrowInvalid, pa.ArrowTypeError):
-                # mixed types (a bad value of a failed case next to good ones): keep as text
-                cols[k] = pa.array([v if v is None or isinstance(v, str) else json.dumps(v)
-                                    for v in vals], type=pa.string())
-        return pa.table(cols) if cols else pa.table({"case_id": pa.array([], pa.string())})
+        return arrow_table(rows, _column_order(rows))
 
     def flush(self):
         """Rewrite the Parquet file atomically, then empty the journal."""
@@ -290,9 +307,11 @@ def expand(fixed=None, grid=None, cases=None):
     return out
 
 
-def load_config(path):
+def load_config(path, *, allow_large=False):
     """Read a sweep TOML file: tables ``[base]`` (fixed parameters), ``[grid]`` (name = list of
-    values) and ``[[case]]`` (explicit cases); returns the case parameter dicts.
+    values) and ``[[case]]`` (explicit cases); returns the case parameter dicts. The grid is
+    counted before it is built (:func:`bearing_cy.limits.grid_size`): too many cases is a
+    :class:`~bearing_cy.limits.TooLargeError` naming the file, as is any error of the file.
 
     Examples
     --------
@@ -303,18 +322,30 @@ def load_config(path):
     [{'rpm': 1500, 'load_kg': 12}, {'rpm': 1500, 'load_kg': 32}]
     """
     import tomllib
-    with open(path, "rb") as fh:
-        doc = tomllib.load(fh)
+
+    from bearing_cy.limits import check_limit, grid_size
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: not a valid TOML file ({e})") from None
     unknown = set(doc) - {"base", "grid", "case"}
     if unknown:
         raise ValueError(f"{path}: unknown table(s) {sorted(unknown)}; accepted: [base], [grid], "
                          f"[[case]]")
-    return expand(doc.get("base"), doc.get("grid"), doc.get("case"))
+    grid, cases = doc.get("grid"), doc.get("case")
+    for name, v, kind in (("[base]", doc.get("base"), dict), ("[grid]", grid, dict),
+                          ("[[case]]", cases, list)):
+        if v is not None and not isinstance(v, kind):
+            raise ValueError(f"{path}: {name} must be a {'table' if kind is dict else 'list of tables'}")
+    n = (grid_size(grid) if grid else 0) + len(cases or ())
+    check_limit("cases", n, f"the sweep of {path} ([grid] and [[case]])", allow_large=allow_large)
+    return expand(doc.get("base"), grid, cases)
 
 
 def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_dir=None,
               dataset=None, retry_failed=False, max_cases=None, progress=None, on_row=None,
-              fs=1000.0, n_harmonics=3, csv=None):
+              fs=1000.0, n_harmonics=3, csv=None, allow_large=False):
     """Run a sweep into a resumable results table.
 
     Parameters
@@ -345,10 +376,23 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
         Instrument rate (Hz) and number of fault harmonics of the amplitude columns.
     csv : str, optional
         Also write the table as CSV here.
+    allow_large : bool
+        Accept more cases than :data:`bearing_cy.limits.LIMITS` ``["cases"]`` and cases whose
+        cost estimate is above the run limits (:mod:`solvers.cost`).
 
     Returns
     -------
     SweepReport
+
+    Raises
+    ------
+    bearing_cy._io.OutputLockedError
+        Another live sweep holds the table's folder (one sweep per table).
+    ValueError
+        ``fs`` or ``n_harmonics`` out of range, too many cases, or a table that is not a sweep
+        table of this schema (nothing is written then). A case with a bad value is not an
+        error: it becomes a failed row (``ok`` false, the error in ``message``), validated
+        before anything is written, like every case.
 
     Examples
     --------
@@ -362,18 +406,69 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     >>> len(run_sweep(cases, out, workers=1, progress=False).computed)   # resumed: nothing to do
     0
     """
+    from bearing_cy._io import OutputLock
     wall0 = time.perf_counter()
-    metrics = {"fs": float(fs), "n_harmonics": int(n_harmonics)}
-    # resolve every case first: ids, parameter columns, early failures (bad values)
+    fs, n_harmonics = check_metric_settings(fs, n_harmonics)
+    metrics = {"fs": fs, "n_harmonics": n_harmonics}
+    cases = list(cases)
+    from bearing_cy.limits import check_limit
+    check_limit("cases", len(cases), "the sweep", allow_large=allow_large)
+    order, jobs, early = resolve_cases(cases, base, metrics, dataset, results_dir, allow_large)
+
+    folder = os.path.dirname(os.path.abspath(out))
+    lock = OutputLock(folder, "bearing-cy sweep").acquire()       # one sweep per table
+    try:
+        if lock.stale:
+            print(f"note: {folder}: took over the lock of pid {lock.stale.get('pid')} on "
+                  f"{lock.stale.get('host')}, which is no longer running", file=sys.stderr)
+        return _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
+                           retry_failed, max_cases, progress, on_row, csv, wall0)
+    finally:
+        lock.release()
+
+
+def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
+    """The instrument rate (Hz) and the harmonic count of the amplitude columns, checked."""
+    from bearing_cy._validate import check_int, check_real
+    from bearing_cy.limits import HARMONIC_CAP
+    fs = check_real(names[0], fs, "Hz", 0.0, 1e7, lo_open=True)
+    n = check_int(names[1], n_harmonics, "", 1, HARMONIC_CAP)
+    return fs, n
+
+
+def _check_case(s, run, metrics, dataset, allow_large):
+    """Everything that can be said of a case without building its kernel: what simulate would
+    refuse, the instrument reachable from its output rate, the dataset's rate and window."""
+    from bearing_cy.analysis import decimation_factors
+    from solvers.api import validate_run
+    validate_run(s, allow_large=allow_large, **run)
+    rate = float(run["output_rate"])
+    try:
+        decimation_factors(rate, metrics["fs"])
+    except ValueError as e:
+        raise ValueError(f"instrument rate fs (Hz) = {metrics['fs']:g} cannot be reached from "
+                         f"the case's output_rate {rate:g} Hz ({e})") from None
+    if dataset is not None:
+        if dataset.rate > rate * (1 + 1e-12):
+            raise ValueError(f"dataset rate {dataset.rate:g} Hz is above the case's "
+                             f"output_rate {rate:g} Hz")
+        n = int(float(run["duration"]) * dataset.rate)
+        if dataset.window > n:
+            raise ValueError(f"dataset window (samples) = {dataset.window} is longer than the "
+                             f"case's record at {dataset.rate:g} Hz ({n} samples)")
+
+
+def resolve_cases(cases, base, metrics, dataset, results_dir, allow_large=False):
+    """Every case validated before anything is written: ``(order, jobs, early)``, the case ids
+    in order, the jobs of the valid cases, and the failed rows of the invalid ones (their
+    parameters as given in ``params_json``: the typed parameter columns stay null)."""
     order, seen, jobs, early = [], set(), {}, {}
     for params in cases:
         params = dict(params)
         C.canonical_params(params)       # an unknown name is a mistake in the spec: stop here
         try:
             s, run = C.build_case(params, base)
-            if dataset is not None and dataset.rate > float(run["output_rate"]) * (1 + 1e-12):
-                raise ValueError(f"dataset rate {dataset.rate:g} Hz is above the case's "
-                                 f"output_rate {run['output_rate']:g} Hz")
+            _check_case(s, run, metrics, dataset, allow_large)
             cid = C.case_id(s, run, metrics)
             row = {"case_id": cid, **C.param_columns(params, s, run), "scenario_json": s.to_json()}
             job = {"scenario": s, "run": run, "row": row, "fs": metrics["fs"],
@@ -383,8 +478,8 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
             cid = C.bad_case_id(params)
             early[cid] = {"case_id": cid, "ok": False, "status": None,
                           "error_type": type(e).__name__, "message": str(e),
-                          **{k: (json.dumps(C.jsonable(v)) if not np.isscalar(v) else C.jsonable(v))
-                             for k, v in params.items()}}
+                          "params_json": json.dumps({k: C.jsonable(v) for k, v in params.items()},
+                                                    default=repr)}
             job = None
         if cid in seen:
             continue                                   # the same case twice
@@ -392,7 +487,12 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
         order.append(cid)
         if job is not None:
             jobs[cid] = job
+    return order, jobs, early
 
+
+def _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
+                retry_failed, max_cases, progress, on_row, csv, wall0):
+    """The sweep proper, with the table's folder locked."""
     table = ResultsTable(out)
     have = table.load()
 

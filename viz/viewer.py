@@ -32,6 +32,39 @@ def rerun_executable():
     return p
 
 
+def rerun_binary():
+    """The viewer binary itself (rerun-sdk's ``rerun_cli/rerun``) when it can be found, else the
+    ``rerun`` command. The command is a Python script that runs the binary as *its* child; a
+    parent-death signal set for the script would not reach the binary, so the binary is started
+    directly when possible."""
+    import importlib.util
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin:
+        p = Path(spec.origin).parent / ("rerun.exe" if os.name == "nt" else "rerun")
+        if p.is_file() and os.access(p, os.X_OK):
+            return str(p)
+    return rerun_executable()
+
+
+def check_port_free(port, flag="port"):
+    """ValueError naming ``flag`` if 127.0.0.1:``port`` is taken (or not a port)."""
+    if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ValueError(f"{flag} = {port!r} is out of range; accepted range [1, 65535]")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError as e:
+            raise ValueError(f"{flag} {port} on 127.0.0.1 is in use ({e.strerror}); give "
+                             f"another") from None
+    return port
+
+
+def _child_setup():
+    """In the viewer child, before exec: end with us, however we end."""
+    from bearing_cy._proc import die_with_parent
+    die_with_parent(signal.SIGTERM)
+
+
 def _free_port():
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -150,7 +183,10 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
         raise FileNotFoundError(f"no recording at {path}")
     port = _free_port() if (web and port is None) else port
     grpc_port = _free_port() if grpc_port is None else grpc_port
-    cmd = [rerun_executable(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
+    check_port_free(grpc_port, "grpc_port")
+    if web:
+        check_port_free(port, "port")
+    cmd = [rerun_binary(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
     env = dict(os.environ)
     url = None
     if web:
@@ -165,7 +201,8 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
         if renderer:
             url += f"&renderer={renderer}"
     proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
-                            start_new_session=(os.name == "posix"))
+                            start_new_session=(os.name == "posix"),
+                            preexec_fn=_child_setup if sys.platform.startswith("linux") else None)
     vp = ViewerProcess(proc, web, port, grpc_port, url)
     try:
         if web:
@@ -178,15 +215,17 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
                     raise TimeoutError(f"the web viewer did not serve on 127.0.0.1:{port} "
                                        f"within {startup_timeout:g} s")
                 time.sleep(0.1)
+            print(f"Rerun web viewer: {url}", file=sys.stderr, flush=True)
             if open_browser:
                 webbrowser.open(url)
-            else:
-                print(f"Rerun web viewer: {url}", file=sys.stderr)
         if not block:
             return vp
         try:
             return proc.wait()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
+            from bearing_cy._proc import Terminated
+            if isinstance(e, Terminated):
+                raise                  # SIGTERM: the caller reports it (the child ends below)
             return 130
     except BaseException:
         vp.close()

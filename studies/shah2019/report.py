@@ -377,12 +377,28 @@ def report_from(out):
     """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``out``) and rewrite
     its report and figures: the cases are not simulated again; the claims, tables and
     explanations are recomputed from them with this package's rules."""
-    with open(os.path.join(out, "results.json")) as fh:
-        doc = json.load(fh)
+    import zipfile
+    path = os.path.join(out, "results.json")
+    try:
+        with open(path) as fh:
+            doc = json.load(fh)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not valid JSON ({e}); re-run the study without "
+                         f"--report-only") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("cases"), list):
+        raise ValueError(f"{path} does not hold a reproduction run (no list of cases)")
     doc["paper"], doc["rules"] = PAPER, RULES
-    analyse(doc)
-    with np.load(os.path.join(out, "spectra.npz")) as z:
-        spectra = {k: z[k] for k in z.files}
+    try:
+        analyse(doc)
+    except (KeyError, TypeError, IndexError) as e:
+        raise ValueError(f"{path} does not hold a complete reproduction run "
+                         f"({type(e).__name__}: {e})") from None
+    npz = os.path.join(out, "spectra.npz")
+    try:
+        with np.load(npz, allow_pickle=False) as z:
+            spectra = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, EOFError, ValueError) as e:
+        raise ValueError(f"{npz} is not the run's spectra ({e})") from None
     return doc, write_report(doc, spectra, out)
 
 

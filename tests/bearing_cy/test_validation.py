@@ -180,7 +180,7 @@ def test_inner_defect_wider_than_the_ball_spacing_is_simulated_ball_by_ball():
 
 
 @pytest.mark.parametrize("argv, parts", [
-    (["describe", "--rpm", "-5"], ["--rpm (rpm)", "-5", "accepted range (0, 95000]"]),
+    (["describe", "--rpm", "-5"], ["--rpm (rpm)", "-5", "accepted range (0, 95492.97]"]),
     (["describe", "--width-mm", "0"], ["--width-mm (mm)", "0", "accepted range"]),
     (["describe", "--load-kg", "nan"], ["--load-kg (kg)", "nan", "accepted range"]),
     (["simulate", "--duration", "0", "--no-progress"], ["duration (s)", "accepted range"]),
@@ -200,9 +200,12 @@ def test_cli_prints_the_error_without_traceback_and_exits_2(argv, parts, capsys)
 
 
 def test_cli_output_error_is_reported_without_traceback(tmp_path, capsys):
+    # a file where the output folder should be: refused before the run (an input error, 2),
+    # and the file is left as it was
     f = tmp_path / "a_file"
     f.write_text("x")
     rc = cli_main(["simulate", "--duration", "0.01", "--settle", "0", "--no-progress",
                    "--out", str(f)])
     err = capsys.readouterr().err
-    assert rc == 1 and "Traceback" not in err and "a_file" in err
+    assert rc == 2 and "Traceback" not in err and "a_file" in err and "is a file" in err
+    assert f.read_text() == "x"
