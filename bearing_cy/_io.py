@@ -52,7 +52,7 @@ import time
 from pathlib import Path
 
 __all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "check_output_dir",
-           "is_ours",
+           "is_ours", "remove_if_unused",
            "OutputExistsError", "OutputLock", "OutputLockedError", "MARKER", "LOCK_NAME",
            "replace_dir"]
 
@@ -350,6 +350,25 @@ def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
     if not is_ours(p, kind):
         _write_marker(p, kind)
     return p
+
+
+def remove_if_unused(path):
+    """Remove a folder of ours that holds nothing but our marker and lock (a folder a command
+    made and then did not use); anything else is left as it is. True if removed."""
+    p = Path(os.fspath(path))
+    try:
+        left = set(os.listdir(p))
+    except OSError:
+        return False
+    if not left <= {MARKER, LOCK_NAME} or (MARKER in left and not is_ours(p)):
+        return False
+    try:
+        for name in left:
+            os.unlink(p / name)
+        os.rmdir(p)
+    except OSError:
+        return False
+    return True
 
 
 def _marker_kind(p):

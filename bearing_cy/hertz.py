@@ -49,6 +49,30 @@ def _f_of_kappa(kappa: float) -> float:
     return ((kappa ** 2 + 1.0) * E - 2.0 * ellipk(m)) / ((kappa ** 2 - 1.0) * E)
 
 
+KAPPA_MAX = 1e4      # the largest contact-ellipse aspect ratio solved for
+_F_MAX = _f_of_kappa(KAPPA_MAX)
+
+
+def _too_conforming(bearing, race):
+    """ValueError naming the groove radius when the groove hugs the ball so closely that the
+    contact ellipse's aspect ratio passes KAPPA_MAX (the groove radius is then d/2 to within
+    about 1e-7 d: no bearing is made so)."""
+    name = "r_i" if race == "inner" else "r_o"
+    r = getattr(bearing, name)
+
+    def excess(rr):
+        b = bearing.with_(**{name: rr})
+        p11, p12, p21, p22 = curvatures(b, race)
+        return ((p11 - p12) + (p21 - p22)) / (p11 + p12 + p21 + p22) - _F_MAX
+
+    half = bearing.d / 2
+    r_min = brentq(excess, half * (1 + 1e-15), half * 1.5, xtol=1e-18)
+    raise ValueError(f"bearing.{name} (m) = {r:.10g} is too close to the ball radius d/2 = "
+                     f"{half:.10g} m: the Hertz contact ellipse would be more than "
+                     f"{KAPPA_MAX:g} times longer than wide; accepted range "
+                     f"({r_min:.10g}, ...), a conformity {name}/d above {r_min / bearing.d:.8f}")
+
+
 def equivalent_radii(bearing, race: str):
     """R_x (rolling direction) and R_y (across the groove), m."""
     d, D = bearing.d * math.cos(bearing.contact_angle), bearing.D
@@ -71,6 +95,8 @@ def contact(bearing, race: str) -> Contact:
     p11, p12, p21, p22 = curvatures(bearing, race)
     srho = p11 + p12 + p21 + p22
     frho = ((p11 - p12) + (p21 - p22)) / srho
+    if not frho < _F_MAX:
+        _too_conforming(bearing, race)
     # F(kappa) rises monotonically from 0 (kappa -> 1) to 1 (kappa -> inf)
     kappa = brentq(lambda k: _f_of_kappa(k) - frho, 1.0 + 1e-9, 1e4, xtol=1e-14, rtol=1e-14)
     m = 1.0 - 1.0 / kappa ** 2

@@ -193,8 +193,9 @@ def _load_mat(path: str, var, fs):
             f"{path!r} is a MATLAB v7.3 (HDF5) file, which scipy.io.loadmat cannot read; "
             f"re-save it with save(..., '-v7') or read it with h5py"
         ) from None
-    except (ValueError, TypeError, IndexError, KeyError, EOFError, OSError) as exc:
-        # scipy's MatReadError is a ValueError; a text file or a 0-byte file gives others
+    except (sio.matlab.MatReadError, ValueError, TypeError, IndexError, KeyError, EOFError,
+            OSError) as exc:
+        # a text file or a 0-byte file named .mat: scipy's MatReadError, IndexError ...
         if os.path.getsize(path) == 0:
             raise ValueError(f"{path!r} is empty (0 bytes), not a MATLAB .mat file") from None
         raise ValueError(f"{path!r} is not a MATLAB .mat file scipy can read "

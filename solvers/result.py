@@ -278,6 +278,10 @@ class Result:
                     ev = EventLog.from_dict({k[3:]: z[k] for k in z.files
                                              if k.startswith("ev_")})
                     arrays = {k: z[k] for k in ("t", "y", "f_in", "f_out", "acc")}
+            except ValueError as e:
+                if str(e).startswith(repr(os.fspath(path))):
+                    raise                                # ours, naming the file already
+                raise ValueError(f"{os.fspath(path)!r} is not a saved Result ({e})") from None
             except (zipfile.BadZipFile, EOFError, OSError) as e:
                 if isinstance(e, FileNotFoundError):
                     raise

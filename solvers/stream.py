@@ -147,7 +147,7 @@ class ChunkWriter:
     def abort(self, exc=None):
         """Drop the partial run (called by :func:`solvers.simulate` on an exception): the
         temporaries, and the folder if this run created it and nothing else is in it."""
-        from bearing_cy._io import LOCK_NAME, MARKER
+        from bearing_cy._io import remove_if_unused
         if self._files is not None:
             for f in self._files.values():
                 f.discard()
@@ -155,12 +155,7 @@ class ChunkWriter:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
         if self._files is not None and self._created:
-            with contextlib.suppress(OSError):
-                left = set(os.listdir(self.path))
-                if left <= {MARKER, LOCK_NAME}:
-                    for name in left:
-                        os.unlink(self.path / name)
-                    os.rmdir(self.path)
+            remove_if_unused(self.path)
         self._files = None
         self._tmps = {}
         self._events = []

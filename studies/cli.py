@@ -269,17 +269,31 @@ def check_simulate_inputs(a, s, opts):
 def claimed_outputs(a):
     """Claim (and lock, for the run) every output folder of ``simulate``: ``--out`` and
     ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
-    ever deleted); an ``--rrd`` target that is a folder is refused here too."""
-    from bearing_cy._io import AtomicTarget, OutputLock, claim_output_dir
-    with contextlib.ExitStack() as stack:
+    ever deleted); an ``--rrd`` target that is a folder is refused here too. A folder made here
+    is removed again if the command fails before writing anything into it."""
+    from bearing_cy._io import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
+    if a.rrd and os.path.isdir(a.rrd):
+        AtomicTarget(a.rrd)                         # IsADirectoryError naming it
+    made, locks = [], []
+    try:
         for flag, path, kind in (("--stream-to", a.stream_to, "run"),
                                  ("--out", a.out, "simulate")):
             if path:
+                if not os.path.lexists(path):
+                    made.append(path)
                 claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
-                stack.enter_context(OutputLock(path, f"bearing-cy simulate {flag}"))
-        if a.rrd and os.path.isdir(a.rrd):
-            AtomicTarget(a.rrd)                     # IsADirectoryError naming it
+                locks.append(OutputLock(path, f"bearing-cy simulate {flag}").acquire())
         yield
+    except BaseException:
+        for lock in locks:
+            lock.release()
+        locks = []
+        for path in made:
+            remove_if_unused(path)
+        raise
+    finally:
+        for lock in locks:
+            lock.release()
 
 
 def write_simulate_outputs(a, r, doc):

@@ -196,6 +196,21 @@ def blueprint(exaggeration=DEFAULT_EXAGGERATION):
 
 # ------------------------------------------------------------------------------- observer
 
+def _write_error(exc, path):
+    """An OSError naming ``path`` for rerun's RuntimeError of a failed file write (its errno
+    when rerun says it: ``(os error 28)``; a writer thread that died: the disk is full or a
+    file-size limit was hit)."""
+    import errno
+    import re
+    msg = str(exc)
+    m = re.search(r"os error (\d+)", msg)
+    code = int(m.group(1)) if m else errno.EIO
+    why = os.strerror(code) if m else ("the disk is full or a file-size limit (ulimit -f) "
+                                       "was reached")
+    return OSError(code, f"the recording could not be written: {why} (rerun: {msg})",
+                   str(path))
+
+
 class RerunObserver:
     """Stream a simulation into an ``.rrd`` file while it runs (the :func:`solvers.simulate`
     observer protocol), or, through :func:`write_rrd`, a finished Result.
@@ -279,14 +294,19 @@ class RerunObserver:
         self._n_events = 0
         self._t_first = None
 
-        from bearing_cy._io import _tmp_name
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        from bearing_cy._io import AtomicTarget
         rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
         # the recording goes to a temporary file next to the target, renamed onto it by
-        # close(); abort() (an interrupted or failed run) removes it: no half-written .rrd
-        self._tmp = _tmp_name(self.path, ".rrd")
-        rec.save(str(self._tmp),
-                 default_blueprint=blueprint(self.exaggeration) if self.with_blueprint else None)
+        # close(); abort() (an interrupted or failed run) removes it: no half-written .rrd. A
+        # device or FIFO is written in place, a symbolic link followed (bearing_cy._io)
+        self._target = AtomicTarget(self.path)
+        self._tmp = self._target.write_path
+        try:
+            rec.save(str(self._tmp), default_blueprint=blueprint(self.exaggeration)
+                     if self.with_blueprint else None)
+        except RuntimeError as e:
+            self._drop_tmp()
+            raise _write_error(e, self.path) from None
         self._rec = rec
         self._log_static()
 
@@ -345,12 +365,16 @@ class RerunObserver:
             try:
                 rec.flush()
                 rec.disconnect()
+            except RuntimeError as e:        # rerun's file writer failed (disk full, ulimit -f)
+                self._drop_tmp()
+                raise _write_error(e, self.path) from None
             except BaseException:
                 self._drop_tmp()
                 raise
-            tmp, self._tmp = self._tmp, None
-            if tmp is not None:
-                os.replace(tmp, self.path)
+            self._tmp = None
+            target, self._target = getattr(self, "_target", None), None
+            if target is not None:
+                target.commit()
 
     def abort(self, exc=None):
         """Drop the recording: close it and delete the temporary file; ``path`` is untouched
@@ -363,12 +387,10 @@ class RerunObserver:
             self._drop_tmp()
 
     def _drop_tmp(self):
-        tmp, self._tmp = getattr(self, "_tmp", None), None
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
+        self._tmp = None
+        target, self._target = getattr(self, "_target", None), None
+        if target is not None:
+            target.discard()                 # a device written in place is left alone
 
     def __enter__(self):
         return self

@@ -262,7 +262,8 @@ def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-progress"]) == 1
     # summary.json and signal.npz were complete before the crash; signal.csv is absent
-    assert sorted(os.listdir(out)) == ["signal.npz", "summary.json"]
+    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == ["signal.npz",
+                                                                         "summary.json"]
     json.loads((out / "summary.json").read_text())
     monkeypatch.undo()
     monkeypatch.setattr(Result, "save", lambda self, p: (_ for _ in ()).throw(KeyboardInterrupt))
