@@ -19,19 +19,16 @@ name              what is counted                                        default
 ``allow_large`` lifts these, except the hard ceilings of :data:`HARD_LIMITS` that protect the
 machine itself (a grid whose case list alone would not fit in memory).
 
-Harmonic counts are capped at :data:`HARMONIC_CAP`: fault lines are labelled up to that
-harmonic, however slow the shaft (at 1 rpm, 500 Hz would hold ~10^4 BPFO harmonics).
+Harmonic counts are capped at :data:`bearing_cy.analysis.MAX_HARMONICS` (the band builder's
+cap; a sweep's ``--harmonics`` is checked against it): however slow the shaft, fault lines are
+labelled up to that harmonic (at 1 rpm, 500 Hz would hold ~10^4 BPFO harmonics).
 """
 from __future__ import annotations
 
 import math
 import os
 
-__all__ = ["TooLargeError", "LIMITS", "HARD_LIMITS", "HARMONIC_CAP", "check_limit",
-           "harmonic_count", "grid_size", "format_bytes"]
-
-#: most harmonics of one fault frequency that are labelled or tabulated
-HARMONIC_CAP = 20
+__all__ = ["TooLargeError", "LIMITS", "HARD_LIMITS", "check_limit", "grid_size", "format_bytes"]
 
 
 def _ram_bytes():
@@ -131,24 +128,6 @@ def check_limit(name, value, what, *, allow_large=False, hint="", limit=None):
                    + (f"; or {hint}" if hint else "") + ")")
         raise TooLargeError(msg, name, value, lim, what)
     return value
-
-
-def harmonic_count(f_fault, fmax, n_min=3, cap=HARMONIC_CAP) -> int:
-    """Harmonics of ``f_fault`` (Hz) that fit below ``fmax`` (Hz): at least ``n_min``, at most
-    ``cap``. Computed, not built: a slow shaft costs nothing.
-
-    Examples
-    --------
-    >>> from bearing_cy.limits import harmonic_count
-    >>> harmonic_count(77.28, 500.0), harmonic_count(0.0515, 500.0), harmonic_count(400, 500)
-    (6, 20, 3)
-    """
-    f_fault, fmax = float(f_fault), float(fmax)
-    if not (math.isfinite(f_fault) and f_fault > 0):
-        return int(n_min)
-    fit = fmax / f_fault
-    n = int(fit) if fit < cap + 1 else cap
-    return int(min(cap, max(n_min, n)))
 
 
 def grid_size(axes) -> int:

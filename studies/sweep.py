@@ -430,9 +430,9 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
 def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
     """The instrument rate (Hz) and the harmonic count of the amplitude columns, checked."""
     from bearing_cy._validate import check_int, check_real
-    from bearing_cy.limits import HARMONIC_CAP
+    from bearing_cy.analysis import MAX_HARMONICS
     fs = check_real(names[0], fs, "Hz", 0.0, 1e7, lo_open=True)
-    n = check_int(names[1], n_harmonics, "", 1, HARMONIC_CAP)
+    n = check_int(names[1], n_harmonics, "", 1, MAX_HARMONICS)
     return fs, n
 
 

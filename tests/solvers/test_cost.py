@@ -6,8 +6,7 @@ import math
 import pytest
 
 from bearing_cy import Scenario
-from bearing_cy.limits import (HARMONIC_CAP, LIMITS, TooLargeError, check_limit, grid_size,
-                               harmonic_count)
+from bearing_cy.limits import LIMITS, TooLargeError, check_limit, grid_size
 from solvers.cost import ADAPTIVE_STEPS_PER_S, check_run, estimate_run
 
 
@@ -67,14 +66,15 @@ def test_cli_names_are_used_in_messages():
 
 
 def test_harmonic_count_is_capped():
-    # finding 4: at 1e-6 rpm, 500 Hz would hold ~1e10 BPFO harmonics; at 1 rpm ~1e4
-    s = Scenario(speed=1e-6 * 2 * math.pi / 60)
-    bpfo = s.frequencies()["bpfo"]
-    assert 500.0 / bpfo > 1e9
-    assert harmonic_count(bpfo, 500.0) == HARMONIC_CAP == 20
-    f = Scenario().frequencies()
-    assert harmonic_count(f["bpfo"], 500.0) == int(500.0 // f["bpfo"]) == 6
-    assert harmonic_count(f["bpfo"], 100.0) == 3                     # at least n_min
+    """Finding 4: at 1e-6 rpm, 500 Hz would hold ~1e10 BPFO harmonics (a hang, then a
+    MemoryError); at 1 rpm the labels read "1941xBPFO". The band builder stops at its cap."""
+    from bearing_cy.analysis import MAX_HARMONICS, spectrum_bands
+    for rpm in (1e-6, 1.0):
+        f = Scenario(speed=rpm * 2 * math.pi / 60).frequencies()
+        assert 500.0 / f["bpfo"] > 1e3
+        bands = spectrum_bands(f, 500.0)
+        top = max(int(b.label.split("x")[0]) for b in bands if b.family == "BPFO")
+        assert top <= MAX_HARMONICS == 50 and len(bands) < 5 * MAX_HARMONICS * 5
 
 
 def test_grid_is_counted_before_it_is_built():
