@@ -405,6 +405,9 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     run = _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
                        observer, options)
     run.overwrite = bool(overwrite)
+    if run.stream_to is not None:             # a folder of the user's: refused before anything
+        from bearing_cy._io import check_output_dir
+        check_output_dir(run.stream_to, "run", overwrite=run.overwrite, flag="stream_to")
     _check_cost(run, allow_large)
     kernel, y0, options = _start(run, y0)
     _warn_if_aliased(run, kernel, y0)

@@ -40,7 +40,7 @@ def test_a_large_csv_is_read_by_blocks(tmp_path):
     assert d["n"] == n and abs(d["fs"] - 12000.0) < 1e-3
     # the kept columns (accel and t, 8 MB each, joined once; the spacing of t checked) and a
     # block of text, not the file: 43 MB measured. The old reader kept every row as a list of
-    # Python floats: about 600 MB here (2.4 GB for a 200 MB file)
+    # Python floats: 676 MB here (2.4 GB for a 200 MB file)
     column_mb = n * 8 / 2**20
     assert d["grew_mb"] < 8 * column_mb and d["grew_mb"] < size_mb
 

@@ -256,6 +256,16 @@ def test_numpy_booleans_are_booleans_like_numpy_floats_are_reals():
     assert Scenario(speed=np.float32(100.0), options=o).speed == pytest.approx(100.0)
 
 
+def test_a_memory_error_is_a_clear_exit_1(monkeypatch, capsys):
+    """Finding 11: a MemoryError (none is left that the limits let through) ends without a
+    traceback."""
+    import studies.cli as cli
+    monkeypatch.setattr(cli, "_dispatch", lambda a: (_ for _ in ()).throw(MemoryError()))
+    assert main(["describe"]) == 1
+    err = capsys.readouterr().err
+    assert "out of memory" in err and "Traceback" not in err
+
+
 def test_every_refusal_is_distinct():
     assert len({r[0] for r in CLI}) == len(CLI) >= 30
     assert len({r[0] for r in API}) == len(API)
