@@ -16,7 +16,8 @@ class Result:
     Attributes
     ----------
     t : ndarray (m,)
-        Output times, s.
+        Output times, s: ``settle + k / output_rate``, k = 1 .. m (the settling time is not
+        in it).
     y : ndarray (m, n)
         States ``[X_s, X_h, q_0.., V_s, V_h, v_0..]`` (m, m/s).
     f_in, f_out : ndarray (m, nb)
@@ -24,7 +25,10 @@ class Result:
     acc : ndarray (m, 2)
         Shaft and housing accelerations along X, m/s^2.
     events : EventLog
-        Every defect entry and exit in the simulated span (settling included).
+        Every defect entry and exit from t = 0: those of the settling time are kept (a ball
+        inside a defect at the first sample entered it then) and marked,
+        ``events.settling`` (``t < settle``; ``events.settle`` is the run's settling time).
+        ``stats["events"]`` counts them all.
     stats : dict
         ``steps, rhs_evals, jac_evals, root_evals, events, err_test_fails, newton_fails,
         wall_s``.
@@ -45,6 +49,9 @@ class Result:
     >>> t, v = r.sensor("velocity", fs=1000.0)      # the 1 kHz instrument, anti-aliased
     >>> len(v)
     200
+    >>> df = r.to_pandas()                           # time-indexed, SI, units in df.attrs
+    >>> df.index.name, df.attrs["units"]["v_h"], df["f_out_3"].shape
+    ('t', 'm/s', (4000,))
     """
 
     t: np.ndarray
@@ -59,6 +66,12 @@ class Result:
     solver: str
     scenario: object
     options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        # the event log knows where the settling ends, to mark its events (EventLog.settling)
+        settle = self.options.get("settle") if isinstance(self.options, dict) else None
+        if settle is not None and isinstance(self.events, EventLog):
+            self.events.settle = float(settle)
 
     @property
     def success(self) -> bool:
@@ -200,6 +213,79 @@ class Result:
             raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
         return peak_table(f, A, self.spectrum_bands(fmax, **kw))
 
+    # ----- tables --------------------------------------------------------------------------
+    def _columns(self):
+        """(name, unit, description, values) of every time series, the one list behind
+        :meth:`to_pandas` and :meth:`to_xarray`."""
+        cols = [("x_s", "m", "shaft displacement along X", self.x_s),
+                ("x_h", "m", "housing displacement along X", self.x_h),
+                ("v_s", "m/s", "shaft velocity", self.v_s),
+                ("v_h", "m/s", "housing velocity", self.v_h),
+                ("a_s", "m/s^2", "shaft acceleration", self.a_s),
+                ("a_h", "m/s^2", "housing acceleration", self.a_h)]
+        per_ball = [("q", "m", "ball radial displacement (outward +)", self.q),
+                    ("qdot", "m/s", "ball radial velocity", self.qdot),
+                    ("f_in", "N", "inner-race contact force", self.f_in),
+                    ("f_out", "N", "outer-race contact force", self.f_out)]
+        return cols, per_ball
+
+    def _attrs(self):
+        return {"solver": self.solver, "status": int(self.status), "message": self.message,
+                "settle_s": float(self.options.get("settle", float("nan"))),
+                "scenario_json": self.scenario.to_json()}
+
+    def to_pandas(self, columns=None):
+        """The time series as a :class:`pandas.DataFrame` indexed by ``t`` (s), SI units.
+
+        Columns ``x_s, x_h`` (m), ``v_s, v_h`` (m/s), ``a_s, a_h`` (m/s^2) and per ball i
+        ``q_i`` (m), ``qdot_i`` (m/s), ``f_in_i``, ``f_out_i`` (N); ``columns`` keeps only
+        those named. ``df.attrs``: ``units`` (column -> unit, the index ``t`` included),
+        ``solver``, ``status``, ``message``, ``settle_s``, ``scenario_json``. The values are
+        copies (a streamed Result's memory maps are read). The events:
+        ``result.events.to_pandas()``.
+        """
+        import pandas as pd
+        body, per_ball = self._columns()
+        data, units = {}, {"t": "s"}
+        for name, unit, _, v in body:
+            data[name], units[name] = np.array(v), unit
+        for name, unit, _, v in per_ball:
+            for i in range(self.nb):
+                data[f"{name}_{i}"], units[f"{name}_{i}"] = np.array(v[:, i]), unit
+        if columns is not None:
+            columns = list(columns)
+            missing = [c for c in columns if c not in data]
+            if missing:
+                raise KeyError(f"Result.to_pandas: no column {missing}; the columns are "
+                               f"{', '.join(data)}")
+            data = {c: data[c] for c in columns}
+        df = pd.DataFrame(data, index=pd.Index(np.array(self.t), name="t"))
+        df.attrs.update(self._attrs())
+        df.attrs["units"] = {k: units[k] for k in ("t", *data)}
+        return df
+
+    def to_xarray(self):
+        """The time series as an :class:`xarray.Dataset` on coordinates ``t`` (s) and ``ball``:
+        ``x_s, x_h, v_s, v_h, a_s, a_h`` on ``t``; ``q, qdot, f_in, f_out`` on ``(t, ball)``;
+        each with ``units`` and ``long_name`` attributes (the names of :meth:`to_pandas`).
+
+        xarray is an optional extra (``pip install 'bearing_cy[xarray]'``), imported here.
+        """
+        try:
+            import xarray as xr
+        except ImportError as e:
+            raise ImportError("Result.to_xarray needs xarray, an optional extra of bearing_cy: "
+                              "pip install 'bearing_cy[xarray]' (or pip install xarray); "
+                              "Result.to_pandas() needs only pandas") from e
+        body, per_ball = self._columns()
+        data = {name: ("t", np.array(v), {"units": unit, "long_name": desc})
+                for name, unit, desc, v in body}
+        data.update({name: (("t", "ball"), np.array(v), {"units": unit, "long_name": desc})
+                     for name, unit, desc, v in per_ball})
+        coords = {"t": ("t", np.array(self.t), {"units": "s", "long_name": "time"}),
+                  "ball": ("ball", np.arange(self.nb), {"long_name": "ball index"})}
+        return xr.Dataset(data, coords=coords, attrs=self._attrs())
+
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):
         """Write to a compressed ``.npz`` with the scenario as JSON metadata, atomically (a
@@ -248,6 +334,7 @@ class Result:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})
+            # (Result sets ev.settle from the options)
             return cls(t=z["t"], y=z["y"], f_in=z["f_in"], f_out=z["f_out"], acc=z["acc"],
                        events=ev, stats=meta["stats"], status=meta["status"],
                        message=meta["message"], solver=meta["solver"],

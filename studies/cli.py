@@ -495,8 +495,19 @@ def _reproduce(a):
     return 0
 
 
+def _version():
+    """``bearing-cy X.Y.Z (Python A.B.C, <the bearing_cy folder in use>)``: the folder says
+    which checkout or install answered (several can be on one machine)."""
+    import platform
+
+    import bearing_cy
+    return (f"bearing-cy {bearing_cy.__version__} (Python {platform.python_version()}, "
+            f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=_version())
     sub = ap.add_subparsers(dest="cmd", required=True)
     d = sub.add_parser("describe", help="print every derived quantity of a scenario")
     _scenario_args(d)

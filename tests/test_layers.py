@@ -18,7 +18,7 @@ LAYERS = {"bearing_cy": 0, "solvers": 1, "viz": 2, "studies": 3}
 # third-party packages each layer may import (besides the standard library and lower layers)
 THIRD_PARTY = {
     "bearing_cy": {"numpy", "scipy", "cython"},
-    "solvers": {"numpy", "scipy", "cython", "sksundae"},
+    "solvers": {"numpy", "scipy", "cython", "sksundae", "pandas", "xarray", "tqdm"},
     "viz": {"numpy", "scipy", "matplotlib", "rerun"},
     "studies": {"numpy", "scipy", "matplotlib", "pyarrow", "pandas", "dask", "distributed"},
 }
