@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 
 from . import hertz, lubrication
-from ._validate import check_bool, check_choice, check_real, reject_unknown_fields
+from ._validate import (check_bool, check_choice, check_real, reject_unknown_fields,
+                        unknown_name_message)
 from .defects import Defect
 from .geometry import Bearing, preset
-from .units import G
+from .units import ALIASES, G, rpm_of, to_si
 
 
 @reject_unknown_fields
@@ -201,11 +202,18 @@ class Scenario:
     (``shah2019``), 1500 rpm, 22 kg applied load, dry, an outer-race defect 0.5 mm wide and
     0.1 mm deep at the load-zone centre.
 
+    SI units. :meth:`from_units` builds one from the units people use (rpm, kg or N, mm,
+    degrees); the fields of ``rig``, ``lubricant`` and ``options`` are listed under Other
+    Parameters.
+
     Parameters
     ----------
     bearing : Bearing or str
-        A :class:`~bearing_cy.geometry.Bearing` or a preset name.
+        A :class:`~bearing_cy.geometry.Bearing` or a preset name (``shah2019``, ``skf6205``,
+        ``skf6203``).
     rig : Rig
+        Shaft, housing and load path of the test rig: masses, stiffnesses, loss factor
+        (:class:`Rig`; fields ``rig.*`` below).
     speed : float
         Shaft speed omega_s, rad/s (0 < omega_s <= 1e4).
     load : float
@@ -213,6 +221,8 @@ class Scenario:
     lubricated : bool
         EHL film on the contacts (default False: dry).
     lubricant : Lubricant
+        Lubricant and surface data of the EHL film, used when ``lubricated``
+        (:class:`Lubricant`; fields ``lubricant.*`` below).
     defects : sequence of Defect
         Zero or more race defects (at most 8).
     unbalance : float
@@ -223,6 +233,9 @@ class Scenario:
     theta0 : float
         Cage angle at t = 0, rad (ball 0 at theta0).
     options : Options
+        The modelling decisions where the paper is wrong or silent: housing, weights, dry
+        damping law, film coupling, EHL coefficients, centrifugal force (:class:`Options`;
+        fields ``options.*`` below).
 
     Examples
     --------
@@ -232,6 +245,8 @@ class Scenario:
     238.5
     >>> s.kernel().n
     20
+    >>> s == Scenario.from_units(rpm=1500, load_kg=22, race="outer", width_mm=0.5, depth_mm=0.1)
+    True
     """
 
     bearing: object = "shah2019"
@@ -431,6 +446,102 @@ class Scenario:
     def from_json(cls, s: str) -> "Scenario":
         return cls.from_dict(json.loads(s))
 
+    # ----- the units people use ---------------------------------------------------------------
+    @classmethod
+    def from_units(cls, base=None, **params) -> "Scenario":
+        """A Scenario from flat parameters, in the units people use or in SI.
+
+        The names are those of the command line and the sweep files (one vocabulary,
+        :data:`bearing_cy.units.ALIASES` converts the CLI units): ``rpm``, ``load_kg`` or
+        ``load_n``, ``width_mm``, ``depth_mm``, ``angle_deg`` (the first defect), and
+        ``unbalance_gmm``; ``race`` (``"outer"``, ``"inner"``, or ``"none"``: healthy); every
+        Scenario field in SI (``speed``, ``load``, ``lubricated``, ``bearing``, ``defects``,
+        ...); every :class:`Options` field by its name (``housing="grounded"``); and
+        ``rig.X`` / ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``).
+
+        Parameters
+        ----------
+        base : Scenario, optional
+            The scenario the parameters are laid over (default ``Scenario()``: the paper's
+            default case); the first defect's fields change that defect, the others stay.
+        **params
+            The parameters above.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        TypeError
+            An unknown name (with the close matches) or a non-number for a unit alias.
+        ValueError
+            A value out of range, naming the field, its SI unit and the value as given.
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> s = Scenario.from_units(rpm=1500, load_kg=22, race="inner", width_mm=1.0,
+        ...                         lubricated=True)
+        >>> round(s.speed, 4), round(s.load, 4), s.defects[0].race, s.defects[0].width
+        (157.0796, 215.7463, 'inner', 0.001)
+        >>> Scenario.from_units(rpm=1000, race="none").defects
+        ()
+        """
+        names = _flat_names()
+        si, given = {}, {}
+        for k, v in params.items():
+            if k not in names:
+                raise TypeError("Scenario.from_units: "
+                                + unknown_name_message("parameter", k, sorted(names)))
+            name = k[len("options."):] if k.startswith("options.") else k
+            name, value = to_si(name, v)
+            if name in si:
+                raise ValueError(f"Scenario.from_units: {name!r} given twice (as {given[name]!r} "
+                                 f"and {k!r}: an alias and its SI name?)")
+            si[name], given[name] = value, k
+        try:
+            return _laid_over(cls() if base is None else base, si)
+        except ValueError as e:
+            # the check names the SI field: say what was given, in its unit
+            msg, aliased = str(e), [(n, k) for n, k in given.items() if k in ALIASES]
+            for n, k in aliased:
+                if msg.startswith((f"{n} ", f"defect.{n} ")):
+                    raise ValueError(f"{msg} (from {k} = {params[k]!r})") from None
+            raise
+
+    def __repr__(self):
+        """Multi-line, one field a line, the units in comments; ``eval`` of it (with Scenario,
+        Defect, Rig, Lubricant, Options, Bearing imported) gives back an equal Scenario. Rig,
+        lubricant and options show only the fields that differ from their defaults."""
+        b = self.bearing
+        try:
+            bearing = repr(b.name) if preset(b.name) == b else repr(b)
+        except (ValueError, TypeError):
+            bearing = repr(b)
+        defects = "(" + "".join(f"{d!r}, " for d in self.defects).rstrip(" ") + ")"
+        dnote = "; ".join(f"{d.race}, {d.width * 1e3:g} mm wide, {d.depth * 1e3:g} mm deep at "
+                          f"{math.degrees(d.angle):g} deg" for d in self.defects) or "healthy"
+        rows = [(f"bearing={bearing}", f"{b.n_balls} balls, d = {b.d * 1e3:g} mm, "
+                                       f"D = {b.D * 1e3:g} mm"),
+                (f"speed={self.speed!r}", f"rad/s = {rpm_of(self.speed):.6g} rpm"),
+                (f"load={self.load!r}", f"N, applied = {self.load / G:.6g} kg"),
+                (f"lubricated={self.lubricated!r}", ""),
+                (f"defects={defects}", dnote),
+                (f"unbalance={self.unbalance!r}", "kg m"),
+                (f"unbalance_phase={self.unbalance_phase!r}", "rad"),
+                (f"theta0={self.theta0!r}", "rad, cage angle at t = 0"),
+                (f"rig={_changed(self.rig)}", "SI; defaults not shown"),
+                (f"lubricant={_changed(self.lubricant)}",
+                 "SI; used when lubricated" if self.lubricated else "SI; unused (dry)"),
+                (f"options={_changed(self.options)}", "")]
+        w = max(len(r[0]) for r in rows if len(r[0]) < 48) + 1
+        lines = []
+        for i, (code, note) in enumerate(rows):
+            code += "," if i < len(rows) - 1 else ")"
+            lines.append(f"{code:<{w}}  # {note}" if note else code)
+        return "Scenario(" + "\n         ".join(lines)
+
 
 def _check_finite(p, where="kernel parameter"):
     """No NaN or inf reaches the compiled kernel: name the derived parameter that is not
@@ -449,3 +560,70 @@ def _check_finite(p, where="kernel parameter"):
 def _qmax(s: Scenario) -> float:
     from .static import load_distribution
     return load_distribution(s)["q_max"]
+
+
+# ----- Scenario.from_units: the flat names, laid over a base --------------------------------
+DEFECT_FIELDS = ("race", "width", "depth", "angle")
+
+
+def _flat_names():
+    """Every name :meth:`Scenario.from_units` takes."""
+    nested = [f"{pre}.{f.name}" for pre, cls in (("rig", Rig), ("lubricant", Lubricant),
+                                                 ("options", Options)) for f in fields(cls)]
+    return ({f.name for f in fields(Scenario)} | {f.name for f in fields(Options)}
+            | set(DEFECT_FIELDS) | set(ALIASES) | set(nested))
+
+
+def _laid_over(base, p):
+    """``base`` with the SI parameters ``p`` (flat names, aliases converted) laid over it."""
+    scen = {f.name for f in fields(Scenario)}
+    opt_names = {f.name for f in fields(Options)}
+    sc = {k: v for k, v in p.items() if k in scen}
+    opt = {k: v for k, v in p.items() if k in opt_names}
+    rig = {k[4:]: v for k, v in p.items() if k.startswith("rig.")}
+    lub = {k[10:]: v for k, v in p.items() if k.startswith("lubricant.")}
+    dfx = {k: v for k, v in p.items() if k in DEFECT_FIELDS}
+    for key, changes in (("options", opt), ("rig", rig), ("lubricant", lub)):
+        if changes:
+            sc[key] = replace(sc.get(key, getattr(base, key)), **changes)
+    if dfx:
+        defects = tuple(sc.get("defects", base.defects))
+        if dfx.get("race") == "none":
+            sc["defects"] = ()
+        else:
+            d0 = defects[0] if defects else Defect()
+            sc["defects"] = (replace(d0, **dfx),) + defects[1:]
+    return base.with_(**sc) if sc else base
+
+
+def _changed(obj):
+    """``Rig(K_s=1e7)``: the dataclass with only the fields that differ from its defaults."""
+    default = type(obj)()
+    diff = ", ".join(f"{f.name}={getattr(obj, f.name)!r}" for f in fields(obj)
+                     if getattr(obj, f.name) != getattr(default, f.name))
+    return f"{type(obj).__name__}({diff})"
+
+
+def _other_parameters():
+    """The numpydoc "Other Parameters" of Scenario: the Parameters sections of Rig, Lubricant
+    and Options with their names prefixed, so that ``help(Scenario)`` documents them where they
+    are written once."""
+    import textwrap
+    out = ["Other Parameters", "----------------"]
+    for pre, cls in (("rig", Rig), ("lubricant", Lubricant), ("options", Options)):
+        doc = textwrap.dedent("\n".join(cls.__doc__.splitlines()[1:]))
+        body = doc.split("Parameters\n----------\n", 1)[1]
+        for line in body.splitlines():
+            if line.strip() and set(line.strip()) <= {"-"}:      # the next section's rule
+                out.pop()                                      # its title
+                break
+            if line and not line[0].isspace():                  # "name, name2 : type"
+                head, _, typ = line.partition(" : ")
+                line = ", ".join(f"{pre}.{n.strip()}" for n in head.split(",")) + " : " + typ
+            out.append(line)
+    return textwrap.indent("\n".join(out).rstrip() + "\n\n", "    ")
+
+
+if Scenario.__doc__ and Rig.__doc__ and Lubricant.__doc__ and Options.__doc__:   # not -OO
+    Scenario.__doc__ = Scenario.__doc__.replace("    Examples\n    --------",
+                                                _other_parameters() + "    Examples\n    --------")

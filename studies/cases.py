@@ -35,12 +35,12 @@ import math
 import numpy as np
 
 from bearing_cy._validate import close_matches_hint
+from bearing_cy.scenario import DEFECT_FIELDS
 from bearing_cy.units import ALIASES, G, rpm_of, to_si
 from solvers.options import option_names
 
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
                    "theta0")
-DEFECT_FIELDS = ("race", "width", "depth", "angle")
 OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
                  "centrifugal")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
@@ -95,8 +95,9 @@ def canonical_params(params):
 
 def scenario_of(params, base=None):
     """The Scenario of a case: ``params`` (names of the module docstring) laid over ``base``
-    (default ``Scenario()``). The one Scenario builder of the applications. Raises ValueError /
-    TypeError for a bad value.
+    (default ``Scenario()``). The case's names are checked here (run and solver options
+    included); the Scenario is built by :meth:`bearing_cy.scenario.Scenario.from_units`, the
+    one builder. Raises ValueError / TypeError for a bad value.
 
     Examples
     --------
@@ -104,28 +105,10 @@ def scenario_of(params, base=None):
     >>> s.defects[0].race, round(s.defects[0].width, 6), round(s.load / 9.80665, 6)
     ('inner', 0.0003, 12.0)
     """
-    from bearing_cy.defects import Defect
     from bearing_cy.scenario import Scenario
     p = canonical_params(params)
-    s = base if base is not None else Scenario()
-    sc = {k: p[k] for k in SCENARIO_FIELDS if k in p}
-    opt = {k: p[k] for k in OPTION_FIELDS if k in p}
-    rig = {k[4:]: v for k, v in p.items() if k.startswith("rig.")}
-    lub = {k[10:]: v for k, v in p.items() if k.startswith("lubricant.")}
-    dfx = {k: p[k] for k in DEFECT_FIELDS if k in p}
-    if opt:
-        sc["options"] = dataclasses.replace(s.options, **opt)
-    if rig:
-        sc["rig"] = dataclasses.replace(s.rig, **rig)
-    if lub:
-        sc["lubricant"] = dataclasses.replace(s.lubricant, **lub)
-    if dfx:
-        if dfx.get("race") == "none":
-            sc["defects"] = ()
-        else:
-            d0 = s.defects[0] if s.defects else Defect()
-            sc["defects"] = (dataclasses.replace(d0, **dfx),) + tuple(s.defects[1:])
-    return s.with_(**sc) if sc else s
+    run = set(RUN_FIELDS) | set(SOLVER_OPTION_FIELDS)
+    return Scenario.from_units(base, **{k: v for k, v in p.items() if k not in run})
 
 
 def run_of(params):
