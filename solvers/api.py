@@ -281,8 +281,11 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     observer : object, optional
         Receives ``start``, ``chunk`` and ``finish`` calls while the solve runs (see
         :class:`viz.RerunObserver`).
-    progress : bool or None
-        Show a progress bar on stderr; None: when stderr is a terminal.
+    progress : bool, None or a bar
+        Show a progress bar on stderr; None: when stderr is a terminal (and the run is 0.5 s or
+        longer). A :class:`solvers.progress.Progress` (or a share of one,
+        ``Progress.child``): fill that bar instead, in simulated seconds, e.g. the bar of a
+        whole job that writes files after the run; it is not closed here.
     chunk : int
         Output samples per chunk handed to the observer (bounds memory of streaming).
     raise_on_failure : bool
@@ -323,9 +326,13 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     kernel, y0, options = _start(run, y0)
     wall0 = time.perf_counter()
     integ = make_integrator(run.solver, kernel, 0.0, y0, **options)
-    if progress is None:
-        progress = sys.stderr.isatty() and run.duration + run.settle >= 0.5
-    bar = Progress(run.settle + run.duration, f"{run.solver}", enabled=bool(progress))
+    if hasattr(progress, "start") and hasattr(progress, "update"):
+        bar, own_bar = progress, False          # a job's bar: fill our share, the job closes it
+    else:
+        if progress is None:
+            progress = sys.stderr.isatty() and run.duration + run.settle >= 0.5
+        bar, own_bar = Progress(enabled=bool(progress)), True
+    bar.start(run.settle + run.duration, run.solver)
     observer, writer = _observers(run, observer)
     if observer is not None:
         observer.start(run.scenario, kernel.nb)
@@ -340,7 +347,8 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
             abort(exc)
         raise
     finally:
-        bar.close()
+        if own_bar:
+            bar.close()
     wall = time.perf_counter() - wall0
     res = _result(integ, kernel, run, options, out, wall)
     _free(integ)

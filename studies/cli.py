@@ -189,8 +189,56 @@ def solver_options_from_args(a):
     return opts
 
 
+# rough shares of a job's progress bar, in about the wall time each takes: per simulated
+# second, and per output written
+_BAR_SIM_PER_S, _BAR_FIGURE, _BAR_FILE = 4.0, 1.0, 0.25
+
+
+def _outputs(a):
+    """The files ``simulate --out`` writes, in order: (name, share of the job's bar,
+    writer(result, summary document))."""
+    out = a.out
+
+    def summary_json(r, doc):
+        with atomic_write(os.path.join(out, "summary.json")) as fh:
+            json.dump(doc, fh, indent=2, default=float)
+
+    def signal_npz(r, doc):
+        t, v = r.sensor("velocity", 1000.0)
+        _, x = r.sensor("displacement", 1000.0)
+        _, acc = r.sensor("acceleration", 1000.0)
+        with atomic_path(os.path.join(out, "signal.npz")) as tmp:
+            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
+                                v_1k=v, x_1k=x, a_1k=acc)
+
+    def signal_csv(r, doc):
+        # pandas writes the shortest repr of each float (an exact round trip), in C
+        df = r.to_pandas(["x_h", "v_h", "a_h"]).rename(
+            columns={"x_h": "x_h_m", "v_h": "v_h_m_s", "a_h": "a_h_m_s2"})
+        with atomic_path(os.path.join(out, "signal.csv")) as tmp:
+            df.to_csv(tmp, index_label="t_s")
+
+    def result_npz(r, doc):
+        r.save(os.path.join(out, "result.npz"))
+
+    rows = a.duration * a.output_rate
+    files = [("summary.json", _BAR_FILE, summary_json), ("signal.npz", _BAR_FILE, signal_npz)]
+    if not a.no_csv:
+        files.append(("signal.csv", _BAR_FILE * max(1.0, rows / 2e5), signal_csv))
+    files.append(("result.npz", _BAR_FILE * max(1.0, rows / 1e6), result_npz))
+    if not a.no_figures:
+        from viz.figures import FIGURES
+        load_unit = "N" if a.load_n is not None else "kg"
+        for name, fn in FIGURES:
+            files.append((name, _BAR_FIGURE,
+                          lambda r, doc, fn=fn, name=name: fn(r, os.path.join(out, name),
+                                                              load_unit=load_unit)))
+    return files
+
+
 def _simulate(a, s):
     from solvers import SolverError, simulate
+    from solvers.progress import Progress, wanted
 
     from .metrics import summary
     opts = solver_options_from_args(a)
@@ -199,41 +247,38 @@ def _simulate(a, s):
         from viz import RerunObserver
         os.makedirs(os.path.dirname(os.path.abspath(a.rrd)), exist_ok=True)
         observer = RerunObserver(a.rrd)
-    try:
-        r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
-                     output_rate=a.output_rate, observer=observer,
-                     progress=None if not a.no_progress else False,
-                     stream_to=a.stream_to, keep="none" if a.stream_to else "all", **opts)
-    except SolverError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 3
-    doc = summary(r)
-    if a.out:
-        os.makedirs(a.out, exist_ok=True)
-        with atomic_write(os.path.join(a.out, "summary.json")) as fh:
-            json.dump(doc, fh, indent=2, default=float)
-        t, v = r.sensor("velocity", 1000.0)
-        _, x = r.sensor("displacement", 1000.0)
-        _, acc = r.sensor("acceleration", 1000.0)
-        with atomic_path(os.path.join(a.out, "signal.npz")) as tmp:
-            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
-                                v_1k=v, x_1k=x, a_1k=acc)
-        with atomic_path(os.path.join(a.out, "signal.csv")) as tmp:
-            np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
-                       header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
-        r.save(os.path.join(a.out, "result.npz"))
-        from viz.figures import write_figures
-        paths = write_figures(r, a.out)
-        if not a.json:
-            print(f"wrote {a.out}/summary.json, signal.npz, signal.csv, result.npz, "
-                  + ", ".join(os.path.basename(p) for p in paths))
+    # one bar for the whole job: the run, then every file and figure written
+    outputs = _outputs(a) if a.out else []
+    sim_share = max(1.0, _BAR_SIM_PER_S * (a.settle + a.duration))
+    show = wanted(False if a.no_progress else None) and bool(a.out or a.settle + a.duration >= 0.5)
+    with Progress(sim_share + sum(o[1] for o in outputs), "simulate", enabled=show) as bar:
+        try:
+            r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
+                         output_rate=a.output_rate, observer=observer,
+                         progress=bar.child(sim_share), stream_to=a.stream_to,
+                         keep="none" if a.stream_to else "all", **opts)
+        except SolverError as e:
+            bar.stop("failed")
+            print(f"error: {e}", file=sys.stderr)
+            return 3
+        doc = summary(r)
+        if outputs:
+            os.makedirs(a.out, exist_ok=True)
+        for name, share, write in outputs:
+            bar.stage(f"writing {name}")
+            write(r, doc)
+            bar.step(n=share)
+        bar.stage("done")
+    if a.out and not a.json:
+        print(f"wrote {', '.join(o[0] for o in outputs)} to {a.out}")
     if a.json:
         print(json.dumps(doc, indent=2, default=float))
     else:
         st = doc["stats"]
+        n_set = int(r.events.settling.sum())
         print(f"{r.solver}: {r.message}")
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
-              f"{st['events']} events, {st['wall_s']:.2f} s wall")
+              f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
         for p in doc["peaks"][:8]:
             print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s")
@@ -528,7 +573,13 @@ def build_parser():
     s.add_argument("--dt", type=float, default=None,
                    help="RK4 step, s (default 1e-6 dry, 2.5e-7 lubricated: the steps its "
                         "spectrum needs)")
-    s.add_argument("--out", default=None, help="output folder")
+    s.add_argument("--out", default=None,
+                   help="output folder: summary.json, signal.npz, signal.csv, result.npz and "
+                        "four PNG figures")
+    s.add_argument("--no-csv", action="store_true",
+                   help="with --out: leave out signal.csv (the largest file of a long run)")
+    s.add_argument("--no-figures", action="store_true",
+                   help="with --out: leave out the four PNG figures")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
     s.add_argument("--stream-to", default=None, metavar="DIR",
                    help="stream the outputs to this run folder as they are computed and keep "

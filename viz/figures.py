@@ -13,7 +13,9 @@ scripts, servers and tests alike. matplotlib is imported inside the functions.
   and exit marked, over the outer- and inner-race contact forces of the balls.
 - :func:`ball_load_polar_png`: the static (Harris) ball-load distribution and the mean and
   peak dynamic outer-race contact loads against the ball angle, as a polar plot.
-- :func:`write_figures`: all four into a folder.
+- :func:`write_figures`: all four into a folder (:data:`FIGURES`).
+
+Titles give the applied load as the user gave it (``load_unit="kg"`` or ``"N"``).
 """
 from __future__ import annotations
 
@@ -26,9 +28,6 @@ FAMILY_COLOURS = {"fr": "#7f7f7f", "FTF": "#9467bd", "BSF": "#2ca02c", "BPFO": "
                   "BPFI": "#1f77b4"}
 FAMILY_NAMES = {"fr": "shaft harmonics", "FTF": "FTF (cage)", "BSF": "BSF (ball spin)",
                 "BPFO": "BPFO (outer race)", "BPFI": "BPFI (inner race)"}
-
-FIGURE_NAMES = ("velocity_spectrum.png", "envelope_spectrum.png", "housing_velocity.png",
-                "ball_load_polar.png")
 
 
 def _figure(figsize, polar=False):
@@ -102,20 +101,43 @@ def fault_lines_bands(result, fmax, fs=None, n_harmonics=3, n_sidebands=1):
     return spectrum_bands(result, fmax, fs, n_harmonics, n_sidebands)
 
 
-def _title(result, what):
+LOAD_UNITS = ("N", "kg")
+
+
+def load_text(scenario, load_unit="N"):
+    """The applied load as the user gave it: ``"22 kg load"`` (a hanging mass) or
+    ``"215.7 N load"``.
+
+    Examples
+    --------
+    >>> from bearing_cy import Scenario
+    >>> s = Scenario.from_units(load_kg=22)
+    >>> load_text(s, "kg"), load_text(s, "N")
+    ('22 kg load', '215.7 N load')
+    """
+    from bearing_cy._validate import check_choice
+    from bearing_cy.units import G
+    check_choice("load_unit", load_unit, LOAD_UNITS)
+    if load_unit == "kg":
+        return f"{scenario.load / G:.4g} kg load"
+    return f"{scenario.load:.4g} N load"
+
+
+def _title(result, what, load_unit="N"):
     s = result.scenario
     d = ", ".join(f"{x.race} {x.width * 1e3:g} mm" for x in s.defects) or "no defect"
     return (f"{what} — {s.bearing.name}, {s.speed * 30 / math.pi:.0f} rpm, "
-            f"{s.radial_load:.0f} N, {'lubricated' if s.lubricated else 'dry'}, {d} "
+            f"{load_text(s, load_unit)}, {'lubricated' if s.lubricated else 'dry'}, {d} "
             f"({result.solver}, {result.t[-1] - result.t[0] + 1 / result.fs:.3g} s)")
 
 
 def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_labels=6,
-                          n_harmonics=3, n_sidebands=1):
+                          n_harmonics=3, n_sidebands=1, load_unit="N"):
     """Housing velocity amplitude spectrum (mm/s) at the instrument rate ``fs`` (default the
     paper's 1 kHz: ``Result.spectrum(fs=1000)``, through the anti-alias filter), 0 .. ``fmax``
     (default fs/2 = 500 Hz), with labelled fault lines. ``n``: keep the last n instrument samples
-    (the paper's 4096). Returns the path."""
+    (the paper's 4096). ``load_unit``: the title's load in ``"N"`` or ``"kg"`` (as the user gave
+    it). Returns the path."""
     f, A = result.spectrum(fs=fs, n=n)
     fmax = fs / 2 if fmax is None else fmax
     keep = f <= fmax
@@ -123,14 +145,15 @@ def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_label
     from bearing_cy.analysis import peak_table
     peaks = peak_table(f[keep], A[keep], bands)
 
-    title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)")
+    title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)",
+                   load_unit)
     return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
                                   ylabel="Velocity amplitude (mm/s)", unit="mm/s",
                                   n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12)
 
 
 def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, fmax=500.0,
-                          n_labels=6, n_harmonics=3, n_sidebands=1):
+                          n_labels=6, n_harmonics=3, n_sidebands=1, load_unit="N"):
     """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
     band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with labelled fault lines."""
     f, A = result.envelope_spectrum(quantity=quantity, band=band)
@@ -142,7 +165,8 @@ def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, f
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
     return measured_envelope_png(
         f, A, bands, peaks, path, fmax=fmax, unit=unit, n_labels=n_labels,
-        title=_title(result, f"Envelope spectrum of housing {quantity}, band {lo:g}-{hi:g} Hz"))
+        title=_title(result, f"Envelope spectrum of housing {quantity}, band {lo:g}-{hi:g} Hz",
+                     load_unit))
 
 
 def _default_window(result):
@@ -158,7 +182,7 @@ def _default_window(result):
     return start, start + span
 
 
-def housing_velocity_png(result, path, *, window=None):
+def housing_velocity_png(result, path, *, window=None, load_unit="N"):
     """Housing velocity (mm/s) over a time ``window`` (s, default: about four impact periods from
     the first defect event) with every defect entry (dashed) and exit (solid, the impact) marked
     and labelled with the ball; below it the balls' contact forces on both races."""
@@ -199,7 +223,7 @@ def housing_velocity_png(result, path, *, window=None):
                        Line2D([], [], color="#d62728", label="ball leaves defect (impact)")],
               loc="lower right", fontsize=7, framealpha=0.9)
     ax.set_xlim(t_ms[0], t_ms[-1])
-    ax.set_title(_title(result, "Housing velocity and defect impacts"), fontsize=9)
+    ax.set_title(_title(result, "Housing velocity and defect impacts", load_unit), fontsize=9)
     return _save(fig, path)
 
 
@@ -208,11 +232,16 @@ def _ball_rgb(i):
     return tuple(c / 255 for c in ball_colour(i))
 
 
-def ball_load_polar_png(result, path, *, bins=72):
+def ball_load_polar_png(result, path, *, bins=72, load_unit="N"):
     """Ball-load distribution against the ball angle (theta = 0, the load-zone centre, at the
     top, clockwise as in the ring view): the static Harris distribution (curve, and the balls at
     t = 0), and over the record the mean and the peak outer-race contact load in ``bins`` angle
-    bins."""
+    bins; each outer-race defect is the labelled radial line at its angle.
+
+    The radial scale (N, labelled) fits the largest load drawn, and the angles shown are the
+    loaded sector with a margin (the whole circle when the balls are loaded all round)."""
+    from matplotlib.lines import Line2D
+
     from bearing_cy import hertz
     from bearing_cy.static import load_distribution
 
@@ -220,44 +249,88 @@ def ball_load_polar_png(result, path, *, bins=72):
     ld = load_distribution(s)
     ci, co = s.contacts()
     K = hertz.combined_stiffness(ci.K, co.K)
-    th = np.linspace(0, 2 * np.pi, 721)
+    th = np.linspace(-np.pi, np.pi, 1441)
     q_static = K * np.clip(ld["delta_r"] * np.cos(th) - 0.5 * s.bearing.clearance, 0, None) ** 1.5
 
-    ang = np.mod(result.theta, 2 * np.pi).ravel()
+    # angles in (-pi, pi], the load-zone centre at 0, so that the loaded sector is contiguous
+    ang = np.mod(result.theta + np.pi, 2 * np.pi).ravel()             # 0 .. 2 pi from -pi
     F = result.f_out.ravel()
     k = np.minimum((ang / (2 * np.pi) * bins).astype(int), bins - 1)
     cnt = np.bincount(k, minlength=bins)
     mean = np.bincount(k, weights=F, minlength=bins) / np.maximum(cnt, 1)
     peak = np.zeros(bins)
     np.maximum.at(peak, k, F)
-    centres = (np.arange(bins) + 0.5) * 2 * np.pi / bins
+    centres = (np.arange(bins) + 0.5) * 2 * np.pi / bins - np.pi
     ok = cnt > 0
+    theta_b = np.mod(np.asarray(ld["theta"]) + np.pi, 2 * np.pi) - np.pi
 
-    fig = _figure((7.2, 7.2))
+    # the scale: the largest load drawn; the sector: where the balls carry the load (static
+    # zone, mean dynamic load above 2 % or peak above 5 % of the largest; a ball carries its
+    # own weight all round, a few N, which would open the sector to the whole circle)
+    r_top = max(float(q_static.max()), float(np.max(ld["ball_loads"], initial=0.0)),
+                float(peak[ok].max()) if ok.any() else 0.0)
+    r_top = 1.08 * r_top if r_top > 0 else 1.0
+    loaded = np.concatenate([th[q_static > 0.0], centres[ok & (mean > 0.02 * r_top)],
+                             centres[ok & (peak > 0.05 * r_top)]])
+    half = np.degrees(np.max(np.abs(loaded), initial=0.0)) + 20.0
+    full = half >= 160.0
+
+    fig = _figure((7.2, 7.2) if full else (9.6, 4.4 + 3.0 * max(0.0, half - 90) / 70))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     ax.plot(th, q_static, color="k", lw=1.4, label="static (Harris), combined K")
-    ax.plot(np.mod(ld["theta"], 2 * np.pi), ld["ball_loads"], "ko", ms=5, mfc="white",
+    ax.plot(theta_b, ld["ball_loads"], "ko", ms=5, mfc="white",
             label="static ball loads at t = 0")
-    close = lambda a: np.append(a, a[:1])  # noqa: E731
     if ok.any():
-        ax.plot(close(centres[ok]), close(mean[ok]), color="#1f77b4", lw=1.4,
+        sel = np.nonzero(ok)[0]
+        ax.plot(centres[sel], mean[sel], color="#1f77b4", lw=1.4,
                 label=f"mean dynamic outer-race load ({360 / bins:g}° bins)")
-        ax.plot(close(centres[ok]), close(peak[ok]), color="#d62728", lw=0.8, ls=":",
+        ax.plot(centres[sel], peak[sel], color="#d62728", lw=0.8, ls=":",
                 label="peak dynamic outer-race load")
-    for d in s.defects:
+    handles, _ = ax.get_legend_handles_labels()
+    for j, d in enumerate(s.defects):
         if d.race == "outer":
-            ax.axvline(d.angle % (2 * np.pi), color="#e377c2", lw=2, alpha=0.7)
-    ax.set_rlabel_position(135)
-    ax.set_title(_title(result, "Ball load distribution (N)").replace(" — ", "\n"), fontsize=8.5)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.04), fontsize=7.5, ncol=2)
+            a = (d.angle + np.pi) % (2 * np.pi) - np.pi
+            ax.plot([a, a], [0, r_top], color="#e377c2", lw=2, alpha=0.7)
+            if j == next(i for i, x in enumerate(s.defects) if x.race == "outer"):
+                handles.append(Line2D([], [], color="#e377c2", lw=2, alpha=0.7,
+                                      label=f"outer-race defect {d.width * 1e3:g} mm at "
+                                            f"{math.degrees(d.angle):g}° (radial line)"))
+    ax.set_rlim(0, r_top)
+    if not full:
+        ax.set_thetamin(-half)
+        ax.set_thetamax(half)
+    ax.set_rlabel_position(-half if not full else 135)
+    # the radial axis is the load: a few round ticks, the outermost says its unit
+    from matplotlib.ticker import MaxNLocator
+    ticks = [v for v in MaxNLocator(nbins=4).tick_values(0, r_top) if 0 < v <= r_top]
+    ax.set_rticks(ticks)
+    ax.set_yticklabels([f"{v:g}" + (" N" if i == len(ticks) - 1 else "")
+                        for i, v in enumerate(ticks)], fontsize=8)
+    ax.set_title(_title(result, "Ball load distribution (N)", load_unit).replace(" — ", "\n"),
+                 fontsize=8.5)
+    if full:
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.04),
+                  fontsize=7.5, ncol=2)
+    else:                       # a sector: the legend beside it, where the circle would be
+        ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7.5)
     return _save(fig, path)
 
 
-def write_figures(result, outdir, *, prefix=""):
+FIGURES = (("velocity_spectrum.png", velocity_spectrum_png),
+           ("envelope_spectrum.png", envelope_spectrum_png),
+           ("housing_velocity.png", housing_velocity_png),
+           ("ball_load_polar.png", ball_load_polar_png))
+"""The figures of a run: (file name, function(result, path, *, load_unit)), in order."""
+FIGURE_NAMES = tuple(name for name, _ in FIGURES)
+
+
+def write_figures(result, outdir, *, prefix="", load_unit="N", progress=None):
     """Write the four figures into ``outdir`` (created if needed); return their paths:
     velocity spectrum, envelope spectrum, housing velocity, ball-load polar plot.
+    ``load_unit``: the titles give the load in ``"N"`` or ``"kg"``; ``progress``: a
+    :class:`solvers.progress.Progress` stepped once per figure, named.
 
     Examples
     --------
@@ -270,9 +343,14 @@ def write_figures(result, outdir, *, prefix=""):
      'ball_load_polar.png']"""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    funcs = (velocity_spectrum_png, envelope_spectrum_png, housing_velocity_png,
-             ball_load_polar_png)
-    return [fn(result, outdir / f"{prefix}{name}") for fn, name in zip(funcs, FIGURE_NAMES)]
+    paths = []
+    for name, fn in FIGURES:
+        if progress is not None:
+            progress.stage(f"writing {prefix}{name}")
+        paths.append(fn(result, outdir / f"{prefix}{name}", load_unit=load_unit))
+        if progress is not None:
+            progress.step()
+    return paths
 
 
 def sweep_png(rows, path):

@@ -256,8 +256,9 @@ def test_png_crash_leaves_no_file(tmp_path, monkeypatch):
 
 def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     from studies.cli import main
+    import pandas as pd
     out = tmp_path / "out"
-    monkeypatch.setattr(np, "savetxt", _half_then_crash())
+    monkeypatch.setattr(pd.DataFrame, "to_csv", _half_then_crash(method=True))
     # the CLI reports the failed write without a traceback and exits 1
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-progress"]) == 1
