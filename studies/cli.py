@@ -404,16 +404,10 @@ def _sweep(a):
     except ImportError as e:          # --scheduler without dask.distributed installed
         print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
         return 2
-    print(f"  {'case_id':<16} {'race':>5} {'load kg':>8} {'width mm':>9} {'contacts':>10} "
-          f"{'1x fault mm/s':>14} {'RMS mm/s':>9}  status")
-    for r in rep.rows:
-        fault = r.get("fault") or ""
-        state = "ok" if r.get("ok") else f"{r.get('error_type')}: {str(r.get('message'))[:60]}"
-        print(f"  {r['case_id']:<16} {str(r.get('race', '')):>5} "
-              f"{_num(r.get('load_kg')):>8} {_num(r.get('width_mm')):>9} "
-              f"{('lubricated' if r.get('lubricated') else 'dry'):>10} "
-              f"{_num(r.get('amp_1x_mm_s'), '.4g') + ' ' + fault:>14} "
-              f"{_num(r.get('velocity_rms_mm_s'), '.4g'):>9}  {state}")
+    from .sweep import console_table
+    given = {k for c in cases for k in c}
+    for line in console_table(rep.rows, given):
+        print(line)
     print(f"{len(rep.computed)} computed, {len(rep.skipped)} already in the table, "
           f"{len(rep.failed)} failed, {len(rep.lost)} lost; {rep.wall_s:.1f} s")
     wrote = [table] + ([csv] if csv else [])
@@ -430,13 +424,6 @@ def _sweep(a):
               f"resume", file=sys.stderr)
         return 4
     return 3 if rep.failed else 0
-
-
-def _num(v, fmt=".2f"):
-    try:
-        return format(float(v), fmt)
-    except (TypeError, ValueError):
-        return "-"
 
 
 def _sweep_args(w):

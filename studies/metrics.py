@@ -72,6 +72,9 @@ def amplitude_at(f, A, f0, tol_bins=1.0):
 def signal_stats(x):
     """RMS, peak |x|, kurtosis m4/m2^2 and crest factor peak/RMS of ``x`` with its mean removed.
 
+    The kurtosis is :func:`scipy.stats.kurtosis` with ``fisher=False`` (Pearson's m4/m2^2: 3 for
+    Gaussian noise, 1.5 for a sine) and ``bias=True`` (the moments of the record itself).
+
     Examples
     --------
     >>> import numpy as np
@@ -79,6 +82,7 @@ def signal_stats(x):
     >>> round(s["rms"], 6), round(s["kurtosis"], 6), round(s["crest"], 6)
     (0.707107, 1.5, 1.414214)
     """
+    from scipy.stats import kurtosis
     x = np.asarray(x, dtype=float)
     if x.size == 0:
         nan = float("nan")
@@ -87,7 +91,7 @@ def signal_stats(x):
     m2 = float(np.mean(x * x))
     rms = math.sqrt(m2)
     peak = float(np.max(np.abs(x)))
-    kurt = float(np.mean(x ** 4) / m2 ** 2) if m2 > 0 else float("nan")
+    kurt = float(kurtosis(x, fisher=False, bias=True)) if m2 > 0 else float("nan")
     return {"rms": rms, "peak": peak, "kurtosis": kurt,
             "crest": peak / rms if rms > 0 else float("nan")}
 

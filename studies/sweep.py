@@ -472,13 +472,109 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
 
 _NON_PARAMS = {"ok", "status", "error_type", "message", "worker", "case_wall_s", "options_json"}
 
+# ----------------------------------------------------------------------------- console table
+# a parameter column and how the table shows it: (column, header, CLI-unit alias it stands for)
+_SHOWN_AS = {"speed": ("rpm", "rpm"), "load": ("load_kg", "load kg"),
+             "width": ("width_mm", "width mm"), "depth": ("depth_mm", "depth mm"),
+             "angle": ("angle_deg", "angle deg")}
+_HEADERS = {"rpm": "rpm", "load_kg": "load kg", "load": "load N", "width_mm": "width mm",
+            "depth_mm": "depth mm", "angle_deg": "angle deg", "speed": "speed rad/s",
+            "width": "width m", "depth": "depth m", "angle": "angle rad",
+            "lubricated": "contacts", "unbalance": "unbalance kg m"}
+_DEFAULT_AXES = ("race", "load_kg", "width_mm", "lubricated")
+
+
+def _key(v):
+    if isinstance(v, float) and v != v:
+        return "nan"
+    return json.dumps(C.jsonable(v), sort_keys=True, default=str)
+
+
+def varied_columns(rows, given=()):
+    """The parameter columns whose value differs between ``rows``, each once, under the name
+    the user gave it: ``rpm`` for the speed (``speed`` if given in rad/s), ``load_kg`` for the
+    load (``load`` in N if given as ``load_n`` or ``load``), ``width_mm``, ``depth_mm``,
+    ``angle_deg`` (the SI name if given so), then every other scenario, rig, lubricant, run or
+    solver-option column that varies, in the table's order.
+
+    Examples
+    --------
+    >>> rows = [{"rpm": 1000.0, "speed": 104.7, "load_kg": 12.0, "load": 117.7, "race": "outer"},
+    ...         {"rpm": 1500.0, "speed": 157.1, "load_kg": 12.0, "load": 117.7, "race": "inner"}]
+    >>> varied_columns(rows)
+    ['rpm', 'race']
+    >>> varied_columns(rows, given={"speed"})
+    ['speed', 'race']
+    """
+    given = set(given)
+    aliases = {"load": ("load_n", "load")}
+    skip, cols = set(), []
+    for col in _column_order(rows):
+        if col in _HEAD or col in _NON_PARAMS or col in ("case_id", "scenario_json"):
+            continue
+        if col.startswith("amp_") or col in nan_metrics(3) or col in _STATS_LIKE:
+            continue
+        # an SI column and its CLI-unit twin: show one, the way the user gave it
+        pair = next(((si, al) for si, (al, _) in _SHOWN_AS.items() if col in (si, al)), None)
+        if pair is not None:
+            si, al = pair
+            if si in skip:
+                continue
+            skip.add(si)
+            by_si = si in given or any(n in given for n in aliases.get(si, ()))
+            col = si if by_si and not (al in given) else al
+        if len({_key(r.get(col)) for r in rows}) > 1:
+            cols.append(col)
+    if "race" in cols and "n_defects" in cols:
+        cols.remove("n_defects")          # a healthy case: the race says it ("none")
+    return cols
+
+
+def console_table(rows, given=()):
+    """The lines of the sweep's console table: the case id, every varied parameter
+    (:func:`varied_columns`; the race, load, width and contacts when nothing varies), the
+    1x fault amplitude (mm/s), the velocity RMS (mm/s) and the status."""
+    axes = varied_columns(rows, given) or list(_DEFAULT_AXES)
+
+    def cell(col, r):
+        v = r.get(col)
+        if col == "lubricated":
+            return "-" if v is None else ("lubricated" if v else "dry")
+        if v is None or (isinstance(v, float) and v != v):
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        return str(v)
+
+    head = ["case_id"] + [_HEADERS.get(c, c) for c in axes] + ["1x fault mm/s", "RMS mm/s"]
+    body = []
+    for r in rows:
+        fault = r.get("fault") or ""
+        amp = r.get("amp_1x_mm_s")
+        amp = f"{amp:.4g} {fault}" if isinstance(amp, (int, float)) and amp == amp else "-"
+        rms = r.get("velocity_rms_mm_s")
+        rms = f"{rms:.4g}" if isinstance(rms, (int, float)) and rms == rms else "-"
+        state = "ok" if r.get("ok") else f"{r.get('error_type')}: {str(r.get('message'))[:60]}"
+        body.append(([str(r.get("case_id", ""))] + [cell(c, r) for c in axes] + [amp, rms],
+                     state))
+    widths = [max([len(h)] + [len(b[0][i]) for b in body]) for i, h in enumerate(head)]
+
+    def line(cells, state):
+        left = f"{cells[0]:<{widths[0]}}"
+        rest = " ".join(f"{c:>{w}}" for c, w in zip(cells[1:], widths[1:]))
+        return f"  {left} {rest}  {state}"
+
+    return [line(head, "status")] + [line(c, s) for c, s in body]
+
+
+_STATS_LIKE = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
+               "newton_fails", "newton_iters", "lin_setups", "reinits", "wall_s")
+
 
 def _params_of(row):
-    stats_like = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
-                  "newton_fails", "newton_iters", "lin_setups", "reinits", "wall_s")
     metric_like = set(nan_metrics(50))
     return {k: v for k, v in row.items()
-            if k not in _NON_PARAMS and k not in stats_like and k not in metric_like
+            if k not in _NON_PARAMS and k not in _STATS_LIKE and k not in metric_like
             and not k.startswith("amp_")}
 
 
