@@ -31,7 +31,7 @@ a single run). viz never changes that setting for you.
 from __future__ import annotations
 
 _RERUN = ("write_rrd", "RerunObserver", "blueprint", "DEFAULT_EXAGGERATION", "ENTITIES",
-          "spectrum_bands", "to_ns")
+          "spectrum_bands", "band_families", "to_ns")
 _VIEWER = ("view", "ViewerProcess", "rerun_executable")
 _FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
             "ball_load_polar_png", "write_figures")

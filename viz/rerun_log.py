@@ -26,11 +26,12 @@ entity                         archetype           content
                                                    time-varying then, static otherwise
 ``forces/inner/ball_<i>``      Scalars             inner-race contact force of ball i, N
 ``forces/outer/ball_<i>``      Scalars             outer-race contact force of ball i, N
-``forces/events``              Scalars (points)    one point per defect entry/exit of the output
-                                                   span at its exact time, value: that ball's
-                                                   force on the defective race just after the
-                                                   event, N (entry: the force collapses; exit:
-                                                   the impact)
+``forces/<race>/events``       Scalars (points)    one point per entry/exit of a defect on that
+                                                   race (inner or outer), in the output span, at
+                                                   its exact time, on that race's force plot;
+                                                   value: that ball's force on the race just
+                                                   after the event, N (entry: the force
+                                                   collapses; exit: the impact)
 ``events/log``                 TextLog             one line per entry (INFO) and exit (DEBUG):
                                                    ball, race, defect, t (ns), forces; every event
                                                    of Result.events, the settling ones included
@@ -41,6 +42,12 @@ entity                         archetype           content
                                                    instrument (Result.spectrum(fs=1000)), mm/s
 ``spectra/envelope``           BarChart static     envelope spectrum of the housing acceleration
                                                    at the output rate, m/s^2, 0 .. 500 Hz
+``spectra/<kind>/<family>``    BarChart static     the fault-band lines on each spectrum: one bar
+                                                   per carrier band (harmonics, no sidebands) of
+                                                   the family, as wide as the band, as tall as
+                                                   the spectrum; families: the defects' (BPFO
+                                                   outer, BPFI inner; both when healthy) and
+                                                   the shaft harmonics ``fr``
 ``spectra/peaks``              TextDocument        labelled peaks of both spectra (fault bands of
                                                    :func:`spectrum_bands`)
 ``info``                       TextDocument        the scenario, units and this legend
@@ -53,6 +60,9 @@ are magnified by ``exaggeration`` (default :data:`DEFAULT_EXAGGERATION` = 200: 1
 
 The ring animation is logged at the full output rate by default, as partitioned Points2D
 columns (one ``send_columns`` call per chunk); ``ring_every=k`` keeps every k-th output sample.
+
+The stored blueprint opens the recording paused at its start (``TimePanel(play_state=
+"paused")``: the time cursor starts at the first sample instead of following the end).
 """
 from __future__ import annotations
 
@@ -89,15 +99,33 @@ def to_ns(t):
     return np.rint(np.asarray(t, float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
-def ENTITIES(nb, defects=True, spectra=True):
-    """The entity paths a recording of ``nb`` balls holds (without the leading slash)."""
+RACES = ("inner", "outer")
+SPECTRA = ("velocity", "envelope")
+DEFECT_FAMILY = {"outer": "BPFO", "inner": "BPFI"}
+# the fault-band families' colours, those of the figures (viz.figures.FAMILY_COLOURS)
+BAND_RGB = {"fr": (127, 127, 127), "FTF": (148, 103, 189), "BSF": (44, 160, 44),
+            "BPFO": (214, 39, 40), "BPFI": (31, 119, 180)}
+
+
+def band_families(scenario):
+    """The fault-band families drawn on the spectra: the shaft harmonics and the families of
+    the scenario's defects (BPFO outer race, BPFI inner race; both for a healthy bearing)."""
+    races = {d.race for d in scenario.defects} or set(RACES)
+    return ["fr"] + [DEFECT_FAMILY[r] for r in ("outer", "inner") if r in races]
+
+
+def ENTITIES(nb, defects=True, spectra=True, families=()):
+    """The entity paths a recording of ``nb`` balls holds (without the leading slash);
+    ``families``: the fault-band lines on the spectra (:func:`band_families`)."""
     out = ["ring/races", "ring/balls"]
     if defects:
         out.append("ring/defects")
-    out += [f"forces/{race}/ball_{i}" for race in ("inner", "outer") for i in range(nb)]
-    out += ["forces/events", "events/log", *BODY_SIGNALS, "info"]
+    out += [f"forces/{race}/ball_{i}" for race in RACES for i in range(nb)]
+    out += [f"forces/{race}/events" for race in RACES]
+    out += ["events/log", *BODY_SIGNALS, "info"]
     if spectra:
         out += ["spectra/velocity", "spectra/envelope", "spectra/peaks"]
+        out += [f"spectra/{kind}/{fam}" for kind in SPECTRA for fam in families]
     return out
 
 
@@ -151,7 +179,8 @@ def ring_xy(radius, angle):
 
 def blueprint(exaggeration=DEFAULT_EXAGGERATION):
     """The default layout: ring view and event log | force plots and housing/shaft signals |
-    spectra and peak table. ``sim_time`` is the selected timeline."""
+    spectra (with their fault-band lines) and peak table. ``sim_time`` is the selected
+    timeline, paused at the start of the recording."""
     import rerun.blueprint as rrb
 
     signals = rrb.Tabs(
@@ -171,11 +200,10 @@ def blueprint(exaggeration=DEFAULT_EXAGGERATION):
                 row_shares=[3, 1],
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/forces", name="Outer-race contact forces (N)",
-                                   contents=["/forces/outer/**", "/forces/events"],
+                # each race's plot holds its own defects' events (forces/<race>/events)
+                rrb.TimeSeriesView(origin="/forces/outer", name="Outer-race contact forces (N)",
                                    plot_legend=rrb.PlotLegend(visible=False)),
-                rrb.TimeSeriesView(origin="/forces", name="Inner-race contact forces (N)",
-                                   contents=["/forces/inner/**", "/forces/events"],
+                rrb.TimeSeriesView(origin="/forces/inner", name="Inner-race contact forces (N)",
                                    plot_legend=rrb.PlotLegend(visible=False)),
                 signals,
             ),
@@ -189,7 +217,8 @@ def blueprint(exaggeration=DEFAULT_EXAGGERATION):
             ),
             column_shares=[2, 3, 2],
         ),
-        rrb.TimePanel(timeline=TIMELINE),
+        # paused: the viewer opens at the first sample, not following the end of the data
+        rrb.TimePanel(timeline=TIMELINE, play_state="paused"),
         collapse_panels=True,
     )
 
@@ -381,6 +410,19 @@ class RerunObserver:
         return False
 
     # ----- pieces ----------------------------------------------------------------------------
+    def _log_band_lines(self, entity, bands, top, fmax):
+        """The fault-band lines of a spectrum: per family a BarChart child of the spectrum's
+        entity (so the spectrum's view shows it), one bar per band, as wide as the band and as
+        tall as the spectrum's largest value, semi-transparent in the family's colour."""
+        import rerun as rr
+        height = top if top > 0 else 1.0
+        for fam, (centres, widths) in band_lines(bands, band_families(self.scenario),
+                                                 fmax).items():
+            self._rec.log(f"{entity}/{fam}",
+                          rr.BarChart(np.full(centres.size, height), abscissa=centres,
+                                      widths=widths.astype(np.float32),
+                                      color=(*BAND_RGB[fam], 150)), static=True)
+
     def _log_static(self):
         import rerun as rr
 
@@ -405,8 +447,10 @@ class RerunObserver:
                 rec.log(f"forces/{race}/ball_{i}",
                         rr.SeriesLines(names=f"ball {i} {race} (N)", colors=ball_colour(i),
                                        widths=1.0), static=True)
-        rec.log("forces/events", rr.SeriesPoints(names="defect entry/exit", colors=(255, 40, 200),
-                                                 markers="cross", marker_sizes=4.0), static=True)
+        for race in RACES:
+            rec.log(f"forces/{race}/events",
+                    rr.SeriesPoints(names=f"{race}-race defect entry/exit", colors=(255, 40, 200),
+                                    markers="cross", marker_sizes=4.0), static=True)
         for ent, (body, qty, _scale, unit) in BODY_SIGNALS.items():
             rec.log(ent, rr.SeriesLines(names=f"{body} {qty} ({unit})", widths=1.0,
                                         colors=BODY_COLOURS[body]), static=True)
@@ -464,8 +508,9 @@ class RerunObserver:
 
     def _log_events(self, ev):
         """All events go to ``events/log``; those inside the output span (not the settling,
-        which has no force trace) also go to ``forces/events``. Both carry the ``event``
-        sequence number (the index into Result.events)."""
+        which has no force trace) also go to ``forces/<race>/events``, the force plot of the
+        race whose defect it is. Both carry the ``event`` sequence number (the index into
+        Result.events)."""
         import rerun as rr
 
         n = len(ev)
@@ -484,13 +529,15 @@ class RerunObserver:
             indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)),
                      rr.TimeColumn(EVENT_TIMELINE, sequence=seq)],
             columns=rr.TextLog.columns(text=texts, level=levels))
-        keep = np.zeros(n, bool) if t_first is None else ev.t >= t_first
-        if keep.any():
-            self._rec.send_columns(
-                "forces/events",
-                indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t[keep])),
-                         rr.TimeColumn(EVENT_TIMELINE, sequence=seq[keep])],
-                columns=rr.Scalars.columns(scalars=after[keep]))
+        in_span = np.zeros(n, bool) if t_first is None else ev.t >= t_first
+        for code, race in enumerate(RACES):               # race 0 inner, 1 outer
+            keep = in_span & (ev.race == code)
+            if keep.any():
+                self._rec.send_columns(
+                    f"forces/{race}/events",
+                    indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t[keep])),
+                             rr.TimeColumn(EVENT_TIMELINE, sequence=seq[keep])],
+                    columns=rr.Scalars.columns(scalars=after[keep]))
         self._n_events += n
 
     def _log_spectra(self, result):
@@ -506,8 +553,10 @@ class RerunObserver:
             f, A = result.spectrum(fs=fsi)
             rec.log("spectra/velocity", rr.BarChart(A, abscissa=f, color=(90, 170, 255)),
                     static=True)
+            bands = spectrum_bands(result, fsi / 2, fsi)
+            self._log_band_lines("spectra/velocity", bands, float(A.max()), fsi / 2)
             md += _peak_md(f"Velocity spectrum at {fsi:g} Hz (mm/s), df = {f[1] - f[0]:.3g} Hz",
-                           peak_table(f, A, spectrum_bands(result, fsi / 2, fsi)))
+                           peak_table(f, A, bands))
         except Exception as exc:  # too short a record, failed run: say so, keep the file
             md += [f"velocity spectrum unavailable: {exc}", ""]
         try:
@@ -515,10 +564,12 @@ class RerunObserver:
             keep = f <= self.envelope_fmax
             rec.log("spectra/envelope", rr.BarChart(A[keep], abscissa=f[keep],
                                                     color=(255, 170, 60)), static=True)
+            bands = spectrum_bands(result, self.envelope_fmax, result.fs)
+            self._log_band_lines("spectra/envelope", bands, float(A[keep].max()),
+                                 self.envelope_fmax)
             md += _peak_md(f"Envelope spectrum of housing acceleration (m/s²), "
                            f"df = {f[1] - f[0]:.3g} Hz",
-                           peak_table(f[keep], A[keep],
-                                      spectrum_bands(result, self.envelope_fmax, result.fs)))
+                           peak_table(f[keep], A[keep], bands))
         except Exception as exc:
             md += [f"envelope spectrum unavailable: {exc}", ""]
         fr = result.scenario.frequencies()
@@ -526,6 +577,18 @@ class RerunObserver:
                ", ".join(f"{k} {v:.2f}" for k, v in fr.items())]
         rec.log("spectra/peaks", rr.TextDocument("\n".join(md), media_type="text/markdown"),
                 static=True)
+
+
+def band_lines(bands, families, fmax):
+    """{family: (centres, widths)} of the carrier bands (harmonics; sidebands left out) of
+    ``families`` up to ``fmax`` Hz: the fault-band lines of a spectrum, Hz."""
+    out = {}
+    for fam in families:
+        sel = [b for b in bands if b.family == fam and b.centre <= fmax
+               and "+" not in b.label and "-" not in b.label]
+        if sel:
+            out[fam] = (np.array([b.centre for b in sel]), np.array([b.hi - b.lo for b in sel]))
+    return out
 
 
 def _peak_md(title, table, top=12):

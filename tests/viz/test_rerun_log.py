@@ -35,10 +35,12 @@ def test_core_and_viz_import_without_rerun_or_matplotlib():
 def test_entity_paths_all_present(store, result):
     import viz
     paths = set(store.schema().entity_paths())
-    expected = {"/" + e for e in viz.ENTITIES(result.nb)}
+    expected = {"/" + e for e in viz.ENTITIES(result.nb,
+                                              families=viz.band_families(result.scenario))}
     assert expected <= paths, sorted(expected - paths)
     for must in ("/ring/races", "/ring/balls", "/ring/defects", "/forces/inner/ball_0",
-                 f"/forces/outer/ball_{result.nb - 1}", "/forces/events", "/events/log",
+                 f"/forces/outer/ball_{result.nb - 1}", "/forces/outer/events",
+                 "/forces/inner/events", "/events/log", "/spectra/velocity/BPFO",
                  "/housing/x", "/housing/v", "/housing/a", "/shaft/x", "/shaft/v", "/shaft/a",
                  "/spectra/velocity", "/spectra/envelope", "/spectra/peaks"):
         assert must in paths
@@ -107,14 +109,17 @@ def test_every_event_appears_once_at_its_exact_time(store, result):
         assert s.startswith(ev.label(j)), (j, s)
         assert f"t = {ev.t[j]:.9f} s" in s
         assert ("outer" if ev.race[j] else "inner") in s and f"ball {ev.ball[j]}" in s
-    # the event markers on the force plots: every event of the output span, once
+    # the event markers on the force plots: every event of the output span, once (this outer
+    # defect's: all on the outer-race plot)
     in_span = ev.t >= result.t[0]
-    dfe = frame(store, "/forces/events", index="event")
+    assert np.all(ev.race == 1)
+    dfe = frame(store, "/forces/outer/events", index="event")
     np.testing.assert_array_equal(dfe["event"].to_numpy(), np.nonzero(in_span)[0])
     te = dfe["sim_time"].to_numpy().astype("timedelta64[ns]").astype(np.int64)
     np.testing.assert_array_equal(te, ns(ev.t[in_span]))
-    after = np.where(ev.race == 0, ev.f_in_after, ev.f_out_after)[in_span]
-    np.testing.assert_array_equal([c[0] for c in dfe["/forces/events:Scalars:scalars"]], after)
+    after = ev.f_out_after[in_span]
+    np.testing.assert_array_equal(
+        [c[0] for c in dfe["/forces/outer/events:Scalars:scalars"]], after)
 
 
 def test_spectra_and_peak_labels(store, result):
@@ -168,14 +173,14 @@ def test_blueprint_is_stored(rr, rrd_path):
 
 # ----------------------------------------------------------------------------- streaming
 
-def _all_tables(store, nb):
+def _all_tables(store, nb, families=()):
     """Every entity of a recording as arrow tables, on each index it has."""
     import viz
     out = {}
-    for e in viz.ENTITIES(nb):
+    for e in viz.ENTITIES(nb, families=families):
         ent = "/" + e
-        for index in ("sim_time", None) + (("event",) if e in ("events/log", "forces/events")
-                                            else ()):
+        for index in ("sim_time", None) + (("event",) if e == "events/log" or
+                                            e.endswith("/events") else ()):
             out[ent, index] = store.reader(index=index, contents=ent).to_arrow_table()
     return out
 
@@ -190,8 +195,9 @@ def test_streaming_during_a_solve_equals_writing_the_result(rr, tmp_path, solver
         r = simulate(solver=solver, duration=0.05, settle=0.02, output_rate=20000.0,
                      observer=obs, chunk=300)
     written = viz.write_rrd(r, tmp_path / "written.rrd")  # other chunking (4096)
-    a = _all_tables(rr.chunk.RrdReader(streamed).stream().collect(), r.nb)
-    b = _all_tables(rr.chunk.RrdReader(written).stream().collect(), r.nb)
+    fam = viz.band_families(r.scenario)
+    a = _all_tables(rr.chunk.RrdReader(streamed).stream().collect(), r.nb, fam)
+    b = _all_tables(rr.chunk.RrdReader(written).stream().collect(), r.nb, fam)
     assert a.keys() == b.keys()
     for k in a:
         assert a[k].equals(b[k]), k
