@@ -45,7 +45,16 @@ OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film
                  "centrifugal")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
-RUN_DEFAULTS = {"solver": "cvode", "duration": 1.0, "settle": 0.2, "output_rate": 20000.0}
+def _run_defaults():
+    """The run fields' defaults: those of :func:`solvers.simulate` (stated once there)."""
+    import inspect
+
+    from solvers.api import simulate
+    sig = inspect.signature(simulate).parameters
+    return {k: sig[k].default for k in RUN_FIELDS}
+
+
+RUN_DEFAULTS = _run_defaults()
 
 
 def _sub_fields(prefix):

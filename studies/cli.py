@@ -16,44 +16,82 @@ import numpy as np
 from bearing_cy._io import atomic_path, atomic_write
 from bearing_cy._validate import close_matches
 from bearing_cy.units import G, rpm_of
-from solvers.options import DEFAULT_RTOL, OPTIONS, SOLVERS
+from solvers.options import DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, SOLVERS
+
+from .cases import RUN_DEFAULTS
+from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
+
+RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 samples at 1 kHz
 
 
 # ----------------------------------------------------------------------------------------------
+def scenario_defaults():
+    """The scenario flags' defaults in CLI units, read from ``Scenario()`` (the paper's default
+    case, stated once there) through the aliases of :mod:`bearing_cy.units`."""
+    from bearing_cy.scenario import Scenario
+    from bearing_cy.units import ALIASES
+    s = Scenario()
+    d = s.defects[0]
+    o = s.options
+
+    def cli(name, si_value):
+        return float(f"{si_value / ALIASES[name][1]:.12g}")   # 1500, not 1499.9999999999998
+
+    return {"bearing": s.bearing.name, "rpm": cli("rpm", s.speed),
+            "load_kg": cli("load_kg", s.load), "race": d.race,
+            "width_mm": cli("width_mm", d.width), "depth_mm": cli("depth_mm", d.depth),
+            "angle_deg": cli("angle_deg", d.angle), "unbalance_gmm": cli("unbalance_gmm",
+                                                                         s.unbalance),
+            "housing": o.housing, "dry_damping": o.dry_damping,
+            "film_coupling": o.film_coupling, "ehl": o.ehl}
+
+
 def _scenario_args(ap):
+    from bearing_cy.geometry import preset_names
+    from bearing_cy.scenario import DRY_LAWS
+    D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
-    g.add_argument("--bearing", default="shah2019",
-                   help="bearing preset: shah2019 (default), skf6205, skf6203")
-    g.add_argument("--rpm", type=float, default=1500.0, help="shaft speed, rpm (default 1500)")
+    g.add_argument("--bearing", default=D["bearing"],
+                   help=f"bearing preset: {', '.join(preset_names())} (default %(default)s)")
+    g.add_argument("--rpm", type=float, default=D["rpm"],
+                   help="shaft speed, rpm (default %(default)g)")
     ld = g.add_mutually_exclusive_group()
     ld.add_argument("--load-kg", type=float, default=None,
-                    help="applied radial load as a hanging mass, kg (default 22)")
+                    help=f"applied radial load as a hanging mass, kg (default {D['load_kg']:g})")
     ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
     g.add_argument("--defect", action="append", choices=("none", "inner", "outer"), default=None,
-                   help="defect race (repeat for several defects; default outer)")
+                   help=f"defect race (repeat for several defects; default {D['race']})")
     g.add_argument("--width-mm", type=float, action="append", default=None,
-                   help="defect width, mm (default 0.5; one per --defect or one for all)")
+                   help=f"defect width, mm (default {D['width_mm']:g}; one per --defect or one "
+                        f"for all)")
     g.add_argument("--depth-mm", type=float, action="append", default=None,
-                   help="defect depth, mm (default 0.1)")
+                   help=f"defect depth, mm (default {D['depth_mm']:g})")
     g.add_argument("--angle-deg", type=float, action="append", default=None,
-                   help="defect centre from the load-zone centre, degrees (default 0)")
+                   help=f"defect centre from the load-zone centre, degrees (default "
+                        f"{D['angle_deg']:g})")
     lub = g.add_mutually_exclusive_group()
     lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
                      help="EHL film on the contacts (grease defaults of docs/model.md)")
     lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
-    g.add_argument("--housing", choices=("hanging", "grounded"), default="hanging",
-                   help="hanging: carried by the bearing (default); grounded: the printed model")
+    g.add_argument("--housing", choices=("hanging", "grounded"), default=D["housing"],
+                   help="hanging: carried by the bearing; grounded: the printed model (default "
+                        "%(default)s)")
     g.add_argument("--no-weights", action="store_true",
                    help="leave out the housing and hanger weights and gravity")
     g.add_argument("--centrifugal", action="store_true", help="centrifugal force on the balls")
-    g.add_argument("--unbalance-gmm", type=float, default=0.0,
-                   help="shaft unbalance m*e, g*mm (default 0)")
-    g.add_argument("--dry-damping", choices=("tangent", "sqrt", "hunt_crossley", "none"),
-                   default="tangent", help="dry contact damping law (default tangent)")
+    g.add_argument("--unbalance-gmm", type=float, default=D["unbalance_gmm"],
+                   help="shaft unbalance m*e, g*mm (default %(default)g)")
+    g.add_argument("--dry-damping", choices=DRY_LAWS, default=D["dry_damping"],
+                   help="dry contact damping law (default %(default)s)")
     g.add_argument("--damping-value", type=float, default=None,
-                   help="dry damping coefficient in the law's SI unit (tangent: s, default 1e-5)")
-    g.add_argument("--film-coupling", choices=("series", "paper"), default="series")
-    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default="instantaneous")
+                   help="dry damping coefficient in the law's SI unit (default: the law's, "
+                        "tangent 1e-5 s; bearing_cy.Options)")
+    g.add_argument("--film-coupling", choices=("series", "paper"), default=D["film_coupling"],
+                   help="film and Hertz contact: in series, or the printed sum (default "
+                        "%(default)s)")
+    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default=D["ehl"],
+                   help="film coefficients follow each contact's load, or frozen at the static "
+                        "Q_max (default %(default)s)")
 
 
 def _listarg(vals, i, default):
@@ -77,10 +115,12 @@ def scenario_from_args(a):
                              f"[0, {hi:.6g}]")
     if a.rpm <= 0 or not math.isfinite(a.rpm):
         raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range (0, 95000]")
-    races = a.defect if a.defect else ["outer"]
+    D = scenario_defaults()
+    races = a.defect if a.defect else [D["race"]]
     defects = [] if "none" in races else [
-        {"race": race, "width_mm": _listarg(a.width_mm, i, 0.5),
-         "depth_mm": _listarg(a.depth_mm, i, 0.1), "angle_deg": _listarg(a.angle_deg, i, 0.0)}
+        {"race": race, "width_mm": _listarg(a.width_mm, i, D["width_mm"]),
+         "depth_mm": _listarg(a.depth_mm, i, D["depth_mm"]),
+         "angle_deg": _listarg(a.angle_deg, i, D["angle_deg"])}
         for i, race in enumerate(races)]
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
               "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
@@ -89,7 +129,7 @@ def scenario_from_args(a):
     if a.load_n is not None:
         params["load_n"] = a.load_n
     else:
-        params["load_kg"] = 22.0 if a.load_kg is None else a.load_kg
+        params["load_kg"] = D["load_kg"] if a.load_kg is None else a.load_kg
     if not defects:
         return scenario_of({**params, "race": "none"})
     s = scenario_of({**params, **defects[0]})
@@ -444,22 +484,28 @@ def _sweep_args(w):
     g.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"), default=None,
                    help="grid axis: dry and/or lubricated contacts")
     r = w.add_argument_group("run (given here, these override the TOML file)")
+    R = RUN_DEFAULTS
     r.add_argument("--solver", choices=SOLVERS, default=None,
-                   help="default cvode")
+                   help=f"integrator (default {R['solver']})")
     r.add_argument("--duration", type=float, default=None,
-                   help="simulated s per case after settling (default 1.0)")
-    r.add_argument("--settle", type=float, default=None, help="settling s per case (default 0.2)")
-    r.add_argument("--output-rate", type=float, default=None, help="output rate, Hz (20000)")
+                   help=f"simulated s per case after settling (default {R['duration']:g})")
+    r.add_argument("--settle", type=float, default=None,
+                   help=f"settling s per case (default {R['settle']:g})")
+    r.add_argument("--output-rate", type=float, default=None,
+                   help=f"output rate, Hz (default {R['output_rate']:g})")
     r.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
-    r.add_argument("--dt", type=float, default=None, help="RK4 step, s")
+    r.add_argument("--dt", type=float, default=None,
+                   help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
+                        f"lubricated)")
     r.add_argument("--max-steps", type=int, default=None, help="cvode max_num_steps")
     x = w.add_argument_group("execution and outputs")
     x.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     x.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on this Dask distributed scheduler (tcp://host:8786) instead")
     x.add_argument("--out", default="sweep_out",
-                   help="output folder: sweep.parquet (resumable), sweep.csv, results/, sweep.png")
+                   help="output folder: sweep.parquet (resumable), sweep.csv, results/, sweep.png "
+                        "(default %(default)s)")
     x.add_argument("--csv", action="store_true", help="also write sweep.csv")
     x.add_argument("--png", action="store_true",
                    help="also draw sweep.png (1x fault amplitude against width, per load)")
@@ -469,17 +515,19 @@ def _sweep_args(w):
                    help="recompute the cases the table records as failed")
     x.add_argument("--max-cases", type=int, default=None,
                    help="compute at most this many new cases now (resume later)")
-    x.add_argument("--fs-instrument", type=float, default=1000.0,
-                   help="instrument rate of the amplitude columns, Hz (default 1000)")
+    x.add_argument("--fs-instrument", type=float, default=INSTRUMENT_FS,
+                   help="instrument rate of the amplitude columns, Hz (default %(default)g)")
     x.add_argument("--harmonics", type=int, default=3,
-                   help="fault-frequency harmonics in the table (default 3)")
-    x.add_argument("--no-progress", action="store_true")
+                   help="fault-frequency harmonics in the table (default %(default)s)")
+    x.add_argument("--no-progress", action="store_true", help="no progress bar")
     d = w.add_argument_group("dataset export (ML): windowed, labelled housing signals")
     d.add_argument("--dataset", default=None, metavar="DIR",
                    help="write DIR/<case_id>.npz and DIR/index.parquet (schema: README, Sweeps)")
     d.add_argument("--dataset-rate", type=float, default=20000.0,
-                   help="sample rate of the dataset signals, Hz (default 20000; <= output rate)")
-    d.add_argument("--window", type=int, default=2048, help="samples per window (default 2048)")
+                   help="sample rate of the dataset signals, Hz (default %(default)g; <= output "
+                        "rate)")
+    d.add_argument("--window", type=int, default=2048,
+                   help="samples per window (default %(default)s)")
     d.add_argument("--hop", type=int, default=None,
                    help="samples between window starts (default: the window, no overlap)")
     d.add_argument("--channels", nargs="+", choices=("acceleration", "velocity", "displacement"),
@@ -502,28 +550,41 @@ def _reject_unknown(ap, a, extra):
 
 
 def _reproduce(a):
-    """``bearing-cy reproduce shah2019``: the paper's study, its report and figures."""
+    """``bearing-cy reproduce shah2019``: the paper's study, its report and figures. It writes
+    into ``--out`` (default ``out/reproduction``: never over the committed report unless asked
+    with ``--out docs/reproduction``) and says where."""
     import time
-    from .shah2019 import report_from, reproduce, write_report
+    from .shah2019 import (DEFAULT_OUT, committed_report_dir, has_run, report_from, reproduce,
+                           write_report)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
+    out = a.out if a.out is not None else DEFAULT_OUT
+    where = os.path.abspath(out)
     if a.report_only:
-        doc, paths = report_from(a.out)
-        print(f"re-analysed {len(doc['cases'])} stored cases; wrote "
-              f"{', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+        # the stored run: in --out if it holds one, else the report committed with this
+        # checkout (found from the package, wherever this runs)
+        source = out if has_run(out) else committed_report_dir()
+        if source is None:
+            raise FileNotFoundError(
+                f"--report-only: no stored run (results.json and spectra.npz) in {where}, and "
+                f"this installation has no committed docs/reproduction; give --out DIR of a "
+                f"run of bearing-cy reproduce")
+        doc, paths = report_from(out, source=source)
+        print(f"re-analysed {len(doc['cases'])} stored cases of {os.path.abspath(source)}; "
+              f"wrote {', '.join(os.path.basename(p) for p in paths)} to {where}")
         return 0
     t0 = time.perf_counter()
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
                              scheduler=a.scheduler)
-    paths = write_report(doc, spectra, a.out)
+    paths = write_report(doc, spectra, out)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
           f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
           f"{time.perf_counter() - t0:.1f} s in all")
     for c in doc["claims"]:
         print(f"  {c['n']}. {c['verdict']:<9} {c['number']}")
-    print(f"wrote {', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+    print(f"wrote {', '.join(os.path.basename(p) for p in paths)} to {where}")
     return 0
 
 
@@ -546,20 +607,26 @@ def build_parser():
     d.add_argument("--json", action="store_true", help="print JSON in SI units")
     s = sub.add_parser("simulate", help="simulate a scenario and write its outputs")
     _scenario_args(s)
-    s.add_argument("--solver", choices=SOLVERS, default="cvode")
-    s.add_argument("--duration", type=float, default=1.0,
-                   help="simulated time after settling, s (default 1.0; 4.1 gives the paper's "
-                        "4096 samples at 1 kHz)")
-    s.add_argument("--settle", type=float, default=0.2, help="settling time discarded, s")
-    s.add_argument("--output-rate", type=float, default=20000.0, help="output rate, Hz")
+    R = RUN_DEFAULTS
+    s.add_argument("--solver", choices=SOLVERS, default=R["solver"],
+                   help="integrator (default %(default)s)")
+    s.add_argument("--duration", type=float, default=R["duration"],
+                   help=f"simulated time after settling, s (default %(default)g; "
+                        f"{RECORD_S:g} gives the paper's record of {RECORD_SAMPLES} samples at "
+                        f"{INSTRUMENT_FS:g} Hz)")
+    s.add_argument("--settle", type=float, default=R["settle"],
+                   help="settling time discarded, s (default %(default)g)")
+    s.add_argument("--output-rate", type=float, default=R["output_rate"],
+                   help="output rate, Hz (default %(default)g)")
     s.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
-    s.add_argument("--atol", type=float, default=None, help="absolute tolerance, SI units")
+    s.add_argument("--atol", type=float, default=None,
+                   help="absolute tolerance, SI units (default: solvers.options.default_atol)")
     s.add_argument("--max-steps", type=int, default=None,
                    help="most internal steps between two outputs (cvode, sksundae)")
     s.add_argument("--dt", type=float, default=None,
-                   help="RK4 step, s (default 1e-6 dry, 2.5e-7 lubricated: the steps its "
-                        "spectrum needs)")
+                   help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
+                        f"lubricated: the steps its spectrum needs)")
     s.add_argument("--out", default=None,
                    help="output folder: summary.json, signal.npz, signal.csv, result.npz and "
                         "four PNG figures")
@@ -589,23 +656,31 @@ def build_parser():
     _sweep_args(w)
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
-    rp.add_argument("--out", default=os.path.join("docs", "reproduction"),
-                    help="report folder (default docs/reproduction)")
+    from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
+    rp.add_argument("--out", default=None,
+                    help=f"report folder (default {DEFAULT_OUT}, in the working folder; the "
+                         f"committed report is replaced only when asked: --out "
+                         f"docs/reproduction)")
     rp.add_argument("--reduced", action="store_true",
                     help="the CI-sized study (2 loads x 2 widths, short runs)")
     rp.add_argument("--duration", type=float, default=None,
-                    help="simulated s kept per case (default 4.2: 4096 samples at 1 kHz; "
-                         "reduced 0.1)")
+                    help=f"simulated s kept per case (default {DURATION_S['full']:g}: the "
+                         f"paper's record of {RECORD_S:g} s, {RECORD_SAMPLES} samples at "
+                         f"{INSTRUMENT_FS:g} Hz, and the anti-alias filter's margin; reduced "
+                         f"{DURATION_S['reduced']:g})")
     rp.add_argument("--settle", type=float, default=None,
-                    help="settling s discarded per case (default 0.2; reduced 0.05)")
+                    help=f"settling s discarded per case (default {SETTLE_S['full']:g}; reduced "
+                         f"{SETTLE_S['reduced']:g})")
     rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
     rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",
-                    help="re-analyse the stored results.json/spectra.npz in --out, no new runs")
-    rp.add_argument("--no-progress", action="store_true")
+                    help="re-analyse a stored run, no new simulations: results.json and "
+                         "spectra.npz in --out if it holds them, else the committed "
+                         "docs/reproduction of this checkout (found wherever this runs)")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")

@@ -18,12 +18,14 @@ Examples
 (20, 8)
 """
 from .claims import JUDGES, claims
-from .report import render, report_from, reproduce, write_report
+from .report import (DEFAULT_OUT, committed_report_dir, has_run, render, report_from, reproduce,
+                     write_report)
 from .study import (CLAIMS, PAPER, RULES, TREND_SHARE, case, case_summary, read_spectrum,
                     run_cases, scenario_of, study_cases)
 from .tables import analyse, figure_cases, frequency_table, physics, sensitivity
 
-__all__ = ["reproduce", "render", "write_report", "report_from", "analyse", "claims", "JUDGES",
+__all__ = ["reproduce", "render", "write_report", "report_from", "committed_report_dir", "has_run",
+           "DEFAULT_OUT", "analyse", "claims", "JUDGES",
            "study_cases", "run_cases", "case", "scenario_of", "case_summary", "read_spectrum",
            "figure_cases", "frequency_table", "physics", "sensitivity", "PAPER", "CLAIMS",
            "RULES", "TREND_SHARE"]

@@ -25,6 +25,12 @@ from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _
 from .tables import analyse, figure_cases
 
 
+# simulated s kept per case and s of settling, full and reduced study: 4.2 s holds the paper's
+# record of 4.096 s (4096 samples at 1 kHz) and the anti-alias filter's margin after it
+DURATION_S = {"full": 4.2, "reduced": 0.1}
+SETTLE_S = {"full": 0.2, "reduced": 0.05}
+
+
 def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
               speed_sweep=True, sensitivity=True, scheduler=None):
     """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
@@ -52,10 +58,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     >>> len(grid), sorted({c["race"] for c in grid})
     (20, ['inner', 'none', 'outer'])
     """
-    duration = check_real("duration", (0.1 if reduced else 4.2) if duration is None
-                          else duration, "s", 0.0, 1e3, lo_open=True)
-    settle = check_real("settle", (0.05 if reduced else 0.2) if settle is None else settle,
-                        "s", 0.0, 1e3)
+    size = "reduced" if reduced else "full"
+    duration = check_real("duration", DURATION_S[size] if duration is None else duration, "s",
+                          0.0, 1e3, lo_open=True)
+    settle = check_real("settle", SETTLE_S[size] if settle is None else settle, "s", 0.0, 1e3)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
@@ -373,15 +379,36 @@ def write_report(doc, spectra, out):
     return paths
 
 
-def report_from(out):
-    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``out``) and rewrite
-    its report and figures: the cases are not simulated again; the claims, tables and
-    explanations are recomputed from them with this package's rules."""
-    with open(os.path.join(out, "results.json")) as fh:
+DEFAULT_OUT = os.path.join("out", "reproduction")
+"""Where ``bearing-cy reproduce`` writes when not told (relative to the working folder; ``out/``
+is git-ignored): never over the committed report unless asked (``--out docs/reproduction``)."""
+
+
+def has_run(folder):
+    """Whether ``folder`` holds a stored run (``results.json`` and ``spectra.npz``)."""
+    return folder is not None and all(os.path.isfile(os.path.join(folder, f))
+                                      for f in ("results.json", "spectra.npz"))
+
+
+def committed_report_dir():
+    """The report committed with this checkout, ``docs/reproduction`` next to the packages
+    (found from this file, whatever the working folder), or None when this installation has
+    none (an installed wheel)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    folder = os.path.join(os.path.dirname(os.path.dirname(here)), "docs", "reproduction")
+    return folder if has_run(folder) else None
+
+
+def report_from(out, source=None):
+    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``source``, default
+    ``out``) and write its report and figures into ``out``: the cases are not simulated again;
+    the claims, tables and explanations are recomputed from them with this package's rules."""
+    source = out if source is None else source
+    with open(os.path.join(source, "results.json")) as fh:
         doc = json.load(fh)
     doc["paper"], doc["rules"] = PAPER, RULES
     analyse(doc)
-    with np.load(os.path.join(out, "spectra.npz")) as z:
+    with np.load(os.path.join(source, "spectra.npz")) as z:
         spectra = {k: z[k] for k in z.files}
     return doc, write_report(doc, spectra, out)
 
