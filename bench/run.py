@@ -423,82 +423,151 @@ def sweep_throughput(a, log):
 
 # ---------------------------------------------------------------------------------------------
 
+def _short(label):
+    """A solver's label for the figure: the method and its step, without the explanation."""
+    return (label.replace("solve_ivp LSODA", "LSODA").replace(" (Python callback)", " (py)")
+            .replace(" (NumPy RHS)", " (NumPy)").split(" (acc")[0].split(" (lar")[0]
+            .split(" (uns")[0])
+
+
+def _label_points(ax, pts, fontsize=7.5):
+    """Annotate points ``(x, y, text, colour)`` of a log-log axis so that no two labels and no
+    label and point overlap: each label starts to the right of its point and is pushed up or
+    down, in steps of its height, until its box is clear (the renderer measures the boxes)."""
+    from matplotlib.text import Text
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    placed = []
+    marker = []
+    for x, y, _, _ in pts:                 # the points themselves, ~6 px squares
+        px, py = ax.transData.transform((x, y))
+        marker.append((px - 4, py - 4, px + 4, py + 4))
+    order = sorted(range(len(pts)), key=lambda i: (-pts[i][1], pts[i][0]))
+    texts = [None] * len(pts)
+    for i in order:
+        x, y, text, colour = pts[i]
+        for k in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6):
+            ann = ax.annotate(text, (x, y), xytext=(6, 2 + 11 * k), textcoords="offset points",
+                              fontsize=fontsize, color=colour, va="center",
+                              arrowprops=dict(arrowstyle="-", lw=0.5, color=colour, alpha=0.6)
+                              if k else None)
+            ann.update_positions(renderer)
+            bb = Text.get_window_extent(ann, renderer)      # the text, not its leader line
+            box = (bb.x0 - 1, bb.y0 - 1, bb.x1 + 1, bb.y1 + 1)
+            clash = any(box[0] < o[2] and o[0] < box[2] and box[1] < o[3] and o[1] < box[3]
+                        for o in placed + marker)
+            inside = ax.bbox.x0 <= bb.x0 and bb.x1 <= ax.bbox.x1 + 40 and \
+                ax.bbox.y0 <= bb.y0 and bb.y1 <= ax.bbox.y1
+            if not clash and inside:
+                break
+            ann.remove()
+        else:
+            ann = ax.annotate(text, (x, y), xytext=(6, 2), textcoords="offset points",
+                              fontsize=fontsize, color=colour, va="center")
+            ann.update_positions(renderer)
+            bb = Text.get_window_extent(ann, renderer)
+            box = (bb.x0, bb.y0, bb.x1, bb.y1)
+        placed.append(box)
+        texts[i] = ann
+    return texts
+
+
 def plot(res, path):
+    """The benchmark figure: accuracy against cost (dry, lubricated: every solver and CVODE's
+    rtol curve, each point labelled without overlaps), the solvers side by side, cost against
+    ball count and against span. Drawn from the JSON alone (``--replot``)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(2, 2, figsize=(13, 9))
-    for c, tab in zip(("C0", "C1"), res["cases"]):
+    fig = plt.figure(figsize=(13, 13), layout="constrained")
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.15, 0.9, 1.0])
+    acc = [fig.add_subplot(gs[0, 0])]
+    acc.append(fig.add_subplot(gs[0, 1], sharey=acc[0]))
+    bars = fig.add_subplot(gs[1, :])
+    balls, span = fig.add_subplot(gs[2, 0]), fig.add_subplot(gs[2, 1])
+    floor = 1e-3
+    for ax, c, tab in zip(acc, ("C0", "C1"), res["cases"]):
         name = "lubricated" if tab["lubricated"] else "dry"
         rows = [r for r in tab["rows"] if r["status"] == 0]
         x = [r["wall_per_sim_s"] for r in rows]
-        y = [max(r["harmonic_err_max_pct"] or np.nan, 1e-3) for r in rows]
-        ax[0, 0].scatter(x, y, color=c, label=f"solvers, {name}")
-        for r, xi, yi in zip(rows, x, y):
-            ax[0, 0].annotate(r["label"].replace("solve_ivp LSODA", "LSODA")
-                              .replace(" (Python callback)", " (py)")
-                              .replace(" (NumPy RHS)", " (NumPy)").split(" (acc")[0]
-                              .split(" (lar")[0].split(" (uns")[0], (xi, yi), fontsize=7,
-                              color=c)
+        y = [max(r["harmonic_err_max_pct"] or np.nan, floor) for r in rows]
+        ax.scatter(x, y, color=c, zorder=3, label=f"solvers, {name}")
+        pts = [(xi, yi, _short(r["label"]), c) for r, xi, yi in zip(rows, x, y)]
         cur = res.get("rtol_curve", {}).get(name)
         if cur:
-            pts = [p for p in cur["points"] if p["status"] == 0]
-            ax[0, 0].plot([p["wall_per_sim_s"] for p in pts],
-                          [max(p["harmonic_err_max_pct"] or np.nan, 1e-3) for p in pts], "-",
-                          color=c, alpha=0.6, label=f"CVODE over rtol, {name}")
-            for p in pts:
-                ax[0, 0].annotate(f"{p['rtol']:g}", (p["wall_per_sim_s"],
-                                  max(p["harmonic_err_max_pct"] or np.nan, 1e-3)), fontsize=6)
-    ax[0, 0].axhline(1.0, color="k", lw=0.5, ls="--")
-    ax[0, 0].set(xscale="log", yscale="log", xlabel="wall time per simulated second, s",
-                 ylabel="max error of 1x-3x BPFO, %", title="accuracy against cost")
-    ax[0, 0].legend(fontsize=7)
+            cp = [p for p in cur["points"] if p["status"] == 0]
+            cx = [p["wall_per_sim_s"] for p in cp]
+            cy = [max(p["harmonic_err_max_pct"] or np.nan, floor) for p in cp]
+            ax.plot(cx, cy, "-", marker=".", color="0.35", alpha=0.8, zorder=2,
+                    label="CVODE over rtol")
+            pts += [(xi, yi, f"rtol {p['rtol']:g}", "0.35") for p, xi, yi in zip(cp, cx, cy)]
+        ax.axhline(1.0, color="k", lw=0.5, ls="--")
+        ax.set(xscale="log", yscale="log", xlabel="wall time per simulated second, s",
+               title=f"accuracy against cost, {name}")
+        ax.grid(alpha=0.25, which="both")
+        ax.legend(fontsize=7.5, loc="upper right")
+        # room for the labels right of the points; they are placed once the layout is fixed
+        lo, hi = ax.get_xlim()
+        ax.set_xlim(lo, hi * 6)
+        ax._bench_labels = pts
+    acc[0].set_ylabel("max error of 1x-3x BPFO against RK4 1e-7 s, %")
     labels, dry, lub = [], [], []
-    rows_d = {r["label"].split(" (accurate")[0].split(" (largest")[0]: r
-              for r in res["cases"][0]["rows"]}
-    rows_l = {r["label"].split(" (accurate")[0].split(" (largest")[0]: r
-              for r in res["cases"][1]["rows"]}
+    rows_d = {_short(r["label"]): r for r in res["cases"][0]["rows"]}
+    rows_l = {_short(r["label"]): r for r in res["cases"][1]["rows"]}
     for lab in dict.fromkeys(list(rows_d) + list(rows_l)):
         labels.append(lab)
         dry.append(rows_d[lab]["wall_per_sim_s"] if lab in rows_d else np.nan)
         lub.append(rows_l[lab]["wall_per_sim_s"] if lab in rows_l else np.nan)
     xx = np.arange(len(labels))
-    ax[0, 1].barh(xx - 0.2, dry, 0.4, label="dry")
-    ax[0, 1].barh(xx + 0.2, lub, 0.4, label="lubricated")
-    ax[0, 1].set_yticks(xx, labels, fontsize=6)
-    ax[0, 1].set(xscale="log", xlabel="wall time per simulated second, s",
-                 title="solvers side by side (one run)")
-    ax[0, 1].legend(fontsize=7)
+    bars.barh(xx - 0.2, dry, 0.4, label="dry", color="C0")
+    bars.barh(xx + 0.2, lub, 0.4, label="lubricated", color="C1")
+    for yy, vals in ((xx - 0.2, dry), (xx + 0.2, lub)):
+        for yi, v in zip(yy, vals):
+            if v == v:
+                bars.text(v * 1.08, yi, f"{v:.3g} s", va="center", fontsize=7)
+    bars.set_yticks(xx, labels, fontsize=8)
+    bars.set(xscale="log", xlabel="wall time per simulated second, s",
+             title="solvers side by side (one run; lower is faster)")
+    bars.set_xlim(right=max(v for v in dry + lub if v == v) * 4)
+    bars.legend(fontsize=8, loc="lower right")
     sc = res.get("scaling")
     if sc:
-        for lub, ls in ((False, "-"), (True, "--")):
+        for lub_, ls in ((False, "-"), (True, "--")):
             for solver, c in (("cvode", "C0"), ("rk4", "C3")):
-                pts = [p for p in sc["balls"] if p["lubricated"] == lub and p["solver"] == solver]
-                ax[1, 0].plot([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts],
-                              ls, marker="o", color=c,
-                              label=f"{solver} {'lubricated' if lub else 'dry'}")
+                pts = [p for p in sc["balls"] if p["lubricated"] == lub_ and p["solver"] == solver]
+                balls.plot([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                           ls, marker="o", color=c,
+                           label=f"{solver} {'lubricated' if lub_ else 'dry'}")
         nb = np.array([8, 32])
-        ax[1, 0].plot(nb, 0.05 * nb / 8, ":", color="gray", label="linear")
-        ax[1, 0].set(xscale="log", yscale="log", xlabel="balls",
-                     ylabel="wall per simulated second, s", title="cost against ball count")
-        ax[1, 0].legend(fontsize=7)
-        for lub, c in ((False, "C0"), (True, "C1")):
-            pts = [p for p in sc["duration"] if p["lubricated"] == lub]
-            ax[1, 1].plot([p["duration"] for p in pts], [p["wall_per_sim_s"] for p in pts],
-                          "-o", color=c, label=f"wall/sim s, {'lubricated' if lub else 'dry'}")
-        ax2 = ax[1, 1].twinx()
-        for lub, c in ((False, "C0"), (True, "C1")):
-            pts = [p for p in sc["duration"] if p["lubricated"] == lub]
+        balls.plot(nb, 0.05 * nb / 8, ":", color="gray", label="linear in balls")
+        balls.set(xscale="log", yscale="log", xlabel="balls",
+                  ylabel="wall per simulated second, s", title="cost against ball count")
+        balls.legend(fontsize=7.5)
+        for lub_, c in ((False, "C0"), (True, "C1")):
+            pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
+            span.plot([p["duration"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                      "-o", color=c, label=f"wall per sim s, {'lubricated' if lub_ else 'dry'}")
+        ax2 = span.twinx()
+        for lub_, c in ((False, "C0"), (True, "C1")):
+            pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
             ax2.plot([p["duration"] for p in pts], [p["peak_rss_mb"] for p in pts], ":s",
-                     color=c, alpha=0.6)
+                     color=c, alpha=0.6, label=f"peak RSS, {'lubricated' if lub_ else 'dry'}")
         ax2.set_ylabel("peak RSS, MB (dotted)")
-        ax[1, 1].set(xscale="log", xlabel="simulated span, s", ylabel="wall per simulated s",
-                     title="CVODE cost against span")
-        ax[1, 1].legend(fontsize=7)
-    fig.tight_layout()
+        span.set(xscale="log", xlabel="simulated span, s", ylabel="wall per simulated s",
+                 title="CVODE cost against span")
+        h1, l1 = span.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        span.legend(h1 + h2, l1 + l2, fontsize=7.5, loc="upper left")
+    # the layout first, then frozen: the labels are placed in its final pixels
+    fig.set_dpi(110)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+    for ax in acc:
+        _label_points(ax, ax._bench_labels)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return fig
 
 
 def main(argv=None):
@@ -516,10 +585,21 @@ def main(argv=None):
                     choices=["curve", "levers", "profile", "diagnostics", "rhs", "scaling",
                              "sweep"])
     ap.add_argument("--note", default="", help="free text stored in the JSON (e.g. what changed)")
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the PNG from the JSON (--json, default bench/results.json); "
+                         "no runs")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
         return _worker(json.loads(a.worker))
+    if a.replot:
+        jpath = a.json or os.path.join(HERE, "results.json")
+        with open(jpath) as fh:
+            res = json.load(fh)
+        ppath = a.png or os.path.join(ROOT, "docs", "figures", "bench.png")
+        plot(res, ppath)
+        print(f"redrew {ppath} from {jpath}")
+        return res
     if a.smoke:
         a.duration, a.settle, a.py_span, a.np_span = 0.02, 0.005, 0.02, 0.02
     jpath = a.json or os.path.join(HERE, "results.json")
