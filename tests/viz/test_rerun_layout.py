@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _rrd import frame
+from _rrd import barchart, frame
 
 
 def _bars(store, entity):
@@ -68,7 +68,7 @@ def test_fault_band_lines_on_both_spectra(mixed):
     # of bearing_cy.analysis.fault_bands (0.1 f_r by default)
     width = 0.1 * fr["fr"]
     for kind in ("velocity", "envelope"):
-        f_spec, A_spec = _bars_spectrum(st, f"/spectra/{kind}")
+        f_spec, A_spec = barchart(st, f"/spectra/{kind}")
         for fam, f0 in (("fr", fr["fr"]), ("BPFO", fr["bpfo"]), ("BPFI", fr["bpfi"])):
             centres, heights, widths = _bars(st, f"/spectra/{kind}/{fam}")
             k = np.arange(1, int(500.0 // f0) + 1)
@@ -87,13 +87,6 @@ def test_fault_band_lines_on_both_spectra(mixed):
     assert any(b.family == "BSF" for b in bands)           # drawn nowhere: not this defect's
     paths = set(st.schema().entity_paths())
     assert "/spectra/velocity/BSF" not in paths and "/spectra/velocity/FTF" not in paths
-
-
-def _bars_spectrum(st, entity):
-    tb = st.reader(index=None, contents=entity).to_arrow_table()
-    vals = tb.column(f"{entity}:BarChart:values").to_pylist()[0][0]["buffer"]
-    absc = tb.column(f"{entity}:BarChart:abscissa").to_pylist()[0][0]["buffer"]
-    return np.asarray(absc, float), np.asarray(vals, float)
 
 
 def test_only_the_defects_family_on_an_outer_race_recording(store, result):
