@@ -554,8 +554,13 @@ def _reproduce(a):
     into ``--out`` (default ``out/reproduction``: never over the committed report unless asked
     with ``--out docs/reproduction``) and says where."""
     import time
+
+    from solvers.progress import Progress, wanted
+
     from .shah2019 import (DEFAULT_OUT, committed_report_dir, has_run, report_from, reproduce,
                            write_report)
+    from .shah2019.report import REPORT_FILES
+    show = wanted(False if a.no_progress else None)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
     out = a.out if a.out is not None else DEFAULT_OUT
@@ -569,7 +574,8 @@ def _reproduce(a):
                 f"--report-only: no stored run (results.json and spectra.npz) in {where}, and "
                 f"this installation has no committed docs/reproduction; give --out DIR of a "
                 f"run of bearing-cy reproduce")
-        doc, paths = report_from(out, source=source)
+        with Progress(REPORT_FILES, "report", enabled=show) as bar:
+            doc, paths = report_from(out, source=source, progress=bar)
         print(f"re-analysed {len(doc['cases'])} stored cases of {os.path.abspath(source)}; "
               f"wrote {', '.join(os.path.basename(p) for p in paths)} to {where}")
         return 0
@@ -578,7 +584,8 @@ def _reproduce(a):
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
                              scheduler=a.scheduler)
-    paths = write_report(doc, spectra, out)
+    with Progress(REPORT_FILES, "report", enabled=show) as bar:     # the cases had theirs
+        paths = write_report(doc, spectra, out, progress=bar)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
           f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
           f"{time.perf_counter() - t0:.1f} s in all")

@@ -146,27 +146,34 @@ def speed_png(doc, path):
     return _save(fig, path)
 
 
-def report_figures(doc, spectra, out):
-    """Every figure of the reproduction report into ``out``; returns the paths."""
+def report_figures(doc, spectra, out, progress=None):
+    """Every figure of the reproduction report into ``out``; returns the paths. ``progress``: a
+    :class:`solvers.progress.Progress` stepped once per figure."""
     from pathlib import Path
     out = Path(out)
+    paths = []
+
+    def add(path):                # each figure written moves the bar on, named
+        paths.append(path)
+        if progress is not None:
+            progress.step(f"wrote {Path(path).name}")
+
     titles = {"8": "Paper's Fig. 8: healthy bearing, 1500 rpm, 12 kg",
               "9": "Paper's Fig. 9: inner race defect 0.3 mm, 1500 rpm, 12 kg",
               "21": "Paper's Fig. 21: outer race defect 0.3 mm, 1500 rpm, 22 kg"}
-    paths = []
     for fig, rows in figure_cases(doc).items():
         if rows:
-            paths.append(spectra_png(rows, spectra, out / f"fig{fig}_spectra.png", titles[fig]))
-    paths.append(_amp_grid(doc, out / "amplitude_vs_load.png", "load_kg", "width_mm",
-                           "applied radial load (kg)", lambda v: f"{v:g} mm",
-                           "Amplitude at the defect frequency against load (paper's Figs. 10, "
-                           "14-16, 25-28)"))
-    paths.append(_amp_grid(doc, out / "amplitude_vs_size.png", "width_mm", "load_kg",
-                           "defect width (mm)", lambda v: f"{v:g} kg",
-                           "Amplitude at the defect frequency against defect size (paper's "
-                           "Figs. 17-20, 29-31)"))
+            add(spectra_png(rows, spectra, out / f"fig{fig}_spectra.png", titles[fig]))
+    add(_amp_grid(doc, out / "amplitude_vs_load.png", "load_kg", "width_mm",
+                  "applied radial load (kg)", lambda v: f"{v:g} mm",
+                  "Amplitude at the defect frequency against load (paper's Figs. 10, 14-16, "
+                  "25-28)"))
+    add(_amp_grid(doc, out / "amplitude_vs_size.png", "width_mm", "load_kg",
+                  "defect width (mm)", lambda v: f"{v:g} kg",
+                  "Amplitude at the defect frequency against defect size (paper's Figs. 17-20, "
+                  "29-31)"))
     if doc.get("sensitivity"):
-        paths.append(sensitivity_png(doc, out / "sensitivity.png"))
+        add(sensitivity_png(doc, out / "sensitivity.png"))
     if doc.get("speed"):
-        paths.append(speed_png(doc, out / "amplitude_vs_speed.png"))
+        add(speed_png(doc, out / "amplitude_vs_speed.png"))
     return paths

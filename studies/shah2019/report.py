@@ -360,22 +360,30 @@ def _load(x):
     return "n/a" if not x else " ".join(f"{v:.2f}" for v in x)
 
 
-def write_report(doc, spectra, out):
+REPORT_FILES = 10      # results.json, spectra.npz, at most 7 figures, README.md: a bar's total
+
+
+def write_report(doc, spectra, out, progress=None):
     """Write ``results.json``, ``spectra.npz``, the figures and ``README.md`` into ``out``;
     returns the paths written. The README is rendered from the JSON as stored, before anything
-    is written (a failing render leaves the old report), and each file appears whole."""
+    is written (a failing render leaves the old report), and each file appears whole.
+    ``progress``: a :class:`solvers.progress.Progress` stepped once per file."""
+    step = progress.step if progress is not None else (lambda label=None, n=1: None)
     text = json.dumps(doc, indent=1, default=_json_default, allow_nan=True)
     readme = render(json.loads(text))      # render what is stored: the report is the JSON's
     os.makedirs(out, exist_ok=True)
     paths = [os.path.join(out, "results.json"), os.path.join(out, "spectra.npz")]
     with atomic_write(paths[0]) as fh:
         fh.write(text)
+    step("wrote results.json")
     with atomic_path(paths[1]) as tmp:
         np.savez_compressed(tmp, **spectra)
-    paths += [str(x) for x in report_figures(doc, spectra, out)]
+    step("wrote spectra.npz")
+    paths += [str(x) for x in report_figures(doc, spectra, out, progress=progress)]
     paths.append(os.path.join(out, "README.md"))
     with atomic_write(paths[-1]) as fh:
         fh.write(readme)
+    step("wrote README.md")
     return paths
 
 
@@ -399,7 +407,7 @@ def committed_report_dir():
     return folder if has_run(folder) else None
 
 
-def report_from(out, source=None):
+def report_from(out, source=None, progress=None):
     """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``source``, default
     ``out``) and write its report and figures into ``out``: the cases are not simulated again;
     the claims, tables and explanations are recomputed from them with this package's rules."""
@@ -410,7 +418,7 @@ def report_from(out, source=None):
     analyse(doc)
     with np.load(os.path.join(source, "spectra.npz")) as z:
         spectra = {k: z[k] for k in z.files}
-    return doc, write_report(doc, spectra, out)
+    return doc, write_report(doc, spectra, out, progress=progress)
 
 
 def _json_default(o):
