@@ -73,13 +73,14 @@ def test_one_bar_covers_the_run_the_files_and_the_figures(tmp_path, monkeypatch,
                  "--out", str(tmp_path / "run")]) == 0
     labels = [s for s, _ in seen]
     files = ["summary.json", "signal.npz", "signal.csv", "result.npz", "velocity_spectrum.png",
-             "envelope_spectrum.png", "housing_velocity.png", "ball_load_polar.png"]
+             "envelope_spectrum.png", "housing_velocity.png", "ball_load_polar.png",
+             "diagnosis.png"]
     assert labels[0] == "cvode" and labels[-1] == "done"
     assert [s for s in labels if s.startswith("writing ")] == [f"writing {f}" for f in files]
     frac = dict(seen)
     # the run fills its share, then each file moves the bar on; full only when all are written
     assert 0 < frac["writing summary.json"] < frac["writing velocity_spectrum.png"] \
-        < frac["writing ball_load_polar.png"] < 1.0
+        < frac["writing diagnosis.png"] < 1.0
     assert frac["done"] == pytest.approx(1.0)
     err = capsys.readouterr().err
     assert "done: 100.0%" in err

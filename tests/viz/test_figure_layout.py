@@ -32,7 +32,8 @@ def _titles(fig):
 
 
 @pytest.mark.parametrize("name", ["velocity_spectrum_png", "envelope_spectrum_png",
-                                  "housing_velocity_png", "ball_load_polar_png"])
+                                  "housing_velocity_png", "ball_load_polar_png",
+                                  "result_diagnosis_png"])
 def test_titles_give_the_load_as_the_user_gave_it(result, tmp_path, figures, name):
     import viz.figures as F
     fn = getattr(F, name)
@@ -54,11 +55,13 @@ def test_write_figures_passes_the_unit_and_steps_a_progress_bar(result, tmp_path
     from solvers.progress import Progress
     from viz.figures import write_figures
     out = io.StringIO()
-    with Progress(4, "figures", enabled=True, stream=out) as bar:
+    from viz.figures import FIGURES
+    n = len(FIGURES)
+    with Progress(n, "figures", enabled=True, stream=out) as bar:
         write_figures(result, tmp_path, load_unit="kg", progress=bar)
-        assert bar.n == 4
-    assert len(figures) == 4 and all("22 kg load" in _titles(f) for f in figures)
-    assert "ball_load_polar.png" in out.getvalue()
+        assert bar.n == n
+    assert len(figures) == n and all("22 kg load" in _titles(f) for f in figures)
+    assert f"writing {FIGURES[-1][0]}" in out.getvalue()
 
 
 def test_polar_scale_fits_the_data_and_the_lines_are_labelled(result, tmp_path, figures):
