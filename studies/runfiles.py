@@ -75,10 +75,16 @@ def write_signal_npz(result, path, fs_instrument=1000.0):
 
 
 def write_signal_csv(result, path):
-    """``signal.csv``: ``t_s,x_h_m,v_h_m_s,a_h_m_s2`` at the output rate, block by block."""
+    """``signal.csv``: ``t_s,x_h_m,v_h_m_s,a_h_m_s2`` at the output rate, block by block;
+    pandas writes the shortest repr of each float (an exact round trip), in C."""
+    import pandas as pd
+    names = CSV_HEADER.split(",")
     with atomic_path(path) as tmp:
-        with open(tmp, "w") as fh:
-            fh.write(CSV_HEADER + "\n")
-            for blk in signal_blocks(result):
-                np.savetxt(fh, np.column_stack(blk), delimiter=",")
+        with open(tmp, "w", newline="") as fh:
+            for i, blk in enumerate(signal_blocks(result)):
+                df = pd.DataFrame(dict(zip(names[1:], blk[1:])),
+                                  index=pd.Index(blk[0], name=names[0]))
+                df.to_csv(fh, header=(i == 0))
+            if len(result.t) == 0:
+                fh.write(CSV_HEADER + "\n")
     return path

@@ -79,6 +79,7 @@ def _old_typed_table(tmp):
 def _report(tmp):
     (tmp / "rep").mkdir()
     (tmp / "rep" / "results.json").write_text('{"cases": [\n')
+    np.savez(tmp / "rep" / "spectra.npz", f=np.zeros(3))
     return ["reproduce", "shah2019", "--report-only", "--out", "rep", "--overwrite"]
 
 
