@@ -32,10 +32,10 @@ nothing. A folder's permission bits are never changed.
 Locks
 -----
 :class:`OutputLock` is an exclusive ``fcntl.flock`` on ``<folder>/.bearing-cy.lock`` holding the
-holder's pid, host, start time and command. A second holder gets :class:`OutputLockedError`
-naming the first. The kernel drops a flock when its holder dies, so a lock file left by a
-killed process is stale by construction: the next holder takes it and reports the dead one
-(:attr:`OutputLock.stale`). Forked children (sweep workers) close their copy of the lock at fork,
+holder's pid, host, start time and command; released, the file is removed. A second holder gets
+:class:`OutputLockedError` naming the first. The kernel drops a flock when its holder dies, so a
+lock file left by a killed process is stale by construction: the next holder takes it and
+reports the dead one (:attr:`OutputLock.stale`). Forked children (sweep workers) close their copy of the lock at fork,
 so an orphaned worker can never keep a folder locked.
 """
 from __future__ import annotations
@@ -471,37 +471,51 @@ class OutputLock:
     def acquire(self):
         import fcntl
         self.folder.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
-        try:
+        for _ in range(20):
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = self._read(fd)
+                self._lock(fd, fcntl)
+                # a holder that released meanwhile unlinked the file we opened: lock the new one
+                try:
+                    same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+                except FileNotFoundError:
+                    same = False
+                if not same:
+                    os.close(fd)
+                    continue
+                old = self._read(fd)
+                if old.get("pid"):
+                    # a record left behind (release() removes the file): its holder died
+                    # without releasing (SIGKILL, a crash), and the kernel dropped its flock
+                    self.stale = old
+                os.ftruncate(fd, 0)
+                os.lseek(fd, 0, os.SEEK_SET)
+                os.write(fd, json.dumps(self._record()).encode())
+                with contextlib.suppress(OSError):
+                    os.fsync(fd)
+            except BaseException:
+                os.close(fd)
+                raise
+            self.fd = fd
+            _HELD_FDS.add(fd)
+            return self
+        raise OutputLockedError(f"{self.folder}: could not take the lock {self.path} (it kept "
+                                f"changing)")
+
+    def _lock(self, fd, fcntl):
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = self._read(fd)
+            raise OutputLockedError(self._held_message(holder), holder) from None
+        except OSError as e:
+            if e.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+                raise
+            # no flock on this file system (some network mounts): trust the pid record
+            holder = self._read(fd)
+            if holder and holder.get("host") == socket.gethostname() and \
+                    holder.get("pid") != os.getpid() and _pid_alive(holder.get("pid")):
                 raise OutputLockedError(self._held_message(holder), holder) from None
-            except OSError as e:
-                if e.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
-                    raise
-                # no flock on this file system (some network mounts): trust the pid record
-                holder = self._read(fd)
-                if holder and holder.get("host") == socket.gethostname() and \
-                        holder.get("pid") != os.getpid() and _pid_alive(holder.get("pid")):
-                    raise OutputLockedError(self._held_message(holder), holder) from None
-            old = self._read(fd)
-            if old.get("pid"):
-                # a record left behind (release() empties it): its holder died without
-                # releasing (SIGKILL, a crash), and the kernel dropped its flock
-                self.stale = old
-            os.ftruncate(fd, 0)
-            os.lseek(fd, 0, os.SEEK_SET)
-            os.write(fd, json.dumps(self._record()).encode())
-            with contextlib.suppress(OSError):
-                os.fsync(fd)
-        except BaseException:
-            os.close(fd)
-            raise
-        self.fd = fd
-        _HELD_FDS.add(fd)
-        return self
 
     def _held_message(self, holder):
         who = (f"pid {holder.get('pid', '?')} on {holder.get('host', '?')}, "
@@ -517,9 +531,10 @@ class OutputLock:
         fd, self.fd = self.fd, None
         _HELD_FDS.discard(fd)
         try:
-            # empty the record first: a later reader sees no holder, not a stale one
+            # remove the file while still holding it (acquire() checks that the file it locked
+            # is still the one at the path), so that a released folder keeps no lock file
             with contextlib.suppress(OSError):
-                os.ftruncate(fd, 0)
+                os.unlink(self.path)
             fcntl.flock(fd, fcntl.LOCK_UN)
         finally:
             os.close(fd)

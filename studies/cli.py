@@ -741,9 +741,11 @@ def _reproduce(a):
     from bearing_cy._io import check_output_dir, claim_output_dir
     out = a.out if a.out is not None else DEFAULT_OUT
     where = os.path.abspath(out)
-    # the report folder: new, empty or a report of ours unless --overwrite (checked before the
-    # study runs, claimed when the report is written)
-    check_output_dir(out, "report", overwrite=a.overwrite, flag="--out")
+    # the report folder: new, empty, a report of ours or a folder holding a stored run (what
+    # this command writes), unless --overwrite; checked before the study runs, claimed when the
+    # report is written
+    ours = a.overwrite or has_run(out)
+    check_output_dir(out, "report", overwrite=ours, flag="--out")
     if a.report_only:
         # the stored run: in --out if it holds one, else the report committed with this
         # checkout (found from the package, wherever this runs)
@@ -753,7 +755,7 @@ def _reproduce(a):
                 f"--report-only: no stored run (results.json and spectra.npz) in {where}, and "
                 f"this installation has no committed docs/reproduction; give --out DIR of a "
                 f"run of bearing-cy reproduce")
-        claim_output_dir(out, "report", overwrite=a.overwrite, flag="--out")
+        claim_output_dir(out, "report", overwrite=ours, flag="--out")
         with Progress(REPORT_FILES, "report", enabled=show) as bar:
             doc, paths = report_from(out, source=source, progress=bar)
         print(f"re-analysed {len(doc['cases'])} stored cases of {os.path.abspath(source)}; "
@@ -764,7 +766,7 @@ def _reproduce(a):
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
                              scheduler=a.scheduler)
-    claim_output_dir(out, "report", overwrite=a.overwrite, flag="--out")
+    claim_output_dir(out, "report", overwrite=ours, flag="--out")
     with Progress(REPORT_FILES, "report", enabled=show) as bar:     # the cases had theirs
         paths = write_report(doc, spectra, out, progress=bar)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
