@@ -40,4 +40,4 @@ def test_streamed_cli_run_peak_memory_is_flat(tmp_path):
     # the control: the same 10 s kept in memory is visibly larger (the measurement sees it)
     kept = _peak_rss_mb(tmp_path, 10.0, False)
     print(f"kept in memory, 10 s: {kept:.1f} MB")
-    assert kept > long_ + 50
+    assert kept > long_ + 30

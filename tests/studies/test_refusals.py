@@ -122,6 +122,9 @@ CLI = [
     ("foreign parquet, --overwrite", lambda t: _foreign_parquet(t, True), 2,
      ["sweep.parquet is not a bearing-cy sweep table", "no case_id"], None),
     ("report-only bad json", _report, 2, ["results.json is not valid JSON", "line 2"], None),
+    # --- finding 8: a table of the old, guessed types is refused on resume
+    ("old string-typed table", _old_typed_table, 2,
+     ["sweep.parquet: column types differ", "speed is string, expected float64"], None),
     # --- finding 12: validation before the expensive part (the integrators cannot be built)
     ("output-rate 1e7", SIM + ["--duration", "0.01", "--output-rate", "1e7"], 2,
      ["--output-rate", "1e+07", "1000 Hz instrument cannot be decimated to"], None),
@@ -265,6 +268,27 @@ def test_a_memory_error_is_a_clear_exit_1(monkeypatch, capsys):
     assert main(["describe"]) == 1
     err = capsys.readouterr().err
     assert "out of memory" in err and "Traceback" not in err
+
+
+def test_a_recording_past_a_file_size_limit_is_a_clear_exit_1(tmp_path):
+    """Finding 11: under ``ulimit -f`` rerun's writer thread dies ("File-writer thread shut
+    down prematurely"); the CLI says the recording could not be written and leaves no file."""
+    pytest.importorskip("rerun")
+    import resource
+    import subprocess
+    import sys
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+
+    p = subprocess.run([sys.executable, "-m", "studies.cli", "simulate", "--duration", "0.3",
+                        "--settle", "0", "--rrd", "x.rrd", "--no-progress"], cwd=tmp_path,
+                       preexec_fn=limit, capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "PYTHONPATH": root, "MPLBACKEND": "Agg"})
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert "the recording could not be written" in p.stderr and "x.rrd" in p.stderr
+    assert os.listdir(tmp_path) == []
 
 
 def test_every_refusal_is_distinct():
