@@ -9,6 +9,24 @@ import numpy as np
 from .events import EventLog
 
 
+def _column(a, j):
+    """Column ``j`` of a 2-D array; of a streamed file's memory map it is read block by block
+    (:func:`solvers.npyfile.read_column`), never through the map: a mapped page the process
+    touched counts in its memory, so a long run would grow it."""
+    if isinstance(a, np.memmap) and getattr(a, "filename", None) and a.ndim == 2:
+        from .npyfile import read_column
+        return read_column(a.filename, j)
+    return a[:, j]
+
+
+def _whole(a):
+    """A 1-D array; a streamed file's memory map read block by block (see :func:`_column`)."""
+    if isinstance(a, np.memmap) and getattr(a, "filename", None) and a.ndim == 1:
+        from .npyfile import read_column
+        return read_column(a.filename)
+    return a
+
+
 @dataclass
 class Result:
     """Outcome of :func:`solvers.simulate`, whatever the solver (like SciPy's OdeResult).
@@ -16,7 +34,8 @@ class Result:
     Attributes
     ----------
     t : ndarray (m,)
-        Output times, s.
+        Output times, s: ``settle + k / output_rate``, k = 1 .. m (the settling time is not
+        in it).
     y : ndarray (m, n)
         States ``[X_s, X_h, q_0.., V_s, V_h, v_0.., (P_in_0.., P_out_0..)]`` (m, m/s, N): the
         film forces only with the film element (lubricated, ``film_coupling="series"``).
@@ -25,7 +44,10 @@ class Result:
     acc : ndarray (m, 2)
         Shaft and housing accelerations along X, m/s^2.
     events : EventLog
-        Every defect entry and exit in the simulated span (settling included).
+        Every defect entry and exit from t = 0: those of the settling time are kept (a ball
+        inside a defect at the first sample entered it then) and marked,
+        ``events.settling`` (``t < settle``; ``events.settle`` is the run's settling time).
+        ``stats["events"]`` counts them all.
     stats : dict
         ``steps, rhs_evals, jac_evals, root_evals, events, err_test_fails, newton_fails,
         wall_s``.
@@ -46,6 +68,9 @@ class Result:
     >>> t, v = r.sensor("velocity", fs=1000.0)      # the 1 kHz instrument, anti-aliased
     >>> len(v)
     200
+    >>> df = r.to_pandas()                           # time-indexed, SI, units in df.attrs
+    >>> df.index.name, df.attrs["units"]["v_h"], df["f_out_3"].shape
+    ('t', 'm/s', (4000,))
     """
 
     t: np.ndarray
@@ -74,6 +99,12 @@ class Result:
         from .impacts import impacts
         return impacts(self)
 
+    def __post_init__(self):
+        # the event log knows where the settling ends, to mark its events (EventLog.settling)
+        settle = self.options.get("settle") if isinstance(self.options, dict) else None
+        if settle is not None and isinstance(self.events, EventLog):
+            self.events.settle = float(settle)
+
     @property
     def success(self) -> bool:
         return self.status >= 0
@@ -85,11 +116,11 @@ class Result:
     # ----- state views ------------------------------------------------------------------------
     @property
     def x_s(self):
-        return self.y[:, 0]
+        return _column(self.y, 0)
 
     @property
     def x_h(self):
-        return self.y[:, 1]
+        return _column(self.y, 1)
 
     @property
     def q(self):
@@ -97,11 +128,11 @@ class Result:
 
     @property
     def v_s(self):
-        return self.y[:, 2 + self.nb]
+        return _column(self.y, 2 + self.nb)
 
     @property
     def v_h(self):
-        return self.y[:, 3 + self.nb]
+        return _column(self.y, 3 + self.nb)
 
     @property
     def qdot(self):
@@ -130,11 +161,11 @@ class Result:
 
     @property
     def a_s(self):
-        return self.acc[:, 0]
+        return _column(self.acc, 0)
 
     @property
     def a_h(self):
-        return self.acc[:, 1]
+        return _column(self.acc, 1)
 
     @property
     def theta(self):
@@ -145,8 +176,9 @@ class Result:
 
     @property
     def fs(self) -> float:
-        """Output rate, Hz."""
-        return 1.0 / float(np.median(np.diff(self.t))) if len(self.t) > 1 else float("nan")
+        """Output rate, Hz (from the first 4096 output times: the grid is uniform)."""
+        t = np.asarray(self.t[:4097])
+        return 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else float("nan")
 
     # ----- signals and spectra ----------------------------------------------------------------
     def signal(self, quantity="velocity", body="housing"):
@@ -154,11 +186,11 @@ class Result:
         ``acceleration`` (m/s^2) of the ``housing`` (the sensor, MODEL.md D8) or ``shaft``."""
         idx = {"housing": (1, 3 + self.nb, 1), "shaft": (0, 2 + self.nb, 0)}[body]
         if quantity == "displacement":
-            return self.y[:, idx[0]]
+            return _column(self.y, idx[0])
         if quantity == "velocity":
-            return self.y[:, idx[1]]
+            return _column(self.y, idx[1])
         if quantity == "acceleration":
-            return self.acc[:, idx[2]]
+            return _column(self.acc, idx[2])
         raise ValueError(f"quantity = {quantity!r}; choose displacement, velocity or acceleration")
 
     def sensor(self, quantity="velocity", fs=1000.0, n=None, body="housing"):
@@ -330,6 +362,79 @@ class Result:
                            header=f"t_s,{col[quantity]}", comments="", fmt=("%.15g", "%.9g"))
         return path
 
+    # ----- tables --------------------------------------------------------------------------
+    def _columns(self):
+        """(name, unit, description, values) of every time series, the one list behind
+        :meth:`to_pandas` and :meth:`to_xarray`."""
+        cols = [("x_s", "m", "shaft displacement along X", self.x_s),
+                ("x_h", "m", "housing displacement along X", self.x_h),
+                ("v_s", "m/s", "shaft velocity", self.v_s),
+                ("v_h", "m/s", "housing velocity", self.v_h),
+                ("a_s", "m/s^2", "shaft acceleration", self.a_s),
+                ("a_h", "m/s^2", "housing acceleration", self.a_h)]
+        per_ball = [("q", "m", "ball radial displacement (outward +)", self.q),
+                    ("qdot", "m/s", "ball radial velocity", self.qdot),
+                    ("f_in", "N", "inner-race contact force", self.f_in),
+                    ("f_out", "N", "outer-race contact force", self.f_out)]
+        return cols, per_ball
+
+    def _attrs(self):
+        return {"solver": self.solver, "status": int(self.status), "message": self.message,
+                "settle_s": float(self.options.get("settle", float("nan"))),
+                "scenario_json": self.scenario.to_json()}
+
+    def to_pandas(self, columns=None):
+        """The time series as a :class:`pandas.DataFrame` indexed by ``t`` (s), SI units.
+
+        Columns ``x_s, x_h`` (m), ``v_s, v_h`` (m/s), ``a_s, a_h`` (m/s^2) and per ball i
+        ``q_i`` (m), ``qdot_i`` (m/s), ``f_in_i``, ``f_out_i`` (N); ``columns`` keeps only
+        those named. ``df.attrs``: ``units`` (column -> unit, the index ``t`` included),
+        ``solver``, ``status``, ``message``, ``settle_s``, ``scenario_json``. The values are
+        copies (a streamed Result's memory maps are read). The events:
+        ``result.events.to_pandas()``.
+        """
+        import pandas as pd
+        body, per_ball = self._columns()
+        data, units = {}, {"t": "s"}
+        for name, unit, _, v in body:
+            data[name], units[name] = np.array(v), unit
+        for name, unit, _, v in per_ball:
+            for i in range(self.nb):
+                data[f"{name}_{i}"], units[f"{name}_{i}"] = np.array(v[:, i]), unit
+        if columns is not None:
+            columns = list(columns)
+            missing = [c for c in columns if c not in data]
+            if missing:
+                raise KeyError(f"Result.to_pandas: no column {missing}; the columns are "
+                               f"{', '.join(data)}")
+            data = {c: data[c] for c in columns}
+        df = pd.DataFrame(data, index=pd.Index(np.array(self.t), name="t"))
+        df.attrs.update(self._attrs())
+        df.attrs["units"] = {k: units[k] for k in ("t", *data)}
+        return df
+
+    def to_xarray(self):
+        """The time series as an :class:`xarray.Dataset` on coordinates ``t`` (s) and ``ball``:
+        ``x_s, x_h, v_s, v_h, a_s, a_h`` on ``t``; ``q, qdot, f_in, f_out`` on ``(t, ball)``;
+        each with ``units`` and ``long_name`` attributes (the names of :meth:`to_pandas`).
+
+        xarray is an optional extra (``pip install 'bearing_cy[xarray]'``), imported here.
+        """
+        try:
+            import xarray as xr
+        except ImportError as e:
+            raise ImportError("Result.to_xarray needs xarray, an optional extra of bearing_cy: "
+                              "pip install 'bearing_cy[xarray]' (or pip install xarray); "
+                              "Result.to_pandas() needs only pandas") from e
+        body, per_ball = self._columns()
+        data = {name: ("t", np.array(v), {"units": unit, "long_name": desc})
+                for name, unit, desc, v in body}
+        data.update({name: (("t", "ball"), np.array(v), {"units": unit, "long_name": desc})
+                     for name, unit, desc, v in per_ball})
+        coords = {"t": ("t", np.array(self.t), {"units": "s", "long_name": "time"}),
+                  "ball": ("ball", np.arange(self.nb), {"long_name": "ball index"})}
+        return xr.Dataset(data, coords=coords, attrs=self._attrs())
+
     # ----- persistence -------------------------------------------------------------------------
     def save(self, path):
         """Write to a compressed ``.npz`` with the scenario as JSON metadata, atomically (a
@@ -365,27 +470,70 @@ class Result:
     def load(cls, path):
         """Read a file written by :meth:`save`, or a run folder streamed by
         :class:`solvers.stream.ChunkWriter` (``simulate(stream_to=...)``): its arrays are then
-        read-only memory maps, so a long run opens without loading it into memory."""
+        read-only memory maps, so a long run opens without loading it into memory.
+
+        Raises ValueError naming the file when it is not a Result, or when its arrays do not fit
+        its scenario (a row count that differs between arrays, force arrays of another ball
+        count, a state of another width): a damaged file is refused, never read from the wrong
+        columns."""
         from bearing_cy.scenario import Scenario
         import os
+        import zipfile
         if os.path.isdir(path):
             from .stream import load_run          # stream imports events, not result
             a, ev, meta = load_run(path)
-            return cls(t=a["t"], y=a["y"], f_in=a["f_in"], f_out=a["f_out"], acc=a["acc"],
-                       events=ev, stats=meta["stats"], status=meta["status"],
-                       message=meta["message"], solver=meta["solver"],
-                       scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}), peak=meta.get("peak", {}))
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            ev = EventLog.from_dict({k[3:]: z[k] for k in z.files if k.startswith("ev_")})
-            return cls(t=z["t"], y=z["y"], f_in=z["f_in"], f_out=z["f_out"], acc=z["acc"],
-                       events=ev, stats=meta["stats"], status=meta["status"],
-                       message=meta["message"], solver=meta["solver"],
-                       scenario=Scenario.from_dict(meta["scenario"]),
-                       options=meta.get("options", {}), peak=meta.get("peak", {}))
+            arrays = a
+        else:
+            try:
+                with np.load(path, allow_pickle=False) as z:
+                    files = set(z.files)
+                    need = {"t", "y", "f_in", "f_out", "acc", "meta"}
+                    if not need <= files:
+                        raise ValueError(f"{os.fspath(path)!r} is not a saved Result: "
+                                         f"{', '.join(sorted(need - files))} missing")
+                    meta = json.loads(str(z["meta"]))
+                    ev = EventLog.from_dict({k[3:]: z[k] for k in z.files
+                                             if k.startswith("ev_")})
+                    arrays = {k: z[k] for k in ("t", "y", "f_in", "f_out", "acc")}
+            except ValueError as e:
+                if str(e).startswith(repr(os.fspath(path))):
+                    raise                                # ours, naming the file already
+                raise ValueError(f"{os.fspath(path)!r} is not a saved Result ({e})") from None
+            except (zipfile.BadZipFile, EOFError, OSError) as e:
+                if isinstance(e, FileNotFoundError):
+                    raise
+                raise ValueError(f"{os.fspath(path)!r} is not a saved Result ({e})") from None
+        try:
+            scenario = Scenario.from_dict(meta["scenario"])
+            fields = dict(stats=meta["stats"], status=meta["status"], message=meta["message"],
+                          solver=meta["solver"], options=meta.get("options", {}),
+                          peak=meta.get("peak", {}))
+        except (KeyError, TypeError) as e:
+            raise ValueError(f"{os.fspath(path)!r}: its metadata is not a Result's "
+                             f"({type(e).__name__}: {e})") from None
+        _check_shapes(os.fspath(path), arrays, scenario)
+        return cls(**arrays, events=ev, scenario=scenario, **fields)
 
     def __repr__(self):
         return (f"Result(solver={self.solver!r}, status={self.status}, {len(self.t)} samples "
                 f"{self.t[0] if len(self.t) else 0:.4g}..{self.t[-1] if len(self.t) else 0:.4g} "
                 f"s, {len(self.events)} events, message={self.message!r})")
+
+
+def _state_width(scenario):
+    """2 (2 + N_b), plus the 2 N_b film states with the film element (Scenario.n_states)."""
+    return int(scenario.n_states)
+
+
+def _check_shapes(where, a, scenario):
+    """The arrays of a loaded Result fit each other and the scenario (ValueError otherwise)."""
+    nb = scenario.bearing.n_balls
+    m = np.shape(a["t"])[0] if np.ndim(a["t"]) == 1 else None
+    want = {"t": (m,), "y": (m, _state_width(scenario)), "f_in": (m, nb), "f_out": (m, nb),
+            "acc": (m, 2)}
+    for k, shape in want.items():
+        got = tuple(np.shape(a[k]))
+        if m is None or got != shape:
+            raise ValueError(f"{where!r}: {k} has shape {got}, but its scenario "
+                             f"({scenario.bearing.name}, {nb} balls) needs {shape}: the file is "
+                             f"damaged or not a Result of this scenario; nothing was read from it")

@@ -6,6 +6,7 @@ Everything it hands to the library is converted to SI.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -17,56 +18,95 @@ from bearing_cy._io import atomic_path, atomic_write
 from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
 from bearing_cy._validate import close_matches
 from bearing_cy.units import G, rpm_of
-from solvers.options import DEFAULT_RTOL, OPTIONS, SOLVERS
+from solvers.options import DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, SOLVERS
+
+from .cases import RUN_DEFAULTS
+from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
+
+RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 samples at 1 kHz
 
 
 # ----------------------------------------------------------------------------------------------
+def scenario_defaults():
+    """The scenario flags' defaults in CLI units, read from ``Scenario()`` (the paper's default
+    case, stated once there) through the aliases of :mod:`bearing_cy.units`."""
+    from bearing_cy.scenario import Scenario
+    from bearing_cy.units import ALIASES
+    s = Scenario()
+    d = s.defects[0]
+    o = s.options
+
+    def cli(name, si_value):
+        return float(f"{si_value / ALIASES[name][1]:.12g}")   # 1500, not 1499.9999999999998
+
+    return {"bearing": s.bearing.name, "rpm": cli("rpm", s.speed),
+            "load_kg": cli("load_kg", s.load), "race": d.race,
+            "width_mm": cli("width_mm", d.width), "depth_mm": cli("depth_mm", d.depth),
+            "angle_deg": cli("angle_deg", d.angle), "unbalance_gmm": cli("unbalance_gmm",
+                                                                         s.unbalance),
+            "housing": o.housing, "dry_damping": o.dry_damping,
+            "film_coupling": o.film_coupling, "ehl": o.ehl,
+            "defect_profile": o.defect_profile, "hanger": o.hanger,
+            "rig_damping": o.rig_damping}
+
+
 def _scenario_args(ap):
+    from bearing_cy.geometry import preset_names
+    from bearing_cy.scenario import DRY_LAWS
+    D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
-    g.add_argument("--bearing", default="shah2019",
-                   help="bearing preset: shah2019 (default), skf6205, skf6203")
-    g.add_argument("--rpm", type=float, default=1500.0, help="shaft speed, rpm (default 1500)")
+    g.add_argument("--bearing", default=D["bearing"],
+                   help=f"bearing preset: {', '.join(preset_names())} (default %(default)s)")
+    g.add_argument("--rpm", type=float, default=D["rpm"],
+                   help="shaft speed, rpm (default %(default)g)")
     ld = g.add_mutually_exclusive_group()
     ld.add_argument("--load-kg", type=float, default=None,
-                    help="applied radial load as a hanging mass, kg (default 22)")
+                    help=f"applied radial load as a hanging mass, kg (default {D['load_kg']:g})")
     ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
     g.add_argument("--defect", action="append", choices=("none", "inner", "outer"), default=None,
-                   help="defect race (repeat for several defects; default outer)")
+                   help=f"defect race (repeat for several defects; default {D['race']})")
     g.add_argument("--width-mm", type=float, action="append", default=None,
-                   help="defect width, mm (default 0.5; one per --defect or one for all)")
+                   help=f"defect width, mm (default {D['width_mm']:g}; one per --defect or one "
+                        f"for all)")
     g.add_argument("--depth-mm", type=float, action="append", default=None,
-                   help="defect depth, mm (default 0.1)")
+                   help=f"defect depth, mm (default {D['depth_mm']:g})")
     g.add_argument("--angle-deg", type=float, action="append", default=None,
-                   help="defect centre from the load-zone centre, degrees (default 0)")
+                   help=f"defect centre from the load-zone centre, degrees (default "
+                        f"{D['angle_deg']:g})")
     lub = g.add_mutually_exclusive_group()
     lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
                      help="EHL film on the contacts (grease defaults of docs/model.md)")
     lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
-    g.add_argument("--housing", choices=("hanging", "grounded"), default="hanging",
-                   help="hanging: carried by the bearing (default); grounded: the printed model")
+    g.add_argument("--housing", choices=("hanging", "grounded"), default=D["housing"],
+                   help="hanging: carried by the bearing; grounded: the printed model (default "
+                        "%(default)s)")
     g.add_argument("--no-weights", action="store_true",
                    help="leave out the housing and hanger weights and gravity")
     g.add_argument("--centrifugal", action="store_true", help="centrifugal force on the balls")
-    g.add_argument("--unbalance-gmm", type=float, default=0.0,
-                   help="shaft unbalance m*e, g*mm (default 0)")
-    g.add_argument("--dry-damping", choices=("tangent", "sqrt", "hunt_crossley", "none"),
-                   default="tangent", help="dry contact damping law (default tangent)")
+    g.add_argument("--unbalance-gmm", type=float, default=D["unbalance_gmm"],
+                   help="shaft unbalance m*e, g*mm (default %(default)g)")
+    g.add_argument("--dry-damping", choices=DRY_LAWS, default=D["dry_damping"],
+                   help="dry contact damping law (default %(default)s)")
     g.add_argument("--damping-value", type=float, default=None,
-                   help="dry damping coefficient in the law's SI unit (tangent: s, default 1e-5)")
-    g.add_argument("--film-coupling", choices=("series", "legacy", "paper"), default="series",
-                   help="series: the film element, Hertz in series with k_EHL || c_EHL (default); "
-                        "legacy: c_EHL across the whole approach (the first implementation, for "
-                        "comparison); paper: eq. 17 as printed")
-    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default="instantaneous")
-    g.add_argument("--defect-profile", choices=("path", "step"), default="path",
+                   help="dry damping coefficient in the law's SI unit (default: the law's, "
+                        "tangent 1e-5 s; bearing_cy.Options)")
+    g.add_argument("--film-coupling", choices=("series", "legacy", "paper"),
+                   default=D["film_coupling"],
+                   help="series: the film element, Hertz in series with k_EHL || c_EHL; legacy: "
+                        "c_EHL across the whole approach (the first implementation, for "
+                        "comparison); paper: eq. 17 as printed (default %(default)s)")
+    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default=D["ehl"],
+                   help="film coefficients follow each contact's load, or frozen at the static "
+                        "Q_max (default %(default)s)")
+    g.add_argument("--defect-profile", choices=("path", "step"), default=D["defect_profile"],
                    help="path: the ball's path over the gap, with the strike on the trailing "
-                        "edge (default); step: the paper's rectangle")
-    g.add_argument("--hanger", choices=("force", "rigid"), default="force",
-                   help="force: the load is a pure force (default); rigid: hanger and weights "
-                        "move with the housing (their mass is added to it)")
-    g.add_argument("--rig-damping", choices=("paper", "modal"), default="paper",
-                   help="paper: C = eta K / omega (default); modal: a damping ratio --zeta for "
-                        "the shaft-and-housing mode, whatever the speed")
+                        "edge; step: the paper's rectangle (default %(default)s)")
+    g.add_argument("--hanger", choices=("force", "rigid"), default=D["hanger"],
+                   help="force: the load is a pure force; rigid: hanger and weights move with "
+                        "the housing (their mass is added to it) (default %(default)s)")
+    g.add_argument("--rig-damping", choices=("paper", "modal"), default=D["rig_damping"],
+                   help="paper: C = eta K / omega; modal: a damping ratio --zeta for the "
+                        "shaft-and-housing mode, whatever the speed (default %(default)s)")
     g.add_argument("--zeta", type=float, default=None,
                    help="modal damping ratio with --rig-damping modal (default 0.02)")
 
@@ -90,12 +130,17 @@ def scenario_from_args(a):
         if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
             raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
                              f"[0, {hi:.6g}]")
-    if a.rpm <= 0 or not math.isfinite(a.rpm):
-        raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range (0, 95000]")
-    races = a.defect if a.defect else ["outer"]
+    from bearing_cy.scenario import SPEED_MAX
+    rpm_max = rpm_of(SPEED_MAX)
+    if not (math.isfinite(a.rpm) and 0 < a.rpm <= rpm_max):
+        raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range "
+                         f"(0, {rpm_max:.7g}]")
+    D = scenario_defaults()
+    races = a.defect if a.defect else [D["race"]]
     defects = [] if "none" in races else [
-        {"race": race, "width_mm": _listarg(a.width_mm, i, 0.5),
-         "depth_mm": _listarg(a.depth_mm, i, 0.1), "angle_deg": _listarg(a.angle_deg, i, 0.0)}
+        {"race": race, "width_mm": _listarg(a.width_mm, i, D["width_mm"]),
+         "depth_mm": _listarg(a.depth_mm, i, D["depth_mm"]),
+         "angle_deg": _listarg(a.angle_deg, i, D["angle_deg"])}
         for i, race in enumerate(races)]
     if a.zeta is not None and a.rig_damping != "modal":
         raise ValueError(f"--zeta = {a.zeta:g} is used only with --rig-damping modal")
@@ -110,7 +155,7 @@ def scenario_from_args(a):
     if a.load_n is not None:
         params["load_n"] = a.load_n
     else:
-        params["load_kg"] = 22.0 if a.load_kg is None else a.load_kg
+        params["load_kg"] = D["load_kg"] if a.load_kg is None else a.load_kg
     if not defects:
         return scenario_of({**params, "race": "none"})
     s = scenario_of({**params, **defects[0]})
@@ -222,56 +267,101 @@ def solver_options_from_args(a):
     return opts
 
 
+# rough shares of a job's progress bar, in about the wall time each takes: per simulated
+# second, and per output written
+_BAR_SIM_PER_S, _BAR_FIGURE, _BAR_FILE = 4.0, 1.0, 0.25
+
+
+def _outputs(a):
+    """The files ``simulate --out`` writes, in order: (name, share of the job's bar,
+    writer(result, summary document))."""
+    out = a.out
+
+    def summary_json(r, doc):
+        with atomic_write(os.path.join(out, "summary.json")) as fh:
+            json.dump(doc, fh, indent=2, default=float)
+
+    # the signal files are written block by block from a streamed run's files: memory stays
+    # flat however long the run (studies.runfiles)
+    from .metrics import INSTRUMENT_FS
+    from .runfiles import write_signal_csv, write_signal_npz
+
+    def signal_npz(r, doc):
+        write_signal_npz(r, os.path.join(out, "signal.npz"), INSTRUMENT_FS)
+
+    def signal_csv(r, doc):
+        write_signal_csv(r, os.path.join(out, "signal.csv"))
+
+    def result_npz(r, doc):
+        r.save(os.path.join(out, "result.npz"))
+
+    rows = a.duration * a.output_rate
+    files = [("summary.json", _BAR_FILE, summary_json), ("signal.npz", _BAR_FILE, signal_npz)]
+    if not a.no_csv:
+        files.append(("signal.csv", _BAR_FILE * max(1.0, rows / 2e5), signal_csv))
+    if not a.stream_to:                 # a streamed run's folder is its result: no copy
+        files.append(("result.npz", _BAR_FILE * max(1.0, rows / 1e6), result_npz))
+    if not a.no_figures:
+        from viz.figures import FIGURES
+        load_unit = "N" if a.load_n is not None else "kg"
+        for name, fn in FIGURES:
+            files.append((name, _BAR_FIGURE,
+                          lambda r, doc, fn=fn, name=name: fn(r, os.path.join(out, name),
+                                                              load_unit=load_unit)))
+    return files
+
+
 def _simulate(a, s):
     from solvers import SolverError, simulate
+    from solvers.progress import Progress, wanted
 
     from .metrics import summary
     opts = solver_options_from_args(a)
-    observer = None
-    if a.rrd:
-        from viz import RerunObserver
-        os.makedirs(os.path.dirname(os.path.abspath(a.rrd)), exist_ok=True)
-        observer = RerunObserver(a.rrd)
-    try:
-        r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
-                     output_rate=a.output_rate, observer=observer,
-                     progress=None if not a.no_progress else False,
-                     stream_to=a.stream_to, keep="none" if a.stream_to else "all", **opts)
-    except SolverError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 3
-    doc = summary(r)
-    if a.record:
-        r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
-                       seed=0)
-        if not a.json:
-            print(f"wrote {a.record}: housing {a.record_quantity} at {a.record_fs:g} Hz")
-    if a.out:
-        os.makedirs(a.out, exist_ok=True)
-        with atomic_write(os.path.join(a.out, "summary.json")) as fh:
-            json.dump(doc, fh, indent=2, default=float)
-        t, v = r.sensor("velocity", 1000.0)
-        _, x = r.sensor("displacement", 1000.0)
-        _, acc = r.sensor("acceleration", 1000.0)
-        with atomic_path(os.path.join(a.out, "signal.npz")) as tmp:
-            np.savez_compressed(tmp, t=r.t, x_h=r.x_h, v_h=r.v_h, a_h=r.a_h, fs=r.fs, t_1k=t,
-                                v_1k=v, x_1k=x, a_1k=acc)
-        with atomic_path(os.path.join(a.out, "signal.csv")) as tmp:
-            np.savetxt(tmp, np.column_stack([r.t, r.x_h, r.v_h, r.a_h]), delimiter=",",
-                       header="t_s,x_h_m,v_h_m_s,a_h_m_s2", comments="")
-        r.save(os.path.join(a.out, "result.npz"))
-        from viz.figures import write_figures
-        paths = write_figures(r, a.out)
-        if not a.json:
-            print(f"wrote {a.out}/summary.json, signal.npz, signal.csv, result.npz, "
-                  + ", ".join(os.path.basename(p) for p in paths))
+    check_simulate_inputs(a, s, opts)              # everything refused before anything runs
+    # one bar for the whole job: the run, then every file and figure written
+    outputs = _outputs(a) if a.out else []
+    record = _BAR_FILE * max(1.0, a.duration * a.record_fs / 2e5) if a.record else 0.0
+    sim_share = max(1.0, _BAR_SIM_PER_S * (a.settle + a.duration))
+    show = wanted(False if a.no_progress else None) and bool(a.out or a.settle + a.duration >= 0.5)
+    with claimed_outputs(a), Progress(sim_share + record + sum(o[1] for o in outputs),
+                                      "simulate", enabled=show) as bar:
+        observer = None
+        if a.rrd:
+            from viz import RerunObserver
+            observer = RerunObserver(a.rrd)
+        try:
+            r = simulate(s, solver=a.solver, duration=a.duration, settle=a.settle,
+                         output_rate=a.output_rate, observer=observer,
+                         progress=bar.child(sim_share), stream_to=a.stream_to,
+                         keep="none" if a.stream_to else "all", allow_large=a.allow_large,
+                         overwrite=a.overwrite, **opts)
+        except SolverError as e:
+            bar.stop("failed")
+            print(f"error: {e}", file=sys.stderr)
+            return 3
+        doc = summary(r)
+        if a.record:
+            bar.stage(f"writing {os.path.basename(a.record)}")
+            r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
+                           seed=0)
+            bar.step(n=record)
+        for name, share, write in outputs:
+            bar.stage(f"writing {name}")
+            write(r, doc)
+            bar.step(n=share)
+        bar.stage("done")
+    if a.record and not a.json:
+        print(f"wrote {a.record}: housing {a.record_quantity} at {a.record_fs:g} Hz")
+    if a.out and not a.json:
+        print(f"wrote {', '.join(o[0] for o in outputs)} to {a.out}")
     if a.json:
         print(json.dumps(doc, indent=2, default=float))
     else:
         st = doc["stats"]
+        n_set = int(r.events.settling.sum())
         print(f"{r.solver}: {r.message}")
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
-              f"{st['events']} events, {st['wall_s']:.2f} s wall")
+              f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
         im = doc.get("impacts") or {}
         if im:
@@ -289,7 +379,70 @@ def _simulate(a, s):
                   f"{p['snr_db']:.0f} dB")
         if a.rrd:
             print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
+        if a.stream_to:
+            print(f"  run folder: {a.stream_to} (reopen with solvers.Result.load)")
     return 0 if r.success else 3
+
+
+# the CLI's names of simulate's inputs, for the cost messages
+CLI_NAMES = {"duration": "--duration", "settle": "--settle", "output_rate": "--output-rate",
+             "dt": "--dt", "stream_to": "--stream-to"}
+#: fewest instrument samples a run must give (its summary's spectrum and statistics)
+MIN_RECORD_SAMPLES = 8
+
+
+def check_simulate_inputs(a, s, opts):
+    """``simulate``'s inputs that only fail after the solve, checked before it: the record
+    length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
+    the instrument reachable from it) and the cost (samples, steps, memory, disk)."""
+    from bearing_cy._validate import check_real
+    from solvers import check_output_rate
+    from solvers.cost import check_run, estimate_run
+
+    from .metrics import INSTRUMENT_FS
+    dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
+    check_real("--settle", a.settle, "s", 0.0, 1e4)
+    rate = check_real("--output-rate", a.output_rate, "Hz", 100.0, 1e7)
+    lo = MIN_RECORD_SAMPLES / INSTRUMENT_FS
+    if dur < lo:
+        raise ValueError(f"--duration (s) = {dur:g} gives {int(dur * INSTRUMENT_FS)} sample(s) "
+                         f"at the {INSTRUMENT_FS:g} Hz instrument; the summary needs at least "
+                         f"{MIN_RECORD_SAMPLES}: accepted range [{lo:g}, 10000]")
+    cost = estimate_run(s, a.solver, dur, a.settle, rate,
+                        "none" if a.stream_to else "all", **opts)
+    check_run(cost, allow_large=a.allow_large, stream_to=a.stream_to, names=CLI_NAMES)
+    check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+
+
+@contextlib.contextmanager
+def claimed_outputs(a):
+    """Claim (and lock, for the run) every output folder of ``simulate``: ``--out`` and
+    ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
+    ever deleted); an ``--rrd`` target that is a folder is refused here too. A folder made here
+    is removed again if the command fails before writing anything into it."""
+    from bearing_cy._io import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
+    if a.rrd and os.path.isdir(a.rrd):
+        AtomicTarget(a.rrd)                         # IsADirectoryError naming it
+    made, locks = [], []
+    try:
+        for flag, path, kind in (("--stream-to", a.stream_to, "run"),
+                                 ("--out", a.out, "simulate")):
+            if path:
+                if not os.path.lexists(path):
+                    made.append(path)
+                claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
+                locks.append(OutputLock(path, f"bearing-cy simulate {flag}").acquire())
+        yield
+    except BaseException:
+        for lock in locks:
+            lock.release()
+        locks = []
+        for path in made:
+            remove_if_unused(path)
+        raise
+    finally:
+        for lock in locks:
+            lock.release()
 
 
 def _analyze(a):
@@ -297,14 +450,15 @@ def _analyze(a):
     from bearing_cy.geometry import preset
     from bearing_cy.signals import load_signal
     from bearing_cy.units import RPM
+    check_analyze_args(a)
+    check_signal_cost(a)
     sig = load_signal(a.file, var=a.var, fs=a.fs)
     if sig.fs is None:
         raise ValueError("--fs (Hz): the file does not say its sampling rate; give --fs")
+    check_signal_rates(a, sig)
     rpm = a.rpm if a.rpm is not None else sig.rpm
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
-    if a.top < 0:
-        raise ValueError(f"--top = {a.top} is out of range; accepted: 0 or more rows")
     b = preset(a.bearing)
     freqs = b.frequencies(rpm * RPM)
     d = diagnose(sig.x, sig.fs, freqs, band=tuple(a.band_hz) if a.band_hz else None,
@@ -338,6 +492,54 @@ def _analyze(a):
     return 0
 
 
+#: the fastest sampling rate analyze takes, Hz (no vibration instrument samples faster)
+MAX_SIGNAL_FS = 1e7
+
+
+def check_analyze_args(a):
+    """``analyze``'s flags that do not need the file."""
+    from bearing_cy._validate import check_int, check_real
+    if a.fs is not None:
+        check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
+    if a.rpm is not None:
+        from bearing_cy.scenario import SPEED_MAX
+        check_real("--rpm", a.rpm, "rpm", 0.0, rpm_of(SPEED_MAX), lo_open=True)
+    check_int("--top", a.top, "rows", 0, 10000)
+
+
+def check_signal_cost(a):
+    """The file is read whole (.mat, .npz) or by blocks (.csv), then analysed in memory: both
+    estimated from the file before it is read (:mod:`bearing_cy.limits`)."""
+    from bearing_cy.limits import check_limit
+    from bearing_cy.signals import ANALYSIS_BYTES_PER_SAMPLE, estimated_samples
+    if not os.path.isfile(a.file):
+        return                               # load_signal says what it is
+    ext = os.path.splitext(a.file)[1].lower()
+    if ext in (".mat", ".npz"):
+        check_limit("signal_bytes", os.path.getsize(a.file), f"{a.file!r} (read whole)",
+                    allow_large=a.allow_large)
+    n = estimated_samples(a.file)
+    check_limit("memory", n * ANALYSIS_BYTES_PER_SAMPLE,
+                f"the envelope analysis of {a.file!r} (about {n:.3g} samples, "
+                f"{ANALYSIS_BYTES_PER_SAMPLE} bytes each)", allow_large=a.allow_large,
+                hint="cut the record")
+
+
+def check_signal_rates(a, sig):
+    """The sample rate (given or the file's) and the envelope band, against the record."""
+    from bearing_cy._validate import check_real
+    fs = check_real("--fs" if a.fs is not None else f"the sample rate in {a.file!r}", sig.fs,
+                    "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
+    if a.band_hz:
+        lo, hi = a.band_hz
+        df = fs / len(sig.x)             # the record's frequency resolution
+        if not (math.isfinite(lo) and math.isfinite(hi) and df <= lo < hi < fs / 2
+                and hi - lo >= 2 * df):
+            raise ValueError(f"--band-hz (Hz) = ({lo:g}, {hi:g}) is out of range: the band must "
+                             f"lie in [fs/N, fs/2) = [{df:.4g}, {fs / 2:g}) and hold at least two "
+                             f"bins of the record ({2 * df:.4g} Hz)")
+
+
 def _parse_value(s):
     low = s.strip().lower()
     if low in ("true", "yes", "on"):
@@ -356,8 +558,10 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
+    from bearing_cy.limits import check_limit, grid_size
+
     from .sweep import expand, load_config
-    cases = load_config(a.config) if a.config else [{}]
+    cases = load_config(a.config, allow_large=a.allow_large) if a.config else [{}]
     axes = {}
     for spec in a.vary or ():
         name, sep, vals = spec.partition("=")
@@ -379,14 +583,42 @@ def sweep_cases_from_args(a):
                              ("settle", a.settle), ("output_rate", a.output_rate),
                              ("rtol", a.rtol), ("dt", a.dt), ("max_num_steps", a.max_steps))
            if v is not None}
+    # counted before anything is built: a grid of 1e9 cases is refused, not expanded
+    check_limit("cases", len(cases) * grid_size(axes), "the sweep (TOML cases x --vary axes)",
+                allow_large=a.allow_large)
     combos = expand(None, axes) if axes else [{}]
     return [{**c, **x, **run} for c in cases for x in combos]
 
 
+def check_sweep_args(a):
+    """The sweep's own flags, checked before any case is built or any file written."""
+    from bearing_cy._validate import check_int
+
+    from .sweep import check_metric_settings
+    check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
+    if a.workers is not None:
+        check_int("--workers", a.workers, "processes", 1, 4096)
+    if a.max_cases is not None:
+        check_int("--max-cases", a.max_cases, "cases", 1, 2**62)
+
+
+def claim_sweep_outputs(a):
+    """``--out`` (and ``--dataset``) must be new, empty or a sweep folder of ours unless
+    ``--overwrite``; the table's lock is taken by :func:`studies.sweep.run_sweep`."""
+    from bearing_cy._io import claim_output_dir
+    claim_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
+    if a.dataset:
+        claim_output_dir(a.dataset, "dataset", overwrite=a.overwrite, flag="--dataset")
+
+
 def _sweep(a):
+    from bearing_cy._io import check_output_dir
+
     from .cases import canonical_params
     from .dataset import DatasetSpec
     from .sweep import run_sweep
+    check_sweep_args(a)
+    check_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     base = scenario_from_args(a)
     cases = sweep_cases_from_args(a)
     for c in cases:
@@ -394,13 +626,13 @@ def _sweep(a):
     if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
             c.get("race", "none") != "none" for c in cases):
         raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
-    os.makedirs(a.out, exist_ok=True)
     table = os.path.join(a.out, "sweep.parquet")
     csv = os.path.join(a.out, "sweep.csv") if a.csv else None
     dataset = None
     if a.dataset:
         dataset = DatasetSpec(a.dataset, rate=a.dataset_rate, window=a.window, hop=a.hop,
                               channels=tuple(a.channels))
+    claim_sweep_outputs(a)
     where = f"Dask scheduler {a.scheduler}" if a.scheduler else \
         f"{a.workers or os.cpu_count()} local process(es)"
     print(f"sweep: {len(cases)} case(s) on {where}; table {table}", file=sys.stderr)
@@ -409,20 +641,14 @@ def _sweep(a):
                         results_dir=os.path.join(a.out, "results") if a.keep_results else None,
                         dataset=dataset, retry_failed=a.retry_failed, max_cases=a.max_cases,
                         progress=None if not a.no_progress else False, fs=a.fs_instrument,
-                        n_harmonics=a.harmonics, csv=csv)
+                        n_harmonics=a.harmonics, csv=csv, allow_large=a.allow_large)
     except ImportError as e:          # --scheduler without dask.distributed installed
         print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
         return 2
-    print(f"  {'case_id':<16} {'race':>5} {'load kg':>8} {'width mm':>9} {'contacts':>10} "
-          f"{'1x fault mm/s':>14} {'RMS mm/s':>9}  status")
-    for r in rep.rows:
-        fault = r.get("fault") or ""
-        state = "ok" if r.get("ok") else f"{r.get('error_type')}: {str(r.get('message'))[:60]}"
-        print(f"  {r['case_id']:<16} {str(r.get('race', '')):>5} "
-              f"{_num(r.get('load_kg')):>8} {_num(r.get('width_mm')):>9} "
-              f"{('lubricated' if r.get('lubricated') else 'dry'):>10} "
-              f"{_num(r.get('amp_1x_mm_s'), '.4g') + ' ' + fault:>14} "
-              f"{_num(r.get('velocity_rms_mm_s'), '.4g'):>9}  {state}")
+    from .sweep import console_table
+    given = {k for c in cases for k in c}
+    for line in console_table(rep.rows, given):
+        print(line)
     print(f"{len(rep.computed)} computed, {len(rep.skipped)} already in the table, "
           f"{len(rep.failed)} failed, {len(rep.lost)} lost; {rep.wall_s:.1f} s")
     wrote = [table] + ([csv] if csv else [])
@@ -439,13 +665,6 @@ def _sweep(a):
               f"resume", file=sys.stderr)
         return 4
     return 3 if rep.failed else 0
-
-
-def _num(v, fmt=".2f"):
-    try:
-        return format(float(v), fmt)
-    except (TypeError, ValueError):
-        return "-"
 
 
 def _sweep_args(w):
@@ -466,22 +685,28 @@ def _sweep_args(w):
     g.add_argument("--contacts", nargs="+", choices=("dry", "lubricated"), default=None,
                    help="grid axis: dry and/or lubricated contacts")
     r = w.add_argument_group("run (given here, these override the TOML file)")
+    R = RUN_DEFAULTS
     r.add_argument("--solver", choices=SOLVERS, default=None,
-                   help="default cvode")
+                   help=f"integrator (default {R['solver']})")
     r.add_argument("--duration", type=float, default=None,
-                   help="simulated s per case after settling (default 1.0)")
-    r.add_argument("--settle", type=float, default=None, help="settling s per case (default 0.2)")
-    r.add_argument("--output-rate", type=float, default=None, help="output rate, Hz (20000)")
+                   help=f"simulated s per case after settling (default {R['duration']:g})")
+    r.add_argument("--settle", type=float, default=None,
+                   help=f"settling s per case (default {R['settle']:g})")
+    r.add_argument("--output-rate", type=float, default=None,
+                   help=f"output rate, Hz (default {R['output_rate']:g})")
     r.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
-    r.add_argument("--dt", type=float, default=None, help="RK4 step, s")
+    r.add_argument("--dt", type=float, default=None,
+                   help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
+                        f"lubricated)")
     r.add_argument("--max-steps", type=int, default=None, help="cvode max_num_steps")
     x = w.add_argument_group("execution and outputs")
     x.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     x.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on this Dask distributed scheduler (tcp://host:8786) instead")
     x.add_argument("--out", default="sweep_out",
-                   help="output folder: sweep.parquet (resumable), sweep.csv, results/, sweep.png")
+                   help="output folder: sweep.parquet (resumable), sweep.csv, results/, sweep.png "
+                        "(default %(default)s)")
     x.add_argument("--csv", action="store_true", help="also write sweep.csv")
     x.add_argument("--png", action="store_true",
                    help="also draw sweep.png (1x fault amplitude against width, per load)")
@@ -491,21 +716,34 @@ def _sweep_args(w):
                    help="recompute the cases the table records as failed")
     x.add_argument("--max-cases", type=int, default=None,
                    help="compute at most this many new cases now (resume later)")
-    x.add_argument("--fs-instrument", type=float, default=1000.0,
-                   help="instrument rate of the amplitude columns, Hz (default 1000)")
+    x.add_argument("--fs-instrument", type=float, default=INSTRUMENT_FS,
+                   help="instrument rate of the amplitude columns, Hz (default %(default)g)")
     x.add_argument("--harmonics", type=int, default=3,
-                   help="fault-frequency harmonics in the table (default 3)")
-    x.add_argument("--no-progress", action="store_true")
+                   help="fault-frequency harmonics in the table (default %(default)s)")
+    x.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _safety_args(x)
     d = w.add_argument_group("dataset export (ML): windowed, labelled housing signals")
     d.add_argument("--dataset", default=None, metavar="DIR",
                    help="write DIR/<case_id>.npz and DIR/index.parquet (schema: README, Sweeps)")
     d.add_argument("--dataset-rate", type=float, default=20000.0,
-                   help="sample rate of the dataset signals, Hz (default 20000; <= output rate)")
-    d.add_argument("--window", type=int, default=2048, help="samples per window (default 2048)")
+                   help="sample rate of the dataset signals, Hz (default %(default)g; <= output "
+                        "rate)")
+    d.add_argument("--window", type=int, default=2048,
+                   help="samples per window (default %(default)s)")
     d.add_argument("--hop", type=int, default=None,
                    help="samples between window starts (default: the window, no overlap)")
     d.add_argument("--channels", nargs="+", choices=("acceleration", "velocity", "displacement"),
                    default=["acceleration"], help="housing signals (default acceleration)")
+
+
+def _safety_args(p):
+    """``--overwrite`` and ``--allow-large``: the two ways past a refusal, never defaults."""
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into an existing non-empty output folder that bearing-cy did not "
+                        "make (its files are kept; only ours are written or replaced)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run even when the cost estimate (samples, steps, memory, cases) is "
+                        "above the limits of bearing_cy.limits")
 
 
 def _reject_unknown(ap, a, extra):
@@ -524,54 +762,105 @@ def _reject_unknown(ap, a, extra):
 
 
 def _reproduce(a):
-    """``bearing-cy reproduce shah2019``: the paper's study, its report and figures."""
+    """``bearing-cy reproduce shah2019``: the paper's study, its report and figures. It writes
+    into ``--out`` (default ``out/reproduction``: never over the committed report unless asked
+    with ``--out docs/reproduction``) and says where."""
     import time
-    from .shah2019 import report_from, reproduce, write_report
+
+    from solvers.progress import Progress, wanted
+
+    from .shah2019 import (DEFAULT_OUT, committed_report_dir, has_run, report_from, reproduce,
+                           write_report)
+    from .shah2019.report import REPORT_FILES
+    show = wanted(False if a.no_progress else None)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
+    from bearing_cy._io import check_output_dir, claim_output_dir
+    out = a.out if a.out is not None else DEFAULT_OUT
+    where = os.path.abspath(out)
+    # the report folder: new, empty, a report of ours or a folder holding a stored run (what
+    # this command writes), unless --overwrite; checked before the study runs, claimed when the
+    # report is written
+    ours = a.overwrite or has_run(out)
+    check_output_dir(out, "report", overwrite=ours, flag="--out")
     if a.report_only:
-        doc, paths = report_from(a.out)
-        print(f"re-analysed {len(doc['cases'])} stored cases; wrote "
-              f"{', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+        # the stored run: in --out if it holds one, else the report committed with this
+        # checkout (found from the package, wherever this runs)
+        source = out if has_run(out) else committed_report_dir()
+        if source is None:
+            raise FileNotFoundError(
+                f"--report-only: no stored run (results.json and spectra.npz) in {where}, and "
+                f"this installation has no committed docs/reproduction; give --out DIR of a "
+                f"run of bearing-cy reproduce")
+        claim_output_dir(out, "report", overwrite=ours, flag="--out")
+        with Progress(REPORT_FILES, "report", enabled=show) as bar:
+            doc, paths = report_from(out, source=source, progress=bar)
+        print(f"re-analysed {len(doc['cases'])} stored cases of {os.path.abspath(source)}; "
+              f"wrote {', '.join(os.path.basename(p) for p in paths)} to {where}")
         return 0
     t0 = time.perf_counter()
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
                              scheduler=a.scheduler)
-    paths = write_report(doc, spectra, a.out)
+    claim_output_dir(out, "report", overwrite=ours, flag="--out")
+    with Progress(REPORT_FILES, "report", enabled=show) as bar:     # the cases had theirs
+        paths = write_report(doc, spectra, out, progress=bar)
     print(f"reproduce {a.paper}: {len(doc['cases'])} cases, wall {doc['wall_s']['total']:.1f} s "
           f"(grid {doc['wall_s'].get('grid', 0):.1f} s); report and figures "
           f"{time.perf_counter() - t0:.1f} s in all")
     for c in doc["claims"]:
         print(f"  {c['n']}. {c['verdict']:<9} {c['number']}")
-    print(f"wrote {', '.join(os.path.basename(p) for p in paths)} to {a.out}")
+    print(f"wrote {', '.join(os.path.basename(p) for p in paths)} to {where}")
     return 0
+
+
+def _version():
+    """``bearing-cy X.Y.Z (Python A.B.C, <the bearing_cy folder in use>)``: the folder says
+    which checkout or install answered (several can be on one machine)."""
+    import platform
+
+    import bearing_cy
+    return (f"bearing-cy {bearing_cy.__version__} (Python {platform.python_version()}, "
+            f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
 
 
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=_version())
     sub = ap.add_subparsers(dest="cmd", required=True)
     d = sub.add_parser("describe", help="print every derived quantity of a scenario")
     _scenario_args(d)
     d.add_argument("--json", action="store_true", help="print JSON in SI units")
     s = sub.add_parser("simulate", help="simulate a scenario and write its outputs")
     _scenario_args(s)
-    s.add_argument("--solver", choices=SOLVERS, default="cvode")
-    s.add_argument("--duration", type=float, default=1.0,
-                   help="simulated time after settling, s (default 1.0; 4.1 gives the paper's "
-                        "4096 samples at 1 kHz)")
-    s.add_argument("--settle", type=float, default=0.2, help="settling time discarded, s")
-    s.add_argument("--output-rate", type=float, default=20000.0, help="output rate, Hz")
+    R = RUN_DEFAULTS
+    s.add_argument("--solver", choices=SOLVERS, default=R["solver"],
+                   help="integrator (default %(default)s)")
+    s.add_argument("--duration", type=float, default=R["duration"],
+                   help=f"simulated time after settling, s (default %(default)g; "
+                        f"{RECORD_S:g} gives the paper's record of {RECORD_SAMPLES} samples at "
+                        f"{INSTRUMENT_FS:g} Hz)")
+    s.add_argument("--settle", type=float, default=R["settle"],
+                   help="settling time discarded, s (default %(default)g)")
+    s.add_argument("--output-rate", type=float, default=R["output_rate"],
+                   help="output rate, Hz (default %(default)g)")
     s.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
-    s.add_argument("--atol", type=float, default=None, help="absolute tolerance, SI units")
+    s.add_argument("--atol", type=float, default=None,
+                   help="absolute tolerance, SI units (default: solvers.options.default_atol)")
     s.add_argument("--max-steps", type=int, default=None,
                    help="most internal steps between two outputs (cvode, sksundae)")
     s.add_argument("--dt", type=float, default=None,
-                   help="RK4 step, s (default 1e-6 dry, 2.5e-7 lubricated: the steps its "
-                        "spectrum needs)")
-    s.add_argument("--out", default=None, help="output folder")
+                   help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
+                        f"lubricated: the steps its spectrum needs)")
+    s.add_argument("--out", default=None,
+                   help="output folder: summary.json, signal.npz, signal.csv, result.npz and "
+                        "the PNG figures (viz.figures.FIGURES)")
+    s.add_argument("--no-csv", action="store_true",
+                   help="with --out: leave out signal.csv (the largest file of a long run)")
+    s.add_argument("--no-figures", action="store_true",
+                   help="with --out: leave out the PNG figures")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
     s.add_argument("--stream-to", default=None, metavar="DIR",
                    help="stream the outputs to this run folder as they are computed and keep "
@@ -589,6 +878,7 @@ def build_parser():
                         "(default 0)")
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _safety_args(s)
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")
     z.add_argument("file")
@@ -610,68 +900,121 @@ def build_parser():
                    help="also draw the kurtogram beside the squared envelope spectrum here")
     z.add_argument("--json", action="store_true",
                    help="print JSON: diagnosis (fault, confidence, evidence), lines")
+    z.add_argument("--allow-large", action="store_true",
+                   help="analyse a record whose memory estimate is above the limit")
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
-    rp.add_argument("--out", default=os.path.join("docs", "reproduction"),
-                    help="report folder (default docs/reproduction)")
+    from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
+    rp.add_argument("--out", default=None,
+                    help=f"report folder (default {DEFAULT_OUT}, in the working folder; the "
+                         f"committed report is replaced only when asked: --out "
+                         f"docs/reproduction)")
     rp.add_argument("--reduced", action="store_true",
                     help="the CI-sized study (2 loads x 2 widths, short runs)")
     rp.add_argument("--duration", type=float, default=None,
-                    help="simulated s kept per case (default 4.2: 4096 samples at 1 kHz; "
-                         "reduced 0.1)")
+                    help=f"simulated s kept per case (default {DURATION_S['full']:g}: the "
+                         f"paper's record of {RECORD_S:g} s, {RECORD_SAMPLES} samples at "
+                         f"{INSTRUMENT_FS:g} Hz, and the anti-alias filter's margin; reduced "
+                         f"{DURATION_S['reduced']:g})")
     rp.add_argument("--settle", type=float, default=None,
-                    help="settling s discarded per case (default 0.2; reduced 0.05)")
+                    help=f"settling s discarded per case (default {SETTLE_S['full']:g}; reduced "
+                         f"{SETTLE_S['reduced']:g})")
     rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
     rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",
-                    help="re-analyse the stored results.json/spectra.npz in --out, no new runs")
-    rp.add_argument("--no-progress", action="store_true")
+                    help="re-analyse a stored run, no new simulations: results.json and "
+                         "spectra.npz in --out if it holds them, else the committed "
+                         "docs/reproduction of this checkout (found wherever this runs)")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rp.add_argument("--overwrite", action="store_true",
+                    help="write the report into an existing folder bearing-cy did not make "
+                         "(its other files are kept)")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
-    v.add_argument("--port", type=int, default=9090, help="web viewer port (127.0.0.1)")
+    v.add_argument("--port", type=int, default=9090,
+                   help="web viewer page port on 127.0.0.1 (default 9090)")
+    v.add_argument("--grpc-port", type=int, default=9876,
+                   help="the viewer's gRPC port on 127.0.0.1 (default 9876)")
+    v.add_argument("--no-browser", action="store_true",
+                   help="only print the URL to open (web viewer)")
     return ap
 
 
 def main(argv=None):
+    from bearing_cy._io import OutputExistsError
+    from bearing_cy._proc import Terminated, sigterm_as_interrupt
     ap = build_parser()
     a, extra = ap.parse_known_args(argv)
     if extra:
         _reject_unknown(ap, a, extra)
+
+    def error(e, rc):
+        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
+        return rc
+
     try:
-        if a.cmd == "describe":
-            d = describe(scenario_from_args(a))
-            if a.json:
-                print(json.dumps(d, indent=2, default=float))
-            else:
-                _print_describe(d)
-            return 0
-        if a.cmd == "simulate":
-            return _simulate(a, scenario_from_args(a))
-        if a.cmd == "analyze":
-            return _analyze(a)
-        if a.cmd == "sweep":
-            return _sweep(a)
-        if a.cmd == "reproduce":
-            return _reproduce(a)
-        if a.cmd == "view":
-            from viz.viewer import view
-            return view(a.path, web=a.web, port=a.port) or 0
+        # SIGTERM (and SIGHUP) end a command as Ctrl-C does: children ended, partial files
+        # removed, the sweep table flushed
+        with sigterm_as_interrupt():
+            return _dispatch(a)
+    except OutputExistsError as e:          # an output folder of the user's: refused, exit 2
+        return error(e, 2)
     except (ValueError, TypeError, FileNotFoundError) as e:
-        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
-        return 2
+        return error(e, 2)
+    except MemoryError:
+        return error("out of memory (the cost limits of bearing_cy.limits let this through: "
+                     "please report it)", 1)
     except OSError as e:            # cannot write an output (not a directory, disk full ...)
-        print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
-        return 1
+        return error(e, 1)
+    except Terminated as e:
+        print(f"\nterminated ({signal_name(e.signum)})", file=sys.stderr)
+        return 128 + e.signum
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130
+
+
+def _view(a):
+    """``bearing-cy view``: the viewer as our child (it ends with us: Ctrl-C, SIGTERM, or our
+    death); a port in use is an input error (exit 2), before the viewer starts."""
+    from viz.viewer import check_port_free, view
+    check_port_free(a.grpc_port, "--grpc-port")
+    if a.web:
+        check_port_free(a.port, "--port")
+    return view(a.path, web=a.web, port=a.port, grpc_port=a.grpc_port,
+                open_browser=not a.no_browser) or 0
+
+
+def signal_name(signum):
+    import signal
+    return signal.Signals(signum).name
+
+
+def _dispatch(a):
+    if a.cmd == "describe":
+        d = describe(scenario_from_args(a))
+        if a.json:
+            print(json.dumps(d, indent=2, default=float))
+        else:
+            _print_describe(d)
+        return 0
+    if a.cmd == "simulate":
+        return _simulate(a, scenario_from_args(a))
+    if a.cmd == "analyze":
+        return _analyze(a)
+    if a.cmd == "sweep":
+        return _sweep(a)
+    if a.cmd == "reproduce":
+        return _reproduce(a)
+    if a.cmd == "view":
+        return _view(a)
     return 0
 
 

@@ -25,6 +25,12 @@ from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _
 from .tables import analyse, figure_cases
 
 
+# simulated s kept per case and s of settling, full and reduced study: 4.2 s holds the paper's
+# record of 4.096 s (4096 samples at 1 kHz) and the anti-alias filter's margin after it
+DURATION_S = {"full": 4.2, "reduced": 0.1}
+SETTLE_S = {"full": 0.2, "reduced": 0.05}
+
+
 def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
               speed_sweep=True, sensitivity=True, scheduler=None):
     """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
@@ -52,10 +58,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     >>> len(grid), sorted({c["race"] for c in grid})
     (20, ['inner', 'none', 'outer'])
     """
-    duration = check_real("duration", (0.1 if reduced else 4.2) if duration is None
-                          else duration, "s", 0.0, 1e3, lo_open=True)
-    settle = check_real("settle", (0.05 if reduced else 0.2) if settle is None else settle,
-                        "s", 0.0, 1e3)
+    size = "reduced" if reduced else "full"
+    duration = check_real("duration", DURATION_S[size] if duration is None else duration, "s",
+                          0.0, 1e3, lo_open=True)
+    settle = check_real("settle", SETTLE_S[size] if settle is None else settle, "s", 0.0, 1e3)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
@@ -363,36 +369,81 @@ def _load(x):
     return "n/a" if not x else " ".join(f"{v:.2f}" for v in x)
 
 
-def write_report(doc, spectra, out):
+REPORT_FILES = 10      # results.json, spectra.npz, at most 7 figures, README.md: a bar's total
+
+
+def write_report(doc, spectra, out, progress=None):
     """Write ``results.json``, ``spectra.npz``, the figures and ``README.md`` into ``out``;
     returns the paths written. The README is rendered from the JSON as stored, before anything
-    is written (a failing render leaves the old report), and each file appears whole."""
+    is written (a failing render leaves the old report), and each file appears whole.
+    ``progress``: a :class:`solvers.progress.Progress` stepped once per file."""
+    step = progress.step if progress is not None else (lambda label=None, n=1: None)
     text = json.dumps(doc, indent=1, default=_json_default, allow_nan=True)
     readme = render(json.loads(text))      # render what is stored: the report is the JSON's
     os.makedirs(out, exist_ok=True)
     paths = [os.path.join(out, "results.json"), os.path.join(out, "spectra.npz")]
     with atomic_write(paths[0]) as fh:
         fh.write(text)
+    step("wrote results.json")
     with atomic_path(paths[1]) as tmp:
         np.savez_compressed(tmp, **spectra)
-    paths += [str(x) for x in report_figures(doc, spectra, out)]
+    step("wrote spectra.npz")
+    paths += [str(x) for x in report_figures(doc, spectra, out, progress=progress)]
     paths.append(os.path.join(out, "README.md"))
     with atomic_write(paths[-1]) as fh:
         fh.write(readme)
+    step("wrote README.md")
     return paths
 
 
-def report_from(out):
-    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``out``) and rewrite
-    its report and figures: the cases are not simulated again; the claims, tables and
-    explanations are recomputed from them with this package's rules."""
-    with open(os.path.join(out, "results.json")) as fh:
-        doc = json.load(fh)
+DEFAULT_OUT = os.path.join("out", "reproduction")
+"""Where ``bearing-cy reproduce`` writes when not told (relative to the working folder; ``out/``
+is git-ignored): never over the committed report unless asked (``--out docs/reproduction``)."""
+
+
+def has_run(folder):
+    """Whether ``folder`` holds a stored run (``results.json`` and ``spectra.npz``)."""
+    return folder is not None and all(os.path.isfile(os.path.join(folder, f))
+                                      for f in ("results.json", "spectra.npz"))
+
+
+def committed_report_dir():
+    """The report committed with this checkout, ``docs/reproduction`` next to the packages
+    (found from this file, whatever the working folder), or None when this installation has
+    none (an installed wheel)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    folder = os.path.join(os.path.dirname(os.path.dirname(here)), "docs", "reproduction")
+    return folder if has_run(folder) else None
+
+
+def report_from(out, source=None, progress=None):
+    """Re-analyse a stored run (``results.json`` and ``spectra.npz`` in ``source``, default
+    ``out``) and write its report and figures into ``out``: the cases are not simulated again;
+    the claims, tables and explanations are recomputed from them with this package's rules."""
+    import zipfile
+    source = out if source is None else source
+    path = os.path.join(source, "results.json")
+    try:
+        with open(path) as fh:
+            doc = json.load(fh)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not valid JSON ({e}); re-run the study without "
+                         f"--report-only") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("cases"), list):
+        raise ValueError(f"{path} does not hold a reproduction run (no list of cases)")
     doc["paper"], doc["rules"] = PAPER, RULES
-    analyse(doc)
-    with np.load(os.path.join(out, "spectra.npz")) as z:
-        spectra = {k: z[k] for k in z.files}
-    return doc, write_report(doc, spectra, out)
+    try:
+        analyse(doc)
+    except (KeyError, TypeError, IndexError) as e:
+        raise ValueError(f"{path} does not hold a complete reproduction run "
+                         f"({type(e).__name__}: {e})") from None
+    npz = os.path.join(source, "spectra.npz")
+    try:
+        with np.load(npz, allow_pickle=False) as z:
+            spectra = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, EOFError, ValueError) as e:
+        raise ValueError(f"{npz} is not the run's spectra ({e})") from None
+    return doc, write_report(doc, spectra, out, progress=progress)
 
 
 def _json_default(o):

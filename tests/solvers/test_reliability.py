@@ -24,7 +24,7 @@ from bearing_cy import Defect, Scenario
 from bearing_cy._io import atomic_write
 from bearing_cy.static import equilibrium
 from solvers import Result, SolverError, simulate
-from solvers.stream import _read_header_shape
+from solvers.npyfile import npy_info
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -256,13 +256,15 @@ def test_png_crash_leaves_no_file(tmp_path, monkeypatch):
 
 def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     from studies.cli import main
+    import pandas as pd
     out = tmp_path / "out"
-    monkeypatch.setattr(np, "savetxt", _half_then_crash())
+    monkeypatch.setattr(pd.DataFrame, "to_csv", _half_then_crash(method=True))
     # the CLI reports the failed write without a traceback and exits 1
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-progress"]) == 1
     # summary.json and signal.npz were complete before the crash; signal.csv is absent
-    assert sorted(os.listdir(out)) == ["signal.npz", "summary.json"]
+    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == ["signal.npz",
+                                                                         "summary.json"]
     json.loads((out / "summary.json").read_text())
     monkeypatch.undo()
     monkeypatch.setattr(Result, "save", lambda self, p: (_ for _ in ()).throw(KeyboardInterrupt))
@@ -282,7 +284,7 @@ def test_stream_to_round_trip_and_memory_maps(tmp_path):
     assert isinstance(q.y, np.memmap) and not q.y.flags.writeable
     for k in ("t", "y", "f_in", "f_out", "acc"):
         np.testing.assert_array_equal(getattr(q, k), getattr(r, k))
-        assert _read_header_shape(run / f"{k}.npy") == getattr(r, k).shape
+        assert npy_info(run / f"{k}.npy")[0] == getattr(r, k).shape
     np.testing.assert_array_equal(q.events.t, r.events.t)
     assert q.peaks()[:3] == r.peaks()[:3] and q.scenario == s and q.stats["steps"] > 0
     # keep="all" with stream_to: both; a second run replaces the folder atomically
