@@ -75,7 +75,8 @@ def test_to_xarray_without_xarray_says_it_is_an_extra(run, monkeypatch):
 def _kinematic_crossings(s, t_end):
     """Entry and exit times of every ball at the outer-race defect, from the cage speed alone
     (independent of the solver): ball i is at theta_i(t) = 2 pi i / N_b + omega_c t; the window
-    is the defect angle +- b / (D + d)."""
+    is the defect angle +- b / (D + d); on the ball path (the default profile) the pass of the
+    defect centre is an event too (kind 0, the strike on the trailing edge)."""
     b = s.bearing
     d0 = s.defects[0]
     half = d0.width / (b.D + b.d)
@@ -83,7 +84,10 @@ def _kinematic_crossings(s, t_end):
     out = []
     for i in range(b.n_balls):
         phase = 2 * math.pi * i / b.n_balls + s.theta0
-        for edge, kind in ((d0.angle - half, +1), (d0.angle + half, -1)):
+        edges = ((d0.angle - half, +1), (d0.angle + half, -1))
+        if s.options.defect_profile == "path":
+            edges += ((d0.angle, 0),)
+        for edge, kind in edges:
             k = math.floor((phase - edge) / (2 * math.pi)) + 1     # first t > 0
             while True:
                 t = (edge + 2 * math.pi * k - phase) / wc
