@@ -81,6 +81,12 @@ def test_impacts_survive_save_and_load(runs, tmp_path):
     r.save(tmp_path / "r.npz")
     q = Result.load(tmp_path / "r.npz")
     assert q.impacts == r.impacts
+    # a streamed lubricated run: the longer state (film forces) and its peak come back
     d = tmp_path / "run"
-    s = simulate(r.scenario, "cvode", duration=0.01, settle=0.0, stream_to=d, keep="none")
-    assert Result.load(d).impacts == s.impacts
+    lub = r.scenario.with_(lubricated=True)
+    s = simulate(lub, "cvode", duration=0.01, settle=0.0, stream_to=d, keep="none")
+    q = Result.load(d)
+    assert q.y.shape == (200, lub.n_states) == (200, 36) and q.film_out.shape == (200, 8)
+    assert q.impacts == s.impacts
+    z = q.film_compression("outer")
+    assert 0 <= z.min() and z.max() < 1.5e-6          # the films' compressions, < 1.5 um
