@@ -89,4 +89,7 @@ def test_impacts_survive_save_and_load(runs, tmp_path):
     assert q.y.shape == (200, lub.n_states) == (200, 36) and q.film_out.shape == (200, 8)
     assert q.impacts == s.impacts
     z = q.film_compression("outer")
-    assert 0 <= z.min() and z.max() < 1.5e-6          # the films' compressions, < 1.5 um
+    # the films' compressions, < 1.5 um; an unloading film (time constant ~2-4 us against
+    # ~10 us steps) may undershoot zero by a few tens of nm in the interpolated outputs (no
+    # tension: the Hertz compression ignores it, docs/model.md §5)
+    assert -5e-8 < z.min() and z.max() < 1.5e-6
