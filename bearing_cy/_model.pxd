@@ -7,6 +7,11 @@ State vector, n = 2 (2 + nb) + nz::
          V_s, V_h, v_0 .. v_{nb-1},            velocities (m/s)
          P_in_0 .. P_in_{nb-1}, P_out_0 .. P_out_{nb-1}]   film forces (N)
 
+With massless balls (``Options(balls="quasistatic")``, the reduced model, docs/model.md §5b)
+the balls carry no state: n = 4 + nz, y = [X_s, X_h, V_s, V_h, (P_in.., P_out..)]; each ball's
+position and forces are the balance of its two contacts (:func:`qs_full_state` gives the full
+layout back, with the algebraic ball positions).
+
 The film states are present (nz = 2 nb) only on lubricated runs with the film element
 (``Options(film_coupling="series")``, the default); otherwise nz = 0. Each is the elastic
 force P of one contact's film; its compression is z = z(P), a monotone function (the state is
@@ -75,6 +80,13 @@ ctypedef struct Params:
     int profile
     Film film[2]
     double inv_sqrt_mm             # 1/sqrt(1 mm) in m^-1/2, for the paper coupling
+    # the reduced model (massless balls, docs/model.md §5b)
+    int quasi                      # 1: Options.balls = "quasistatic": n = 4 + nz
+    double beta                    # s: the D4 tangent law's c / k (0: no contact damping)
+    double qa[2]                   # K_r^(-2/3), m / N^(2/3): a Hertz contact's compliance
+    double qa_inv[2]               # 1 / qa
+    double qk13                    # K_c^(1/3) of the combined constant (qa[0] + qa[1])^(-3/2)
+    double qs_mb                   # kg: each ball's mass, carried with the rings (0: massless)
     double rb                      # ball radius, m
     # defects
     int d_race[MAXD]
@@ -99,6 +111,7 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil
 cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil
+cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil
 
 cdef class Kernel:
     cdef Params p

@@ -523,13 +523,439 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
         dy[m + 1] = (sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh) / p.Mh
 
 
+# ---------------------------------------------------------------------------------------------
+# the reduced model: massless balls (Options.balls = "quasistatic", docs/model.md §5b)
+#
+# A massless ball transmits what it receives: F_in + f = F_out, f = F_c - W_b cos(theta) the
+# ball's own radial force. Its two Hertz contacts then share the Hertz approach
+# Delta_H = x_in + x_out (the rings' approach minus the film compressions) with
+# K_in x_in^1.5 + f = K_out x_out^1.5: one monotone scalar equation per ball, solved below.
+# The D4 damper (D = beta dF/d delta on both contacts, the same beta) of the two contacts in
+# series is beta over the chain's compliance, acting on the rings' approach rate.
+
+ctypedef struct QSplit:
+    double Sin, Sout      # Hertz (elastic) forces of the inner and outer contact, N
+    double KHi, KHo       # their tangents 1.5 K x^0.5, N/m
+    double xi, xo         # their Hertz compressions, m
+    double kH             # series tangent dS/dDelta_H, N/m (0 while one contact is open)
+    int closed            # both contacts carry load
+
+
+cdef inline void qs_split(const Params* p, double Dh, double f, QSplit* s,
+                          bint rest) noexcept nogil:
+    """Split the Hertz approach Dh (m) of one ball between its contacts, with the ball's own
+    radial force f (N, outward +): K_in x_in^1.5 + f = K_out x_out^1.5, x_in + x_out = Dh.
+
+    The lighter contact (inner when f >= 0) carries t^3 and the heavier t^3 + |f|; t solves
+    G(t) = a_l t^2 + a_h (t^3 + |f|)^(2/3) - Dh = 0, a = K^(-2/3). G is convex and increasing
+    for t >= 0 and G(t) >= 0 at t0 = K_c^(1/3) Dh^(1/2) (the root for f = 0), so Newton from
+    above falls monotonically onto the root; it starts from t0's first-order correction for
+    |f| (one or two steps when |f| is the ball's weight against a loaded contact, none when
+    f = 0). When Dh is below the heavier contact's compression under |f| alone, the lighter
+    contact is open: the ball rests on the other race and passes |f| to it; its compression
+    and tangent there are computed only when ``rest`` asks (the forces do not need them).""" 
+    cdef int light = INNER if f >= 0.0 else OUTER
+    cdef double af = fabs(f), al = p.qa[light], ah = p.qa[1 - light], ak = al + ah
+    cdef double cb, xh0, t, tn, w, e, G, Gp, dt, Sl, Sh, xl, xh, KHl, KHh
+    cdef int it
+    # the lighter contact is open when Dh <= a_h |f|^(2/3), i.e. Dh^3 <= a_h^3 f^2 (no cbrt)
+    if Dh <= 0.0 or Dh * Dh * Dh <= ah * ah * ah * af * af:
+        if af > 0.0 and rest:
+            cb = cbrt(af)
+            xh0 = ah * cb * cb
+            KHh = 1.5 * cb * p.qa_inv[1 - light]
+        else:
+            xh0 = 0.0
+            KHh = 0.0
+        Sl = 0.0
+        Sh = af
+        xl = 0.0
+        xh = xh0
+        KHl = 0.0
+        s.kH = 0.0
+        s.closed = 0
+    else:
+        t = p.qk13 * sqrt(Dh)
+        if af > 0.0:
+            # first order in |f|: G(t0 + e) ~ 2 (a_l + a_h) t0 e + (2/3) a_h |f| / t0 = 0. From
+            # any t > 0 a Newton step of the convex G lands on or above the root, and from
+            # there it falls monotonically: the start needs no check
+            tn = t - ah * af / (3.0 * ak * t * t)
+            if tn > 0.0:
+                t = tn
+            w = t * t * t + af
+            e = af / (t * t * t)
+            if e < 1e-3:
+                # w^(1/3) = t (1 + e)^(1/3): the series to e^2, then one Newton step (no cbrt)
+                cb = t * (1.0 + e * (1.0 / 3.0 - e / 9.0))
+                cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+            else:
+                cb = cbrt(w)
+            for it in range(60):
+                G = al * t * t + ah * cb * cb - Dh
+                Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
+                dt = G / Gp
+                t -= dt
+                # d(w^(1/3)) = t^2 dt / w^(2/3): keep cb for the new t (its error is
+                # second order in dt, below rounding once dt is)
+                cb -= t * t * dt / (cb * cb)
+                # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
+                if fabs(dt) <= 1e-8 * t:
+                    break
+        else:
+            cb = t
+        Sl = t * t * t
+        Sh = Sl + af
+        xl = al * t * t
+        xh = ah * cb * cb
+        KHl = 1.5 * t * p.qa_inv[light]
+        KHh = 1.5 * cb * p.qa_inv[1 - light]
+        s.kH = KHl * KHh / (KHl + KHh)
+        s.closed = 1
+    if light == INNER:
+        s.Sin, s.Sout, s.KHi, s.KHo, s.xi, s.xo = Sl, Sh, KHl, KHh, xl, xh
+    else:
+        s.Sin, s.Sout, s.KHi, s.KHo, s.xi, s.xo = Sh, Sl, KHh, KHl, xh, xl
+
+
+ctypedef struct QBall:
+    QSplit s
+    double Fi, Fo              # total contact forces, N (F_o = F_i + f)
+    double D                   # the chain's D4 damping coefficient, N s/m
+    int clipped                # the force is held at its floor max(0, -f)
+    double zi, zo, zdi, zdo    # film compressions (m) and their rates (m/s), 0 when dry
+    double Pdi, Pdo            # film states' rates, N/s
+    # derivatives: of F through Delta (dF/dDelta), Ddot, P_in, P_out; of P'_in and P'_out
+    double aD, aV, aPi, aPo
+    double iD, iPi, iPo, oD, oPi, oPo
+
+
+cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, double Pi,
+                         double Po, bint jac, QBall* b, bint rest) noexcept nogil:
+    """One massless ball between the rings: approach Delta (m) and its rate Ddot (m/s) along
+    the ball's radius (the defect's drops and their rates included), the ball's radial force f
+    (N), and with the film element the film forces Pi, Po (N, the states)."""
+    cdef bint film = p.coupling == SERIES
+    cdef double zpi = 0.0, zpo = 0.0, zppi = 0.0, zppo = 0.0, posi = 0.0, poso = 0.0
+    cdef double Dh = Delta, R, Dr = 0.0, lower, F, ci, dci, co, dco, gi, go, dDh, a
+    cdef QSplit* s = &b.s
+    b.zi = b.zo = b.zdi = b.zdo = b.Pdi = b.Pdo = 0.0
+    if film:
+        b.zi = film_compression(&p.film[0], Pi, &zpi, &zppi)
+        b.zo = film_compression(&p.film[1], Po, &zpo, &zppo)
+        # a film is never in tension (a negative z comes from an overshoot only)
+        if b.zi > 0.0:
+            posi = 1.0
+            Dh -= b.zi
+        if b.zo > 0.0:
+            poso = 1.0
+            Dh -= b.zo
+    qs_split(p, Dh, f, s, rest)
+    b.D = 0.0
+    if s.closed and p.beta > 0.0:
+        if film:
+            R = 1.0 / s.kH + zpi + zpo                # the chain's compliance
+            b.D = p.beta / R
+            Dr = b.D / R                              # -dD/dR
+        else:
+            b.D = p.beta * s.kH
+            Dr = b.D * s.kH
+    lower = -f if f < 0.0 else 0.0
+    F = s.Sin + b.D * Ddot
+    b.clipped = F < lower
+    if b.clipped:
+        F = lower
+    b.Fi = F
+    b.Fo = F + f
+    if film:
+        film_damping(&p.film[0], Pi, &ci, &dci)
+        film_damping(&p.film[1], Po, &co, &dco)
+        gi = 1.0 / (ci * zpi)
+        go = 1.0 / (co * zpo)
+        b.Pdi = (s.Sin - Pi) * gi
+        b.Pdo = (s.Sout - Po) * go
+        b.zdi = posi * zpi * b.Pdi
+        b.zdo = poso * zpo * b.Pdo
+    if not jac:
+        return
+    # dD/dDelta_H: through both Hertz tangents, dK_H/dDelta_H = 0.5 kH / x
+    dDh = 0.0
+    if Dr > 0.0:
+        dDh = Dr * 0.5 * s.kH * (1.0 / (s.xi * s.KHi * s.KHi) + 1.0 / (s.xo * s.KHo * s.KHo))
+    if b.clipped:
+        b.aD = b.aV = b.aPi = b.aPo = 0.0
+    else:
+        a = s.kH + Ddot * dDh
+        b.aD = a
+        b.aV = b.D
+        # through Delta_H (dDelta_H/dP = -z') and through the film tangents in R (z'')
+        b.aPi = -posi * zpi * a - Ddot * Dr * zppi
+        b.aPo = -poso * zpo * a - Ddot * Dr * zppo
+    b.iD = b.iPi = b.iPo = b.oD = b.oPi = b.oPo = 0.0
+    if film:
+        b.iD = s.kH * gi
+        b.iPi = (-s.kH * posi * zpi - 1.0) * gi - b.Pdi * (dci / ci + zppi / zpi)
+        b.iPo = -s.kH * poso * zpo * gi
+        b.oD = s.kH * go
+        b.oPo = (-s.kH * poso * zpo - 1.0) * go - b.Pdo * (dco / co + zppo / zpo)
+        b.oPi = -s.kH * posi * zpi * go
+
+
+cdef inline double qs_share(const QBall* b, double f, double* dr) noexcept nogil:
+    """Which ring the ball moves with: r = 0 with the shaft, 1 with the housing. A force on a
+    ball between its two contacts goes to the inner one in the share 1 - r, r = K_H,out /
+    (K_H,in + K_H,out), and the ball moves by (1 - r) of the shaft's radial motion plus r of
+    the housing's (the static split, as in a Guyan condensation). A ball resting on one race
+    moves with that ring; dr/dDelta_H in *dr (0 off the closed branch). Returns -1 for a free
+    ball (no contact, no force on it): it carries no mass with the rings."""
+    cdef double KHi = b.s.KHi, KHo = b.s.KHo, w
+    if dr != NULL:
+        dr[0] = 0.0
+    if b.s.closed:
+        w = 1.0 / (KHi + KHo)
+        if dr != NULL:
+            # dK_H/dDelta_H = 0.5 kH / x on each contact
+            dr[0] = 0.5 * b.s.kH * (KHi / b.s.xo - KHo / b.s.xi) * w * w
+        return KHo * w
+    if f > 0.0:
+        return 1.0
+    if f < 0.0:
+        return 0.0
+    return -1.0
+
+
+cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, double* f_out,
+                           double* yf, const Params* p) noexcept nogil:
+    """The reduced model's right-hand side (dy), forces (f_in, f_out) and full-layout state
+    (yf: the algebraic ball positions and rates), each when not NULL.
+
+    The balls' mass moves with the rings (their static share, :func:`qs_share`): the shaft and
+    housing accelerations solve the 2 x 2 system M a = b, M = diag(M_s, M_h) + sum_i M_b c_i^2
+    [[(1 - r)^2, r (1 - r)], [r (1 - r), r^2]], and each ball's inertial force M_b q'' is
+    shared by its contacts like any force on the ball."""
+    cdef int nb = p.nb, m = 2 + nb, i
+    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
+    cdef double th = p.theta0 + p.omega_c * t
+    cdef double c = cos(th), s = sin(th), ct, Cr
+    cdef double half_pd = 0.5 * p.Pd
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, dr, w
+    cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0
+    cdef double bs, bh, a11, a12, a22, det, a_s, a_h, qdd
+    cdef bint film = p.coupling == SERIES
+    cdef double cc[MAXB]
+    cdef double rr[MAXB]
+    cdef QBall b
+    for i in range(nb):
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        Cr = half_pd * (1.0 - c)
+        # the inner contact opens at q = A, the outer at q = B: Delta = A - B
+        A = Xs * c - Cr - psi_in
+        B = Xh * c + psi_out
+        dA = Vs * c - dpsi_in
+        dB = Vh * c + dpsi_out
+        Delta = A - B
+        Ddot = dA - dB
+        f = p.f_centrifugal - p.g_ball * c
+        qs_ball(p, Delta, Ddot, f, y[4 + i] if film else 0.0, y[4 + nb + i] if film else 0.0,
+                False, &b, yf != NULL)
+        r = qs_share(&b, f, NULL)
+        cc[i] = c
+        rr[i] = r
+        if r >= 0.0:
+            w = p.qs_mb * c * c
+            mss += w * (1.0 - r) * (1.0 - r)
+            msh += w * r * (1.0 - r)
+            mhh += w * r * r
+        if f_in != NULL:
+            f_in[i] = b.Fi
+            f_out[i] = b.Fo
+        if dy != NULL and film:
+            dy[4 + i] = b.Pdi
+            dy[4 + nb + i] = b.Pdo
+        if yf != NULL:
+            # where the ball is: on both races; on the one its own force presses it to; or, with
+            # no force either way (no weight, no centrifugal force), in the middle of its gap
+            if b.s.closed:
+                # the inner contact's share of the approach rate (the split moves with the
+                # Hertz tangents; each film adds its own rate)
+                ddi = b.s.kH / b.s.KHi * (Ddot - b.zdi - b.zdo) + b.zdi
+                yf[2 + i] = A - b.s.xi - (b.zi if b.zi > 0.0 else 0.0)
+                yf[m + 2 + i] = dA - ddi
+            elif f > 0.0:
+                yf[2 + i] = B + b.s.xo + (b.zo if b.zo > 0.0 else 0.0)
+                yf[m + 2 + i] = dB + b.zdo
+            elif f < 0.0:
+                yf[2 + i] = A - b.s.xi - (b.zi if b.zi > 0.0 else 0.0)
+                yf[m + 2 + i] = dA - b.zdi
+            else:
+                yf[2 + i] = 0.5 * (A + B)
+                yf[m + 2 + i] = 0.5 * (dA + dB)
+        sum_s += b.Fi * c
+        sum_h += b.Fo * c
+        ct = c * p.cstep - s * p.sstep
+        s = s * p.cstep + c * p.sstep
+        c = ct
+    if dy == NULL and f_in == NULL:
+        pass
+    else:
+        bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
+              + p.unb_force * cos(p.omega_s * t + p.unb_phase))
+        bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
+        a11 = p.Ms + mss
+        a12 = msh
+        a22 = p.Mh + mhh
+        det = a11 * a22 - a12 * a12
+        a_s = (a22 * bs - a12 * bh) / det
+        a_h = (a11 * bh - a12 * bs) / det
+        if dy != NULL:
+            dy[0] = Vs
+            dy[1] = Vh
+            dy[2] = a_s
+            dy[3] = a_h
+        if f_in != NULL and p.qs_mb > 0.0:
+            # each ball's inertial force, shared by its contacts
+            for i in range(nb):
+                r = rr[i]
+                if r >= 0.0:
+                    qdd = cc[i] * ((1.0 - r) * a_s + r * a_h)
+                    f_in[i] += (1.0 - r) * p.qs_mb * qdd
+                    f_out[i] -= r * p.qs_mb * qdd
+    if yf != NULL:
+        yf[0] = Xs
+        yf[1] = Xh
+        yf[m] = Vs
+        yf[m + 1] = Vh
+        if film:
+            for i in range(2 * nb):
+                yf[2 * m + i] = y[4 + i]
+
+
+cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil:
+    """The reduced state y (n = 4 + nz) in the full model's layout (2 (2 + nb) + nz), with each
+    ball's algebraic position and its rate (the current modes)."""
+    _qs_balls(t, y, NULL, NULL, NULL, yf, p)
+
+
+cdef inline double _film_dzdP(const Params* p, int r, double P) noexcept nogil:
+    # dDelta_H/dP = -z'(P) while the film is compressed (z > 0), else 0: returns z' or 0
+    cdef double zp, zpp, z
+    z = film_compression(&p.film[r], P, &zp, &zpp)
+    return zp if z > 0.0 else 0.0
+
+
+cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
+    # column-major, J[j * n + i] = d f_i / d y_j; y = [X_s, X_h, V_s, V_h, P_in.., P_out..].
+    # Rows 2, 3 are a = M^-1 b: first d b / dy and - (dM/dy) a into them, then M^-1 per column.
+    cdef int nb = p.nb, n = p.n, i, j, ipi, ipo
+    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
+    cdef double th = p.theta0 + p.omega_c * t
+    cdef double c = cos(th), s = sin(th), ct
+    cdef double half_pd = 0.5 * p.Pd
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, dr, w, gs, gh
+    cdef double mss = 0.0, msh = 0.0, mhh = 0.0, a11, a12, a22, det, u, v
+    cdef double dy[4]
+    cdef double cc[MAXB]
+    cdef double dr_[MAXB]
+    cdef double rr[MAXB]
+    cdef bint film = p.coupling == SERIES
+    cdef QBall b
+    # the accelerations, for the dM/dy a terms
+    _qs_balls(t, y, dy, NULL, NULL, NULL, p)
+    for j in range(n * n):
+        J[j] = 0.0
+    J[2 * n + 0] = 1.0
+    J[3 * n + 1] = 1.0
+    J[0 * n + 2] = -p.Ks
+    J[2 * n + 2] = -p.Cs
+    J[1 * n + 3] = -p.Kh
+    J[3 * n + 3] = -p.Ch
+    for i in range(nb):
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
+        Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
+        f = p.f_centrifugal - p.g_ball * c
+        ipi = 4 + i
+        ipo = 4 + nb + i
+        qs_ball(p, Delta, Ddot, f, y[ipi] if film else 0.0, y[ipo] if film else 0.0, True, &b,
+                False)
+        r = qs_share(&b, f, &dr)
+        cc[i] = c
+        rr[i] = r
+        dr_[i] = dr
+        if r >= 0.0:
+            w = p.qs_mb * c * c
+            mss += w * (1.0 - r) * (1.0 - r)
+            msh += w * r * (1.0 - r)
+            mhh += w * r * r
+        # b_s = ... - F_in c; b_h = ... + F_out c (F_out - F_in = f: the same derivatives)
+        J[0 * n + 2] -= b.aD * c * c
+        J[1 * n + 2] += b.aD * c * c
+        J[2 * n + 2] -= b.aV * c * c
+        J[3 * n + 2] += b.aV * c * c
+        J[0 * n + 3] += b.aD * c * c
+        J[1 * n + 3] -= b.aD * c * c
+        J[2 * n + 3] += b.aV * c * c
+        J[3 * n + 3] -= b.aV * c * c
+        # - (dM/dDelta_H) a, through Delta_H (dDelta_H/dX_s = c, dX_h = -c, dP = -z')
+        if r >= 0.0 and dr != 0.0:
+            w = p.qs_mb * c * c * dr
+            gs = -w * (-2.0 * (1.0 - r) * dy[2] + (1.0 - 2.0 * r) * dy[3])
+            gh = -w * ((1.0 - 2.0 * r) * dy[2] + 2.0 * r * dy[3])
+        else:
+            gs = gh = 0.0
+        J[0 * n + 2] += gs * c
+        J[1 * n + 2] -= gs * c
+        J[0 * n + 3] += gh * c
+        J[1 * n + 3] -= gh * c
+        if film:
+            # d Delta_H / dP = -z' where the film is compressed (aPi already holds F's)
+            J[ipi * n + 2] += -b.aPi * c
+            J[ipo * n + 2] += -b.aPo * c
+            J[ipi * n + 3] += b.aPi * c
+            J[ipo * n + 3] += b.aPo * c
+            if gs != 0.0 or gh != 0.0:
+                u = _film_dzdP(p, 0, y[ipi])
+                v = _film_dzdP(p, 1, y[ipo])
+                J[ipi * n + 2] -= gs * u
+                J[ipo * n + 2] -= gs * v
+                J[ipi * n + 3] -= gh * u
+                J[ipo * n + 3] -= gh * v
+            J[0 * n + ipi] = b.iD * c
+            J[1 * n + ipi] = -b.iD * c
+            J[ipi * n + ipi] = b.iPi
+            J[ipo * n + ipi] = b.iPo
+            J[0 * n + ipo] = b.oD * c
+            J[1 * n + ipo] = -b.oD * c
+            J[ipo * n + ipo] = b.oPo
+            J[ipi * n + ipo] = b.oPi
+        ct = c * p.cstep - s * p.sstep
+        s = s * p.cstep + c * p.sstep
+        c = ct
+    # rows 2, 3: apply M^-1 to every column
+    a11 = p.Ms + mss
+    a12 = msh
+    a22 = p.Mh + mhh
+    det = a11 * a22 - a12 * a12
+    for j in range(n):
+        u = J[j * n + 2]
+        v = J[j * n + 3]
+        J[j * n + 2] = (a22 * u - a12 * v) / det
+        J[j * n + 3] = (a11 * v - a12 * u) / det
+
+
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil:
-    _balls(t, y, dy, NULL, NULL, p)
+    if p.quasi:
+        _qs_balls(t, y, dy, NULL, NULL, NULL, p)
+    else:
+        _balls(t, y, dy, NULL, NULL, p)
 
 
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil:
-    _balls(t, y, NULL, f_in, f_out, p)
+    if p.quasi:
+        _qs_balls(t, y, NULL, f_in, f_out, NULL, p)
+    else:
+        _balls(t, y, NULL, f_in, f_out, p)
 
 
 cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
@@ -544,6 +970,9 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
     cdef double ai, bi, ei, ao, bo, eo, zd, gdi, gzi, gdo, gzo
     cdef bint film = p.coupling == SERIES
+    if p.quasi:
+        _qs_jac(t, y, J, p)
+        return
     for j in range(n * n):
         J[j] = 0.0
     for i in range(m):
@@ -668,8 +1097,11 @@ cdef class Kernel:
     >>> k = Scenario().kernel()
     >>> k.n, k.nb, k.nz, k.nroots       # dry: no film states; ball path: 2 roots per ball
     (20, 8, 0, 16)
-    >>> Scenario(lubricated=True).kernel().n          # + z_in, z_out of every ball
+    >>> Scenario(lubricated=True).kernel().n          # + P_in, P_out of every ball
     36
+    >>> from bearing_cy import Options
+    >>> Scenario(options=Options(balls="quasistatic")).kernel().n   # massless balls
+    4
     >>> dy = k.rhs(0.0, np.zeros(k.n))
     """
 
@@ -688,7 +1120,11 @@ cdef class Kernel:
         p.coupling = _COUPLINGS[params.get("coupling", "dry")]
         p.profile = _PROFILES[params.get("profile", "step")]
         p.nz = 2 * nb if p.coupling == SERIES else 0
-        p.n = 2 * (2 + nb) + p.nz
+        balls = params.get("balls", "dynamic")
+        if balls not in ("dynamic", "quasistatic"):
+            raise ValueError(f"balls = {balls!r}: accepted 'dynamic' or 'quasistatic'")
+        p.quasi = 1 if balls == "quasistatic" else 0
+        p.n = (4 if p.quasi else 2 * (2 + nb)) + p.nz
         p.nroots = nb * p.nd * (2 if p.profile == PATH else 1)
         p.Ms, p.Mh, p.Mb = params["Ms"], params["Mh"], params["Mb"]
         p.Ks, p.Cs = params["Ks"], params["Cs"]
@@ -714,6 +1150,26 @@ cdef class Kernel:
         _fill_film(&p.film[0], dict(params.get("film_in", {})), table)
         _fill_film(&p.film[1], dict(params.get("film_out", {})), table)
         p.inv_sqrt_mm = 1.0 / np.sqrt(1e-3)
+        p.qa[0] = p.K[0] ** (-2.0 / 3.0)
+        p.qa[1] = p.K[1] ** (-2.0 / 3.0)
+        p.qk13 = (p.qa[0] + p.qa[1]) ** -0.5
+        p.qa_inv[0] = 1.0 / p.qa[0]
+        p.qa_inv[1] = 1.0 / p.qa[1]
+        p.beta = 0.0
+        # the balls' mass carried with the rings in the reduced model (False: strictly
+        # massless, a diagnostic: docs/model.md §5b)
+        p.qs_mb = p.Mb if params.get("qs_ball_mass", True) else 0.0
+        if p.quasi:
+            # the reduced model needs the same ratio beta = D / (dF/d delta) on both contacts
+            # (docs/model.md §5b): the tangent law, or no contact damping
+            if p.coupling not in (DRY, SERIES):
+                raise ValueError("balls = 'quasistatic' needs dry contacts or the film element "
+                                 "(film_coupling = 'series')")
+            if p.cdry[0] > 0.0 or p.cdry[1] > 0.0:
+                if not (p.dtangent and p.pdry == 0.5):
+                    raise ValueError("balls = 'quasistatic' needs the 'tangent' contact damping "
+                                     "law (or 'none')")
+                p.beta = p.cdry[0] / (1.5 * p.K[0])
         for k, d in enumerate(defects):
             p.d_race[k] = _RACES[d["race"]]
             p.d_angle[k] = d["angle"]
@@ -735,12 +1191,76 @@ cdef class Kernel:
 
     @property
     def n(self):
-        """Number of states, 2 (2 + nb) + nz."""
+        """Number of states: 2 (2 + nb) + nz, or 4 + nz in the reduced model."""
         return self.p.n
 
     @property
     def nb(self):
         return self.p.nb
+
+    @property
+    def quasistatic(self):
+        """True for the reduced model (massless balls, ``Options(balls="quasistatic")``)."""
+        return bool(self.p.quasi)
+
+    @property
+    def n_full(self):
+        """Length of the full model's state, 2 (2 + nb) + nz: the layout of a Result's ``y``
+        (:meth:`full_state` maps the reduced state onto it)."""
+        return 2 * (2 + self.p.nb) + self.p.nz
+
+    @property
+    def accel_index(self):
+        """Indices of the shaft and housing accelerations in dy/dt: (2 + nb, 3 + nb), or
+        (2, 3) in the reduced model."""
+        return (2, 3) if self.p.quasi else (2 + self.p.nb, 3 + self.p.nb)
+
+    def reduce_state(self, y):
+        """A full-layout state (n_full,) as this kernel's state: itself, or for the reduced
+        model [X_s, X_h, V_s, V_h, film forces] (the balls dropped)."""
+        a = np.asarray(y, dtype=np.float64)
+        if a.shape != (self.n_full,):
+            raise ValueError(f"y: expected a full-layout state of length {self.n_full}, got "
+                             f"shape {a.shape}")
+        if not self.p.quasi:
+            return a.copy()
+        m = 2 + self.p.nb
+        return np.concatenate([a[:2], a[m:m + 2], a[2 * m:]])
+
+    def full_state(self, t, Y):
+        """States of this kernel at times t in the full model's layout (n_full columns): the
+        reduced model's balls at their algebraic positions and rates (on both races; on the
+        race their own force presses them to; in the middle of the gap when no force acts),
+        modes from the geometry. The full model's states are returned as they are (a copy).
+
+        Parameters
+        ----------
+        t : float or (m,) array, s
+        Y : (n,) or (m, n) array
+
+        Returns
+        -------
+        (n_full,) or (m, n_full) array
+        """
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        Ya = np.asarray(Y, dtype=np.float64)
+        one = Ya.ndim == 1
+        Ya = np.ascontiguousarray(np.atleast_2d(Ya))
+        cdef int m = Ya.shape[0], r
+        if Ya.shape[1] != self.p.n or tt.shape[0] != m:
+            raise ValueError(f"Y: expected shape ({tt.shape[0]}, {self.p.n}), got {Ya.shape}")
+        if not self.p.quasi:
+            out = Ya.copy()
+            return out[0] if one else out
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] tv = np.ascontiguousarray(tt)
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] Yv = Ya
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] F = np.empty((m, self.n_full))
+        cdef Params q = self.p
+        with nogil:
+            for r in range(m):
+                set_modes_from_geometry(tv[r], &q)
+                qs_full_state(tv[r], &Yv[r, 0], &F[r, 0], &q)
+        return F[0] if one else F
 
     @property
     def nd(self):
@@ -944,7 +1464,10 @@ cdef class Kernel:
         with nogil:
             for r in range(m):
                 set_modes_from_geometry(tt[r], &q)
-                _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
+                if q.quasi:
+                    _qs_balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], NULL, &q)
+                else:
+                    _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
         return fi, fo, dY
 
 

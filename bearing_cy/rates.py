@@ -126,7 +126,14 @@ def output_rate_floor(scenario, fs_instrument=1000.0, *, kernel=None, y0=None):
     >>> 10e3 < fl.floor < 20e3, fl.reason
     (True, 'carried')
     """
+    from dataclasses import replace
+
     from .static import equilibrium
+    if scenario.options.balls != "dynamic":
+        # the floor of the full model, whose ball modes the reduced one leaves out: at least as
+        # high as the reduced model's own (conservative)
+        scenario = scenario.with_(options=replace(scenario.options, balls="dynamic"))
+        kernel = y0 = None
     f = scenario.frequencies()
     f_fault = 3.0 * max(f["bpfo"], f["bpfi"], 2.0 * f["bsf"]) + f["fr"]
     if kernel is None:

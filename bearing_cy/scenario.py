@@ -147,6 +147,8 @@ FILM_COUPLINGS = ("series", "legacy", "paper")
 DEFECT_PROFILES = ("path", "step")
 HANGERS = ("force", "rigid")
 RIG_DAMPING = ("paper", "modal")
+BALLS = ("dynamic", "quasistatic")
+QUASISTATIC_DAMPING = ("tangent", "none")   # the D4 laws the reduced model takes exactly
 
 
 @reject_unknown_fields
@@ -207,6 +209,15 @@ class Options:
     zeta : float
         Modal damping ratio for ``rig_damping="modal"`` (default 0.02, range [0, 0.5]; assembled
         rigs show 0.01-0.05). Ignored with ``rig_damping="paper"``.
+    balls : {"dynamic", "quasistatic"}
+        "dynamic" (default, the full model): every ball has its mass and its radial state, so
+        impact-force peaks and the ball modes (27-29 kHz) are resolved; use it for impact
+        studies. "quasistatic": the reduced model of docs/model.md §5b, each ball massless,
+        placed by the balance of its two contacts, so the state is the shaft and the housing
+        (plus the film forces when lubricated): it keeps the in-band response (1-3x fault lines
+        and the velocity RMS at a 1 kHz instrument within about 1 % of the full model's,
+        docs/performance.md) at a fraction of the cost, for spectra, sweeps and datasets. It
+        needs ``dry_damping`` "tangent" or "none" and, lubricated, the film element.
 
     Examples
     --------
@@ -227,6 +238,7 @@ class Options:
     hanger: str = "force"
     rig_damping: str = "paper"
     zeta: float = 0.02
+    balls: str = "dynamic"
 
     def __post_init__(self):
         check_choice("options.housing", self.housing, ("hanging", "grounded"))
@@ -243,6 +255,11 @@ class Options:
         check_choice("options.hanger", self.hanger, HANGERS)
         check_choice("options.rig_damping", self.rig_damping, RIG_DAMPING)
         check_real("options.zeta", self.zeta, "", 0.0, 0.5)
+        check_choice("options.balls", self.balls, BALLS)
+        if self.balls == "quasistatic" and self.dry_damping not in QUASISTATIC_DAMPING:
+            raise ValueError(f"options.balls = 'quasistatic' needs options.dry_damping in "
+                             f"{QUASISTATIC_DAMPING} (the same damping ratio on both contacts of "
+                             f"a ball, docs/model.md §5b), got {self.dry_damping!r}")
 
 
 @reject_unknown_fields
@@ -351,6 +368,11 @@ class Scenario:
                     raise ValueError(f"lubricant.{nm} ({unit}) = {v}: the film element needs "
                                      f"values > 0; accepted range (0, 1e+13] with "
                                      f"options.film_coupling = 'series'")
+        if (self.options.balls == "quasistatic" and self.lubricated
+                and self.options.film_coupling != "series"):
+            raise ValueError(f"options.balls = 'quasistatic' needs options.film_coupling = "
+                             f"'series' (the film element) on a lubricated scenario, got "
+                             f"{self.options.film_coupling!r}")
 
     # ----- derived quantities -----------------------------------------------------------------
     def with_(self, **changes) -> "Scenario":
@@ -377,10 +399,20 @@ class Scenario:
 
     @property
     def n_states(self) -> int:
-        """Length of the state vector: 2 (2 + N_b), plus 2 N_b film states with the film
-        element (docs/architecture.md)."""
+        """Length of a Result's state vector (the full model's layout, whatever
+        ``options.balls``): 2 (2 + N_b), plus 2 N_b film states with the film element
+        (docs/architecture.md)."""
         nb = self.bearing.n_balls
         return 2 * (2 + nb) + (2 * nb if self.film_element else 0)
+
+    @property
+    def n_integrated(self) -> int:
+        """Length of the state the integrators advance: :attr:`n_states`, or with massless
+        balls (``options.balls = "quasistatic"``) 4 + the film states (shaft and housing
+        positions and velocities)."""
+        nb = self.bearing.n_balls
+        nz = 2 * nb if self.film_element else 0
+        return (4 + nz) if self.options.balls == "quasistatic" else self.n_states
 
     @property
     def housing_mass(self) -> float:
@@ -481,7 +513,9 @@ class Scenario:
         import numpy as np
         from .static import equilibrium
         check_real("t", t, "s", 0.0, 1e4)
-        healthy = self.with_(defects=())
+        # the linearisation of the full model (the reduced one has the same low-frequency
+        # stiffness and damping by construction, docs/model.md §5b)
+        healthy = self.with_(defects=(), options=replace(self.options, balls="dynamic"))
         k = healthy.kernel()
         y0 = equilibrium(healthy, t, k)
         kk = k.copy()
@@ -566,7 +600,7 @@ class Scenario:
             "f_centrifugal": b.m_ball * 0.5 * b.D * self.omega_c ** 2 if opt.centrifugal else 0.0,
             "unb_force": self.unbalance * self.speed ** 2, "unb_phase": self.unbalance_phase,
             "omega_s": self.speed, "omega_c": self.omega_c, "theta0": self.theta0,
-            "profile": opt.defect_profile, "rb": 0.5 * b.d,
+            "profile": opt.defect_profile, "rb": 0.5 * b.d, "balls": opt.balls,
             "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
                          "psi": d.psi(b), "depth": d.depth, "R": d.race_radius(b)}
                         for d in self.defects],

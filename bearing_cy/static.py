@@ -72,10 +72,14 @@ def equilibrium(scenario, t=0.0, kernel=None):
     the film force, is its contact's force (and its compression z(F), = F / k_EHL for constant
     coefficients).
 
+    With massless balls (``options.balls = "quasistatic"``) the same positions are the
+    reduced model's equilibrium too (a ball at rest passes its contact force on in both
+    models); the state returned is then the reduced one, ``[X_s, X_h, 0, 0, (P...)]``.
+
     Returns
     -------
     y0 : ndarray, (n,)
-        State vector ``[X_s, X_h, q..., 0..., (P_in..., P_out...)]``.
+        State vector ``[X_s, X_h, q..., 0..., (P_in..., P_out...)]`` (the kernel's layout).
 
     Examples
     --------
@@ -135,14 +139,14 @@ def equilibrium(scenario, t=0.0, kernel=None):
         Xs = _bracketed_root(shaft, -(Fr + gs) / Ks, 1e-7, decreasing=False)
         Xh = housing(Xs)
     q, fi, fo = balls(Xs, Xh)
-    y0 = np.zeros(k.n)
+    y0 = np.zeros(k.n_full)
     y0[0], y0[1], y0[2:2 + nb] = Xs, Xh, q
     if k.nz:
         # the film states are the films' forces: at rest each carries its contact's
         m = 2 * (2 + nb)
         y0[m:m + nb] = fi
         y0[m + nb:m + 2 * nb] = fo
-    return y0
+    return k.reduce_state(y0)
 
 
 def _harris_approach(K, half, c, Fr):

@@ -125,7 +125,7 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
     if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
         raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
                         f"{type(stream_to).__name__}")
-    validate_options(solver, options, scenario.n_states)
+    validate_options(solver, options, scenario.n_integrated)
     for meth in ("start", "chunk", "finish"):
         if observer is not None and not callable(getattr(observer, meth, None)):
             raise TypeError(f"observer must have start, chunk and finish methods (see "
@@ -251,7 +251,10 @@ def _output_chunk(integ, kernel, tc, fine=None, peak=None):
     keep = is_out[:len(Ym)]
     Y, fi, fo, dY = Ym[keep], fim[keep], fom[keep], dYm[keep]
     tc = tc[:len(Y)]
-    acc = dY[:, [2 + nb, 3 + nb]]
+    acc = dY[:, list(kernel.accel_index)]
+    if kernel.quasistatic:
+        # the Result keeps the full model's layout: the balls at their algebraic positions
+        Y = kernel.full_state(tc, Y)
     # a non-finite value is reported, never handed on (the integrators refuse NaN states;
     # this also covers forces and accelerations)
     ok = (np.isfinite(Y).all(axis=1) & np.isfinite(fi).all(axis=1)
@@ -272,7 +275,10 @@ def _integrate(integ, kernel, run, observer, bar):
         out.failed = True
         return out
     # peak contact forces: a fine grid around every defect passage (solvers.impacts)
-    fine = impact_times(run.scenario, run.settle, run.settle + run.n_out / run.output_rate)
+    # (the reduced model's balls have no impact dynamics: its forces are quasi-static, so the
+    # outputs and the event log's exact forces at each flip resolve their peak)
+    fine = (np.zeros(0) if kernel.quasistatic else
+            impact_times(run.scenario, run.settle, run.settle + run.n_out / run.output_rate))
     t_prev = run.settle
     n_ev_seen = 0
     for a in range(0, run.n_out, run.chunk):
@@ -298,7 +304,7 @@ def _integrate(integ, kernel, run, observer, bar):
 
 def _result(integ, kernel, run, options, out, wall):
     """The Result of the run (the kept chunks; empty arrays with ``keep="none"``)."""
-    nb, n = kernel.nb, kernel.n
+    nb, n = kernel.nb, kernel.n_full
     cols = list(zip(*out.chunks)) if out.chunks else [()] * 5
     shapes = ((0,), (0, n), (0, nb), (0, nb), (0, 2))
     t, y, f_in, f_out, acc = (np.concatenate(c) if c else np.zeros(s)

@@ -39,7 +39,7 @@ LUBRICATED_RK4_DT = 2.5e-7   # s: the legacy and paper film laws, c_EHL across t
 INT_MAX = 2**31 - 1
 
 
-def default_atol(nb, nz=0):
+def default_atol(nb, nz=0, balls="dynamic"):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
     Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1-1 % of the in-band motion a housing sensor
@@ -51,8 +51,11 @@ def default_atol(nb, nz=0):
     BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
     over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
     62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
-    repeats the scan, docs/performance.md).
+    repeats the scan, docs/performance.md). With massless balls (``balls="quasistatic"``)
+    the balls have no state: [X_s, X_h, V_s, V_h, films].
     """
+    if balls == "quasistatic":
+        return np.array([1e-10] * 2 + [1e-6] * 2 + [3e-3] * nz)
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
 
 
@@ -158,7 +161,7 @@ class Option:
 
 
 _RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
-_ATOL = Option(lambda k: default_atol(k.nb, k.nz), check_atol,
+_ATOL = Option(lambda k: default_atol(k.nb, k.nz, k.info.get("balls", "dynamic")), check_atol,
                "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
                applied=True)
 _JACOBIAN = Option("analytic", choice("analytic", "dq"),
