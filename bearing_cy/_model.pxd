@@ -7,10 +7,11 @@ State vector, n = 2 (2 + nb) + nz::
          V_s, V_h, v_0 .. v_{nb-1},            velocities (m/s)
          P_in_0 .. P_in_{nb-1}, P_out_0 .. P_out_{nb-1}]   film forces (N)
 
-With massless balls (``Options(balls="quasistatic")``, the reduced model, docs/model.md §5b)
-the balls carry no state: n = 4 + nz, y = [X_s, X_h, V_s, V_h, (P_in.., P_out..)]; each ball's
-position and forces are the balance of its two contacts (:func:`qs_full_state` gives the full
-layout back, with the algebraic ball positions).
+In the reduced model (``Options(balls="quasistatic")``, docs/model.md §5b) the balls and the
+films carry no state: n = 4, y = [X_s, X_h, V_s, V_h]; each ball's position and forces are the
+static balance of its two contacts, the films at rest (:func:`qs_full_state` gives the full
+layout back, with the algebraic ball positions and the films' forces); nz still counts the
+full layout's film states.
 
 The film states are present (nz = 2 nb) only on lubricated runs with the film element
 (``Options(film_coupling="series")``, the default); otherwise nz = 0. Each is the elastic
@@ -81,7 +82,7 @@ ctypedef struct Params:
     Film film[2]
     double inv_sqrt_mm             # 1/sqrt(1 mm) in m^-1/2, for the paper coupling
     # the reduced model (massless balls, docs/model.md §5b)
-    int quasi                      # 1: Options.balls = "quasistatic": n = 4 + nz
+    int quasi                      # 1: Options.balls = "quasistatic": n = 4
     double beta                    # s: the D4 tangent law's c / k (0: no contact damping)
     double qa[2]                   # K_r^(-2/3), m / N^(2/3): a Hertz contact's compliance
     double qa_inv[2]               # 1 / qa

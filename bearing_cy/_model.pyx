@@ -33,8 +33,8 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, pow, cbrt, fabs, nearbyint, isfinite,
-                                M_PI)
+from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, log1p, expm1, pow, cbrt, fabs,
+                                frexp, nearbyint, isfinite, M_PI)
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
@@ -108,7 +108,7 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     z(P) = int_0^P dF / k_EHL(F + q_reg): cubic Hermite on the table's nodes (log-spaced in
     P, so the index is found in O(1)) with the exact slopes 1 / k_EHL; linear beyond the last
     node and below 0 (a negative P comes only from an integrator's overshoot)."""
-    cdef int j, nt = f.nt
+    cdef int j, nt = f.nt, ex
     cdef double h, u, z0, z1, s0, s1
     if f.frozen:
         zp[0] = 1.0 / f.k_const
@@ -125,7 +125,14 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     if P < f.tp[1]:
         j = 0
     else:
-        j = 1 + <int>(log(P / f.tp[1]) * f.idl)
+        # the node from ln(P / P_1) estimated from the binary exponent (frexp) and
+        # ln(x) ~ 2 (x - 1) / (x + 1) on [1, 2) (within 0.03, a third of a node: the loops
+        # below settle it)
+        u = frexp(P / f.tp[1], &ex)
+        u = 2.0 * u
+        j = 1 + <int>(((ex - 1) * 0.6931471805599453 + 2.0 * (u - 1.0) / (u + 1.0)) * f.idl)
+        if j < 1:
+            j = 1
         if j > nt - 2:
             j = nt - 2
         while j > 1 and f.tp[j] > P:
@@ -524,142 +531,223 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
 
 
 # ---------------------------------------------------------------------------------------------
-# the reduced model: massless balls (Options.balls = "quasistatic", docs/model.md §5b)
+# the reduced model: balls without their own dynamics (Options.balls = "quasistatic",
+# docs/model.md §5b)
 #
-# A massless ball transmits what it receives: F_in + f = F_out, f = F_c - W_b cos(theta) the
-# ball's own radial force. Its two Hertz contacts then share the Hertz approach
-# Delta_H = x_in + x_out (the rings' approach minus the film compressions) with
-# K_in x_in^1.5 + f = K_out x_out^1.5: one monotone scalar equation per ball, solved below.
-# The D4 damper (D = beta dF/d delta on both contacts, the same beta) of the two contacts in
-# series is beta over the chain's compliance, acting on the rings' approach rate.
+# A ball whose own inertia is left out of its balance transmits what it receives: F_in + f =
+# F_out, f = F_c - W_b cos(theta) its own radial force. Its two contacts then share the rings'
+# approach Delta = delta_in + delta_out with S_in + f = S_out for the elastic forces (Hertz, and
+# in series each contact's film at rest, z(S)): one monotone scalar equation per ball. The
+# D4 dampers (D = beta dF/d delta on both contacts, the same beta) of the two contacts in series
+# are beta times the chain's tangent, and the films' own dampers add their low-frequency share
+# k^2 sum c_EHL / k_EHL^2. The balls' mass moves with the rings in each ball's static share
+# (a Guyan condensation), so the rings' modes keep it.
 
 ctypedef struct QSplit:
-    double Sin, Sout      # Hertz (elastic) forces of the inner and outer contact, N
-    double KHi, KHo       # their tangents 1.5 K x^0.5, N/m
-    double xi, xo         # their Hertz compressions, m
-    double kH             # series tangent dS/dDelta_H, N/m (0 while one contact is open)
+    double Sin, Sout      # elastic forces of the inner and outer contact, N (films at rest)
+    double xi, xo         # Hertz compressions, m
+    double KHi, KHo       # Hertz tangents 1.5 K x^0.5, N/m
+    double zi, zo         # film compressions, m (0 when dry)
+    double zpi, zpo       # dz/dP, m/N (0 when dry): 1 / k_EHL
+    double zppi, zppo     # d2z/dP2
+    double kch            # the chain's tangent dS/dDelta, N/m (0 while one contact is open)
     int closed            # both contacts carry load
 
 
-cdef inline void qs_split(const Params* p, double Dh, double f, QSplit* s,
-                          bint rest) noexcept nogil:
-    """Split the Hertz approach Dh (m) of one ball between its contacts, with the ball's own
-    radial force f (N, outward +): K_in x_in^1.5 + f = K_out x_out^1.5, x_in + x_out = Dh.
-
-    The lighter contact (inner when f >= 0) carries t^3 and the heavier t^3 + |f|; t solves
-    G(t) = a_l t^2 + a_h (t^3 + |f|)^(2/3) - Dh = 0, a = K^(-2/3). G is convex and increasing
-    for t >= 0 and G(t) >= 0 at t0 = K_c^(1/3) Dh^(1/2) (the root for f = 0), so Newton from
-    above falls monotonically onto the root; it starts from t0's first-order correction for
-    |f| (one or two steps when |f| is the ball's weight against a loaded contact, none when
-    f = 0). When Dh is below the heavier contact's compression under |f| alone, the lighter
-    contact is open: the ball rests on the other race and passes |f| to it; its compression
-    and tangent there are computed only when ``rest`` asks (the forces do not need them).""" 
-    cdef int light = INNER if f >= 0.0 else OUTER
-    cdef double af = fabs(f), al = p.qa[light], ah = p.qa[1 - light], ak = al + ah
-    cdef double cb, xh0, t, tn, w, e, G, Gp, dt, Sl, Sh, xl, xh, KHl, KHh
+cdef inline double _dry_root(const Params* p, double Dh, double af, double al, double ah,
+                             double tg, double* cbo) noexcept nogil:
+    """The lighter contact's t = S_l^(1/3) for a dry split of the Hertz approach Dh with both
+    contacts closed (Dh^3 > a_h^3 |f|^2): G(t) = a_l t^2 + a_h (t^3 + |f|)^(2/3) - Dh = 0,
+    a = K^(-2/3). G is convex and increasing for t >= 0, so from any t > 0 a Newton step lands
+    on or above the root and from there Newton falls monotonically onto it. The start: ``tg``
+    when > 0 (a close guess), else the first-order correction for |f| of t0 = K_c^(1/3)
+    Dh^(1/2), the root for f = 0. *cbo = (t^3 + |f|)^(1/3)."""
+    cdef double t = p.qk13 * sqrt(Dh), tn, w, e, cb, c1, c2, d, u, G, Gp, dt
     cdef int it
-    # the lighter contact is open when Dh <= a_h |f|^(2/3), i.e. Dh^3 <= a_h^3 f^2 (no cbrt)
-    if Dh <= 0.0 or Dh * Dh * Dh <= ah * ah * ah * af * af:
-        if af > 0.0 and rest:
+    if af <= 0.0:
+        cbo[0] = t
+        return t
+    if tg > 0.0:
+        t = tg
+    e = af / (t * t * t)
+    if e < 0.1:
+        # |f| well below the lighter contact's load: G(t0 + e) ~ 2 (a_l + a_h) t0 e +
+        # (2/3) a_h |f| / t0
+        if not tg > 0.0:
+            tn = t - ah * af / (3.0 * (al + ah) * t * t)
+            if tn > 0.0:
+                t = tn
+            e = af / (t * t * t)
+        w = t * t * t + af
+        # w^(1/3) = t (1 + e)^(1/3): the series to e^2, then Newton steps (no cbrt)
+        cb = t * (1.0 + e * (1.0 / 3.0 - e / 9.0))
+        cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+        if e > 1e-3:
+            cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+        for it in range(60):
+            G = al * t * t + ah * cb * cb - Dh
+            Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
+            dt = G / Gp
+            t -= dt
+            # d(w^(1/3)) = t^2 dt / w^(2/3): cb follows t (its error is second order in dt)
+            cb -= t * t * dt / (cb * cb)
+            # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
+            if fabs(dt) <= 1e-8 * t:
+                break
+        if e > 1e-3:
+            # (first-order updates of cb over larger steps: settle it once more)
+            w = t * t * t + af
+            cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+        cbo[0] = cb
+        return t
+    # a lightly loaded ball, near the lighter contact's onset: G without the cancellation of
+    # a_h (t^3 + |f|)^(2/3) against a_h |f|^(2/3): g(t) = a_l t^2 + a_h |f|^(2/3)
+    # expm1((2/3) log1p(t^3 / |f|)) - d, d = Dh - a_h |f|^(2/3) > 0; sqrt(d / a_l) is above
+    # the root (g is convex)
+    c1 = cbrt(af)
+    c2 = ah * c1 * c1
+    d = Dh - c2
+    t = sqrt(d / al) if d > 0.0 else 0.0
+    for it in range(100):
+        if not t > 0.0:
+            break
+        u = t * t * t / af
+        G = al * t * t + c2 * expm1((2.0 / 3.0) * log1p(u)) - d
+        Gp = 2.0 * al * t + 2.0 * ah * t * t / (c1 * cbrt(1.0 + u))
+        dt = G / Gp
+        t -= dt
+        if fabs(dt) <= 1e-12 * t:
+            break
+    if not t > 0.0:
+        t = 0.0
+    cbo[0] = cbrt(t * t * t + af)
+    return t
+
+
+cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
+                          bint rest) noexcept nogil:
+    """Split the approach Delta (m) of one ball between its contacts, with the ball's own
+    radial force f (N, outward +): S_in + f = S_out, delta_in + delta_out = Delta, each
+    delta = x + z(S) (Hertz x = (S / K)^(2/3), the film at rest carrying S; z = 0 when dry).
+
+    The lighter contact (inner when f >= 0) carries t^3 and the heavier t^3 + |f|. When Delta
+    is below the heavier contact's compression under |f| alone, the lighter contact is open:
+    the ball rests on the other race and passes |f| to it (its compression there is computed
+    only when ``rest`` asks: the forces do not need it). Dry, t comes from :func:`_dry_root`;
+    with films, a safeguarded Newton iteration on G(t) = x_l + z_l + x_h + z_h - Delta in
+    [0, the dry root] (the films only add compression, so the dry root is above)."""
+    cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light, it
+    cdef double af = fabs(f), al = p.qa[light], ah = p.qa[heavy]
+    cdef bint film = p.coupling == SERIES
+    cdef double cb = 0.0, xh0 = 0.0, zh0 = 0.0, zph0 = 0.0, zpph0 = 0.0, t, lo, hi, tn
+    cdef double Sl, Sh, xl, xh, KHl, KHh, zl = 0.0, zh = 0.0, zpl = 0.0, zph = 0.0
+    cdef double zppl = 0.0, zpph = 0.0, G, Gp, e, Dh, Dhn, dt
+    cdef bint closed
+    if film:
+        if af > 0.0:
             cb = cbrt(af)
             xh0 = ah * cb * cb
-            KHh = 1.5 * cb * p.qa_inv[1 - light]
-        else:
-            xh0 = 0.0
-            KHh = 0.0
+        zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
+        closed = Delta > xh0 + zh0
+    else:
+        # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
+        closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
+    if not closed:
+        if af > 0.0 and rest and not film:
+            cb = cbrt(af)
+            xh0 = ah * cb * cb
         Sl = 0.0
         Sh = af
         xl = 0.0
         xh = xh0
         KHl = 0.0
-        s.kH = 0.0
+        KHh = 1.5 * cb * p.qa_inv[heavy] if af > 0.0 else 0.0
+        zh = zh0
+        zph = zph0
+        zpph = zpph0
+        if film:
+            zl = film_compression(&p.film[light], 0.0, &zpl, &zppl)
+        s.kch = 0.0
         s.closed = 0
     else:
-        t = p.qk13 * sqrt(Dh)
-        if af > 0.0:
-            # first order in |f|: G(t0 + e) ~ 2 (a_l + a_h) t0 e + (2/3) a_h |f| / t0 = 0. From
-            # any t > 0 a Newton step of the convex G lands on or above the root, and from
-            # there it falls monotonically: the start needs no check
-            tn = t - ah * af / (3.0 * ak * t * t)
-            if tn > 0.0:
-                t = tn
-            w = t * t * t + af
-            e = af / (t * t * t)
-            if e < 1e-3:
-                # w^(1/3) = t (1 + e)^(1/3): the series to e^2, then one Newton step (no cbrt)
-                cb = t * (1.0 + e * (1.0 / 3.0 - e / 9.0))
-                cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
-            else:
-                cb = cbrt(w)
-            for it in range(60):
-                G = al * t * t + ah * cb * cb - Dh
-                Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
-                dt = G / Gp
-                t -= dt
-                # d(w^(1/3)) = t^2 dt / w^(2/3): keep cb for the new t (its error is
-                # second order in dt, below rounding once dt is)
-                cb -= t * t * dt / (cb * cb)
-                # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
-                if fabs(dt) <= 1e-8 * t:
+        t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
+        if film:
+            # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
+            # h' = 1 + k_H (z_l' + z_h') ~ 1.04 (the films are stiff against the Hertz
+            # contacts and their z(S) saturates), from Dh = Delta - z(the dry split of Delta):
+            # two or three steps
+            Dh = Delta
+            for it in range(50):
+                Sl = t * t * t
+                Sh = Sl + af
+                zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
+                zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
+                G = Dh + zl + zh - Delta
+                if it == 0:
+                    Dhn = Delta - zl - zh
+                else:
+                    KHl = 1.5 * t * p.qa_inv[light]
+                    KHh = 1.5 * cb * p.qa_inv[heavy]
+                    Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
+                    Dhn = Dh - G / Gp
+                if Dhn <= 0.0 or Dhn * Dhn * Dhn <= ah * ah * ah * af * af:
+                    Dhn = 0.5 * Dh      # (a safeguard: the root lies above the onset)
+                dt = Dhn - Dh
+                t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
+                Dh = Dhn
+                # quadratic convergence: the next step would be ~ 3e3 / m x step^2, below
+                # 1e-13 Dh once the step is 1e-6 Dh; the films' z and z' are kept from the
+                # last evaluation (they move by z' dS ~ 1e-19 m)
+                if it > 0 and fabs(dt) <= 1e-6 * Dh:
                     break
-        else:
-            cb = t
         Sl = t * t * t
         Sh = Sl + af
         xl = al * t * t
         xh = ah * cb * cb
         KHl = 1.5 * t * p.qa_inv[light]
-        KHh = 1.5 * cb * p.qa_inv[1 - light]
-        s.kH = KHl * KHh / (KHl + KHh)
-        s.closed = 1
+        KHh = 1.5 * cb * p.qa_inv[heavy]
+        # (t = 0 only at the onset itself, to rounding: the lighter contact carries nothing)
+        closed = t > 0.0
+        s.closed = closed
+        s.kch = 1.0 / (1.0 / KHl + 1.0 / KHh + zpl + zph) if closed else 0.0
     if light == INNER:
-        s.Sin, s.Sout, s.KHi, s.KHo, s.xi, s.xo = Sl, Sh, KHl, KHh, xl, xh
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sl, Sh, xl, xh, KHl, KHh
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zl, zh, zpl, zph, zppl, zpph
     else:
-        s.Sin, s.Sout, s.KHi, s.KHo, s.xi, s.xo = Sh, Sl, KHh, KHl, xh, xl
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sh, Sl, xh, xl, KHh, KHl
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zh, zl, zph, zpl, zpph, zppl
 
 
 ctypedef struct QBall:
     QSplit s
     double Fi, Fo              # total contact forces, N (F_o = F_i + f)
-    double D                   # the chain's D4 damping coefficient, N s/m
+    double D                   # the chain's damping coefficient, N s/m
     int clipped                # the force is held at its floor max(0, -f)
-    double zi, zo, zdi, zdo    # film compressions (m) and their rates (m/s), 0 when dry
-    double Pdi, Pdo            # film states' rates, N/s
-    # derivatives: of F through Delta (dF/dDelta), Ddot, P_in, P_out; of P'_in and P'_out
-    double aD, aV, aPi, aPo
-    double iD, iPi, iPo, oD, oPi, oPo
+    double aD                  # dF/dDelta (N/m); dF/dDdot is D
+    double r                   # the share of the housing in the ball's motion (qs_share)
+    double dr                  # dr/dDelta
 
 
-cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, double Pi,
-                         double Po, bint jac, QBall* b, bint rest) noexcept nogil:
-    """One massless ball between the rings: approach Delta (m) and its rate Ddot (m/s) along
-    the ball's radius (the defect's drops and their rates included), the ball's radial force f
-    (N), and with the film element the film forces Pi, Po (N, the states)."""
+cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, bint jac,
+                         QBall* b, bint rest) noexcept nogil:
+    """One ball between the rings: approach Delta (m) and its rate Ddot (m/s) along the
+    ball's radius (the defect's drops and their rates included), the ball's radial force f
+    (N). Forces, damping, the ball's share r of the housing's motion and with ``jac`` the
+    derivatives."""
     cdef bint film = p.coupling == SERIES
-    cdef double zpi = 0.0, zpo = 0.0, zppi = 0.0, zppo = 0.0, posi = 0.0, poso = 0.0
-    cdef double Dh = Delta, R, Dr = 0.0, lower, F, ci, dci, co, dco, gi, go, dDh, a
+    cdef double lower, F, cl, dcl, ch, dch, Cf = 0.0, k, Ci, Co, dCi, dCo, dk, dCf, dD, w
     cdef QSplit* s = &b.s
-    b.zi = b.zo = b.zdi = b.zdo = b.Pdi = b.Pdo = 0.0
-    if film:
-        b.zi = film_compression(&p.film[0], Pi, &zpi, &zppi)
-        b.zo = film_compression(&p.film[1], Po, &zpo, &zppo)
-        # a film is never in tension (a negative z comes from an overshoot only)
-        if b.zi > 0.0:
-            posi = 1.0
-            Dh -= b.zi
-        if b.zo > 0.0:
-            poso = 1.0
-            Dh -= b.zo
-    qs_split(p, Dh, f, s, rest)
+    qs_split(p, Delta, f, s, rest)
+    k = s.kch
     b.D = 0.0
-    if s.closed and p.beta > 0.0:
+    if s.closed:
+        b.D = p.beta * k
         if film:
-            R = 1.0 / s.kH + zpi + zpo                # the chain's compliance
-            b.D = p.beta / R
-            Dr = b.D / R                              # -dD/dR
-        else:
-            b.D = p.beta * s.kH
-            Dr = b.D * s.kH
+            # the films' dampers at low frequency: k^2 sum c_EHL z'^2 (c_EHL at S + q_reg)
+            film_damping(&p.film[0], s.Sin, &cl, &dcl)
+            film_damping(&p.film[1], s.Sout, &ch, &dch)
+            Cf = cl * s.zpi * s.zpi + ch * s.zpo * s.zpo
+            b.D += k * k * Cf
     lower = -f if f < 0.0 else 0.0
     F = s.Sin + b.D * Ddot
     b.clipped = F < lower
@@ -667,78 +755,53 @@ cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, d
         F = lower
     b.Fi = F
     b.Fo = F + f
-    if film:
-        film_damping(&p.film[0], Pi, &ci, &dci)
-        film_damping(&p.film[1], Po, &co, &dco)
-        gi = 1.0 / (ci * zpi)
-        go = 1.0 / (co * zpo)
-        b.Pdi = (s.Sin - Pi) * gi
-        b.Pdo = (s.Sout - Po) * go
-        b.zdi = posi * zpi * b.Pdi
-        b.zdo = poso * zpo * b.Pdo
-    if not jac:
-        return
-    # dD/dDelta_H: through both Hertz tangents, dK_H/dDelta_H = 0.5 kH / x
-    dDh = 0.0
-    if Dr > 0.0:
-        dDh = Dr * 0.5 * s.kH * (1.0 / (s.xi * s.KHi * s.KHi) + 1.0 / (s.xo * s.KHo * s.KHo))
-    if b.clipped:
-        b.aD = b.aV = b.aPi = b.aPo = 0.0
+    # the share of each ring in the ball's motion: the contacts' compliances C = 1/K_H + z'
+    b.dr = 0.0
+    b.aD = 0.0
+    if s.closed:
+        Ci = 1.0 / s.KHi + s.zpi
+        Co = 1.0 / s.KHo + s.zpo
+        b.r = Ci / (Ci + Co)
+    elif f > 0.0:
+        b.r = 1.0                    # on the outer race: it moves with the housing
+    elif f < 0.0:
+        b.r = 0.0                    # on the inner race: with the shaft
     else:
-        a = s.kH + Ddot * dDh
-        b.aD = a
-        b.aV = b.D
-        # through Delta_H (dDelta_H/dP = -z') and through the film tangents in R (z'')
-        b.aPi = -posi * zpi * a - Ddot * Dr * zppi
-        b.aPo = -poso * zpo * a - Ddot * Dr * zppo
-    b.iD = b.iPi = b.iPo = b.oD = b.oPi = b.oPo = 0.0
+        # free in its gap (no weight, no centrifugal force): with the two rings in the dry
+        # contacts' ratio, the limit of the closed branch at the onset
+        b.r = p.qa[0] / (p.qa[0] + p.qa[1])
+    if not jac or not s.closed:
+        return
+    # dC/dDelta on each contact: dK_H/dDelta = 0.5 k / x, dz'/dDelta = z'' k
+    dCi = -0.5 * k / (s.xi * s.KHi * s.KHi) + s.zppi * k
+    dCo = -0.5 * k / (s.xo * s.KHo * s.KHo) + s.zppo * k
+    w = 1.0 / (Ci + Co)
+    b.dr = (dCi * Co - Ci * dCo) * w * w
+    dk = -k * k * (dCi + dCo)
+    dD = p.beta * dk
     if film:
-        b.iD = s.kH * gi
-        b.iPi = (-s.kH * posi * zpi - 1.0) * gi - b.Pdi * (dci / ci + zppi / zpi)
-        b.iPo = -s.kH * poso * zpo * gi
-        b.oD = s.kH * go
-        b.oPo = (-s.kH * poso * zpo - 1.0) * go - b.Pdo * (dco / co + zppo / zpo)
-        b.oPi = -s.kH * posi * zpi * go
-
-
-cdef inline double qs_share(const QBall* b, double f, double* dr) noexcept nogil:
-    """Which ring the ball moves with: r = 0 with the shaft, 1 with the housing. A force on a
-    ball between its two contacts goes to the inner one in the share 1 - r, r = K_H,out /
-    (K_H,in + K_H,out), and the ball moves by (1 - r) of the shaft's radial motion plus r of
-    the housing's (the static split, as in a Guyan condensation). A ball resting on one race
-    moves with that ring; dr/dDelta_H in *dr (0 off the closed branch). Returns -1 for a free
-    ball (no contact, no force on it): it carries no mass with the rings."""
-    cdef double KHi = b.s.KHi, KHo = b.s.KHo, w
-    if dr != NULL:
-        dr[0] = 0.0
-    if b.s.closed:
-        w = 1.0 / (KHi + KHo)
-        if dr != NULL:
-            # dK_H/dDelta_H = 0.5 kH / x on each contact
-            dr[0] = 0.5 * b.s.kH * (KHi / b.s.xo - KHo / b.s.xi) * w * w
-        return KHo * w
-    if f > 0.0:
-        return 1.0
-    if f < 0.0:
-        return 0.0
-    return -1.0
+        dCf = k * (dcl * s.zpi * s.zpi + 2.0 * cl * s.zpi * s.zppi
+                   + dch * s.zpo * s.zpo + 2.0 * ch * s.zpo * s.zppo)
+        dD += 2.0 * k * dk * Cf + k * k * dCf
+    if not b.clipped:
+        b.aD = k + Ddot * dD
 
 
 cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, double* f_out,
                            double* yf, const Params* p) noexcept nogil:
     """The reduced model's right-hand side (dy), forces (f_in, f_out) and full-layout state
-    (yf: the algebraic ball positions and rates), each when not NULL.
+    (yf: the algebraic ball positions and rates, the films at rest), each when not NULL.
 
-    The balls' mass moves with the rings (their static share, :func:`qs_share`): the shaft and
-    housing accelerations solve the 2 x 2 system M a = b, M = diag(M_s, M_h) + sum_i M_b c_i^2
-    [[(1 - r)^2, r (1 - r)], [r (1 - r), r^2]], and each ball's inertial force M_b q'' is
-    shared by its contacts like any force on the ball."""
+    The balls' mass moves with the rings: the shaft and housing accelerations solve the 2 x 2
+    system M a = b, M = diag(M_s, M_h) + sum_i M_b c_i^2 [[(1 - r)^2, r (1 - r)], [r (1 - r),
+    r^2]], and each ball's inertial force M_b q'' is shared by its contacts like any force on
+    the ball (the share 1 - r to the inner one)."""
     cdef int nb = p.nb, m = 2 + nb, i
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double c = cos(th), s = sin(th), ct, Cr
     cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, dr, w
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
     cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0
     cdef double bs, bh, a11, a12, a22, det, a_s, a_h, qdd
     cdef bint film = p.coupling == SERIES
@@ -756,108 +819,88 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
         Delta = A - B
         Ddot = dA - dB
         f = p.f_centrifugal - p.g_ball * c
-        qs_ball(p, Delta, Ddot, f, y[4 + i] if film else 0.0, y[4 + nb + i] if film else 0.0,
-                False, &b, yf != NULL)
-        r = qs_share(&b, f, NULL)
+        qs_ball(p, Delta, Ddot, f, False, &b, yf != NULL)
+        r = b.r
         cc[i] = c
         rr[i] = r
-        if r >= 0.0:
-            w = p.qs_mb * c * c
-            mss += w * (1.0 - r) * (1.0 - r)
-            msh += w * r * (1.0 - r)
-            mhh += w * r * r
+        w = p.qs_mb * c * c
+        mss += w * (1.0 - r) * (1.0 - r)
+        msh += w * r * (1.0 - r)
+        mhh += w * r * r
         if f_in != NULL:
             f_in[i] = b.Fi
             f_out[i] = b.Fo
-        if dy != NULL and film:
-            dy[4 + i] = b.Pdi
-            dy[4 + nb + i] = b.Pdo
         if yf != NULL:
             # where the ball is: on both races; on the one its own force presses it to; or, with
-            # no force either way (no weight, no centrifugal force), in the middle of its gap
+            # no force either way, in its gap at the share r; its rate moves with the shares
             if b.s.closed:
-                # the inner contact's share of the approach rate (the split moves with the
-                # Hertz tangents; each film adds its own rate)
-                ddi = b.s.kH / b.s.KHi * (Ddot - b.zdi - b.zdo) + b.zdi
-                yf[2 + i] = A - b.s.xi - (b.zi if b.zi > 0.0 else 0.0)
+                ddi = Ddot * b.s.kch * (1.0 / b.s.KHi + b.s.zpi)
+                yf[2 + i] = A - b.s.xi - b.s.zi
                 yf[m + 2 + i] = dA - ddi
             elif f > 0.0:
-                yf[2 + i] = B + b.s.xo + (b.zo if b.zo > 0.0 else 0.0)
-                yf[m + 2 + i] = dB + b.zdo
+                yf[2 + i] = B + b.s.xo + b.s.zo
+                yf[m + 2 + i] = dB
             elif f < 0.0:
-                yf[2 + i] = A - b.s.xi - (b.zi if b.zi > 0.0 else 0.0)
-                yf[m + 2 + i] = dA - b.zdi
+                yf[2 + i] = A - b.s.xi - b.s.zi
+                yf[m + 2 + i] = dA
             else:
-                yf[2 + i] = 0.5 * (A + B)
-                yf[m + 2 + i] = 0.5 * (dA + dB)
+                yf[2 + i] = (1.0 - r) * A + r * B
+                yf[m + 2 + i] = (1.0 - r) * dA + r * dB
+            if film:
+                yf[2 * m + i] = b.s.Sin
+                yf[2 * m + nb + i] = b.s.Sout
         sum_s += b.Fi * c
         sum_h += b.Fo * c
         ct = c * p.cstep - s * p.sstep
         s = s * p.cstep + c * p.sstep
         c = ct
-    if dy == NULL and f_in == NULL:
-        pass
-    else:
-        bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
-              + p.unb_force * cos(p.omega_s * t + p.unb_phase))
-        bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
-        a11 = p.Ms + mss
-        a12 = msh
-        a22 = p.Mh + mhh
-        det = a11 * a22 - a12 * a12
-        a_s = (a22 * bs - a12 * bh) / det
-        a_h = (a11 * bh - a12 * bs) / det
-        if dy != NULL:
-            dy[0] = Vs
-            dy[1] = Vh
-            dy[2] = a_s
-            dy[3] = a_h
-        if f_in != NULL and p.qs_mb > 0.0:
-            # each ball's inertial force, shared by its contacts
-            for i in range(nb):
-                r = rr[i]
-                if r >= 0.0:
-                    qdd = cc[i] * ((1.0 - r) * a_s + r * a_h)
-                    f_in[i] += (1.0 - r) * p.qs_mb * qdd
-                    f_out[i] -= r * p.qs_mb * qdd
     if yf != NULL:
         yf[0] = Xs
         yf[1] = Xh
         yf[m] = Vs
         yf[m + 1] = Vh
-        if film:
-            for i in range(2 * nb):
-                yf[2 * m + i] = y[4 + i]
+    if dy == NULL and f_in == NULL:
+        return
+    bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
+          + p.unb_force * cos(p.omega_s * t + p.unb_phase))
+    bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
+    a11 = p.Ms + mss
+    a12 = msh
+    a22 = p.Mh + mhh
+    det = a11 * a22 - a12 * a12
+    a_s = (a22 * bs - a12 * bh) / det
+    a_h = (a11 * bh - a12 * bs) / det
+    if dy != NULL:
+        dy[0] = Vs
+        dy[1] = Vh
+        dy[2] = a_s
+        dy[3] = a_h
+    if f_in != NULL and p.qs_mb > 0.0:
+        # each ball's inertial force, shared by its contacts
+        for i in range(nb):
+            r = rr[i]
+            qdd = cc[i] * ((1.0 - r) * a_s + r * a_h)
+            f_in[i] += (1.0 - r) * p.qs_mb * qdd
+            f_out[i] -= r * p.qs_mb * qdd
 
 
 cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil:
-    """The reduced state y (n = 4 + nz) in the full model's layout (2 (2 + nb) + nz), with each
-    ball's algebraic position and its rate (the current modes)."""
+    """The reduced state y (n = 4) in the full model's layout (2 (2 + nb) + nz), with each
+    ball's algebraic position and its rate and the films' forces at rest (the current modes)."""
     _qs_balls(t, y, NULL, NULL, NULL, yf, p)
 
 
-cdef inline double _film_dzdP(const Params* p, int r, double P) noexcept nogil:
-    # dDelta_H/dP = -z'(P) while the film is compressed (z > 0), else 0: returns z' or 0
-    cdef double zp, zpp, z
-    z = film_compression(&p.film[r], P, &zp, &zpp)
-    return zp if z > 0.0 else 0.0
-
-
 cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
-    # column-major, J[j * n + i] = d f_i / d y_j; y = [X_s, X_h, V_s, V_h, P_in.., P_out..].
-    # Rows 2, 3 are a = M^-1 b: first d b / dy and - (dM/dy) a into them, then M^-1 per column.
-    cdef int nb = p.nb, n = p.n, i, j, ipi, ipo
+    # column-major, J[j * n + i] = d f_i / d y_j; y = [X_s, X_h, V_s, V_h]. Rows 2, 3 are
+    # a = M^-1 b: first d b / dy and - (dM/dy) a into them, then M^-1 per column.
+    cdef int nb = p.nb, n = p.n, i, j
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, dr, w, gs, gh
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, w, gs, gh, c2
     cdef double mss = 0.0, msh = 0.0, mhh = 0.0, a11, a12, a22, det, u, v
     cdef double dy[4]
-    cdef double cc[MAXB]
-    cdef double dr_[MAXB]
-    cdef double rr[MAXB]
-    cdef bint film = p.coupling == SERIES
     cdef QBall b
     # the accelerations, for the dM/dy a terms
     _qs_balls(t, y, dy, NULL, NULL, NULL, p)
@@ -874,60 +917,32 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
         Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
         Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
         f = p.f_centrifugal - p.g_ball * c
-        ipi = 4 + i
-        ipo = 4 + nb + i
-        qs_ball(p, Delta, Ddot, f, y[ipi] if film else 0.0, y[ipo] if film else 0.0, True, &b,
-                False)
-        r = qs_share(&b, f, &dr)
-        cc[i] = c
-        rr[i] = r
-        dr_[i] = dr
-        if r >= 0.0:
-            w = p.qs_mb * c * c
-            mss += w * (1.0 - r) * (1.0 - r)
-            msh += w * r * (1.0 - r)
-            mhh += w * r * r
-        # b_s = ... - F_in c; b_h = ... + F_out c (F_out - F_in = f: the same derivatives)
-        J[0 * n + 2] -= b.aD * c * c
-        J[1 * n + 2] += b.aD * c * c
-        J[2 * n + 2] -= b.aV * c * c
-        J[3 * n + 2] += b.aV * c * c
-        J[0 * n + 3] += b.aD * c * c
-        J[1 * n + 3] -= b.aD * c * c
-        J[2 * n + 3] += b.aV * c * c
-        J[3 * n + 3] -= b.aV * c * c
-        # - (dM/dDelta_H) a, through Delta_H (dDelta_H/dX_s = c, dX_h = -c, dP = -z')
-        if r >= 0.0 and dr != 0.0:
-            w = p.qs_mb * c * c * dr
+        qs_ball(p, Delta, Ddot, f, True, &b, False)
+        r = b.r
+        c2 = c * c
+        w = p.qs_mb * c2
+        mss += w * (1.0 - r) * (1.0 - r)
+        msh += w * r * (1.0 - r)
+        mhh += w * r * r
+        # b_s = ... - F_in c; b_h = ... + F_out c (F_out - F_in = f: the same derivatives);
+        # dDelta/dX_s = c, dDelta/dX_h = -c, dDdot/dV_s = c, dDdot/dV_h = -c
+        J[0 * n + 2] -= b.aD * c2
+        J[1 * n + 2] += b.aD * c2
+        J[2 * n + 2] -= b.D * c2
+        J[3 * n + 2] += b.D * c2
+        J[0 * n + 3] += b.aD * c2
+        J[1 * n + 3] -= b.aD * c2
+        J[2 * n + 3] += b.D * c2
+        J[3 * n + 3] -= b.D * c2
+        # - (dM/dDelta) a
+        if b.dr != 0.0:
+            w = p.qs_mb * c2 * b.dr
             gs = -w * (-2.0 * (1.0 - r) * dy[2] + (1.0 - 2.0 * r) * dy[3])
             gh = -w * ((1.0 - 2.0 * r) * dy[2] + 2.0 * r * dy[3])
-        else:
-            gs = gh = 0.0
-        J[0 * n + 2] += gs * c
-        J[1 * n + 2] -= gs * c
-        J[0 * n + 3] += gh * c
-        J[1 * n + 3] -= gh * c
-        if film:
-            # d Delta_H / dP = -z' where the film is compressed (aPi already holds F's)
-            J[ipi * n + 2] += -b.aPi * c
-            J[ipo * n + 2] += -b.aPo * c
-            J[ipi * n + 3] += b.aPi * c
-            J[ipo * n + 3] += b.aPo * c
-            if gs != 0.0 or gh != 0.0:
-                u = _film_dzdP(p, 0, y[ipi])
-                v = _film_dzdP(p, 1, y[ipo])
-                J[ipi * n + 2] -= gs * u
-                J[ipo * n + 2] -= gs * v
-                J[ipi * n + 3] -= gh * u
-                J[ipo * n + 3] -= gh * v
-            J[0 * n + ipi] = b.iD * c
-            J[1 * n + ipi] = -b.iD * c
-            J[ipi * n + ipi] = b.iPi
-            J[ipo * n + ipi] = b.iPo
-            J[0 * n + ipo] = b.oD * c
-            J[1 * n + ipo] = -b.oD * c
-            J[ipo * n + ipo] = b.oPo
-            J[ipi * n + ipo] = b.oPi
+            J[0 * n + 2] += gs * c
+            J[1 * n + 2] -= gs * c
+            J[0 * n + 3] += gh * c
+            J[1 * n + 3] -= gh * c
         ct = c * p.cstep - s * p.sstep
         s = s * p.cstep + c * p.sstep
         c = ct
@@ -1124,7 +1139,7 @@ cdef class Kernel:
         if balls not in ("dynamic", "quasistatic"):
             raise ValueError(f"balls = {balls!r}: accepted 'dynamic' or 'quasistatic'")
         p.quasi = 1 if balls == "quasistatic" else 0
-        p.n = (4 if p.quasi else 2 * (2 + nb)) + p.nz
+        p.n = 4 if p.quasi else 2 * (2 + nb) + p.nz
         p.nroots = nb * p.nd * (2 if p.profile == PATH else 1)
         p.Ms, p.Mh, p.Mb = params["Ms"], params["Mh"], params["Mb"]
         p.Ks, p.Cs = params["Ks"], params["Cs"]
@@ -1191,7 +1206,7 @@ cdef class Kernel:
 
     @property
     def n(self):
-        """Number of states: 2 (2 + nb) + nz, or 4 + nz in the reduced model."""
+        """Number of states: 2 (2 + nb) + nz, or 4 in the reduced model."""
         return self.p.n
 
     @property
@@ -1217,7 +1232,7 @@ cdef class Kernel:
 
     def reduce_state(self, y):
         """A full-layout state (n_full,) as this kernel's state: itself, or for the reduced
-        model [X_s, X_h, V_s, V_h, film forces] (the balls dropped)."""
+        model [X_s, X_h, V_s, V_h] (the balls and the films dropped)."""
         a = np.asarray(y, dtype=np.float64)
         if a.shape != (self.n_full,):
             raise ValueError(f"y: expected a full-layout state of length {self.n_full}, got "
@@ -1225,7 +1240,7 @@ cdef class Kernel:
         if not self.p.quasi:
             return a.copy()
         m = 2 + self.p.nb
-        return np.concatenate([a[:2], a[m:m + 2], a[2 * m:]])
+        return np.concatenate([a[:2], a[m:m + 2]])
 
     def full_state(self, t, Y):
         """States of this kernel at times t in the full model's layout (n_full columns): the

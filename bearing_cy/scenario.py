@@ -407,12 +407,10 @@ class Scenario:
 
     @property
     def n_integrated(self) -> int:
-        """Length of the state the integrators advance: :attr:`n_states`, or with massless
-        balls (``options.balls = "quasistatic"``) 4 + the film states (shaft and housing
-        positions and velocities)."""
-        nb = self.bearing.n_balls
-        nz = 2 * nb if self.film_element else 0
-        return (4 + nz) if self.options.balls == "quasistatic" else self.n_states
+        """Length of the state the integrators advance: :attr:`n_states`, or in the reduced
+        model (``options.balls = "quasistatic"``) 4, the shaft and housing positions and
+        velocities."""
+        return 4 if self.options.balls == "quasistatic" else self.n_states
 
     @property
     def housing_mass(self) -> float:

@@ -399,11 +399,11 @@ cdef class CvodeIntegrator:
         cdef int nb = kernel.p.nb
         cdef int nd = kernel.p.nd
         cdef int nz = kernel.p.nz
-        cdef int nmech = 4 if kernel.p.quasi else 2 * (2 + nb)
-        if (n != nmech + nz or nz not in (0, 2 * nb) or nb < 1 or nb > MAXB or nd < 0
+        cdef int nexp = 4 if kernel.p.quasi else 2 * (2 + nb) + nz
+        if (n != nexp or nz not in (0, 2 * nb) or nb < 1 or nb > MAXB or nd < 0
                 or nd > MAXD):
             raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}, nz={nz}; "
-                             f"expected n = 2 (2 + nb) + nz (4 + nz with massless balls), nz = 0 "
+                             f"expected n = 2 (2 + nb) + nz (4 in the reduced model), nz = 0 "
                              f"or 2 nb, 1 <= nb <= {MAXB}, 0 <= nd <= {MAXD}")
         if not math.isfinite(t0):
             raise ValueError(f"t0 = {t0!r} must be finite (s)")
@@ -423,7 +423,7 @@ cdef class CvodeIntegrator:
         jacobian = _choice("jacobian", jacobian, _JACOBIANS)
         linear_solver = _choice("linear_solver", linear_solver, _LINEAR_SOLVERS)
         if kernel.p.quasi and linear_solver == "arrowhead":
-            linear_solver = "dense"     # no balls, no arrowhead: 4 + nz states
+            linear_solver = "dense"     # no balls, no arrowhead: 4 states
         max_step_v = _real("max_step", max_step, "[0, inf) s, 0 = no limit", 0.0)
         first_step_v = _real("first_step", first_step, "[0, inf) s, 0 = CVODE's estimate", 0.0)
         mxsteps = _integer("max_num_steps", max_num_steps, 1, 2**31 - 1)

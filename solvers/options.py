@@ -52,10 +52,10 @@ def default_atol(nb, nz=0, balls="dynamic"):
     over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
     62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
     repeats the scan, docs/performance.md). With massless balls (``balls="quasistatic"``)
-    the balls have no state: [X_s, X_h, V_s, V_h, films].
+    neither balls nor films have a state: [X_s, X_h, V_s, V_h].
     """
     if balls == "quasistatic":
-        return np.array([1e-10] * 2 + [1e-6] * 2 + [3e-3] * nz)
+        return np.array([1e-10] * 2 + [1e-6] * 2)
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
 
 
