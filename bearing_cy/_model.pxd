@@ -60,6 +60,8 @@ ctypedef struct Film:
     double tp[MAXT]       # P_j, N (tp[0] = 0, then log-spaced)
     double tz[MAXT]       # z_j, m
     double tzp[MAXT]      # 1 / k_EHL(P_j + q_reg), m/N
+    double tih[MAXT]      # 1 / (P_{j+1} - P_j), 1/N
+    double itp1           # 1 / P_1
 
 ctypedef struct Params:
     int nb, nd, n, nz, nroots
@@ -77,6 +79,7 @@ ctypedef struct Params:
     double unb_force, unb_phase    # unbalance m e omega_s^2 (N) and phase (rad)
     double omega_s, omega_c, theta0
     double cstep, sstep            # cos, sin of the ball spacing 2 pi / nb
+    double chstep, shstep          # cos, sin of half of it (the root functions' half-angles)
     int coupling
     int profile
     Film film[2]

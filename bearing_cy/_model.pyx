@@ -109,7 +109,7 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     P, so the index is found in O(1)) with the exact slopes 1 / k_EHL; linear beyond the last
     node and below 0 (a negative P comes only from an integrator's overshoot)."""
     cdef int j, nt = f.nt, ex
-    cdef double h, u, z0, z1, s0, s1
+    cdef double h, ih, u, z0, z1, s0, s1
     if f.frozen:
         zp[0] = 1.0 / f.k_const
         zpp[0] = 0.0
@@ -125,12 +125,11 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     if P < f.tp[1]:
         j = 0
     else:
-        # the node from ln(P / P_1) estimated from the binary exponent (frexp) and
-        # ln(x) ~ 2 (x - 1) / (x + 1) on [1, 2) (within 0.03, a third of a node: the loops
-        # below settle it)
-        u = frexp(P / f.tp[1], &ex)
-        u = 2.0 * u
-        j = 1 + <int>(((ex - 1) * 0.6931471805599453 + 2.0 * (u - 1.0) / (u + 1.0)) * f.idl)
+        # the node from ln(P / P_1) estimated from the binary exponent (frexp) and a quadratic
+        # for ln(x) on [1, 2) (within 0.007, a tenth of a node: the loops below settle it)
+        u = 2.0 * frexp(P * f.itp1, &ex) - 1.0
+        j = 1 + <int>(((ex - 1) * 0.6931471805599453 + u * (0.94075924 - 0.25433892 * u))
+                      * f.idl)
         if j < 1:
             j = 1
         if j > nt - 2:
@@ -140,14 +139,15 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
         while j < nt - 2 and f.tp[j + 1] <= P:
             j += 1
     h = f.tp[j + 1] - f.tp[j]
-    u = (P - f.tp[j]) / h
+    ih = f.tih[j]
+    u = (P - f.tp[j]) * ih
     z0 = f.tz[j]
     z1 = f.tz[j + 1]
     s0 = f.tzp[j] * h
     s1 = f.tzp[j + 1] * h
     zp[0] = ((6 * u * u - 6 * u) * (z0 - z1) + (3 * u * u - 4 * u + 1) * s0
-             + (3 * u * u - 2 * u) * s1) / h
-    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) / (h * h)
+             + (3 * u * u - 2 * u) * s1) * ih
+    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) * (ih * ih)
     return ((1 + 2 * u) * (1 - u) * (1 - u) * z0 + u * (1 - u) * (1 - u) * s0
             + u * u * (3 - 2 * u) * z1 + u * u * (u - 1) * s1)
 
@@ -471,14 +471,20 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
     # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
     # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
     # centre and nowhere else (it is +-1 opposite the defect)
+    # (one sin and cos per defect: ball i's half-angle is ball 0's plus i pi / nb, rotated)
     cdef int i, k, nw = p.nb * p.nd
-    cdef double s
-    for i in range(p.nb):
-        for k in range(p.nd):
-            s = sin(0.5 * _delta(t, i, k, p))
+    cdef double s, c, ct
+    for k in range(p.nd):
+        s = 0.5 * _delta(t, 0, k, p)
+        c = cos(s)
+        s = sin(s)
+        for i in range(p.nb):
             g[i * p.nd + k] = p.d_s2[k] - s * s
             if p.profile == PATH:
                 g[nw + i * p.nd + k] = s
+            ct = c * p.chstep - s * p.shstep
+            s = s * p.chstep + c * p.shstep
+            c = ct
 
 
 cdef inline void _balls(double t, const double* y, double* dy, double* f_in, double* f_out,
@@ -644,11 +650,13 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
     cdef double zppl = 0.0, zpph = 0.0, G, Gp, e, Dh, Dhn, dt
     cdef bint closed
     if film:
-        if af > 0.0:
-            cb = cbrt(af)
-            xh0 = ah * cb * cb
-        zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
-        closed = Delta > xh0 + zh0
+        closed = False
+        if Delta > 0.0 or rest:
+            if af > 0.0:
+                cb = cbrt(af)
+                xh0 = ah * cb * cb
+            zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
+            closed = Delta > xh0 + zh0
     else:
         # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
         closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
@@ -674,32 +682,28 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
         if film:
             # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
             # h' = 1 + k_H (z_l' + z_h') ~ 1.04 (the films are stiff against the Hertz
-            # contacts and their z(S) saturates), from Dh = Delta - z(the dry split of Delta):
-            # two or three steps
+            # contacts and their z(S) saturates), from Dh = Delta (the dry split, above the
+            # root). Three steps, always: the error falls as 1.3 um (the films' compression)
+            # -> ~5e-9 -> ~1e-13 -> ~1e-22 m, and a fixed count keeps the force a smooth
+            # function of Delta (no convergence test to switch on)
             Dh = Delta
-            for it in range(50):
+            for it in range(3):
                 Sl = t * t * t
                 Sh = Sl + af
                 zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
                 zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
                 G = Dh + zl + zh - Delta
-                if it == 0:
-                    Dhn = Delta - zl - zh
-                else:
-                    KHl = 1.5 * t * p.qa_inv[light]
-                    KHh = 1.5 * cb * p.qa_inv[heavy]
-                    Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
-                    Dhn = Dh - G / Gp
+                KHl = 1.5 * t * p.qa_inv[light]
+                KHh = 1.5 * cb * p.qa_inv[heavy]
+                Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
+                Dhn = Dh - G / Gp
                 if Dhn <= 0.0 or Dhn * Dhn * Dhn <= ah * ah * ah * af * af:
                     Dhn = 0.5 * Dh      # (a safeguard: the root lies above the onset)
-                dt = Dhn - Dh
                 t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
                 Dh = Dhn
-                # quadratic convergence: the next step would be ~ 3e3 / m x step^2, below
-                # 1e-13 Dh once the step is 1e-6 Dh; the films' z and z' are kept from the
-                # last evaluation (they move by z' dS ~ 1e-19 m)
-                if it > 0 and fabs(dt) <= 1e-6 * Dh:
-                    break
+            # (the films' z, z', z'' are kept from the last step: the split moved by ~1e-13 m
+            # since, which moves z by z' dS ~ 1e-19 m; the compression they give is then
+            # Delta - Dh to that)
         Sl = t * t * t
         Sh = Sl + af
         xl = al * t * t
@@ -1091,6 +1095,9 @@ cdef void _fill_film(Film* f, dict d, bint table):
         f.tz[j] = z[j]
         film_k(f, P[j] + f.q_reg, &kq, &dkq)
         f.tzp[j] = 1.0 / kq
+    for j in range(nt - 1):
+        f.tih[j] = 1.0 / (P[j + 1] - P[j])
+    f.itp1 = 1.0 / P[1]
 
 
 cdef class Kernel:
@@ -1160,6 +1167,8 @@ cdef class Kernel:
         p.theta0 = params.get("theta0", 0.0)
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
+        p.chstep = np.cos(np.pi / nb)
+        p.shstep = np.sin(np.pi / nb)
         p.rb = params.get("rb", 0.0)
         table = p.coupling == SERIES
         _fill_film(&p.film[0], dict(params.get("film_in", {})), table)
@@ -1484,6 +1493,40 @@ cdef class Kernel:
                 else:
                     _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
         return fi, fo, dY
+
+
+    def output_rows(self, t, Y):
+        """What a Result keeps of each output row, in one pass: the states in the full
+        model's layout (:meth:`full_state`), the per-ball forces and the shaft and housing
+        accelerations, modes from the geometry.
+
+        Returns
+        -------
+        Yf : (m, n_full) array
+        f_in, f_out : (m, nb) arrays, N
+        acc : (m, 2) array, m/s^2
+        """
+        if not self.p.quasi:
+            f1, f2, dY1 = self.on_grid(t, Y)
+            ia, ib = self.accel_index
+            return np.ascontiguousarray(Y, dtype=np.float64), f1, f2, dY1[:, [ia, ib]]
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] tt = np.ascontiguousarray(t, dtype=np.float64)
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] YY = np.ascontiguousarray(Y, dtype=np.float64)
+        cdef int m = tt.shape[0], n = self.p.n, nb = self.p.nb, r
+        if YY.shape[0] != m or YY.shape[1] != n:
+            raise ValueError(f"Y: expected shape ({m}, {n}), got {(YY.shape[0], YY.shape[1])}")
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] fi = np.empty((m, nb))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] fo = np.empty((m, nb))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] dY = np.empty((m, n))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] Yf = np.empty((m, self.n_full))
+        cdef Params q = self.p
+        if m > 0:
+            with nogil:
+                for r in range(m):
+                    set_modes_from_geometry(tt[r], &q)
+                    _qs_balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &Yf[r, 0],
+                              &q)
+        return Yf, fi, fo, dY[:, 2:4].copy()
 
 
 # ---------------------------------------------------------------------------------------------

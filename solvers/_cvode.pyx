@@ -218,6 +218,7 @@ cdef double CHECK_WALL = 0.01      # s of wall time between Ctrl-C checks (check
 _METHODS = ("bdf", "adams")
 _JACOBIANS = ("analytic", "dq")
 _LINEAR_SOLVERS = ("arrowhead", "dense")
+_NONLINEAR_SOLVERS = ("newton", "fixedpoint")
 _EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
                  "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
@@ -355,6 +356,7 @@ cdef class CvodeIntegrator:
     cdef N_Vector atol_v
     cdef SUNMatrix A
     cdef SUNLinearSolver LS
+    cdef SUNNonlinearSolver NLS
     cdef int* rootsfound
     cdef EventRec* ev
     cdef Py_ssize_t n_ev, cap_ev
@@ -372,6 +374,7 @@ cdef class CvodeIntegrator:
     cdef readonly str method
     cdef readonly str jacobian
     cdef readonly str linear_solver
+    cdef readonly str nonlinear_solver
     cdef readonly object partial
 
     def __cinit__(self):
@@ -381,6 +384,7 @@ cdef class CvodeIntegrator:
         self.atol_v = NULL
         self.A = NULL
         self.LS = NULL
+        self.NLS = NULL
         self.rootsfound = NULL
         self.ev = NULL
         self.n_ev = 0
@@ -392,7 +396,8 @@ cdef class CvodeIntegrator:
     def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
-                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False):
+                 lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,
+                 nonlinear_solver="newton"):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -422,6 +427,7 @@ cdef class CvodeIntegrator:
         method = _choice("method", method, _METHODS)
         jacobian = _choice("jacobian", jacobian, _JACOBIANS)
         linear_solver = _choice("linear_solver", linear_solver, _LINEAR_SOLVERS)
+        nonlinear_solver = _choice("nonlinear_solver", nonlinear_solver, _NONLINEAR_SOLVERS)
         if kernel.p.quasi and linear_solver == "arrowhead":
             linear_solver = "dense"     # no balls, no arrowhead: 4 states
         max_step_v = _real("max_step", max_step, "[0, inf) s, 0 = no limit", 0.0)
@@ -454,10 +460,12 @@ cdef class CvodeIntegrator:
         self.partial = None
         self.method = method
         self.jacobian = jacobian
-        self.linear_solver = linear_solver
+        self.linear_solver = linear_solver if nonlinear_solver == "newton" else "none"
+        self.nonlinear_solver = nonlinear_solver
         try:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
-                        first_step_v, mxsteps, maxord, linear_solver, bool(fused_ops))
+                        first_step_v, mxsteps, maxord, linear_solver, bool(fused_ops),
+                        nonlinear_solver)
             if msbp > 0:
                 self._check(CVodeSetLSetupFrequency(self.mem, msbp), "CVodeSetLSetupFrequency")
             if msbj > 0:
@@ -477,7 +485,7 @@ cdef class CvodeIntegrator:
 
     cdef _setup(self, double t0, y0a, double rtol, double atol_s, atol_a, str method,
                 str jacobian, double max_step, double first_step, long mxsteps, int maxord,
-                str linear_solver, bint fused_ops=True):
+                str linear_solver, bint fused_ops=True, str nonlinear_solver="newton"):
         cdef int n = self._n
         cdef double[::1] yv = np.ascontiguousarray(y0a)
         cdef double[::1] av
@@ -522,6 +530,15 @@ cdef class CvodeIntegrator:
             self._check(CVodeSetInitStep(self.mem, first_step), "CVodeSetInitStep")
         if maxord > 0:
             self._check(CVodeSetMaxOrd(self.mem, maxord), "CVodeSetMaxOrd")
+        if nonlinear_solver == "fixedpoint":
+            # functional iteration (no Jacobian, no linear solves): for non-stiff problems,
+            # such as the reduced model (its stiffest mode is the housing's at 1.4 kHz)
+            self.NLS = SUNNonlinSol_FixedPoint(self._yv, 0, self.ctx)
+            if self.NLS == NULL:
+                raise MemoryError("SUNNonlinSol_FixedPoint failed")
+            self._check(CVodeSetNonlinearSolver(self.mem, self.NLS), "CVodeSetNonlinearSolver")
+            self._setup_roots()
+            return
         self.A = SUNDenseMatrix(n, n, self.ctx)
         if self.A == NULL:
             raise MemoryError("SUNDenseMatrix failed")
@@ -534,6 +551,9 @@ cdef class CvodeIntegrator:
         self._check(CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
         if jacobian == "analytic":
             self._check(CVodeSetJacFn(self.mem, _jac_tramp), "CVodeSetJacFn")
+        self._setup_roots()
+
+    cdef _setup_roots(self):
         if self.nroots > 0:
             self.rootsfound = <int*>malloc(self.nroots * sizeof(int))
             if self.rootsfound == NULL:
@@ -552,6 +572,9 @@ cdef class CvodeIntegrator:
         if self.LS != NULL:
             SUNLinSolFree(self.LS)
             self.LS = NULL
+        if self.NLS != NULL:
+            SUNNonlinSolFree(self.NLS)
+            self.NLS = NULL
         if self.A != NULL:
             SUNMatDestroy(self.A)
             self.A = NULL
@@ -683,13 +706,15 @@ cdef class CvodeIntegrator:
             return      # after (Re)Init and before CVode runs, SUNDIALS still shows old values
         CVodeGetNumSteps(self.mem, &c[C_STEPS])
         CVodeGetNumRhsEvals(self.mem, &c[C_RHS])
-        CVodeGetNumLinRhsEvals(self.mem, &c[C_LINRHS])
-        CVodeGetNumJacEvals(self.mem, &c[C_JAC])
+        if self.LS != NULL:
+            CVodeGetNumLinRhsEvals(self.mem, &c[C_LINRHS])
+            CVodeGetNumJacEvals(self.mem, &c[C_JAC])
         CVodeGetNumGEvals(self.mem, &c[C_GEVALS])
         CVodeGetNumErrTestFails(self.mem, &c[C_ETF])
         CVodeGetNumNonlinSolvConvFails(self.mem, &c[C_NCF])
         CVodeGetNumNonlinSolvIters(self.mem, &c[C_NNI])
-        CVodeGetNumLinSolvSetups(self.mem, &c[C_LSETUP])
+        if self.LS != NULL:
+            CVodeGetNumLinSolvSetups(self.mem, &c[C_LSETUP])
 
     cdef void _harvest(self) noexcept nogil:
         """Add SUNDIALS' counters to the running totals (before CVodeReInit resets them)."""

@@ -244,17 +244,15 @@ def _output_chunk(integ, kernel, tc, fine=None, peak=None):
     m_req = len(tc)
     tm, is_out = impact_merge(tc, np.zeros(0) if fine is None else fine)
     Ym = integ.advance(tm)
-    fim, fom, dYm = kernel.on_grid(tm[:len(Ym)], Ym)
+    # (the reduced model's states come back in the full model's layout: the Result keeps it,
+    # with the balls at their algebraic positions)
+    Ym, fim, fom, accm = kernel.output_rows(tm[:len(Ym)], Ym)
     if peak is not None:
         good = np.isfinite(fim).all(axis=1) & np.isfinite(fom).all(axis=1)
         peak.rows(tm[:len(Ym)][good], fim[good], fom[good])
     keep = is_out[:len(Ym)]
-    Y, fi, fo, dY = Ym[keep], fim[keep], fom[keep], dYm[keep]
+    Y, fi, fo, acc = Ym[keep], fim[keep], fom[keep], accm[keep]
     tc = tc[:len(Y)]
-    acc = dY[:, list(kernel.accel_index)]
-    if kernel.quasistatic:
-        # the Result keeps the full model's layout: the balls at their algebraic positions
-        Y = kernel.full_state(tc, Y)
     # a non-finite value is reported, never handed on (the integrators refuse NaN states;
     # this also covers forces and accelerations)
     ok = (np.isfinite(Y).all(axis=1) & np.isfinite(fi).all(axis=1)

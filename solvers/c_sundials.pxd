@@ -217,3 +217,17 @@ cdef extern from "cvode/cvode_ls.h" nogil:
     int CVodeGetNumLinRhsEvals(void* cvode_mem, long int* nfevalsLS)
     int CVodeGetLastLinFlag(void* cvode_mem, long int* flag)
     char* CVodeGetLinReturnFlagName(long int flag)  # malloc'd: the caller frees it
+
+
+cdef extern from "sunnonlinsol/sunnonlinsol_fixedpoint.h" nogil:
+    # generic SUNNonlinearSolver (sundials_nonlinearsolver.h) and the fixed-point (functional)
+    # iteration, for non-stiff problems: no Jacobian, no linear solver
+    ctypedef struct _generic_SUNNonlinearSolver:
+        pass
+    ctypedef _generic_SUNNonlinearSolver* SUNNonlinearSolver
+    SUNNonlinearSolver SUNNonlinSol_FixedPoint(N_Vector y, int m, SUNContext sunctx)
+    int SUNNonlinSolFree(SUNNonlinearSolver NLS)
+
+
+cdef extern from "cvode/cvode.h" nogil:
+    int CVodeSetNonlinearSolver(void* cvode_mem, SUNNonlinearSolver NLS)

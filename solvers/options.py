@@ -59,6 +59,15 @@ def default_atol(nb, nz=0, balls="dynamic"):
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
 
 
+def default_method(kernel):
+    """CVODE's multistep family for a kernel: BDF for the full model (its balls' contact modes
+    and the film states are stiff), Adams for the reduced model (``balls="quasistatic"``:
+    shaft and housing only, its fastest mode the housing's on the bearing near 1.4 kHz, not
+    stiff), where it takes about a third fewer steps than BDF for a smaller error
+    (docs/performance.md)."""
+    return "adams" if getattr(kernel, "quasistatic", False) else "bdf"
+
+
 def shortest_passage(kernel):
     """The shortest time a ball takes to cross a defect window, 2 h / |omega_rel| (s), or
     None without defects."""
@@ -176,7 +185,9 @@ _MAX_NUM_STEPS = Option(100000, integer(1), "most internal steps between two out
 OPTIONS = {
     "cvode": {
         "rtol": _RTOL, "atol": _ATOL,
-        "method": Option("bdf", choice("bdf", "adams"), "linear multistep method"),
+        "method": Option(default_method, choice("bdf", "adams"),
+                         "linear multistep method (default: bdf; adams for the reduced model, "
+                         "which is not stiff)", applied=True),
         "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0, "max_num_steps": _MAX_NUM_STEPS,
         "jacobian": _JACOBIAN,
         "max_order": Option(0, check_max_order, "largest order, 0 = CVODE's (BDF 5, Adams 12)"),
@@ -188,6 +199,9 @@ OPTIONS = {
         "dgmax_lsetup": Option(0.0, real("", 0.0, "[0, inf), 0 = SUNDIALS' 0.3"),
                                "gamma change that forces a setup"),
         "fused_ops": Option(False, check_flag, "fused N_Vector operations"),
+        "nonlinear_solver": Option("newton", choice("newton", "fixedpoint"),
+                                   "newton (with the linear solver); fixedpoint: functional "
+                                   "iteration, no Jacobian (non-stiff problems)"),
     },
     "rk4": {
         # dry and the film element: the integrator's own 1e-6 s (None: not passed)
