@@ -595,15 +595,15 @@ cdef inline double _dry_root(const Params* p, double Dh, double af, double al, d
             Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
             dt = G / Gp
             t -= dt
-            # d(w^(1/3)) = t^2 dt / w^(2/3): cb follows t (its error is second order in dt)
+            # d(w^(1/3)) = t^2 dt / w^(2/3): cb follows t (its error is second order in dt);
+            # over the larger steps of a lighter ball, settled by a Newton step for the root
             cb -= t * t * dt / (cb * cb)
+            if e > 1e-3:
+                w = t * t * t + af
+                cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
             # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
             if fabs(dt) <= 1e-8 * t:
                 break
-        if e > 1e-3:
-            # (first-order updates of cb over larger steps: settle it once more)
-            w = t * t * t + af
-            cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
         cbo[0] = cb
         return t
     # a lightly loaded ball, near the lighter contact's onset: G without the cancellation of
@@ -1417,6 +1417,34 @@ cdef class Kernel:
         if F + D * ddelta <= 0.0:
             return 0.0, 0.0, 0.0
         return F + D * ddelta, kt, D
+
+    def ball_chain(self, double delta, double ddelta=0.0, double f=0.0):
+        """One ball of the reduced model between the rings (docs/model.md §5b): the rings'
+        approach ``delta`` (m) along its radius and its rate ``ddelta`` (m/s), the ball's own
+        radial force ``f`` (N, outward +).
+
+        Returns
+        -------
+        dict
+            ``S_in``, ``S_out`` (N, the contacts' elastic forces, S_out = S_in + f), ``F_in``,
+            ``F_out`` (N, with the damping; F_out = F_in + f), ``k`` (N/m, dS/d delta, the
+            chain's tangent), ``D`` (N s/m, its damping), ``r`` (the housing's share of the
+            ball's motion), ``closed`` (both contacts loaded), ``x_in``, ``x_out`` (m, Hertz
+            compressions), ``z_in``, ``z_out`` (m, films at rest).
+
+        Examples
+        --------
+        >>> from bearing_cy import Options, Scenario
+        >>> k = Scenario(options=Options(balls="quasistatic")).kernel()
+        >>> c = k.ball_chain(3e-6)
+        >>> round(c["S_in"] / (3e-6) ** 1.5 / 1e10, 3)    # the combined K, 1e10 N/m^1.5
+        1.005
+        """
+        cdef QBall b
+        qs_ball(&self.p, delta, ddelta, f, True, &b, True)
+        return {"S_in": b.s.Sin, "S_out": b.s.Sout, "F_in": b.Fi, "F_out": b.Fo, "k": b.s.kch,
+                "D": b.D, "r": b.r, "closed": bool(b.s.closed), "x_in": b.s.xi,
+                "x_out": b.s.xo, "z_in": b.s.zi, "z_out": b.s.zo, "dF_ddelta": b.aD}
 
     def film_contact(self, str race, double delta, double ddelta, double P):
         """The film-element contact (``film_coupling="series"``) at approach delta (m), rate

@@ -24,6 +24,13 @@ random states to ~1e-10 relative.
 State ``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}]``, SI units, and with the
 film element (lubricated, ``film_coupling="series"``) the film forces ``P_in_0..P_in_{nb-1},
 P_out_0..P_out_{nb-1}`` (N).
+
+The reduced model (``Options(balls="quasistatic")``, docs/model.md §5b) is written here from
+its equations too: state ``[X_s, X_h, V_s, V_h]``; each ball's contact force from Brent's
+method on the ball's static balance, delta_in(S) + delta_out(S + f) = Delta with each contact's
+delta(S) = (S/K)^(2/3) + z(S) (the kernel: Newton on the lighter contact's S^(1/3), with the
+films by Newton on the Hertz approach), the chain's damping from the contacts' compliances
+d delta / dS (the kernel: from the Hertz tangents), and the balls' condensed mass.
 """
 from __future__ import annotations
 
@@ -78,6 +85,11 @@ class NumpyModel:
         self._zP = [None, None]
         # explicit modes (ball i inside defect k), as the integrators keep them; None: geometry
         self.inside = None
+        self.reduced = scenario.options.balls == "quasistatic"
+        if self.reduced:
+            self.n = 4
+            law, val = scenario.options.dry_damping, scenario.options.dry_damping_value
+            self.beta = (BETA_TANGENT if val is None else val) if law == "tangent" else 0.0
 
     # ---- geometry ---------------------------------------------------------------------------
     def theta(self, t):
@@ -265,10 +277,99 @@ class NumpyModel:
 
     def forces(self, t, y):
         """Per-ball (F_in, F_out), N."""
+        if self.reduced:
+            return self._reduced(t, np.asarray(y, dtype=float))[1:]
         return self._contacts(t, np.asarray(y, dtype=float))[:2]
 
+    # ---- the reduced model (docs/model.md §5b) ---------------------------------------------
+    def _delta(self, r, S):
+        """Approach (m) of a contact of race r carrying S >= 0 N with its film at rest, and
+        d delta / dS (m/N)."""
+        K = self.K[r]
+        x = (S / K) ** (2.0 / 3.0)
+        dx = (2.0 / 3.0) * x / S if S > 0 else np.inf
+        if self.coupling == "dry":
+            return x, dx
+        f = self.film[r]
+        z = float(self.film_compression(r, np.array([S]))[0])
+        k = f["k_const"] if f.get("frozen") else float(lubrication.k_ehl(self._film(r),
+                                                                         S + f["q_reg"]))
+        return x + z, dx + 1.0 / k
+
+    def _film_c_k(self, r, S):
+        f = self.film[r]
+        if f.get("frozen"):
+            return f["c_const"], f["k_const"]
+        return (float(lubrication.c_ehl(self._film(r), S + f["q_reg"])),
+                float(lubrication.k_ehl(self._film(r), S + f["q_reg"])))
+
+    def reduced_ball(self, Delta, Ddot, f):
+        """One ball between the rings: (F_in, F_out, r) for the rings' approach Delta (m), its
+        rate Ddot (m/s) and the ball's own radial force f (N); r is the housing's share in the
+        ball's motion."""
+        from scipy.optimize import brentq
+        light, heavy = (0, 1) if f >= 0 else (1, 0)
+        af = abs(f)
+        if Delta <= self._delta(heavy, af)[0]:
+            # the lighter contact open: the ball rests on the other race (or floats, f = 0)
+            r = 1.0 if f > 0 else (0.0 if f < 0 else
+                                   self.K[0] ** (-2 / 3) / (self.K[0] ** (-2 / 3)
+                                                            + self.K[1] ** (-2 / 3)))
+            S_in = af if f < 0 else 0.0
+            return S_in, S_in + f, r
+
+        def g(S):
+            return self._delta(light, S)[0] + self._delta(heavy, S + af)[0] - Delta
+        hi = 1.0
+        while g(hi) < 0:
+            hi *= 2.0
+        S = brentq(g, 0.0, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+        Sl, Sh = S, S + af
+        Cl, Ch = self._delta(light, Sl)[1], self._delta(heavy, Sh)[1]
+        C = Cl + Ch                              # the chain's compliance
+        D = self.beta / C
+        if self.coupling == "series":
+            # the films' dampers at low frequency: (sum c / k^2) / C^2
+            (cl, kl), (ch, kh) = self._film_c_k(light, Sl), self._film_c_k(heavy, Sh)
+            D += (cl / kl ** 2 + ch / kh ** 2) / C ** 2
+        S_in = Sl if light == 0 else Sh
+        C_in = Cl if light == 0 else Ch
+        F_in = max(S_in + D * Ddot, 0.0, -f)
+        return F_in, F_in + f, C_in / C
+
+    def _reduced(self, t, y):
+        """(dy/dt, F_in, F_out) of the reduced model."""
+        p, nb = self.p, self.nb
+        Xs, Xh, Vs, Vh = y
+        c = np.cos(self.theta(t))
+        psi_in, psi_out, r_in, r_out = self._psi(t)
+        Cr = 0.5 * p["Pd"] * (1.0 - c)
+        Delta = (Xs - Xh) * c - Cr - psi_in - psi_out
+        Ddot = (Vs - Vh) * c - r_in - r_out
+        f = p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
+        F_in, F_out, r = np.zeros(nb), np.zeros(nb), np.zeros(nb)
+        for i in range(nb):
+            F_in[i], F_out[i], r[i] = self.reduced_ball(Delta[i], Ddot[i], f[i])
+        # the balls' mass with the rings, each in its share: M a = b
+        w = p["Mb"] * c ** 2
+        M = np.array([[p["Ms"] + np.sum(w * (1 - r) ** 2), np.sum(w * r * (1 - r))],
+                      [np.sum(w * r * (1 - r)), p["Mh"] + np.sum(w * r ** 2)]])
+        b = np.array([-p["Cs"] * Vs - p["Ks"] * Xs - np.dot(F_in, c) - p.get("g_shaft", 0.0)
+                      + p.get("unb_force", 0.0) * np.cos(p["omega_s"] * t
+                                                         + p.get("unb_phase", 0.0)),
+                      np.dot(F_out, c) - p["Fr"] - p.get("Kh", 0.0) * Xh
+                      - p.get("Ch", 0.0) * Vh])
+        a = np.linalg.solve(M, b)
+        # the balls' inertial forces, shared by their contacts
+        qdd = c * ((1 - r) * a[0] + r * a[1])
+        return (np.array([Vs, Vh, a[0], a[1]]), F_in + (1 - r) * p["Mb"] * qdd,
+                F_out - r * p["Mb"] * qdd)
+
     def rhs(self, t, y):
-        """dy/dt (MODEL.md §9)."""
+        """dy/dt (MODEL.md §9; the reduced model's, docs/model.md §5b, with
+        ``balls="quasistatic"``)."""
+        if self.reduced:
+            return self._reduced(t, np.asarray(y, dtype=float))[0]
         p, nb = self.p, self.nb
         m = 2 * (2 + nb)
         y = np.asarray(y, dtype=float)

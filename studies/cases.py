@@ -12,7 +12,8 @@ first defect                  ``race`` ("outer", "inner" or "none": healthy), ``
                               ``depth`` (m), ``angle`` (rad)
 modelling options             ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value``,
                               ``film_coupling``, ``ehl``, ``centrifugal``, ``defect_profile``,
-                              ``hanger``, ``rig_damping``, ``zeta`` (also as ``options.X``)
+                              ``hanger``, ``rig_damping``, ``zeta``, ``balls`` (also as
+                              ``options.X``)
 rig, lubricant                ``rig.K_s``, ``rig.M_h``, ... ``lubricant.eta0``, ... (SI)
 run                           ``solver``, ``duration`` (s), ``settle`` (s), ``output_rate`` (Hz)
 solver options                every option of :data:`solvers.options.OPTIONS` (``rtol``,
@@ -43,7 +44,7 @@ from solvers.options import option_names
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
                    "theta0")
 OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
-                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta")
+                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta", "balls")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
 def _run_defaults():
@@ -177,7 +178,7 @@ def scenario_columns(s):
             "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
             "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal),
             "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "zeta": float(o.zeta)}
+            "rig_damping": o.rig_damping, "zeta": float(o.zeta), "balls": o.balls}
 
 
 def param_columns(params, scenario, run):

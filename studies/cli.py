@@ -47,12 +47,12 @@ def scenario_defaults():
             "housing": o.housing, "dry_damping": o.dry_damping,
             "film_coupling": o.film_coupling, "ehl": o.ehl,
             "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping}
+            "rig_damping": o.rig_damping, "balls": o.balls}
 
 
 def _scenario_args(ap):
     from bearing_cy.geometry import preset_names
-    from bearing_cy.scenario import DRY_LAWS
+    from bearing_cy.scenario import BALLS, DRY_LAWS
     D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
     g.add_argument("--bearing", default=D["bearing"],
@@ -109,6 +109,11 @@ def _scenario_args(ap):
                         "shaft-and-housing mode, whatever the speed (default %(default)s)")
     g.add_argument("--zeta", type=float, default=None,
                    help="modal damping ratio with --rig-damping modal (default 0.02)")
+    g.add_argument("--balls", choices=BALLS, default=D["balls"],
+                   help="dynamic: every ball with its mass and state (impact studies); "
+                        "quasistatic: the reduced model, balls placed by their contacts' "
+                        "balance, several times faster, for spectra and sweeps "
+                        "(docs/model.md §5b; default %(default)s)")
 
 
 def _listarg(vals, i, default):
@@ -149,7 +154,7 @@ def scenario_from_args(a):
               "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
               "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal,
               "defect_profile": a.defect_profile, "hanger": a.hanger,
-              "rig_damping": a.rig_damping}
+              "rig_damping": a.rig_damping, "balls": a.balls}
     if a.zeta is not None:
         params["zeta"] = a.zeta
     if a.load_n is not None:
@@ -182,7 +187,8 @@ def describe(s) -> dict:
                       "lubricated": s.lubricated, "housing": s.options.housing,
                       "defect_profile": s.options.defect_profile, "hanger": s.options.hanger,
                       "housing_mass": s.housing_mass, "rig_damping": s.options.rig_damping,
-                      "film_coupling": s.options.film_coupling if s.lubricated else None},
+                      "film_coupling": s.options.film_coupling if s.lubricated else None,
+                      "balls": s.options.balls},
         "frequencies": s.frequencies(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
         "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],
@@ -802,7 +808,7 @@ def _reproduce(a):
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
-                             scheduler=a.scheduler)
+                             scheduler=a.scheduler, balls=a.balls)
     claim_output_dir(out, "report", overwrite=ours, flag="--out")
     with Progress(REPORT_FILES, "report", enabled=show) as bar:     # the cases had theirs
         paths = write_report(doc, spectra, out, progress=bar)
@@ -905,6 +911,7 @@ def build_parser():
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
+    from bearing_cy.scenario import BALLS
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
     from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
@@ -925,6 +932,10 @@ def build_parser():
     rp.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
     rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
+    rp.add_argument("--balls", choices=BALLS, default="dynamic",
+                    help="the ball model of every case: dynamic (the full model, default) or "
+                         "quasistatic (the reduced model: the same spectra within the errors of "
+                         "docs/performance.md, several times faster)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",

@@ -28,12 +28,13 @@ TYPES = {
     "depth": _FLOAT, "depth_mm": _FLOAT, "angle": _FLOAT, "angle_deg": _FLOAT,
     "unbalance": _FLOAT, "housing": _STR, "weights": _BOOL, "dry_damping": _STR,
     "dry_damping_value": _FLOAT, "film_coupling": _STR, "ehl": _STR, "centrifugal": _BOOL,
+    "balls": _STR,
     # run and solver options (solvers.options.OPTIONS); atol: JSON text (a scalar or an array)
     "solver": _STR, "duration": _FLOAT, "settle": _FLOAT, "output_rate": _FLOAT,
     "rtol": _FLOAT, "atol": _STR, "dt": _FLOAT, "method": _STR, "max_step": _FLOAT,
     "first_step": _FLOAT, "max_num_steps": _INT, "jacobian": _STR, "max_order": _INT,
     "linear_solver": _STR, "lsetup_frequency": _INT, "jac_eval_frequency": _INT,
-    "dgmax_lsetup": _FLOAT, "fused_ops": _BOOL,
+    "dgmax_lsetup": _FLOAT, "fused_ops": _BOOL, "nonlinear_solver": _STR,
     "scenario_json": _STR, "options_json": _STR,
     # solver counters
     "wall_s": _FLOAT, "case_wall_s": _FLOAT, "worker": _STR,

@@ -32,7 +32,7 @@ SETTLE_S = {"full": 0.2, "reduced": 0.05}
 
 
 def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
-              speed_sweep=True, sensitivity=True, scheduler=None):
+              speed_sweep=True, sensitivity=True, scheduler=None, balls="dynamic"):
     """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
     and the per-case spectra ``{"f": ..., "A_<i>": ...}`` (i indexes ``doc["cases"]``).
 
@@ -50,6 +50,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
         Run those parts.
     scheduler : str or distributed.Client, optional
         Run the cases on this Dask cluster instead of local processes.
+    balls : {"dynamic", "quasistatic"}
+        The ball model (``Options.balls``): the full model (default), or the reduced one for
+        every case it takes (:func:`studies.shah2019.study.takes_reduced`; the others run on
+        the full model).
 
     Examples
     --------
@@ -65,7 +69,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
-    grid, sens, speed = study_cases(reduced)
+    from bearing_cy._validate import check_choice
+    from bearing_cy.scenario import BALLS
+    balls = check_choice("balls", balls, BALLS)
+    grid, sens, speed = study_cases(reduced, balls)
     if not sensitivity:
         sens = []
     if not speed_sweep:
@@ -92,8 +99,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
         out.append({"id": i, **c, **r})
     load1 = os.getloadavg() if hasattr(os, "getloadavg") else None
     doc = {
-        "command": "bearing-cy reproduce shah2019" + (" --reduced" if reduced else ""),
+        "command": ("bearing-cy reproduce shah2019" + (" --reduced" if reduced else "")
+                    + (f" --balls {balls}" if balls != "dynamic" else "")),
         "settings": {"reduced": reduced, "duration_s": duration, "settle_s": settle,
+                     "balls": balls,
                      "solver": "cvode", "instrument_fs_hz": 1000.0, "record_samples": 4096,
                      "window": "hann", "workers": workers or os.cpu_count()},
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
@@ -148,6 +157,12 @@ def _run(doc, c, w):
       f"instantaneous coefficients; the ball's path over the defect, curved-race ψ; tangent "
       f"contact damping β = 1e-5 s, dry and lubricated; the hanger as a pure force; loss factor "
       f"6e-4).")
+    if S.get("balls", "dynamic") != "dynamic":
+        n_red = sum(1 for r in doc["cases"] if r.get("balls") == S["balls"])
+        w(f"- Ball model: `{S['balls']}` (the reduced model of docs/model.md §5b, its error "
+          f"against the full model in docs/performance.md) for {n_red} of the "
+          f"{len(doc['cases'])} cases; the others (variants it does not take: Hunt-Crossley, "
+          f"the legacy and paper film couplings, the rectangular defect) on the full model.")
     wl = doc["wall_s"]
     w(f"- Wall time: grid {_f(wl.get('grid', float('nan')))} s, sensitivity "
       f"{_f(wl.get('sensitivity', float('nan')))} s, speed sweep "

@@ -119,14 +119,25 @@ MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "
 def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=1500.0,
          variant="baseline", k_scale=1.0, c_scale=1.0, ehl="instantaneous", coupling="series",
          loss_factor=None, profile="path", hanger="force", rig_damping="paper", zeta=0.02,
-         dry_damping="tangent"):
-    """One case of the study as plain data (CLI units: mm, kg, rpm). ``race`` "none": healthy."""
+         dry_damping="tangent", balls="dynamic"):
+    """One case of the study as plain data (CLI units: mm, kg, rpm). ``race`` "none": healthy.
+    ``balls``: the ball model (``Options.balls``)."""
     return {"group": group, "race": race, "width_mm": float(width_mm) if race != "none" else 0.0,
             "load_kg": float(load_kg), "lubricated": bool(lubricated), "rpm": float(rpm),
             "variant": variant, "k_scale": k_scale, "c_scale": c_scale, "ehl": ehl,
             "coupling": coupling, "loss_factor": loss_factor, "profile": profile,
             "hanger": hanger, "rig_damping": rig_damping, "zeta": zeta,
-            "dry_damping": dry_damping}
+            "dry_damping": dry_damping, "balls": balls}
+
+
+def takes_reduced(c):
+    """Whether a case may run on the reduced model (``balls="quasistatic"``, docs/model.md
+    §5b): not with a contact law it does not take (Hunt-Crossley, the legacy and paper film
+    couplings), nor with the paper's rectangular defect, whose impacts at the edges are ball
+    inertia (the reduced model has none of its own)."""
+    return (c.get("dry_damping", "tangent") in ("tangent", "none")
+            and (not c["lubricated"] or c.get("coupling", "series") == "series")
+            and c.get("profile", "path") == "path")
 
 
 def scenario_of(c):
@@ -137,7 +148,7 @@ def scenario_of(c):
          "lubricant.c_ehl_scale": c["c_scale"], "ehl": c["ehl"], "film_coupling": c["coupling"],
          "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
          "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
-         "dry_damping": c.get("dry_damping", "tangent")}
+         "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
     if c["loss_factor"] is not None:
@@ -250,8 +261,10 @@ def run_cases(cases, *, duration, settle, workers=None, scheduler=None, progress
 
 
 # ----------------------------------------------------------------------------------------------
-def study_cases(reduced=False):
-    """(grid, sensitivity, speed) case lists of the study (``reduced``: the CI-sized one)."""
+def study_cases(reduced=False, balls="dynamic"):
+    """(grid, sensitivity, speed) case lists of the study (``reduced``: the CI-sized one).
+    ``balls="quasistatic"`` runs every case the reduced model takes on it
+    (:func:`takes_reduced`), the others on the full model."""
     p = REDUCED if reduced else FULL
     grid = []
     for lub in (False, True):
@@ -275,6 +288,10 @@ def study_cases(reduced=False):
                         sens.append(case("sensitivity", race, w, m, lub, variant=name, **ch))
     speed = [case("speed", race, SPEED_CASE["width_mm"], SPEED_CASE["load_kg"], lub, rpm)
              for race in ("outer", "inner") for lub in (False, True) for rpm in p["speeds_rpm"]]
+    if balls != "dynamic":
+        for c in grid + sens + speed:
+            if takes_reduced(c):
+                c["balls"] = balls
     return grid, sens, speed
 
 
