@@ -681,29 +681,35 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
         t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
         if film:
             # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
-            # h' = 1 + k_H (z_l' + z_h') ~ 1.04 (the films are stiff against the Hertz
-            # contacts and their z(S) saturates), from Dh = Delta (the dry split, above the
-            # root). Three steps, always: the error falls as 1.3 um (the films' compression)
-            # -> ~5e-9 -> ~1e-13 -> ~1e-22 m, and a fixed count keeps the force a smooth
-            # function of Delta (no convergence test to switch on)
+            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), from Dh = Delta (the dry split,
+            # above the root: the films only add compression), safeguarded in the bracket
+            # [the lighter contact's onset, Delta]. A loaded ball needs three or four steps
+            # (h' ~ 1.04: the films are stiff against the Hertz contacts, their z(S)
+            # saturates); lightly loaded ones, where the films take most of the approach, more
             Dh = Delta
-            for it in range(3):
+            lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
+            hi = Delta
+            for it in range(100):
                 Sl = t * t * t
                 Sh = Sl + af
                 zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
                 zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
                 G = Dh + zl + zh - Delta
+                if G > 0.0:
+                    hi = Dh
+                else:
+                    lo = Dh
                 KHl = 1.5 * t * p.qa_inv[light]
                 KHh = 1.5 * cb * p.qa_inv[heavy]
                 Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
                 Dhn = Dh - G / Gp
-                if Dhn <= 0.0 or Dhn * Dhn * Dhn <= ah * ah * ah * af * af:
-                    Dhn = 0.5 * Dh      # (a safeguard: the root lies above the onset)
+                if not (Dhn > lo and Dhn < hi):
+                    Dhn = 0.5 * (lo + hi)
+                dt = Dhn - Dh
+                if fabs(dt) <= 1e-15 * Delta or G == 0.0:
+                    break
                 t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
                 Dh = Dhn
-            # (the films' z, z', z'' are kept from the last step: the split moved by ~1e-13 m
-            # since, which moves z by z' dS ~ 1e-19 m; the compression they give is then
-            # Delta - Dh to that)
         Sl = t * t * t
         Sh = Sl + af
         xl = al * t * t

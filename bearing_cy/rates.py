@@ -87,12 +87,21 @@ def carried_frequency(kernel, y0, t=0.0, level=FLOOR_LEVEL):
     # block, which is left out with its drift)
     W = np.linalg.pinv(V)[elastic]
     lam, V = lam[elastic], V[:, elastic]
-    B = np.zeros((n, nb))
-    B[4 + nb:4 + 2 * nb, :] = np.eye(nb)            # a force on ball i drives its velocity
+    if getattr(kernel, "quasistatic", False):
+        # the reduced model (no ball states): a force on a ball reaches the rings through its
+        # contacts; the inputs are forces on the shaft and on the housing
+        B = np.zeros((n, 2))
+        B[2, 0] = 1.0 / kernel.info["Ms"]
+        B[3, 1] = 1.0 / kernel.info["Mh"]
+        outs = (3, 2)
+    else:
+        B = np.zeros((n, nb))
+        B[4 + nb:4 + 2 * nb, :] = np.eye(nb)        # a force on ball i drives its velocity
+        outs = (3 + nb, 2 + nb)
     WB = W @ B
     inv = 1.0 / (2j * math.pi * _F_GRID[:, None] - lam[None, :])
     f_c = 0.0
-    for out in (3 + nb, 2 + nb):                    # housing and shaft velocity
+    for out in outs:                                # housing and shaft velocity
         H = np.abs(np.einsum("k,wk,kb->wb", V[out], inv, WB)).max(axis=1)
         peak = H.max()
         if not peak > 0:
@@ -126,14 +135,7 @@ def output_rate_floor(scenario, fs_instrument=1000.0, *, kernel=None, y0=None):
     >>> 10e3 < fl.floor < 20e3, fl.reason
     (True, 'carried')
     """
-    from dataclasses import replace
-
     from .static import equilibrium
-    if scenario.options.balls != "dynamic":
-        # the floor of the full model, whose ball modes the reduced one leaves out: at least as
-        # high as the reduced model's own (conservative)
-        scenario = scenario.with_(options=replace(scenario.options, balls="dynamic"))
-        kernel = y0 = None
     f = scenario.frequencies()
     f_fault = 3.0 * max(f["bpfo"], f["bpfi"], 2.0 * f["bsf"]) + f["fr"]
     if kernel is None:

@@ -151,3 +151,49 @@ def test_numpy_rhs_equals_compiled_kernel(name):
         assert n_inside >= 15             # and put balls inside the defects
     if name.startswith("overlap"):
         assert n_overlap >= 5             # inside two at once
+
+
+Q = "quasistatic"
+REDUCED_CASES = {
+    "dry_outer": Scenario(options=Options(balls=Q)),
+    "lub_outer": Scenario(lubricated=True, options=Options(balls=Q)),
+    "lub_inner_frozen": Scenario(lubricated=True, defects=(Defect("inner", 1.0e-3, angle=0.3),),
+                                 options=Options(balls=Q, ehl="frozen")),
+    "no_weights_none": Scenario(unbalance=1e-4, options=Options(balls=Q, weights=False,
+                                                                dry_damping="none")),
+    "centrifugal_grounded": Scenario(speed=2 * math.pi * 100.0, options=Options(
+        balls=Q, centrifugal=True, housing="grounded", rig_damping="modal")),
+    "skf6205_inner": Scenario(bearing="skf6205", defects=(Defect("inner", 0.5e-3),),
+                              options=Options(balls=Q, hanger="rigid")),
+}
+
+
+@pytest.mark.parametrize("name", sorted(REDUCED_CASES))
+def test_numpy_reduced_rhs_equals_compiled_kernel(name):
+    """The reduced model (docs/model.md §5b): the NumPy variant solves each ball's balance by
+    Brent's method on the contact force, the kernel by Newton on the lighter contact's
+    S^(1/3) (and on the Hertz approach with films): the accelerations and the per-ball forces
+    agree (with films to the kernel's table of z(P), ~1e-6; dry to rounding)."""
+    s = REDUCED_CASES[name]
+    k = s.kernel()
+    m = NumpyModel(s)
+    assert m.n == k.n == 4
+    y_eq = equilibrium(s, 0.0, k)
+    rng = np.random.default_rng(3)
+    film = s.film_element
+    tol = 5e-6 if film else 1e-10
+    n_closed = 0
+    for trial in range(20):
+        t = _in_defect_time(s, rng) if s.defects and trial % 2 else rng.uniform(0.0, 0.2)
+        y = y_eq + np.concatenate([rng.normal(0, 2e-6, 2), rng.normal(0, 5e-3, 2)])
+        k.set_modes_from_geometry(t)
+        a, b = k.rhs(t, y), m.rhs(t, y)
+        np.testing.assert_allclose(b[:2], a[:2], rtol=1e-14)
+        np.testing.assert_allclose(b[2:], a[2:], rtol=tol, atol=tol * np.abs(a[2:]).max())
+        fi, fo = k.forces(t, y)
+        gi, go = m.forces(t, y)
+        scale = max(fi.max(), fo.max(), 1.0)
+        np.testing.assert_allclose(gi, fi, rtol=0, atol=tol * scale)
+        np.testing.assert_allclose(go, fo, rtol=0, atol=tol * scale)
+        n_closed += int(np.sum((fi > 1.0) | (fo > 1.0)))
+    assert n_closed > 20
