@@ -35,6 +35,11 @@ def _row(tab, startswith):
     return None
 
 
+def _red(tab, solver="cvode"):
+    """The reduced model's row of a solver table."""
+    return _row(tab, f"reduced model, {solver}")
+
+
 def summary(res):
     """The few numbers a history entry keeps."""
     out = {"commit": res["meta"].get("commit"), "date_utc": res["meta"].get("date_utc"),
@@ -52,6 +57,15 @@ def summary(res):
         st = _row(tab, "rk4 5e-7")
         if st:
             out[name]["cvode_x_vs_rk4_stable_step"] = st["wall_per_sim_s"] / cv["wall_per_sim_s"]
+        rd = _red(tab)
+        if rd:
+            out[name].update({"reduced_wall_per_sim_s": rd["wall_per_sim_s"],
+                              "reduced_steps_per_sim_s": rd["steps_per_sim_s"],
+                              "reduced_x_vs_rk4": rd["x_vs_rk4"],
+                              "reduced_err_max_pct": rd["harmonic_err_max_pct"]})
+    g = res.get("paper_grid")
+    if g:
+        out["paper_grid_wall_s"] = {k: v["wall_s"] for k, v in g.items()}
     for c in res.get("rhs_cost", []):
         if c["nb"] == 8:
             out[f"rhs_ns_{'lubricated' if c['lubricated'] else 'dry'}"] = c["rhs_ns"]
@@ -85,7 +99,36 @@ def targets(res):
                     f"{x:.1f}x (and {cvl['x_vs_rk4']:.1f}x RK4 2.5e-7 s), error "
                     f"{_f(cvl['harmonic_err_max_pct'])} %",
                     x >= 30 and (cvl["harmonic_err_max_pct"] or 99) <= 1))
-    rc = [c for c in res.get("rhs_cost", []) if c["nb"] == 8 and not c["lubricated"]]
+    # issue 15: the reduced model under CVODE against the full model's RK4 (rows[0], 1e-6 s)
+    for tab, need in ((dry, 10), (lub, 30)):
+        rd = _red(tab)
+        if rd:
+            name = "lubricated (RK4 1e-6 s is its stable step)" if tab["lubricated"] else "dry"
+            e = rd["harmonic_err_max_pct"]
+            out.append((f"reduced model under CVODE >= {need}x the full model's RK4 at 1e-6 s, "
+                        f"{name}, <= 1 % on 1x-3x BPFO (against the full model's RK4 1e-7 s)",
+                        f"{rd['x_vs_rk4']:.1f}x, error {_f(e)} %",
+                        rd["x_vs_rk4"] >= need and (e if e is not None else 99) <= 1))
+    eq = res.get("equivalence", {}).get("reduced_vs_full")
+    if eq:
+        a = eq["stats"]["all"]
+        out.append(("reduced model <= 1 % on the 1x-3x fault lines, the paper's grid (against "
+                    "the full model, CVODE rtol 1e-6)",
+                    f"median {_f(a['1x-3x']['median_pct'])} %, worst "
+                    f"{_f(a['1x-3x']['worst_pct'])} % over {a['1x-3x']['n']} lines; velocity "
+                    f"RMS median {_f(a['rms']['median_pct'])} %, worst "
+                    f"{_f(a['rms']['worst_pct'])} %",
+                    (a["1x-3x"]["worst_pct"] or 99) <= 1))
+    g = res.get("paper_grid", {})
+    if "quasistatic" in g:
+        q = g["quasistatic"]
+        out.append((f"the paper's grid ({q['cases']} cases, {q['duration_s']:g} s each) in under "
+                    f"15 s on {q['workers']} cores, reduced model",
+                    f"{q['wall_s']:.1f} s" + (f" (full model: {g['dynamic']['wall_s']:.1f} s)"
+                                              if "dynamic" in g else ""),
+                    q["wall_s"] < 15 and q["ok"] == q["cases"]))
+    rc = [c for c in res.get("rhs_cost", []) if c["nb"] == 8 and not c["lubricated"]
+          and c.get("model", "full") == "full"]
     if rc:
         out.append(("one RHS <= 150 ns, 8 balls dry", f"{rc[0]['rhs_ns']:.0f} ns",
                     rc[0]["rhs_ns"] <= 150))
@@ -188,6 +231,22 @@ def why(res):
                    f"is {_f(x)}x because each step also costs about {_f(o_us)} us of SUNDIALS' "
                    f"own work. The ratio grows with the RHS cost: making the film law cheaper "
                    f"speeds up both solvers, and RK4 more.")
+    for tab in res["cases"]:
+        rd, full = _red(tab), _row(tab, "cvode")
+        rk = tab["rows"][0]
+        if not (rd and full):
+            continue
+        name = "lubricated" if tab["lubricated"] else "dry"
+        ps = 1e6 * rd["wall_per_sim_s"] / rd["steps_per_sim_s"]
+        out.append(f"- **The reduced model, {name}.** {_f(rd['steps_per_sim_s'])} CVODE steps "
+                   f"per simulated second (the full model: {_f(full['steps_per_sim_s'])}), "
+                   f"{_f(ps)} us each with the 20 kHz outputs (the full model: "
+                   f"{_f(1e6 * full['wall_per_sim_s'] / full['steps_per_sim_s'])} us): "
+                   f"{_f(rd['wall_per_sim_s'])} s per simulated second, {_f(rd['x_vs_rk4'])}x "
+                   f"the full model's {rk['label']} ({_f(rk['wall_per_sim_s'])} s) and "
+                   f"{_f(full['wall_per_sim_s'] / rd['wall_per_sim_s'])}x its CVODE; error "
+                   f"{_f(rd['harmonic_err_max_pct'])} % on 1x-3x BPFO against the full model's "
+                   f"RK4 1e-7 s (the full model's CVODE: {_f(full['harmonic_err_max_pct'])} %).")
     npy = _row(dry, "solve_ivp LSODA (NumPy")
     if npy and c8:
         out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
@@ -198,6 +257,103 @@ def why(res):
                    f"SUNDIALS' per-step cost, not over the compiled RHS.")
     out.append("")
     return out
+
+
+def _curve_table(L, cur):
+    L.append("| rtol | wall s per sim s | steps/s | Jac/s | 1-3x % | RMS % | status |")
+    L.append("|---|---|---|---|---|---|---|")
+    for p in cur["points"]:
+        L.append(f"| {p['rtol']:g} | {_f(p['wall_per_sim_s'])} | "
+                 f"{_f(p['steps_per_sim_s'])} | {_f(p['jac_per_sim_s'])} | "
+                 f"{_f(p['harmonic_err_max_pct'])} | {_f(p['rms_err_pct'])} | "
+                 f"{'ok' if p['status'] == 0 else p['message'].split(':')[0]} |")
+    b = cur["cheapest_within_1pct"]
+    L.append("\nCheapest within 1 %: " + (f"rtol = {b['rtol']:g} "
+             f"({_f(b['wall_per_sim_s'])} s per simulated second, "
+             f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
+
+
+def reduced_sections(res):
+    """The reduced model (issue 15): its equivalence on the paper's grid, the grid's wall time
+    with each model, its rtol curve and its levers."""
+    L = []
+    eq = res.get("equivalence")
+    if eq:
+        L.append("## The reduced model against the full model, the paper's grid\n")
+        L.append(f"`bench/equivalence.py`: the reproduction's {len(eq['rows'])} grid cases "
+                 f"(0/12/22/32 kg x healthy and 0.3/0.5/1/1.5 mm outer and inner x dry and "
+                 f"lubricated, 1500 rpm), each run {eq['duration_s']:g} s after "
+                 f"{eq['settle_s']:g} s settling and read as the reproduction reads it (the 1 kHz "
+                 f"instrument, the last 4096 samples, Hann). Reference: the full model under "
+                 f"CVODE at rtol 1e-6 (atol 1e-2 x the default), outputs at its alias-free "
+                 f"rate. *reduced*: the reduced model at its defaults; *reduced, tight*: at the "
+                 f"reference's tolerance (the difference between the two is the solver's share "
+                 f"of the error). Relative errors of the 1x, 2x, 3x fault lines (BPFO, BPFI; "
+                 f"BPFO, the ball-pass line, for the healthy bearing) and of the velocity RMS; "
+                 f"{_f(eq['wall_s'])} s of wall time on {eq['workers']} workers.\n")
+        L.append("| model | contacts | 1x median / worst % | 2x | 3x | 1x-3x | velocity RMS |")
+        L.append("|---|---|---|---|---|---|---|")
+        for key, lab in (("reduced_vs_full", "reduced"), ("reduced_tight_vs_full",
+                                                          "reduced, tight")):
+            if key not in eq:
+                continue
+            for part, st in eq[key]["stats"].items():
+                cells = [f"{_f(st[k]['median_pct'])} / {_f(st[k]['worst_pct'])}"
+                         for k in ("1x", "2x", "3x", "1x-3x", "rms")]
+                L.append(f"| {lab} | {part} | " + " | ".join(cells) + " |")
+        over = eq.get("reduced_vs_full", {}).get("over_1pct", [])
+        if over:
+            L.append(f"\n**Over 1 % (reduced against full): {len(over)} of {len(eq['rows'])} "
+                     f"cases**, errors of 1x, 2x, 3x and RMS in %:\n")
+            L.append("| race | width mm | load kg | contacts | 1x | 2x | 3x | RMS |")
+            L.append("|---|---|---|---|---|---|---|---|")
+            for o in sorted(over, key=lambda o: (o["lubricated"], o["race"], o["width_mm"],
+                                                 o["load_kg"])):
+                L.append(f"| {o['race']} | {_f(o['width_mm'])} | {_f(o['load_kg'])} | "
+                         f"{'lubricated' if o['lubricated'] else 'dry'} | "
+                         + " | ".join(_f(e) for e in o["err_pct"]) + " |")
+        L.append("")
+        L.append("Why they differ (docs/model.md §5b): the full model's unloaded balls fly "
+                 "across the clearance when their weight changes side at ±90° and bounce on "
+                 "the vibrating races; the reduced model has no ball dynamics of its own. The "
+                 "difference is largest on the lines near the shaft-and-housing mode "
+                 "(406 Hz, ζ = 0.6 %: 5xBPFO, 3xBPFI), where the light damping magnifies it, "
+                 "and at the light loads, where more balls are unloaded.\n")
+    g = res.get("paper_grid")
+    if g:
+        L.append("## The paper's grid, each model\n")
+        L.append("The reproduction's runner (`studies.shah2019.run_cases`: simulate and the "
+                 "case summary) on the grid, 2 worker processes, the defaults of each model.\n")
+        L.append("| model | cases | ok | simulated s per case | wall s | steps per simulated "
+                 "s | load average after |\n|---|---|---|---|---|---|---|")
+        for k, v in g.items():
+            span = v["duration_s"] + v["settle_s"]
+            L.append(f"| {'reduced' if k == 'quasistatic' else 'full'} (balls={k}) | "
+                     f"{v['cases']} | {v['ok']} | {_f(span)} | {v['wall_s']:.1f} | "
+                     f"{_f(v['steps_sum'] / max(1e-9, span * v['ok']))} | "
+                     f"{v['load_avg_after'][0]:.2f} |")
+        L.append("")
+    if res.get("rtol_curve_reduced"):
+        L.append("## The reduced model's accuracy against cost (rtol, atol scaled with it)\n")
+        L.append("From the same settled state, against the full model's RK4 1e-7 s.\n")
+        for name, cur in res["rtol_curve_reduced"].items():
+            L.append(f"### {name}\n")
+            _curve_table(L, cur)
+    if res.get("levers_reduced"):
+        L.append("## The reduced model's CVODE levers, one at a time\n")
+        for name, rows in res["levers_reduced"].items():
+            L.append(f"### {name}\n")
+            L.append("| variant | wall s per sim s | steps/s | RHS/s | Jac/s | lin. setups | "
+                     "1-3x % | status |")
+            L.append("|---|---|---|---|---|---|---|---|")
+            for r in rows:
+                L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | "
+                         f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
+                         f"{_f(r['jac_per_sim_s'])} | {_f(r['lin_setups'] / r['span_s'])} | "
+                         f"{_f(r['harmonic_err_max_pct'])} | "
+                         f"{'ok' if r['status'] == 0 else r['message'].split(':')[0]} |")
+            L.append("")
+    return L
 
 
 def render(res, history, png_rel):
@@ -354,10 +510,12 @@ def render(res, history, png_rel):
                  f"the 8-ball RHS, best of 2 loops of {res['rhs_cost'][0]['calls'] // 10:,} "
                  "calls for the others (`bearing_cy._model.time_rhs`), at the static "
                  "equilibrium.\n")
-        L.append("| contacts | balls | RHS ns | Jacobian ns | roots ns |\n|---|---|---|---|---|")
+        L.append("| model | contacts | balls | RHS ns | Jacobian ns | roots ns |\n"
+                 "|---|---|---|---|---|---|")
         for c in res["rhs_cost"]:
-            L.append(f"| {'lubricated' if c['lubricated'] else 'dry'} | {c['nb']} | "
-                     f"{c['rhs_ns']:.0f} | {c['jac_ns']:.0f} | {c['roots_ns']:.0f} |")
+            L.append(f"| {c.get('model', 'full')} | {'lubricated' if c['lubricated'] else 'dry'}"
+                     f" | {c['nb']} | {c['rhs_ns']:.0f} | {c['jac_ns']:.0f} | "
+                     f"{c['roots_ns']:.0f} |")
         L.append("")
     sc = res.get("scaling")
     if sc:
@@ -372,6 +530,7 @@ def render(res, history, png_rel):
                      f"{_f(1e6 * p['wall_per_sim_s'] / p['steps_per_sim_s'])} | "
                      f"{p['peak_rss_mb']:.0f} |")
         L.append("")
+    L.extend(reduced_sections(res))
     sw = res.get("sweep")
     if sw:
         L.append("## Sweep throughput\n")

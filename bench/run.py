@@ -41,7 +41,7 @@ from bearing_cy.analysis import amplitude_spectrum, decimate_to  # noqa: E402
 from bearing_cy.scenario import Scenario  # noqa: E402
 from bearing_cy.static import equilibrium  # noqa: E402
 from solvers.integrators import make_integrator  # noqa: E402
-from solvers.options import DEFAULT_RTOL, default_atol  # noqa: E402
+from solvers.options import DEFAULT_RTOL, default_atol, default_rtol  # noqa: E402
 
 OUTPUT_RATE = 20000.0
 SENSOR_FS = 1000.0
@@ -116,8 +116,15 @@ def run_span(scenario, kernel, solver, t0, y0, span, **opt):
 
 
 def sensor_velocity(Y, nb):
-    """Housing velocity at the 1 kHz instrument (anti-alias filtered, MODEL.md D8), m/s."""
-    return decimate_to(Y[:, 3 + nb], OUTPUT_RATE, SENSOR_FS)
+    """Housing velocity at the 1 kHz instrument (anti-alias filtered, MODEL.md D8), m/s. The
+    reduced model's states (4 columns: X_s, X_h, V_s, V_h) have it in column 3."""
+    return decimate_to(Y[:, 3 if Y.shape[1] == 4 else 3 + nb], OUTPUT_RATE, SENSOR_FS)
+
+
+def reduced_of(scenario):
+    """The same scenario on the reduced model (``balls="quasistatic"``, docs/model.md §5b)."""
+    return dataclasses.replace(scenario, options=dataclasses.replace(scenario.options,
+                                                                     balls="quasistatic"))
 
 
 def harmonic_amplitudes(v, f0, n=3):
@@ -179,12 +186,25 @@ def solver_table(lub, a, log):
                  ("sksundae", {}, a.py_span, "sksundae (Python callback)"),
                  ("scipy", {"method": "LSODA"}, a.py_span, "solve_ivp LSODA (Python callback)"),
                  ("numpy", {"method": "LSODA"}, a.np_span, "solve_ivp LSODA (NumPy RHS)")]
-    for solver, opt, span, label in plan:
+    # the reduced model from the same settled state (its shaft and housing), against the same
+    # reference: CVODE at the project's defaults for it (Adams), and RK4 at 1e-6 s
+    sr = reduced_of(s)
+    kr = sr.kernel()
+    yr = kr.reduce_state(y0)
+    plan.insert(1 if not lub else 2, ("cvode", {}, a.duration, "reduced model, cvode", True))
+    if not a.smoke:
+        plan.append(("rk4", {"dt": 1e-6}, a.duration, "reduced model, rk4 1e-6", True))
+    for item in plan:
+        solver, opt, span, label = item[:4]
+        reduced = len(item) > 4
+        kk, ss, yy = (kr, sr, yr) if reduced else (k, s, y0)
         if solver in ("sksundae", "scipy", "cvode"):
-            opt = {"rtol": DEFAULT_RTOL, "atol": default_atol(nb, k.nz), **opt}
+            opt = {"rtol": default_rtol(kk), "atol": default_atol(nb, kk.nz, kk.info["balls"]),
+                   **opt}
         log(f"  {label} over {span:g} s")
-        rec, _, Y = run_span(s, k, solver, t0, y0, span, **opt)
+        rec, _, Y = run_span(ss, kk, solver, t0, yy, span, **opt)
         rec["label"] = label
+        rec["model"] = "reduced" if reduced else "full"
         rec.update(errors(Y, Yref, nb, f0))
         rows.append(rec)
     base = rows[0]["wall_per_sim_s"]          # RK4 at its accurate step
@@ -199,14 +219,23 @@ def solver_table(lub, a, log):
             if Yref.shape[0] >= 200 else None}, (s, k, t0, y0, Yref)
 
 
-def rtol_curve(ctx, a, log, rtols):
-    """CVODE over rtol, atol = default_atol * rtol / DEFAULT_RTOL; the cheapest within 1 %."""
+def rtol_curve(ctx, a, log, rtols, reduced=False):
+    """CVODE over rtol, atol = default_atol * rtol / DEFAULT_RTOL; the cheapest within 1 %.
+    ``reduced``: the reduced model from the same state, against the same (full) reference."""
     s, k, t0, y0, Yref = ctx
     f0 = s.frequencies()["bpfo"]
+    if reduced:
+        s = reduced_of(s)
+        k = s.kernel()
+        y0 = k.reduce_state(y0)
     pts = []
+    if reduced:
+        # the reduced model around its own default (3e-5, atol / 10)
+        rtols = [r * default_rtol(k) / DEFAULT_RTOL for r in rtols]
     for rt in rtols:
-        opt = {"rtol": rt, "atol": default_atol(k.nb, k.nz) * (rt / DEFAULT_RTOL)}
-        log(f"  cvode rtol={rt:g}")
+        opt = {"rtol": rt, "atol": default_atol(k.nb, k.nz, k.info["balls"])
+               * (rt / default_rtol(k))}
+        log(f"  cvode{' reduced' if reduced else ''} rtol={rt:g}")
         rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **opt)
         rec["rtol"] = rt
         rec.update(errors(Y, Yref, k.nb, f0))
@@ -246,6 +275,58 @@ def levers(ctx, a, log):
         rec["label"] = label
         rec.update(errors(Y, Yref, k.nb, f0))
         out.append(rec)
+    return out
+
+
+def reduced_levers(ctx, a, log):
+    """The reduced model's CVODE options one at a time (same start, same reference)."""
+    s, k, t0, y0, Yref = ctx
+    f0 = s.frequencies()["bpfo"]
+    s = reduced_of(s)
+    k = s.kernel()
+    y0 = k.reduce_state(y0)
+    atol = default_atol(k.nb, k.nz, "quasistatic")
+    base = {"rtol": default_rtol(k), "atol": atol}
+    plan = [("default (Adams, dense LU, analytic J)", {}),
+            ("BDF", {"method": "bdf"}),
+            ("fixed-point iteration (no Jacobian)", {"nonlinear_solver": "fixedpoint"}),
+            ("Adams max order 5", {"max_order": 5}),
+            ("rtol 1e-4 with the full model's atol", {"rtol": DEFAULT_RTOL, "atol": atol * 10}),
+            ("difference-quotient J", {"jacobian": "dq"}),
+            ("velocity atol x10", {"atol": atol * np.array([1, 1, 10, 10])}),
+            ("position atol x10", {"atol": atol * np.array([10, 10, 1, 1])}),
+            ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200})]
+    out = []
+    for label, o in plan:
+        log(f"  reduced lever: {label}")
+        rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **{**base, **o})
+        rec["label"] = label
+        rec.update(errors(Y, Yref, k.nb, f0))
+        out.append(rec)
+    return out
+
+
+def paper_grid(a, log):
+    """The paper's grid (the reproduction's 72 cases, 4.2 s + 0.2 s each) with each model, on 2
+    worker processes, through the reproduction's own runner (simulate + case_summary)."""
+    from studies.shah2019.study import run_cases, study_cases
+    dur, settle = (0.05, 0.02) if a.smoke else (4.2, 0.2)
+    out = {}
+    for balls in ("quasistatic", "dynamic"):
+        grid = study_cases(balls=balls)[0]
+        if a.smoke:
+            grid = grid[:4]
+        log(f"  paper grid, balls={balls}: {len(grid)} cases x ({dur:g} + {settle:g}) s, "
+            f"2 workers")
+        t = time.perf_counter()
+        rows = run_cases(grid, duration=dur, settle=settle, workers=2, progress=False)
+        wall = time.perf_counter() - t
+        ok = [r for r in rows if r.get("status", -1) >= 0 and "lines" in r]
+        out[balls] = {"cases": len(grid), "ok": len(ok), "duration_s": dur, "settle_s": settle,
+                      "workers": 2, "wall_s": wall,
+                      "case_wall_s_sum": float(sum(r.get("wall_s") or 0.0 for r in ok)),
+                      "steps_sum": int(sum(r.get("steps") or 0 for r in ok)),
+                      "load_avg_after": list(os.getloadavg())}
     return out
 
 
@@ -342,6 +423,16 @@ def rhs_cost(n_calls, log):
                     rec[f"{what}_calls"] = max(1, n_calls // 10)
             log(f"  {'lub' if lub else 'dry'} nb={nb}: rhs {rec['rhs_ns']:.0f} ns")
             out.append(rec)
+        # the reduced model (8 balls)
+        s = reduced_of(scenario_for(lub, 8))
+        k = s.kernel()
+        y = equilibrium(s, 0.0, k)
+        rec = {"lubricated": lub, "nb": 8, "model": "reduced", "calls": n_calls}
+        for what in ("rhs", "jac", "roots"):
+            rec[f"{what}_ns"] = min(time_rhs(k, y, max(1, n_calls // (1 if what == "rhs" else 10)),
+                                             what) for _ in range(2))
+        log(f"  reduced {'lub' if lub else 'dry'}: rhs {rec['rhs_ns']:.0f} ns")
+        out.append(rec)
     return out
 
 
@@ -581,7 +672,7 @@ def main(argv=None):
     ap.add_argument("--np-span", type=float, default=0.01, help="span, NumPy-RHS solve_ivp")
     ap.add_argument("--skip", nargs="*", default=[],
                     choices=["curve", "levers", "profile", "diagnostics", "rhs", "scaling",
-                             "sweep"])
+                             "sweep", "grid", "equivalence"])
     ap.add_argument("--note", default="", help="free text stored in the JSON (e.g. what changed)")
     ap.add_argument("--replot", action="store_true",
                     help="redraw the PNG from the JSON (--json, default bench/results.json); "
@@ -632,8 +723,11 @@ def main(argv=None):
         res["cases"].append(tab)
         if "curve" not in a.skip:
             res["rtol_curve"][name] = rtol_curve(ctx, a, log, rtols)
+            res.setdefault("rtol_curve_reduced", {})[name] = rtol_curve(ctx, a, log, rtols,
+                                                                        reduced=True)
         if "levers" not in a.skip and not a.smoke:
             res["levers"][name] = levers(ctx, a, log)
+            res.setdefault("levers_reduced", {})[name] = reduced_levers(ctx, a, log)
         if "profile" not in a.skip:
             res["step_profile"][name] = step_profile(ctx, a)
     if "diagnostics" not in a.skip and not a.smoke:
@@ -648,6 +742,14 @@ def main(argv=None):
     if "sweep" not in a.skip:
         log("sweep throughput")
         res["sweep"] = sweep_throughput(a, log)
+    if "grid" not in a.skip:
+        log("the paper's grid, each model")
+        res["paper_grid"] = paper_grid(a, log)
+    if "equivalence" not in a.skip:
+        log("equivalence: the reduced model against the full one on the paper's grid")
+        from equivalence import run as run_equivalence
+        res["equivalence"] = run_equivalence(*((0.3, 0.05) if a.smoke else (4.2, 0.2)),
+                                             workers=2, smoke=a.smoke, log=log)
     res["meta"]["load_avg_end"] = list(os.getloadavg())
     res["meta"]["total_wall_s"] = time.perf_counter() - t_all
     os.makedirs(os.path.dirname(os.path.abspath(jpath)), exist_ok=True)

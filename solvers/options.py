@@ -6,7 +6,8 @@ Python before any compiled code: TypeError for a wrong type, ValueError naming t
 unit and the accepted range for a wrong value.
 
 The project's defaults that differ from an integrator's own are applied by
-:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL``, ``atol =
+:func:`solver_options` (``Option.applied``): ``rtol = default_rtol(kernel)`` (DEFAULT_RTOL,
+or REDUCED_RTOL for the reduced model), ``atol =
 default_atol(nb, nz)`` and ``max_step`` = half the shortest defect passage
 (:func:`shortest_passage`) for the adaptive solvers, and RK4's ``dt`` (1e-6 s, the paper's, dry
 and with the film element; :data:`LUBRICATED_RK4_DT` with the legacy and paper film laws). The
@@ -16,7 +17,8 @@ checks them against the signatures).
 Examples
 --------
 >>> from solvers.options import OPTIONS, DEFAULT_RTOL
->>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 1e-4
+>>> from bearing_cy import Scenario
+>>> OPTIONS["cvode"]["rtol"].default_for(Scenario().kernel()) == DEFAULT_RTOL == 1e-4
 True
 >>> sorted(OPTIONS["rk4"])
 ['dt']
@@ -33,6 +35,7 @@ from bearing_cy._validate import (check_bool, check_choice, check_int, check_rea
                                   unknown_name_message)
 
 DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+REDUCED_RTOL = 3e-5     # the reduced model's (balls="quasistatic"): see default_rtol
 DRY_RK4_DT = 1e-6       # s: the paper's step (also right for the film element)
 LUBRICATED_RK4_DT = 2.5e-7   # s: the legacy and paper film laws, c_EHL across the whole approach
 #                              (1e-6 s chatters, 5e-7 s ~10 % off)
@@ -51,12 +54,23 @@ def default_atol(nb, nz=0, balls="dynamic"):
     BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
     over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
     62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
-    repeats the scan, docs/performance.md). With massless balls (``balls="quasistatic"``)
-    neither balls nor films have a state: [X_s, X_h, V_s, V_h].
+    repeats the scan, docs/performance.md). In the reduced model (``balls="quasistatic"``)
+    neither balls nor films have a state: [X_s, X_h, V_s, V_h], at a tenth of the full
+    model's atol (1e-11 m, 1e-7 m/s; with :func:`default_rtol`).
     """
     if balls == "quasistatic":
-        return np.array([1e-10] * 2 + [1e-6] * 2)
+        return np.array([1e-11] * 2 + [1e-7] * 2)
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
+
+
+def default_rtol(kernel):
+    """CVODE's rtol for a kernel: DEFAULT_RTOL (1e-4) for the full model, REDUCED_RTOL (3e-5)
+    for the reduced model, with a tenth of the atol (:func:`default_atol`). Its steps are cheap
+    (4 states) and the loose setting left up to 9 % of solver error on the small lines of the
+    paper's grid (a 1xBPFO of 0.004 mm/s at 32 kg, the healthy bearing's RMS of 0.013 mm/s:
+    the 1e-6 m/s atol is a quarter of them); at 3e-5 with atol / 10 the solver's share stays
+    within 0.3 % on the lines for about 25 % more steps (bench/equivalence.py)."""
+    return REDUCED_RTOL if getattr(kernel, "quasistatic", False) else DEFAULT_RTOL
 
 
 def default_method(kernel):
@@ -169,7 +183,8 @@ class Option:
         return self.default(kernel) if callable(self.default) else self.default
 
 
-_RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
+_RTOL = Option(default_rtol, check_rtol, "relative tolerance (default 1e-4; 3e-5 for the "
+               "reduced model)", applied=True)
 _ATOL = Option(lambda k: default_atol(k.nb, k.nz, k.info.get("balls", "dynamic")), check_atol,
                "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
                applied=True)

@@ -18,7 +18,8 @@ from bearing_cy._io import atomic_path, atomic_write
 from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
 from bearing_cy._validate import close_matches
 from bearing_cy.units import G, rpm_of
-from solvers.options import DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, SOLVERS
+from solvers.options import (DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, REDUCED_RTOL,
+                             SOLVERS)
 
 from .cases import RUN_DEFAULTS
 from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
@@ -701,7 +702,8 @@ def _sweep_args(w):
     r.add_argument("--output-rate", type=float, default=None,
                    help=f"output rate, Hz (default {R['output_rate']:g})")
     r.add_argument("--rtol", type=float, default=None,
-                   help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
+                   help=f"relative tolerance (default {DEFAULT_RTOL:g}, {REDUCED_RTOL:g} with --balls "
+                        f"quasistatic; cvode, sksundae, scipy)")
     r.add_argument("--dt", type=float, default=None,
                    help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
                         f"lubricated)")
@@ -852,7 +854,8 @@ def build_parser():
     s.add_argument("--output-rate", type=float, default=R["output_rate"],
                    help="output rate, Hz (default %(default)g)")
     s.add_argument("--rtol", type=float, default=None,
-                   help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
+                   help=f"relative tolerance (default {DEFAULT_RTOL:g}, {REDUCED_RTOL:g} with --balls "
+                        f"quasistatic; cvode, sksundae, scipy)")
     s.add_argument("--atol", type=float, default=None,
                    help="absolute tolerance, SI units (default: solvers.options.default_atol)")
     s.add_argument("--max-steps", type=int, default=None,
@@ -933,9 +936,9 @@ def build_parser():
     rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--balls", choices=BALLS, default="dynamic",
-                    help="the ball model of every case: dynamic (the full model, default) or "
+                    help="the ball model of every case: dynamic (the full model) or "
                          "quasistatic (the reduced model: the same spectra within the errors of "
-                         "docs/performance.md, several times faster)")
+                         "docs/performance.md, several times faster; default %(default)s)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",

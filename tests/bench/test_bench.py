@@ -66,6 +66,20 @@ def test_smoke_json_has_every_field(smoke):
     sw = res["sweep"]
     assert sw["ok"] == sw["cases"] == 2 and sw["paper_grid_cases"] == 64
     assert sw["cases_per_min"] > 0
+    # issue 15: the reduced model's rows, the paper grid with each model, the equivalence
+    for case in res["cases"]:
+        red = [r for r in case["rows"] if r.get("model") == "reduced"]
+        assert len(red) == 1 and red[0]["solver"] == "cvode"
+        # its error against the full model's RK4 1e-7 s: the 1x-3x lines within a few %
+        assert max(red[0]["harmonic_err_pct"]) < 10.0, red[0]["harmonic_err_pct"]
+    assert {r.get("model") for r in res["rhs_cost"]} >= {"reduced"}
+    for name in ("dry", "lubricated"):
+        assert len(res["rtol_curve_reduced"][name]["points"]) == 2
+    g = res["paper_grid"]
+    assert set(g) == {"quasistatic", "dynamic"} and all(v["ok"] == v["cases"] == 4
+                                                        for v in g.values())
+    eq = res["equivalence"]
+    assert len(eq["rows"]) == 4 and eq["reduced_vs_full"]["stats"]["all"]["1x-3x"]["n"] == 12
 
 
 def test_report_renders_every_section(smoke, tmp_path):
@@ -75,5 +89,6 @@ def test_report_renders_every_section(smoke, tmp_path):
                     str(out / "results.json"), "--out", str(md), "--history", "none"],
                    check=True, cwd=ROOT)
     text = md.read_text()
-    for head in ("Solvers side by side", "accuracy", "RHS", "balls", "Sweep"):
+    for head in ("Solvers side by side", "accuracy", "RHS", "balls", "Sweep",
+                 "reduced model against the full model", "The paper's grid, each model"):
         assert head.lower() in text.lower(), head
