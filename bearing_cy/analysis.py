@@ -52,9 +52,11 @@ __all__ = [
     "velocity_spectrum_mm_s",
     "default_envelope_band",
     "envelope_spectrum",
+    "band_analytic",
     "fault_bands",
     "spectrum_bands",
     "line_floor",
+    "line_amplitude",
     "peak_table",
     "top_peak",
     "analyze_signal",
@@ -455,12 +457,53 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann", *, squared=False
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x")
     band = default_envelope_band(fs) if band is None else _check_band(band, fs)
+    env = np.abs(band_analytic(x, fs, band, order))
+    if squared:
+        env = env * env
+    # The envelope's mean is the carrier's average level, not a modulation.
+    env -= env.mean()
+    return amplitude_spectrum(env, fs, window=window, detrend=False)
+
+
+def band_analytic(x, fs, band, order=4):
+    """The analytic signal of ``x`` band-passed to ``band``: the complex envelope that
+    :func:`envelope_spectrum` and the diagnosis (:mod:`bearing_cy.diagnosis`) read.
+
+    Zero-phase Butterworth band-pass (:func:`scipy.signal.sosfiltfilt`; a band from
+    0 Hz is a low-pass, one up to ``fs / 2`` a high-pass, ``(0, fs / 2)`` the whole
+    signal less its mean), then :func:`scipy.signal.hilbert`.
+
+    Parameters
+    ----------
+    x : array_like
+        Real 1-D signal.
+    fs : float
+        Sample rate, Hz.
+    band : (float, float)
+        ``(lo, hi)`` in Hz, ``0 <= lo < hi <= fs / 2``.
+    order : int, optional
+        Butterworth prototype order (>= 1).
+
+    Returns
+    -------
+    ndarray of complex
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(4000) / 4000.0
+    >>> c = band_analytic(np.cos(2 * np.pi * 1000 * t), 4000.0, (800.0, 1200.0))
+    >>> round(float(np.median(np.abs(c))), 3)
+    1.0
+    """
+    fs = _positive_rate(fs, "fs")
+    x = _signal_1d(x, "x")
+    lo, hi = _check_band(band, fs)
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
         raise ValueError(f"order must be an integer >= 1; got {order!r}")
-    lo, hi = band
     nyq = fs / 2.0
     if lo > 0.0 and hi < nyq:
-        sos = _sig.butter(int(order), band, btype="bandpass", fs=fs, output="sos")
+        sos = _sig.butter(int(order), (lo, hi), btype="bandpass", fs=fs, output="sos")
     elif lo > 0.0:
         sos = _sig.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
     elif hi < nyq:
@@ -476,12 +519,7 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann", *, squared=False
         xb = _sig.sosfiltfilt(sos, x)
     else:
         xb = x - x.mean()
-    env = np.abs(_sig.hilbert(xb))
-    if squared:
-        env = env * env
-    # The envelope's mean is the carrier's average level, not a modulation.
-    env -= env.mean()
-    return amplitude_spectrum(env, fs, window=window, detrend=False)
+    return _sig.hilbert(xb)
 
 
 # --------------------------------------------------------------------------- fault bands
@@ -786,6 +824,59 @@ def line_floor(A, floor_bins=None):
     nb = DEFAULT_FLOOR_BINS if floor_bins is None else _count(floor_bins, "floor_bins", 3)
     nb |= 1
     return _ndi.median_filter(A, size=min(nb, max(3, A.size | 1)), mode="reflect")
+
+
+def line_amplitude(f, A, lo, hi, floor=None, *, window="hann"):
+    """Amplitude of the line in ``[lo, hi]`` Hz of an amplitude spectrum, from the power
+    of its main lobe less the noise under it.
+
+    The strongest bin in the band and its two neighbours on each side (the main lobe
+    of ``hann``) hold ``a**2 * ENBW`` for a sinusoid of amplitude ``a`` wherever it
+    sits between bins (ENBW = 1.5 bins for ``hann``), so there is no scalloping loss;
+    the noise puts ``floor**2 / ln 2`` into each bin on average (the median of a
+    Rayleigh amplitude is ``sigma sqrt(2 ln 2)``), which is taken off.  A band with
+    nothing above the floor reads 0.
+
+    Parameters
+    ----------
+    f, A : array_like
+        Evenly spaced frequencies (Hz) and the amplitude spectrum on them
+        (:func:`amplitude_spectrum`, 0-pk).
+    lo, hi : float
+        The band searched, Hz.
+    floor : array_like, optional
+        The noise floor on ``f`` (default :func:`line_floor` of ``A``).
+    window : str, tuple or array_like, optional, keyword-only
+        The window ``A`` was computed with (its ENBW).
+
+    Returns
+    -------
+    float
+        0-pk amplitude, the units of ``A``.
+
+    Examples
+    --------
+    A unit sinusoid half-way between two bins (where the hann peak reads 0.85):
+
+    >>> import numpy as np
+    >>> n, fs = 1000, 1000.0
+    >>> t = np.arange(n) / fs
+    >>> f, A = amplitude_spectrum(np.sin(2 * np.pi * 100.5 * t), fs)
+    >>> round(float(A.max()), 2), round(line_amplitude(f, A, 99.0, 102.0), 3)
+    (0.85, 1.0)
+    """
+    f = np.asarray(f, dtype=np.float64)
+    A = np.asarray(A, dtype=np.float64)
+    fl = line_floor(A) if floor is None else np.asarray(floor, dtype=np.float64)
+    sel = np.flatnonzero((f >= lo) & (f <= hi))
+    if sel.size == 0:
+        return 0.0
+    k = int(sel[np.argmax(A[sel])])
+    j = np.arange(max(k - 2, 0), min(k + 3, f.size))
+    w = _window_array(window, 64 * 16)
+    enbw = w.size * float(np.sum(w * w)) / float(np.sum(w)) ** 2
+    p = float(np.sum(A[j] ** 2 - fl[j] ** 2 / math.log(2.0))) / enbw
+    return math.sqrt(p) if p > 0.0 else 0.0
 
 
 def _check_prominence(prominence_db) -> float:

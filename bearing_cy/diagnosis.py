@@ -38,10 +38,12 @@ from scipy import signal as _sig
 from ._validate import positive_freq as _positive_freq
 from ._validate import positive_rate as _positive_rate
 from ._validate import signal_1d as _signal_1d
-from .analysis import _check_band, _check_prominence, envelope_spectrum, peak_table, spectrum_bands
+from .analysis import (_check_band, _check_prominence, amplitude_spectrum, band_analytic,
+                       envelope_spectrum, line_amplitude, line_floor, peak_table, spectrum_bands)
 
-__all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "Kurtogram", "Diagnosis", "kurtogram",
-           "cepstral_prewhiten", "sk_threshold", "band_kurtosis", "diagnose"]
+__all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "RHO_MAX", "IMPACT_RATIO_MIN",
+           "Kurtogram", "Diagnosis", "kurtogram", "cepstral_prewhiten", "sk_threshold",
+           "band_kurtosis", "diagnose"]
 
 #: The verdicts, and the fault-frequency family that names each fault.
 FAULTS = ("outer", "inner", "ball", "cage", "none")
@@ -54,6 +56,32 @@ _FAULT_OF = {v: k for k, v in FAMILY_OF.items()}
 #: 48000 and 120000 samples: the chosen band's z was at most 4.5 (99th percentile 4.4).
 SK_Z_CRIT = 6.0
 
+#: A comb is *impulsive*, the signature of impacts, when its smoothness rho = I / K is at most
+#: RHO_MAX: I is the comb's cyclic content in the squared envelope spectrum (sum over the
+#: family's lines in the band of (A / E0)^2 / 2, A a line's SES amplitude, E0 the mean squared
+#: envelope: the normalised variance of the periodic part of the squared envelope), K the
+#: band's kurtosis.  For a periodic signal of share s of the band's power in Gaussian noise
+#: I = K + s^2 whatever the noise, so rho = 1 + 1 / K_s with K_s the periodic part's own
+#: kurtosis; impacts of random strength (K > I) read rho < 1.  rho <= 2.5 means K_s >= 2/3.
+#: Measured (docs/diagnostics.md): healthy 6205 records whose band holds the varying-
+#: compliance harmonics 1.65 - 4.2; the synthetic faults up to 2.25 (-8 dB SNR); our model's
+#: faults at most 0.55.
+RHO_MAX = 2.5
+
+#: The healthy expectation of a ball-pass comb.  A healthy bearing's load zone modulates the
+#: band at N_b FTF = BPFO too (its unloaded balls strike the race as they enter it), and the
+#: same passage drives the varying-compliance vibration, the raw spectrum's lines at
+#: 1 - 5 x BPFO.  The ball-pass ratio R is the comb's in-band power, A_SES(1xBPFO) / 4 (a
+#: pulse train carrying the share s of the band's power E0 / 2 has A_SES = 2 s E0), over the
+#: power of those raw lines; its *impact ratio* Q = R / max(1, rho)^2 discounts a comb that is
+#: partly a smooth modulation (1 / rho^2 = (K_s / (1 + K_s))^2).  A BPFO comb is a fault only
+#: when Q >= IMPACT_RATIO_MIN.  Measured on 880 records of our 6205 (healthy: 12 - 32 kg, dry
+#: and lubricated, 1730 - 1797 rpm, rtol 1e-4 and 1e-6, sensor noise 0 - 1 x RMS; faults:
+#: 0.1 and 0.18 mm): healthy at most 0.58 (0.29 with noise up to 0.5 x RMS), outer-race
+#: faults at least 0.94 (0.1 mm, dry, 22 kg); the synthetic outer-race records (no ball-pass
+#: vibration) at least 2.7.
+IMPACT_RATIO_MIN = 0.7
+
 #: The stated rule of the confidence levels (in the manner of Smith & Randall 2015: Y clear,
 #: P partial, N not diagnosable).
 RULES = {
@@ -61,17 +89,29 @@ RULES = {
                  "SK_Z_CRIT * 2 / sqrt(M), M = samples of its complex envelope",
     "present": "a line is present when it is significant (peak_table: prominence_db over the "
                "local median floor) and labelled with the family's band",
-    "clear": "impulsive, the family's fundamental (ball: 1x or 2x BSF) and >= 3 of its first "
-             "5 harmonics present (as many as the band holds if fewer), inner race and ball "
-             "also a modulation sideband (BPFI +- fr, BSF +- FTF), and its score at least "
-             "twice any other family's",
-    "partial": "impulsive, the family leads the score by a factor 1.5, and has its "
-               "fundamental with a second harmonic or a modulation sideband, or 3 harmonics",
-    "not diagnosable": "impulsive but no family meets 'partial', or two families within a "
-                       "factor 1.5 of each other; or not impulsive while a fault family other "
-                       "than BPFO (the varying-compliance line) has a 'partial' pattern",
-    "none": "fault 'none': not impulsive (confidence 'clear' unless the line above applies), "
-            "or impulsive with no diagnosable family (confidence 'not diagnosable')",
+    "impulsive comb": "the family's comb is the signature of impacts: rho = I / K <= RHO_MAX, "
+                      "I the comb's cyclic content (sum over its lines in the band of "
+                      "(A / E0)^2 / 2, A the line's SES amplitude, E0 the mean squared "
+                      "envelope), K the band's kurtosis; else a smooth modulation",
+    "above healthy": "BPFO only: the impact ratio Q = R / max(1, rho)^2 >= IMPACT_RATIO_MIN, "
+                     "R the comb's in-band power A_SES(1xBPFO) / 4 over the power of the raw "
+                     "spectrum's lines at 1-5 x BPFO (the ball-pass vibration a healthy "
+                     "bearing has)",
+    "fault-like": "a family whose pattern is at least partial, whose comb is impulsive and, "
+                  "for BPFO, above the healthy expectation",
+    "clear": "impulsive, the family fault-like with its fundamental (ball: 1x or 2x BSF) and "
+             ">= 3 of its first 5 harmonics present (as many as the band holds if fewer), "
+             "inner race and ball also a modulation sideband (BPFI +- fr, BSF +- FTF), and "
+             "its score at least twice any other fault-like or unpatterned family's",
+    "partial": "impulsive, the family fault-like, leading the score by a factor 1.5, and "
+               "with its fundamental and a second harmonic or a modulation sideband, or 3 "
+               "harmonics",
+    "not diagnosable": "impulsive but no family fault-like, or two within a factor 1.5 of "
+                       "each other; or not impulsive while a fault family other than BPFO "
+                       "has a 'partial' pattern",
+    "none": "fault 'none': not impulsive, or impulsive with only a healthy ball-pass comb "
+            "(confidence 'clear' unless the line above applies), or impulsive with no "
+            "fault-like family (confidence 'not diagnosable')",
     "score": "sum of the snr_db of the family's present harmonics among the first 5, plus "
              "half the snr_db of its present sidebands",
 }
@@ -126,22 +166,21 @@ def band_kurtosis(x, fs, band, order=4):
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 64)
-    lo, hi = _check_band(band, fs)
-    nyq = fs / 2.0
-    if lo > 0.0 and hi < nyq:
-        sos = _sig.butter(int(order), (lo, hi), btype="bandpass", fs=fs, output="sos")
-    elif lo > 0.0:
-        sos = _sig.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
-    elif hi < nyq:
-        sos = _sig.butter(int(order), hi, btype="lowpass", fs=fs, output="sos")
-    else:
-        sos = None
-    xb = _sig.sosfiltfilt(sos, x) if sos is not None else x - x.mean()
-    c = _sig.hilbert(xb)
-    m = int(round(x.size * (hi - lo) / nyq))
+    K, m, _ = _band_stats(x, fs, _check_band(band, fs), order)
+    return K, m
+
+
+def _band_stats(x, fs, band, order=4):
+    """(K, m, E0): the band's kurtosis (the ends' filter start-up left out), its equivalent
+    number of envelope samples, and the mean of its squared envelope (the level the SES
+    lines are measured against)."""
+    lo, hi = band
+    c = band_analytic(x, fs, band, order)
+    m = int(round(x.size * (hi - lo) / (fs / 2.0)))
     # the record ends carry the filter's start-up: leave 2 % out at each end
     e = x.size // 50
-    return _kurt(c[e:x.size - e]), m
+    p = c.real * c.real + c.imag * c.imag
+    return _kurt(c[e:x.size - e]), m, float(p.mean())
 
 
 # ----------------------------------------------------------------------------------- kurtogram
@@ -470,13 +509,65 @@ class Diagnosis:
                 continue
             hs = ", ".join(f"{r['label']} {r['snr_db']:.0f} dB" for r in ev["harmonics"])
             sb = ", ".join(f"{r['label']} {r['snr_db']:.0f} dB" for r in ev["sidebands"])
-            out.append(f"  {_FAULT_OF[fam]:<5} ({fam}): {ev['pattern']}, score "
-                       f"{ev['score']:.0f}; {hs or 'no harmonic'}"
+            comb = f"depth {ev['modulation_depth']:.2f}" + (
+                f", smoothness {ev['rho']:.2g}" if ev["rho"] is not None else "")
+            if fam == "BPFO" and ev.get("impact_ratio") is not None:
+                comb += f", impact ratio {ev['impact_ratio']:.2g}"
+            out.append(f"  {_FAULT_OF[fam]:<5} ({fam}): {ev['pattern']}"
+                       + ("" if ev["fault_like"] or ev["pattern"] == "none" else " (not fault-like)")
+                       + f", score {ev['score']:.0f} ({comb}); {hs or 'no harmonic'}"
                        + (f"; sidebands {sb}" if sb else ""))
         return "\n".join(out)
 
 
-def _family_evidence(lines, freqs, f_use):
+def _comb_stats(f, A, E0, K, bands, f_use):
+    """Per family: the modulation depth of its fundamental (A / E0; ball: the larger of 1x and
+    2x BSF) and its cyclic content I = sum of (A / E0)^2 / 2 over its lines in the band (each
+    bin counted once), and rho = I / K."""
+    out = {}
+    fl = line_floor(A)
+    step = float(f[1] - f[0])
+    for fam in ("BPFO", "BPFI", "BSF", "FTF"):
+        amp, used, I = {}, set(), 0.0
+        for b in bands:
+            if b.family != fam or b.centre > f_use:
+                continue
+            sel = np.flatnonzero((f >= b.lo) & (f <= b.hi))
+            if sel.size == 0:
+                continue
+            k = int(sel[np.argmax(A[sel])])
+            j = [i for i in range(max(k - 2, 0), min(k + 3, f.size)) if i not in used]
+            used.update(j)
+            a = line_amplitude(f[j], A[j], f[j[0]] - step, f[j[-1]] + step, fl[j]) if j else 0.0
+            amp[b.label] = a
+            I += 0.5 * (a / E0) ** 2 if E0 > 0 else 0.0
+        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
+        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
+        rho = I / K if K > 0 else (0.0 if I == 0.0 else math.inf)
+        out[fam] = (float(m1), float(I), float(rho))
+    return out
+
+
+def _ball_pass_ratio(x, fs, fq, band, bands):
+    """In-band power of the BPFO comb, A_SES(1xBPFO) / 4, over the power of the record's raw
+    lines at 1-5 x BPFO; inf when the record has no ball-pass line."""
+    f, A = envelope_spectrum(x, fs, band=band, squared=True)
+    by = {b.label: b for b in bands}
+    b1 = by.get("1xBPFO")
+    if b1 is None:
+        return 0.0
+    pc = line_amplitude(f, A, b1.lo, b1.hi) / 4.0
+    fr, Ar = amplitude_spectrum(x, fs)
+    flr = line_floor(Ar)
+    F, w = fq["bpfo"], 0.05 * fq["fr"]
+    pv = sum(0.5 * line_amplitude(fr, Ar, k * F - w, k * F + w, flr) ** 2 for k in range(1, 6)
+             if k * F + w < fr[-1])
+    if pc <= 0.0:
+        return 0.0
+    return math.inf if pv <= 0.0 else float(pc / pv)
+
+
+def _family_evidence(lines, freqs, f_use, comb, bp_ratio):
     ev = {}
     for fam in ("BPFO", "BPFI", "BSF", "FTF"):
         F = freqs[fam.lower()]
@@ -496,35 +587,69 @@ def _family_evidence(lines, freqs, f_use):
             pattern = "partial"
         else:
             pattern = "none"
+        m1, I, rho = comb[fam]
+        impulsive_comb = bool(rho <= RHO_MAX)
+        q = bp_ratio / max(1.0, rho) ** 2
+        above = bool(q >= IMPACT_RATIO_MIN) if fam == "BPFO" else True
         keep = ("label", "freq_hz", "amplitude", "snr_db")
         ev[fam] = {"fault": _FAULT_OF[fam], "frequency_hz": F, "n_eval": n_eval,
                    "harmonics": [{k: r[k] for k in keep} for r in harm],
                    "sidebands": [{k: r[k] for k in keep} for r in side],
                    "n_harmonics": len(hs), "fundamental": bool(fundamental),
-                   "score": float(score), "pattern": pattern}
+                   "score": float(score), "pattern": pattern,
+                   "modulation_depth": m1, "cyclic_content": I,
+                   "rho": rho if math.isfinite(rho) else None,
+                   "impulsive_comb": impulsive_comb,
+                   "fault_like": bool(pattern != "none" and impulsive_comb and above)}
+        if fam == "BPFO":
+            ev[fam]["ball_pass_ratio"] = bp_ratio if math.isfinite(bp_ratio) else None
+            ev[fam]["impact_ratio"] = q if math.isfinite(q) else None
+            ev[fam]["above_healthy"] = above
     return ev
+
+
+def _why_not(e):
+    """Why a patterned family is not fault-like, in words."""
+    if not e["impulsive_comb"]:
+        return (f"a smooth modulation, not impacts (cyclic content {e['cyclic_content']:.2g} "
+                f"= {e['rho']:.2g} x the kurtosis > {RHO_MAX:g} x)" if e["rho"] is not None
+                else "a smooth modulation, not impacts (no excess kurtosis)")
+    q, r = e.get("impact_ratio"), e.get("ball_pass_ratio")
+    return (f"within a healthy bearing's ball-pass vibration (impact ratio {q:.2g} < "
+            f"{IMPACT_RATIO_MIN:g}: comb power {r:.2g} x that of the 1-5 x BPFO lines"
+            + (f", smoothness {e['rho']:.2g}" if e["rho"] is not None and e["rho"] > 1 else "")
+            + ")")
 
 
 def _verdict(ev, impulsive, kurt, thr):
     ranked = sorted(ev, key=lambda k: -ev[k]["score"])
-    cands = [k for k in ranked if ev[k]["pattern"] != "none"]
+    patterned = [k for k in ranked if ev[k]["pattern"] != "none"]
+    cands = [k for k in ranked if ev[k]["fault_like"]]
+    # families whose lines a healthy bearing or a smooth modulation explains do not compete
+    competing = [k for k in ranked if ev[k]["fault_like"] or ev[k]["pattern"] == "none"]
     ks = f"spectral kurtosis {kurt:.3g} {'>' if impulsive else '<='} {thr:.3g}"
     if not impulsive:
-        odd = [k for k in cands if k != "BPFO"]
+        odd = [k for k in patterned if k != "BPFO"]
         if odd:
             return "none", "not diagnosable", (
                 f"not impulsive ({ks}) although the {odd[0]} family shows a pattern")
         extra = (" (ball-pass lines without impulsiveness: the varying compliance of a "
-                 "healthy bearing)" if "BPFO" in cands else "")
+                 "healthy bearing)" if "BPFO" in patterned else "")
         return "none", "clear", f"not impulsive ({ks}){extra}"
     if not cands:
+        if patterned == ["BPFO"]:
+            return "none", "clear", (
+                f"impulsive ({ks}), but the BPFO comb is " + _why_not(ev["BPFO"]))
+        if patterned:
+            return "none", "not diagnosable", (
+                f"impulsive ({ks}); the {patterned[0]} comb is " + _why_not(ev[patterned[0]]))
         return "none", "not diagnosable", f"impulsive ({ks}) but no fault family's pattern"
     top = cands[0]
     s0 = ev[top]["score"]
-    others = [ev[k]["score"] for k in ranked if k != top]
+    others = [ev[k]["score"] for k in competing if k != top]
     s1 = max(others) if others else 0.0
     if s1 > 0 and s0 < 1.5 * s1:
-        second = next(k for k in ranked if k != top and ev[k]["score"] == s1)
+        second = next(k for k in competing if k != top and ev[k]["score"] == s1)
         return "none", "not diagnosable", (
             f"impulsive ({ks}); {top} and {second} families score alike "
             f"({s0:.0f} and {s1:.0f})")
@@ -533,7 +658,7 @@ def _verdict(ev, impulsive, kurt, thr):
     return _FAULT_OF[top], conf, (
         f"impulsive ({ks}); {e['n_harmonics']} of the first {e['n_eval']} {top} harmonics"
         + (f" and {len(e['sidebands'])} sideband(s)" if e["sidebands"] else "")
-        + f", score {s0:.0f} against {s1:.0f}")
+        + f", score {s0:.0f} against {s1:.0f}; modulation depth {e['modulation_depth']:.2f}")
 
 
 def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fmax=None,
@@ -617,7 +742,12 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     lines = peak_table(f, A, bands, prom, floor_bins=floor_bins)
     # the envelope of a band of width B holds modulations up to B only
     f_use = min(fmax, band[1] - band[0])
-    ev = _family_evidence(lines, fq, f_use)
+    K_e, _, E0 = _band_stats(y, fs, band)
+    comb = _comb_stats(f, A, E0, K_e, bands, f_use)
+    # the healthy expectation is read on the record as recorded (pre-whitening levels the
+    # ball-pass lines with everything else)
+    bp = _ball_pass_ratio(x, fs, fq, band, bands)
+    ev = _family_evidence(lines, fq, f_use, comb, bp)
     fault, conf, reason = _verdict(ev, impulsive, kurt, thr)
     return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev,
                      impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
