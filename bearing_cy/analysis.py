@@ -911,6 +911,10 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
        go by a carrier before a sideband, then the lower harmonic (``1xBPFO`` before
        ``9xFTF``, ``5xBPFO`` before ``3xBPFI+1xfr`` on a coarse grid).  A band labels
        one line at most.  Significant lines in no band are not listed.
+    4. *Sidebands need their carrier*: a line labelled as a sideband (``2xBPFI-1xfr``,
+       ``1xBSF+1xFTF``) is dropped when its carrier's band (``2xBPFI``, ``1xBSF``) is
+       searched and holds no line: a modulation sideband without the line it modulates is
+       some other line that falls there.
 
     Parameters
     ----------
@@ -1029,6 +1033,12 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         rows.append({"label": label, "family": fam, "harmonic": h, "sideband": s,
                      "freq_hz": fk, "amplitude": float(A[k]),
                      "snr_db": float(A_db[k] - floor_db[k])})
+    # 4. a sideband is a modulation of its carrier: without the carrier line (when its band is
+    # searched) it is another line that happens to fall there, not that family's evidence
+    carriers = {(p[4], p[5]) for p in parsed if p[6] == 0}
+    present = {(r["family"], r["harmonic"]) for r in rows if r["sideband"] == 0}
+    rows = [r for r in rows if r["sideband"] == 0 or (r["family"], r["harmonic"]) in present
+            or (r["family"], r["harmonic"]) not in carriers]
     if rows and min_rel > 0.0:
         thr = min_rel * rows[0]["amplitude"]
         rows = [r for r in rows if r["amplitude"] >= thr]

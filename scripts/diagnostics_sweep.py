@@ -4,9 +4,11 @@ tests/bearing_cy/synth.py (docs/diagnostics.md), and the documentation figures.
     python scripts/diagnostics_sweep.py [--seeds 5] [--figures docs/figures]
 
 For each family, mask (white noise; noise + a gear tone 10 dB over the bearing signal; the same
-with cepstral pre-whitening) and SNR, the verdicts of ``--seeds`` records: a letter per record
+with cepstral pre-whitening; noise + a healthy bearing's ball-pass vibration, the lines at
+1 - 5 x BPFO, 10 dB under and as strong as the bearing signal) and SNR, the verdicts of ``--seeds`` records: a letter per record
 (o/i/b/c the fault found, n 'none' clear, ? 'none' not diagnosable). The threshold is the
-lowest SNR from which every record is diagnosed right.
+lowest SNR from which every record is diagnosed right (fault ``none``: the masks alone, at the
+power an outer-race signal would have; right is ``none``, clear or not diagnosable).
 """
 from __future__ import annotations
 
@@ -25,27 +27,31 @@ from synth import FREQS, FS, record  # noqa: E402
 
 from bearing_cy.diagnosis import diagnose  # noqa: E402
 
-FAULTS = ("outer", "inner", "ball", "cage")
-MASKS = (("noise", None, False), ("noise + gear", 10.0, False),
-         ("noise + gear, pre-whitened", 10.0, True))
+FAULTS = ("outer", "inner", "ball", "cage", "none")
+MASKS = (("noise", None, False, None), ("noise + gear", 10.0, False, None),
+         ("noise + gear, pre-whitened", 10.0, True, None),
+         ("noise + ball-pass vibration -10 dB", None, False, -10.0),
+         ("noise + ball-pass vibration -6 dB", None, False, -6.0),
+         ("noise + ball-pass vibration 0 dB", None, False, 0.0),
+         ("noise + ball-pass vibration +10 dB", None, False, 10.0))
 
 
 def sweep(seeds, snrs):
     out = []
-    for mask, gear, pw in MASKS:
+    for mask, gear, pw, bp in MASKS:
         for fault in FAULTS:
             cells, thr, wrong = [], None, 0
             for snr in snrs:
                 v = []
                 for seed in range(seeds):
-                    d = diagnose(record(fault, snr, seed=seed, gear_db=gear), FS, FREQS,
-                                 prewhiten=pw)
+                    d = diagnose(record(fault, snr, seed=seed, gear_db=gear, ballpass_db=bp),
+                                 FS, FREQS, prewhiten=pw)
                     v.append(d.fault[0] if d.fault != "none" else
                              ("n" if d.confidence == "clear" else "?"))
                     wrong += d.fault not in (fault, "none")
                 cells.append("".join(v))
             for snr, c in zip(snrs[::-1], cells[::-1]):
-                if c != fault[0] * seeds:
+                if any(ch != fault[0] for ch in c) and not (fault == "none" and set(c) <= {"n", "?"}):
                     break
                 thr = snr
             out.append((mask, fault, thr, wrong, dict(zip(snrs, cells))))

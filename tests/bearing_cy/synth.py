@@ -55,10 +55,13 @@ def impulse_train(fault, duration=1.0, fs=FS, jitter=0.015, seed=0, f_res=F_RES,
     return x
 
 
-def record(fault, snr_db, duration=1.0, fs=FS, seed=0, gear_db=None, jitter=0.015):
+def record(fault, snr_db, duration=1.0, fs=FS, seed=0, gear_db=None, jitter=0.015,
+           ballpass_db=None):
     """``impulse_train`` plus white Gaussian noise at ``snr_db``; ``gear_db``: a gear-mesh tone
     (and its 2nd harmonic at half the amplitude) whose power is ``gear_db`` above the bearing
-    signal's. ``fault="none"``: the masks alone, at the power an outer-race signal would have."""
+    signal's; ``ballpass_db``: a healthy bearing's varying-compliance vibration, the lines at
+    1 - 5 x BPFO (amplitudes 1 / k), ``ballpass_db`` above the bearing signal's power.
+    ``fault="none"``: the masks alone, at the power an outer-race signal would have."""
     rng = np.random.default_rng(10_000 + seed)
     x = impulse_train("outer" if fault == "none" else fault, duration, fs, jitter, seed)
     p = float(np.mean(x ** 2))
@@ -69,4 +72,10 @@ def record(fault, snr_db, duration=1.0, fs=FS, seed=0, gear_db=None, jitter=0.01
         t = np.arange(x.size) / fs
         a = math.sqrt(2 * p * 10 ** (gear_db / 10) / 1.25)
         y += a * np.sin(2 * np.pi * GEAR_HZ * t + 0.3) + 0.5 * a * np.sin(4 * np.pi * GEAR_HZ * t)
+    if ballpass_db is not None:
+        t = np.arange(x.size) / fs
+        k = np.arange(1, 6)
+        a = np.sqrt(2 * p * 10 ** (ballpass_db / 10) / np.sum(1.0 / k ** 2)) / k
+        y += np.sum(a[:, None] * np.cos(2 * np.pi * np.outer(k, t) * FREQS["bpfo"]
+                                        + 0.7 * k[:, None]), axis=0)
     return y
