@@ -528,3 +528,31 @@ def test_analyze_signal_rejects_inconsistent_fr(outer_race):
 def test_docstring_examples_run():
     res = doctest.testmod(analysis, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert res.attempted > 10 and res.failed == 0
+
+
+def test_line_amplitude_without_scalloping_less_the_noise():
+    # a sinusoid of amplitude 0.3 half-way between two bins (hann peak reads 0.85 x 0.3) in
+    # white noise: the main lobe's power less the floor gives 0.3 back
+    from bearing_cy.analysis import amplitude_spectrum, line_amplitude
+    fs, n = 1000.0, 4000
+    t = np.arange(n) / fs
+    x = 0.3 * np.sin(2 * np.pi * 100.125 * t) + np.random.default_rng(4).normal(0.0, 0.2, n)
+    f, A = amplitude_spectrum(x, fs)
+    assert line_amplitude(f, A, 99.5, 100.5) == pytest.approx(0.3, rel=0.03)
+    assert A[(f > 99.5) & (f < 100.5)].max() < 0.28
+    assert line_amplitude(f, A, 300.0, 301.0) < 0.02           # noise only
+
+
+def test_a_sideband_needs_its_carrier():
+    # 2xB +- 1 present with their carrier: kept; 3xB + 1 alone (its carrier searched, absent): not
+    # that family's line
+    from bearing_cy.analysis import peak_table
+    f = np.arange(0.0, 400.0, 1.0)
+    A = np.full_like(f, 0.01)
+    A[[200, 190, 210, 310]] = [1.0, 0.5, 0.5, 0.5]
+    bands = [("2xB", 200.0, 198.0, 202.0, "B"), ("2xB-1xr", 190.0, 188.0, 192.0, "B"),
+             ("2xB+1xr", 210.0, 208.0, 212.0, "B"), ("3xB", 300.0, 298.0, 302.0, "B"),
+             ("3xB+1xr", 310.0, 308.0, 312.0, "B")]
+    assert sorted(r["label"] for r in peak_table(f, A, bands)) == ["2xB", "2xB+1xr", "2xB-1xr"]
+    # without the carrier's band in the search the sideband is labelled
+    assert [r["label"] for r in peak_table(f, A, bands[4:])] == ["3xB+1xr"]

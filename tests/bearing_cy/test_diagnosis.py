@@ -204,3 +204,65 @@ def test_diagnosis_document_and_rejects():
 def test_docstring_examples_run():
     res = doctest.testmod(diagnosis, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert res.attempted > 8 and res.failed == 0
+
+
+# ------------------------------------------------------------------ the healthy ball-pass comb
+
+
+def _comb_moments(power):
+    """Hand: the squared envelope p = (1 + cos)^(2 power) of a carrier whose amplitude is
+    (1 + cos)^power; its kurtosis K = E p^2 / (E p)^2 - 2 and cyclic content I = Var p / (E p)^2
+    (a deterministic signal: I = K + 1, so rho = I / K = 1 + 1 / K)."""
+    th = np.linspace(0.0, 2 * np.pi, 200001)[:-1]
+    p = (1 + np.cos(th)) ** (2 * power)
+    return np.mean(p ** 2) / np.mean(p) ** 2 - 2, np.var(p) / np.mean(p) ** 2
+
+
+@pytest.mark.parametrize("power, smooth", [(2, True), (3, False)])
+def test_smoothness_of_a_ball_pass_comb_by_hand(power, smooth):
+    # a 3 kHz carrier modulated at BPFO by (1 + cos)^power: the comb's rho = I / K from the SES
+    # lines and the band's kurtosis, against the moments of the modulation by hand; (1 + cos)^2
+    # (rho 2.60) is a smooth modulation, (1 + cos)^3 (rho 1.86) peaked enough for impacts
+    n = 12000
+    t = np.arange(n) / FS
+    a = (1 + np.cos(2 * np.pi * FREQS["bpfo"] * t)) ** power
+    x = a * np.sin(2 * np.pi * 3000 * t) + np.random.default_rng(0).normal(0.0, 0.01, n)
+    d = diagnose(x, FS, FREQS, band=(2300.0, 3700.0))
+    K, I = _comb_moments(power)
+    ev = d.evidence["BPFO"]
+    assert d.kurtosis == pytest.approx(K, rel=0.02)
+    assert ev["cyclic_content"] == pytest.approx(I, rel=0.02)
+    assert ev["rho"] == pytest.approx(I / K, rel=0.03)
+    assert ev["impulsive_comb"] is (not smooth)
+    assert (ev["rho"] > diagnosis.RHO_MAX) is smooth
+
+
+def test_ball_pass_ratio_by_hand():
+    # carrier amplitude 1 + mu cos(BPFO): the SES line at BPFO is 2 mu (E0 = 1 + mu^2 / 2), so the
+    # comb's in-band power A / 4 = mu / 2; raw lines a_k at k BPFO carry sum a_k^2 / 2:
+    # R = mu / sum a_k^2 = 0.5 / 0.3125 = 1.6
+    n, mu, ak = 12000, 0.5, (0.5, 0.25)
+    t = np.arange(n) / FS
+    F = FREQS["bpfo"]
+    x = (1 + mu * np.cos(2 * np.pi * F * t)) * np.sin(2 * np.pi * 3000 * t)
+    x += sum(a * np.cos(2 * np.pi * (k + 1) * F * t + 0.3) for k, a in enumerate(ak))
+    x += np.random.default_rng(1).normal(0.0, 0.01, n)
+    ev = diagnose(x, FS, FREQS, band=(2500.0, 3500.0)).evidence["BPFO"]
+    assert ev["ball_pass_ratio"] == pytest.approx(mu / sum(a * a for a in ak), rel=0.01)
+    assert ev["modulation_depth"] == pytest.approx(2 * mu / (1 + mu ** 2 / 2), rel=0.01)
+
+
+def test_a_healthy_ball_pass_vibration_is_not_a_fault():
+    # the lines at 1 - 5 x BPFO a healthy bearing's varying compliance gives, 10 dB over the
+    # bearing signal an outer race would have, in noise: the rule before this one called 5 of
+    # 5 such records 'outer'; none of them is a fault
+    for seed in (0, 1):
+        d = diagnose(record("none", -4.0, seed=seed, ballpass_db=10.0), FS, FREQS)
+        assert d.fault == "none", d.summary()
+    # an outer-race fault over a ball-pass vibration 10 dB weaker than itself stays a fault;
+    # one 10 dB stronger is within the healthy expectation (the rule's stated limit)
+    d = diagnose(record("outer", -4.0, seed=2, ballpass_db=-10.0), FS, FREQS)
+    assert d.fault == "outer" and d.evidence["BPFO"]["impact_ratio"] >= diagnosis.IMPACT_RATIO_MIN
+    d = diagnose(record("outer", -4.0, seed=2, ballpass_db=10.0), FS, FREQS)
+    assert d.fault == "none" and not d.evidence["BPFO"]["above_healthy"]
+    assert "healthy bearing's ball-pass vibration" in d.reason

@@ -1,14 +1,20 @@
 """Our own model as an accelerometer: SKF 6205 (CWRU drive end) at 1797 rpm with 0.18 mm outer
 and inner race defects and healthy, the housing acceleration written at 12 kHz by
 Result.write_signal, read back as a measured record (bearing_cy.signals.load_signal) and
-diagnosed (bearing_cy.diagnosis). The truth is the scenario's defect."""
+diagnosed (bearing_cy.diagnosis). The truth is the scenario's defect.
+
+The healthy bearing is the trap: its varying compliance and the strikes of its unloaded balls
+entering the load zone put a ball-pass comb (N_b FTF = BPFO) in the squared envelope spectrum,
+with a significant kurtosis; the verdict must stay 'none' at either tolerance, either load,
+dry or lubricated, with and without sensor noise, while the 0.1 mm outer-race fault (the
+weakest comb against the bearing's own ball-pass vibration) is still found."""
 import math
 
 import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
-from bearing_cy.diagnosis import diagnose
+from bearing_cy.diagnosis import IMPACT_RATIO_MIN, diagnose
 from bearing_cy.scenario import Scenario
 from bearing_cy.signals import load_signal
 from solvers import simulate
@@ -16,9 +22,10 @@ from solvers import simulate
 RPM = 1797.0
 
 
-def _run(defects):
-    s = Scenario(bearing="skf6205", speed=RPM * 2 * math.pi / 60, defects=defects)
-    return simulate(s, duration=1.0, settle=0.2)
+def _run(defects, load_kg=22.0, lubricated=False, **options):
+    s = Scenario(bearing="skf6205", speed=RPM * 2 * math.pi / 60, defects=defects,
+                 load=load_kg * 9.80665, lubricated=lubricated)
+    return simulate(s, duration=1.0, settle=0.2, **options)
 
 
 @pytest.fixture(scope="module")
@@ -67,9 +74,10 @@ def test_verdicts_on_the_simulated_6205(records, name, fault):
 
 
 def test_healthy_with_sensor_noise_is_healthy(records, tmp_path):
-    # the healthy model is not quite quiet above 2 kHz: sporadic, aperiodic spikes (they stay
-    # with rtol 1e-7, so they are the model's, not the integrator's), so the band can read as
-    # impulsive; with no fault pattern in the SES the verdict is still none
+    # with sensor noise the kurtogram picks 1-2 kHz, where the housing mode carries the
+    # varying-compliance harmonics of BPFO: a clean BPFO comb at a kurtosis just above the
+    # noise threshold (0.33 against 0.27), which the rule before this one called 'outer'; it
+    # is a smooth modulation within a healthy bearing's ball-pass vibration: none
     r, _ = records["healthy"]
     _, x = r.sensor("acceleration", 12000.0)
     p = r.write_signal(tmp_path / "h.mat", fs=12000.0, noise=0.5 * float(x.std()), seed=3)
@@ -92,3 +100,44 @@ def test_write_signal_formats_and_rejects(records, tmp_path):
         r.write_signal(tmp_path / "x.npz", noise=-1.0)
     with pytest.raises(ValueError, match=".wav"):
         r.write_signal(tmp_path / "x.wav")
+
+
+# the cases where the rule before this one called a healthy bearing 'outer' (rtol 1e-6, dry;
+# lubricated, the balls' entry strikes; sensor noise that moves the band onto the varying-
+# compliance harmonics), and the faults nearest the healthy expectation
+ROBUST = {
+    "healthy, rtol 1e-6": ((), dict(rtol=1e-6), "none"),
+    "healthy, 12 kg, lubricated": ((), dict(load_kg=12.0, lubricated=True), "none"),
+    "outer 0.1 mm": ((Defect("outer", 0.10e-3),), {}, "outer"),
+    "outer 0.18 mm, lubricated": ((Defect("outer", 0.18e-3),), dict(lubricated=True), "outer"),
+    "inner 0.18 mm, 12 kg, lubricated": ((Defect("inner", 0.18e-3),),
+                                         dict(load_kg=12.0, lubricated=True), "inner"),
+}
+
+
+@pytest.fixture(scope="module")
+def robust():
+    out = {}
+    for name, (defects, kw, _) in ROBUST.items():
+        _, x = _run(defects, **kw).sensor("acceleration", 12000.0)
+        out[name] = x
+    return out
+
+
+@pytest.mark.parametrize("name", list(ROBUST))
+def test_verdicts_are_robust(robust, name, records):
+    fault = ROBUST[name][2]
+    freqs = records["healthy"][0].scenario.bearing.frequencies(RPM * 2 * math.pi / 60)
+    x = robust[name]
+    for noise in (0.0, 0.25, 0.5):
+        y = x + np.random.default_rng(7).normal(0.0, noise * x.std(), x.size)
+        d = diagnose(y, 12000.0, freqs)
+        assert d.fault == fault, (noise, d.summary())
+        ev = d.evidence["BPFO"]
+        if fault == "outer":
+            assert ev["impact_ratio"] >= IMPACT_RATIO_MIN and d.confidence == "clear"
+        elif ev["pattern"] != "none":
+            # a healthy ball-pass comb: present, but no fault
+            assert not ev["fault_like"]
+            assert ev["impact_ratio"] is not None and ev["impact_ratio"] < IMPACT_RATIO_MIN \
+                or not ev["impulsive_comb"]
