@@ -75,11 +75,11 @@ RHO_MAX = 2.5
 #: pulse train carrying the share s of the band's power E0 / 2 has A_SES = 2 s E0), over the
 #: power of those raw lines; its *impact ratio* Q = R / max(1, rho)^2 discounts a comb that is
 #: partly a smooth modulation (1 / rho^2 = (K_s / (1 + K_s))^2).  A BPFO comb is a fault only
-#: when Q >= IMPACT_RATIO_MIN.  Measured on 880 records of our 6205 (healthy: 12 - 32 kg, dry
-#: and lubricated, 1730 - 1797 rpm, rtol 1e-4 and 1e-6, sensor noise 0 - 1 x RMS; faults:
-#: 0.1 and 0.18 mm): healthy at most 0.58 (0.29 with noise up to 0.5 x RMS), outer-race
-#: faults at least 0.94 (0.1 mm, dry, 22 kg); the synthetic outer-race records (no ball-pass
-#: vibration) at least 2.7.
+#: when Q >= IMPACT_RATIO_MIN.  Measured on 784 records of our model (docs/diagnostics.md:
+#: healthy 6205 at 1730 - 1797 rpm, 0 - 32 kg, dry and lubricated, rtol 1e-4 and 1e-6, sensor
+#: noise 0 - 1 x RMS; faults 0.1 and 0.18 mm): healthy at most 0.58 (0.29 with noise up to
+#: 0.5 x RMS), outer-race faults at least 1.00 (0.1 mm, dry, 22 kg); the synthetic outer-race
+#: records (no ball-pass vibration) at least 2.7.
 IMPACT_RATIO_MIN = 0.7
 
 #: The stated rule of the confidence levels (in the manner of Smith & Randall 2015: Y clear,
