@@ -49,12 +49,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["FLOOR_LEVEL", "OutputRateFloor", "output_rate_floor", "carried_frequency"]
+__all__ = ["FLOOR_LEVEL", "AUTO_RATES", "OutputRateFloor", "output_rate_floor", "auto_output_rate",
+           "carried_frequency"]
 
 #: relative level of |H| that counts as "carried" (see the module docstring)
 FLOOR_LEVEL = 2e-3
 _F_GRID = np.geomspace(1.0, 5e6, 3000)        # Hz: up to half the largest accepted rate
 _RIGID = 2 * math.pi * 1.0                    # rad/s: slower modes are the rigid-body drift
+#: the rates ``output_rate="auto"`` picks from, Hz: 20 kHz (the long-standing default) and round
+#: multiples, each an integer multiple of a 1 kHz instrument (an exact decimation ratio)
+AUTO_RATES = (20e3, 25e3, 40e3, 50e3, 80e3, 100e3, 200e3, 250e3, 400e3, 500e3, 1e6)
 
 
 class OutputRateFloor(NamedTuple):
@@ -139,3 +143,27 @@ def output_rate_floor(scenario, fs_instrument=1000.0, *, kernel=None, y0=None):
     cands = {"carried": 2.0 * f_c, "fault": 2.0 * f_fault, "instrument": float(fs_instrument)}
     reason = max(cands, key=cands.get)
     return OutputRateFloor(cands[reason], f_c, f_fault, float(fs_instrument), reason)
+
+
+def auto_output_rate(scenario, fs_instrument=1000.0, *, kernel=None, y0=None) -> float:
+    """The output rate ``output_rate="auto"`` stands for, Hz: the first of :data:`AUTO_RATES`
+    at or above the scenario's alias-free floor (:func:`output_rate_floor`).
+
+    20 kHz for most hanging-housing cases; more where the outputs carry faster dynamics (a
+    lightly loaded ball on a soft film rings near 20 kHz: a lubricated 1.5 mm inner-race defect
+    needs 50 kHz; the grounded housing 400 kHz). Only rates the instrument can be decimated to
+    from count (an integer ratio of at most 1000, :func:`bearing_cy.analysis.decimation_factors`);
+    a floor above them all (e.g. a shaft at 1e-6 rpm) gives the largest, and
+    :func:`solvers.api.check_output_rate` then says why it is not enough.
+
+    Examples
+    --------
+    >>> from bearing_cy import Scenario
+    >>> auto_output_rate(Scenario())
+    20000.0
+    """
+    fl = output_rate_floor(scenario, fs_instrument, kernel=kernel, y0=y0)
+    ok = [r for r in AUTO_RATES if (r / fs_instrument).is_integer() and 1 <= r / fs_instrument <= 1000]
+    if not ok:
+        return float(AUTO_RATES[0])
+    return float(next((r for r in ok if r >= fl.floor), ok[-1]))

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bearing_cy._validate import check_choice, check_real
+from bearing_cy.rates import AUTO_RATES
 from .impacts import PeakTracker, fine_times as impact_times, merge as impact_merge
 from .integrators import make_integrator
 from .options import SOLVERS, check_option_names, solver_options, validate_options
@@ -23,7 +24,7 @@ from .progress import Progress
 from .result import Result
 
 __all__ = ["simulate", "SolverError", "AliasingWarning", "MIN_SETTLE", "highest_fault_frequency",
-           "check_output_rate", "validate_run"]
+           "check_output_rate", "resolve_output_rate", "validate_run"]
 
 
 class SolverError(RuntimeError):
@@ -106,7 +107,11 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
         # subnormal 5e-324 s made it fail with CV_ILL_INPUT): refuse it, as a range
         raise ValueError(f"settle (s) = {settle!r} is out of range; accepted: 0 or "
                          f"[{MIN_SETTLE:g}, 1e+04]")
-    output_rate = check_real("output_rate", output_rate, "Hz", 100.0, 1e7)
+    # "auto" is at least the first AUTO_RATES entry: the checks below take that, and the
+    # scenario's own rate (which needs its kernel) is found last, once every input has passed
+    auto = isinstance(output_rate, str)
+    output_rate = AUTO_RATES[0] if auto and output_rate.strip().lower() == "auto" else \
+        resolve_output_rate(scenario, output_rate)
     f_hi = highest_fault_frequency(scenario)
     if output_rate < 2.0 * f_hi:
         raise ValueError(f"output_rate (Hz) = {output_rate:g} is below twice the highest fault "
@@ -130,6 +135,9 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
         if observer is not None and not callable(getattr(observer, meth, None)):
             raise TypeError(f"observer must have start, chunk and finish methods (see "
                             f"docs/architecture.md); {type(observer).__name__} has no {meth}")
+    if auto:
+        output_rate = resolve_output_rate(scenario, "auto")
+        n_out = int(round(duration * output_rate))
     return _Run(scenario, solver, duration, settle, output_rate, chunk, n_out, keep == "all",
                 stream_to, dict(options))
 
@@ -144,7 +152,7 @@ def _check_cost(run, allow_large):
     return cost
 
 
-def validate_run(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0, *,
+def validate_run(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate="auto", *,
                  keep="all", stream_to=None, allow_large=False, chunk=4096, **options):
     """Every check :func:`simulate` makes before it builds anything, without running: the
     inputs (types, ranges, option names and values) and the cost (:mod:`solvers.cost`). Raises
@@ -160,6 +168,24 @@ def validate_run(scenario=None, solver="cvode", duration=1.0, settle=0.2, output
     run = _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
                        None, dict(options))
     return _check_cost(run, allow_large)
+
+
+def resolve_output_rate(scenario, output_rate, what="output_rate", fs_instrument=1000.0):
+    """``output_rate`` checked (Hz, [100, 1e7]), or ``"auto"`` made a number: the first round
+    rate at or above the scenario's alias-free floor (:func:`bearing_cy.rates.auto_output_rate`).
+
+    Examples
+    --------
+    >>> from bearing_cy import Scenario
+    >>> resolve_output_rate(Scenario(), "auto"), resolve_output_rate(Scenario(), 5e4)
+    (20000.0, 50000.0)
+    """
+    if isinstance(output_rate, str):
+        check_choice(what, output_rate, ("auto",))
+        from bearing_cy.rates import auto_output_rate
+        return auto_output_rate(scenario, fs_instrument)
+    return check_real(what, output_rate, "Hz", 100.0, 1e7,
+                      accepted="[100, 1e+07] or 'auto'")
 
 
 def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=None, y0=None,
@@ -341,7 +367,7 @@ def _finish(res, run, observer, writer):
     return res
 
 
-def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate=20000.0,
+def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rate="auto",
              observer=None, progress=None, chunk=4096, raise_on_failure=True, y0=None,
              keep="all", stream_to=None, allow_large=False, overwrite=False, **options):
     """Simulate a scenario from its static equilibrium and return a :class:`Result`.
@@ -360,9 +386,12 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         Simulated time kept after settling, s.
     settle : float
         Time discarded first, s (MODEL.md D6; default 0.2 s).
-    output_rate : float
+    output_rate : float or "auto"
         Output sample rate, Hz (outputs come from the solver's interpolant; the sensor signal is
-        decimated from them with an anti-alias filter).
+        decimated from them with an anti-alias filter). "auto" (default): 20 kHz, or the first
+        round rate above the scenario's alias-free floor where that is higher
+        (:func:`bearing_cy.rates.auto_output_rate`); a number below the floor warns
+        (``AliasingWarning``).
     observer : object, optional
         Receives ``start``, ``chunk`` and ``finish`` calls while the solve runs (see
         :class:`viz.RerunObserver`).

@@ -131,8 +131,13 @@ def run_of(params):
 
 
 def build_case(params, base=None):
-    """(Scenario, run options) of one case: ``params`` laid over ``base``."""
-    return scenario_of(params, base), run_of(params)
+    """(Scenario, run options) of one case: ``params`` laid over ``base``. An ``output_rate``
+    of "auto" (the default) is made the scenario's number here, so the case's id and its row
+    hold the rate it runs at (:func:`solvers.resolve_output_rate`)."""
+    from solvers import resolve_output_rate
+    s, run = scenario_of(params, base), run_of(params)
+    run["output_rate"] = resolve_output_rate(s, run["output_rate"])
+    return s, run
 
 
 def jsonable(v):

@@ -391,6 +391,19 @@ CLI_NAMES = {"duration": "--duration", "settle": "--settle", "output_rate": "--o
 MIN_RECORD_SAMPLES = 8
 
 
+_AUTO_HELP = "20 kHz, or the first round rate above the scenario's alias-free floor"
+
+
+def _output_rate(text):
+    """--output-rate: a number (Hz) or 'auto'."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a rate in Hz or 'auto'") from None
+
+
 def check_simulate_inputs(a, s, opts):
     """``simulate``'s inputs that only fail after the solve, checked before it: the record
     length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
@@ -402,7 +415,9 @@ def check_simulate_inputs(a, s, opts):
     from .metrics import INSTRUMENT_FS
     dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
     check_real("--settle", a.settle, "s", 0.0, 1e4)
-    rate = check_real("--output-rate", a.output_rate, "Hz", 100.0, 1e7)
+    from solvers import resolve_output_rate
+    # "auto" becomes the scenario's number here, so every later step sees the rate that runs
+    rate = a.output_rate = resolve_output_rate(s, a.output_rate, "--output-rate", INSTRUMENT_FS)
     lo = MIN_RECORD_SAMPLES / INSTRUMENT_FS
     if dur < lo:
         raise ValueError(f"--duration (s) = {dur:g} gives {int(dur * INSTRUMENT_FS)} sample(s) "
@@ -692,8 +707,8 @@ def _sweep_args(w):
                    help=f"simulated s per case after settling (default {R['duration']:g})")
     r.add_argument("--settle", type=float, default=None,
                    help=f"settling s per case (default {R['settle']:g})")
-    r.add_argument("--output-rate", type=float, default=None,
-                   help=f"output rate, Hz (default {R['output_rate']:g})")
+    r.add_argument("--output-rate", type=_output_rate, default=None,
+                   help=f"output rate, Hz, or 'auto' (default {R['output_rate']}: {_AUTO_HELP})")
     r.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
     r.add_argument("--dt", type=float, default=None,
@@ -843,8 +858,8 @@ def build_parser():
                         f"{INSTRUMENT_FS:g} Hz)")
     s.add_argument("--settle", type=float, default=R["settle"],
                    help="settling time discarded, s (default %(default)g)")
-    s.add_argument("--output-rate", type=float, default=R["output_rate"],
-                   help="output rate, Hz (default %(default)g)")
+    s.add_argument("--output-rate", type=_output_rate, default=R["output_rate"],
+                   help=f"output rate, Hz, or 'auto' (default %(default)s: {_AUTO_HELP})")
     s.add_argument("--rtol", type=float, default=None,
                    help=f"relative tolerance (default {DEFAULT_RTOL:g}; cvode, sksundae, scipy)")
     s.add_argument("--atol", type=float, default=None,

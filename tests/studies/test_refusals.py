@@ -158,6 +158,9 @@ CLI = [
      ["dataset window (samples) = 100000000", "[1, 4194304]"], "ds"),
     # --- findings 4-6: refused up front with the number and the limit
     ("rpm 1e-6 is refused below the floor", SIM + ["--rpm", "1e-6", "--duration", "0.05"], 2,
+     ["--output-rate (Hz) = 1e+06", "alias-free floor"], None),
+    ("rpm 1e-6 at an explicit 20 kHz", SIM + ["--rpm", "1e-6", "--duration", "0.05",
+                                             "--output-rate", "20000"], 2,
      ["--output-rate (Hz) = 20000", "alias-free floor"], None),
     ("1e11 samples", SIM + ["--duration", "10000", "--output-rate", "1e7"], 2,
      ["the output (--duration * --output-rate) is 1e+11 samples", "limit is 1e+09",
