@@ -28,9 +28,10 @@ _PARENT = textwrap.dedent("""
         kids = [ctx.Process(target=child, args=(init,)) for _ in range(2)]
         for k in kids:
             k.start()
-        print(" ".join(str(k.pid) for k in kids), flush=True)
         try:
             with sigterm_as_interrupt():
+                # ready only once the handler is in: a SIGTERM sent on this line is handled
+                print(" ".join(str(k.pid) for k in kids), flush=True)
                 time.sleep(300)
         except KeyboardInterrupt as e:
             for k in kids:
