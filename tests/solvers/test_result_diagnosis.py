@@ -141,3 +141,12 @@ def test_verdicts_are_robust(robust, name, records):
             assert not ev["fault_like"]
             assert ev["impact_ratio"] is not None and ev["impact_ratio"] < IMPACT_RATIO_MIN \
                 or not ev["impulsive_comb"]
+
+
+def test_the_default_bearing_healthy_is_none():
+    # the paper's bearing (shah2019, 1500 rpm, 22 kg, dry) without its defect: the verdict the
+    # main job's summary gives a healthy bearing
+    r = simulate(Scenario(defects=()), duration=1.0, settle=0.2)
+    d = r.diagnose(fs=12000.0)
+    assert d.fault == "none", d.summary()
+    assert not [ln for ln in d.lines if ln["family"] in ("BPFI", "BSF")]
