@@ -139,15 +139,15 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
         while j < nt - 2 and f.tp[j + 1] <= P:
             j += 1
     h = f.tp[j + 1] - f.tp[j]
-    ih = f.tih[j]
-    u = (P - f.tp[j]) * ih
+    ih = 1.0 / h
+    u = (P - f.tp[j]) / h
     z0 = f.tz[j]
     z1 = f.tz[j + 1]
     s0 = f.tzp[j] * h
     s1 = f.tzp[j + 1] * h
     zp[0] = ((6 * u * u - 6 * u) * (z0 - z1) + (3 * u * u - 4 * u + 1) * s0
-             + (3 * u * u - 2 * u) * s1) * ih
-    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) * (ih * ih)
+             + (3 * u * u - 2 * u) * s1) / h
+    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) / (h * h)
     return ((1 + 2 * u) * (1 - u) * (1 - u) * z0 + u * (1 - u) * (1 - u) * s0
             + u * u * (3 - 2 * u) * z1 + u * u * (u - 1) * s1)
 
@@ -471,20 +471,14 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
     # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
     # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
     # centre and nowhere else (it is +-1 opposite the defect)
-    # (one sin and cos per defect: ball i's half-angle is ball 0's plus i pi / nb, rotated)
     cdef int i, k, nw = p.nb * p.nd
-    cdef double s, c, ct
-    for k in range(p.nd):
-        s = 0.5 * _delta(t, 0, k, p)
-        c = cos(s)
-        s = sin(s)
-        for i in range(p.nb):
+    cdef double s
+    for i in range(p.nb):
+        for k in range(p.nd):
+            s = sin(0.5 * _delta(t, i, k, p))
             g[i * p.nd + k] = p.d_s2[k] - s * s
             if p.profile == PATH:
                 g[nw + i * p.nd + k] = s
-            ct = c * p.chstep - s * p.shstep
-            s = s * p.chstep + c * p.shstep
-            c = ct
 
 
 cdef inline void _balls(double t, const double* y, double* dy, double* f_in, double* f_out,

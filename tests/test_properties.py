@@ -73,20 +73,34 @@ def _build(name, rpm, load, lubricated, defects, opts, eta0):
 def _check_static_equilibrium(s):
     """The initial state balances: every acceleration of the model is zero (force residual
     < 1e-6 of the load scale), and on a hanging housing the outer contact forces carry the
-    radial load (sum Q_out cos theta = F_r)."""
-    k = s.kernel()
-    y0 = equilibrium(s, 0.0, k)
+    radial load (sum Q_out cos theta = F_r).
+
+    A ball on the defect's path at the instant checked moves with the path (psi' != 0 in its
+    contacts' damping), so no state is at rest then: the balance is checked at the first
+    instant (from t = 0 on) when no ball is on a moving path, and not at all when a wide
+    defect never leaves every ball at rest."""
+    k = s.kernel().copy()
+    t = None
+    for tt in np.linspace(0.0, 0.05, 201):
+        k.set_modes_from_geometry(tt)
+        if not any(np.any(r != 0.0) for r in k.psi(tt)[2:]):
+            t = float(tt)
+            break
+    if t is None:
+        event("a ball on a moving defect path at every instant checked")
+        return
+    y0 = equilibrium(s, t, k)
     assert np.all(np.isfinite(y0))
     n, nb = k.n, k.nb
-    a = k.rhs(0.0, y0)[n // 2:]
+    a = k.rhs(t, y0)[n // 2:]
     p = s.kernel_params()
     scale = s.radial_load + p["g_shaft"] + 1.0
     assert abs(p["Ms"] * a[0]) < 1e-6 * scale and abs(p["Mh"] * a[1]) < 1e-6 * scale
     assert np.all(np.abs(p["Mb"] * a[2:]) < 1e-6 * scale)
-    fi, fo = k.forces(0.0, y0)
+    fi, fo = k.forces(t, y0)
     assert np.all(fi >= 0) and np.all(fo >= 0)
     if s.options.housing == "hanging":
-        th = s.theta0 + 2 * np.pi * np.arange(nb) / nb
+        th = s.theta0 + s.omega_c * t + 2 * np.pi * np.arange(nb) / nb
         assert abs(np.sum(fo * np.cos(th)) - s.radial_load) < 1e-6 * scale
 
 
