@@ -2,6 +2,8 @@
 
     python bench/equivalence.py                   # bench/equivalence.json (the whole grid)
     python bench/equivalence.py --smoke --json d  # CI: 4 cases, 0.3 s spans
+    python bench/equivalence.py --centrifugal     # bench/equivalence_centrifugal.json: the same
+                                                  # grid with the balls' centrifugal force (D7)
 
 Every case of the reproduction's grid (studies.shah2019: 0/12/22/32 kg x healthy and 0.3/0.5/
 1/1.5 mm outer and inner x dry and lubricated, 1500 rpm: 72 cases) runs three times, each
@@ -58,9 +60,9 @@ def run_case(job):
     from solvers import simulate
     from solvers.options import default_atol
     from studies.shah2019.study import case_summary, scenario_of
-    c, model, duration, settle = job
+    c, model, duration, settle, centrifugal = job
     spec = MODELS[model]
-    s = scenario_of({**c, "balls": spec["balls"]})
+    s = scenario_of({**c, "balls": spec["balls"], "centrifugal": centrifugal})
     opts = dict(spec["options"])
     scale = opts.pop("atol_scale", None)
     if scale is not None:
@@ -118,14 +120,18 @@ def summarise(rows, against="full", model="reduced"):
     return {"against": against, "model": model, "stats": out, "over_1pct": over}
 
 
-def run(duration=4.2, settle=0.2, workers=2, smoke=False, models=tuple(MODELS), log=print):
-    """The grid, every model; returns the JSON document."""
+def run(duration=4.2, settle=0.2, workers=2, smoke=False, models=tuple(MODELS), log=print,
+        centrifugal=False):
+    """The grid, every model; returns the JSON document. ``centrifugal``: every case with the
+    balls' centrifugal force (MODEL.md D7; off in the paper's model), which holds the unloaded
+    balls on the outer race (0.38 N against 0.044 N of weight at 1500 rpm): a diagnostic of
+    where the two models differ."""
     from studies.jobs import map_jobs
     from studies.shah2019.study import study_cases
     grid = study_cases()[0]
     if smoke:
         grid = [c for c in grid if c["load_kg"] == 22.0 and c["width_mm"] in (0.0, 0.5)][:4]
-    jobs = [(c, m, duration, settle) for c in grid for m in models]
+    jobs = [(c, m, duration, settle, centrifugal) for c in grid for m in models]
     log(f"  {len(grid)} cases x {len(models)} models, {duration:g} s + {settle:g} s each, "
         f"{workers} workers")
     t0 = time.perf_counter()
@@ -138,6 +144,7 @@ def run(duration=4.2, settle=0.2, workers=2, smoke=False, models=tuple(MODELS), 
             row[m] = res[i * len(models) + j]
         rows.append(row)
     doc = {"duration_s": duration, "settle_s": settle, "workers": workers, "wall_s": wall,
+           "centrifugal": centrifugal,
            "models": {m: MODELS[m] for m in models}, "rows": rows}
     if "full" in models and "reduced" in models:
         doc["reduced_vs_full"] = summarise(rows, "full", "reduced")
@@ -153,14 +160,19 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--duration", type=float, default=4.2)
     ap.add_argument("--settle", type=float, default=0.2)
+    ap.add_argument("--centrifugal", action="store_true",
+                    help="every case with the balls' centrifugal force (MODEL.md D7)")
+    ap.add_argument("--models", nargs="+", choices=tuple(MODELS), default=list(MODELS))
     a = ap.parse_args(argv)
     if a.smoke:
         a.duration, a.settle = 0.3, 0.05
-    path = a.json or os.path.join(HERE, "equivalence.json")
+    path = a.json or os.path.join(HERE, "equivalence_centrifugal.json" if a.centrifugal
+                                  else "equivalence.json")
     if os.path.isdir(path) or not path.endswith(".json"):
         os.makedirs(path, exist_ok=True)
         path = os.path.join(path, "equivalence.json")
-    doc = run(a.duration, a.settle, a.workers, a.smoke)
+    doc = run(a.duration, a.settle, a.workers, a.smoke, models=tuple(a.models),
+              centrifugal=a.centrifugal)
     with open(path, "w") as fh:
         json.dump(doc, fh, indent=1)
     s = doc.get("reduced_vs_full", {}).get("stats", {})

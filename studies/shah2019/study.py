@@ -149,6 +149,8 @@ def scenario_of(c):
          "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
          "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
          "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
+    if c.get("centrifugal"):
+        p["centrifugal"] = True
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
     if c["loss_factor"] is not None:
