@@ -214,9 +214,12 @@ class Options:
         impact-force peaks and the ball modes (27-29 kHz) are resolved; use it for impact
         studies. "quasistatic": the reduced model of docs/model.md §5b, each ball massless,
         placed by the balance of its two contacts, so the state is the shaft and the housing
-        (plus the film forces when lubricated): it keeps the in-band response (1-3x fault lines
-        and the velocity RMS at a 1 kHz instrument within about 1 % of the full model's,
-        docs/performance.md) at a fraction of the cost, for spectra, sweeps and datasets. It
+        (the films at rest when lubricated), 3-5x cheaper under CVODE. It keeps the rings'
+        modes and the in-band excitation but not the balls' own dynamics (their flights across
+        the clearance, their impacts in the defect): on the paper's grid its 1-3x fault lines
+        are a median 1.2 % (worst 19 %, at no load and on 1-1.5 mm defects) from the full
+        model's (docs/performance.md). Use it for trends, screening sweeps and datasets, not
+        where a percent matters; it
         needs ``dry_damping`` "tangent" or "none" and, lubricated, the film element.
 
     Examples

@@ -273,6 +273,34 @@ def _curve_table(L, cur):
              f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
 
 
+def _where_table(eq):
+    """Where the reduced model can stand in: the worst |error| (%) over the 1x-3x lines and
+    the RMS, both races and both contacts, per load and defect width."""
+    def err(r, key, i=None):
+        a, b = r["full"], r["reduced"]
+        x = a[key] if i is None else a[key][i]
+        y = b[key] if i is None else b[key][i]
+        return abs(100.0 * (y - x) / x) if x else float("nan")
+    cells = {}
+    for r in eq["rows"]:
+        if r.get("full") is None or r.get("reduced") is None:
+            continue
+        c = r["case"]
+        e = max([err(r, "lines_mm_s", i) for i in range(3)] + [err(r, "rms_mm_s")])
+        key = (c["load_kg"], c["width_mm"])
+        cells[key] = max(cells.get(key, 0.0), e)
+    loads = sorted({k[0] for k in cells})
+    widths = sorted({k[1] for k in cells})
+    L = ["Worst |error| (%) of the reduced model per load and defect width (over the 1x-3x "
+         "lines and the RMS, both races, dry and lubricated; width 0: the healthy bearing):\n",
+         "| load kg | " + " | ".join(f"{_f(w)} mm" for w in widths) + " |",
+         "|---|" + "---|" * len(widths)]
+    for m in loads:
+        L.append(f"| {_f(m)} | " + " | ".join(_f(cells.get((m, w))) for w in widths) + " |")
+    L.append("")
+    return L
+
+
 def reduced_sections(res):
     """The reduced model (issue 15): its equivalence on the paper's grid, the grid's wall time
     with each model, its rtol curve and its levers."""
@@ -313,12 +341,40 @@ def reduced_sections(res):
                          f"{'lubricated' if o['lubricated'] else 'dry'} | "
                          + " | ".join(_f(e) for e in o["err_pct"]) + " |")
         L.append("")
+        L.extend(_where_table(eq))
         L.append("Why they differ (docs/model.md §5b): the full model's unloaded balls fly "
                  "across the clearance when their weight changes side at ±90° and bounce on "
                  "the vibrating races; the reduced model has no ball dynamics of its own. The "
                  "difference is largest on the lines near the shaft-and-housing mode "
                  "(406 Hz, ζ = 0.6 %: 5xBPFO, 3xBPFI), where the light damping magnifies it, "
                  "and at the light loads, where more balls are unloaded.\n")
+    ec = res.get("equivalence_centrifugal")
+    if ec and "reduced_vs_full" in ec:
+        sc = ec["reduced_vs_full"]
+        L.append("### The same grid with the balls' centrifugal force (a diagnostic)\n")
+        L.append(f"`bench/equivalence.py --centrifugal` (bench/equivalence_centrifugal.json): "
+                 f"both models with MODEL.md D7's centrifugal force on (off in the paper's "
+                 f"model and by default), which holds the unloaded balls on the outer race "
+                 f"(about 0.38 N against 0.044 N of weight at 1500 rpm), the rest as above; "
+                 f"{_f(ec['wall_s'])} s of wall time.\n")
+        L.append("| model | contacts | 1x median / worst % | 2x | 3x | 1x-3x | velocity RMS |")
+        L.append("|---|---|---|---|---|---|---|")
+        for part, st in sc["stats"].items():
+            cells = [f"{_f(st[k]['median_pct'])} / {_f(st[k]['worst_pct'])}"
+                     for k in ("1x", "2x", "3x", "1x-3x", "rms")]
+            L.append(f"| reduced | {part} | " + " | ".join(cells) + " |")
+        over = sc.get("over_1pct", [])
+        L.append(f"\nOver 1 % on a 1x-3x line or the RMS: {len(over)} of {len(ec['rows'])} "
+                 f"cases" + (":\n" if over else ".\n"))
+        if over:
+            L.append("| race | width mm | load kg | contacts | 1x | 2x | 3x | RMS |")
+            L.append("|---|---|---|---|---|---|---|---|")
+            for o in sorted(over, key=lambda o: (o["lubricated"], o["race"], o["width_mm"],
+                                                 o["load_kg"])):
+                L.append(f"| {o['race']} | {_f(o['width_mm'])} | {_f(o['load_kg'])} | "
+                         f"{'lubricated' if o['lubricated'] else 'dry'} | "
+                         + " | ".join(_f(e) for e in o["err_pct"]) + " |")
+            L.append("")
     g = res.get("paper_grid")
     if g:
         L.append("## The paper's grid, each model\n")
@@ -600,6 +656,12 @@ def main(argv=None):
     with open(a.json) as fh:
         res = json.load(fh)
     res["_path"] = os.path.abspath(a.json)
+    # the centrifugal-force diagnostic of the equivalence (bench/equivalence.py --centrifugal),
+    # when it was run, sits next to the results
+    cpath = os.path.join(os.path.dirname(os.path.abspath(a.json)), "equivalence_centrifugal.json")
+    if os.path.exists(cpath):
+        with open(cpath) as fh:
+            res["equivalence_centrifugal"] = json.load(fh)
     history = []
     if a.history != "none" and os.path.exists(a.history):
         with open(a.history) as fh:

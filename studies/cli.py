@@ -952,8 +952,9 @@ def build_parser():
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--balls", choices=BALLS, default="dynamic",
                     help="the ball model of every case: dynamic (the full model) or "
-                         "quasistatic (the reduced model: the same spectra within the errors of "
-                         "docs/performance.md, several times faster; default %(default)s)")
+                         "quasistatic (the reduced model, about 4x faster: its fault lines a "
+                         "median 1.2 %%, at worst 19 %%, from the full model's on this grid, "
+                         "docs/performance.md; default %(default)s)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",
