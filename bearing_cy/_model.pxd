@@ -7,6 +7,12 @@ State vector, n = 2 (2 + nb) + nz::
          V_s, V_h, v_0 .. v_{nb-1},            velocities (m/s)
          P_in_0 .. P_in_{nb-1}, P_out_0 .. P_out_{nb-1}]   film forces (N)
 
+In the reduced model (``Options(balls="quasistatic")``, docs/model.md §5b) the balls and the
+films carry no state: n = 4, y = [X_s, X_h, V_s, V_h]; each ball's position and forces are the
+static balance of its two contacts, the films at rest (:func:`qs_full_state` gives the full
+layout back, with the algebraic ball positions and the films' forces); nz still counts the
+full layout's film states.
+
 The film states are present (nz = 2 nb) only on lubricated runs with the film element
 (``Options(film_coupling="series")``, the default); otherwise nz = 0. Each is the elastic
 force P of one contact's film; its compression is z = z(P), a monotone function (the state is
@@ -54,6 +60,8 @@ ctypedef struct Film:
     double tp[MAXT]       # P_j, N (tp[0] = 0, then log-spaced)
     double tz[MAXT]       # z_j, m
     double tzp[MAXT]      # 1 / k_EHL(P_j + q_reg), m/N
+    double tih[MAXT]      # 1 / (P_{j+1} - P_j), 1/N
+    double itp1           # 1 / P_1
 
 ctypedef struct Params:
     int nb, nd, n, nz, nroots
@@ -71,10 +79,18 @@ ctypedef struct Params:
     double unb_force, unb_phase    # unbalance m e omega_s^2 (N) and phase (rad)
     double omega_s, omega_c, theta0
     double cstep, sstep            # cos, sin of the ball spacing 2 pi / nb
+    double chstep, shstep          # cos, sin of half of it (the root functions' half-angles)
     int coupling
     int profile
     Film film[2]
     double inv_sqrt_mm             # 1/sqrt(1 mm) in m^-1/2, for the paper coupling
+    # the reduced model (massless balls, docs/model.md §5b)
+    int quasi                      # 1: Options.balls = "quasistatic": n = 4
+    double beta                    # s: the D4 tangent law's c / k (0: no contact damping)
+    double qa[2]                   # K_r^(-2/3), m / N^(2/3): a Hertz contact's compliance
+    double qa_inv[2]               # 1 / qa
+    double qk13                    # K_c^(1/3) of the combined constant (qa[0] + qa[1])^(-3/2)
+    double qs_mb                   # kg: each ball's mass, carried with the rings (0: massless)
     double rb                      # ball radius, m
     # defects
     int d_race[MAXD]
@@ -99,6 +115,7 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil
 cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil
+cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil
 
 cdef class Kernel:
     cdef Params p

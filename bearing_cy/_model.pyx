@@ -33,8 +33,8 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, pow, cbrt, fabs, nearbyint, isfinite,
-                                M_PI)
+from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, log1p, expm1, pow, cbrt, fabs,
+                                frexp, nearbyint, isfinite, M_PI)
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
@@ -108,8 +108,8 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     z(P) = int_0^P dF / k_EHL(F + q_reg): cubic Hermite on the table's nodes (log-spaced in
     P, so the index is found in O(1)) with the exact slopes 1 / k_EHL; linear beyond the last
     node and below 0 (a negative P comes only from an integrator's overshoot)."""
-    cdef int j, nt = f.nt
-    cdef double h, u, z0, z1, s0, s1
+    cdef int j, nt = f.nt, ex
+    cdef double h, ih, u, z0, z1, s0, s1
     if f.frozen:
         zp[0] = 1.0 / f.k_const
         zpp[0] = 0.0
@@ -125,7 +125,13 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
     if P < f.tp[1]:
         j = 0
     else:
-        j = 1 + <int>(log(P / f.tp[1]) * f.idl)
+        # the node from ln(P / P_1) estimated from the binary exponent (frexp) and a quadratic
+        # for ln(x) on [1, 2) (within 0.007, a tenth of a node: the loops below settle it)
+        u = 2.0 * frexp(P * f.itp1, &ex) - 1.0
+        j = 1 + <int>(((ex - 1) * 0.6931471805599453 + u * (0.94075924 - 0.25433892 * u))
+                      * f.idl)
+        if j < 1:
+            j = 1
         if j > nt - 2:
             j = nt - 2
         while j > 1 and f.tp[j] > P:
@@ -133,6 +139,7 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
         while j < nt - 2 and f.tp[j + 1] <= P:
             j += 1
     h = f.tp[j + 1] - f.tp[j]
+    ih = 1.0 / h
     u = (P - f.tp[j]) / h
     z0 = f.tz[j]
     z1 = f.tz[j + 1]
@@ -523,13 +530,451 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
         dy[m + 1] = (sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh) / p.Mh
 
 
+# ---------------------------------------------------------------------------------------------
+# the reduced model: balls without their own dynamics (Options.balls = "quasistatic",
+# docs/model.md §5b)
+#
+# A ball whose own inertia is left out of its balance transmits what it receives: F_in + f =
+# F_out, f = F_c - W_b cos(theta) its own radial force. Its two contacts then share the rings'
+# approach Delta = delta_in + delta_out with S_in + f = S_out for the elastic forces (Hertz, and
+# in series each contact's film at rest, z(S)): one monotone scalar equation per ball. The
+# D4 dampers (D = beta dF/d delta on both contacts, the same beta) of the two contacts in series
+# are beta times the chain's tangent, and the films' own dampers add their low-frequency share
+# k^2 sum c_EHL / k_EHL^2. The balls' mass moves with the rings in each ball's static share
+# (a Guyan condensation), so the rings' modes keep it.
+
+ctypedef struct QSplit:
+    double Sin, Sout      # elastic forces of the inner and outer contact, N (films at rest)
+    double xi, xo         # Hertz compressions, m
+    double KHi, KHo       # Hertz tangents 1.5 K x^0.5, N/m
+    double zi, zo         # film compressions, m (0 when dry)
+    double zpi, zpo       # dz/dP, m/N (0 when dry): 1 / k_EHL
+    double zppi, zppo     # d2z/dP2
+    double kch            # the chain's tangent dS/dDelta, N/m (0 while one contact is open)
+    int closed            # both contacts carry load
+
+
+cdef inline double _dry_root(const Params* p, double Dh, double af, double al, double ah,
+                             double tg, double* cbo) noexcept nogil:
+    """The lighter contact's t = S_l^(1/3) for a dry split of the Hertz approach Dh with both
+    contacts closed (Dh^3 > a_h^3 |f|^2): G(t) = a_l t^2 + a_h (t^3 + |f|)^(2/3) - Dh = 0,
+    a = K^(-2/3). G is convex and increasing for t >= 0, so from any t > 0 a Newton step lands
+    on or above the root and from there Newton falls monotonically onto it. The start: ``tg``
+    when > 0 (a close guess), else the first-order correction for |f| of t0 = K_c^(1/3)
+    Dh^(1/2), the root for f = 0. *cbo = (t^3 + |f|)^(1/3)."""
+    cdef double t = p.qk13 * sqrt(Dh), tn, w, e, cb, c1, c2, d, u, G, Gp, dt
+    cdef int it
+    if af <= 0.0:
+        cbo[0] = t
+        return t
+    if tg > 0.0:
+        t = tg
+    e = af / (t * t * t)
+    if e < 0.1:
+        # |f| well below the lighter contact's load: G(t0 + e) ~ 2 (a_l + a_h) t0 e +
+        # (2/3) a_h |f| / t0
+        if not tg > 0.0:
+            tn = t - ah * af / (3.0 * (al + ah) * t * t)
+            if tn > 0.0:
+                t = tn
+            e = af / (t * t * t)
+        w = t * t * t + af
+        # w^(1/3) = t (1 + e)^(1/3): the series to e^2, then Newton steps (no cbrt)
+        cb = t * (1.0 + e * (1.0 / 3.0 - e / 9.0))
+        cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+        if e > 1e-3:
+            cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+        for it in range(60):
+            G = al * t * t + ah * cb * cb - Dh
+            Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
+            dt = G / Gp
+            t -= dt
+            # d(w^(1/3)) = t^2 dt / w^(2/3): cb follows t (its error is second order in dt);
+            # over the larger steps of a lighter ball, settled by a Newton step for the root
+            cb -= t * t * dt / (cb * cb)
+            if e > 1e-3:
+                w = t * t * t + af
+                cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
+            # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
+            if fabs(dt) <= 1e-8 * t:
+                break
+        cbo[0] = cb
+        return t
+    # a lightly loaded ball, near the lighter contact's onset: G without the cancellation of
+    # a_h (t^3 + |f|)^(2/3) against a_h |f|^(2/3): g(t) = a_l t^2 + a_h |f|^(2/3)
+    # expm1((2/3) log1p(t^3 / |f|)) - d, d = Dh - a_h |f|^(2/3) > 0; sqrt(d / a_l) is above
+    # the root (g is convex)
+    c1 = cbrt(af)
+    c2 = ah * c1 * c1
+    d = Dh - c2
+    t = sqrt(d / al) if d > 0.0 else 0.0
+    for it in range(100):
+        if not t > 0.0:
+            break
+        u = t * t * t / af
+        G = al * t * t + c2 * expm1((2.0 / 3.0) * log1p(u)) - d
+        Gp = 2.0 * al * t + 2.0 * ah * t * t / (c1 * cbrt(1.0 + u))
+        dt = G / Gp
+        t -= dt
+        if fabs(dt) <= 1e-12 * t:
+            break
+    if not t > 0.0:
+        t = 0.0
+    cbo[0] = cbrt(t * t * t + af)
+    return t
+
+
+cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
+                          bint rest) noexcept nogil:
+    """Split the approach Delta (m) of one ball between its contacts, with the ball's own
+    radial force f (N, outward +): S_in + f = S_out, delta_in + delta_out = Delta, each
+    delta = x + z(S) (Hertz x = (S / K)^(2/3), the film at rest carrying S; z = 0 when dry).
+
+    The lighter contact (inner when f >= 0) carries t^3 and the heavier t^3 + |f|. When Delta
+    is below the heavier contact's compression under |f| alone, the lighter contact is open:
+    the ball rests on the other race and passes |f| to it (its compression there is computed
+    only when ``rest`` asks: the forces do not need it). Dry, t comes from :func:`_dry_root`;
+    with films, a safeguarded Newton iteration on G(t) = x_l + z_l + x_h + z_h - Delta in
+    [0, the dry root] (the films only add compression, so the dry root is above)."""
+    cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light, it
+    cdef double af = fabs(f), al = p.qa[light], ah = p.qa[heavy]
+    cdef bint film = p.coupling == SERIES
+    cdef double cb = 0.0, xh0 = 0.0, zh0 = 0.0, zph0 = 0.0, zpph0 = 0.0, t, lo, hi, tn
+    cdef double Sl, Sh, xl, xh, KHl, KHh, zl = 0.0, zh = 0.0, zpl = 0.0, zph = 0.0
+    cdef double zppl = 0.0, zpph = 0.0, G, Gp, e, Dh, Dhn, dt
+    cdef bint closed
+    if film:
+        closed = False
+        if Delta > 0.0 or rest:
+            if af > 0.0:
+                cb = cbrt(af)
+                xh0 = ah * cb * cb
+            zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
+            closed = Delta > xh0 + zh0
+    else:
+        # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
+        closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
+    if not closed:
+        if af > 0.0 and rest and not film:
+            cb = cbrt(af)
+            xh0 = ah * cb * cb
+        Sl = 0.0
+        Sh = af
+        xl = 0.0
+        xh = xh0
+        KHl = 0.0
+        KHh = 1.5 * cb * p.qa_inv[heavy] if af > 0.0 else 0.0
+        zh = zh0
+        zph = zph0
+        zpph = zpph0
+        if film:
+            zl = film_compression(&p.film[light], 0.0, &zpl, &zppl)
+        s.kch = 0.0
+        s.closed = 0
+    else:
+        t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
+        if film:
+            # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
+            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), from Dh = Delta (the dry split,
+            # above the root: the films only add compression), safeguarded in the bracket
+            # [the lighter contact's onset, Delta]. A loaded ball needs three or four steps
+            # (h' ~ 1.04: the films are stiff against the Hertz contacts, their z(S)
+            # saturates); lightly loaded ones, where the films take most of the approach, more
+            Dh = Delta
+            lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
+            hi = Delta
+            for it in range(100):
+                Sl = t * t * t
+                Sh = Sl + af
+                zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
+                zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
+                G = Dh + zl + zh - Delta
+                if G > 0.0:
+                    hi = Dh
+                else:
+                    lo = Dh
+                KHl = 1.5 * t * p.qa_inv[light]
+                KHh = 1.5 * cb * p.qa_inv[heavy]
+                Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
+                Dhn = Dh - G / Gp
+                if not (Dhn > lo and Dhn < hi):
+                    Dhn = 0.5 * (lo + hi)
+                dt = Dhn - Dh
+                if fabs(dt) <= 1e-15 * Delta or G == 0.0:
+                    break
+                t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
+                Dh = Dhn
+        Sl = t * t * t
+        Sh = Sl + af
+        xl = al * t * t
+        xh = ah * cb * cb
+        KHl = 1.5 * t * p.qa_inv[light]
+        KHh = 1.5 * cb * p.qa_inv[heavy]
+        # (t = 0 only at the onset itself, to rounding: the lighter contact carries nothing)
+        closed = t > 0.0
+        s.closed = closed
+        s.kch = 1.0 / (1.0 / KHl + 1.0 / KHh + zpl + zph) if closed else 0.0
+    if light == INNER:
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sl, Sh, xl, xh, KHl, KHh
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zl, zh, zpl, zph, zppl, zpph
+    else:
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sh, Sl, xh, xl, KHh, KHl
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zh, zl, zph, zpl, zpph, zppl
+
+
+ctypedef struct QBall:
+    QSplit s
+    double Fi, Fo              # total contact forces, N (F_o = F_i + f)
+    double D                   # the chain's damping coefficient, N s/m
+    int clipped                # the force is held at its floor max(0, -f)
+    double aD                  # dF/dDelta (N/m); dF/dDdot is D
+    double r                   # the share of the housing in the ball's motion (qs_share)
+    double dr                  # dr/dDelta
+
+
+cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, bint jac,
+                         QBall* b, bint rest) noexcept nogil:
+    """One ball between the rings: approach Delta (m) and its rate Ddot (m/s) along the
+    ball's radius (the defect's drops and their rates included), the ball's radial force f
+    (N). Forces, damping, the ball's share r of the housing's motion and with ``jac`` the
+    derivatives."""
+    cdef bint film = p.coupling == SERIES
+    cdef double lower, F, cl, dcl, ch, dch, Cf = 0.0, k, Ci, Co, dCi, dCo, dk, dCf, dD, w
+    cdef QSplit* s = &b.s
+    qs_split(p, Delta, f, s, rest)
+    k = s.kch
+    b.D = 0.0
+    if s.closed:
+        b.D = p.beta * k
+        if film:
+            # the films' dampers at low frequency: k^2 sum c_EHL z'^2 (c_EHL at S + q_reg)
+            film_damping(&p.film[0], s.Sin, &cl, &dcl)
+            film_damping(&p.film[1], s.Sout, &ch, &dch)
+            Cf = cl * s.zpi * s.zpi + ch * s.zpo * s.zpo
+            b.D += k * k * Cf
+    lower = -f if f < 0.0 else 0.0
+    F = s.Sin + b.D * Ddot
+    b.clipped = F < lower
+    if b.clipped:
+        F = lower
+    b.Fi = F
+    b.Fo = F + f
+    # the share of each ring in the ball's motion: the contacts' compliances C = 1/K_H + z'
+    b.dr = 0.0
+    b.aD = 0.0
+    if s.closed:
+        Ci = 1.0 / s.KHi + s.zpi
+        Co = 1.0 / s.KHo + s.zpo
+        b.r = Ci / (Ci + Co)
+    elif f > 0.0:
+        b.r = 1.0                    # on the outer race: it moves with the housing
+    elif f < 0.0:
+        b.r = 0.0                    # on the inner race: with the shaft
+    else:
+        # free in its gap (no weight, no centrifugal force): with the two rings in the dry
+        # contacts' ratio, the limit of the closed branch at the onset
+        b.r = p.qa[0] / (p.qa[0] + p.qa[1])
+    if not jac or not s.closed:
+        return
+    # dC/dDelta on each contact: dK_H/dDelta = 0.5 k / x, dz'/dDelta = z'' k
+    dCi = -0.5 * k / (s.xi * s.KHi * s.KHi) + s.zppi * k
+    dCo = -0.5 * k / (s.xo * s.KHo * s.KHo) + s.zppo * k
+    w = 1.0 / (Ci + Co)
+    b.dr = (dCi * Co - Ci * dCo) * w * w
+    dk = -k * k * (dCi + dCo)
+    dD = p.beta * dk
+    if film:
+        dCf = k * (dcl * s.zpi * s.zpi + 2.0 * cl * s.zpi * s.zppi
+                   + dch * s.zpo * s.zpo + 2.0 * ch * s.zpo * s.zppo)
+        dD += 2.0 * k * dk * Cf + k * k * dCf
+    if not b.clipped:
+        b.aD = k + Ddot * dD
+
+
+cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, double* f_out,
+                           double* yf, const Params* p) noexcept nogil:
+    """The reduced model's right-hand side (dy), forces (f_in, f_out) and full-layout state
+    (yf: the algebraic ball positions and rates, the films at rest), each when not NULL.
+
+    The balls' mass moves with the rings: the shaft and housing accelerations solve the 2 x 2
+    system M a = b, M = diag(M_s, M_h) + sum_i M_b c_i^2 [[(1 - r)^2, r (1 - r)], [r (1 - r),
+    r^2]], and each ball's inertial force M_b q'' is shared by its contacts like any force on
+    the ball (the share 1 - r to the inner one)."""
+    cdef int nb = p.nb, m = 2 + nb, i
+    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
+    cdef double th = p.theta0 + p.omega_c * t
+    cdef double c = cos(th), s = sin(th), ct, Cr
+    cdef double half_pd = 0.5 * p.Pd
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
+    cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0
+    cdef double bs, bh, a11, a12, a22, det, a_s, a_h, qdd
+    cdef bint film = p.coupling == SERIES
+    cdef double cc[MAXB]
+    cdef double rr[MAXB]
+    cdef QBall b
+    for i in range(nb):
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        Cr = half_pd * (1.0 - c)
+        # the inner contact opens at q = A, the outer at q = B: Delta = A - B
+        A = Xs * c - Cr - psi_in
+        B = Xh * c + psi_out
+        dA = Vs * c - dpsi_in
+        dB = Vh * c + dpsi_out
+        Delta = A - B
+        Ddot = dA - dB
+        f = p.f_centrifugal - p.g_ball * c
+        qs_ball(p, Delta, Ddot, f, False, &b, yf != NULL)
+        r = b.r
+        cc[i] = c
+        rr[i] = r
+        w = p.qs_mb * c * c
+        mss += w * (1.0 - r) * (1.0 - r)
+        msh += w * r * (1.0 - r)
+        mhh += w * r * r
+        if f_in != NULL:
+            f_in[i] = b.Fi
+            f_out[i] = b.Fo
+        if yf != NULL:
+            # where the ball is: on both races; on the one its own force presses it to; or, with
+            # no force either way, in its gap at the share r; its rate moves with the shares
+            if b.s.closed:
+                ddi = Ddot * b.s.kch * (1.0 / b.s.KHi + b.s.zpi)
+                yf[2 + i] = A - b.s.xi - b.s.zi
+                yf[m + 2 + i] = dA - ddi
+            elif f > 0.0:
+                yf[2 + i] = B + b.s.xo + b.s.zo
+                yf[m + 2 + i] = dB
+            elif f < 0.0:
+                yf[2 + i] = A - b.s.xi - b.s.zi
+                yf[m + 2 + i] = dA
+            else:
+                yf[2 + i] = (1.0 - r) * A + r * B
+                yf[m + 2 + i] = (1.0 - r) * dA + r * dB
+            if film:
+                yf[2 * m + i] = b.s.Sin
+                yf[2 * m + nb + i] = b.s.Sout
+        sum_s += b.Fi * c
+        sum_h += b.Fo * c
+        ct = c * p.cstep - s * p.sstep
+        s = s * p.cstep + c * p.sstep
+        c = ct
+    if yf != NULL:
+        yf[0] = Xs
+        yf[1] = Xh
+        yf[m] = Vs
+        yf[m + 1] = Vh
+    if dy == NULL and f_in == NULL:
+        return
+    bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
+          + p.unb_force * cos(p.omega_s * t + p.unb_phase))
+    bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
+    a11 = p.Ms + mss
+    a12 = msh
+    a22 = p.Mh + mhh
+    det = a11 * a22 - a12 * a12
+    a_s = (a22 * bs - a12 * bh) / det
+    a_h = (a11 * bh - a12 * bs) / det
+    if dy != NULL:
+        dy[0] = Vs
+        dy[1] = Vh
+        dy[2] = a_s
+        dy[3] = a_h
+    if f_in != NULL and p.qs_mb > 0.0:
+        # each ball's inertial force, shared by its contacts
+        for i in range(nb):
+            r = rr[i]
+            qdd = cc[i] * ((1.0 - r) * a_s + r * a_h)
+            f_in[i] += (1.0 - r) * p.qs_mb * qdd
+            f_out[i] -= r * p.qs_mb * qdd
+
+
+cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil:
+    """The reduced state y (n = 4) in the full model's layout (2 (2 + nb) + nz), with each
+    ball's algebraic position and its rate and the films' forces at rest (the current modes)."""
+    _qs_balls(t, y, NULL, NULL, NULL, yf, p)
+
+
+cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
+    # column-major, J[j * n + i] = d f_i / d y_j; y = [X_s, X_h, V_s, V_h]. Rows 2, 3 are
+    # a = M^-1 b: first d b / dy and - (dM/dy) a into them, then M^-1 per column.
+    cdef int nb = p.nb, n = p.n, i, j
+    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
+    cdef double th = p.theta0 + p.omega_c * t
+    cdef double c = cos(th), s = sin(th), ct
+    cdef double half_pd = 0.5 * p.Pd
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, w, gs, gh, c2
+    cdef double mss = 0.0, msh = 0.0, mhh = 0.0, a11, a12, a22, det, u, v
+    cdef double dy[4]
+    cdef QBall b
+    # the accelerations, for the dM/dy a terms
+    _qs_balls(t, y, dy, NULL, NULL, NULL, p)
+    for j in range(n * n):
+        J[j] = 0.0
+    J[2 * n + 0] = 1.0
+    J[3 * n + 1] = 1.0
+    J[0 * n + 2] = -p.Ks
+    J[2 * n + 2] = -p.Cs
+    J[1 * n + 3] = -p.Kh
+    J[3 * n + 3] = -p.Ch
+    for i in range(nb):
+        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
+        Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
+        f = p.f_centrifugal - p.g_ball * c
+        qs_ball(p, Delta, Ddot, f, True, &b, False)
+        r = b.r
+        c2 = c * c
+        w = p.qs_mb * c2
+        mss += w * (1.0 - r) * (1.0 - r)
+        msh += w * r * (1.0 - r)
+        mhh += w * r * r
+        # b_s = ... - F_in c; b_h = ... + F_out c (F_out - F_in = f: the same derivatives);
+        # dDelta/dX_s = c, dDelta/dX_h = -c, dDdot/dV_s = c, dDdot/dV_h = -c
+        J[0 * n + 2] -= b.aD * c2
+        J[1 * n + 2] += b.aD * c2
+        J[2 * n + 2] -= b.D * c2
+        J[3 * n + 2] += b.D * c2
+        J[0 * n + 3] += b.aD * c2
+        J[1 * n + 3] -= b.aD * c2
+        J[2 * n + 3] += b.D * c2
+        J[3 * n + 3] -= b.D * c2
+        # - (dM/dDelta) a
+        if b.dr != 0.0:
+            w = p.qs_mb * c2 * b.dr
+            gs = -w * (-2.0 * (1.0 - r) * dy[2] + (1.0 - 2.0 * r) * dy[3])
+            gh = -w * ((1.0 - 2.0 * r) * dy[2] + 2.0 * r * dy[3])
+            J[0 * n + 2] += gs * c
+            J[1 * n + 2] -= gs * c
+            J[0 * n + 3] += gh * c
+            J[1 * n + 3] -= gh * c
+        ct = c * p.cstep - s * p.sstep
+        s = s * p.cstep + c * p.sstep
+        c = ct
+    # rows 2, 3: apply M^-1 to every column
+    a11 = p.Ms + mss
+    a12 = msh
+    a22 = p.Mh + mhh
+    det = a11 * a22 - a12 * a12
+    for j in range(n):
+        u = J[j * n + 2]
+        v = J[j * n + 3]
+        J[j * n + 2] = (a22 * u - a12 * v) / det
+        J[j * n + 3] = (a11 * v - a12 * u) / det
+
+
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil:
-    _balls(t, y, dy, NULL, NULL, p)
+    if p.quasi:
+        _qs_balls(t, y, dy, NULL, NULL, NULL, p)
+    else:
+        _balls(t, y, dy, NULL, NULL, p)
 
 
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil:
-    _balls(t, y, NULL, f_in, f_out, p)
+    if p.quasi:
+        _qs_balls(t, y, NULL, f_in, f_out, NULL, p)
+    else:
+        _balls(t, y, NULL, f_in, f_out, p)
 
 
 cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
@@ -544,6 +989,9 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
     cdef double ai, bi, ei, ao, bo, eo, zd, gdi, gzi, gdo, gzo
     cdef bint film = p.coupling == SERIES
+    if p.quasi:
+        _qs_jac(t, y, J, p)
+        return
     for j in range(n * n):
         J[j] = 0.0
     for i in range(m):
@@ -647,6 +1095,9 @@ cdef void _fill_film(Film* f, dict d, bint table):
         f.tz[j] = z[j]
         film_k(f, P[j] + f.q_reg, &kq, &dkq)
         f.tzp[j] = 1.0 / kq
+    for j in range(nt - 1):
+        f.tih[j] = 1.0 / (P[j + 1] - P[j])
+    f.itp1 = 1.0 / P[1]
 
 
 cdef class Kernel:
@@ -668,8 +1119,11 @@ cdef class Kernel:
     >>> k = Scenario().kernel()
     >>> k.n, k.nb, k.nz, k.nroots       # dry: no film states; ball path: 2 roots per ball
     (20, 8, 0, 16)
-    >>> Scenario(lubricated=True).kernel().n          # + z_in, z_out of every ball
+    >>> Scenario(lubricated=True).kernel().n          # + P_in, P_out of every ball
     36
+    >>> from bearing_cy import Options
+    >>> Scenario(options=Options(balls="quasistatic")).kernel().n   # massless balls
+    4
     >>> dy = k.rhs(0.0, np.zeros(k.n))
     """
 
@@ -688,7 +1142,11 @@ cdef class Kernel:
         p.coupling = _COUPLINGS[params.get("coupling", "dry")]
         p.profile = _PROFILES[params.get("profile", "step")]
         p.nz = 2 * nb if p.coupling == SERIES else 0
-        p.n = 2 * (2 + nb) + p.nz
+        balls = params.get("balls", "dynamic")
+        if balls not in ("dynamic", "quasistatic"):
+            raise ValueError(f"balls = {balls!r}: accepted 'dynamic' or 'quasistatic'")
+        p.quasi = 1 if balls == "quasistatic" else 0
+        p.n = 4 if p.quasi else 2 * (2 + nb) + p.nz
         p.nroots = nb * p.nd * (2 if p.profile == PATH else 1)
         p.Ms, p.Mh, p.Mb = params["Ms"], params["Mh"], params["Mb"]
         p.Ks, p.Cs = params["Ks"], params["Cs"]
@@ -709,11 +1167,33 @@ cdef class Kernel:
         p.theta0 = params.get("theta0", 0.0)
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
+        p.chstep = np.cos(np.pi / nb)
+        p.shstep = np.sin(np.pi / nb)
         p.rb = params.get("rb", 0.0)
         table = p.coupling == SERIES
         _fill_film(&p.film[0], dict(params.get("film_in", {})), table)
         _fill_film(&p.film[1], dict(params.get("film_out", {})), table)
         p.inv_sqrt_mm = 1.0 / np.sqrt(1e-3)
+        p.qa[0] = p.K[0] ** (-2.0 / 3.0)
+        p.qa[1] = p.K[1] ** (-2.0 / 3.0)
+        p.qk13 = (p.qa[0] + p.qa[1]) ** -0.5
+        p.qa_inv[0] = 1.0 / p.qa[0]
+        p.qa_inv[1] = 1.0 / p.qa[1]
+        p.beta = 0.0
+        # the balls' mass carried with the rings in the reduced model (False: strictly
+        # massless, a diagnostic: docs/model.md §5b)
+        p.qs_mb = p.Mb if params.get("qs_ball_mass", True) else 0.0
+        if p.quasi:
+            # the reduced model needs the same ratio beta = D / (dF/d delta) on both contacts
+            # (docs/model.md §5b): the tangent law, or no contact damping
+            if p.coupling not in (DRY, SERIES):
+                raise ValueError("balls = 'quasistatic' needs dry contacts or the film element "
+                                 "(film_coupling = 'series')")
+            if p.cdry[0] > 0.0 or p.cdry[1] > 0.0:
+                if not (p.dtangent and p.pdry == 0.5):
+                    raise ValueError("balls = 'quasistatic' needs the 'tangent' contact damping "
+                                     "law (or 'none')")
+                p.beta = p.cdry[0] / (1.5 * p.K[0])
         for k, d in enumerate(defects):
             p.d_race[k] = _RACES[d["race"]]
             p.d_angle[k] = d["angle"]
@@ -735,12 +1215,76 @@ cdef class Kernel:
 
     @property
     def n(self):
-        """Number of states, 2 (2 + nb) + nz."""
+        """Number of states: 2 (2 + nb) + nz, or 4 in the reduced model."""
         return self.p.n
 
     @property
     def nb(self):
         return self.p.nb
+
+    @property
+    def quasistatic(self):
+        """True for the reduced model (massless balls, ``Options(balls="quasistatic")``)."""
+        return bool(self.p.quasi)
+
+    @property
+    def n_full(self):
+        """Length of the full model's state, 2 (2 + nb) + nz: the layout of a Result's ``y``
+        (:meth:`full_state` maps the reduced state onto it)."""
+        return 2 * (2 + self.p.nb) + self.p.nz
+
+    @property
+    def accel_index(self):
+        """Indices of the shaft and housing accelerations in dy/dt: (2 + nb, 3 + nb), or
+        (2, 3) in the reduced model."""
+        return (2, 3) if self.p.quasi else (2 + self.p.nb, 3 + self.p.nb)
+
+    def reduce_state(self, y):
+        """A full-layout state (n_full,) as this kernel's state: itself, or for the reduced
+        model [X_s, X_h, V_s, V_h] (the balls and the films dropped)."""
+        a = np.asarray(y, dtype=np.float64)
+        if a.shape != (self.n_full,):
+            raise ValueError(f"y: expected a full-layout state of length {self.n_full}, got "
+                             f"shape {a.shape}")
+        if not self.p.quasi:
+            return a.copy()
+        m = 2 + self.p.nb
+        return np.concatenate([a[:2], a[m:m + 2]])
+
+    def full_state(self, t, Y):
+        """States of this kernel at times t in the full model's layout (n_full columns): the
+        reduced model's balls at their algebraic positions and rates (on both races; on the
+        race their own force presses them to; in the middle of the gap when no force acts),
+        modes from the geometry. The full model's states are returned as they are (a copy).
+
+        Parameters
+        ----------
+        t : float or (m,) array, s
+        Y : (n,) or (m, n) array
+
+        Returns
+        -------
+        (n_full,) or (m, n_full) array
+        """
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        Ya = np.asarray(Y, dtype=np.float64)
+        one = Ya.ndim == 1
+        Ya = np.ascontiguousarray(np.atleast_2d(Ya))
+        cdef int m = Ya.shape[0], r
+        if Ya.shape[1] != self.p.n or tt.shape[0] != m:
+            raise ValueError(f"Y: expected shape ({tt.shape[0]}, {self.p.n}), got {Ya.shape}")
+        if not self.p.quasi:
+            out = Ya.copy()
+            return out[0] if one else out
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] tv = np.ascontiguousarray(tt)
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] Yv = Ya
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] F = np.empty((m, self.n_full))
+        cdef Params q = self.p
+        with nogil:
+            for r in range(m):
+                set_modes_from_geometry(tv[r], &q)
+                qs_full_state(tv[r], &Yv[r, 0], &F[r, 0], &q)
+        return F[0] if one else F
 
     @property
     def nd(self):
@@ -874,6 +1418,34 @@ cdef class Kernel:
             return 0.0, 0.0, 0.0
         return F + D * ddelta, kt, D
 
+    def ball_chain(self, double delta, double ddelta=0.0, double f=0.0):
+        """One ball of the reduced model between the rings (docs/model.md §5b): the rings'
+        approach ``delta`` (m) along its radius and its rate ``ddelta`` (m/s), the ball's own
+        radial force ``f`` (N, outward +).
+
+        Returns
+        -------
+        dict
+            ``S_in``, ``S_out`` (N, the contacts' elastic forces, S_out = S_in + f), ``F_in``,
+            ``F_out`` (N, with the damping; F_out = F_in + f), ``k`` (N/m, dS/d delta, the
+            chain's tangent), ``D`` (N s/m, its damping), ``r`` (the housing's share of the
+            ball's motion), ``closed`` (both contacts loaded), ``x_in``, ``x_out`` (m, Hertz
+            compressions), ``z_in``, ``z_out`` (m, films at rest).
+
+        Examples
+        --------
+        >>> from bearing_cy import Options, Scenario
+        >>> k = Scenario(options=Options(balls="quasistatic")).kernel()
+        >>> c = k.ball_chain(3e-6)
+        >>> round(c["S_in"] / (3e-6) ** 1.5 / 1e10, 3)    # the combined K, 1e10 N/m^1.5
+        1.005
+        """
+        cdef QBall b
+        qs_ball(&self.p, delta, ddelta, f, True, &b, True)
+        return {"S_in": b.s.Sin, "S_out": b.s.Sout, "F_in": b.Fi, "F_out": b.Fo, "k": b.s.kch,
+                "D": b.D, "r": b.r, "closed": bool(b.s.closed), "x_in": b.s.xi,
+                "x_out": b.s.xo, "z_in": b.s.zi, "z_out": b.s.zo, "dF_ddelta": b.aD}
+
     def film_contact(self, str race, double delta, double ddelta, double P):
         """The film-element contact (``film_coupling="series"``) at approach delta (m), rate
         ddelta (m/s) and film force P (N), the film's state.
@@ -944,8 +1516,45 @@ cdef class Kernel:
         with nogil:
             for r in range(m):
                 set_modes_from_geometry(tt[r], &q)
-                _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
+                if q.quasi:
+                    _qs_balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], NULL, &q)
+                else:
+                    _balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &q)
         return fi, fo, dY
+
+
+    def output_rows(self, t, Y):
+        """What a Result keeps of each output row, in one pass: the states in the full
+        model's layout (:meth:`full_state`), the per-ball forces and the shaft and housing
+        accelerations, modes from the geometry.
+
+        Returns
+        -------
+        Yf : (m, n_full) array
+        f_in, f_out : (m, nb) arrays, N
+        acc : (m, 2) array, m/s^2
+        """
+        if not self.p.quasi:
+            f1, f2, dY1 = self.on_grid(t, Y)
+            ia, ib = self.accel_index
+            return np.ascontiguousarray(Y, dtype=np.float64), f1, f2, dY1[:, [ia, ib]]
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] tt = np.ascontiguousarray(t, dtype=np.float64)
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] YY = np.ascontiguousarray(Y, dtype=np.float64)
+        cdef int m = tt.shape[0], n = self.p.n, nb = self.p.nb, r
+        if YY.shape[0] != m or YY.shape[1] != n:
+            raise ValueError(f"Y: expected shape ({m}, {n}), got {(YY.shape[0], YY.shape[1])}")
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] fi = np.empty((m, nb))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] fo = np.empty((m, nb))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] dY = np.empty((m, n))
+        cdef cnp.ndarray[cnp.float64_t, ndim=2] Yf = np.empty((m, self.n_full))
+        cdef Params q = self.p
+        if m > 0:
+            with nogil:
+                for r in range(m):
+                    set_modes_from_geometry(tt[r], &q)
+                    _qs_balls(tt[r], &YY[r, 0], &dY[r, 0], &fi[r, 0], &fo[r, 0], &Yf[r, 0],
+                              &q)
+        return Yf, fi, fo, dY[:, 2:4].copy()
 
 
 # ---------------------------------------------------------------------------------------------

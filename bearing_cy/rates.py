@@ -91,12 +91,21 @@ def carried_frequency(kernel, y0, t=0.0, level=FLOOR_LEVEL):
     # block, which is left out with its drift)
     W = np.linalg.pinv(V)[elastic]
     lam, V = lam[elastic], V[:, elastic]
-    B = np.zeros((n, nb))
-    B[4 + nb:4 + 2 * nb, :] = np.eye(nb)            # a force on ball i drives its velocity
+    if getattr(kernel, "quasistatic", False):
+        # the reduced model (no ball states): a force on a ball reaches the rings through its
+        # contacts; the inputs are forces on the shaft and on the housing
+        B = np.zeros((n, 2))
+        B[2, 0] = 1.0 / kernel.info["Ms"]
+        B[3, 1] = 1.0 / kernel.info["Mh"]
+        outs = (3, 2)
+    else:
+        B = np.zeros((n, nb))
+        B[4 + nb:4 + 2 * nb, :] = np.eye(nb)        # a force on ball i drives its velocity
+        outs = (3 + nb, 2 + nb)
     WB = W @ B
     inv = 1.0 / (2j * math.pi * _F_GRID[:, None] - lam[None, :])
     f_c = 0.0
-    for out in (3 + nb, 2 + nb):                    # housing and shaft velocity
+    for out in outs:                                # housing and shaft velocity
         H = np.abs(np.einsum("k,wk,kb->wb", V[out], inv, WB)).max(axis=1)
         peak = H.max()
         if not peak > 0:

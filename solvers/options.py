@@ -6,7 +6,8 @@ Python before any compiled code: TypeError for a wrong type, ValueError naming t
 unit and the accepted range for a wrong value.
 
 The project's defaults that differ from an integrator's own are applied by
-:func:`solver_options` (``Option.applied``): ``rtol = DEFAULT_RTOL``, ``atol =
+:func:`solver_options` (``Option.applied``): ``rtol = default_rtol(kernel)`` (DEFAULT_RTOL,
+or REDUCED_RTOL for the reduced model), ``atol =
 default_atol(nb, nz)`` and ``max_step`` = half the shortest defect passage
 (:func:`shortest_passage`) for the adaptive solvers, and RK4's ``dt`` (1e-6 s, the paper's, dry
 and with the film element; :data:`LUBRICATED_RK4_DT` with the legacy and paper film laws). The
@@ -16,7 +17,8 @@ checks them against the signatures).
 Examples
 --------
 >>> from solvers.options import OPTIONS, DEFAULT_RTOL
->>> OPTIONS["cvode"]["rtol"].default == DEFAULT_RTOL == 1e-4
+>>> from bearing_cy import Scenario
+>>> OPTIONS["cvode"]["rtol"].default_for(Scenario().kernel()) == DEFAULT_RTOL == 1e-4
 True
 >>> sorted(OPTIONS["rk4"])
 ['dt']
@@ -33,13 +35,14 @@ from bearing_cy._validate import (check_bool, check_choice, check_int, check_rea
                                   unknown_name_message)
 
 DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
+REDUCED_RTOL = 3e-5     # the reduced model's (balls="quasistatic"): see default_rtol
 DRY_RK4_DT = 1e-6       # s: the paper's step (also right for the film element)
 LUBRICATED_RK4_DT = 2.5e-7   # s: the legacy and paper film laws, c_EHL across the whole approach
 #                              (1e-6 s chatters, 5e-7 s ~10 % off)
 INT_MAX = 2**31 - 1
 
 
-def default_atol(nb, nz=0):
+def default_atol(nb, nz=0, balls="dynamic"):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
     Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1-1 % of the in-band motion a housing sensor
@@ -51,9 +54,32 @@ def default_atol(nb, nz=0):
     BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
     over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
     62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
-    repeats the scan, docs/performance.md).
+    repeats the scan, docs/performance.md). In the reduced model (``balls="quasistatic"``)
+    neither balls nor films have a state: [X_s, X_h, V_s, V_h], at a tenth of the full
+    model's atol (1e-11 m, 1e-7 m/s; with :func:`default_rtol`).
     """
+    if balls == "quasistatic":
+        return np.array([1e-11] * 2 + [1e-7] * 2)
     return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
+
+
+def default_rtol(kernel):
+    """CVODE's rtol for a kernel: DEFAULT_RTOL (1e-4) for the full model, REDUCED_RTOL (3e-5)
+    for the reduced model, with a tenth of the atol (:func:`default_atol`). Its steps are cheap
+    (4 states) and the loose setting left up to 9 % of solver error on the small lines of the
+    paper's grid (a 1xBPFO of 0.004 mm/s at 32 kg, the healthy bearing's RMS of 0.013 mm/s:
+    the 1e-6 m/s atol is a quarter of them); at 3e-5 with atol / 10 the solver's share stays
+    within 0.3 % on the lines for about 25 % more steps (bench/equivalence.py)."""
+    return REDUCED_RTOL if getattr(kernel, "quasistatic", False) else DEFAULT_RTOL
+
+
+def default_method(kernel):
+    """CVODE's multistep family for a kernel: BDF for the full model (its balls' contact modes
+    and the film states are stiff), Adams for the reduced model (``balls="quasistatic"``:
+    shaft and housing only, its fastest mode the housing's on the bearing near 1.4 kHz, not
+    stiff), where it takes about a third fewer steps than BDF for a smaller error
+    (docs/performance.md)."""
+    return "adams" if getattr(kernel, "quasistatic", False) else "bdf"
 
 
 def shortest_passage(kernel):
@@ -157,8 +183,9 @@ class Option:
         return self.default(kernel) if callable(self.default) else self.default
 
 
-_RTOL = Option(DEFAULT_RTOL, check_rtol, "relative tolerance", applied=True)
-_ATOL = Option(lambda k: default_atol(k.nb, k.nz), check_atol,
+_RTOL = Option(default_rtol, check_rtol, "relative tolerance (default 1e-4; 3e-5 for the "
+               "reduced model)", applied=True)
+_ATOL = Option(lambda k: default_atol(k.nb, k.nz, k.info.get("balls", "dynamic")), check_atol,
                "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
                applied=True)
 _JACOBIAN = Option("analytic", choice("analytic", "dq"),
@@ -173,7 +200,9 @@ _MAX_NUM_STEPS = Option(100000, integer(1), "most internal steps between two out
 OPTIONS = {
     "cvode": {
         "rtol": _RTOL, "atol": _ATOL,
-        "method": Option("bdf", choice("bdf", "adams"), "linear multistep method"),
+        "method": Option(default_method, choice("bdf", "adams"),
+                         "linear multistep method (default: bdf; adams for the reduced model, "
+                         "which is not stiff)", applied=True),
         "max_step": _MAX_STEP_0, "first_step": _FIRST_STEP_0, "max_num_steps": _MAX_NUM_STEPS,
         "jacobian": _JACOBIAN,
         "max_order": Option(0, check_max_order, "largest order, 0 = CVODE's (BDF 5, Adams 12)"),
@@ -185,6 +214,9 @@ OPTIONS = {
         "dgmax_lsetup": Option(0.0, real("", 0.0, "[0, inf), 0 = SUNDIALS' 0.3"),
                                "gamma change that forces a setup"),
         "fused_ops": Option(False, check_flag, "fused N_Vector operations"),
+        "nonlinear_solver": Option("newton", choice("newton", "fixedpoint"),
+                                   "newton (with the linear solver); fixedpoint: functional "
+                                   "iteration, no Jacobian (non-stiff problems)"),
     },
     "rk4": {
         # dry and the film element: the integrator's own 1e-6 s (None: not passed)
