@@ -273,6 +273,42 @@ def _curve_table(L, cur):
              f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
 
 
+def _levers_table(L, rows):
+    """One table row per CVODE variant (bench/run.py levers)."""
+    L.append("| variant | wall s per sim s | steps/s | RHS/s | Jac/s | lin. setups | "
+             "1-3x % | status |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | "
+                 f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
+                 f"{_f(r['jac_per_sim_s'])} | {_f(r['lin_setups'] / r['span_s'])} | "
+                 f"{_f(r['harmonic_err_max_pct'])} | "
+                 f"{'ok' if r['status'] == 0 else r['message'].split(':')[0]} |")
+    L.append("")
+
+
+def _stats_table(L, comparisons):
+    """Median / worst errors of (label, bench/equivalence.py summary) pairs, per contact."""
+    L.append("| model | contacts | 1x median / worst % | 2x | 3x | 1x-3x | velocity RMS |")
+    L.append("|---|---|---|---|---|---|---|")
+    for lab, summ in comparisons:
+        for part, st in summ["stats"].items():
+            cells = [f"{_f(st[k]['median_pct'])} / {_f(st[k]['worst_pct'])}"
+                     for k in ("1x", "2x", "3x", "1x-3x", "rms")]
+            L.append(f"| {lab} | {part} | " + " | ".join(cells) + " |")
+
+
+def _over_table(L, over):
+    """The cases of an equivalence summary beyond 1 %, their errors in %."""
+    L.append("| race | width mm | load kg | contacts | 1x | 2x | 3x | RMS |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for o in sorted(over, key=lambda o: (o["lubricated"], o["race"], o["width_mm"],
+                                         o["load_kg"])):
+        L.append(f"| {o['race']} | {_f(o['width_mm'])} | {_f(o['load_kg'])} | "
+                 f"{'lubricated' if o['lubricated'] else 'dry'} | "
+                 + " | ".join(_f(e) for e in o["err_pct"]) + " |")
+
+
 def _where_table(eq):
     """Where the reduced model can stand in: the worst |error| (%) over the 1x-3x lines and
     the RMS, both races and both contacts, per load and defect width."""
@@ -319,27 +355,14 @@ def reduced_sections(res):
                  f"of the error). Relative errors of the 1x, 2x, 3x fault lines (BPFO, BPFI; "
                  f"BPFO, the ball-pass line, for the healthy bearing) and of the velocity RMS; "
                  f"{_f(eq['wall_s'])} s of wall time on {eq['workers']} workers.\n")
-        L.append("| model | contacts | 1x median / worst % | 2x | 3x | 1x-3x | velocity RMS |")
-        L.append("|---|---|---|---|---|---|---|")
-        for key, lab in (("reduced_vs_full", "reduced"), ("reduced_tight_vs_full",
-                                                          "reduced, tight")):
-            if key not in eq:
-                continue
-            for part, st in eq[key]["stats"].items():
-                cells = [f"{_f(st[k]['median_pct'])} / {_f(st[k]['worst_pct'])}"
-                         for k in ("1x", "2x", "3x", "1x-3x", "rms")]
-                L.append(f"| {lab} | {part} | " + " | ".join(cells) + " |")
+        _stats_table(L, [(lab, eq[key]) for key, lab in (("reduced_vs_full", "reduced"),
+                                                          ("reduced_tight_vs_full",
+                                                           "reduced, tight")) if key in eq])
         over = eq.get("reduced_vs_full", {}).get("over_1pct", [])
         if over:
             L.append(f"\n**Over 1 % (reduced against full): {len(over)} of {len(eq['rows'])} "
                      f"cases**, errors of 1x, 2x, 3x and RMS in %:\n")
-            L.append("| race | width mm | load kg | contacts | 1x | 2x | 3x | RMS |")
-            L.append("|---|---|---|---|---|---|---|---|")
-            for o in sorted(over, key=lambda o: (o["lubricated"], o["race"], o["width_mm"],
-                                                 o["load_kg"])):
-                L.append(f"| {o['race']} | {_f(o['width_mm'])} | {_f(o['load_kg'])} | "
-                         f"{'lubricated' if o['lubricated'] else 'dry'} | "
-                         + " | ".join(_f(e) for e in o["err_pct"]) + " |")
+            _over_table(L, over)
         L.append("")
         L.extend(_where_table(eq))
         L.append("Why they differ (docs/model.md §5b): the full model's unloaded balls fly "
@@ -357,23 +380,12 @@ def reduced_sections(res):
                  f"model and by default), which holds the unloaded balls on the outer race "
                  f"(about 0.38 N against 0.044 N of weight at 1500 rpm), the rest as above; "
                  f"{_f(ec['wall_s'])} s of wall time.\n")
-        L.append("| model | contacts | 1x median / worst % | 2x | 3x | 1x-3x | velocity RMS |")
-        L.append("|---|---|---|---|---|---|---|")
-        for part, st in sc["stats"].items():
-            cells = [f"{_f(st[k]['median_pct'])} / {_f(st[k]['worst_pct'])}"
-                     for k in ("1x", "2x", "3x", "1x-3x", "rms")]
-            L.append(f"| reduced | {part} | " + " | ".join(cells) + " |")
+        _stats_table(L, [("reduced", sc)])
         over = sc.get("over_1pct", [])
         L.append(f"\nOver 1 % on a 1x-3x line or the RMS: {len(over)} of {len(ec['rows'])} "
                  f"cases" + (":\n" if over else ".\n"))
         if over:
-            L.append("| race | width mm | load kg | contacts | 1x | 2x | 3x | RMS |")
-            L.append("|---|---|---|---|---|---|---|---|")
-            for o in sorted(over, key=lambda o: (o["lubricated"], o["race"], o["width_mm"],
-                                                 o["load_kg"])):
-                L.append(f"| {o['race']} | {_f(o['width_mm'])} | {_f(o['load_kg'])} | "
-                         f"{'lubricated' if o['lubricated'] else 'dry'} | "
-                         + " | ".join(_f(e) for e in o["err_pct"]) + " |")
+            _over_table(L, over)
             L.append("")
     g = res.get("paper_grid")
     if g:
@@ -399,16 +411,7 @@ def reduced_sections(res):
         L.append("## The reduced model's CVODE levers, one at a time\n")
         for name, rows in res["levers_reduced"].items():
             L.append(f"### {name}\n")
-            L.append("| variant | wall s per sim s | steps/s | RHS/s | Jac/s | lin. setups | "
-                     "1-3x % | status |")
-            L.append("|---|---|---|---|---|---|---|---|")
-            for r in rows:
-                L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | "
-                         f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
-                         f"{_f(r['jac_per_sim_s'])} | {_f(r['lin_setups'] / r['span_s'])} | "
-                         f"{_f(r['harmonic_err_max_pct'])} | "
-                         f"{'ok' if r['status'] == 0 else r['message'].split(':')[0]} |")
-            L.append("")
+            _levers_table(L, rows)
     return L
 
 
@@ -463,17 +466,7 @@ def render(res, history, png_rel):
                  f"(DEFAULT_RTOL = {m['default_rtol']:g} in this run).\n")
         for name, cur in res["rtol_curve"].items():
             L.append(f"### {name}\n")
-            L.append("| rtol | wall s per sim s | steps/s | Jac/s | 1-3x % | RMS % | status |")
-            L.append("|---|---|---|---|---|---|---|")
-            for p in cur["points"]:
-                L.append(f"| {p['rtol']:g} | {_f(p['wall_per_sim_s'])} | "
-                         f"{_f(p['steps_per_sim_s'])} | {_f(p['jac_per_sim_s'])} | "
-                         f"{_f(p['harmonic_err_max_pct'])} | {_f(p['rms_err_pct'])} | "
-                         f"{'ok' if p['status'] == 0 else p['message'].split(':')[0]} |")
-            b = cur["cheapest_within_1pct"]
-            L.append("\nCheapest within 1 %: " + (f"rtol = {b['rtol']:g} "
-                     f"({_f(b['wall_per_sim_s'])} s per simulated second, "
-                     f"{_f(b['harmonic_err_max_pct'])} %)." if b else "none.") + "\n")
+            _curve_table(L, cur)
         # one setting for both cases: the loosest rtol within 1 % in every case, tighter ones too
         ok = None
         rts = sorted({p["rtol"] for c in res["rtol_curve"].values() for p in c["points"]})
@@ -510,16 +503,7 @@ def render(res, history, png_rel):
         L.append("## CVODE levers, one at a time (same run, same start)\n")
         for name, rows in res["levers"].items():
             L.append(f"### {name}\n")
-            L.append("| variant | wall s per sim s | steps/s | RHS/s | Jac/s | lin. setups | "
-                     "1-3x % | status |")
-            L.append("|---|---|---|---|---|---|---|---|")
-            for r in rows:
-                L.append(f"| {r['label']} | {_f(r['wall_per_sim_s'])} | "
-                         f"{_f(r['steps_per_sim_s'])} | {_f(r['rhs_per_sim_s'])} | "
-                         f"{_f(r['jac_per_sim_s'])} | {_f(r['lin_setups'] / r['span_s'])} | "
-                         f"{_f(r['harmonic_err_max_pct'])} | "
-                         f"{'ok' if r['status'] == 0 else r['message'].split(':')[0]} |")
-            L.append("")
+            _levers_table(L, rows)
     if res.get("step_profile"):
         L.append("## Where CVODE's steps go\n")
         L.append("| case | events | mean step, us | steps/s within 1 ms after a crossing | "

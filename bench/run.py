@@ -268,9 +268,15 @@ def levers(ctx, a, log):
             ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200}),
             ("fused vector kernels", {"fused_ops": True}),
             ("first step 2e-6 s after each restart", {"first_step": 2e-6})]
+    return _run_plan(plan, "lever", s, k, t0, y0, Yref, f0, base, a, log)
+
+
+def _run_plan(plan, tag, s, k, t0, y0, Yref, f0, base, a, log):
+    """CVODE on each (label, options) of a plan, from the same start against the same
+    reference."""
     out = []
     for label, o in plan:
-        log(f"  lever: {label}")
+        log(f"  {tag}: {label}")
         rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **{**base, **o})
         rec["label"] = label
         rec.update(errors(Y, Yref, k.nb, f0))
@@ -296,14 +302,7 @@ def reduced_levers(ctx, a, log):
             ("velocity atol x10", {"atol": atol * np.array([1, 1, 10, 10])}),
             ("position atol x10", {"atol": atol * np.array([10, 10, 1, 1])}),
             ("Jacobian kept longer (jac_eval_frequency 200)", {"jac_eval_frequency": 200})]
-    out = []
-    for label, o in plan:
-        log(f"  reduced lever: {label}")
-        rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **{**base, **o})
-        rec["label"] = label
-        rec.update(errors(Y, Yref, k.nb, f0))
-        out.append(rec)
-    return out
+    return _run_plan(plan, "reduced lever", s, k, t0, y0, Yref, f0, base, a, log)
 
 
 def paper_grid(a, log):
