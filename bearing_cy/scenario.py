@@ -142,8 +142,10 @@ class Lubricant:
         return math.hypot(self.sigma_race, self.sigma_ball)
 
 
+HOUSINGS = ("hanging", "grounded")
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
 FILM_COUPLINGS = ("series", "legacy", "paper")
+EHL_MODES = ("instantaneous", "frozen")
 DEFECT_PROFILES = ("path", "step")
 HANGERS = ("force", "rigid")
 RIG_DAMPING = ("paper", "modal")
@@ -244,7 +246,7 @@ class Options:
     balls: str = "dynamic"
 
     def __post_init__(self):
-        check_choice("options.housing", self.housing, ("hanging", "grounded"))
+        check_choice("options.housing", self.housing, HOUSINGS)
         check_bool("options.weights", self.weights)
         check_choice("options.dry_damping", self.dry_damping, DRY_LAWS)
         if self.dry_damping_value is not None:
@@ -252,7 +254,7 @@ class Options:
                        {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
                         "none": ""}[self.dry_damping], 0.0, 1e12)
         check_choice("options.film_coupling", self.film_coupling, FILM_COUPLINGS)
-        check_choice("options.ehl", self.ehl, ("instantaneous", "frozen"))
+        check_choice("options.ehl", self.ehl, EHL_MODES)
         check_bool("options.centrifugal", self.centrifugal)
         check_choice("options.defect_profile", self.defect_profile, DEFECT_PROFILES)
         check_choice("options.hanger", self.hanger, HANGERS)

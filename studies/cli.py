@@ -12,9 +12,7 @@ import math
 import os
 import sys
 
-import numpy as np
-
-from bearing_cy._io import atomic_path, atomic_write
+from bearing_cy._io import atomic_write
 from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
 from bearing_cy._validate import close_matches
 from bearing_cy.units import G, rpm_of
@@ -53,7 +51,8 @@ def scenario_defaults():
 
 def _scenario_args(ap):
     from bearing_cy.geometry import preset_names
-    from bearing_cy.scenario import BALLS, DRY_LAWS
+    from bearing_cy.scenario import (BALLS, DEFECT_PROFILES, DRY_LAWS, EHL_MODES, FILM_COUPLINGS,
+                                     HANGERS, HOUSINGS, RIG_DAMPING)
     D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
     g.add_argument("--bearing", default=D["bearing"],
@@ -78,7 +77,7 @@ def _scenario_args(ap):
     lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
                      help="EHL film on the contacts (grease defaults of docs/model.md)")
     lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
-    g.add_argument("--housing", choices=("hanging", "grounded"), default=D["housing"],
+    g.add_argument("--housing", choices=HOUSINGS, default=D["housing"],
                    help="hanging: carried by the bearing; grounded: the printed model (default "
                         "%(default)s)")
     g.add_argument("--no-weights", action="store_true",
@@ -91,21 +90,21 @@ def _scenario_args(ap):
     g.add_argument("--damping-value", type=float, default=None,
                    help="dry damping coefficient in the law's SI unit (default: the law's, "
                         "tangent 1e-5 s; bearing_cy.Options)")
-    g.add_argument("--film-coupling", choices=("series", "legacy", "paper"),
+    g.add_argument("--film-coupling", choices=FILM_COUPLINGS,
                    default=D["film_coupling"],
                    help="series: the film element, Hertz in series with k_EHL || c_EHL; legacy: "
                         "c_EHL across the whole approach (the first implementation, for "
                         "comparison); paper: eq. 17 as printed (default %(default)s)")
-    g.add_argument("--ehl", choices=("instantaneous", "frozen"), default=D["ehl"],
+    g.add_argument("--ehl", choices=EHL_MODES, default=D["ehl"],
                    help="film coefficients follow each contact's load, or frozen at the static "
                         "Q_max (default %(default)s)")
-    g.add_argument("--defect-profile", choices=("path", "step"), default=D["defect_profile"],
+    g.add_argument("--defect-profile", choices=DEFECT_PROFILES, default=D["defect_profile"],
                    help="path: the ball's path over the gap, with the strike on the trailing "
                         "edge; step: the paper's rectangle (default %(default)s)")
-    g.add_argument("--hanger", choices=("force", "rigid"), default=D["hanger"],
+    g.add_argument("--hanger", choices=HANGERS, default=D["hanger"],
                    help="force: the load is a pure force; rigid: hanger and weights move with "
                         "the housing (their mass is added to it) (default %(default)s)")
-    g.add_argument("--rig-damping", choices=("paper", "modal"), default=D["rig_damping"],
+    g.add_argument("--rig-damping", choices=RIG_DAMPING, default=D["rig_damping"],
                    help="paper: C = eta K / omega; modal: a damping ratio --zeta for the "
                         "shaft-and-housing mode, whatever the speed (default %(default)s)")
     g.add_argument("--zeta", type=float, default=None,

@@ -8,6 +8,7 @@ the checkout. Child processes import this checkout (PYTHONPATH), whatever their 
 import os
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 
@@ -73,6 +74,16 @@ def _no_analytics(tmp_path_factory):
 def default_scenario():
     from bearing_cy.scenario import Scenario
     return Scenario()
+
+
+def char_device(path, minor):
+    """A private character device (1, minor) at path: 3 a null device, 7 a full one (ENOSPC).
+    Skips the test without the privilege to mknod."""
+    try:
+        os.mknod(path, stat.S_IFCHR | 0o666, os.makedev(1, minor))
+    except PermissionError:
+        pytest.skip("mknod needs privileges here")
+    return path
 
 
 def energy(Y, p, t):

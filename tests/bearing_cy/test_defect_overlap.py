@@ -16,11 +16,6 @@ from bearing_cy.scenario import Scenario
 from bearing_cy.static import equilibrium
 
 
-@pytest.fixture(autouse=True)
-def _in_tmp(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-
-
 @pytest.mark.parametrize("race", ["outer", "inner"])
 def test_the_deepest_of_overlapping_defects_counts(race):
     A = Defect(race, 1.0e-3, depth=3e-6)

@@ -19,17 +19,9 @@ import pytest
 from bearing_cy._io import (LOCK_NAME, MARKER, AtomicTarget, OutputExistsError, OutputLock,
                             OutputLockedError, atomic_path, atomic_write, claim_output_dir,
                             is_ours)
+from tests.conftest import char_device
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _device(path, minor):
-    """A private character device (1, minor): 3 null, 7 full. Skips without CAP_MKNOD."""
-    try:
-        os.mknod(path, stat.S_IFCHR | 0o666, os.makedev(1, minor))
-    except PermissionError:
-        pytest.skip("mknod needs privileges here")
-    return path
 
 
 def _listing(d):
@@ -40,15 +32,15 @@ def _listing(d):
 # the atomic writer and its targets
 
 def test_device_is_written_in_place_not_replaced(tmp_path):
-    null = _device(tmp_path / "fakenull", 3)
+    null = char_device(tmp_path / "fakenull", 3)
     with atomic_write(null) as fh:
         fh.write("discarded")
     assert stat.S_ISCHR(os.stat(null).st_mode)               # still the device
     assert _listing(tmp_path) == ["fakenull"]                # no temporary left
 
 
-def test_full_device_gives_enospc_and_stays_a_device(tmp_path):
-    full = _device(tmp_path / "fakefull", 7)
+def test_full_device_gives_enospc_and_stays_achar_device(tmp_path):
+    full = char_device(tmp_path / "fakefull", 7)
     with pytest.raises(OSError) as e:
         with atomic_path(full) as p:
             with open(p, "wb") as fh:
@@ -90,7 +82,7 @@ def test_symlink_is_followed_and_stays_a_link(tmp_path):
     assert stat.S_IMODE(os.stat(target).st_mode) == 0o640    # the file keeps its mode
     assert _listing(tmp_path / "real") == ["tgt.json"]
     # a link to a device: the device is written in place, the link stays
-    dev = _device(tmp_path / "real" / "null", 3)
+    dev = char_device(tmp_path / "real" / "null", 3)
     (tmp_path / "to_null.png").symlink_to(dev)
     with atomic_path(tmp_path / "to_null.png") as p:
         assert Path(p) == dev
@@ -170,7 +162,7 @@ def test_file_device_and_dangling_link_are_never_folders(tmp_path):
     dangling.symlink_to(tmp_path / "nothing")
     with pytest.raises(OutputExistsError, match="symbolic link to nothing"):
         claim_output_dir(dangling, "run")
-    dev = _device(tmp_path / "dev", 3)
+    dev = char_device(tmp_path / "dev", 3)
     with pytest.raises(OutputExistsError, match="not a folder"):
         claim_output_dir(dev, "run", overwrite=True)
 

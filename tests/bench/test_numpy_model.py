@@ -61,11 +61,6 @@ CASES = {
 }
 
 
-@pytest.fixture(autouse=True)
-def _in_tmp(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-
-
 def _in_defect_time(s, rng, t_max=0.2):
     """A time when some ball is inside defect k (random k, ball and place in the window)."""
     b = s.bearing

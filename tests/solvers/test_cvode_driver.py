@@ -139,6 +139,26 @@ def test_events_are_copies(run_0p2):
     assert np.all(integ.events["t"] > 0)
 
 
+def _piecewise_radau(k, y0, t_out, cross, T, rtol, atol):
+    """The independent reference: SciPy Radau from 0 to T, restarted at each exact crossing
+    time, the modes (and sides) set from the geometry on each piece; the states at t_out."""
+    kk = k.copy()
+    edges = [0.0] + list(cross) + [T]
+    ys = np.array(y0, dtype=float)
+    Yr = np.full((len(t_out), k.n), np.nan)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        kk.set_modes_from_geometry(0.5 * (lo + hi))
+        sel = (t_out > lo) & (t_out <= hi)
+        t_eval = np.append(t_out[sel], hi) if not (sel.any() and t_out[sel][-1] == hi) \
+            else t_out[sel]
+        sol = solve_ivp(lambda t, y: kk.rhs(t, y), (lo, hi), ys, method="Radau",
+                        jac=lambda t, y: kk.jac(t, y), rtol=rtol, atol=atol, t_eval=t_eval)
+        assert sol.success
+        Yr[sel] = sol.y[:, : sel.sum()].T
+        ys = sol.y[:, -1]
+    return Yr
+
+
 def test_trajectory_matches_piecewise_radau(case):
     """Independent reference: SciPy Radau between the exact crossing times (modes from the
     geometry on each piece), compared on shaft and housing positions and velocities."""
@@ -151,20 +171,7 @@ def test_trajectory_matches_piecewise_radau(case):
     assert integ.status == 0
     cross = [r[0] for r in exact_crossings(k.info, 0.0, T)]
     assert len(cross) == 3
-    kk = k.copy()
-    edges = [0.0] + cross + [T]
-    ys = y0.copy()
-    Yr = np.full_like(Y, np.nan)
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        kk.set_modes_from_geometry(0.5 * (lo + hi))
-        sel = (t_out > lo) & (t_out <= hi)
-        t_eval = np.append(t_out[sel], hi) if not (sel.any() and t_out[sel][-1] == hi) \
-            else t_out[sel]
-        sol = solve_ivp(lambda t, y: kk.rhs(t, y), (lo, hi), ys, method="Radau",
-                        jac=lambda t, y: kk.jac(t, y), rtol=1e-8, atol=1e-12, t_eval=t_eval)
-        assert sol.success
-        Yr[sel] = sol.y[:, : sel.sum()].T
-        ys = sol.y[:, -1]
+    Yr = _piecewise_radau(k, y0, t_out, cross, T, rtol=1e-8, atol=1e-12)
     for j in (0, 1, 2 + nb, 3 + nb):              # X_s, X_h, V_s, V_h
         scale = np.max(np.abs(Yr[:, j]))
         assert np.max(np.abs(Y[:, j] - Yr[:, j])) < 1e-4 * scale, j
@@ -738,20 +745,7 @@ def test_path_and_film_trajectory_matches_piecewise_radau(name):
     assert integ.status == 0
     cross = list(crossing_times(sc.defects, sc.bearing, sc.speed, sc.omega_c, 0.0, T)["t"])
     assert len(cross) >= 4
-    kk = k.copy()
-    edges = [0.0] + cross + [T]
-    ys = y0.copy()
-    Yr = np.full_like(Y, np.nan)
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        kk.set_modes_from_geometry(0.5 * (lo + hi))
-        sel = (t_out > lo) & (t_out <= hi)
-        t_eval = np.append(t_out[sel], hi) if not (sel.any() and t_out[sel][-1] == hi) \
-            else t_out[sel]
-        sol = solve_ivp(lambda t, y: kk.rhs(t, y), (lo, hi), ys, method="Radau",
-                        jac=lambda t, y: kk.jac(t, y), rtol=1e-9, atol=1e-13, t_eval=t_eval)
-        assert sol.success
-        Yr[sel] = sol.y[:, : sel.sum()].T
-        ys = sol.y[:, -1]
+    Yr = _piecewise_radau(k, y0, t_out, cross, T, rtol=1e-9, atol=1e-13)
     nb = k.nb
     cols = [0, 1, 2 + nb, 3 + nb] + list(range(2 * (2 + nb), k.n))
     for j in cols:                      # X_s, X_h, V_s, V_h and every film force

@@ -49,11 +49,6 @@ F_LOADED = 1e-6       # N: a contact below this carries nothing (round-off of an
 SOLVER = dict(solver="cvode", rtol=1e-8, atol=1e-15)
 
 
-@pytest.fixture(autouse=True)
-def _in_tmp(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-
-
 # ---- the independent reference ---------------------------------------------------------------
 def _beta(scenario):
     """The contact damping law's time constant (s), from the scenario's options."""

@@ -26,11 +26,6 @@ from solvers.options import default_atol
 Q = Options(balls="quasistatic")
 
 
-@pytest.fixture(autouse=True)
-def _in_tmp(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-
-
 def test_dry_chain_is_the_combined_hertz_law():
     # two Hertz contacts in series through a massless ball, no force of its own (f = 0):
     # S = K_c delta^1.5 with K_c = (K_in^-2/3 + K_out^-2/3)^-3/2 (MODEL.md §3), and the D4
@@ -147,7 +142,7 @@ def test_state_layout_and_rest():
     assert np.all(np.abs(a) < 1e-6)
     r = simulate(s, duration=0.002, settle=0.0, output_rate=2e4)
     assert r.y.shape == (40, s.n_states) and r.film_in is not None
-    fi, fo = r.f_in[-1], r.f_out[-1]
+    fo = r.f_out[-1]
     loaded = fo > 1.0
     assert loaded.sum() >= 3
     # the films carry their contacts' elastic forces; the ball sits between the rings at the

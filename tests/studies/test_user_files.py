@@ -3,13 +3,13 @@ attacks of the trial, run through ``studies.cli.main`` in a temporary folder. De
 private copies (mknod; skipped without the privilege), never the system's."""
 import os
 import stat
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from solvers import Result
 from studies.cli import main
+from tests.conftest import char_device
 
 RUN = ["simulate", "--duration", "0.02", "--settle", "0", "--no-progress"]
 
@@ -20,14 +20,6 @@ def _precious(tmp_path):
     (d / "thesis.txt").write_text("x")
     os.chmod(d, 0o755)
     return d
-
-
-def _device(path, minor):
-    try:
-        os.mknod(path, stat.S_IFCHR | 0o666, os.makedev(1, minor))
-    except PermissionError:
-        pytest.skip("mknod needs privileges here")
-    return path
 
 
 @pytest.mark.parametrize("flag", ["--stream-to", "--out"])
@@ -101,10 +93,10 @@ def test_an_interrupted_stream_leaves_nothing(tmp_path, monkeypatch):
 def test_rrd_onto_a_device_writes_in_place(tmp_path, monkeypatch, capsys):
     pytest.importorskip("rerun")
     monkeypatch.chdir(tmp_path)
-    null = _device(tmp_path / "fakenull", 3)
+    null = char_device(tmp_path / "fakenull", 3)
     assert main(RUN + ["--rrd", str(null)]) == 0
     assert stat.S_ISCHR(os.stat(null).st_mode)
-    full = _device(tmp_path / "fakefull", 7)
+    full = char_device(tmp_path / "fakefull", 7)
     assert main(RUN + ["--rrd", str(full)]) == 1           # ENOSPC: an output not written
     err = capsys.readouterr().err
     assert "No space left on device" in err and "Traceback" not in err
@@ -125,7 +117,7 @@ def test_rrd_through_a_symlink_writes_its_target(tmp_path, monkeypatch):
 def test_png_onto_a_device_writes_in_place(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     np.savetxt(tmp_path / "s.csv", np.random.default_rng(0).normal(size=20000))
-    null = _device(tmp_path / "fakenull.png", 3)
+    null = char_device(tmp_path / "fakenull.png", 3)
     assert main(["analyze", "s.csv", "--fs", "12000", "--rpm", "1797", "--png", str(null)]) == 0
     assert stat.S_ISCHR(os.stat(null).st_mode)
     assert sorted(os.listdir(tmp_path)) == ["fakenull.png", "s.csv"]
