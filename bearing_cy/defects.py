@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_choice, check_real, reject_unknown_fields
+from .plumbing.validate import check_choice, check_real, reject_unknown_fields
 
 RACES = ("inner", "outer")
 

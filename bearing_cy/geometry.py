@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from ._validate import check_int, check_real, reject_unknown_fields
+from .plumbing.validate import check_int, check_real, reject_unknown_fields
 
 STEEL_DENSITY = 7850.0  # kg/m^3, bearing steel (AISI 52100 ~ 7810-7850)
 

@@ -4,7 +4,7 @@ The solvers' outputs are point samples of the continuous state, taken at ``outpu
 component of the state at a frequency ``f`` above ``output_rate / 2`` is not lost: it reappears
 at ``|f - k output_rate|``; once folded there, no filter can tell it from a real line. The
 instrument (1 kHz by default) is computed from those samples through
-:func:`bearing_cy.analysis.decimate_to`, whose anti-alias filter only removes what is above the
+:func:`bearing_cy.signals.spectra.decimate_to`, whose anti-alias filter only removes what is above the
 *instrument's* Nyquist frequency in the samples it is given. Aliasing is therefore impossible
 only if the samples themselves carry (next to) nothing above ``output_rate / 2``:
 
@@ -161,7 +161,7 @@ def auto_output_rate(scenario, fs_instrument=1000.0, *, kernel=None, y0=None) ->
     20 kHz for most hanging-housing cases; more where the outputs carry faster dynamics (a
     lightly loaded ball on a soft film rings near 20 kHz: a lubricated 1.5 mm inner-race defect
     needs 50 kHz; the grounded housing 400 kHz). Only rates the instrument can be decimated to
-    from count (an integer ratio of at most 1000, :func:`bearing_cy.analysis.decimation_factors`);
+    from count (an integer ratio of at most 1000, :func:`bearing_cy.signals.spectra.decimation_factors`);
     a floor above them all (e.g. a shaft at 1e-6 rpm) gives the largest, and
     :func:`solvers.api.check_output_rate` then says why it is not enough.
 

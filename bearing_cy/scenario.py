@@ -10,7 +10,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from . import hertz, lubrication
-from ._validate import (check_bool, check_choice, check_real, reject_unknown_fields,
+from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
                         unknown_name_message)
 from .defects import Defect
 from .geometry import Bearing, preset

@@ -37,7 +37,7 @@ sys.path.insert(0, HERE)
 
 import numpy as np  # noqa: E402
 
-from bearing_cy.analysis import amplitude_spectrum, decimate_to  # noqa: E402
+from bearing_cy.signals.spectra import amplitude_spectrum, decimate_to  # noqa: E402
 from bearing_cy.scenario import Scenario  # noqa: E402
 from bearing_cy.static import equilibrium  # noqa: E402
 from solvers.integrators import make_integrator  # noqa: E402

@@ -1,5 +1,5 @@
-"""The detection threshold of bearing_cy.diagnosis per fault family, on the synthetic records of
-tests/bearing_cy/synth.py (docs/diagnostics.md), and the documentation figures.
+"""The detection threshold of bearing_cy.signals.diagnosis per fault family, on the synthetic records of
+tests/bearing_cy/signals/synth.py (docs/diagnostics.md), and the documentation figures.
 
     python scripts/diagnostics_sweep.py [--seeds 5] [--figures docs/figures]
 
@@ -20,12 +20,12 @@ import sys
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "tests", "bearing_cy"))
+sys.path.insert(0, os.path.join(HERE, "..", "tests", "bearing_cy", "signals"))
 sys.path.insert(0, os.path.join(HERE, ".."))
 
 from synth import FREQS, FS, record  # noqa: E402
 
-from bearing_cy.diagnosis import diagnose  # noqa: E402
+from bearing_cy.signals.diagnosis import diagnose  # noqa: E402
 
 FAULTS = ("outer", "inner", "ball", "cage", "none")
 MASKS = (("noise", None, False, None), ("noise + gear", 10.0, False, None),

@@ -223,11 +223,11 @@ _EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
                  "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
 
-from bearing_cy._validate import check_choice, check_int, check_real
+from bearing_cy.plumbing.validate import check_choice, check_int, check_real
 from solvers.options import check_atol
 
 
-# the shared option checks (bearing_cy._validate, solvers.options) in this class's call shapes:
+# the shared option checks (bearing_cy.plumbing.validate, solvers.options) in this class's call shapes:
 # CvodeIntegrator can be built directly, so it checks its own options too
 def _real(name, value, accepted, lo=-np.inf, hi=np.inf, lo_open=False, hi_open=False):
     return check_real(name, value, "", lo, hi, lo_open, hi_open, accepted=accepted)

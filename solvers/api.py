@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bearing_cy._validate import check_choice, check_real
+from bearing_cy.plumbing.validate import check_choice, check_real
 from bearing_cy.rates import AUTO_RATES
 from .impacts import PeakTracker, fine_times as impact_times, merge as impact_merge
 from .integrators import make_integrator
@@ -156,7 +156,7 @@ def validate_run(scenario=None, solver="cvode", duration=1.0, settle=0.2, output
                  keep="all", stream_to=None, allow_large=False, chunk=4096, **options):
     """Every check :func:`simulate` makes before it builds anything, without running: the
     inputs (types, ranges, option names and values) and the cost (:mod:`solvers.cost`). Raises
-    what simulate would raise (ValueError, TypeError, :class:`~bearing_cy.limits.TooLargeError`);
+    what simulate would raise (ValueError, TypeError, :class:`~bearing_cy.plumbing.limits.TooLargeError`);
     returns the cost estimate. A sweep validates every case with it before anything is written.
 
     Examples
@@ -193,7 +193,7 @@ def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=Non
     """ValueError if ``output_rate`` (Hz) is below the scenario's alias-free floor for an
     instrument at ``fs_instrument`` (Hz), or if the instrument cannot be decimated to from it;
     returns the :class:`bearing_cy.rates.OutputRateFloor`."""
-    from bearing_cy.analysis import decimation_factors
+    from bearing_cy.signals.spectra import decimation_factors
     from bearing_cy.rates import output_rate_floor
     fl = output_rate_floor(scenario, fs_instrument, kernel=kernel, y0=y0)
     if output_rate < fl.floor:
@@ -422,8 +422,8 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
         interrupted run leaves nothing).
     allow_large : bool
         Run even when the cost estimate (:mod:`solvers.cost`: samples, steps, memory kept) is
-        above :data:`bearing_cy.limits.LIMITS`; otherwise such a run is refused with a
-        :class:`~bearing_cy.limits.TooLargeError` (a ValueError) before it starts.
+        above :data:`bearing_cy.plumbing.limits.LIMITS`; otherwise such a run is refused with a
+        :class:`~bearing_cy.plumbing.limits.TooLargeError` (a ValueError) before it starts.
     overwrite : bool
         Let ``stream_to`` be a non-empty folder that is not ours (our files are added; nothing
         there is deleted).
@@ -458,7 +458,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
                        observer, options)
     run.overwrite = bool(overwrite)
     if run.stream_to is not None:             # a folder of the user's: refused before anything
-        from bearing_cy._io import check_output_dir
+        from bearing_cy.plumbing.output import check_output_dir
         check_output_dir(run.stream_to, "run", overwrite=run.overwrite, flag="stream_to")
     _check_cost(run, allow_large)
     kernel, y0, options = _start(run, y0)

@@ -4,7 +4,7 @@
 samples, the bytes it keeps in memory (``keep="all"``) or streams to disk (``stream_to``), and
 the integrator steps (exactly for RK4, ``span / dt``; for the adaptive solvers from the measured
 rate of :data:`ADAPTIVE_STEPS_PER_S`). :func:`check_run` refuses it against
-:data:`bearing_cy.limits.LIMITS` with a :class:`~bearing_cy.limits.TooLargeError` naming the
+:data:`bearing_cy.plumbing.limits.LIMITS` with a :class:`~bearing_cy.plumbing.limits.TooLargeError` naming the
 input, the estimate and the limit, unless ``allow_large``; a streamed run is also refused when
 the disk holding its folder has less room than it will write.
 """
@@ -15,7 +15,7 @@ import os
 import shutil
 from dataclasses import dataclass
 
-from bearing_cy.limits import LIMITS, TooLargeError, check_limit, format_bytes
+from bearing_cy.plumbing.limits import LIMITS, TooLargeError, check_limit, format_bytes
 
 __all__ = ["RunCost", "estimate_run", "check_run", "ADAPTIVE_STEPS_PER_S"]
 
@@ -93,7 +93,7 @@ def _free_bytes(path):
 
 
 def check_run(cost, *, allow_large=False, stream_to=None, names=None):
-    """Refuse a run whose :class:`RunCost` is above the limits (:mod:`bearing_cy.limits`).
+    """Refuse a run whose :class:`RunCost` is above the limits (:mod:`bearing_cy.plumbing.limits`).
 
     Parameters
     ----------
@@ -107,7 +107,7 @@ def check_run(cost, *, allow_large=False, stream_to=None, names=None):
 
     Raises
     ------
-    bearing_cy.limits.TooLargeError
+    bearing_cy.plumbing.limits.TooLargeError
 
     Examples
     --------

@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from bearing_cy._validate import check_real
+from bearing_cy.plumbing.validate import check_real
 from .events import EventLog
 from .options import DEFAULT_RTOL, OPTIONS, default_atol
 

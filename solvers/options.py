@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bearing_cy._validate import (check_bool, check_choice, check_int, check_real,
+from bearing_cy.plumbing.validate import (check_bool, check_choice, check_int, check_real,
                                   unknown_name_message)
 
 DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md

@@ -209,7 +209,7 @@ class Result:
         -------
         t, x : ndarrays
         """
-        from bearing_cy.analysis import decimate_to
+        from bearing_cy.signals.spectra import decimate_to
         x = decimate_to(self.signal(quantity, body), self.fs, fs)
         t = self.t[0] + np.arange(x.shape[0]) / fs
         if n is not None:
@@ -222,7 +222,7 @@ class Result:
     def spectrum(self, fs=None, window="hann", n=None):
         """Velocity amplitude spectrum of the housing, mm/s (f in Hz). ``fs`` None: at the
         output rate; else through the instrument at ``fs``."""
-        from bearing_cy.analysis import amplitude_spectrum
+        from bearing_cy.signals.spectra import amplitude_spectrum
         if fs is None:
             x, rate = self.v_h, self.fs
         else:
@@ -234,7 +234,7 @@ class Result:
     def envelope_spectrum(self, quantity="acceleration", fs=None, band=None):
         """Envelope spectrum of the housing signal (default: acceleration, as an accelerometer
         gives) in the signal's unit."""
-        from bearing_cy.analysis import envelope_spectrum
+        from bearing_cy.signals.spectra import envelope_spectrum
         if fs is None:
             x, rate = self.signal(quantity), self.fs
         else:
@@ -243,24 +243,24 @@ class Result:
         return envelope_spectrum(x, rate, band=band)
 
     def fault_bands(self, **kw):
-        """:func:`bearing_cy.analysis.fault_bands` for this scenario's frequencies."""
-        from bearing_cy.analysis import fault_bands
+        """:func:`bearing_cy.signals.spectra.fault_bands` for this scenario's frequencies."""
+        from bearing_cy.signals.spectra import fault_bands
         fr = self.scenario.frequencies()
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
     def spectrum_bands(self, fmax=500.0, n_harmonics=None, n_sidebands=None):
-        """:func:`bearing_cy.analysis.spectrum_bands` for this scenario: fault bands up to
+        """:func:`bearing_cy.signals.spectra.spectrum_bands` for this scenario: fault bands up to
         ``fmax`` Hz, every family's harmonics as far as fmax, BPFI +- 2 fr, BSF +- FTF."""
-        from bearing_cy.analysis import spectrum_bands
+        from bearing_cy.signals.spectra import spectrum_bands
         return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
     def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, **kw):
-        """The significant labelled lines, strongest first (:func:`bearing_cy.analysis.
+        """The significant labelled lines, strongest first (:func:`bearing_cy.signals.spectra.
         peak_table`: ``prominence_db`` over the local median floor, default 14 dB): of the
         velocity spectrum (mm/s 0-pk; at the instrument rate ``fs`` if given) or,
         ``kind="envelope"``, of the envelope spectrum of the housing acceleration. Bands up
         to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``)."""
-        from bearing_cy.analysis import peak_table
+        from bearing_cy.signals.spectra import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
         elif kind == "envelope":
@@ -272,9 +272,9 @@ class Result:
 
     def diagnose(self, fs=12000.0, quantity="acceleration", **kw):
         """The verdict on the housing ``quantity`` as an accelerometer at ``fs`` Hz records it
-        (:meth:`sensor`, anti-aliased): :func:`bearing_cy.diagnosis.diagnose` (``kw``:
+        (:meth:`sensor`, anti-aliased): :func:`bearing_cy.signals.diagnosis.diagnose` (``kw``:
         ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate."""
-        from bearing_cy.diagnosis import diagnose
+        from bearing_cy.signals.diagnosis import diagnose
         if fs is None:
             x, rate = self.signal(quantity), self.fs
         else:
@@ -320,7 +320,7 @@ class Result:
         --------
         >>> import os, tempfile
         >>> from solvers import simulate
-        >>> from bearing_cy.signals import load_signal
+        >>> from bearing_cy.signals.readers import load_signal
         >>> r = simulate(duration=0.1, settle=0.0)
         >>> p = r.write_signal(os.path.join(tempfile.mkdtemp(), "acc.npz"), fs=12000.0)
         >>> s = load_signal(p)
@@ -329,7 +329,7 @@ class Result:
         """
         import os
         import math
-        from bearing_cy._io import atomic_path
+        from bearing_cy.plumbing.output import atomic_path
         units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
         if quantity not in units:
             raise ValueError(f"quantity = {quantity!r}; choose acceleration, velocity or "
@@ -453,7 +453,7 @@ class Result:
             # '<_io.BytesIO object at 0x...>.npz' into the working folder
             raise TypeError(f"Result.save: path must be a str, an os.PathLike or an open binary "
                             f"file, got {type(path).__name__}")
-        from bearing_cy._io import atomic_path
+        from bearing_cy.plumbing.output import atomic_path
         path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"              # what np.savez_compressed would write

@@ -7,7 +7,7 @@ kept in memory. ``simulate(..., stream_to=path, keep="none")`` uses it and retur
 
 The run folder holds ``t.npy`` (m,), ``y.npy`` (m, n), ``f_in.npy``, ``f_out.npy`` (m, N_b),
 ``acc.npy`` (m, 2), ``events.npz``, ``meta.json`` (scenario, solver, status, stats, options)
-and the marker ``.bearing-cy`` (:func:`bearing_cy._io.claim_output_dir`);
+and the marker ``.bearing-cy`` (:func:`bearing_cy.plumbing.output.claim_output_dir`);
 :meth:`Result.load(path) <solvers.result.Result.load>` reopens it. The ``.npy`` files are
 NumPy's own format, made by :func:`numpy.lib.format.open_memmap` (:mod:`solvers.npyfile`).
 
@@ -79,7 +79,7 @@ class ChunkWriter:
 
     # ----- observer protocol -----------------------------------------------------------------
     def start(self, scenario, nb):
-        from bearing_cy._io import claim_output_dir
+        from bearing_cy.plumbing.output import claim_output_dir
         self.abort()
         self._created = not os.path.lexists(self.path)
         claim_output_dir(self.path, "run", overwrite=self.overwrite, flag="stream_to")
@@ -119,7 +119,7 @@ class ChunkWriter:
     def finish(self, result):
         if self._files is None:
             return
-        from bearing_cy._io import atomic_path, atomic_write
+        from bearing_cy.plumbing.output import atomic_path, atomic_write
         from .events import EventLog
         try:
             tails = {"t": (), "y": tuple(np.shape(result.y)[1:]), "f_in": (self._nb,),
@@ -147,7 +147,7 @@ class ChunkWriter:
     def abort(self, exc=None):
         """Drop the partial run (called by :func:`solvers.simulate` on an exception): the
         temporaries, and the folder if this run created it and nothing else is in it."""
-        from bearing_cy._io import remove_if_unused
+        from bearing_cy.plumbing.output import remove_if_unused
         if self._files is not None:
             for f in self._files.values():
                 f.discard()

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from bearing_cy._validate import close_matches_hint
+from bearing_cy.plumbing.validate import close_matches_hint
 from bearing_cy.scenario import DEFECT_FIELDS
 from bearing_cy.units import ALIASES, G, rpm_of, to_si
 from solvers.options import option_names

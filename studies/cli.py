@@ -12,9 +12,9 @@ import math
 import os
 import sys
 
-from bearing_cy._io import atomic_write
-from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
-from bearing_cy._validate import close_matches
+from bearing_cy.plumbing.output import atomic_write
+from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
+from bearing_cy.plumbing.validate import close_matches
 from bearing_cy.units import G, rpm_of
 from solvers.options import (DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, REDUCED_RTOL,
                              SOLVERS)
@@ -414,7 +414,7 @@ def check_simulate_inputs(a, s, opts):
     """``simulate``'s inputs that only fail after the solve, checked before it: the record
     length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
     the instrument reachable from it) and the cost (samples, steps, memory, disk)."""
-    from bearing_cy._validate import check_real
+    from bearing_cy.plumbing.validate import check_real
     from solvers import check_output_rate
     from solvers.cost import check_run, estimate_run
 
@@ -441,7 +441,7 @@ def claimed_outputs(a):
     ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
     ever deleted); an ``--rrd`` target that is a folder is refused here too. A folder made here
     is removed again if the command fails before writing anything into it."""
-    from bearing_cy._io import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
+    from bearing_cy.plumbing.output import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
     if a.rrd and os.path.isdir(a.rrd):
         AtomicTarget(a.rrd)                         # IsADirectoryError naming it
     made, locks = [], []
@@ -467,9 +467,9 @@ def claimed_outputs(a):
 
 
 def _analyze(a):
-    from bearing_cy.diagnosis import diagnose
+    from bearing_cy.signals.diagnosis import diagnose
     from bearing_cy.geometry import preset
-    from bearing_cy.signals import load_signal
+    from bearing_cy.signals.readers import load_signal
     from bearing_cy.units import RPM
     check_analyze_args(a)
     check_signal_cost(a)
@@ -519,7 +519,7 @@ MAX_SIGNAL_FS = 1e7
 
 def check_analyze_args(a):
     """``analyze``'s flags that do not need the file."""
-    from bearing_cy._validate import check_int, check_real
+    from bearing_cy.plumbing.validate import check_int, check_real
     if a.fs is not None:
         check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.rpm is not None:
@@ -530,9 +530,9 @@ def check_analyze_args(a):
 
 def check_signal_cost(a):
     """The file is read whole (.mat, .npz) or by blocks (.csv), then analysed in memory: both
-    estimated from the file before it is read (:mod:`bearing_cy.limits`)."""
-    from bearing_cy.limits import check_limit
-    from bearing_cy.signals import ANALYSIS_BYTES_PER_SAMPLE, estimated_samples
+    estimated from the file before it is read (:mod:`bearing_cy.plumbing.limits`)."""
+    from bearing_cy.plumbing.limits import check_limit
+    from bearing_cy.signals.readers import ANALYSIS_BYTES_PER_SAMPLE, estimated_samples
     if not os.path.isfile(a.file):
         return                               # load_signal says what it is
     ext = os.path.splitext(a.file)[1].lower()
@@ -548,7 +548,7 @@ def check_signal_cost(a):
 
 def check_signal_rates(a, sig):
     """The sample rate (given or the file's) and the envelope band, against the record."""
-    from bearing_cy._validate import check_real
+    from bearing_cy.plumbing.validate import check_real
     fs = check_real("--fs" if a.fs is not None else f"the sample rate in {a.file!r}", sig.fs,
                     "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.band_hz:
@@ -579,7 +579,7 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
-    from bearing_cy.limits import check_limit, grid_size
+    from bearing_cy.plumbing.limits import check_limit, grid_size
 
     from .sweep import expand, load_config
     cases = load_config(a.config, allow_large=a.allow_large) if a.config else [{}]
@@ -613,7 +613,7 @@ def sweep_cases_from_args(a):
 
 def check_sweep_args(a):
     """The sweep's own flags, checked before any case is built or any file written."""
-    from bearing_cy._validate import check_int
+    from bearing_cy.plumbing.validate import check_int
 
     from .sweep import check_metric_settings
     check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
@@ -626,14 +626,14 @@ def check_sweep_args(a):
 def claim_sweep_outputs(a):
     """``--out`` (and ``--dataset``) must be new, empty or a sweep folder of ours unless
     ``--overwrite``; the table's lock is taken by :func:`studies.sweep.run_sweep`."""
-    from bearing_cy._io import claim_output_dir
+    from bearing_cy.plumbing.output import claim_output_dir
     claim_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     if a.dataset:
         claim_output_dir(a.dataset, "dataset", overwrite=a.overwrite, flag="--dataset")
 
 
 def _sweep(a):
-    from bearing_cy._io import check_output_dir
+    from bearing_cy.plumbing.output import check_output_dir
 
     from .cases import canonical_params
     from .dataset import DatasetSpec
@@ -765,7 +765,7 @@ def _safety_args(p):
                         "make (its files are kept; only ours are written or replaced)")
     p.add_argument("--allow-large", action="store_true",
                    help="run even when the cost estimate (samples, steps, memory, cases) is "
-                        "above the limits of bearing_cy.limits")
+                        "above the limits of bearing_cy.plumbing.limits")
 
 
 def _reject_unknown(ap, a, extra):
@@ -797,7 +797,7 @@ def _reproduce(a):
     show = wanted(False if a.no_progress else None)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
-    from bearing_cy._io import check_output_dir, claim_output_dir
+    from bearing_cy.plumbing.output import check_output_dir, claim_output_dir
     out = a.out if a.out is not None else DEFAULT_OUT
     where = os.path.abspath(out)
     # the report folder: new, empty, a report of ours or a folder holding a stored run (what
@@ -977,8 +977,8 @@ def build_parser():
 
 
 def main(argv=None):
-    from bearing_cy._io import OutputExistsError
-    from bearing_cy._proc import Terminated, sigterm_as_interrupt
+    from bearing_cy.plumbing.output import OutputExistsError
+    from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
     ap = build_parser()
     a, extra = ap.parse_known_args(argv)
     if extra:
@@ -998,7 +998,7 @@ def main(argv=None):
     except (ValueError, TypeError, FileNotFoundError) as e:
         return error(e, 2)
     except MemoryError:
-        return error("out of memory (the cost limits of bearing_cy.limits let this through: "
+        return error("out of memory (the cost limits of bearing_cy.plumbing.limits let this through: "
                      "please report it)", 1)
     except OSError as e:            # cannot write an output (not a directory, disk full ...)
         return error(e, 1)

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bearing_cy._io import atomic_path
-from bearing_cy._validate import check_real
+from bearing_cy.plumbing.output import atomic_path
+from bearing_cy.plumbing.validate import check_real
 
 CHANNELS = ("acceleration", "velocity", "displacement")
 

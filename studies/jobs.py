@@ -45,11 +45,11 @@ class InlineExecutor:
 class LocalExecutor:
     """A process pool on this machine (fork start on Linux: workers inherit the imported
     compiled kernels and ``sys.path``). The workers die with this process however it ends
-    (:func:`bearing_cy._proc.worker_init`: a parent-death signal on Linux), so a killed sweep
+    (:func:`bearing_cy.plumbing.proc.worker_init`: a parent-death signal on Linux), so a killed sweep
     leaves no orphans."""
 
     def __init__(self, workers):
-        from bearing_cy._proc import worker_init
+        from bearing_cy.plumbing.proc import worker_init
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else None
         self.pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=worker_init)
 
@@ -108,7 +108,7 @@ def make_executor(workers=None, scheduler=None, n_jobs=None):
     if scheduler is not None:
         return DaskExecutor(scheduler)
     if workers is not None:
-        from bearing_cy._validate import check_int
+        from bearing_cy.plumbing.validate import check_int
         check_int("workers", workers, "processes", 1, 4096)   # 0 is not "all CPUs"
     workers = workers or os.cpu_count() or 1
     if n_jobs is not None:

@@ -59,7 +59,7 @@ def amplitude_at(f, A, f0, tol_bins=1.0):
     Examples
     --------
     >>> import numpy as np
-    >>> from bearing_cy.analysis import amplitude_spectrum
+    >>> from bearing_cy.signals.spectra import amplitude_spectrum
     >>> t = np.arange(1000) / 1000.0
     >>> f, A = amplitude_spectrum(2.5 * np.sin(2 * np.pi * 50 * t), 1000.0)
     >>> round(amplitude_at(f, A, 50.4), 6)
@@ -110,7 +110,7 @@ DIAGNOSIS_FS = 12000.0
 
 
 def diagnosis_of(result, fs=DIAGNOSIS_FS, **kw):
-    """The verdict (:func:`bearing_cy.diagnosis.diagnose`) on the housing acceleration as an
+    """The verdict (:func:`bearing_cy.signals.diagnosis.diagnose`) on the housing acceleration as an
     accelerometer at ``fs`` Hz records it (the output rate when that is lower), or ``None`` with
     the reason when the record cannot be diagnosed (too short, a failed run)."""
     try:
@@ -123,11 +123,11 @@ def diagnosis_of(result, fs=DIAGNOSIS_FS, **kw):
 def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=True):
     """``summary.json`` of a simulation: solver, counters, frequencies, the significant
     labelled velocity lines (mm/s 0-pk at the instrument, over the last ``n`` samples: the
-    paper's record; :func:`bearing_cy.analysis.peak_table`, each with its ``snr_db``), the
+    paper's record; :func:`bearing_cy.signals.spectra.peak_table`, each with its ``snr_db``), the
     velocity RMS of that record, the ``impacts`` (:func:`impacts_of`: the peak contact force
     after settling and its Hertz pressure) and (``diagnosis``) the verdict on the housing
     acceleration at 12 kHz (:func:`diagnosis_of`)."""
-    from bearing_cy.analysis import peak_table
+    from bearing_cy.signals.spectra import peak_table
     v = velocity_record(result, fs)
     n = min(n, len(v))
     f, A = result.spectrum(fs=fs, n=n)

@@ -14,7 +14,7 @@ import zipfile
 import numpy as np
 from numpy.lib import format as npf
 
-from bearing_cy._io import atomic_path
+from bearing_cy.plumbing.output import atomic_path
 
 __all__ = ["signal_blocks", "write_signal_npz", "write_signal_csv", "BLOCK_ROWS"]
 

@@ -76,7 +76,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bearing_cy._io import atomic_path
+from bearing_cy.plumbing.output import atomic_path
 from solvers import SolverError, check_output_rate, simulate
 from solvers.progress import Progress
 
@@ -310,8 +310,8 @@ def expand(fixed=None, grid=None, cases=None):
 def load_config(path, *, allow_large=False):
     """Read a sweep TOML file: tables ``[base]`` (fixed parameters), ``[grid]`` (name = list of
     values) and ``[[case]]`` (explicit cases); returns the case parameter dicts. The grid is
-    counted before it is built (:func:`bearing_cy.limits.grid_size`): too many cases is a
-    :class:`~bearing_cy.limits.TooLargeError` naming the file, as is any error of the file.
+    counted before it is built (:func:`bearing_cy.plumbing.limits.grid_size`): too many cases is a
+    :class:`~bearing_cy.plumbing.limits.TooLargeError` naming the file, as is any error of the file.
 
     Examples
     --------
@@ -323,7 +323,7 @@ def load_config(path, *, allow_large=False):
     """
     import tomllib
 
-    from bearing_cy.limits import check_limit, grid_size
+    from bearing_cy.plumbing.limits import check_limit, grid_size
     try:
         with open(path, "rb") as fh:
             doc = tomllib.load(fh)
@@ -377,7 +377,7 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     csv : str, optional
         Also write the table as CSV here.
     allow_large : bool
-        Accept more cases than :data:`bearing_cy.limits.LIMITS` ``["cases"]`` and cases whose
+        Accept more cases than :data:`bearing_cy.plumbing.limits.LIMITS` ``["cases"]`` and cases whose
         cost estimate is above the run limits (:mod:`solvers.cost`).
 
     Returns
@@ -386,7 +386,7 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
 
     Raises
     ------
-    bearing_cy._io.OutputLockedError
+    bearing_cy.plumbing.output.OutputLockedError
         Another live sweep holds the table's folder (one sweep per table).
     ValueError
         ``fs`` or ``n_harmonics`` out of range, too many cases, or a table that is not a sweep
@@ -406,12 +406,12 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     >>> len(run_sweep(cases, out, workers=1, progress=False).computed)   # resumed: nothing to do
     0
     """
-    from bearing_cy._io import OutputLock
+    from bearing_cy.plumbing.output import OutputLock
     wall0 = time.perf_counter()
     fs, n_harmonics = check_metric_settings(fs, n_harmonics)
     metrics = {"fs": fs, "n_harmonics": n_harmonics}
     cases = list(cases)
-    from bearing_cy.limits import check_limit
+    from bearing_cy.plumbing.limits import check_limit
     check_limit("cases", len(cases), "the sweep", allow_large=allow_large)
     order, jobs, early = resolve_cases(cases, base, metrics, dataset, results_dir, allow_large)
 
@@ -429,8 +429,8 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
 
 def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
     """The instrument rate (Hz) and the harmonic count of the amplitude columns, checked."""
-    from bearing_cy._validate import check_int, check_real
-    from bearing_cy.analysis import MAX_HARMONICS
+    from bearing_cy.plumbing.validate import check_int, check_real
+    from bearing_cy.signals.spectra import MAX_HARMONICS
     fs = check_real(names[0], fs, "Hz", 0.0, 1e7, lo_open=True)
     n = check_int(names[1], n_harmonics, "", 1, MAX_HARMONICS)
     return fs, n
@@ -439,7 +439,7 @@ def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
 def _check_case(s, run, metrics, dataset, allow_large):
     """Everything that can be said of a case without building its kernel: what simulate would
     refuse, the instrument reachable from its output rate, the dataset's rate and window."""
-    from bearing_cy.analysis import decimation_factors
+    from bearing_cy.signals.spectra import decimation_factors
     from solvers.api import validate_run
     validate_run(s, allow_large=allow_large, **run)
     rate = float(run["output_rate"])

@@ -5,8 +5,8 @@ import importlib
 import pytest
 
 MODULES = ["bearing_cy", "bearing_cy.geometry", "bearing_cy.hertz", "bearing_cy.defects",
-           "bearing_cy.scenario", "bearing_cy.static", "bearing_cy.analysis",
-           "bearing_cy.signals", "bearing_cy._model", "bearing_cy._io", "bearing_cy._validate",
+           "bearing_cy.scenario", "bearing_cy.static", "bearing_cy.signals.spectra",
+           "bearing_cy.signals.readers", "bearing_cy._model", "bearing_cy.plumbing.output", "bearing_cy.plumbing.validate",
            "bearing_cy.units",
            "solvers", "solvers.api", "solvers.result", "solvers.events", "solvers.options",
            "solvers.integrators", "solvers.crosscheck", "solvers.stream", "solvers._rk4",

@@ -6,17 +6,17 @@ scripts, servers and tests alike. matplotlib is imported inside the functions.
 
 - :func:`velocity_spectrum_png`: the housing velocity amplitude spectrum (mm/s) at the paper's
   1 kHz instrument, 0-500 Hz, with the lines of the defect's family and the significant
-  labelled lines (bands of bearing_cy.analysis.spectrum_bands: BPFI +- 2 fr, BSF +- FTF).
+  labelled lines (bands of bearing_cy.signals.spectra.spectrum_bands: BPFI +- 2 fr, BSF +- FTF).
 - :func:`envelope_spectrum_png`: the envelope spectrum of the housing acceleration, same lines.
 - :func:`housing_velocity_png`: a time window of the housing velocity, with every defect entry
   and exit marked, over the outer- and inner-race contact forces of the balls.
 - :func:`ball_load_polar_png`: the static (Harris) ball-load distribution and the mean and
   peak dynamic outer-race contact loads against the ball angle, as a polar plot.
 - :func:`diagnosis_png` / :func:`result_diagnosis_png`: the fast kurtogram beside the squared
-  envelope spectrum of its band, the verdict of bearing_cy.diagnosis in the title.
+  envelope spectrum of its band, the verdict of bearing_cy.signals.diagnosis in the title.
 - :func:`write_figures`: all five into a folder (:data:`FIGURES`).
 
-Only significant lines (bearing_cy.analysis.peak_table) are labelled; vertical lines mark the
+Only significant lines (bearing_cy.signals.spectra.peak_table) are labelled; vertical lines mark the
 fault family in question only (the defect's, or the diagnosed fault's). Amplitudes are 0-pk.
 Titles give the applied load as the user gave it (``load_unit="kg"`` or ``"N"``).
 """
@@ -43,7 +43,7 @@ def _figure(figsize, polar=False):
 
 
 def _save(fig, path):
-    from bearing_cy._io import atomic_path
+    from bearing_cy.plumbing.output import atomic_path
     path = Path(path)
     with atomic_path(path) as tmp:          # a whole PNG or none
         fig.savefig(tmp, format="png")
@@ -68,11 +68,11 @@ def families_in_question(result):
 def _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families=(), prominence_db=None):
     """Vertical lines of the fault ``families`` in question only (carriers dashed, sidebands
     dotted), a marker on every significant labelled line (``peaks``, from
-    bearing_cy.analysis.peak_table), and the ``n_labels`` strongest of them annotated in up to
+    bearing_cy.signals.spectra.peak_table), and the ``n_labels`` strongest of them annotated in up to
     three rows, each label placed where it does not overlap its neighbours (a label that
     finds no room is left out: its marker stays)."""
     from matplotlib.lines import Line2D
-    from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
+    from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
 
     for b in bands:
         if b.centre > fmax or b.family not in families:
@@ -143,7 +143,7 @@ def load_text(scenario, load_unit="N"):
     >>> load_text(s, "kg"), load_text(s, "N")
     ('22 kg load', '215.7 N load')
     """
-    from bearing_cy._validate import check_choice
+    from bearing_cy.plumbing.validate import check_choice
     from bearing_cy.units import G
     check_choice("load_unit", load_unit, LOAD_UNITS)
     if load_unit == "kg":
@@ -171,7 +171,7 @@ def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_label
     fmax = fs / 2 if fmax is None else fmax
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, fs, n_harmonics, n_sidebands)
-    from bearing_cy.analysis import peak_table
+    from bearing_cy.signals.spectra import peak_table
     peaks = peak_table(f[keep], A[keep], bands, prominence_db)
 
     title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)",
@@ -192,7 +192,7 @@ def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, f
     f, A = result.envelope_spectrum(quantity=quantity, band=band)
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
-    from bearing_cy.analysis import default_envelope_band, peak_table
+    from bearing_cy.signals.spectra import default_envelope_band, peak_table
     peaks = peak_table(f[keep], A[keep], bands, prominence_db)
     lo, hi = band if band is not None else default_envelope_band(result.fs)
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
@@ -469,7 +469,7 @@ def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit
                           n_labels=6, families=(), prominence_db=None, squared=False):
     """An envelope spectrum (a measured signal's, or a Result's through
     :func:`envelope_spectrum_png`) with the lines of the fault ``families`` in question and the
-    significant lines of ``peaks`` (:func:`bearing_cy.analysis.peak_table`) labelled.
+    significant lines of ``peaks`` (:func:`bearing_cy.signals.spectra.peak_table`) labelled.
     ``squared``: the spectrum is the squared envelope's (unit squared)."""
     f = np.asarray(f)
     fmax = float(f[-1]) if fmax is None else float(fmax)
@@ -510,9 +510,9 @@ def _spectrum_axes(ax, f, A, bands, peaks, *, fmax, ylabel, unit, n_labels, colo
 def diagnosis_png(diag, path, *, title="", unit="m/s²", n_labels=8):
     """The kurtogram beside the squared envelope spectrum of its chosen band: the band marked
     on the kurtogram, the verdict in the title, the diagnosed family's lines and the
-    significant lines labelled (``diag``: a :class:`bearing_cy.diagnosis.Diagnosis`)."""
+    significant lines labelled (``diag``: a :class:`bearing_cy.signals.diagnosis.Diagnosis`)."""
     from matplotlib.patches import Rectangle
-    from bearing_cy.diagnosis import FAMILY_OF
+    from bearing_cy.signals.diagnosis import FAMILY_OF
 
     fig = _figure((13, 4.9))
     gs = fig.add_gridspec(1, 2, width_ratios=[1, 2.1])

@@ -323,11 +323,11 @@ class RerunObserver:
         self._n_events = 0
         self._t_first = None
 
-        from bearing_cy._io import AtomicTarget
+        from bearing_cy.plumbing.output import AtomicTarget
         rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
         # the recording goes to a temporary file next to the target, renamed onto it by
         # close(); abort() (an interrupted or failed run) removes it: no half-written .rrd. A
-        # device or FIFO is written in place, a symbolic link followed (bearing_cy._io)
+        # device or FIFO is written in place, a symbolic link followed (bearing_cy.plumbing.output)
         self._target = AtomicTarget(self.path)
         self._tmp = self._target.write_path
         try:
@@ -565,12 +565,12 @@ class RerunObserver:
 
     def _log_spectra(self, result):
         import rerun as rr
-        from bearing_cy.analysis import peak_table
+        from bearing_cy.signals.spectra import peak_table
 
         rec = self._rec
-        from bearing_cy.analysis import DEFAULT_PROMINENCE_DB
+        from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
         md = ["### Fault peaks", "",
-              f"Significant lines only (bearing_cy.analysis.peak_table: at least "
+              f"Significant lines only (bearing_cy.signals.spectra.peak_table: at least "
               f"{DEFAULT_PROMINENCE_DB:g} dB over the local median floor, not the leakage of a "
               f"stronger line), labelled with the bands of viz.rerun_log.spectrum_bands "
               f"(BPFI ± 2 fr, BSF ± FTF). Amplitudes 0-pk.", ""]
@@ -600,7 +600,7 @@ class RerunObserver:
             md += [f"envelope spectrum unavailable: {exc}", ""]
         try:
             d = result.diagnose(fs=12000.0 if result.fs >= 12000.0 else None)
-            md += ["#### Diagnosis (housing acceleration, bearing_cy.diagnosis)", "",
+            md += ["#### Diagnosis (housing acceleration, bearing_cy.signals.diagnosis)", "",
                    "```", d.summary(), "```", ""]
         except Exception as exc:
             md += [f"diagnosis unavailable: {exc}", ""]

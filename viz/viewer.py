@@ -61,7 +61,7 @@ def check_port_free(port, flag="port"):
 
 def _child_setup():
     """In the viewer child, before exec: end with us, however we end."""
-    from bearing_cy._proc import die_with_parent
+    from bearing_cy.plumbing.proc import die_with_parent
     die_with_parent(signal.SIGTERM)
 
 
@@ -223,7 +223,7 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
         try:
             return proc.wait()
         except KeyboardInterrupt as e:
-            from bearing_cy._proc import Terminated
+            from bearing_cy.plumbing.proc import Terminated
             if isinstance(e, Terminated):
                 raise                  # SIGTERM: the caller reports it (the child ends below)
             return 130

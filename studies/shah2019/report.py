@@ -4,7 +4,7 @@
 
 The report is written whole or not at all: the README is rendered from the JSON before any file
 is written, and every file goes through a temporary name renamed onto it when complete
-(``bearing_cy._io``).
+(``bearing_cy.plumbing.output``).
 """
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bearing_cy._io import atomic_path, atomic_write
-from bearing_cy._validate import check_real
+from bearing_cy.plumbing.output import atomic_path, atomic_write
+from bearing_cy.plumbing.validate import check_real
 
 from .figures import report_figures
 from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _share, _steps,
@@ -69,7 +69,7 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
-    from bearing_cy._validate import check_choice
+    from bearing_cy.plumbing.validate import check_choice
     from bearing_cy.scenario import BALLS
     balls = check_choice("balls", balls, BALLS)
     grid, sens, speed = study_cases(reduced, balls)

@@ -223,7 +223,7 @@ def top_peaks(f, A, k=5, fmin=2.0, fmax=FLOOR_BAND[1]):
 def case_summary(result, fs=1000.0, n=4096):
     """What the report needs from one simulation (small; no Result crosses processes): the line
     amplitudes, the floor, the top peaks, the RMS and the spectrum up to fs/2 (float32)."""
-    from bearing_cy.analysis import amplitude_spectrum
+    from bearing_cy.signals.spectra import amplitude_spectrum
     v = record(result, fs, n)
     f, A = amplitude_spectrum(v * 1e3, fs, window="hann")
     floor, lines = read_spectrum(f, A, line_frequencies(result.scenario))

@@ -6,7 +6,7 @@ import warnings
 import pytest
 
 from bearing_cy import Defect, Scenario
-from bearing_cy.analysis import decimation_factors
+from bearing_cy.signals.spectra import decimation_factors
 from bearing_cy.rates import AUTO_RATES, auto_output_rate, output_rate_floor
 from solvers import AliasingWarning, resolve_output_rate, simulate
 

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from bearing_cy import Scenario
-from bearing_cy.limits import LIMITS, TooLargeError, check_limit, grid_size
+from bearing_cy.plumbing.limits import LIMITS, TooLargeError, check_limit, grid_size
 from solvers.cost import ADAPTIVE_STEPS_PER_S, check_run, estimate_run
 
 
@@ -68,7 +68,7 @@ def test_cli_names_are_used_in_messages():
 def test_harmonic_count_is_capped():
     """Finding 4: at 1e-6 rpm, 500 Hz would hold ~1e10 BPFO harmonics (a hang, then a
     MemoryError); at 1 rpm the labels read "1941xBPFO". The band builder stops at its cap."""
-    from bearing_cy.analysis import MAX_HARMONICS, spectrum_bands
+    from bearing_cy.signals.spectra import MAX_HARMONICS, spectrum_bands
     for rpm in (1e-6, 1.0):
         f = Scenario(speed=rpm * 2 * math.pi / 60).frequencies()
         assert 500.0 / f["bpfo"] > 1e3

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bearing_cy import Options, Scenario
-from bearing_cy.analysis import amplitude_spectrum
+from bearing_cy.signals.spectra import amplitude_spectrum
 from bearing_cy.rates import output_rate_floor
 from solvers import simulate
 
@@ -67,7 +67,7 @@ def test_grounded_housing_needs_a_far_higher_rate():
     assert fl.floor > 1e5
     r = simulate(s, "rk4", duration=0.3, settle=0.05, output_rate=2e5, dt=DT, progress=False)
     v = r.v_h
-    from bearing_cy.analysis import decimate_to
+    from bearing_cy.signals.spectra import decimate_to
     fine = amplitude_spectrum(decimate_to(v, 2e5, 1000.0) * 1e3, 1000.0)[1]
     coarse = amplitude_spectrum(decimate_to(v[9::10], 2e4, 1000.0) * 1e3, 1000.0)[1]
     assert _rel(coarse, fine) > 0.5

@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from bearing_cy import hertz
 from bearing_cy._model import Kernel
-from bearing_cy.analysis import amplitude_spectrum
+from bearing_cy.signals.spectra import amplitude_spectrum
 from bearing_cy.defects import Defect, crossing_times
 from bearing_cy.scenario import Options, Rig, Scenario
 from bearing_cy.static import equilibrium

@@ -21,7 +21,7 @@ import pytest
 
 import solvers.api as api
 from bearing_cy import Defect, Scenario
-from bearing_cy._io import atomic_write
+from bearing_cy.plumbing.output import atomic_write
 from bearing_cy.static import equilibrium
 from solvers import Result, SolverError, simulate
 from solvers.npyfile import npy_info

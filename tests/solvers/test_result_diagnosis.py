@@ -1,7 +1,7 @@
 """Our own model as an accelerometer: SKF 6205 (CWRU drive end) at 1797 rpm with 0.18 mm outer
 and inner race defects and healthy, the housing acceleration written at 12 kHz by
 Result.write_signal, read back as a measured record (bearing_cy.signals.load_signal) and
-diagnosed (bearing_cy.diagnosis). The truth is the scenario's defect.
+diagnosed (bearing_cy.signals.diagnosis). The truth is the scenario's defect.
 
 The healthy bearing is the trap: its varying compliance and the strikes of its unloaded balls
 entering the load zone put a ball-pass comb (N_b FTF = BPFO) in the squared envelope spectrum,
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
-from bearing_cy.diagnosis import IMPACT_RATIO_MIN, diagnose
+from bearing_cy.signals.diagnosis import IMPACT_RATIO_MIN, diagnose
 from bearing_cy.scenario import Scenario
-from bearing_cy.signals import load_signal
+from bearing_cy.signals.readers import load_signal
 from solvers import simulate
 
 RPM = 1797.0

@@ -100,7 +100,7 @@ def test_sensor_decimation_is_anti_aliased(outer):
     s, r = outer
     t, v = r.sensor("velocity", fs=1000.0)
     naive = r.v_h[19::20][: len(v)]
-    from bearing_cy.analysis import amplitude_spectrum
+    from bearing_cy.signals.spectra import amplitude_spectrum
     f, A = amplitude_spectrum(v, 1000.0)
     f2, A2 = amplitude_spectrum(naive, 1000.0)
     hi = f > 420

@@ -1,7 +1,7 @@
 """Every case of issue 14's findings 9-13 (and the refusals of 4-7): a clear error naming the
 input, the right exit code, no traceback, and nothing run or written before it.
 
-One row per case, in the style of tests/bearing_cy/test_validation.py: the CLI rows run
+One row per case, in the style of tests/bearing_cy/plumbing/test_validate.py: the CLI rows run
 ``studies.cli.main`` in this process with the integrators made unbuildable (a row that reaches
 the solver fails), the API rows call the function directly."""
 import json

@@ -141,7 +141,7 @@ def test_line_reading_on_a_synthetic_spectrum():
     t = np.arange(n) / fs
     rng = np.random.default_rng(1)
     x = 0.5 * np.sin(2 * np.pi * 77.28 * t) + 1e-4 * rng.standard_normal(n)
-    from bearing_cy.analysis import amplitude_spectrum
+    from bearing_cy.signals.spectra import amplitude_spectrum
     f, A = amplitude_spectrum(x, fs, window="hann")
     floor, lines = rp.read_spectrum(f, A, {"a": 77.28, "b": 25.0})
     assert lines["a"]["present"] and not lines["b"]["present"]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bearing_cy import G, Scenario
-from bearing_cy.analysis import amplitude_spectrum
+from bearing_cy.signals.spectra import amplitude_spectrum
 from solvers import simulate
 from solvers.events import EventLog
 from solvers.result import Result

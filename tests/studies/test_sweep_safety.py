@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import solvers.api as api
-from bearing_cy._io import LOCK_NAME
+from bearing_cy.plumbing.output import LOCK_NAME
 from studies.cli import main
 from studies.sweep import expand, run_sweep
 

@@ -64,7 +64,7 @@ def _axes():
 
 
 def test_only_the_family_in_question_is_drawn_and_labels_do_not_overlap():
-    from bearing_cy.analysis import spectrum_bands
+    from bearing_cy.signals.spectra import spectrum_bands
     from viz.figures import _spectrum_axes
     fq = {"fr": 25.0, "ftf": 9.66, "bsf": 52.18, "bpfo": 77.28, "bpfi": 122.72}
     bands = spectrum_bands(fq, 500.0)
@@ -100,7 +100,7 @@ def test_only_the_family_in_question_is_drawn_and_labels_do_not_overlap():
 
 
 def test_diagnosis_figure_with_a_given_band(tmp_path):
-    from bearing_cy.diagnosis import diagnose
+    from bearing_cy.signals.diagnosis import diagnose
     from viz.figures import diagnosis_png
     rng = np.random.default_rng(0)
     d = diagnose(rng.normal(size=4096), 12000.0,
@@ -110,7 +110,7 @@ def test_diagnosis_figure_with_a_given_band(tmp_path):
 
 
 def test_default_outer_race_figures_label_no_inner_race_or_ball_line(result):
-    from bearing_cy.analysis import peak_table
+    from bearing_cy.signals.spectra import peak_table
     from viz.figures import fault_lines_bands, families_in_question
     assert families_in_question(result) == ("BPFO",)
     f, A = result.spectrum(fs=1000.0)

@@ -59,13 +59,13 @@ def test_blueprint_plots_each_race_with_its_own_markers(rr):
 
 
 def test_fault_band_lines_on_both_spectra(mixed):
-    from bearing_cy.analysis import fault_bands
+    from bearing_cy.signals.spectra import fault_bands
     import viz
     r, st, _ = mixed
     assert viz.band_families(r.scenario) == ["fr", "BPFO", "BPFI"]
     fr = r.scenario.frequencies()
     # the carriers, by hand: k x the family's frequency up to 500 Hz; the band widths those
-    # of bearing_cy.analysis.fault_bands (0.1 f_r by default)
+    # of bearing_cy.signals.spectra.fault_bands (0.1 f_r by default)
     width = 0.1 * fr["fr"]
     for kind in ("velocity", "envelope"):
         f_spec, A_spec = barchart(st, f"/spectra/{kind}")

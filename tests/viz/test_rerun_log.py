@@ -20,7 +20,7 @@ def ns(t):
 # ----------------------------------------------------------------------------- light imports
 
 def test_core_and_viz_import_without_rerun_or_matplotlib():
-    code = ("import sys, bearing_cy, bearing_cy.analysis, solvers, viz\n"
+    code = ("import sys, bearing_cy, bearing_cy.signals.spectra, solvers, viz\n"
             "from solvers import simulate\n"
             "simulate(solver='rk4', duration=0.002, settle=0.0, output_rate=10000.0)\n"
             "viz.__all__\n"
@@ -133,7 +133,7 @@ def test_spectra_and_peak_labels(store, result):
     keep = fe0 <= 500.0
     np.testing.assert_array_equal(fe, fe0[keep])
     np.testing.assert_array_equal(Ae, Ae0[keep])
-    from bearing_cy.analysis import peak_table
+    from bearing_cy.signals.spectra import peak_table
     from viz.rerun_log import spectrum_bands
     doc = text_document(store, "/spectra/peaks")
     top = peak_table(f0, A0, spectrum_bands(result, 500.0, 1000.0))[0]
@@ -142,7 +142,7 @@ def test_spectra_and_peak_labels(store, result):
     tope = peak_table(fe0[keep], Ae0[keep], spectrum_bands(result, 500.0, result.fs))[0]
     assert f"| {tope['label']} | {tope['freq_hz']:.1f} |" in doc
     assert "xBPFO" in doc
-    # significant lines only, and the verdict of bearing_cy.diagnosis on the same record
+    # significant lines only, and the verdict of bearing_cy.signals.diagnosis on the same record
     assert "Significant lines only" in doc
     d = result.diagnose(fs=12000.0)
     assert d.summary().splitlines()[0] in doc

@@ -19,7 +19,7 @@ name              what is counted                                        default
 ``allow_large`` lifts these, except the hard ceilings of :data:`HARD_LIMITS` that protect the
 machine itself (a grid whose case list alone would not fit in memory).
 
-Harmonic counts are capped at :data:`bearing_cy.analysis.MAX_HARMONICS` (the band builder's
+Harmonic counts are capped at :data:`bearing_cy.signals.spectra.MAX_HARMONICS` (the band builder's
 cap; a sweep's ``--harmonics`` is checked against it): however slow the shaft, fault lines are
 labelled up to that harmonic (at 1 rpm, 500 Hz would hold ~10^4 BPFO harmonics).
 """
@@ -103,7 +103,7 @@ def check_limit(name, value, what, *, allow_large=False, hint="", limit=None):
 
     Examples
     --------
-    >>> from bearing_cy.limits import check_limit, TooLargeError
+    >>> from bearing_cy.plumbing.limits import check_limit, TooLargeError
     >>> check_limit("cases", 12, "the grid")
     12
     >>> try:
@@ -135,7 +135,7 @@ def grid_size(axes) -> int:
 
     Examples
     --------
-    >>> from bearing_cy.limits import grid_size
+    >>> from bearing_cy.plumbing.limits import grid_size
     >>> grid_size({"load_kg": [0, 12, 22, 32], "width_mm": [0.3, 0.5], "race": "outer"})
     8
     """

@@ -1,4 +1,4 @@
-"""Tests of bearing_cy.analysis against references that do not come from the code itself:
+"""Tests of bearing_cy.signals.spectra against references that do not come from the code itself:
 known sinusoid amplitudes, known tone frequencies, hand-computed band tables, synthetic
 bearing signals whose fault frequency is known, and a brute-force peak attribution."""
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import bearing_cy.analysis as analysis
-from bearing_cy.analysis import (
+import bearing_cy.signals.spectra as analysis
+from bearing_cy.signals.spectra import (
     Band,
     amplitude_spectrum,
     analyze_signal,
@@ -533,7 +533,7 @@ def test_docstring_examples_run():
 def test_line_amplitude_without_scalloping_less_the_noise():
     # a sinusoid of amplitude 0.3 half-way between two bins (hann peak reads 0.85 x 0.3) in
     # white noise: the main lobe's power less the floor gives 0.3 back
-    from bearing_cy.analysis import amplitude_spectrum, line_amplitude
+    from bearing_cy.signals.spectra import amplitude_spectrum, line_amplitude
     fs, n = 1000.0, 4000
     t = np.arange(n) / fs
     x = 0.3 * np.sin(2 * np.pi * 100.125 * t) + np.random.default_rng(4).normal(0.0, 0.2, n)
@@ -546,7 +546,7 @@ def test_line_amplitude_without_scalloping_less_the_noise():
 def test_a_sideband_needs_its_carrier():
     # 2xB +- 1 present with their carrier: kept; 3xB + 1 alone (its carrier searched, absent): not
     # that family's line
-    from bearing_cy.analysis import peak_table
+    from bearing_cy.signals.spectra import peak_table
     f = np.arange(0.0, 400.0, 1.0)
     A = np.full_like(f, 0.01)
     A[[200, 190, 210, 310]] = [1.0, 0.5, 0.5, 0.5]

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import pytest
 
-from bearing_cy._io import (LOCK_NAME, MARKER, AtomicTarget, OutputExistsError, OutputLock,
+from bearing_cy.plumbing.output import (LOCK_NAME, MARKER, AtomicTarget, OutputExistsError, OutputLock,
                             OutputLockedError, atomic_path, atomic_write, claim_output_dir,
                             is_ours)
 from tests.conftest import char_device
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _listing(d):
@@ -203,7 +203,7 @@ def test_second_holder_is_refused_with_the_first_named(tmp_path):
 _HOLDER = textwrap.dedent("""
     import sys, time
     sys.path.insert(0, {root!r})
-    from bearing_cy._io import OutputLock
+    from bearing_cy.plumbing.output import OutputLock
     lock = OutputLock(sys.argv[1], "holder").acquire()
     print("locked", flush=True)
     time.sleep(120)
@@ -247,7 +247,7 @@ def test_forked_children_do_not_keep_the_lock(tmp_path):
         assert os.read(r, 1) == b"x"
         # the parent "dies": its descriptor closes without an unlock (as the kernel does on
         # SIGKILL); the child lives on
-        import bearing_cy._io as io_
+        import bearing_cy.plumbing.output as io_
         io_._HELD_FDS.discard(lock.fd)
         os.close(lock.fd)
         lock.fd = None

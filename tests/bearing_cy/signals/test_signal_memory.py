@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 _READ = textwrap.dedent("""
     import sys, json
     sys.path.insert(0, {root!r})
     import numpy as np
-    from bearing_cy.signals import load_signal
+    from bearing_cy.signals.readers import load_signal
     hwm = lambda: [int(l.split()[1]) for l in open("/proc/self/status")
                    if l.startswith("VmHWM")][0] / 1024
     before = hwm()
@@ -47,8 +47,8 @@ def test_a_large_csv_is_read_by_blocks(tmp_path):
 
 def test_an_analysis_above_the_memory_limit_is_refused_before_reading(tmp_path, monkeypatch,
                                                                      capsys):
-    import bearing_cy.limits as limits
-    import bearing_cy.signals as signals
+    import bearing_cy.plumbing.limits as limits
+    import bearing_cy.signals.readers as signals
     from studies.cli import main
     np.savetxt(tmp_path / "s.csv", np.random.default_rng(0).normal(size=20000))
     monkeypatch.setitem(limits.LIMITS, "memory", 1e6)

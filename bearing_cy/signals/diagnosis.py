@@ -13,9 +13,9 @@ The chain (docs/diagnostics.md):
    1/3-binary tree of quasi-analytic filters; the spectral kurtosis of each band's complex
    envelope; the band of largest kurtosis wins (an explicit band overrides it);
 3. the squared envelope spectrum (SES) of that band
-   (:func:`bearing_cy.analysis.envelope_spectrum` with ``squared=True``);
-4. its significant lines, labelled (:func:`bearing_cy.analysis.peak_table` over
-   :func:`bearing_cy.analysis.spectrum_bands`: harmonics as far as the band allows,
+   (:func:`bearing_cy.signals.spectra.envelope_spectrum` with ``squared=True``);
+4. its significant lines, labelled (:func:`bearing_cy.signals.spectra.peak_table` over
+   :func:`bearing_cy.signals.spectra.spectrum_bands`: harmonics as far as the band allows,
    BPFI +- 1, 2 fr, BSF +- FTF);
 5. the verdict (:func:`diagnose`): ``fault`` in ``outer, inner, ball, cage, none`` with the
    evidence per family and a confidence ``clear / partial / not diagnosable`` by the rule of
@@ -35,10 +35,10 @@ from typing import Optional
 import numpy as np
 from scipy import signal as _sig
 
-from ._validate import positive_freq as _positive_freq
-from ._validate import positive_rate as _positive_rate
-from ._validate import signal_1d as _signal_1d
-from .analysis import (_check_band, _check_prominence, amplitude_spectrum, band_analytic,
+from ..plumbing.validate import positive_freq as _positive_freq
+from ..plumbing.validate import positive_rate as _positive_rate
+from ..plumbing.validate import signal_1d as _signal_1d
+from .spectra import (_check_band, _check_prominence, amplitude_spectrum, band_analytic,
                        envelope_spectrum, line_amplitude, line_floor, peak_table, spectrum_bands)
 
 __all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "RHO_MAX", "IMPACT_RATIO_MIN",
@@ -152,7 +152,7 @@ def sk_threshold(m, z=SK_Z_CRIT, real=False) -> float:
 
 def band_kurtosis(x, fs, band, order=4):
     """Spectral kurtosis of the complex envelope of ``x`` in ``band`` (Hz), the
-    Butterworth band-pass of :func:`bearing_cy.analysis.envelope_spectrum`; returns
+    Butterworth band-pass of :func:`bearing_cy.signals.spectra.envelope_spectrum`; returns
     ``(K, m)`` with ``m`` the equivalent number of independent envelope samples
     ``N (hi - lo) / (fs / 2)``.
 
@@ -455,7 +455,7 @@ class Diagnosis:
         ``kurtogram`` or ``given``.
     prewhitened : bool
     lines : list of dict
-        Significant labelled lines of the SES (:func:`bearing_cy.analysis.peak_table`).
+        Significant labelled lines of the SES (:func:`bearing_cy.signals.spectra.peak_table`).
     f, A : ndarray
         The squared envelope spectrum (0-pk, signal units squared) up to ``fmax``.
     kurtogram : Kurtogram or None
@@ -678,7 +678,7 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     prewhiten : bool, optional, keyword-only
         Cepstral pre-whitening first (:func:`cepstral_prewhiten`).
     prominence_db : float, optional, keyword-only
-        Significance of a line (:func:`bearing_cy.analysis.peak_table`, default 14 dB).
+        Significance of a line (:func:`bearing_cy.signals.spectra.peak_table`, default 14 dB).
     fmax : float, optional, keyword-only
         Highest frequency of the SES searched, Hz (default ``min(fs / 2, 5 BPFI)``).
     nlevel, min_bandwidth : optional, keyword-only

@@ -1,5 +1,5 @@
-"""bearing_cy.diagnosis on signals whose truth is known: hand-computed kurtoses, the tree's
-bands, and synthetic bearing records (tests/bearing_cy/synth.py) swept in SNR and masked by
+"""bearing_cy.signals.diagnosis on signals whose truth is known: hand-computed kurtoses, the tree's
+bands, and synthetic bearing records (tests/bearing_cy/signals/synth.py) swept in SNR and masked by
 noise and a gear tone. The detection thresholds measured with scripts/diagnostics_sweep.py
 (docs/diagnostics.md): every family was diagnosed right in 5 of 5 records from -8 dB SNR up;
 these tests sit 4 dB above that, and 4 to 12 dB below it, where the verdict must be 'none'
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-import bearing_cy.diagnosis as diagnosis
-from bearing_cy.diagnosis import (
+import bearing_cy.signals.diagnosis as diagnosis
+from bearing_cy.signals.diagnosis import (
     band_kurtosis,
     cepstral_prewhiten,
     diagnose,

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 _PARENT = textwrap.dedent("""
     import os, sys, time, multiprocessing as mp
     sys.path.insert(0, {root!r})
-    from bearing_cy._proc import worker_init, sigterm_as_interrupt
+    from bearing_cy.plumbing.proc import worker_init, sigterm_as_interrupt
 
     def child(init):
         if init:

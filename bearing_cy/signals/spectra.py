@@ -2,7 +2,7 @@
 
 Plain numpy in, numpy out; SI units (s, Hz, m/s) unless a name says otherwise
 (``velocity_spectrum_mm_s``).  Nothing here imports the compiled model, so the
-module can analyse measured signals (see :mod:`bearing_cy.signals`) on its own.
+module can analyse measured signals (see :mod:`bearing_cy.signals.readers`) on its own.
 
 The chain follows MODEL.md D8/D9:
 
@@ -19,7 +19,7 @@ The chain follows MODEL.md D8/D9:
    stronger line; :func:`analyze_signal` does 3 and 4 in one call.
 
 The verdict (which fault, with what evidence and confidence) and the band selection by the
-fast kurtogram are in :mod:`bearing_cy.diagnosis`.
+fast kurtogram are in :mod:`bearing_cy.signals.diagnosis`.
 """
 
 from __future__ import annotations
@@ -34,9 +34,9 @@ import numpy as np
 from scipy import ndimage as _ndi
 from scipy import signal as _sig
 
-from ._validate import positive_freq as _positive_freq
-from ._validate import positive_rate as _positive_rate
-from ._validate import signal_1d as _signal_1d
+from ..plumbing.validate import positive_freq as _positive_freq
+from ..plumbing.validate import positive_rate as _positive_rate
+from ..plumbing.validate import signal_1d as _signal_1d
 
 __all__ = [
     "Band",
@@ -467,7 +467,7 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann", *, squared=False
 
 def band_analytic(x, fs, band, order=4):
     """The analytic signal of ``x`` band-passed to ``band``: the complex envelope that
-    :func:`envelope_spectrum` and the diagnosis (:mod:`bearing_cy.diagnosis`) read.
+    :func:`envelope_spectrum` and the diagnosis (:mod:`bearing_cy.signals.diagnosis`) read.
 
     Zero-phase Butterworth band-pass (:func:`scipy.signal.sosfiltfilt`; a band from
     0 Hz is a low-pass, one up to ``fs / 2`` a high-pass, ``(0, fs / 2)`` the whole
@@ -1078,7 +1078,7 @@ def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1,
     """Envelope spectrum of ``x`` and its significant lines labelled with the fault bands.
 
     (The verdict, with the band chosen by the kurtogram, is
-    :func:`bearing_cy.diagnosis.diagnose`.)
+    :func:`bearing_cy.signals.diagnosis.diagnose`.)
 
     Parameters
     ----------

@@ -124,7 +124,7 @@ def reject_unknown_fields(cls):
     return cls
 
 
-# ---- signals (bearing_cy.analysis): everything wrong with a rate or a signal is a ValueError
+# ---- signals (bearing_cy.signals.spectra): everything wrong with a rate or a signal is a ValueError
 def _positive_hz(value, name, what):
     msg = f"{name} must be {what} in Hz, a finite number > 0; got {value!r}"
     try:

@@ -118,7 +118,7 @@ class AtomicTarget:
     Examples
     --------
     >>> import os, tempfile
-    >>> from bearing_cy._io import AtomicTarget
+    >>> from bearing_cy.plumbing.output import AtomicTarget
     >>> d = tempfile.mkdtemp()
     >>> a = AtomicTarget(os.path.join(d, "x.txt"))
     >>> _ = open(a.write_path, "w").write("hi")
@@ -193,7 +193,7 @@ def atomic_path(path, *, keep_suffix=True, mkdir=True):
     Examples
     --------
     >>> import os, tempfile, numpy as np
-    >>> from bearing_cy._io import atomic_path
+    >>> from bearing_cy.plumbing.output import atomic_path
     >>> d = tempfile.mkdtemp()
     >>> with atomic_path(os.path.join(d, "a.npy")) as tmp:
     ...     np.save(tmp, np.arange(3))
@@ -217,7 +217,7 @@ def atomic_write(path, mode="w", **open_kw):
     Examples
     --------
     >>> import os, tempfile
-    >>> from bearing_cy._io import atomic_write
+    >>> from bearing_cy.plumbing.output import atomic_write
     >>> p = os.path.join(tempfile.mkdtemp(), "x.json")
     >>> with atomic_write(p) as fh:
     ...     _ = fh.write("{}")
@@ -332,7 +332,7 @@ def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
     Examples
     --------
     >>> import os, tempfile
-    >>> from bearing_cy._io import claim_output_dir, OutputExistsError
+    >>> from bearing_cy.plumbing.output import claim_output_dir, OutputExistsError
     >>> d = tempfile.mkdtemp()
     >>> _ = open(os.path.join(d, "thesis.txt"), "w").write("mine")
     >>> try:
@@ -437,7 +437,7 @@ class OutputLock:
     Examples
     --------
     >>> import tempfile
-    >>> from bearing_cy._io import OutputLock, OutputLockedError
+    >>> from bearing_cy.plumbing.output import OutputLock, OutputLockedError
     >>> d = tempfile.mkdtemp()
     >>> with OutputLock(d):
     ...     try:

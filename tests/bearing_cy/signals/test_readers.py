@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.io import savemat
 
-import bearing_cy.signals as signals
-from bearing_cy.signals import Signal, load_signal
+import bearing_cy.signals.readers as signals
+from bearing_cy.signals.readers import Signal, load_signal
 
 
 @pytest.fixture

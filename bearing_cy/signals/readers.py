@@ -140,7 +140,7 @@ def _pick_named_scalar(mapping: dict, names) -> Optional[float]:
 
 
 # --------------------------------------------------------------------------- csv
-# bearing_cy._csv: parsed by numpy in blocks, only the wanted columns kept
+# bearing_cy.signals._csv: parsed by numpy in blocks, only the wanted columns kept
 
 
 # --------------------------------------------------------------------------- npy / npz
