@@ -31,6 +31,7 @@ cdef enum:
     MAXG = 2 * MAXR  # most root functions (window + centre)
     MAXN = 4 + 4 * MAXB   # most states: 2 (2 + nb) mechanical + 2 nb film
     MAXT = 448       # most nodes of a film table
+    MAXW = 4         # most sinusoids of the cage wander and of each ball's pocket wander
 
 cdef enum Race:
     INNER = 0
@@ -41,6 +42,10 @@ cdef enum Coupling:
     SERIES = 1       # Hertz spring in series with the film element k_EHL || c_EHL (state z)
     PAPER = 2        # paper's eq. 17: (K_H + k_EHL) delta^1.5, N-mm units
     LEGACY = 3       # first implementation: series springs, c_EHL across the whole approach
+
+cdef enum DefectKind:
+    ON_RACE = 0      # a race defect: ball i's angle against the defect centre
+    ON_BALL = 1      # a ball defect's window at one contact: ball d_ball's spin (MODEL.md D14)
 
 cdef enum Profile:
     STEP = 0         # the paper's rectangle: psi appears/vanishes at the edges
@@ -78,6 +83,18 @@ ctypedef struct Params:
     double f_centrifugal           # outward force on each ball, N
     double unb_force, unb_phase    # unbalance m e omega_s^2 (N) and phase (rad)
     double omega_s, omega_c, theta0
+    # slip (MODEL.md D13, bearing_cy.kinematics): theta_i = theta0 + omega_k t + sum_j
+    # wc_a sin(wc_w t + wc_p) + 2 pi i / nb + sum_j wb_a[i, j] sin(wb_w[i, j] t + wb_p[i, j]);
+    # slip_on = 0: the paper's theta0 + omega_c t + 2 pi i / nb, evaluated as before
+    int slip_on
+    double omega_k                 # mean cage speed omega_c (1 - s), rad/s
+    int nwc, nwb
+    double wc_a[MAXW]
+    double wc_w[MAXW]
+    double wc_p[MAXW]
+    double wb_a[MAXB * MAXW]
+    double wb_w[MAXB * MAXW]
+    double wb_p[MAXB * MAXW]
     double cstep, sstep            # cos, sin of the ball spacing 2 pi / nb
     double chstep, shstep          # cos, sin of half of it (the root functions' half-angles)
     int coupling
@@ -101,6 +118,11 @@ ctypedef struct Params:
     double d_depth[MAXD]           # depth, m (caps the path)
     double d_R[MAXD]               # radius of the defective race at the contact, m
     double d_w[MAXD]               # angular speed of the balls relative to the defect, rad/s
+    int d_kind[MAXD]               # ON_RACE or ON_BALL
+    int d_ball[MAXD]               # ON_BALL: the pitted ball
+    int d_src[MAXD]                # index of the scenario's defect (a ball defect has two)
+    double d_rho[MAXD]             # ON_BALL: spin per radian of orbit, (D + d) / d
+    double d_th0[MAXD]             # ON_BALL: the ball's angle at t = 0, rad
     # modes: inside[i * nd + k] = 1 while ball i is inside defect k; side[i * nd + k] = +1 or -1,
     # the sign of the angle from the defect centre on the branch in use (ball path: which edge
     # is nearer). The RHS trusts them; the integrators set them (RK4 from the geometry at every
@@ -115,6 +137,7 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
 cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
                          const Params* p) noexcept nogil
 cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil
+cdef void ball_angles(double t, const Params* p, double* th, double* w) noexcept nogil
 cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil
 
 cdef class Kernel:

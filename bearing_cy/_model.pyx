@@ -401,18 +401,84 @@ cdef inline double _wrap(double a) noexcept nogil:
     return a - 2.0 * M_PI * nearbyint(a / (2.0 * M_PI))
 
 
-cdef inline double _delta(double t, int i, int k, const Params* p) noexcept nogil:
-    # unwrapped angle of ball i from the centre of defect k
-    cdef double dlt = p.theta0 + p.omega_c * t + 2.0 * M_PI * i / p.nb - p.d_angle[k]
+cdef void ball_angles(double t, const Params* p, double* th, double* w) noexcept nogil:
+    """theta_i(t) (rad, unwrapped) of every ball into th, and (w != NULL) its rate (rad/s):
+    with slip the cage's mean speed and wander plus each ball's pocket wander (MODEL.md D13,
+    bearing_cy.kinematics); without, the paper's theta0 + omega_c t + 2 pi i / nb."""
+    cdef int i, j, r
+    cdef double base, rate, x
+    if not p.slip_on:
+        base = p.theta0 + p.omega_c * t
+        for i in range(p.nb):
+            th[i] = base + 2.0 * M_PI * i / p.nb
+            if w != NULL:
+                w[i] = p.omega_c
+        return
+    base = p.theta0 + p.omega_k * t
+    rate = p.omega_k
+    for j in range(p.nwc):
+        x = p.wc_w[j] * t + p.wc_p[j]
+        base += p.wc_a[j] * sin(x)
+        if w != NULL:
+            rate += p.wc_a[j] * p.wc_w[j] * cos(x)
+    for i in range(p.nb):
+        th[i] = base + 2.0 * M_PI * i / p.nb
+        if w != NULL:
+            w[i] = rate
+        for j in range(p.nwb):
+            r = i * p.nwb + j
+            x = p.wb_w[r] * t + p.wb_p[r]
+            th[i] += p.wb_a[r] * sin(x)
+            if w != NULL:
+                w[i] += p.wb_a[r] * p.wb_w[r] * cos(x)
+
+
+cdef inline double _delta_th(double t, double th, int i, int k, const Params* p) noexcept nogil:
+    # unwrapped angle of ball i (at angle th) from the centre of defect k; for a ball defect,
+    # the spin angle of the pitted ball from the centre of that window (its contact)
+    cdef double dlt
+    if p.d_kind[k] == ON_BALL:
+        return p.d_rho[k] * (th - p.d_th0[k]) - p.d_angle[k]
+    dlt = th - p.d_angle[k]
     if p.d_race[k] == INNER:
         dlt -= p.omega_s * t
     return dlt
 
 
-cdef inline void ball_psi(double t, const Params* p, int i, double* psi_in, double* psi_out,
-                          double* dpsi_in, double* dpsi_out) noexcept nogil:
-    # extra deflection of ball i from the defects it is inside (the deepest one counts), and
-    # its rate (ball path only; the rectangle's is zero between its edges)
+cdef inline double _rate(double w, int k, const Params* p) noexcept nogil:
+    # d Delta / dt of a ball whose angle turns at w, against defect k
+    if not p.slip_on:
+        return p.d_w[k]
+    if p.d_kind[k] == ON_BALL:
+        return p.d_rho[k] * w
+    return w - (p.omega_s if p.d_race[k] == INNER else 0.0)
+
+
+cdef inline double psi_ball(int race, double R, double rb, double phi,
+                            double* dpsi) noexcept nogil:
+    """Approach (m) of a race of radius R (outer: concave, inner: convex) into a pit on a ball
+    of radius rb whose nearer edge is at angle phi (on the ball) from the contact, and
+    d psi / d phi: the construction of psi_curved with the ball as the pitted body,
+    outer: rb (1 - cos phi) - (R - sqrt(R^2 - rb^2 sin^2 phi)); inner: rb (1 - cos phi) +
+    R - sqrt(R^2 - rb^2 sin^2 phi) (MODEL.md D14)."""
+    cdef double sh = sin(0.5 * phi), ch = cos(0.5 * phi)
+    cdef double s = 2.0 * sh * ch, c = 1.0 - 2.0 * sh * sh
+    cdef double a = R * R - rb * rb * s * s, S, v
+    S = sqrt(a) if a > 0.0 else 0.0
+    v = rb * rb * s * s / (R + S)
+    if race == OUTER:
+        dpsi[0] = rb * s - (rb * rb * s * c / S if S > 0.0 else 0.0)
+        return 2.0 * rb * sh * sh - v
+    dpsi[0] = rb * s + (rb * rb * s * c / S if S > 0.0 else 0.0)
+    return 2.0 * rb * sh * sh + v
+
+
+cdef inline void ball_psi(double t, const Params* p, int i, double th, double w,
+                          double* psi_in, double* psi_out, double* dpsi_in,
+                          double* dpsi_out) noexcept nogil:
+    # extra deflection of ball i (at angle th, turning at w) from the defects it is inside (the
+    # deepest one counts), and its rate (ball path only; the rectangle's is zero between its
+    # edges)
     cdef int k, r
     cdef double v, dv, phi, dphi
     psi_in[0] = 0.0
@@ -429,13 +495,16 @@ cdef inline void ball_psi(double t, const Params* p, int i, double* psi_in, doub
         else:
             # the nearer edge is at phi = h - side * Delta (the branch of this side, continued
             # smoothly past the centre until the integrator flips it there)
-            phi = p.d_half[k] - p.side[r] * _wrap(_delta(t, i, k, p))
-            v = psi_curved(p.d_race[k], p.d_R[k], p.rb, phi, &dphi)
+            phi = p.d_half[k] - p.side[r] * _wrap(_delta_th(t, th, i, k, p))
+            if p.d_kind[k] == ON_BALL:
+                v = psi_ball(p.d_race[k], p.d_R[k], p.rb, phi, &dphi)
+            else:
+                v = psi_curved(p.d_race[k], p.d_R[k], p.rb, phi, &dphi)
             if v >= p.d_depth[k]:
                 v = p.d_depth[k]          # the ball touches the bottom
                 dv = 0.0
             else:
-                dv = -p.side[r] * p.d_w[k] * dphi
+                dv = -p.side[r] * _rate(w, k, p) * dphi
         if p.d_race[k] == INNER:
             if v > psi_in[0]:
                 psi_in[0] = v
@@ -448,7 +517,12 @@ cdef inline void ball_psi(double t, const Params* p, int i, double* psi_in, doub
 cdef int geometric_side(double t, int i, int k, const Params* p) noexcept nogil:
     """Sign of the wrapped angle of ball i from the centre of defect k at t; exactly at the
     centre, the side the ball moves into."""
-    cdef double a = _wrap(_delta(t, i, k, p))
+    cdef double th[MAXB]
+    cdef double a
+    ball_angles(t, p, th, NULL)
+    if p.d_kind[k] == ON_BALL and i != p.d_ball[k]:
+        return 1
+    a = _wrap(_delta_th(t, th[i], i, k, p))
     if a > 0.0:
         return 1
     if a < 0.0:
@@ -470,12 +544,20 @@ cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil:
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil:
     # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
     # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
-    # centre and nowhere else (it is +-1 opposite the defect)
+    # centre and nowhere else (it is +-1 opposite the defect). A ball defect's windows belong
+    # to its ball: for every other ball they are the constants -1 (outside) and 1.
     cdef int i, k, nw = p.nb * p.nd
     cdef double s
+    cdef double th[MAXB]
+    ball_angles(t, p, th, NULL)
     for i in range(p.nb):
         for k in range(p.nd):
-            s = sin(0.5 * _delta(t, i, k, p))
+            if p.d_kind[k] == ON_BALL and i != p.d_ball[k]:
+                g[i * p.nd + k] = -1.0
+                if p.profile == PATH:
+                    g[nw + i * p.nd + k] = 1.0
+                continue
+            s = sin(0.5 * _delta_th(t, th[i], i, k, p))
             g[i * p.nd + k] = p.d_s2[k] - s * s
             if p.profile == PATH:
                 g[nw + i * p.nd + k] = s
@@ -487,14 +569,20 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
     cdef int i
     cdef double Xs = y[0], Xh = y[1], Vs = y[2 + nb], Vh = y[3 + nb]
     cdef double th = p.theta0 + p.omega_c * t
+    cdef double thv[MAXB]
+    cdef double wv[MAXB]
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out, Fi, Fo, a, b
     cdef double zdi, zdo
     cdef double sum_s = 0.0, sum_h = 0.0
     cdef bint film = p.coupling == SERIES
+    ball_angles(t, p, thv, wv)
     for i in range(nb):
-        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        if p.slip_on:
+            c = cos(thv[i])
+            s = sin(thv[i])
+        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[2 + i] - half_pd * (1.0 - c) - psi_in
         d_out = y[2 + i] - Xh * c - psi_out
         # approach rates along the contact normal, with the race surface's own motion
@@ -803,6 +891,8 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
     cdef int nb = p.nb, m = 2 + nb, i
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
+    cdef double thv[MAXB]
+    cdef double wv[MAXB]
     cdef double c = cos(th), s = sin(th), ct, Cr
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
@@ -812,8 +902,12 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
     cdef double cc[MAXB]
     cdef double rr[MAXB]
     cdef QBall b
+    ball_angles(t, p, thv, wv)
     for i in range(nb):
-        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        if p.slip_on:
+            c = cos(thv[i])
+            s = sin(thv[i])
+        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         Cr = half_pd * (1.0 - c)
         # the inner contact opens at q = A, the outer at q = B: Delta = A - B
         A = Xs * c - Cr - psi_in
@@ -900,6 +994,8 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
     cdef int nb = p.nb, n = p.n, i, j
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
+    cdef double thv[MAXB]
+    cdef double wv[MAXB]
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, w, gs, gh, c2
@@ -916,8 +1012,12 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
     J[2 * n + 2] = -p.Cs
     J[1 * n + 3] = -p.Kh
     J[3 * n + 3] = -p.Ch
+    ball_angles(t, p, thv, wv)
     for i in range(nb):
-        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        if p.slip_on:
+            c = cos(thv[i])
+            s = sin(thv[i])
+        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
         Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
         f = p.f_centrifugal - p.g_ball * c
@@ -984,6 +1084,8 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     cdef int iXs = 0, iXh = 1, iVs = m, iVh = m + 1, aS = m, aH = m + 1
     cdef double Xs = y[0], Xh = y[1], Vs = y[m], Vh = y[m + 1]
     cdef double th = p.theta0 + p.omega_c * t
+    cdef double thv[MAXB]
+    cdef double wv[MAXB]
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
@@ -1001,11 +1103,15 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     J[iXh * n + aH] = -p.Kh / p.Mh
     J[iVh * n + aH] = -p.Ch / p.Mh
     ei = eo = 0.0
+    ball_angles(t, p, thv, wv)
     for i in range(nb):
         iq = 2 + i
         iv = m + 2 + i
         ia = m + 2 + i
-        ball_psi(t, p, i, &psi_in, &psi_out, &dpsi_in, &dpsi_out)
+        if p.slip_on:
+            c = cos(thv[i])
+            s = sin(thv[i])
+        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[iq] - half_pd * (1.0 - c) - psi_in
         d_out = y[iq] - Xh * c - psi_out
         dd_in = Vs * c - y[iv] - dpsi_in
@@ -1129,6 +1235,7 @@ cdef class Kernel:
 
     def __init__(self, dict params):
         cdef int k
+        cdef double th0[MAXB]
         nb = int(params["nb"])
         defects = list(params.get("defects", ()))
         if not 1 <= nb <= MAXB:
@@ -1165,6 +1272,22 @@ cdef class Kernel:
         p.omega_s = params["omega_s"]
         p.omega_c = params["omega_c"]
         p.theta0 = params.get("theta0", 0.0)
+        slip = dict(params.get("slip") or {})
+        p.slip_on = 1 if slip.get("on", False) else 0
+        p.omega_k = float(slip.get("omega", p.omega_c))
+        p.nwc = p.nwb = 0
+        if p.slip_on:
+            cage = np.asarray(slip["cage"], dtype=float).reshape(3, -1)
+            nwb = int(slip["n_pocket"])
+            pocket = np.asarray(slip["pocket"], dtype=float).reshape(3, nb * nwb)
+            if cage.shape[1] > MAXW or nwb > MAXW:
+                raise ValueError(f"slip: at most {MAXW} sinusoids in the cage and pocket wander")
+            p.nwc = cage.shape[1]
+            p.nwb = nwb
+            for k in range(p.nwc):
+                p.wc_a[k], p.wc_w[k], p.wc_p[k] = cage[0, k], cage[1, k], cage[2, k]
+            for k in range(nb * nwb):
+                p.wb_a[k], p.wb_w[k], p.wb_p[k] = pocket[0, k], pocket[1, k], pocket[2, k]
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
         p.chstep = np.cos(np.pi / nb)
@@ -1202,12 +1325,30 @@ cdef class Kernel:
             p.d_psi[k] = d["psi"]
             p.d_depth[k] = d.get("depth", d["psi"])
             p.d_R[k] = d.get("R", 0.0)
-            p.d_w[k] = p.omega_c - (p.omega_s if p.d_race[k] == INNER else 0.0)
+            p.d_src[k] = int(d.get("source", k))
+            if d.get("kind", "race") == "ball":
+                p.d_kind[k] = ON_BALL
+                p.d_ball[k] = int(d["ball"])
+                if not 0 <= p.d_ball[k] < nb:
+                    raise ValueError(f"defect ball = {p.d_ball[k]}: accepted range [0, {nb - 1}]")
+                p.d_rho[k] = d["rho"]
+                p.d_th0[k] = p.theta0 + 2.0 * M_PI * p.d_ball[k] / nb
+                p.d_w[k] = p.d_rho[k] * p.omega_c
+            else:
+                p.d_kind[k] = ON_RACE
+                p.d_ball[k] = -1
+                p.d_rho[k] = 0.0
+                p.d_th0[k] = 0.0
+                p.d_w[k] = p.omega_c - (p.omega_s if p.d_race[k] == INNER else 0.0)
         if p.profile == PATH:
             for k, d in enumerate(defects):
                 if not (p.d_R[k] > 0.0 and p.rb > 0.0):
                     raise ValueError("the ball path needs the race radius 'R' of every defect "
                                      "and the ball radius 'rb' (m)")
+        ball_angles(0.0, p, th0, NULL)
+        for k in range(p.nd):
+            if p.d_kind[k] == ON_BALL:
+                p.d_th0[k] = th0[p.d_ball[k]]
         for k in range(MAXR):
             p.inside[k] = 0
             p.side[k] = 1
@@ -1391,11 +1532,37 @@ cdef class Kernel:
         psi_in, psi_out (m), dpsi_in, dpsi_out (m/s)."""
         out = np.zeros((4, self.p.nb))
         cdef double a, b, c, d
+        cdef double th[MAXB]
+        cdef double w[MAXB]
         cdef int i
+        ball_angles(t, &self.p, th, w)
         for i in range(self.p.nb):
-            ball_psi(t, &self.p, i, &a, &b, &c, &d)
+            ball_psi(t, &self.p, i, th[i], w[i], &a, &b, &c, &d)
             out[0, i], out[1, i], out[2, i], out[3, i] = a, b, c, d
         return out[0], out[1], out[2], out[3]
+
+    def ball_angles(self, t):
+        """Ball angles theta_i(t) (rad, unwrapped) and their rates (rad/s) as the kernel
+        evaluates them: two arrays of shape t.shape + (nb,) (MODEL.md D13)."""
+        tt = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=np.float64)).ravel())
+        cdef int m = tt.shape[0], j, i, nb = self.p.nb
+        th = np.empty((m, nb))
+        w = np.empty((m, nb))
+        cdef double a[MAXB]
+        cdef double b[MAXB]
+        for j in range(m):
+            ball_angles(tt[j], &self.p, a, b)
+            for i in range(nb):
+                th[j, i] = a[i]
+                w[j, i] = b[i]
+        shape = np.shape(t) + (nb,)
+        return th.reshape(shape), w.reshape(shape)
+
+    @property
+    def defect_source(self):
+        """Index, in the scenario's defects, of each kernel defect (a ball defect has two
+        windows: its outer and its inner contact), int array (nd,)."""
+        return np.array([self.p.d_src[k] for k in range(self.p.nd)], dtype=int)
 
     def contact_force(self, str race, double delta, double ddelta=0.0):
         """One contact's force law: (F, dF/d delta, dF/d delta_dot) at approach delta (m).

@@ -223,6 +223,16 @@ class Options:
         model's (docs/performance.md). Use it for trends, screening sweeps and datasets, not
         where a percent matters; it
         needs ``dry_damping`` "tangent" or "none" and, lubricated, the film element.
+    slip : float
+        D13, a fraction in [0, 0.05] (default 0.01, the measured level). The cage runs at
+        omega_c (1 - slip) with a slow, smooth random wander of its speed, and each ball wanders
+        smoothly in its pocket (bounded by the pocket clearance), scaled so that the spacing of
+        the impacts jitters by about ``slip`` (std / mean; Randall & Antoni 2001: 1-2 %, a CWRU
+        outer-race record: 1.04 %): :mod:`bearing_cy.kinematics`. 0: the paper's prescribed
+        kinematics, theta_i = theta_0 + omega_c t + 2 pi i / N_b, exactly.
+    seed : int
+        D13: the seed of the slip's random wander (default 0; [0, 2^32 - 1]): a run is
+        reproducible from it. Ignored with ``slip = 0``.
 
     Examples
     --------
@@ -244,6 +254,8 @@ class Options:
     rig_damping: str = "paper"
     zeta: float = 0.02
     balls: str = "dynamic"
+    slip: float = 0.01
+    seed: int = 0
 
     def __post_init__(self):
         check_choice("options.housing", self.housing, HOUSINGS)
@@ -261,6 +273,11 @@ class Options:
         check_choice("options.rig_damping", self.rig_damping, RIG_DAMPING)
         check_real("options.zeta", self.zeta, "", 0.0, 0.5)
         check_choice("options.balls", self.balls, BALLS)
+        check_real("options.slip", self.slip, "fraction of the cage speed", 0.0, 0.05)
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, (int, __import__("numpy").integer))
+                or not 0 <= self.seed < 2 ** 32):
+            raise ValueError(f"options.seed (slip's random seed) = {self.seed!r}: an integer, "
+                             f"accepted range [0, 4294967295]")
         if self.balls == "quasistatic" and self.dry_damping not in QUASISTATIC_DAMPING:
             raise ValueError(f"options.balls = 'quasistatic' needs options.dry_damping in "
                              f"{QUASISTATIC_DAMPING} (the same damping ratio on both contacts of "
@@ -356,6 +373,10 @@ class Scenario:
             if not isinstance(d, Defect):
                 raise TypeError(f"defects must hold Defect objects, got {type(d).__name__}")
             d.check_fits(self.bearing)
+        n_win = sum(2 if d.on_ball else 1 for d in defects)
+        if n_win > 8:
+            raise ValueError(f"defects: at most 8 defect windows per bearing (a ball defect "
+                             f"takes two, one at each race), got {n_win}")
         object.__setattr__(self, "defects", defects)
         check_real("unbalance", self.unbalance, "kg m", 0.0, 10.0)
         check_real("unbalance_phase", self.unbalance_phase, "rad", -2 * math.pi, 2 * math.pi)
@@ -604,9 +625,9 @@ class Scenario:
             "unb_force": self.unbalance * self.speed ** 2, "unb_phase": self.unbalance_phase,
             "omega_s": self.speed, "omega_c": self.omega_c, "theta0": self.theta0,
             "profile": opt.defect_profile, "rb": 0.5 * b.d, "balls": opt.balls,
-            "defects": [{"race": d.race, "angle": d.angle, "half_angle": d.half_angle(b),
-                         "psi": d.psi(b), "depth": d.depth, "R": d.race_radius(b)}
-                        for d in self.defects],
+            "defects": [w for j, d in enumerate(self.defects)
+                        for w in d.kernel_windows(b, source=j)],
+            "slip": self.kinematics().kernel_params(),
         }
         if not self.lubricated or opt.film_coupling == "series":
             # the D4 law: on dry contacts, and across the whole approach of film elements
@@ -651,6 +672,12 @@ class Scenario:
                 p[tag] = f
         _check_finite(p)
         return p
+
+    def kinematics(self):
+        """The ball angles of this scenario, with its slip (:class:`bearing_cy.kinematics.
+        Kinematics`, MODEL.md D13)."""
+        from .kinematics import Kinematics
+        return Kinematics.from_scenario(self)
 
     def kernel(self):
         """The compiled :class:`bearing_cy._model.Kernel` of this scenario."""
@@ -789,7 +816,11 @@ def _check_finite(p, where="kernel parameter"):
             _check_finite(v, f"{where} {k}.")
         elif isinstance(v, list):
             for i, x in enumerate(v):
-                _check_finite(x, f"{where} {k}[{i}].")
+                if isinstance(x, (dict, list)):
+                    _check_finite(x if isinstance(x, dict) else dict(enumerate(x)),
+                                  f"{where} {k}[{i}].")
+                else:
+                    _check_finite({i: x}, f"{where} {k}")
         elif isinstance(v, float) and not math.isfinite(v):
             raise ValueError(f"{where}{'' if where.endswith('.') else ' '}{k} = {v} is not "
                              f"finite: this combination of inputs is outside the model's range")

@@ -93,7 +93,7 @@ def equilibrium(scenario, t=0.0, kernel=None):
     k.set_modes_from_geometry(t)
     p = k.info
     nb = p["nb"]
-    th = p.get("theta0", 0.0) + p["omega_c"] * t + 2 * np.pi * np.arange(nb) / nb
+    th = k.ball_angles(t)[0]          # with slip (MODEL.md D13) as the kernel evaluates them
     c = np.cos(th)
     # the defects' extra deflections at t (the path's rate plays no part at rest)
     psi_in, psi_out, _, _ = k.psi(t)

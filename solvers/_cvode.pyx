@@ -859,7 +859,7 @@ cdef class CvodeIntegrator:
         e = &self.ev[self.n_ev]
         e.t = t
         e.ball = i
-        e.defect = k
+        e.defect = self.p.d_src[k]
         e.race = self.p.d_race[k]
         e.kind = kind
         bearing_forces(t, yd, f_in, f_out, &self.p)

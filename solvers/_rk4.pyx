@@ -261,7 +261,7 @@ cdef class Rk4Integrator:
                                     p.inside[rr] = 1 if kind > 0 else 0
                                 bearing_forces(te, tmp, fi2, fo2, p)
                                 with gil:
-                                    newev.append((te, ball, dfc, p.d_race[dfc], kind, fi[ball],
+                                    newev.append((te, ball, p.d_src[dfc], p.d_race[dfc], kind, fi[ball],
                                                   fi2[ball], fo[ball], fo2[ball]))
                             self.g[r] = g1[r]
                         set_modes_from_geometry(t1, p)

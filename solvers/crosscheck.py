@@ -106,6 +106,7 @@ class _EventIntegrator:
         self._nr = kernel.nroots
         races = [d["race"] for d in kernel.info.get("defects", ())]
         self._race = [0 if r == "inner" else 1 for r in races]
+        self._src = [int(s) for s in kernel.defect_source]   # the scenario's defect of each
         self._rows = []
         self._status = 0
         self._message = self._ok_message
@@ -393,7 +394,7 @@ class _EventIntegrator:
                 self._k.sides = sides
             fi1, fo1 = self._k.forces(te, y_new)
             kind = 0 if r >= self._nw else s
-            self._rows.append((te, ball, dfc, self._race[dfc], kind, fi0[ball], fi1[ball],
+            self._rows.append((te, ball, self._src[dfc], self._race[dfc], kind, fi0[ball], fi1[ball],
                                fo0[ball], fo1[ball]))
         # the geometry must now agree with every mode
         if len(self._disagreeing(t_new)):
