@@ -84,7 +84,8 @@ ctypedef struct Params:
     double unb_force, unb_phase    # unbalance m e omega_s^2 (N) and phase (rad)
     double omega_s, omega_c, theta0
     # slip (MODEL.md D13, bearing_cy.kinematics): theta_i = theta0 + omega_k t + sum_j
-    # wc_a sin(wc_w t + wc_p) + 2 pi i / nb + sum_j wb_a[i, j] sin(wb_w[i, j] t + wb_p[i, j]);
+    # wc_a sin(wc_w t + wc_p) + 2 pi i / nb + sum_j (wb_A[i, j] sin(wb_w[j] t) +
+    # wb_B[i, j] cos(wb_w[j] t)) (the pockets share their frequencies, not their phases);
     # slip_on = 0: the paper's theta0 + omega_c t + 2 pi i / nb, evaluated as before
     int slip_on
     double omega_k                 # mean cage speed omega_c (1 - s), rad/s
@@ -92,9 +93,9 @@ ctypedef struct Params:
     double wc_a[MAXW]
     double wc_w[MAXW]
     double wc_p[MAXW]
-    double wb_a[MAXB * MAXW]
-    double wb_w[MAXB * MAXW]
-    double wb_p[MAXB * MAXW]
+    double wb_w[MAXW]
+    double wb_A[MAXB * MAXW]
+    double wb_B[MAXB * MAXW]
     double cstep, sstep            # cos, sin of the ball spacing 2 pi / nb
     double chstep, shstep          # cos, sin of half of it (the root functions' half-angles)
     int coupling

@@ -401,12 +401,58 @@ cdef inline double _wrap(double a) noexcept nogil:
     return a - 2.0 * M_PI * nearbyint(a / (2.0 * M_PI))
 
 
+cdef inline double slip_angles(double t, const Params* p, double* th, double* phi,
+                               double* w) noexcept nogil:
+    """With slip: the cage angle theta_c(t) (returned), each ball's pocket wander phi_i(t)
+    into phi, its angle theta_c + 2 pi i / nb + phi_i into th (rad) and its rate into w
+    (rad/s)."""
+    cdef int i, j, r
+    cdef double base, rate, a, b, x
+    cdef double sj[MAXW]
+    cdef double cj[MAXW]
+    base = p.theta0 + p.omega_k * t
+    rate = p.omega_k
+    for j in range(p.nwc):
+        x = p.wc_w[j] * t + p.wc_p[j]
+        base += p.wc_a[j] * sin(x)
+        rate += p.wc_a[j] * p.wc_w[j] * cos(x)
+    for j in range(p.nwb):
+        x = p.wb_w[j] * t
+        sj[j] = sin(x)
+        cj[j] = cos(x)
+    for i in range(p.nb):
+        a = 0.0
+        b = rate
+        for j in range(p.nwb):
+            r = i * p.nwb + j
+            a += p.wb_A[r] * sj[j] + p.wb_B[r] * cj[j]
+            b += p.wb_w[j] * (p.wb_A[r] * cj[j] - p.wb_B[r] * sj[j])
+        phi[i] = a
+        th[i] = base + 2.0 * M_PI * i / p.nb + a
+        w[i] = b
+    return base
+
+
+cdef inline double cos_small(double x) noexcept nogil:
+    # cos x for |x| <= 0.06 rad (the pocket wander), to rounding (next term x^10 / 10!)
+    cdef double x2 = x * x
+    return 1.0 - x2 * (0.5 - x2 * (1.0 / 24 - x2 * (1.0 / 720 - x2 / 40320.0)))
+
+
+cdef inline double sin_small(double x) noexcept nogil:
+    # sin x for |x| <= 0.06 rad, to rounding (next term x^11 / 11!)
+    cdef double x2 = x * x
+    return x * (1.0 - x2 * (1.0 / 6 - x2 * (1.0 / 120 - x2 * (1.0 / 5040 - x2 / 362880.0))))
+
+
 cdef void ball_angles(double t, const Params* p, double* th, double* w) noexcept nogil:
     """theta_i(t) (rad, unwrapped) of every ball into th, and (w != NULL) its rate (rad/s):
     with slip the cage's mean speed and wander plus each ball's pocket wander (MODEL.md D13,
     bearing_cy.kinematics); without, the paper's theta0 + omega_c t + 2 pi i / nb."""
-    cdef int i, j, r
-    cdef double base, rate, x
+    cdef int i
+    cdef double base
+    cdef double phi[MAXB]
+    cdef double wv[MAXB]
     if not p.slip_on:
         base = p.theta0 + p.omega_c * t
         for i in range(p.nb):
@@ -414,23 +460,10 @@ cdef void ball_angles(double t, const Params* p, double* th, double* w) noexcept
             if w != NULL:
                 w[i] = p.omega_c
         return
-    base = p.theta0 + p.omega_k * t
-    rate = p.omega_k
-    for j in range(p.nwc):
-        x = p.wc_w[j] * t + p.wc_p[j]
-        base += p.wc_a[j] * sin(x)
-        if w != NULL:
-            rate += p.wc_a[j] * p.wc_w[j] * cos(x)
-    for i in range(p.nb):
-        th[i] = base + 2.0 * M_PI * i / p.nb
-        if w != NULL:
-            w[i] = rate
-        for j in range(p.nwb):
-            r = i * p.nwb + j
-            x = p.wb_w[r] * t + p.wb_p[r]
-            th[i] += p.wb_a[r] * sin(x)
-            if w != NULL:
-                w[i] += p.wb_a[r] * p.wb_w[r] * cos(x)
+    slip_angles(t, p, th, phi, wv)
+    if w != NULL:
+        for i in range(p.nb):
+            w[i] = wv[i]
 
 
 cdef inline double _delta_th(double t, double th, int i, int k, const Params* p) noexcept nogil:
@@ -446,7 +479,7 @@ cdef inline double _delta_th(double t, double th, int i, int k, const Params* p)
 
 
 cdef inline double _rate(double w, int k, const Params* p) noexcept nogil:
-    # d Delta / dt of a ball whose angle turns at w, against defect k
+    # d Delta / dt of a ball turning at w (rad/s) against defect k
     if not p.slip_on:
         return p.d_w[k]
     if p.d_kind[k] == ON_BALL:
@@ -476,9 +509,8 @@ cdef inline double psi_ball(int race, double R, double rb, double phi,
 cdef inline void ball_psi(double t, const Params* p, int i, double th, double w,
                           double* psi_in, double* psi_out, double* dpsi_in,
                           double* dpsi_out) noexcept nogil:
-    # extra deflection of ball i (at angle th, turning at w) from the defects it is inside (the
-    # deepest one counts), and its rate (ball path only; the rectangle's is zero between its
-    # edges)
+    # extra deflection of ball i (at angle th, turning at w) from the defects it is inside (the deepest one
+    # counts), and its rate (ball path only; the rectangle's is zero between its edges)
     cdef int k, r
     cdef double v, dv, phi, dphi
     psi_in[0] = 0.0
@@ -570,18 +602,28 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
     cdef double Xs = y[0], Xh = y[1], Vs = y[2 + nb], Vh = y[3 + nb]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double thv[MAXB]
+    cdef double phv[MAXB]
     cdef double wv[MAXB]
+    cdef double cb, sb
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out, Fi, Fo, a, b
     cdef double zdi, zdo
     cdef double sum_s = 0.0, sum_h = 0.0
     cdef bint film = p.coupling == SERIES
-    ball_angles(t, p, thv, wv)
+    if p.slip_on:
+        th = slip_angles(t, p, thv, phv, wv)
+        cb = cos(th)
+        sb = sin(th)
+    else:
+        ball_angles(t, p, thv, wv)
+        cb = c
+        sb = s
     for i in range(nb):
         if p.slip_on:
-            c = cos(thv[i])
-            s = sin(thv[i])
+            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
+        else:
+            c = cb
         ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[2 + i] - half_pd * (1.0 - c) - psi_in
         d_out = y[2 + i] - Xh * c - psi_out
@@ -607,9 +649,9 @@ cdef inline void _balls(double t, const double* y, double* dy, double* f_in, dou
         sum_s += Fi * c
         sum_h += Fo * c
         # rotate (c, s) to the next ball: one sin/cos per call instead of one per ball
-        ct = c * p.cstep - s * p.sstep
-        s = s * p.cstep + c * p.sstep
-        c = ct
+        ct = cb * p.cstep - sb * p.sstep
+        sb = sb * p.cstep + cb * p.sstep
+        cb = ct
     if dy != NULL:
         for i in range(m):
             dy[i] = y[m + i]
@@ -892,7 +934,9 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double thv[MAXB]
+    cdef double phv[MAXB]
     cdef double wv[MAXB]
+    cdef double cb, sb
     cdef double c = cos(th), s = sin(th), ct, Cr
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
@@ -902,11 +946,19 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
     cdef double cc[MAXB]
     cdef double rr[MAXB]
     cdef QBall b
-    ball_angles(t, p, thv, wv)
+    if p.slip_on:
+        th = slip_angles(t, p, thv, phv, wv)
+        cb = cos(th)
+        sb = sin(th)
+    else:
+        ball_angles(t, p, thv, wv)
+        cb = c
+        sb = s
     for i in range(nb):
         if p.slip_on:
-            c = cos(thv[i])
-            s = sin(thv[i])
+            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
+        else:
+            c = cb
         ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         Cr = half_pd * (1.0 - c)
         # the inner contact opens at q = A, the outer at q = B: Delta = A - B
@@ -949,9 +1001,9 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
                 yf[2 * m + nb + i] = b.s.Sout
         sum_s += b.Fi * c
         sum_h += b.Fo * c
-        ct = c * p.cstep - s * p.sstep
-        s = s * p.cstep + c * p.sstep
-        c = ct
+        ct = cb * p.cstep - sb * p.sstep
+        sb = sb * p.cstep + cb * p.sstep
+        cb = ct
     if yf != NULL:
         yf[0] = Xs
         yf[1] = Xh
@@ -995,7 +1047,9 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
     cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double thv[MAXB]
+    cdef double phv[MAXB]
     cdef double wv[MAXB]
+    cdef double cb, sb
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, w, gs, gh, c2
@@ -1012,11 +1066,19 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
     J[2 * n + 2] = -p.Cs
     J[1 * n + 3] = -p.Kh
     J[3 * n + 3] = -p.Ch
-    ball_angles(t, p, thv, wv)
+    if p.slip_on:
+        th = slip_angles(t, p, thv, phv, wv)
+        cb = cos(th)
+        sb = sin(th)
+    else:
+        ball_angles(t, p, thv, wv)
+        cb = c
+        sb = s
     for i in range(nb):
         if p.slip_on:
-            c = cos(thv[i])
-            s = sin(thv[i])
+            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
+        else:
+            c = cb
         ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
         Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
@@ -1047,9 +1109,9 @@ cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcep
             J[1 * n + 2] -= gs * c
             J[0 * n + 3] += gh * c
             J[1 * n + 3] -= gh * c
-        ct = c * p.cstep - s * p.sstep
-        s = s * p.cstep + c * p.sstep
-        c = ct
+        ct = cb * p.cstep - sb * p.sstep
+        sb = sb * p.cstep + cb * p.sstep
+        cb = ct
     # rows 2, 3: apply M^-1 to every column
     a11 = p.Ms + mss
     a12 = msh
@@ -1085,7 +1147,9 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     cdef double Xs = y[0], Xh = y[1], Vs = y[m], Vh = y[m + 1]
     cdef double th = p.theta0 + p.omega_c * t
     cdef double thv[MAXB]
+    cdef double phv[MAXB]
     cdef double wv[MAXB]
+    cdef double cb, sb
     cdef double c = cos(th), s = sin(th), ct
     cdef double half_pd = 0.5 * p.Pd
     cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
@@ -1103,14 +1167,22 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
     J[iXh * n + aH] = -p.Kh / p.Mh
     J[iVh * n + aH] = -p.Ch / p.Mh
     ei = eo = 0.0
-    ball_angles(t, p, thv, wv)
+    if p.slip_on:
+        th = slip_angles(t, p, thv, phv, wv)
+        cb = cos(th)
+        sb = sin(th)
+    else:
+        ball_angles(t, p, thv, wv)
+        cb = c
+        sb = s
     for i in range(nb):
         iq = 2 + i
         iv = m + 2 + i
         ia = m + 2 + i
         if p.slip_on:
-            c = cos(thv[i])
-            s = sin(thv[i])
+            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
+        else:
+            c = cb
         ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
         d_in = Xs * c - y[iq] - half_pd * (1.0 - c) - psi_in
         d_out = y[iq] - Xh * c - psi_out
@@ -1153,9 +1225,9 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
         J[iXh * n + aH] -= ao * c * c / p.Mh
         J[iv * n + aH] += bo * c / p.Mh
         J[iVh * n + aH] -= bo * c * c / p.Mh
-        ct = c * p.cstep - s * p.sstep
-        s = s * p.cstep + c * p.sstep
-        c = ct
+        ct = cb * p.cstep - sb * p.sstep
+        sb = sb * p.cstep + cb * p.sstep
+        cb = ct
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1278,16 +1350,20 @@ cdef class Kernel:
         p.nwc = p.nwb = 0
         if p.slip_on:
             cage = np.asarray(slip["cage"], dtype=float).reshape(3, -1)
-            nwb = int(slip["n_pocket"])
-            pocket = np.asarray(slip["pocket"], dtype=float).reshape(3, nb * nwb)
+            pw = np.asarray(slip["pocket_w"], dtype=float).ravel()
+            nwb = pw.shape[0]
+            pA = np.asarray(slip["pocket_A"], dtype=float).reshape(nb * nwb)
+            pB = np.asarray(slip["pocket_B"], dtype=float).reshape(nb * nwb)
             if cage.shape[1] > MAXW or nwb > MAXW:
                 raise ValueError(f"slip: at most {MAXW} sinusoids in the cage and pocket wander")
             p.nwc = cage.shape[1]
             p.nwb = nwb
             for k in range(p.nwc):
                 p.wc_a[k], p.wc_w[k], p.wc_p[k] = cage[0, k], cage[1, k], cage[2, k]
+            for k in range(nwb):
+                p.wb_w[k] = pw[k]
             for k in range(nb * nwb):
-                p.wb_a[k], p.wb_w[k], p.wb_p[k] = pocket[0, k], pocket[1, k], pocket[2, k]
+                p.wb_A[k], p.wb_B[k] = pA[k], pB[k]
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
         p.chstep = np.cos(np.pi / nb)

@@ -4,7 +4,7 @@ Ball i sits at
 
     theta_i(t) = theta_c(t) + 2 pi i / N_b + phi_i(t)
     theta_c(t) = theta_0 + omega_c (1 - s) t + sum_j A_j sin(W_j t + P_j)      (the cage)
-    phi_i(t)   = sum_j a_ij sin(w_ij t + p_ij)                                 (its pocket)
+    phi_i(t)   = sum_j a sin(w_j t + p_ij)                                     (its pocket)
 
 with s = ``Options.slip`` and every amplitude, frequency and phase drawn once from
 ``numpy.random.default_rng(Options.seed)``: a run is reproducible from its seed, the angles are
@@ -19,10 +19,12 @@ a CWRU record: 1.04 %). The budget, for the interval between two balls passing a
 T = (2 pi / N_b + phi_{i+1} - phi_i) / theta_c':
 
 - the cage speed wanders slowly (W_j in [0.05, 0.3] omega_c) by an rms fraction eps = s / 4;
-- the pockets (w_ij in [0.5, 2] omega_c, independent balls) carry the rest:
+- the pockets (w_j in [0.5, 2] omega_c, shared by the balls so that the kernel evaluates
+  one sine and cosine per frequency; the phases p_ij are each ball's own, so the balls wander
+  independently) carry the rest:
   sqrt(2) sigma_phi / (2 pi / N_b) = s sqrt(1 - 1/16), so that the relative std of T is s.
 
-The pocket wander is bounded: sum_j |a_ij| <= c_p / D, the half-play c_p / 2 of a pocket
+The pocket wander is bounded: N_POCKET a <= c_p / D, the half-play c_p / 2 of a pocket
 (diametral clearance c_p = :data:`POCKET_CLEARANCE` d, an assumption: pressed-steel cages of
 small bearings have a few tenths of a millimetre) seen from the bearing centre at the pitch
 radius D / 2. Asking for more wander than the pocket allows clips sigma_phi (the jitter then falls
@@ -30,7 +32,7 @@ short of s; :meth:`Kinematics.summary` says so).
 
 A ball rolls on the stationary outer race, so its spin, measured from the outward radius (the
 outer contact), is phi_spin(t) = phi_0 + rho (theta_i(t) - theta_i(0)), rho = (D + d cos a) /
-(d cos a)... with a = 0: rho = (D + d) / d; at s = 0 its rate is 2 pi BSF.
+(d cos a) (a the contact angle); at s = 0 its rate is rho omega_c = 2 pi BSF.
 """
 from __future__ import annotations
 
@@ -39,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-N_CAGE = 3            # sinusoids of the cage wander
-N_POCKET = 3          # sinusoids of each ball's pocket wander
+N_CAGE = 2            # sinusoids of the cage wander
+N_POCKET = 3          # sinusoids of each ball's pocket wander (frequencies shared)
 CAGE_SHARE = 0.25     # eps / s: the cage speed's rms fluctuation, a fraction of the slip
 POCKET_CLEARANCE = 0.06   # pocket diametral clearance / ball diameter (assumed)
 CAGE_BAND = (0.05, 0.3)   # cage wander frequencies, x omega_c
@@ -63,7 +65,8 @@ class Kinematics:
     cage : ndarray (3, N_CAGE)
         Rows A (rad), W (rad/s), P (rad) of the cage wander.
     pocket : ndarray (3, nb, N_POCKET)
-        Rows a (rad), w (rad/s), p (rad) of each ball's pocket wander.
+        Rows a (rad), w (rad/s, the same for every ball), p (rad) of each ball's pocket
+        wander.
     clipped : bool
         True when the pocket bound clipped the wander asked for.
     """
@@ -98,7 +101,7 @@ class Kinematics:
                 a = pocket_bound / N_POCKET
                 clipped = True
             pocket[0] = a
-            pocket[1] = omega_c * rng.uniform(*POCKET_BAND, (nb, N_POCKET))
+            pocket[1] = omega_c * rng.uniform(*POCKET_BAND, N_POCKET)[None, :]
             pocket[2] = rng.uniform(0.0, 2 * math.pi, (nb, N_POCKET))
         return cls(int(nb), float(theta0), float(omega_c), float(slip), int(seed), cage, pocket,
                    clipped)
@@ -156,9 +159,12 @@ class Kinematics:
 
     def kernel_params(self) -> dict:
         """The kernel's ``slip`` entry: the sums' coefficients as flat lists."""
+        a, w, p = self.pocket
+        # a sin(w t + p) = (a cos p) sin(w t) + (a sin p) cos(w t)
         return {"on": self.on, "omega": self.omega_mean if self.on else self.omega_c,
-                "cage": self.cage.tolist(), "pocket": self.pocket.reshape(3, -1).tolist(),
-                "n_pocket": N_POCKET}
+                "cage": self.cage.tolist(), "pocket_w": w[0].tolist() if self.nb else [],
+                "pocket_A": (a * np.cos(p)).ravel().tolist(),
+                "pocket_B": (a * np.sin(p)).ravel().tolist()}
 
     def summary(self) -> dict:
         """Slip, seed, the mean cage speed (rad/s), the rms cage-speed fluctuation (fraction),
@@ -216,40 +222,61 @@ def ball_windows(defect, bearing, kin):
     return [("outer", spin, h), ("inner", lambda t: spin(t) - math.pi, h)]
 
 
-def _roots_of(fn, target, t0, t1, dt):
-    """Times in (t0, t1] where the increasing-or-decreasing smooth fn(t) - target crosses a
-    multiple of 2 pi: a sampled bracket every dt, then brentq to 1e-14 s."""
-    from scipy.optimize import brentq
+def _roots_of(fn, target, t0, t1, dt, method="bisect"):
+    """Times in (t0, t1] where the smooth, monotone fn(t) - target crosses a multiple of 2 pi:
+    a sampled bracket every dt, then either a vectorised bisection to 1e-15 s
+    (``"bisect"``, the fast default) or scipy.optimize.brentq on each (``"brentq"``)."""
     n = max(2, int(math.ceil((t1 - t0) / dt)) + 1)
     tt = np.linspace(t0, t1, n)
     v = fn(tt) - target
-    lo, hi = math.floor(v.min() / (2 * math.pi)), math.ceil(v.max() / (2 * math.pi))
-    out = []
-    for m in range(lo, hi + 1):
-        g = v - 2 * math.pi * m
-        idx = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)
-        idx = np.concatenate([idx, np.flatnonzero(g[1:] == 0.0)])
-        for j in np.unique(idx):
-            if g[j + 1] == 0.0:
-                out.append(float(tt[j + 1]))
-                continue
-            out.append(brentq(lambda s: float(fn(np.array([s]))[0]) - target - 2 * math.pi * m,
-                              tt[j], tt[j + 1], xtol=1e-14, rtol=4e-16, maxiter=200))
-    return [t for t in out if t0 < t <= t1]
+    m = np.floor(v / (2 * math.pi))
+    j = np.flatnonzero(m[1:] != m[:-1])       # a multiple of 2 pi lies in (v_j, v_j+1]
+    if not len(j):
+        return []
+    lev = 2 * math.pi * np.maximum(m[j], m[j + 1])
+    a, b = tt[j].copy(), tt[j + 1].copy()
+    if method == "brentq":
+        from scipy.optimize import brentq
+        out = [brentq(lambda s, L=L: float(fn(np.array([s]))[0]) - target - L, lo, hi,
+                      xtol=1e-15, rtol=1e-15, maxiter=200) for lo, hi, L in zip(a, b, lev)]
+        out = np.array(out)
+    else:
+        ga = fn(a) - target - lev
+        for _ in range(60):
+            c = 0.5 * (a + b)
+            gc = fn(c) - target - lev
+            left = np.sign(gc) == np.sign(ga)
+            a = np.where(left, c, a)
+            ga = np.where(left, gc, ga)
+            b = np.where(left, b, c)
+            if np.all(b - a <= 1e-15):
+                break
+        out = 0.5 * (a + b)
+    return [float(t) for t in out if t0 < t <= t1]
 
 
-def crossings(scenario, t0, t1, profile=None):
+def crossings(scenario, t0, t1, profile=None, method="bisect"):
     """Entry, centre and exit times of every ball over every defect in (t0, t1], found by an
     independent root solve on the ball angles (NumPy, brentq): the reference for the events.
 
     Returns a dict of arrays sorted by time: ``t`` (s), ``ball``, ``defect`` (index in the
     scenario's defects), ``race`` (0 inner, 1 outer: the contact the defect meets), ``kind``
-    (+1 entry, 0 centre, -1 exit; the centre only on the ball path)."""
+    (+1 entry, 0 centre, -1 exit; the centre only on the ball path). At slip 0 a race
+    defect's crossings are the closed form of :func:`bearing_cy.defects.crossing_times`
+    (unless ``method="brentq"``)."""
+    from .defects import crossing_times
     b = scenario.bearing
     prof = scenario.options.defect_profile if profile is None else profile
     kin = Kinematics.from_scenario(scenario)
     rows = []
     for k, d in enumerate(scenario.defects):
+        if not kin.on and d.race != "ball" and method == "bisect":
+            # slip 0: the closed form (bearing_cy.defects.crossing_times)
+            ct = crossing_times([d], b, scenario.speed, scenario.omega_c, t0, t1,
+                                scenario.theta0, profile=prof)
+            rc = 0 if d.race == "inner" else 1
+            rows += [(t, i, k, rc, kind) for t, i, kind in zip(ct["t"], ct["ball"], ct["kind"])]
+            continue
         if d.race == "ball":
             wins = [(race, fn, h, d.ball) for race, fn, h in ball_windows(d, b, kin)]
             speed = spin_ratio(b) * scenario.omega_c
@@ -261,7 +288,7 @@ def crossings(scenario, t0, t1, profile=None):
             speed = abs(scenario.omega_c - (scenario.speed if d.race == "inner" else 0.0))
         if speed == 0.0:
             continue
-        dt = 0.25 * min(wins[0][2], 0.5) / speed
+        dt = 0.5 / speed            # Delta is monotone: < 1 rad a sample, one root a bracket
         for race, fn, h, ball in wins:
             rc = 0 if race == "inner" else 1
             sgn = 1.0 if float(fn(np.array([1.0]))[0] - fn(np.array([0.0]))[0]) > 0 else -1.0
@@ -269,7 +296,7 @@ def crossings(scenario, t0, t1, profile=None):
             if prof == "path":
                 targets.append((0.0, 0))
             for target, kind in targets:
-                for t in _roots_of(fn, target, t0, t1, dt):
+                for t in _roots_of(fn, target, t0, t1, dt, method):
                     rows.append((t, ball, k, rc, kind))
     rows.sort()
     if not rows:

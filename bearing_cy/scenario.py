@@ -448,8 +448,19 @@ class Scenario:
         return m
 
     def frequencies(self) -> dict:
-        """Characteristic frequencies, Hz (``fr, ftf, bpfo, bpfi, bsf``)."""
-        return self.bearing.frequencies(self.speed)
+        """Characteristic frequencies of the model, Hz (``fr, ftf, bpfo, bpfi, bsf``): at the
+        cage's mean speed omega_c (1 - slip) (MODEL.md D13), where the model's fault lines are.
+        ``slip = 0``, or ``self.bearing.frequencies(self.speed)``: the kinematic values.
+
+        A ball's spin is tied to its orbit (it rolls on the outer race), so BSF, FTF and BPFO
+        all scale by (1 - slip) and BPFI = N_b (f_s - FTF)."""
+        f = self.bearing.frequencies(self.speed)
+        s = self.options.slip
+        if s > 0.0:
+            ftf = f["ftf"] * (1.0 - s)
+            f = {"fr": f["fr"], "ftf": ftf, "bpfo": f["bpfo"] * (1.0 - s),
+                 "bpfi": self.bearing.n_balls * (f["fr"] - ftf), "bsf": f["bsf"] * (1.0 - s)}
+        return f
 
     def contacts(self):
         """Exact Hertz contacts (inner, outer)."""
@@ -832,7 +843,7 @@ def _qmax(s: Scenario) -> float:
 
 
 # ----- Scenario.from_units: the flat names, laid over a base --------------------------------
-DEFECT_FIELDS = ("race", "width", "depth", "angle")
+DEFECT_FIELDS = ("race", "width", "depth", "angle", "ball")
 
 
 def _flat_names():

@@ -20,29 +20,41 @@ TAIL = 5e-4        # s after each exit (the strike's response peaks ~0.3 ms afte
 
 def fine_times(scenario, t0, t1, dt=FINE_DT, tail=TAIL):
     """Times (s) of the fine grid in (t0, t1]: every ``dt`` from each defect entry to ``tail``
-    after its exit (sorted, unique)."""
+    after its exit (sorted, unique). With slip or a ball defect the crossings come from the
+    root solve on the ball angles (:func:`bearing_cy.kinematics.crossings`), else in closed
+    form."""
     from bearing_cy.defects import crossing_times
+    from bearing_cy.kinematics import crossings, spin_ratio
     if not scenario.defects or t1 <= t0:
         return np.zeros(0)
-    lead = 2.0 * max(d.half_angle(scenario.bearing) for d in scenario.defects)
-    w = min(abs(scenario.omega_c - (scenario.speed if d.race == "inner" else 0.0))
+    b = scenario.bearing
+    lead = 2.0 * max(d.half_angle(b) for d in scenario.defects)
+    w = min((spin_ratio(b) * scenario.omega_c if d.race == "ball" else
+             abs(scenario.omega_c - (scenario.speed if d.race == "inner" else 0.0)))
             for d in scenario.defects)
+    if scenario.options.slip > 0.0:
+        w *= 1.0 - 2.0 * scenario.options.slip      # the wander's slower passages
     span = lead / w + tail                       # longest passage plus the tail
-    ct = crossing_times(scenario.defects, scenario.bearing, scenario.speed, scenario.omega_c,
-                        max(0.0, t0 - span), t1, scenario.theta0, profile="step")
+    if scenario.options.slip > 0.0 or any(d.race == "ball" for d in scenario.defects):
+        ct = crossings(scenario, max(0.0, t0 - span), t1, profile="step")
+    else:
+        ct = crossing_times(scenario.defects, b, scenario.speed, scenario.omega_c,
+                            max(0.0, t0 - span), t1, scenario.theta0, profile="step")
+        ct["race"] = np.array([0 if scenario.defects[k].race == "inner" else 1
+                               for k in ct["defect"]], dtype=int)
     windows = []
     open_ = {}
-    for t, b, k, kind in zip(ct["t"], ct["ball"], ct["defect"], ct["kind"]):
+    for t, bl, k, rc, kind in zip(ct["t"], ct["ball"], ct["defect"], ct["race"], ct["kind"]):
         if kind > 0:
-            open_[(b, k)] = t
+            open_[(bl, k, rc)] = t
         else:
-            windows.append((open_.pop((b, k), t - lead / w), t + tail))
+            windows.append((open_.pop((bl, k, rc), t - lead / w), t + tail))
     windows += [(t, t1) for t in open_.values()]
     out = []
-    for a, b in windows:
-        a, b = max(a, t0), min(b, t1)
-        if b > a:
-            out.append(np.arange(np.ceil(a / dt), np.floor(b / dt) + 1) * dt)
+    for a, bb in windows:
+        a, bb = max(a, t0), min(bb, t1)
+        if bb > a:
+            out.append(np.arange(np.ceil(a / dt), np.floor(bb / dt) + 1) * dt)
     if not out:
         return np.zeros(0)
     ft = np.unique(np.concatenate(out))
@@ -153,5 +165,57 @@ def impacts(result):
     f = float(pk["f"])
     stress = float(hertz.max_pressure(hertz.contact(s.bearing, race), f, s.bearing.e_prime)) \
         if f > 0 else 0.0
-    return {"peak_force_n": f, "peak_stress_pa": stress, "t": pk["t"], "ball": pk["ball"],
-            "race": race if pk["ball"] >= 0 else None}
+    out = {"peak_force_n": f, "peak_stress_pa": stress, "t": pk["t"], "ball": pk["ball"],
+           "race": race if pk["ball"] >= 0 else None}
+    settle = result.options.get("settle", 0.0) if result.options else 0.0
+    out.update(strike_jitter(result.events, settle, len(s.defects)))
+    return out
+
+
+def strike_jitter(events, t_from=0.0, n_defects=None):
+    """The impact-spacing jitter of an event log (MODEL.md D13): std / mean of the intervals
+    between successive strikes after ``t_from`` (s).
+
+    A strike is a centre event (kind 0: the ball strikes the trailing edge on the ball path);
+    on the rectangle (no centre events) the entries stand for them. The intervals are taken per
+    defect, over its strikes by every ball and at every race in time order (a race defect: the
+    balls passing it one after another; a ball defect: its pit meeting the outer and the inner
+    race in turn), each divided by that defect's mean interval; ``jitter`` pools these
+    normalised intervals of all defects (one defect: its std / mean). A defect with fewer than
+    3 strikes has no jitter (None). Values are rounded to 1e-9, the resolution the event
+    times give (located to about 1e-12 s, intervals of about 1e-2 s).
+
+    Returns
+    -------
+    dict
+        ``jitter`` (fraction or None), ``jitter_by_defect`` (list, fraction or None),
+        ``strikes`` (count after ``t_from``), ``strike_interval_s`` (list: each defect's mean
+        interval, s, or None).
+    """
+    ev = events
+    nd = n_defects if n_defects is not None else (int(ev.defect.max()) + 1 if len(ev) else 0)
+    if not len(ev):
+        return {"jitter": None, "jitter_by_defect": [None] * nd, "strikes": 0,
+                "strike_interval_s": [None] * nd}
+    late = ev.t >= t_from
+    kind = 0 if np.any(ev.kind == 0) else 1
+    pooled, per, means, count = [], [], [], 0
+    for k in range(nd):
+        t = np.sort(ev.t[late & (ev.kind == kind) & (ev.defect == k)])
+        count += len(t)
+        if len(t) < 3:
+            per.append(None)
+            means.append(None)
+            continue
+        d = np.diff(t)
+        m = float(np.mean(d))
+        per.append(float(np.std(d) / m))
+        means.append(m)
+        pooled.append(d / m)
+    jit = float(np.std(np.concatenate(pooled))) if pooled else None
+    # event times are located to ~1e-12 s against intervals of ~1e-2 s: below 1e-9 the
+    # spread is the root finder's, not the kinematics' (slip 0 reads 0)
+    per = [None if v is None else round(v, 9) for v in per]
+    jit = None if jit is None else round(jit, 9)
+    return {"jitter": jit, "jitter_by_defect": per, "strikes": int(count),
+            "strike_interval_s": means}

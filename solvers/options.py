@@ -87,8 +87,14 @@ def shortest_passage(kernel):
     None without defects."""
     p = kernel.info
     out = None
+    slip = p.get("slip") or {}
     for d in p.get("defects", ()):
-        w = abs(p["omega_c"] - (p["omega_s"] if d["race"] == "inner" else 0.0))
+        if d.get("kind", "race") == "ball":
+            w = d["rho"] * p["omega_c"]
+        else:
+            w = abs(p["omega_c"] - (p["omega_s"] if d["race"] == "inner" else 0.0))
+        if slip.get("on"):
+            w *= 1.1          # the wander's fastest passages are at most a few % faster
         if w > 0:
             tp = 2.0 * d["half_angle"] / w
             out = tp if out is None else min(out, tp)

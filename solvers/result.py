@@ -169,10 +169,8 @@ class Result:
 
     @property
     def theta(self):
-        """Ball angles, rad, (m, nb)."""
-        s = self.scenario
-        nb = self.nb
-        return s.theta0 + s.omega_c * self.t[:, None] + 2 * np.pi * np.arange(nb)[None, :] / nb
+        """Ball angles, rad, (m, nb): with the scenario's slip (MODEL.md D13)."""
+        return self.scenario.kinematics().ball_angles(np.asarray(self.t))
 
     @property
     def fs(self) -> float:

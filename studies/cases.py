@@ -44,7 +44,8 @@ from solvers.options import option_names
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
                    "theta0")
 OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
-                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta", "balls")
+                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta", "balls",
+                 "slip", "seed")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
 def _run_defaults():

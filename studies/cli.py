@@ -46,7 +46,7 @@ def scenario_defaults():
             "housing": o.housing, "dry_damping": o.dry_damping,
             "film_coupling": o.film_coupling, "ehl": o.ehl,
             "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "balls": o.balls}
+            "rig_damping": o.rig_damping, "balls": o.balls, "slip": o.slip, "seed": o.seed}
 
 
 def _scenario_args(ap):
@@ -63,8 +63,13 @@ def _scenario_args(ap):
     ld.add_argument("--load-kg", type=float, default=None,
                     help=f"applied radial load as a hanging mass, kg (default {D['load_kg']:g})")
     ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
-    g.add_argument("--defect", action="append", choices=("none", "inner", "outer"), default=None,
-                   help=f"defect race (repeat for several defects; default {D['race']})")
+    g.add_argument("--defect", action="append", choices=("none", "inner", "outer", "ball"),
+                   default=None,
+                   help=f"defect race, or ball (a pitted ball, --ball K; repeat for several "
+                        f"defects; default {D['race']})")
+    g.add_argument("--ball", type=int, action="append", default=None,
+                   help="the pitted ball's index K of a --defect ball, 0 .. N_b - 1 (default 0; "
+                        "its --angle-deg is the pit's spin angle from the outer contact)")
     g.add_argument("--width-mm", type=float, action="append", default=None,
                    help=f"defect width, mm (default {D['width_mm']:g}; one per --defect or one "
                         f"for all)")
@@ -109,6 +114,12 @@ def _scenario_args(ap):
                         "shaft-and-housing mode, whatever the speed (default %(default)s)")
     g.add_argument("--zeta", type=float, default=None,
                    help="modal damping ratio with --rig-damping modal (default 0.02)")
+    g.add_argument("--slip", type=float, default=D["slip"], metavar="FRACTION",
+                   help="cage slip and ball wander, a fraction: the impacts' spacing jitters "
+                        "by about this much (std / mean; 0: the paper's rigid kinematics; "
+                        "range [0, 0.05], default %(default)g, the measured level; MODEL.md D13)")
+    g.add_argument("--seed", type=int, default=D["seed"],
+                   help="seed of the slip's random wander, [0, 2^32 - 1] (default %(default)s)")
     g.add_argument("--balls", choices=BALLS, default=D["balls"],
                    help="dynamic: every ball with its mass and state (impact studies); "
                         "quasistatic: the reduced model, balls placed by their contacts' "
@@ -145,8 +156,11 @@ def scenario_from_args(a):
     defects = [] if "none" in races else [
         {"race": race, "width_mm": _listarg(a.width_mm, i, D["width_mm"]),
          "depth_mm": _listarg(a.depth_mm, i, D["depth_mm"]),
-         "angle_deg": _listarg(a.angle_deg, i, D["angle_deg"])}
+         "angle_deg": _listarg(a.angle_deg, i, D["angle_deg"]),
+         **({"ball": _listarg(a.ball, i, 0)} if race == "ball" else {})}
         for i, race in enumerate(races)]
+    if a.ball and "ball" not in races:
+        raise ValueError("--ball K names the pitted ball of a --defect ball; there is none")
     if a.zeta is not None and a.rig_damping != "modal":
         raise ValueError(f"--zeta = {a.zeta:g} is used only with --rig-damping modal")
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
@@ -154,7 +168,7 @@ def scenario_from_args(a):
               "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
               "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal,
               "defect_profile": a.defect_profile, "hanger": a.hanger,
-              "rig_damping": a.rig_damping, "balls": a.balls}
+              "rig_damping": a.rig_damping, "balls": a.balls, "slip": a.slip, "seed": a.seed}
     if a.zeta is not None:
         params["zeta"] = a.zeta
     if a.load_n is not None:
@@ -824,7 +838,7 @@ def _reproduce(a):
     doc, spectra = reproduce(reduced=a.reduced, duration=a.duration, settle=a.settle,
                              workers=a.workers, progress=None if not a.no_progress else False,
                              speed_sweep=not a.no_speed_sweep, sensitivity=not a.no_sensitivity,
-                             scheduler=a.scheduler, balls=a.balls)
+                             scheduler=a.scheduler, balls=a.balls, slip=a.slip, seed=a.seed)
     claim_output_dir(out, "report", overwrite=ours, flag="--out")
     with Progress(REPORT_FILES, "report", enabled=show) as bar:     # the cases had theirs
         paths = write_report(doc, spectra, out, progress=bar)
@@ -954,6 +968,11 @@ def build_parser():
                          "quasistatic (the reduced model, about 4x faster: its fault lines a "
                          "median 1.2 %%, at worst 19 %%, from the full model's on this grid, "
                          "docs/performance.md; default %(default)s)")
+    rp.add_argument("--slip", type=float, default=None, metavar="FRACTION",
+                    help="cage slip and ball wander on every case, a fraction in [0, 0.05] "
+                         "(default: the model's, 0.01; 0: the paper's kinematics; MODEL.md D13)")
+    rp.add_argument("--seed", type=int, default=None,
+                    help="seed of the slip's random wander on every case (default 0)")
     rp.add_argument("--no-speed-sweep", action="store_true", help="skip the 500-3000 rpm sweep")
     rp.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity runs")
     rp.add_argument("--report-only", action="store_true",

@@ -125,7 +125,8 @@ def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=Tr
     labelled velocity lines (mm/s 0-pk at the instrument, over the last ``n`` samples: the
     paper's record; :func:`bearing_cy.signals.spectra.peak_table`, each with its ``snr_db``), the
     velocity RMS of that record, the ``impacts`` (:func:`impacts_of`: the peak contact force
-    after settling and its Hertz pressure) and (``diagnosis``) the verdict on the housing
+    after settling and its Hertz pressure, and the impact-spacing ``jitter``, std / mean of
+    the intervals between strikes, :func:`solvers.impacts.strike_jitter`) and (``diagnosis``) the verdict on the housing
     acceleration at 12 kHz (:func:`diagnosis_of`)."""
     from bearing_cy.signals.spectra import peak_table
     v = velocity_record(result, fs)
@@ -162,7 +163,8 @@ def impacts_of(result):
     ``ball``, ``race``."""
     im = result.impacts
     return {"peak_force_n": im["peak_force_n"], "peak_stress_pa": im["peak_stress_pa"],
-            "t": im["t"], "ball": im["ball"], "race": im["race"]}
+            "t": im["t"], "ball": im["ball"], "race": im["race"], "jitter": im["jitter"],
+            "jitter_by_defect": im["jitter_by_defect"], "strikes": im["strikes"]}
 
 
 def case_metrics(result, fs=INSTRUMENT_FS, n_harmonics=3):

@@ -286,7 +286,7 @@ def _load_bins(result, bins, offset=0.0, rows=8192):
     cnt = np.zeros(bins, dtype=np.int64)
     tot = np.zeros(bins)
     peak = np.zeros(bins)
-    spacing = 2 * np.pi * np.arange(nb)[None, :] / nb
+    kin = s.kinematics()
     f_out_file = getattr(result.f_out, "filename", None) \
         if isinstance(result.f_out, np.memmap) else None
     t_file = getattr(result.t, "filename", None) if isinstance(result.t, np.memmap) else None
@@ -295,7 +295,7 @@ def _load_bins(result, bins, offset=0.0, rows=8192):
         b = min(m, a + rows)
         t = read_rows(t_file, a, b) if t_file else np.asarray(result.t[a:b])
         F = (read_rows(f_out_file, a, b) if f_out_file else np.asarray(result.f_out[a:b]))
-        ang = np.mod(s.theta0 + s.omega_c * t[:, None] + spacing + offset, 2 * np.pi).ravel()
+        ang = np.mod(kin.ball_angles(t) + offset, 2 * np.pi).ravel()    # with slip (D13)
         k = np.minimum((ang / (2 * np.pi) * bins).astype(int), bins - 1)
         F = F.ravel()
         cnt += np.bincount(k, minlength=bins)

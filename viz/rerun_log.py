@@ -510,7 +510,7 @@ class RerunObserver:
             return
         ts = t[sel]
         s = self.scenario
-        theta = s.theta0 + s.omega_c * ts[:, None] + 2 * np.pi * np.arange(nb)[None, :] / nb
+        theta = s.kinematics().ball_angles(ts)      # with slip (MODEL.md D13)
         r = self._r_pitch + q[sel] * (self.exaggeration * 1e3)
         pos = ring_xy(r, theta).reshape(-1, 2).astype(np.float32)
         cols = load_colours(load[sel], self.load_scale)

@@ -32,7 +32,8 @@ SETTLE_S = {"full": 0.2, "reduced": 0.05}
 
 
 def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=None,
-              speed_sweep=True, sensitivity=True, scheduler=None, balls="dynamic"):
+              speed_sweep=True, sensitivity=True, scheduler=None, balls="dynamic", slip=None,
+              seed=None):
     """Run the study and return ``(doc, spectra)``: the JSON document of :func:`write_report`
     and the per-case spectra ``{"f": ..., "A_<i>": ...}`` (i indexes ``doc["cases"]``).
 
@@ -54,6 +55,9 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
         The ball model (``Options.balls``): the full model (default), or the reduced one for
         every case it takes (:func:`studies.shah2019.study.takes_reduced`; the others run on
         the full model).
+    slip, seed : float or None, int or None
+        The slip fraction and its seed on every case (``Options.slip``, ``Options.seed``,
+        MODEL.md D13); None: the Options defaults.
 
     Examples
     --------
@@ -72,7 +76,9 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     from bearing_cy.plumbing.validate import check_choice
     from bearing_cy.scenario import BALLS
     balls = check_choice("balls", balls, BALLS)
-    grid, sens, speed = study_cases(reduced, balls)
+    from bearing_cy.scenario import Options
+    Options(slip=0.0 if slip is None else slip, seed=0 if seed is None else seed)   # checks
+    grid, sens, speed = study_cases(reduced, balls, slip, seed)
     if not sensitivity:
         sens = []
     if not speed_sweep:
@@ -100,9 +106,11 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     load1 = os.getloadavg() if hasattr(os, "getloadavg") else None
     doc = {
         "command": ("bearing-cy reproduce shah2019" + (" --reduced" if reduced else "")
-                    + (f" --balls {balls}" if balls != "dynamic" else "")),
+                    + (f" --balls {balls}" if balls != "dynamic" else "")
+                    + (f" --slip {slip:g}" if slip is not None else "")
+                    + (f" --seed {seed}" if seed is not None else "")),
         "settings": {"reduced": reduced, "duration_s": duration, "settle_s": settle,
-                     "balls": balls,
+                     "balls": balls, "slip": slip, "seed": seed,
                      "solver": "cvode", "instrument_fs_hz": 1000.0, "record_samples": 4096,
                      "window": "hann", "workers": workers or os.cpu_count()},
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),

@@ -151,6 +151,9 @@ def scenario_of(c):
          "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
     if c.get("centrifugal"):
         p["centrifugal"] = True
+    for k in ("slip", "seed"):            # MODEL.md D13; absent: the Options default
+        if c.get(k) is not None:
+            p[k] = c[k]
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
     if c["loss_factor"] is not None:
@@ -263,10 +266,11 @@ def run_cases(cases, *, duration, settle, workers=None, scheduler=None, progress
 
 
 # ----------------------------------------------------------------------------------------------
-def study_cases(reduced=False, balls="dynamic"):
+def study_cases(reduced=False, balls="dynamic", slip=None, seed=None):
     """(grid, sensitivity, speed) case lists of the study (``reduced``: the CI-sized one).
     ``balls="quasistatic"`` runs every case the reduced model takes on it
-    (:func:`takes_reduced`), the others on the full model."""
+    (:func:`takes_reduced`), the others on the full model. ``slip``, ``seed``: set on every
+    case that does not set its own (None: the Options defaults, MODEL.md D13)."""
     p = REDUCED if reduced else FULL
     grid = []
     for lub in (False, True):
@@ -294,6 +298,10 @@ def study_cases(reduced=False, balls="dynamic"):
         for c in grid + sens + speed:
             if takes_reduced(c):
                 c["balls"] = balls
+    for k, v in (("slip", slip), ("seed", seed)):
+        if v is not None:
+            for c in grid + sens + speed:
+                c.setdefault(k, v)
     return grid, sens, speed
 
 

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from bearing_cy.defects import Defect, crossing_times
+from bearing_cy.defects import Defect
+from bearing_cy.kinematics import crossings
 from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
@@ -40,7 +41,7 @@ class SolverChecks:
     def test_event_times_are_the_kinematic_crossings(self, race):
         s = Scenario(defects=(Defect(race, 0.5e-3, angle=0.2),))
         r = self.run(s, duration=self.event_span, settle=0.0, output_rate=1e4)
-        ref = crossing_times(s.defects, s.bearing, s.speed, s.omega_c, 0.0, r.t[-1])
+        ref = crossings(s, 0.0, r.t[-1])
         ev = r.events
         assert len(ev) == len(ref["t"]) > 0
         np.testing.assert_allclose(ev.t, ref["t"], rtol=0, atol=1e-9)

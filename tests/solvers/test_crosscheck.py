@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from bearing_cy.defects import crossing_times
+from bearing_cy.kinematics import crossings
 from bearing_cy.scenario import Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
@@ -50,8 +50,8 @@ def case():
     c.iv = 3 + c.nb                          # housing velocity index
     c.grid = T * np.arange(1, N_OUT + 1) / N_OUT
     c.ref = Rk4Integrator(c.kernel, 0.0, c.y0, dt=1e-6).advance(c.grid)
-    c.ct = crossing_times(c.s.defects, c.s.bearing, c.s.speed, c.s.omega_c, 0.0, T)
-    c.ct_short = crossing_times(c.s.defects, c.s.bearing, c.s.speed, c.s.omega_c, 0.0, T_SHORT)
+    c.ct = crossings(c.s, 0.0, T)
+    c.ct_short = crossings(c.s, 0.0, T_SHORT)
     assert len(c.ct["t"]) >= 2 and len(c.ct_short["t"]) >= 2
     return c
 

@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from bearing_cy.defects import Defect, crossing_times
+from bearing_cy.defects import Defect
+from bearing_cy.scenario import Options
+from bearing_cy.kinematics import crossings
 from bearing_cy.scenario import Scenario
 from solvers import SolverError, simulate
 from tests.solvers.base import SolverChecks
@@ -26,7 +28,9 @@ def harmonic_amplitudes(r, f0, n=3):
 
 @pytest.mark.parametrize("race", ["outer", "inner"])
 def test_defect_harmonics_agree_with_rk4_dry(race):
-    s = Scenario(defects=(Defect(race, 0.5e-3),))
+    # the paper's kinematics (slip 0): the default tolerances' margin here (3x BPFI 0.9 %) is
+    # issue 19 item 5's; with slip both solvers are compared in tests/solvers/test_slip.py
+    s = Scenario(defects=(Defect(race, 0.5e-3),), options=Options(slip=0.0))
     fr = s.frequencies()
     f0 = fr["bpfo"] if race == "outer" else fr["bpfi"]
     a_cv = harmonic_amplitudes(simulate(s, "cvode", duration=0.5, settle=0.2), f0)
@@ -58,7 +62,7 @@ def test_python_backends_agree_with_cvode(solver, opts):
 def test_no_event_missed_over_one_second():
     s = Scenario(defects=(Defect("outer", 0.5e-3, angle=0.1), Defect("inner", 0.3e-3, angle=2.0)))
     r = simulate(s, "cvode", duration=1.0, settle=0.0, output_rate=5e3)
-    ref = crossing_times(s.defects, s.bearing, s.speed, s.omega_c, 0.0, r.t[-1])
+    ref = crossings(s, 0.0, r.t[-1])
     assert len(r.events) == len(ref["t"]) > 400
     np.testing.assert_allclose(r.events.t, ref["t"], rtol=0, atol=1e-9)
     np.testing.assert_array_equal(r.events.defect, ref["defect"])

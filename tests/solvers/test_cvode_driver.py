@@ -712,14 +712,14 @@ PATH_CASES = {
 
 @pytest.mark.parametrize("name", list(PATH_CASES))
 def test_path_events_entry_centre_exit_exact(name):
-    from bearing_cy.defects import crossing_times
+    from bearing_cy.kinematics import crossings
     sc = Scenario(**PATH_CASES[name])
     k = sc.kernel()
     integ = CvodeIntegrator(k, 0.0, equilibrium(sc), rtol=1e-6, atol=1e-9)
     integ.advance(np.linspace(1e-3, 0.05, 50))
     assert integ.status == 0, integ.message
     ev = integ.events
-    ref = crossing_times(sc.defects, sc.bearing, sc.speed, sc.omega_c, 0.0, 0.05)
+    ref = crossings(sc, 0.0, 0.05)
     assert len(ev["t"]) == len(ref["t"]) and set(ref["kind"]) == {-1, 0, 1}
     assert np.max(np.abs(ev["t"] - ref["t"])) < 1e-9
     np.testing.assert_array_equal(ev["kind"], ref["kind"])
@@ -734,7 +734,7 @@ def test_path_events_entry_centre_exit_exact(name):
 def test_path_and_film_trajectory_matches_piecewise_radau(name):
     """SciPy Radau between the exact entry, centre and exit times (modes and sides from the
     geometry on each piece), on the whole state, film forces included."""
-    from bearing_cy.defects import crossing_times
+    from bearing_cy.kinematics import crossings
     sc = Scenario(**PATH_CASES[name])
     k = sc.kernel()
     y0 = equilibrium(sc)
@@ -743,7 +743,7 @@ def test_path_and_film_trajectory_matches_piecewise_radau(name):
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-9, atol=1e-13)
     Y = integ.advance(t_out)
     assert integ.status == 0
-    cross = list(crossing_times(sc.defects, sc.bearing, sc.speed, sc.omega_c, 0.0, T)["t"])
+    cross = list(crossings(sc, 0.0, T)["t"])
     assert len(cross) >= 4
     Yr = _piecewise_radau(k, y0, t_out, cross, T, rtol=1e-9, atol=1e-13)
     nb = k.nb

@@ -66,8 +66,8 @@ def test_the_fine_grid_resolves_what_the_outputs_miss(runs):
     s = r.scenario
     ft = fine_times(s, 0.05, 0.08)
     assert np.all(np.diff(ft) > 0) and np.allclose(np.diff(ft).min(), FINE_DT)
-    from bearing_cy.defects import crossing_times
-    ct = crossing_times(s.defects, s.bearing, s.speed, s.omega_c, 0.05, 0.08, profile="step")
+    from bearing_cy.kinematics import crossings
+    ct = crossings(s, 0.05, 0.08, profile="step")
     for t in ct["t"][ct["kind"] == -1]:
         near = ft[(ft >= t - 1e-5) & (ft <= t + TAIL)]
         assert len(near) > 0.9 * (TAIL + 1e-5) / FINE_DT

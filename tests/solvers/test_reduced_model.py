@@ -16,7 +16,8 @@ from scipy.optimize import brentq
 from bearing_cy import hertz
 from bearing_cy._model import Kernel
 from bearing_cy.signals.spectra import amplitude_spectrum
-from bearing_cy.defects import Defect, crossing_times
+from bearing_cy.defects import Defect
+from bearing_cy.kinematics import crossings
 from bearing_cy.scenario import Options, Rig, Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
@@ -166,7 +167,7 @@ def test_state_layout_and_rest():
 def test_event_times_are_the_kinematic_crossings(solver, race):
     s = Scenario(defects=(Defect(race, 0.5e-3, angle=0.2),), options=Q)
     r = simulate(s, solver=solver, duration=0.05, settle=0.0, output_rate=1e4)
-    ref = crossing_times(s.defects, s.bearing, s.speed, s.omega_c, 0.0, r.t[-1])
+    ref = crossings(s, 0.0, r.t[-1])
     ev = r.events
     assert len(ev) == len(ref["t"]) > 0
     np.testing.assert_allclose(ev.t, ref["t"], rtol=0, atol=1e-9)

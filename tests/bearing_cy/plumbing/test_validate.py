@@ -177,14 +177,14 @@ def test_inner_defect_wider_than_the_ball_spacing_is_simulated_ball_by_ball():
     """Said in Defect's docstring: when the window is wider than the spacing (possible for an
     inner defect on a tightly packed bearing), two balls are inside it at once; each has its own
     mode flag, and every entry and exit is still found at its kinematic time."""
-    from bearing_cy.defects import crossing_times
+    from bearing_cy.kinematics import crossings
     b = Bearing(name="packed", n_balls=7, d=8e-3, D=20e-3, r_i=4.2e-3, r_o=4.3e-3,
                 clearance=5e-6)
     d = Defect("inner", width=7.5e-3)
     assert 2 * d.half_angle(b) > 2 * math.pi / b.n_balls
     s = Scenario(bearing=b, defects=(d,), load=100.0)
     r = simulate(s, duration=0.05, settle=0.0, output_rate=1e4)
-    ref = crossing_times(s.defects, b, s.speed, s.omega_c, 0.0, r.t[-1])
+    ref = crossings(s, 0.0, r.t[-1])
     assert len(r.events) == len(ref["t"]) > 10
     assert abs(r.events.t - ref["t"]).max() < 1e-9
     # two balls inside at once: the balls inside at t = 0 plus the entries minus the exits
