@@ -86,14 +86,16 @@ def char_device(path, minor):
     return path
 
 
-def energy(Y, p, t):
+def energy(Y, p, t, theta=None):
     """Total mechanical energy of the undamped model, J (independent numpy implementation of
     MODEL.md §9: kinetic + shaft spring + Hertz strain (2/5) K delta^5/2 + load and gravity
-    potentials)."""
+    potentials). ``theta`` (m, nb): the ball angles (default the paper's theta0 + omega_c t +
+    2 pi i / nb; with slip give them, MODEL.md D13)."""
     nb = p["nb"]
     Xs, Xh, q = Y[:, 0], Y[:, 1], Y[:, 2:2 + nb]
     Vs, Vh, v = Y[:, 2 + nb], Y[:, 3 + nb], Y[:, 4 + nb:]
-    th = p["theta0"] + p["omega_c"] * t[:, None] + 2 * np.pi * np.arange(nb) / nb
+    th = (p["theta0"] + p["omega_c"] * t[:, None] + 2 * np.pi * np.arange(nb) / nb
+          if theta is None else theta)
     c = np.cos(th)
     din = Xs[:, None] * c - q - 0.5 * p["Pd"] * (1 - c)
     dout = q - Xh[:, None] * c

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from bearing_cy.kinematics import crossings
-from bearing_cy.scenario import Scenario
+from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import equilibrium
 from solvers import simulate
 from solvers._rk4 import Rk4Integrator
@@ -42,7 +42,9 @@ class Case:
 @pytest.fixture(scope="module")
 def case():
     c = Case()
-    c.s = Scenario()
+    # the paper's kinematics (slip 0): the edge cases count the events of the first 0.2 ms
+    # (with slip the backends are checked in TestSksundaeSolverChecks / TestScipySolverChecks)
+    c.s = Scenario(options=Options(slip=0.0))
     c.kernel = c.s.kernel()
     c.modes0 = c.kernel.modes.copy()
     c.y0 = equilibrium(c.s, 0.0, c.kernel)
@@ -170,8 +172,8 @@ class BackendChecks:
         assert Y3.shape == (2, case.kernel.n) and Y3 is not Y2
 
     def test_simulate_api(self, case):
-        r = simulate(solver=self.solver, duration=0.002, settle=0.0, output_rate=20000.0,
-                     progress=False, **self.options)
+        r = simulate(case.s, solver=self.solver, duration=0.002, settle=0.0,
+                     output_rate=20000.0, progress=False, **self.options)
         assert r.success and r.t.shape == (40,) and len(r.events) == 1
         assert abs(r.events.t[0] - case.ct["t"][0]) < EVENT_TOL
 

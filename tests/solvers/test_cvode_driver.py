@@ -45,7 +45,8 @@ EVENT_KEYS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_after"
 def case():
     # the paper's rectangle: entries and exits only (the ball path's centre events and its
     # film element are checked in section 8)
-    sc = Scenario(options=Options(defect_profile="step"))
+    # the paper's kinematics (slip 0): exact_crossings is their closed form
+    sc = Scenario(options=Options(defect_profile="step", slip=0.0))
     k = sc.kernel()
     return sc, k, equilibrium(sc)
 
@@ -392,7 +393,10 @@ def test_free_right_after_construction_and_reinit(case):
 
 ARROW_CASES = {
     "dry": dict(),
-    "lubricated": dict(lubricated=True),
+    # slip 0 here: the x-block bound below measures the dense LU's own loss of digits on the
+    # run's worst-conditioned matrix, which depends on the trajectory (0.30 on the default
+    # slip's run, < 0.1 on this one); the arrowhead's accuracy is held by the exact test above
+    "lubricated": dict(lubricated=True, options=Options(slip=0.0)),
     "2 defects, grounded housing": dict(
         defects=(Defect("outer", 0.5e-3, angle=0.3), Defect("inner", 0.3e-3, angle=2.0)),
         options=Options(housing="grounded")),

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from dataclasses import replace
 from scipy.optimize import brentq
 
 from bearing_cy import hertz
@@ -122,8 +123,8 @@ def test_ring_modes_are_the_full_models(lub):
     # the shaft-and-housing mode (~406 Hz) and the housing on the bearing (~1.4 kHz): the
     # condensed ball mass keeps their frequencies (a massless ball moved the first by +0.27 %,
     # 10 % on the 5x BPFO line beside it), the chain's damping their damping ratios
-    full = _ring_modes(Scenario(lubricated=lub, defects=()))
-    red = _ring_modes(Scenario(lubricated=lub, defects=(), options=Q))
+    full = _ring_modes(Scenario(lubricated=lub, defects=(), options=Options(slip=0.0)))
+    red = _ring_modes(Scenario(lubricated=lub, defects=(), options=replace(Q, slip=0.0)))
     assert len(full) == len(red) == 2
     for (f1, z1), (f2, z2) in zip(full, red):
         assert f2 == pytest.approx(f1, rel=3e-4)
@@ -137,7 +138,7 @@ def test_state_layout_and_rest():
     k = s.kernel()
     y0 = equilibrium(s, 1e-3, k)
     k.set_modes_from_geometry(1e-3)
-    yf = equilibrium(s.with_(options=Options()), 1e-3)
+    yf = equilibrium(s.with_(options=replace(Q, balls="dynamic")), 1e-3)
     np.testing.assert_allclose(y0, yf[[0, 1, 10, 11]], rtol=0, atol=1e-20)
     a = k.rhs(1e-3, y0)[2:]                         # no ball at the strike point at 1 ms
     assert np.all(np.abs(a) < 1e-6)
@@ -148,10 +149,10 @@ def test_state_layout_and_rest():
     assert loaded.sum() >= 3
     # the films carry their contacts' elastic forces; the ball sits between the rings at the
     # approaches those forces need (the full model's contact law, films at rest)
-    kf = s.with_(options=Options()).kernel()
+    kf = s.with_(options=replace(Q, balls="dynamic")).kernel()
     nb, m = s.bearing.n_balls, 2 + s.bearing.n_balls
     y = r.y[-1]
-    th = s.theta0 + s.omega_c * r.t[-1] + 2 * np.pi * np.arange(nb) / nb
+    th = s.kinematics().ball_angles(r.t[-1])      # with slip (MODEL.md D13)
     c = np.cos(th)
     d_in = y[0] * c - y[2:m] - 0.5 * s.bearing.clearance * (1 - c)
     d_out = y[2:m] - y[1] * c
@@ -180,9 +181,9 @@ def test_event_times_are_the_kinematic_crossings(solver, race):
 
 def _energy_run(law, lub):
     s = Scenario(lubricated=lub, defects=(), rig=Rig(loss_factor=0.0),
-                 options=Options(balls="quasistatic", dry_damping=law, weights=False))
+                 options=Options(balls="quasistatic", dry_damping=law, weights=False, slip=0.0))
     p = s.kernel_params()
-    p["omega_c"] = 0.0
+    p["omega_c"] = 0.0          # the balls at rest (slip 0: no wander either)
     k = Kernel(p)
     s2 = s.with_(load=1.3 * s.load)
     p2 = s2.kernel_params()

@@ -101,7 +101,13 @@ def _kinematic_crossings(s, t_end):
 
 def test_settling_events_are_kept_and_marked_against_t(run):
     ev = run.events
-    ref = _kinematic_crossings(run.scenario, float(run.t[-1]))
+    if run.scenario.options.slip > 0:
+        # with slip: the independent root solve on the ball angles (bearing_cy.kinematics)
+        from bearing_cy.kinematics import crossings
+        c = crossings(run.scenario, 0.0, float(run.t[-1]))
+        ref = list(zip(c["t"], c["ball"], c["kind"]))
+    else:
+        ref = _kinematic_crossings(run.scenario, float(run.t[-1]))
     assert len(ev) == len(ref) and len(ev) > 6
     np.testing.assert_allclose(ev.t, [r[0] for r in ref], atol=1e-9, rtol=0)
     np.testing.assert_array_equal(ev.ball, [r[1] for r in ref])

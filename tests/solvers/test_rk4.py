@@ -17,9 +17,9 @@ class TestRk4(SolverChecks):
     options = {"dt": 1e-6}
 
 
-def _undamped(omega_c=None, weights=True):
+def _undamped(omega_c=None, weights=True, slip=0.0):
     s = Scenario(defects=(), rig=Rig(loss_factor=0.0),
-                 options=Options(dry_damping="none", weights=weights))
+                 options=Options(dry_damping="none", weights=weights, slip=slip))
     p = s.kernel_params()
     if omega_c is not None:
         p["omega_c"] = omega_c
@@ -42,19 +42,25 @@ def test_energy_is_conserved_at_zero_cage_speed():
     assert np.max(np.abs(E - E[0])) / scale[0] < 1e-6
 
 
-def test_energy_balance_with_the_driven_ball_angles():
+@pytest.mark.parametrize("slip", [0.0, 0.01])
+def test_energy_balance_with_the_driven_ball_angles(slip):
     # with the cage turning, the energy changes by the work of the driven geometry,
-    # int sum_i (dV/dtheta_i) omega_c dt (MODEL.md §9); the balance closes as RK4 converges
-    k, p, y0 = _undamped(weights=False)
+    # int sum_i (dV/dtheta_i) theta_i' dt (MODEL.md §9); the balance closes as RK4 converges.
+    # With slip each ball's own rate theta_i'(t) (MODEL.md D13) does the work
+    k, p, y0 = _undamped(weights=False, slip=slip)
     resid = []
     for dt in (1e-6, 5e-7):
         n = int(round(0.05 / dt))
         t = np.arange(n + 1) * dt
         Y = np.vstack([y0, Rk4Integrator(k, 0.0, y0, dt=dt).advance(t[1:])])
-        E, scale = energy(Y, p, t)
+        th, w = k.ball_angles(t)
+        E, scale = energy(Y, p, t, th)
         fi, fo, _ = k.on_grid(t, Y)
-        sn = np.sin(p["theta0"] + p["omega_c"] * t[:, None] + 2 * np.pi * np.arange(8) / 8)
-        P = p["omega_c"] * np.sum(-fi * (Y[:, :1] + 0.5 * p["Pd"]) * sn + fo * Y[:, 1:2] * sn, 1)
+        if slip == 0.0:
+            np.testing.assert_array_equal(
+                th, p["theta0"] + p["omega_c"] * t[:, None] + 2 * np.pi * np.arange(8) / 8)
+        sn = np.sin(th)
+        P = np.sum(w * (-fi * (Y[:, :1] + 0.5 * p["Pd"]) * sn + fo * Y[:, 1:2] * sn), 1)
         W = cumulative_simpson(P, x=t, initial=0.0)
         assert np.max(np.abs(E - E[0])) / scale[0] > 1e-2     # the driven work is not small
         resid.append(np.max(np.abs(E - E[0] - W)) / scale[0])
@@ -81,7 +87,8 @@ def test_film_element_is_stable_at_1e_6_s_and_the_legacy_law_is_not():
     from bearing_cy.scenario import Options
     v = {}
     for law in ("series", "legacy"):
-        s = Scenario(lubricated=True, defects=(), options=Options(film_coupling=law))
+        # slip 0: the stability of the laws, whatever the kinematics
+        s = Scenario(lubricated=True, defects=(), options=Options(film_coupling=law, slip=0.0))
         v[law] = {dt: simulate(s, solver="rk4", duration=0.05, settle=0.05, output_rate=1e4,
                                dt=dt).v_h for dt in (1e-6, 2.5e-7)}
     conv = np.ptp(v["series"][2.5e-7])
