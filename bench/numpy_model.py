@@ -93,17 +93,52 @@ class NumpyModel:
 
     # ---- geometry ---------------------------------------------------------------------------
     def theta(self, t):
-        """Ball angles at t, rad."""
-        return self.p.get("theta0", 0.0) + self.p["omega_c"] * t + self.pitch
+        """Ball angles at t, rad: theta_0 + omega_c t + 2 pi i / N_b, or with slip (MODEL.md
+        D13) theta_c(t) + 2 pi i / N_b + phi_i(t), each sine of the seeded draw evaluated on
+        its own (the kernel: shared sines and cosines, a small-angle rotation)."""
+        sl = self.p.get("slip")
+        if sl is None:
+            return self.p.get("theta0", 0.0) + self.p["omega_c"] * t + self.pitch
+        th = self.p.get("theta0", 0.0) + self.p["omega_c"] * (1.0 - sl["s"]) * t
+        for A, W, P in zip(*sl["cage"]):
+            th = th + A * np.sin(W * t + P)
+        a, w, ph = sl["pocket"]                      # (nb, J) each
+        return th + self.pitch + np.sum(a * np.sin(w * t + ph), axis=1)
+
+    def theta_rate(self, t):
+        """d theta_i / dt, rad/s (nb,)."""
+        sl = self.p.get("slip")
+        if sl is None:
+            return np.full(self.nb, self.p["omega_c"])
+        w0 = self.p["omega_c"] * (1.0 - sl["s"])
+        for A, W, P in zip(*sl["cage"]):
+            w0 = w0 + A * W * np.cos(W * t + P)
+        a, w, ph = sl["pocket"]
+        return w0 + np.sum(a * w * np.cos(w * t + ph), axis=1)
+
+    def _window_angle(self, t, d):
+        """Wrapped angle (rad, nb) of each ball's contact from the centre of window d, and its
+        rate (rad/s); a ball defect's window: its ball's spin from that race's contact (the
+        other balls: pi, outside)."""
+        th, w = self.theta(t), self.theta_rate(t)
+        if d.get("kind") == "ball":
+            k = d["ball"]
+            spin = d["phi0"] + d["rho"] * (th[k] - self.theta(0.0)[k])
+            out = np.full(self.nb, np.pi)
+            out[k] = _wrap(spin - d["face"])
+            rate = np.zeros(self.nb)
+            rate[k] = d["rho"] * w[k]
+            return out, rate
+        inner = d["race"] == "inner"
+        centre = d["angle"] + (self.p["omega_s"] * t if inner else 0.0)
+        return _wrap(th - centre), w - (self.p["omega_s"] if inner else 0.0)
 
     def modes_from_geometry(self, t):
-        """(nb, nd) bool: ball i inside defect k at t (MODEL.md §8: |wrap(angle)| <= half
-        angle)."""
-        th = self.theta(t)
+        """(nb, nd) bool: ball i inside defect window k at t (MODEL.md §8: |wrap(angle)| <=
+        half angle)."""
         out = np.zeros((self.nb, len(self.defects)), dtype=bool)
         for k, d in enumerate(self.defects):
-            centre = d["angle"] + (self.p["omega_s"] * t if d["race"] == "inner" else 0.0)
-            out[:, k] = np.abs(_wrap(th - centre)) <= d["half_angle"]
+            out[:, k] = np.abs(self._window_angle(t, d)[0]) <= d["half_angle"]
         return out
 
     def _psi(self, t):
@@ -112,18 +147,17 @@ class NumpyModel:
         inside = self.modes_from_geometry(t) if self.inside is None else np.asarray(self.inside)
         psi = [np.zeros(self.nb), np.zeros(self.nb)]
         rate = [np.zeros(self.nb), np.zeros(self.nb)]
-        th = self.theta(t)
         for k, d in enumerate(self.defects):
             r = 0 if d["race"] == "inner" else 1
             if self.p["profile"] == "step":
                 v, dv = np.full(self.nb, d["psi"]), np.zeros(self.nb)
             else:
-                centre = d["angle"] + (self.p["omega_s"] * t if r == 0 else 0.0)
-                delta = _wrap(th - centre)
+                delta, w = self._window_angle(t, d)
                 phi = d["half_angle"] - np.abs(delta)
-                v, dv_dphi = ball_drop(d["race"], d["R"], self.p["rb"], np.maximum(phi, 0.0))
-                # phi = h - |Delta|, Delta' = w: phi' = -sign(Delta) w
-                dv = dv_dphi * (-np.sign(delta) * d["w"])
+                drop = pit_drop if d.get("kind") == "ball" else ball_drop
+                v, dv_dphi = drop(d["race"], d["R"], self.p["rb"], np.maximum(phi, 0.0))
+                # phi = h - |Delta|: phi' = -sign(Delta) Delta'
+                dv = dv_dphi * (-np.sign(delta) * w)
                 capped = v >= d["depth"]
                 v = np.where(capped, d["depth"], v)
                 dv = np.where(capped, 0.0, dv)
@@ -406,6 +440,22 @@ def ball_drop(race, R, rb, phi):
     return drop, sign * drho
 
 
+def pit_drop(race, R, rb, phi):
+    """A pit on the ball (MODEL.md D14): the approach of a race of radius R into it, and its
+    derivative in phi, when the pit's nearer edge is at angle phi on the ball (radius rb) from
+    the contact. The race circle through the two edge points rb (cos phi, +-sin phi), centred
+    on the contact normal at distance L from the ball centre (outer, concave: L - (R - rb) is
+    the approach; inner, convex: (R + rb) - L), from the quadratic |E - C|^2 = R^2."""
+    c, s = np.cos(phi), np.sin(phi)
+    root = np.sqrt(np.maximum(R * R - rb * rb * s * s, 0.0))
+    droot = -rb * rb * s * c / np.where(root > 0, root, np.inf)
+    if race == "outer":            # the outer race's centre beyond the ball centre
+        L = root - rb * c          # (rb cos phi + L)^2 + rb^2 sin^2 phi = R^2
+        return L - (R - rb), droot + rb * s
+    L = rb * c + root              # (L - rb cos phi)^2 + rb^2 sin^2 phi = R^2
+    return (R + rb) - L, rb * s - droot
+
+
 def model_params(s):
     """The model's SI parameters, derived from the scenario's inputs as docs/model.md states
     them (the same keys as :meth:`Scenario.kernel_params`, computed independently)."""
@@ -435,7 +485,25 @@ def model_params(s):
         "profile": opt.defect_profile, "rb": 0.5 * b.d,
         "defects": [],
     }
+    if opt.slip > 0.0:
+        # D13: the seeded draw of the wander is an input (bearing_cy.kinematics draws it);
+        # its evaluation here is this model's own
+        kin = s.kinematics()
+        p["slip"] = {"s": opt.slip, "cage": kin.cage,
+                     "pocket": (kin.pocket[0], kin.pocket[1], kin.pocket[2])}
     for d in s.defects:
+        if d.race == "ball":
+            # D14: two windows, the pit facing the outer race (spin 0) and the inner (pi); a
+            # half-angle b / d on the ball; the spin turns (D + d) / d per radian of orbit
+            h = d.width / b.d
+            for race, face in (("outer", 0.0), ("inner", np.pi)):
+                R = 0.5 * (b.D + b.d) if race == "outer" else 0.5 * (b.D - b.d)
+                peak = float(pit_drop(race, R, 0.5 * b.d, h)[0])
+                p["defects"].append({"race": race, "kind": "ball", "ball": d.ball,
+                                     "phi0": d.angle, "face": face, "half_angle": h, "R": R,
+                                     "depth": d.depth, "psi": min(peak, d.depth),
+                                     "rho": (b.D + b.d) / b.d})
+            continue
         # the window's half-angle b / (2 R) with R = (D + d) / 2 outer, (D - d) / 2 inner; the
         # peak drop is the ball between both edges (MODEL.md §8), capped at the depth
         R = 0.5 * (b.D + b.d) if d.race == "outer" else 0.5 * (b.D - b.d)

@@ -17,8 +17,9 @@ RECORD_SAMPLES = 4096        # the paper's record
 
 
 def fault_frequency(scenario):
-    """(name, Hz) of the line a scenario's first defect excites: BPFO or BPFI; for a healthy
-    bearing the varying-compliance line N_b x FTF (``VC``).
+    """(name, Hz) of the line a scenario's first defect excites: BPFO, BPFI, or for a ball
+    defect 2 x BSF (``2xBSF``: the pit meets both races once per spin, MODEL.md D14); for a
+    healthy bearing the varying-compliance line N_b x FTF (``VC``).
 
     Examples
     --------
@@ -30,7 +31,10 @@ def fault_frequency(scenario):
     fr = scenario.frequencies()
     if not scenario.defects:
         return "VC", scenario.bearing.n_balls * fr["ftf"]
-    return ("BPFO", fr["bpfo"]) if scenario.defects[0].race == "outer" else ("BPFI", fr["bpfi"])
+    race = scenario.defects[0].race
+    if race == "ball":
+        return "2xBSF", 2.0 * fr["bsf"]
+    return ("BPFO", fr["bpfo"]) if race == "outer" else ("BPFI", fr["bpfi"])
 
 
 def velocity_record(result, fs=INSTRUMENT_FS, n=None, margin_s=0.0):

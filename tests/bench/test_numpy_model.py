@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
+from bearing_cy.kinematics import crossings
 from bearing_cy.scenario import Lubricant, Options, Rig, Scenario
 from bearing_cy.static import equilibrium
 
@@ -58,21 +59,38 @@ CASES = {
     "rigid_modal": Scenario(load=12 * 9.80665, options=Options(hanger="rigid",
                                                                 rig_damping="modal", zeta=0.03)),
     "grounded_modal": Scenario(options=Options(housing="grounded", rig_damping="modal")),
+    # D13, D14: slip is on in every case above (the default); without it, stronger, and a
+    # pitted ball (its windows at both races), with the rectangle too
+    "no_slip": Scenario(options=Options(slip=0.0)),
+    "slip_strong_inner": Scenario(defects=(Defect("inner", 1.0e-3, angle=0.3),),
+                                  options=Options(slip=0.04, seed=5)),
+    "ball_defect": Scenario(defects=(Defect("ball", 1.0e-3, ball=2, angle=0.4),)),
+    "ball_defect_lub": Scenario(lubricated=True, defects=(Defect("ball", 0.5e-3, ball=0),)),
+    "ball_and_outer_step": Scenario(defects=(Defect("ball", 1.0e-3, ball=5),
+                                             Defect("outer", 0.5e-3, angle=0.1)),
+                                    options=Options(defect_profile="step")),
 }
 
 
 def _in_defect_time(s, rng, t_max=0.2):
-    """A time when some ball is inside defect k (random k, ball and place in the window)."""
+    """A time when some ball is inside defect k (random k, ball, passage and place in the
+    window), from the root solve on the ball angles (bearing_cy.kinematics.crossings)."""
     b = s.bearing
     k = rng.integers(len(s.defects))
     d = s.defects[k]
     h = d.half_angle(b)
-    w = s.omega_c - (s.speed if d.race == "inner" else 0.0)     # ball relative to the defect
     i = rng.integers(b.n_balls)
-    phi = d.angle + rng.uniform(-h, h) - s.theta0 - 2 * np.pi * i / b.n_balls
-    period = 2 * np.pi / abs(w)
-    t = (phi / w) % period
-    return t + period * rng.integers(max(1, int(t_max / period)))
+    if d.race == "ball":
+        i = d.ball
+    u = (rng.uniform(-h, h) + h) / (2 * h)          # the place in the window, 0 .. 1
+    c = crossings(s, 0.0, t_max + 0.1, profile="step")
+    mine = (c["ball"] == i) & (c["defect"] == k)
+    t_in, t_out = c["t"][mine & (c["kind"] == 1)], c["t"][mine & (c["kind"] == -1)]
+    if len(t_out) and (not len(t_in) or t_out[0] < t_in[0]):
+        t_out = t_out[1:]                           # inside at t = 0: skip that exit
+    n = min(len(t_in), len(t_out))
+    j = rng.integers(max(1, n))
+    return t_in[j] + u * (t_out[j] - t_in[j])
 
 
 def test_parameters_are_derived_independently():
@@ -141,7 +159,9 @@ def test_numpy_rhs_equals_compiled_kernel(name):
                 continue
             scale = np.max(np.abs(a[sl]))
             np.testing.assert_allclose(b[sl], a[sl], rtol=tol, atol=tol * scale)
-    assert n_contact > 40 * nb // 2       # the states did load many contacts
+    # the states did load many contacts (the grounded housing, whose bearing carries only the
+    # balls' weight, closes the fewest: 163 of 640 on 5db7bce, 160 with the default slip)
+    assert n_contact > 40 * nb // 3
     if s.defects:
         assert n_inside >= 15             # and put balls inside the defects
     if name.startswith("overlap"):
@@ -160,6 +180,8 @@ REDUCED_CASES = {
         balls=Q, centrifugal=True, housing="grounded", rig_damping="modal")),
     "skf6205_inner": Scenario(bearing="skf6205", defects=(Defect("inner", 0.5e-3),),
                               options=Options(balls=Q, hanger="rigid")),
+    "ball_defect": Scenario(defects=(Defect("ball", 1.0e-3, ball=3),),
+                            options=Options(balls=Q, slip=0.02, seed=1)),
 }
 
 
