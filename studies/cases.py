@@ -184,7 +184,9 @@ def scenario_columns(s):
             "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
             "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal),
             "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "zeta": float(o.zeta), "balls": o.balls}
+            "rig_damping": o.rig_damping, "zeta": float(o.zeta), "balls": o.balls,
+            "slip": float(o.slip), "seed": int(o.seed),
+            "ball": int(d.ball) if d is not None and d.race == "ball" else -1}
 
 
 def param_columns(params, scenario, run):

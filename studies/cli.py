@@ -204,6 +204,7 @@ def describe(s) -> dict:
                       "film_coupling": s.options.film_coupling if s.lubricated else None,
                       "balls": s.options.balls},
         "frequencies": s.frequencies(),
+        "kinematics": s.kinematics().summary(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
         "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],
                    "load_zone_deg": dist["load_zone_deg"],
@@ -253,7 +254,22 @@ def _print_describe(d):
                                   f"N s/mm"),
                  ("c_eff in/out", f"{fl['c_eff_in']:.4g} / {fl['c_eff_out']:.4g} N s/m (the "
                                   f"film element's damping of its contact)")]
+    kn = d.get("kinematics")
+    if kn:
+        rows.append(("slip", (f"{kn['slip']:g}: cage {kn['omega_cage']:.4f} rad/s mean, speed "
+                              f"wander {100 * kn['cage_speed_rms']:.2f} % rms, pockets "
+                              f"{kn['pocket_rms_rad'] * 1e3:.2f} mrad rms (at most "
+                              f"{kn['pocket_bound_rad'] * 1e3:.2f}), impact jitter "
+                              f"{100 * kn['design_jitter']:.2f} %, seed {kn['seed']}")
+                             if kn["slip"] > 0 else "0: the paper's rigid kinematics"))
     for i, df in enumerate(d["defects"]):
+        if df["race"] == "ball":
+            rows.append((f"defect {i}", f"ball {df['ball']}, b = {df['width'] * 1e3:.3f} mm, "
+                                        f"h = {df['depth'] * 1e3:.3f} mm, psi inner / outer = "
+                                        f"{df['psi_inner'] * 1e6:.3f} / "
+                                        f"{df['psi_outer'] * 1e6:.3f} um, spin half-angle = "
+                                        f"{math.degrees(df['half_angle']):.4f} deg"))
+            continue
         rows.append((f"defect {i}", f"{df['race']} race, b = {df['width'] * 1e3:.3f} mm, "
                                     f"h = {df['depth'] * 1e3:.3f} mm, psi = {df['psi'] * 1e6:.3f} "
                                     f"um ({op['defect_profile']}), half-angle = "

@@ -191,6 +191,10 @@ def case_metrics(result, fs=INSTRUMENT_FS, n_harmonics=3):
     a = signal_stats(result.a_h)
     out.update({"accel_rms_m_s2": a["rms"], "accel_peak_m_s2": a["peak"],
                 "accel_kurtosis": a["kurtosis"], "accel_crest": a["crest"]})
+    from solvers.impacts import strike_jitter
+    settle = result.options.get("settle", 0.0) if result.options else 0.0
+    jit = strike_jitter(result.events, settle, len(s.defects))["jitter"]
+    out["jitter"] = float("nan") if jit is None else float(jit)
     return out
 
 
@@ -199,5 +203,5 @@ def nan_metrics(n_harmonics):
     keys = (["fault_hz"] + [f"amp_{h}x_mm_s" for h in range(1, n_harmonics + 1)]
             + ["shaft_hz", "amp_shaft_mm_s", "velocity_rms_mm_s", "velocity_peak_mm_s",
                "velocity_kurtosis", "velocity_crest", "accel_rms_m_s2", "accel_peak_m_s2",
-               "accel_kurtosis", "accel_crest"])
+               "accel_kurtosis", "accel_crest", "jitter"])
     return {"fault": None, **{k: float("nan") for k in keys}}

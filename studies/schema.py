@@ -28,7 +28,7 @@ TYPES = {
     "depth": _FLOAT, "depth_mm": _FLOAT, "angle": _FLOAT, "angle_deg": _FLOAT,
     "unbalance": _FLOAT, "housing": _STR, "weights": _BOOL, "dry_damping": _STR,
     "dry_damping_value": _FLOAT, "film_coupling": _STR, "ehl": _STR, "centrifugal": _BOOL,
-    "balls": _STR,
+    "balls": _STR, "slip": _FLOAT, "seed": _INT, "ball": _INT,
     # run and solver options (solvers.options.OPTIONS); atol: JSON text (a scalar or an array)
     "solver": _STR, "duration": _FLOAT, "settle": _FLOAT, "output_rate": _FLOAT,
     "rtol": _FLOAT, "atol": _STR, "dt": _FLOAT, "method": _STR, "max_step": _FLOAT,
@@ -42,7 +42,7 @@ TYPES = {
     "fault": _STR, "fault_hz": _FLOAT, "shaft_hz": _FLOAT, "amp_shaft_mm_s": _FLOAT,
     "velocity_rms_mm_s": _FLOAT, "velocity_peak_mm_s": _FLOAT, "velocity_kurtosis": _FLOAT,
     "velocity_crest": _FLOAT, "accel_rms_m_s2": _FLOAT, "accel_peak_m_s2": _FLOAT,
-    "accel_kurtosis": _FLOAT, "accel_crest": _FLOAT,
+    "accel_kurtosis": _FLOAT, "accel_crest": _FLOAT, "jitter": _FLOAT,
 }
 _COUNTERS = {"steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_test_fails",
              "newton_fails", "newton_iters", "lin_setups", "reinits", "restarts"}

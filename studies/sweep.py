@@ -14,7 +14,8 @@ Table schema (one row per case; Parquet ``<out>``, CSV on request):
   ``load_kg``, ``lubricated``, ``n_defects``, ``race``, ``width`` (m), ``width_mm``, ``depth``
   (m), ``depth_mm``, ``angle`` (rad), ``angle_deg`` (NaN for a healthy bearing), ``unbalance``
   (kg m), ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value`` (NaN: the law's
-  default), ``film_coupling``, ``ehl``, ``centrifugal``, any ``rig.X`` / ``lubricant.X`` given,
+  default), ``film_coupling``, ``ehl``, ``centrifugal``, ``slip`` (fraction), ``seed``,
+  ``ball`` (the pitted ball of a ball defect, -1 otherwise), any ``rig.X`` / ``lubricant.X`` given,
   ``solver``, ``duration``, ``settle``, ``output_rate``, and the solver options given (null where
   another case gave one and this case took the default); ``scenario_json`` (the whole scenario,
   ``Scenario.from_json`` rebuilds it) and ``options_json`` (solver options actually used).
@@ -24,13 +25,15 @@ Table schema (one row per case; Parquet ``<out>``, CSV on request):
 * amplitudes (housing velocity spectrum through the instrument at ``fs`` = 1 kHz by default,
   Hann window, mm/s, the largest bin within +-1 bin of the line, as
   :mod:`studies.metrics`):
-  ``fault`` (BPFO, BPFI, or VC = N_b x FTF when healthy), ``fault_hz``, ``amp_1x_mm_s`` ..
+  ``fault`` (BPFO, BPFI, 2xBSF for a ball defect, or VC = N_b x FTF when healthy),
+  ``fault_hz`` (at the cage's mean speed with slip, ``Scenario.frequencies``), ``amp_1x_mm_s`` ..
   ``amp_<n>x_mm_s`` (harmonics of the fault frequency; NaN above the instrument's Nyquist),
   ``shaft_hz`` (f_s), ``amp_shaft_mm_s``.
 * signal statistics, mean removed: ``velocity_rms_mm_s``, ``velocity_peak_mm_s``,
   ``velocity_kurtosis``, ``velocity_crest`` of the housing velocity at the instrument rate, and
   ``accel_rms_m_s2``, ``accel_peak_m_s2``, ``accel_kurtosis``, ``accel_crest`` of the housing
-  acceleration at the output rate. Kurtosis is m4 / m2^2 (3 for Gaussian noise, 1.5 for a
+  acceleration at the output rate, and ``jitter`` (std / mean of the intervals between strikes,
+  :func:`solvers.impacts.strike_jitter`; NaN without defects). Kurtosis is m4 / m2^2 (3 for Gaussian noise, 1.5 for a
   sine), crest factor peak / RMS (sqrt 2 for a sine).
 
 Failed cases keep their parameters, NaN metrics and (solver failures) the stats up to the
