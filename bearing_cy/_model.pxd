@@ -53,13 +53,20 @@ ctypedef struct Film:
     int frozen            # 1: use k_const, c_const whatever the load
     double k_const, c_const
     double q_reg          # N: the film element takes its coefficients at P + q_reg
-    # the film element's elastic law (SERIES, not frozen): nodes of z(P) = int_0^P dF /
-    # k_EHL(F + q_reg), cubic Hermite in P with the exact slopes dz/dP = 1 / k_EHL(P + q_reg)
+    # the film element's elastic law (SERIES): z(P) is minus the film's thickness, so that the
+    # contact's approach is delta = x + z (x Hertz's). Central film (law 0, the default):
+    # z(P) = -h_c(P + q_reg) = -hc1 (P + q_reg)^-0.067, slopes dz/dP = -dh_c/dP; regression
+    # (law 1): z(P) = z0 + int_0^P dF / k_EHL(F + q_reg); frozen: z(P) = z0 + P / k_const.
+    # Not frozen, a cubic Hermite in P on the nodes with the exact slopes
+    int law
+    double hc1            # m N^0.067: the central film h_c(Q) = hc1 Q^-0.067
+    double z0             # m: z(0) of the regression's and of the frozen law
+    double zmin           # m: z(0), the film's thickness unloaded (negated)
     int nt
     double idl            # 1 / ln(P_{j+1} / P_j), the log spacing of the nodes j >= 1
     double tp[MAXT]       # P_j, N (tp[0] = 0, then log-spaced)
     double tz[MAXT]       # z_j, m
-    double tzp[MAXT]      # 1 / k_EHL(P_j + q_reg), m/N
+    double tzp[MAXT]      # dz/dP at P_j, m/N
     double tih[MAXT]      # 1 / (P_{j+1} - P_j), 1/N
     double itp1           # 1 / P_1
 

@@ -16,8 +16,9 @@ Contact laws (``F >= 0`` always, every force continuous at contact onset):
 - dry: ``F = K delta^1.5 + D(delta) delta'``, ``D = c delta^p`` (the D4 law);
 - film element (``series``, the default when lubricated): Hertz compression ``x = delta - z``,
   ``F_H = K x^1.5``; the film (massless) carries the same force, ``F_H = P(z) + c_EHL z'``, with
-  ``P`` the film's elastic law, whose tangent ``dP/dz`` is ``k_EHL`` at the film's force; so
-  ``z' = (F_H - P(z)) / c_EHL(F_H)``. The D4 damper acts across the whole approach:
+  ``P`` the film's elastic law: by default ``z(P) = -h_c(P + q_reg)``, minus Hamrock and
+  Dowson's central film (the film separates the surfaces: MODEL.md §6), whose tangent
+  ``dP/dz = -dP/dh_c`` is the element's stiffness; so ``z' = (F_H - P(z)) / c_EHL``. The D4 damper acts across the whole approach:
   ``F = F_H + D delta'`` with ``D = beta dF/d(delta)``, the quasi-static series tangent
   ``K_H' k / (K_H' + k)``. Film coefficients are taken at ``F + q_reg`` so that an unloaded
   film relaxes to ``z = 0`` with a bounded time constant.
@@ -105,19 +106,20 @@ cdef inline double film_compression(const Film* f, double P, double* zp,
                                     double* zpp) noexcept nogil:
     """Film compression z(P) (m) at film force P (N), dz/dP = 1 / k (m/N) and d2z/dP2.
 
-    z(P) = int_0^P dF / k_EHL(F + q_reg): cubic Hermite on the table's nodes (log-spaced in
-    P, so the index is found in O(1)) with the exact slopes 1 / k_EHL; linear beyond the last
-    node and below 0 (a negative P comes only from an integrator's overshoot)."""
+    z(P) = -h_c(P + q_reg) (central film) or z0 + int_0^P dF / k_EHL(F + q_reg) (regression):
+    cubic Hermite on the table's nodes (log-spaced in P, so the index is found in O(1)) with
+    the exact slopes; linear beyond the last node and below 0 (a negative P comes only from an
+    integrator's overshoot). z < 0: the film's thickness takes clearance."""
     cdef int j, nt = f.nt, ex
     cdef double h, ih, u, z0, z1, s0, s1
     if f.frozen:
         zp[0] = 1.0 / f.k_const
         zpp[0] = 0.0
-        return P / f.k_const
+        return f.z0 + P / f.k_const
     if P <= 0.0:
         zp[0] = f.tzp[0]
         zpp[0] = 0.0
-        return P * f.tzp[0]
+        return f.tz[0] + P * f.tzp[0]
     if P >= f.tp[nt - 1]:
         zp[0] = f.tzp[nt - 1]
         zpp[0] = 0.0
@@ -289,15 +291,15 @@ cdef inline double film_contact(const Params* p, int r, double d, double dd, dou
     the derivatives dF/d(delta), dF/d(delta'), dF/dP, dP'/d(delta), dP'/dP.
 
     The film carries the Hertz force through its spring and damper: F_H = P + c_EHL z', with
-    z = z(P) the film compression, so P' = z' / z'(P) = (F_H - P) / (c_EHL dz/dP). A film cannot
-    be in tension: z < 0 (from an overshoot only) leaves the Hertz compression at x = delta."""
+    z = z(P) the film compression (negative: minus the film's thickness), so P' = z' / z'(P) =
+    (F_H - P) / (c_EHL dz/dP), and the Hertz compression is x = delta - z."""
     cdef const Film* f = &p.film[r]
     cdef double K = p.K[r]
     cdef double z, zp, zpp, zq, x, sx, FH, KH, c, dc, Pdot, kf, D, Dx, Dz, F, w, Dl, Dk
     cdef double pos
     z = film_compression(f, P, &zp, &zpp)
-    pos = 1.0 if z > 0.0 else 0.0
-    x = d - (z if z > 0.0 else 0.0)
+    pos = 1.0
+    x = d - z
     if x > 0.0:
         sx = sqrt(x)
         FH = K * x * sx
@@ -337,15 +339,17 @@ cdef inline double film_contact(const Params* p, int r, double d, double dd, dou
 cdef inline double static_film(const Params* p, int r, double d, double* kt) noexcept nogil:
     """Quasi-static film contact (z' = 0): the force F = P (N) at approach d when the film
     carries it, F_H(d - z(P)) = P, and the series tangent stiffness kt = K_H' k / (K_H' + k)
-    (N/m). g(P) = P - F_H(d - z(P)) rises with P: safeguarded Newton on [0, F_H(d)]."""
+    (N/m). g(P) = P - F_H(d - z(P)) rises with P (z(P) rises): safeguarded Newton on
+    [0, F_H(d - z(0))]; no force while d <= z(0), the unloaded film's thickness (negated)."""
     cdef const Film* f = &p.film[r]
     cdef double K = p.K[r], lo, hi, P, Pn, z, zp, zpp, x, sx, g, KH
     cdef int it
     kt[0] = 0.0
-    if d <= 0.0:
+    x = d - f.zmin
+    if x <= 0.0:
         return 0.0
     lo = 0.0
-    hi = K * d * sqrt(d)
+    hi = K * x * sqrt(x)
     P = hi
     for it in range(200):
         z = film_compression(f, P, &zp, &zpp)
@@ -634,8 +638,8 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
     is below the heavier contact's compression under |f| alone, the lighter contact is open:
     the ball rests on the other race and passes |f| to it (its compression there is computed
     only when ``rest`` asks: the forces do not need it). Dry, t comes from :func:`_dry_root`;
-    with films, a safeguarded Newton iteration on G(t) = x_l + z_l + x_h + z_h - Delta in
-    [0, the dry root] (the films only add compression, so the dry root is above)."""
+    with films, a safeguarded Newton iteration on the Hertz approach (the films' z < 0 take
+    clearance: the Hertz approach is above Delta, below Delta - z_l(0) - z_h(|f|))."""
     cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light, it
     cdef double af = fabs(f), al = p.qa[light], ah = p.qa[heavy]
     cdef bint film = p.coupling == SERIES
@@ -645,12 +649,12 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
     cdef bint closed
     if film:
         closed = False
-        if Delta > 0.0 or rest:
+        if Delta > p.film[0].zmin + p.film[1].zmin or rest:
             if af > 0.0:
                 cb = cbrt(af)
                 xh0 = ah * cb * cb
             zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
-            closed = Delta > xh0 + zh0
+            closed = Delta > xh0 + zh0 + p.film[light].zmin
     else:
         # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
         closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
@@ -672,17 +676,16 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
         s.kch = 0.0
         s.closed = 0
     else:
-        t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
         if film:
             # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
-            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), from Dh = Delta (the dry split,
-            # above the root: the films only add compression), safeguarded in the bracket
-            # [the lighter contact's onset, Delta]. A loaded ball needs three or four steps
-            # (h' ~ 1.04: the films are stiff against the Hertz contacts, their z(S)
-            # saturates); lightly loaded ones, where the films take most of the approach, more
-            Dh = Delta
+            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), safeguarded in the bracket [the
+            # lighter contact's onset, Delta - z_l(0) - z_h(|f|)] (z rises with the load, so h
+            # >= 0 at the upper end), from its upper end. A loaded ball needs three or four
+            # steps (h' ~ 1.02: the films are stiff against the Hertz contacts)
+            hi = Delta - p.film[light].zmin - zh0
+            Dh = hi
             lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
-            hi = Delta
+            t = _dry_root(p, Dh, af, al, ah, 0.0, &cb)
             for it in range(100):
                 Sl = t * t * t
                 Sh = Sl + af
@@ -700,10 +703,12 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
                 if not (Dhn > lo and Dhn < hi):
                     Dhn = 0.5 * (lo + hi)
                 dt = Dhn - Dh
-                if fabs(dt) <= 1e-15 * Delta or G == 0.0:
+                if fabs(dt) <= 1e-15 * hi or G == 0.0:
                     break
                 t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
                 Dh = Dhn
+        else:
+            t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
         Sl = t * t * t
         Sh = Sl + af
         xl = al * t * t
@@ -1070,15 +1075,36 @@ cdef void _fill_film(Film* f, dict d, bint table):
     f.k_const = d.get("k_const", 0.0)
     f.c_const = d.get("c_const", 0.0)
     f.q_reg = d.get("q_reg", 0.0)
+    f.law = 1 if d.get("law", "central_film") == "regression" else 0
+    f.hc1 = d.get("hc1", 0.0)
+    f.z0 = d.get("z0", 0.0)
+    f.zmin = f.z0
     f.nt = 0
     f.idl = 0.0
     if not table or f.frozen:
         return
-    # nodes: 0, then log-spaced from TABLE_PLO q_reg to TABLE_PHI; z_j = int_0^P_j dF/k(F + q_reg)
-    # by 8-point Gauss-Legendre on each interval (1/k is smooth there)
+    # nodes: 0, then log-spaced from TABLE_PLO q_reg to TABLE_PHI
     dec = np.log10(TABLE_PHI / (TABLE_PLO * f.q_reg))
     npts = min(int(np.ceil(dec * TABLE_PPD)) + 1, MAXT - 1)
     P = np.concatenate([[0.0], TABLE_PLO * f.q_reg * np.logspace(0.0, dec, npts)])
+    nt = P.shape[0]
+    f.nt = nt
+    f.idl = (npts - 1) / (dec * np.log(10.0))
+    if f.law == 0:
+        # the central film: z = -h_c(P + q_reg), dz/dP = 0.067 h_c / (P + q_reg)
+        Q = P + f.q_reg
+        z = -f.hc1 * Q ** -0.067
+        for j in range(nt):
+            f.tp[j] = P[j]
+            f.tz[j] = z[j]
+            f.tzp[j] = -0.067 * z[j] / Q[j]
+        for j in range(nt - 1):
+            f.tih[j] = 1.0 / (P[j + 1] - P[j])
+        f.itp1 = 1.0 / P[1]
+        f.zmin = f.tz[0]
+        return
+    # the regression: z_j = z0 + int_0^P_j dF/k(F + q_reg) by 8-point Gauss-Legendre on each
+    # interval (1/k is smooth there)
     xg, wg = np.polynomial.legendre.leggauss(8)
     a, b = P[:-1], P[1:]
     pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xg[None, :]
@@ -1086,10 +1112,7 @@ cdef void _fill_film(Film* f, dict d, bint table):
     for j in range(pts.size):
         film_k(f, pts.flat[j] + f.q_reg, &kq, &dkq)
         inv.flat[j] = 1.0 / kq
-    z = np.concatenate([[0.0], np.cumsum(0.5 * (b - a) * (inv @ wg))])
-    nt = P.shape[0]
-    f.nt = nt
-    f.idl = (npts - 1) / (dec * np.log(10.0))
+    z = f.z0 + np.concatenate([[0.0], np.cumsum(0.5 * (b - a) * (inv @ wg))])
     for j in range(nt):
         f.tp[j] = P[j]
         f.tz[j] = z[j]

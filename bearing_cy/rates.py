@@ -158,9 +158,10 @@ def auto_output_rate(scenario, fs_instrument=1000.0, *, kernel=None, y0=None) ->
     """The output rate ``output_rate="auto"`` stands for, Hz: the first of :data:`AUTO_RATES`
     at or above the scenario's alias-free floor (:func:`output_rate_floor`).
 
-    20 kHz for most hanging-housing cases; more where the outputs carry faster dynamics (a
-    lightly loaded ball on a soft film rings near 20 kHz: a lubricated 1.5 mm inner-race defect
-    needs 50 kHz; the grounded housing 400 kHz). Only rates the instrument can be decimated to
+    20 kHz for most hanging-housing cases; more where the outputs carry faster dynamics
+    (without the centrifugal force, ``Options(centrifugal=False)``, the unloaded balls fly
+    across the clearance and ring on their contacts: a lubricated 1.5 mm inner-race defect
+    then needs 100 kHz; the grounded housing 400 kHz). Only rates the instrument can be decimated to
     from count (an integer ratio of at most 1000, :func:`bearing_cy.signals.spectra.decimation_factors`);
     a floor above them all (e.g. a shaft at 1e-6 rpm) gives the largest, and
     :func:`solvers.api.check_output_rate` then says why it is not enough.

@@ -84,15 +84,20 @@ class Lubricant:
         Override the film stiffness (N/m) and damping (N s/m), one value for both contacts or
         (inner, outer). Overridden values are constants (not load dependent).
     k_ehl_scale, c_ehl_scale : float
-        Factors on the reconstructed film regressions (MODEL.md §6, confidence [L]): k_EHL(Q)
-        and c_EHL(Q) are multiplied by them at every load (default 1). They state the model's
+        Factors on the film's stiffness and damping (default 1). ``c_ehl_scale`` multiplies the
+        reconstructed c_EHL(Q) (MODEL.md §6, confidence [L]). ``k_ehl_scale`` multiplies the
+        film element's stiffness at every load: with the default central-film law
+        (``Options(film_stiffness="central_film")``) the film is h_c / k_ehl_scale thick, so
+        its tangent is k_ehl_scale times -dh_c/dP and its zero stays consistent; with
+        ``film_stiffness="regression"`` it multiplies k_EHL(Q). They state the model's
         uncertainty (a sensitivity study uses 0.5 and 2); they do not touch overrides.
     q_reg : float
         Regularising load of the film element, N (default 0.5 N, range [1e-3, 100]): the film
-        element takes k_EHL and c_EHL at the contact's force plus q_reg, so that both stay
-        finite as a contact unloads and an unloaded film relaxes to z = 0 with the time constant
-        c_EHL(q_reg) / k_EHL(q_reg) (4.0 / 2.3 us inner / outer, ``shah2019``). At a loaded
-        contact it moves k_EHL and c_EHL by about 1.1 q_reg / Q (0.3 % at 160 N): see
+        element takes its thickness h_c and its damping c_EHL at the contact's force plus
+        q_reg, so that both stay finite as a contact unloads: an unloaded film is h_c(q_reg)
+        thick (0.82 / 1.00 um inner / outer, ``shah2019``) and relaxes to it with the time
+        constant c_EHL(q_reg) (-dh_c/dP)(q_reg) (1.5 / 0.9 us). At a loaded contact it moves
+        h_c by 0.067 q_reg / Q (0.02 % at 160 N) and c_EHL by about 1.2 q_reg / Q: see
         docs/model.md §5.
 
     Examples
@@ -145,6 +150,7 @@ class Lubricant:
 HOUSINGS = ("hanging", "grounded")
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
 FILM_COUPLINGS = ("series", "legacy", "paper")
+FILM_STIFFNESS = ("central_film", "regression")
 EHL_MODES = ("instantaneous", "frozen")
 DEFECT_PROFILES = ("path", "step")
 HANGERS = ("force", "rigid")
@@ -186,11 +192,22 @@ class Options:
         c_EHL across the whole approach, which damps the balls about 1000x too much; kept only
         for comparison. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm units, with
         c_EHL across the approach.
+    film_stiffness : {"central_film", "regression"}
+        The film element's elastic law (MODEL.md §6, "the film's zero"; film element only).
+        "central_film" (default): the film separates the surfaces by Hamrock and Dowson's
+        central film, a contact carrying P has the approach delta = (P/K_H)^(2/3) -
+        h_c(P + q_reg), and the element's compliance is the tangent -dh_c/dP, consistent with
+        that zero. "regression": the reconstructed k_EHL(Q) regression of Sarangi et al. as the
+        tangent (about half as stiff at these loads), z(P) = z0 + int dF / k_EHL(F + q_reg),
+        anchored on the central film at the dry static Q_max (a sensitivity choice).
     ehl : {"instantaneous", "frozen"}
         D5. Film stiffness and damping follow each contact's load (default), or are frozen at the
-        static Q_max values.
+        static Q_max values (the film's zero still the central film at Q_max).
     centrifugal : bool
-        D7. Centrifugal force on the balls (default False, as the paper).
+        D7. Centrifugal force m_b omega_c^2 D / 2 on each ball (default True: at 1500 rpm it
+        is 0.377 N, 8.6 times a ball's weight, so a caged ball in the unloaded zone rides the
+        outer race). False is the paper's choice (the unloaded balls then rattle across the
+        clearance under their weight).
     defect_profile : {"path", "step"}
         D11. "path" (default): the ball's contact point follows the gap; psi rises from 0 with
         zero slope at the leading edge, peaks at the centre (where the ball strikes the trailing
@@ -237,8 +254,9 @@ class Options:
     dry_damping: str = "tangent"
     dry_damping_value: object = None
     film_coupling: str = "series"
+    film_stiffness: str = "central_film"
     ehl: str = "instantaneous"
-    centrifugal: bool = False
+    centrifugal: bool = True
     defect_profile: str = "path"
     hanger: str = "force"
     rig_damping: str = "paper"
@@ -254,6 +272,7 @@ class Options:
                        {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
                         "none": ""}[self.dry_damping], 0.0, 1e12)
         check_choice("options.film_coupling", self.film_coupling, FILM_COUPLINGS)
+        check_choice("options.film_stiffness", self.film_stiffness, FILM_STIFFNESS)
         check_choice("options.ehl", self.ehl, EHL_MODES)
         check_bool("options.centrifugal", self.centrifugal)
         check_choice("options.defect_profile", self.defect_profile, DEFECT_PROFILES)
@@ -447,17 +466,21 @@ class Scenario:
         ks, cs = lub.k_ehl_scale, lub.c_ehl_scale
         if ks != 1.0 or cs != 1.0:
             # the scales multiply the load-independent factors: k_EHL(Q), c_EHL(Q) scale exactly
-            out = tuple(replace(fc, kl1=fc.kl1 * ks, kc1=fc.kc1 * ks, c1=fc.c1 * cs) for fc in out)
+            out = tuple(replace(fc, kl1=fc.kl1 * ks, kc1=fc.kc1 * ks, c1=fc.c1 * cs,
+                                hc1=fc.hc1 / ks) for fc in out)
         return out
 
     def film_summary(self):
         """Film values at the most loaded ball (static Q_max), or None when dry.
 
-        Keys ``h_min_*`` (m), ``lambda_*``, ``k_ehl_*`` (N/m), ``c_ehl_*`` (N s/m) and
-        ``c_eff_*`` (N s/m) for * = in, out. ``c_eff = c_EHL (K_H' / (K_H' + k_EHL))^2`` is the
-        damping the film element adds to its contact at frequencies well below
-        (K_H' + k_EHL) / c_EHL, with K_H' = 1.5 K^(2/3) Q^(1/3) the Hertz tangent at Q_max
-        (MODEL.md §6).
+        Keys ``q_max`` (N: the static Q_max of the lubricated model, its most loaded outer
+        contact), ``h_c_*`` (m, Hamrock-Dowson's central film at q_max + q_reg: the film
+        element's zero), ``h_min_*`` (m), ``lambda_*``, ``k_film_*`` (N/m, the film element's
+        tangent there, -dh_c/dP by default), ``k_ehl_*`` (N/m, the reconstructed regression,
+        or the override), ``c_ehl_*`` (N s/m) and ``c_eff_*`` (N s/m) for * = in, out.
+        ``c_eff = c_EHL (K_H' / (K_H' + k_film))^2`` is the damping the film element adds to
+        its contact at frequencies well below (K_H' + k_film) / c_EHL, with K_H' =
+        1.5 K^(2/3) Q^(1/3) the Hertz tangent at Q_max (MODEL.md §6).
 
         Examples
         --------
@@ -468,20 +491,44 @@ class Scenario:
         """
         if not self.lubricated:
             return None
-        from .static import load_distribution
-        q = load_distribution(self)["q_max"]
-        out = {}
+        q = self.static_q_max()
+        q_reg = self.lubricant.q_reg
+        out = {"q_max": q}
         for tag, fc, con, k_over, c_over in zip(("in", "out"), self.films(), self.contacts(),
                                                 *self._overrides()):
+            out[f"h_c_{tag}"] = float(lubrication.h_c(fc, q + q_reg))
             out[f"h_min_{tag}"] = float(lubrication.h_min(fc, q))
             out[f"lambda_{tag}"] = float(lubrication.film_lambda(fc, q))
             k = float(k_over if k_over is not None else lubrication.k_ehl(fc, q))
+            kf = k
+            if k_over is None and self.options.film_stiffness == "central_film":
+                kf = float(lubrication.k_central(fc, q + q_reg))
             c = float(c_over if c_over is not None else lubrication.c_ehl(fc, q))
+            out[f"k_film_{tag}"] = kf
             out[f"k_ehl_{tag}"] = k
             out[f"c_ehl_{tag}"] = c
             kh = 1.5 * con.K ** (2.0 / 3.0) * q ** (1.0 / 3.0)
-            out[f"c_eff_{tag}"] = c * (kh / (kh + k)) ** 2 if kh + k > 0 else 0.0
+            out[f"c_eff_{tag}"] = c * (kh / (kh + kf)) ** 2 if kh + kf > 0 else 0.0
         return out
+
+    def static_q_max(self, t=0.0) -> float:
+        """Q_max (N) of this scenario's own static equilibrium at time ``t`` (its contact
+        laws: the film's zero when lubricated, the weights, the centrifugal force): the
+        largest outer-contact load of :func:`bearing_cy.static.equilibrium`. Harris' dry
+        distribution (:func:`bearing_cy.static.load_distribution`) gives the dry number.
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> dry, lub = Scenario(defects=()), Scenario(defects=(), lubricated=True)
+        >>> bool(lub.static_q_max() < dry.static_q_max())     # the film takes clearance
+        True
+        """
+        from .static import equilibrium
+        k = self.with_(defects=()).kernel()
+        y0 = equilibrium(self.with_(defects=()), t=t, kernel=k)
+        fi, fo = k.forces(t, y0)
+        return float(max(fo.max(), fi.max()))
 
     def bearing_damping(self, t=0.0) -> dict:
         """Radial stiffness and damping of the healthy bearing at its static equilibrium.
@@ -639,15 +686,25 @@ class Scenario:
                     f"and the film regressions have no value at Q = 0. Use "
                     f"ehl = 'instantaneous', a load > 0 N (load + weights), or give "
                     f"lubricant.k_ehl and c_ehl")
+            q_reg = self.lubricant.q_reg
+            law = opt.film_stiffness
+            if law == "regression" and not frozen and opt.film_coupling == "series":
+                qa = max(_qmax(self), 1.0)      # the anchor of the regression's law
             for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
                                                (k_in, k_out), (c_in, c_out)):
                 f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
-                     "q_reg": self.lubricant.q_reg}
+                     "q_reg": q_reg, "law": law, "hc1": fc.hc1, "z0": 0.0}
                 if frozen:
+                    q0 = max(qmax, 0.0)
                     f["k_const"] = k_over if k_over is not None else float(
-                        lubrication.k_ehl(fc, qmax))
+                        lubrication.k_central(fc, q0 + q_reg) if law == "central_film"
+                        else lubrication.k_ehl(fc, q0))
                     f["c_const"] = c_over if c_over is not None else float(
                         lubrication.c_ehl(fc, qmax))
+                    # a linear film, its zero the central film at the static Q_max
+                    f["z0"] = float(-lubrication.h_c(fc, q0 + q_reg) - q0 / f["k_const"])
+                elif law == "regression" and opt.film_coupling == "series":
+                    f["z0"] = lubrication.regression_zero(fc, qa, q_reg)
                 p[tag] = f
         _check_finite(p)
         return p

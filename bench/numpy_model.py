@@ -136,13 +136,21 @@ class NumpyModel:
 
     # ---- the film element ---------------------------------------------------------------------
     def film_compression(self, r, P):
-        """Film compression z(P) = int_0^P dF / k_EHL(F + q_reg) (m) at film forces P (N): an
-        adaptive ODE solve of dz/du = P / k_EHL(P + q_reg) in u = ln P, once per race, its
-        dense output evaluated here; below 1e-6 N by quadrature; linear for P < 0."""
+        """Film compression z(P) (m) at film forces P (N), minus the film's thickness: the
+        central film z = -h_c(P + q_reg) in closed form (Hamrock-Dowson, MODEL.md §6), linear
+        with the tangent at 0 for P < 0; with the regressions' law z0 + int_0^P dF /
+        k_EHL(F + q_reg), an adaptive ODE solve of dz/du = P / k_EHL(P + q_reg) in u = ln P,
+        once per race, its dense output evaluated here; below 1e-6 N by quadrature."""
         f = self.film[r]
         P = np.asarray(P, dtype=float)
         if f.get("frozen"):
-            return P / f["k_const"]
+            return f["z0"] + P / f["k_const"]
+        if f["law"] == "central_film":
+            q = f["q_reg"]
+            Pp = np.maximum(P, 0.0)
+            z = -f["hc1"] * (Pp + q) ** -0.067
+            return np.where(P >= 0, z, -f["hc1"] * q ** -0.067
+                            + P * 0.067 * f["hc1"] * q ** -1.067)
         if self._zP[r] is None:
             from scipy.integrate import quad, solve_ivp
             q = f["q_reg"]
@@ -155,8 +163,9 @@ class NumpyModel:
                             atol=1e-22, dense_output=True)
             self._zP[r] = (p0, z0, sol.sol, 1.0 / float(lubrication.k_ehl(fc, q)))
         p0, z0, sol, s0 = self._zP[r]
+        sol = (lambda u, _s=sol: _s(u) + f["z0"])
         # below 1e-6 N (and for P < 0) 1/k is constant to ~2e-6 relative: z = P / k(q_reg)
-        out = np.atleast_1d(P * s0).astype(float)
+        out = np.atleast_1d(f["z0"] + P * s0).astype(float)
         Pa = np.atleast_1d(P)
         big = Pa >= p0
         if np.any(big):
@@ -169,14 +178,14 @@ class NumpyModel:
         f = self.film[r]
         K = self.K[r]
         z = self.film_compression(r, P)
-        x = np.clip(d - np.maximum(z, 0.0), 0.0, None)
+        x = np.clip(d - z, 0.0, None)
         FH = K * x ** 1.5
         Pp = np.maximum(P, 0.0)
         if f.get("frozen"):
             kf = np.full_like(P, f["k_const"])
             c = np.full_like(P, f["c_const"])
         else:
-            kf = lubrication.k_ehl(self._film(r), Pp + f["q_reg"])
+            kf = self._k_element(r, Pp)
             c = lubrication.c_ehl(self._film(r), Pp + f["q_reg"])
         # F_H = P + c z', z' = P' dz/dP = P' / k
         Pdot = kf * (FH - P) / c
@@ -193,6 +202,15 @@ class NumpyModel:
     def _film(self, r):
         f = self.film[r]
         return SimpleNamespace(lam1=f["lam1"], kl1=f["kl1"], kc1=f["kc1"], c1=f["c1"])
+
+    def _k_element(self, r, P):
+        """The film element's tangent dP/dz (N/m) at film forces P >= 0 (not frozen): the
+        central film's P / (0.067 h_c) at P + q_reg, or the regression k_EHL(P + q_reg)."""
+        f = self.film[r]
+        Q = np.asarray(P, dtype=float) + f["q_reg"]
+        if f["law"] == "central_film":
+            return Q / (0.067 * f["hc1"] * Q ** -0.067)
+        return lubrication.k_ehl(self._film(r), Q)
 
     def _k_film(self, r, Q):
         f = self.film[r]
@@ -292,8 +310,7 @@ class NumpyModel:
             return x, dx
         f = self.film[r]
         z = float(self.film_compression(r, np.array([S]))[0])
-        k = f["k_const"] if f.get("frozen") else float(lubrication.k_ehl(self._film(r),
-                                                                         S + f["q_reg"]))
+        k = f["k_const"] if f.get("frozen") else float(self._k_element(r, S))
         return x + z, dx + 1.0 / k
 
     def _film_c_k(self, r, S):
@@ -301,7 +318,7 @@ class NumpyModel:
         if f.get("frozen"):
             return f["c_const"], f["k_const"]
         return (float(lubrication.c_ehl(self._film(r), S + f["q_reg"])),
-                float(lubrication.k_ehl(self._film(r), S + f["q_reg"])))
+                float(self._k_element(r, S)))
 
     def reduced_ball(self, Delta, Ddot, f):
         """One ball between the rings: (F_in, F_out, r) for the rings' approach Delta (m), its
@@ -310,7 +327,9 @@ class NumpyModel:
         from scipy.optimize import brentq
         light, heavy = (0, 1) if f >= 0 else (1, 0)
         af = abs(f)
-        if Delta <= self._delta(heavy, af)[0]:
+        closes = self._delta(heavy, af)[0] + (self._delta(light, 0.0)[0]
+                                              if self.coupling == "series" else 0.0)
+        if Delta <= closes:
             # the lighter contact open: the ball rests on the other race (or floats, f = 0)
             r = 1.0 if f > 0 else (0.0 if f < 0 else
                                    self.K[0] ** (-2 / 3) / (self.K[0] ** (-2 / 3)

@@ -43,8 +43,8 @@ from solvers.options import option_names
 
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
                    "theta0")
-OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling", "ehl",
-                 "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta", "balls")
+OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling",
+                 "film_stiffness", "ehl", "centrifugal", "defect_profile", "hanger", "rig_damping", "zeta", "balls")
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
 def _run_defaults():
@@ -181,7 +181,8 @@ def scenario_columns(s):
             "unbalance": float(s.unbalance), "housing": o.housing, "weights": bool(o.weights),
             "dry_damping": o.dry_damping,
             "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
-            "film_coupling": o.film_coupling, "ehl": o.ehl, "centrifugal": bool(o.centrifugal),
+            "film_coupling": o.film_coupling, "film_stiffness": o.film_stiffness, "ehl": o.ehl,
+            "centrifugal": bool(o.centrifugal),
             "defect_profile": o.defect_profile, "hanger": o.hanger,
             "rig_damping": o.rig_damping, "zeta": float(o.zeta), "balls": o.balls}
 

@@ -44,7 +44,7 @@ def scenario_defaults():
             "angle_deg": cli("angle_deg", d.angle), "unbalance_gmm": cli("unbalance_gmm",
                                                                          s.unbalance),
             "housing": o.housing, "dry_damping": o.dry_damping,
-            "film_coupling": o.film_coupling, "ehl": o.ehl,
+            "film_coupling": o.film_coupling, "film_stiffness": o.film_stiffness, "ehl": o.ehl,
             "defect_profile": o.defect_profile, "hanger": o.hanger,
             "rig_damping": o.rig_damping, "balls": o.balls}
 
@@ -52,7 +52,7 @@ def scenario_defaults():
 def _scenario_args(ap):
     from bearing_cy.geometry import preset_names
     from bearing_cy.scenario import (BALLS, DEFECT_PROFILES, DRY_LAWS, EHL_MODES, FILM_COUPLINGS,
-                                     HANGERS, HOUSINGS, RIG_DAMPING)
+                                     FILM_STIFFNESS, HANGERS, HOUSINGS, RIG_DAMPING)
     D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
     g.add_argument("--bearing", default=D["bearing"],
@@ -82,7 +82,11 @@ def _scenario_args(ap):
                         "%(default)s)")
     g.add_argument("--no-weights", action="store_true",
                    help="leave out the housing and hanger weights and gravity")
-    g.add_argument("--centrifugal", action="store_true", help="centrifugal force on the balls")
+    cf = g.add_mutually_exclusive_group()
+    cf.add_argument("--centrifugal", dest="centrifugal", action="store_true", default=True,
+                    help="centrifugal force on the balls (default)")
+    cf.add_argument("--no-centrifugal", dest="centrifugal", action="store_false",
+                    help="no centrifugal force on the balls (the paper's choice)")
     g.add_argument("--unbalance-gmm", type=float, default=D["unbalance_gmm"],
                    help="shaft unbalance m*e, g*mm (default %(default)g)")
     g.add_argument("--dry-damping", choices=DRY_LAWS, default=D["dry_damping"],
@@ -95,6 +99,11 @@ def _scenario_args(ap):
                    help="series: the film element, Hertz in series with k_EHL || c_EHL; legacy: "
                         "c_EHL across the whole approach (the first implementation, for "
                         "comparison); paper: eq. 17 as printed (default %(default)s)")
+    g.add_argument("--film-stiffness", choices=FILM_STIFFNESS, default=D["film_stiffness"],
+                   help="the film element's law: central_film, the film separates the surfaces "
+                        "by Hamrock-Dowson's central film and its tangent is -dh_c/dP; "
+                        "regression: the reconstructed k_EHL regression as its tangent "
+                        "(default %(default)s)")
     g.add_argument("--ehl", choices=EHL_MODES, default=D["ehl"],
                    help="film coefficients follow each contact's load, or frozen at the static "
                         "Q_max (default %(default)s)")
@@ -152,7 +161,8 @@ def scenario_from_args(a):
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
               "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
               "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
-              "film_coupling": a.film_coupling, "ehl": a.ehl, "centrifugal": a.centrifugal,
+              "film_coupling": a.film_coupling, "film_stiffness": a.film_stiffness,
+              "ehl": a.ehl, "centrifugal": a.centrifugal,
               "defect_profile": a.defect_profile, "hanger": a.hanger,
               "rig_damping": a.rig_damping, "balls": a.balls}
     if a.zeta is not None:
@@ -172,9 +182,11 @@ def scenario_from_args(a):
 def describe(s) -> dict:
     """Every derived quantity of a scenario, SI units (the ``describe --json`` document)."""
     from bearing_cy.static import equilibrium, load_distribution
+    from dataclasses import asdict
     dist = load_distribution(s)
     y0 = equilibrium(s)
     fi, fo = s.kernel().forces(0.0, y0)
+    healthy = s.with_(defects=()) if s.defects else s
     st = s.stiffness()
     Cs, Ch = s.structural_damping()
     return {
@@ -189,9 +201,11 @@ def describe(s) -> dict:
                       "housing_mass": s.housing_mass, "rig_damping": s.options.rig_damping,
                       "film_coupling": s.options.film_coupling if s.lubricated else None,
                       "balls": s.options.balls},
+        "options": asdict(s.options),
         "frequencies": s.frequencies(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
-        "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],
+        "static": {"radial_load": dist["radial_load"], "q_max": healthy.static_q_max(),
+                   "q_max_harris": dist["q_max"],
                    "load_zone_deg": dist["load_zone_deg"],
                    "ball_loads": dist["ball_loads"].tolist(), "delta_r": dist["delta_r"],
                    "x_s": float(y0[0]), "x_h": float(y0[1]),
@@ -232,9 +246,14 @@ def _print_describe(d):
     ]
     if d["film"]:
         fl = d["film"]
-        rows += [("h_min in/out", f"{fl['h_min_in'] * 1e6:.3f} / {fl['h_min_out'] * 1e6:.3f} um"),
+        rows += [("h_c in/out", f"{fl['h_c_in'] * 1e6:.3f} / {fl['h_c_out'] * 1e6:.3f} um (the "
+                                f"central film at Q_max: the film's zero)"),
+                 ("h_min in/out", f"{fl['h_min_in'] * 1e6:.3f} / {fl['h_min_out'] * 1e6:.3f} um"),
                  ("lambda in/out", f"{fl['lambda_in']:.2f} / {fl['lambda_out']:.2f}"),
-                 ("k_EHL in/out", f"{fl['k_ehl_in'] / 1e3:.4g} / {fl['k_ehl_out'] / 1e3:.4g} N/mm"),
+                 ("k_film in/out", f"{fl['k_film_in'] / 1e3:.4g} / {fl['k_film_out'] / 1e3:.4g} "
+                                   f"N/mm (the film element's tangent)"),
+                 ("k_EHL in/out", f"{fl['k_ehl_in'] / 1e3:.4g} / {fl['k_ehl_out'] / 1e3:.4g} N/mm "
+                                  f"(the regression)"),
                  ("c_EHL in/out", f"{fl['c_ehl_in'] / 1e3:.4g} / {fl['c_ehl_out'] / 1e3:.4g} "
                                   f"N s/mm"),
                  ("c_eff in/out", f"{fl['c_eff_in']:.4g} / {fl['c_eff_out']:.4g} N s/m (the "

@@ -27,7 +27,7 @@ TYPES = {
     "lubricated": _BOOL, "n_defects": _INT, "race": _STR, "width": _FLOAT, "width_mm": _FLOAT,
     "depth": _FLOAT, "depth_mm": _FLOAT, "angle": _FLOAT, "angle_deg": _FLOAT,
     "unbalance": _FLOAT, "housing": _STR, "weights": _BOOL, "dry_damping": _STR,
-    "dry_damping_value": _FLOAT, "film_coupling": _STR, "ehl": _STR, "centrifugal": _BOOL,
+    "dry_damping_value": _FLOAT, "film_coupling": _STR, "film_stiffness": _STR, "ehl": _STR, "centrifugal": _BOOL,
     "balls": _STR,
     # run and solver options (solvers.options.OPTIONS); atol: JSON text (a scalar or an array)
     "solver": _STR, "duration": _FLOAT, "settle": _FLOAT, "output_rate": _FLOAT,

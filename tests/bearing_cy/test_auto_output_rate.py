@@ -5,16 +5,19 @@ import warnings
 
 import pytest
 
-from bearing_cy import Defect, Scenario
+from bearing_cy import Defect, Options, Scenario
 from bearing_cy.signals.spectra import decimation_factors
 from bearing_cy.rates import AUTO_RATES, auto_output_rate, output_rate_floor
 from solvers import AliasingWarning, resolve_output_rate, simulate
 
-STIFF = Scenario(lubricated=True, defects=(Defect("inner", 1.5e-3),))
+# the paper's choice, no centrifugal force: the unloaded balls fly across the clearance and ring
+# on their contacts at tens of kHz (with it they ride the outer race: 6.8 kHz carried)
+STIFF = Scenario(lubricated=True, defects=(Defect("inner", 1.5e-3),),
+                 options=Options(centrifugal=False))
 
 
 @pytest.mark.parametrize("s", [Scenario(), STIFF, Scenario(bearing="skf6205", speed=30.0)],
-                         ids=["default", "lubricated inner 1.5 mm", "skf6205 287 rpm"])
+                         ids=["default", "lubricated inner 1.5 mm no centrifugal", "skf6205 287 rpm"])
 def test_auto_is_the_first_round_rate_at_or_above_the_floor(s):
     floor = output_rate_floor(s).floor
     r = auto_output_rate(s)
