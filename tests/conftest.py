@@ -132,3 +132,23 @@ def sigint_raises():
         yield
     finally:
         signal.signal(signal.SIGINT, old)
+
+
+def hamrock_dowson_central(scenario, race, Q):
+    """Hamrock & Dowson's (1977) central film thickness h_c (m) of one contact at load Q (N),
+    computed by hand from the scenario's geometry and lubricant (MODEL.md §3, §5; contact angle
+    0): H_c = h_c / R_x = 2.69 U^0.67 G^0.53 W^-0.067 (1 - 0.61 exp(-0.73 k)), U = eta0 u /
+    (E' R_x), G = alpha E', W = Q / (E' R_x^2), k = 1.0339 (R_y / R_x)^0.636, u = (D^2 - d^2)
+    omega_s / (4 D). Independent of bearing_cy.lubrication."""
+    b, lub = scenario.bearing, scenario.lubricant
+    d, D = b.d, b.D
+    Rx = d * (D - d) / (2 * D) if race == "inner" else d * (D + d) / (2 * D)
+    r = b.r_i if race == "inner" else b.r_o
+    Ry = r * d / (2 * r - d)
+    E = b.e_prime
+    u = (D ** 2 - d ** 2) * scenario.speed / (4 * D)
+    U = lub.eta0 * u / (E * Rx)
+    Gp = lub.alpha_p * E
+    W = np.asarray(Q, dtype=float) / (E * Rx ** 2)
+    k = 1.0339 * (Ry / Rx) ** 0.636
+    return Rx * 2.69 * U ** 0.67 * Gp ** 0.53 * W ** -0.067 * (1 - 0.61 * np.exp(-0.73 * k))

@@ -49,7 +49,8 @@ def test_a_rate_that_is_neither_a_number_nor_auto_is_refused(bad):
 
 def test_sweep_cases_hold_the_rate_they_run_at():
     from studies.cases import build_case
-    s, run = build_case({"race": "inner", "width_mm": 1.5, "lubricated": True})
+    s, run = build_case({"race": "inner", "width_mm": 1.5, "lubricated": True,
+                         "centrifugal": False})
     assert run["output_rate"] == auto_output_rate(s) > 20e3
     _, run = build_case({"output_rate": 40e3})
     assert run["output_rate"] == 40e3

@@ -17,8 +17,9 @@ def ball_series(s, t=0.0):
     """Radial stiffness and damping of the healthy bearing from its balls at rest: each ball's
     inner and outer contacts in series (the ball's inertia is nothing at w -> 0), projected on
     X. Each contact is its static tangent k (Hertz K_H' = 1.5 K^(2/3) Q^(1/3), in series with
-    the film's k_EHL when lubricated) with damping beta k (+ the film's c_eff =
-    c_EHL (K_H' / (K_H' + k_EHL))^2)."""
+    the film's tangent when lubricated: -dP/dh_c = Q / (0.067 h_c(Q)) at Q = F + q_reg for the
+    central film, k_EHL(F + q_reg) for the regression) with damping beta k (+ the film's
+    c_eff = c_EHL (K_H' / (K_H' + k_f))^2)."""
     h = s.with_(defects=())
     k = h.kernel()
     y = equilibrium(h, t, k)
@@ -35,7 +36,10 @@ def ball_series(s, t=0.0):
             kh = 1.5 * Kc ** (2 / 3) * F ** (1 / 3)
             if h.film_element and F > 0:
                 fc = h.films()[r]
-                kf = float(lubrication.k_ehl(fc, F + q))
+                if h.options.film_stiffness == "central_film":
+                    kf = (F + q) / (0.067 * float(lubrication.h_c(fc, F + q)))
+                else:
+                    kf = float(lubrication.k_ehl(fc, F + q))
                 cf = float(lubrication.c_ehl(fc, F + q))
                 kt = kh * kf / (kh + kf)
                 ct = BETA * kt + cf * (kh / (kh + kf)) ** 2
@@ -159,14 +163,22 @@ def test_modal_rig_damping_gives_zeta_whatever_the_speed():
     assert Ch == pytest.approx(2 * 0.02 * math.sqrt(2.42e10 * 1.82), rel=1e-12)
 
 
-def test_film_summary_reports_c_eff():
-    s = Scenario(lubricated=True)
+@pytest.mark.parametrize("law", ["central_film", "regression"])
+def test_film_summary_reports_c_eff(law):
+    s = Scenario(lubricated=True, options=Options(film_stiffness=law))
     f = s.film_summary()
-    from bearing_cy.static import load_distribution
-    Q = load_distribution(s)["q_max"]
-    for tag, con in zip(("in", "out"), s.contacts()):
+    Q = f["q_max"]
+    for tag, con, fc in zip(("in", "out"), s.contacts(), s.films()):
         kh = 1.5 * con.K ** (2 / 3) * Q ** (1 / 3)
-        ref = f[f"c_ehl_{tag}"] * (kh / (kh + f[f"k_ehl_{tag}"])) ** 2
+        q = Q + s.lubricant.q_reg
+        # the element's tangent: -dP/dh_c of h_c = hc1 Q^-0.067, or the regression
+        kf = q / (0.067 * fc.hc1 * q ** -0.067) if law == "central_film" else \
+            float(lubrication.k_ehl(fc, Q))
+        assert f[f"k_film_{tag}"] == pytest.approx(kf, rel=1e-9)
+        ref = f[f"c_ehl_{tag}"] * (kh / (kh + kf)) ** 2
         assert f[f"c_eff_{tag}"] == pytest.approx(ref, rel=1e-12)
-    # MODEL.md §6: about 11 / 7 N s/m at 162.5 N
-    assert f["c_eff_in"] == pytest.approx(11, rel=0.1) and f["c_eff_out"] == pytest.approx(7, rel=0.1)
+        assert f[f"c_eff_{tag}"] < 1e-2 * f[f"c_ehl_{tag}"]
+    if law == "regression":
+        # MODEL.md §6: about 11 / 7 N s/m with the regressions' k_EHL
+        assert f["c_eff_in"] == pytest.approx(11, rel=0.1)
+        assert f["c_eff_out"] == pytest.approx(7, rel=0.1)

@@ -13,6 +13,7 @@ from bearing_cy import lubrication
 from bearing_cy.defects import Defect
 from bearing_cy.scenario import Lubricant, Options, Scenario
 from bearing_cy.static import equilibrium
+from tests.conftest import hamrock_dowson_central
 
 CASES = {
     "dry_path": Scenario(),
@@ -103,54 +104,79 @@ def test_jacobian_matches_central_differences(name):
 LUB = Scenario(lubricated=True, defects=())
 
 
-def _z_of_P(fc, P, q_reg):
-    """Film compression z(P) = int_0^P dF / k_EHL(F + q_reg), by quadrature (independent of
-    the kernel's table)."""
-    return quad(lambda F: 1.0 / float(lubrication.k_ehl(fc, F + q_reg)), 0.0, P,
-                epsabs=0.0, epsrel=1e-13, limit=200)[0]
+def _z_of_P(s, race, P):
+    """The film's compression at rest z(P) (m), independent of the kernel's table: minus
+    Hamrock-Dowson's central film at P + q_reg (computed by hand, MODEL.md §6), or with
+    ``film_stiffness="regression"`` int_0^P dF / k_EHL(F + q_reg) by quadrature, anchored on
+    the hand central film at the dry static Q_max."""
+    q = s.lubricant.q_reg
+    if s.options.film_stiffness == "central_film":
+        return -float(hamrock_dowson_central(s, race, P + q))
+    from bearing_cy.static import load_distribution
+    fc = s.films()[0 if race == "inner" else 1]
+    qa = max(load_distribution(s)["q_max"], 1.0)
+    return -float(hamrock_dowson_central(s, race, qa + q)) + quad(
+        lambda F: 1.0 / float(lubrication.k_ehl(fc, F + q)), qa, P,
+        epsabs=0.0, epsrel=1e-13, limit=200)[0]
 
 
+@pytest.mark.parametrize("law", ["central_film", "regression"])
 @pytest.mark.parametrize("race", ["inner", "outer"])
-def test_film_quasi_static_law_against_an_independent_solve(race):
-    k = LUB.kernel()
+def test_film_quasi_static_law_against_an_independent_solve(race, law):
+    s = LUB.with_(options=Options(film_stiffness=law))
+    k = s.kernel()
     r = 0 if race == "inner" else 1
-    fc = LUB.films()[r]
-    K = LUB.contacts()[r].K
-    q = LUB.lubricant.q_reg
+    fc = s.films()[r]
+    K = s.contacts()[r].K
+    q = s.lubricant.q_reg
     for F_ref in (0.01, 1.0, 30.0, 160.0, 2000.0):
-        # the approach at which the film at rest carries F_ref: Hertz plus film compression
-        delta = (F_ref / K) ** (2 / 3) + _z_of_P(fc, F_ref, q)
+        # the approach at which the film at rest carries F_ref: Hertz minus the film's
+        # thickness (the film separates the surfaces: MODEL.md §6, "the film's zero")
+        zr = _z_of_P(s, race, F_ref)
+        delta = (F_ref / K) ** (2 / 3) + zr
         F, kt, _ = k.contact_force(race, delta, 0.0)
         assert F == pytest.approx(F_ref, rel=2e-6)
         z, kf = k.film_compression(race, F_ref)
-        assert z == pytest.approx(_z_of_P(fc, F_ref, q), rel=2e-6)
-        # the table's cubic Hermite: z to ~1e-7, its slope 1/k to ~1e-5
-        assert kf == pytest.approx(float(lubrication.k_ehl(fc, F_ref + q)), rel=2e-5)
+        assert z == pytest.approx(zr, rel=2e-6)
+        # the tangent, consistent with the zero: -dP/dh_c = Q / (0.067 h_c), Q = F + q_reg
+        Q = F_ref + q
+        kref = (Q / (0.067 * float(hamrock_dowson_central(s, race, Q)))
+                if law == "central_film" else float(lubrication.k_ehl(fc, Q)))
+        assert kf == pytest.approx(kref, rel=2e-5)
         kh = 1.5 * K ** (2 / 3) * F_ref ** (1 / 3)
         assert kt == pytest.approx(kh * kf / (kh + kf), rel=1e-6)      # series tangent
-    # the film only adds compliance, and more of it at light loads
+    # the film takes clearance: a contact carries load before its surfaces would touch, and
+    # more than the dry contact at the same approach
     F, _, _ = k.contact_force(race, 3e-6)
-    assert F < K * 3e-6 ** 1.5
+    assert F > K * 3e-6 ** 1.5
+    h0 = -_z_of_P(s, race, 0.0)                                     # the unloaded film
+    assert 0.5e-6 < h0 < 3e-6
+    assert k.contact_force(race, -0.99 * h0)[0] > 0.0
+    assert k.contact_force(race, -1.01 * h0)[0] == 0.0
 
 
 def test_film_coefficients_regularised_at_vanishing_load():
-    """An unloaded film relaxes to zero with the bounded time constant c(q_reg)/k(q_reg); at a
-    loaded contact the regularisation moves k_EHL by about 1.13 q_reg / Q only."""
+    """An unloaded film relaxes to its unloaded thickness h_c(q_reg) with the bounded time
+    constant c(q_reg) (-dh_c/dP)(q_reg); at a loaded contact the regularisation moves the
+    film's tangent by about 1.067 q_reg / Q only."""
     k = LUB.kernel()
     fc = LUB.films()[1]
     q = LUB.lubricant.q_reg
-    tau = float(lubrication.c_ehl(fc, q) / lubrication.k_ehl(fc, q))
-    assert 1e-6 < tau < 1e-5
-    P0 = 1e-3           # a small residual film force on a contact that has opened
-    F, Pd, *_ = k.film_contact("outer", -1e-6, 0.0, P0)
+    h0 = float(hamrock_dowson_central(LUB, "outer", q))
+    tau = float(lubrication.c_ehl(fc, q)) * 0.067 * h0 / q
+    assert 2e-7 < tau < 1e-5
+    P0 = 1e-5           # a small residual film force on a contact that has opened
+    d_open = -3 * h0
+    F, Pd, *_ = k.film_contact("outer", d_open, 0.0, P0)
     assert F == 0.0 and Pd == pytest.approx(-P0 / tau, rel=1e-3)
     # integrated: P(t) decays to 1e-6 of P0 within 14 time constants
-    sol = solve_ivp(lambda t, P: [k.film_contact("outer", -1e-6, 0.0, P[0])[1]], (0, 14 * tau),
-                    [P0], method="Radau", rtol=1e-9, atol=1e-15)
+    sol = solve_ivp(lambda t, P: [k.film_contact("outer", d_open, 0.0, P[0])[1]],
+                    (0, 14 * tau), [P0], method="Radau", rtol=1e-9, atol=1e-17)
     assert 0 <= sol.y[0, -1] < 1e-6 * P0
+    assert k.film_compression("outer", 0.0)[0] == pytest.approx(-h0, rel=1e-9)
     kf_160 = k.film_compression("outer", 160.0)[1]
-    assert kf_160 / float(lubrication.k_ehl(fc, 160.0)) - 1 == pytest.approx(
-        1.13 * q / 160, rel=0.05)
+    k_hd = 160.0 / (0.067 * float(hamrock_dowson_central(LUB, "outer", 160.0)))
+    assert kf_160 / k_hd - 1 == pytest.approx(1.067 * q / 160, rel=0.01)
 
 
 @pytest.mark.parametrize("race", ["inner", "outer"])
@@ -190,7 +216,7 @@ def test_slow_sinusoidal_approach_gives_the_series_stiffness_and_c_eff(race):
     quad_ = 2 * np.mean((F - F0) * np.cos(w * tt)) / (a * w)
     assert in_phase == pytest.approx(kh * kf / (kh + kf), rel=1e-4)
     c_eff = c * (kh / (kh + kf)) ** 2
-    assert 5 < c_eff < 20                                 # N s/m: ~1000x below c_EHL
+    assert c_eff < 1e-2 * c                               # N s/m: ~1000x below c_EHL
     assert quad_ == pytest.approx(c_eff, rel=0.01)
 
 
@@ -206,7 +232,8 @@ def test_film_element_dissipates_and_never_injects_energy():
     T = 2 * np.pi / w
 
     def delta(t):
-        return 1.5e-6 + 2.0e-6 * np.sin(w * t) + 0.4e-6 * np.sin(3 * w * t + 0.7)
+        # the film takes ~1 um of clearance: the contact opens below delta = -h_c(q_reg)
+        return 0.5e-6 + 2.0e-6 * np.sin(w * t) + 0.4e-6 * np.sin(3 * w * t + 0.7)
 
     def ddelta(t):
         return 2.0e-6 * w * np.cos(w * t) + 1.2e-6 * w * np.cos(3 * w * t + 0.7)
@@ -223,7 +250,8 @@ def test_film_element_dissipates_and_never_injects_energy():
     assert F.min() == 0.0 and F.max() > 100.0           # the contact opens and closes
     work = np.trapezoid(F * ddelta(tt), tt)
     Pd = np.gradient(P, tt)
-    zd = Pd / np.array([float(lubrication.k_ehl(fc, max(p, 0.0) + q)) for p in P])
+    Q = np.maximum(P, 0.0) + q
+    zd = Pd * 0.067 * hamrock_dowson_central(s, "outer", Q) / Q      # z' = P' (-dh_c/dP)
     c = np.array([float(lubrication.c_ehl(fc, max(p, 0.0) + q)) for p in P])
     diss = np.trapezoid(c * zd ** 2, tt)
     assert work > 0 and diss > 0

@@ -41,8 +41,9 @@ def test_equilibrium_is_a_rest_point(lub):
 
 
 def test_equilibrium_matches_harris_when_dry_and_weightless():
-    # no ball gravity, no defect: each ball carries Q = K <delta>^1.5 with the combined K
-    s = Scenario(defects=(), options=Options(weights=False))
+    # no ball gravity or centrifugal force, no defect: each ball carries Q = K <delta>^1.5
+    # with the combined K
+    s = Scenario(defects=(), options=Options(weights=False, centrifugal=False))
     fi, fo = s.kernel().forces(0.0, equilibrium(s))
     d = load_distribution(s)
     np.testing.assert_allclose(fo, d["ball_loads"], rtol=1e-6, atol=1e-9)
@@ -55,6 +56,9 @@ def test_grounded_housing_leaves_the_bearing_unloaded():
     y0 = equilibrium(s)
     fi, fo = s.kernel().forces(0.0, y0)
     hanging = load_distribution(Scenario(defects=()))["q_max"]
-    # what remains is the balls' own weight (4.49 g -> 0.044 N)
-    assert fo.max() < 0.05 and fo.max() < 1e-3 * hanging
+    # what remains is the balls' own forces: the centrifugal m_b omega_c^2 D / 2 (0.377 N)
+    # and the weight (4.49 g -> 0.044 N)
+    b = s.bearing
+    own = b.m_ball * s.omega_c ** 2 * b.D / 2 + b.m_ball * 9.80665
+    assert fo.max() < 1.01 * own and fo.max() < 3e-3 * hanging
     assert y0[1] == pytest.approx(-s.radial_load / s.rig.K_h, rel=1e-3)
