@@ -489,14 +489,46 @@ def model_params(s):
     # an override is a constant; so is every coefficient with ehl = "frozen" (at the static Q_max)
     frozen = opt.ehl == "frozen" or lub.k_ehl is not None or lub.c_ehl is not None
     qmax = None
-    if frozen:
-        from bearing_cy.static import load_distribution
+    law = opt.film_stiffness
+    from bearing_cy.static import load_distribution
+    if frozen or law == "regression":
         qmax = load_distribution(s)["q_max"]
+    q = lub.q_reg
     for tag, fc, ko, co in zip(("film_in", "film_out"), s.films(), k_over, c_over):
+        hc1 = _central_film_factor(s, fc.race) / lub.k_ehl_scale
         f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
-             "q_reg": lub.q_reg}
+             "q_reg": q, "law": law, "hc1": hc1, "z0": 0.0}
         if frozen:
-            f["k_const"] = ko if ko is not None else float(lubrication.k_ehl(fc, qmax))
+            q0 = max(qmax, 0.0)
+            # the tangent at Q_max: the central film's -dP/dh_c, or the regression
+            kc = (q0 + q) / (0.067 * hc1 * (q0 + q) ** -0.067) if law == "central_film" \
+                else float(lubrication.k_ehl(fc, q0))
+            f["k_const"] = ko if ko is not None else kc
             f["c_const"] = co if co is not None else float(lubrication.c_ehl(fc, qmax))
+            # a linear film whose zero is the central film at Q_max (MODEL.md §6)
+            f["z0"] = -hc1 * (q0 + q) ** -0.067 - q0 / f["k_const"]
+        elif law == "regression" and opt.film_coupling == "series":
+            from scipy.integrate import quad
+            qa = max(qmax, 1.0)
+            f["z0"] = -hc1 * (qa + q) ** -0.067 - quad(
+                lambda F: 1.0 / float(lubrication.k_ehl(fc, F + q)), 0.0, qa,
+                epsabs=0.0, epsrel=1e-12, limit=200)[0]
         p[tag] = f
     return p
+
+
+def _central_film_factor(s, race):
+    """hc1 (m N^0.067) of Hamrock & Dowson's central film h_c = hc1 Q^-0.067 (1977):
+    H_c = 2.69 U^0.67 G^0.53 W^-0.067 (1 - 0.61 e^(-0.73 k)) with the geometry of MODEL.md §3
+    (contact angle 0) and the entraining velocity of §5, written out here."""
+    b, lub = s.bearing, s.lubricant
+    d, D = b.d * np.cos(b.contact_angle), b.D
+    Rx = b.d * (D - d) / (2 * D) if race == "inner" else b.d * (D + d) / (2 * D)
+    r = b.r_i if race == "inner" else b.r_o
+    Ry = r * b.d / (2 * r - b.d)
+    E = b.e_prime
+    u = (D ** 2 - d ** 2) * s.speed / (4 * D)
+    U, Gp = lub.eta0 * u / (E * Rx), lub.alpha_p * E
+    k = 1.0339 * (Ry / Rx) ** 0.636
+    return (2.69 * Rx * U ** 0.67 * Gp ** 0.53 * (E * Rx ** 2) ** 0.067
+            * (1.0 - 0.61 * np.exp(-0.73 * k)))

@@ -9,13 +9,21 @@ from bearing_cy._model import Kernel
 from bearing_cy.scenario import Options, Rig, Scenario
 from bearing_cy.static import equilibrium
 from solvers._cvode import CvodeIntegrator
+from tests.conftest import hamrock_dowson_central
 
 
-def _film_energy_table(fc, q, P_max=2000.0, n=4000):
-    """U(P) = int_0^P F dz = int_0^P F / k_EHL(F + q) dF, the film spring's stored energy, by
+def _k_film(s, race, P):
+    """The film spring's tangent dP/dz (N/m) at film force P: -dP/dh_c of Hamrock-Dowson's
+    central film at P + q_reg, by hand (MODEL.md §6)."""
+    Q = np.maximum(P, 0.0) + s.lubricant.q_reg
+    return Q / (0.067 * hamrock_dowson_central(s, race, Q))
+
+
+def _film_energy_table(s, race, P_max=2000.0, n=4000):
+    """U(P) = int_0^P F dz = int_0^P F / k(F) dF, the film spring's stored energy, by
     quadrature on a grid (independent of the kernel's table)."""
     P = np.concatenate([[0.0], np.geomspace(1e-6, P_max, n)])
-    dU = [quad(lambda F: F / float(lubrication.k_ehl(fc, F + q)), a, b)[0]
+    dU = [quad(lambda F: F / float(_k_film(s, race, F)), a, b)[0]
           for a, b in zip(P[:-1], P[1:])]
     return P, np.concatenate([[0.0], np.cumsum(dU)])
 
@@ -26,13 +34,16 @@ def test_energy_leaves_only_through_the_dampers_at_zero_cage_speed(law):
                  options=Options(dry_damping=law, weights=False))
     p = s.kernel_params()
     p["omega_c"] = 0.0
+    p["f_centrifugal"] = 0.0          # no cage speed, no centrifugal force
     k = Kernel(p)
     # released from the static equilibrium of a 30 % larger load: the housing rings
     p2 = s.with_(load=1.3 * s.load).kernel_params()
     p2["omega_c"] = 0.0
+    p2["f_centrifugal"] = 0.0
     y0 = equilibrium(s.with_(load=1.3 * s.load), kernel=Kernel(p2))
     nb, m = k.nb, 2 * (2 + k.nb)
-    t = np.arange(1, 5001) * 2e-6
+    # a grid that resolves the unloaded films' relaxation (c_EHL (-dh_c/dP) ~ 1 us at q_reg)
+    t = np.arange(1, 20001) * 5e-7
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-10, atol=np.r_[np.full(m, 1e-14),
                                                                   np.full(2 * nb, 1e-9)])
     Y = np.vstack([y0, integ.advance(t)])
@@ -52,15 +63,15 @@ def test_energy_leaves_only_through_the_dampers_at_zero_cage_speed(law):
                                                                          fo))):
         fc = s.films()[r]
         qr = s.lubricant.q_reg
-        Pg, Ug = _film_energy_table(fc, qr)
+        Pg, Ug = _film_energy_table(s, race)
         P = Y[:, m + r * nb:m + (r + 1) * nb]
         Pd = dY[:, m + r * nb:m + (r + 1) * nb]
         z = k.film_compression(race, P)[0]
-        x = np.clip(d - np.maximum(z, 0.0), 0.0, None)
+        x = np.clip(d - z, 0.0, None)
         K = p["K_in"] if r == 0 else p["K_out"]
         FH = K * x ** 1.5
         E += np.sum(0.4 * K * x ** 2.5 + np.interp(np.maximum(P, 0.0), Pg, Ug), 1)
-        kf = np.array(lubrication.k_ehl(fc, np.maximum(P, 0.0) + qr))
+        kf = _k_film(s, race, P)
         cf = np.array(lubrication.c_ehl(fc, np.maximum(P, 0.0) + qr))
         zd = Pd / kf
         # the film damper, the D4 damper (or the no-pull clamp) across the approach

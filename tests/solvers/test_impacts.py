@@ -86,10 +86,10 @@ def test_impacts_survive_save_and_load(runs, tmp_path):
     lub = r.scenario.with_(lubricated=True)
     s = simulate(lub, "cvode", duration=0.01, settle=0.0, stream_to=d, keep="none")
     q = Result.load(d)
-    assert q.y.shape == (200, lub.n_states) == (200, 36) and q.film_out.shape == (200, 8)
+    n = len(s.t)            # the auto rate: 50 kHz here (a ball rings at ~22 kHz on its films)
+    assert n >= 200 and q.y.shape == (n, lub.n_states) == (n, 36) and q.film_out.shape == (n, 8)
     assert q.impacts == s.impacts
     z = q.film_compression("outer")
-    # the films' compressions, < 1.5 um; an unloading film (time constant ~2-4 us against
-    # ~10 us steps) may undershoot zero by a few tens of nm in the interpolated outputs (no
-    # tension: the Hertz compression ignores it, docs/model.md §5)
-    assert -5e-8 < z.min() and z.max() < 1.5e-6
+    # the films' compressions: minus the central film's thickness, 0.3-1.1 um at these loads
+    # (the film separates the surfaces, MODEL.md §6), never closed
+    assert -1.5e-6 < z.min() and z.max() < -2e-7

@@ -158,7 +158,9 @@ def test_state_layout_and_rest():
         P_in, P_out = y[2 * m + i], y[2 * m + nb + i]
         assert kf.contact_force("inner", d_in[i])[0] == pytest.approx(P_in, rel=1e-6)
         assert kf.contact_force("outer", d_out[i])[0] == pytest.approx(P_out, rel=1e-6)
-        assert P_out - P_in == pytest.approx(-s.bearing.m_ball * 9.80665 * c[i], abs=1e-9)
+        f_own = (s.bearing.m_ball * s.omega_c ** 2 * s.bearing.D / 2      # centrifugal, D7
+                 - s.bearing.m_ball * 9.80665 * c[i])                       # weight
+        assert P_out - P_in == pytest.approx(f_own, abs=1e-9)
 
 
 @pytest.mark.parametrize("solver", ["cvode", "rk4"])
@@ -182,10 +184,12 @@ def _energy_run(law, lub):
                  options=Options(balls="quasistatic", dry_damping=law, weights=False))
     p = s.kernel_params()
     p["omega_c"] = 0.0
+    p["f_centrifugal"] = 0.0          # no cage speed, no centrifugal force
     k = Kernel(p)
     s2 = s.with_(load=1.3 * s.load)
     p2 = s2.kernel_params()
     p2["omega_c"] = 0.0
+    p2["f_centrifugal"] = 0.0
     y0 = equilibrium(s2, kernel=Kernel(p2))        # released from a 30 % larger load
     t = np.arange(1, 3001) * 4e-6
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-10, atol=np.array([1e-15, 1e-15, 1e-11, 1e-11]),
