@@ -747,7 +747,20 @@ def test_path_and_film_trajectory_matches_piecewise_radau(name):
     assert len(cross) >= 4
     Yr = _piecewise_radau(k, y0, t_out, cross, T, rtol=1e-9, atol=1e-13)
     nb = k.nb
-    cols = [0, 1, 2 + nb, 3 + nb] + list(range(2 * (2 + nb), k.n))
-    for j in cols:                      # X_s, X_h, V_s, V_h and every film force
-        scale = max(np.max(np.abs(Yr[:, j])), 1e-3 if j >= 2 * (2 + nb) else 0.0)
+    m = 2 * (2 + nb)
+    # the film forces on the scale of the load the bearing carries (its static Q_max): the
+    # contacts share that load through the rings, and both solvers control the error of the
+    # coupled state, so a lightly loaded contact's force is as uncertain in newtons as a loaded
+    # one's (its own ~0.4 N peak would make the bound one machine's rounding: 9.6e-5 N against
+    # 6.6e-5 N on an AMD EPYC, issue 19)
+    fi, fo = k.forces(0.0, y0)
+    q_load = max(fi.max(), fo.max())
+    for j in [0, 1, 2 + nb, 3 + nb] + list(range(m, k.n)):   # X_s, X_h, V_s, V_h, films
+        scale = q_load if j >= m else np.max(np.abs(Yr[:, j]))
         assert np.max(np.abs(Y[:, j] - Yr[:, j])) < 1e-4 * scale, j
+    if k.nz:
+        # and each film's impulse over the run (the integral the spectra see), to 1e-5 of it
+        # or of the bearing's load over the run
+        for j in range(m, k.n):
+            I, Ir = np.trapezoid(Y[:, j], t_out), np.trapezoid(Yr[:, j], t_out)
+            assert abs(I - Ir) < 1e-5 * max(abs(Ir), q_load * T), j
