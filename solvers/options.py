@@ -45,22 +45,26 @@ INT_MAX = 2**31 - 1
 def default_atol(nb, nz=0, balls="dynamic"):
     """Per-state absolute tolerances for the adaptive solvers, SI.
 
-    Shaft and housing: 1e-10 m and 1e-6 m/s, 0.1-1 % of the in-band motion a housing sensor
-    sees (0.1-1 um, 0.01-0.1 mm/s on the ball path). Balls: 1e-9 m and 1e-5 m/s; a ball matters
-    through its contact force, and 1 nm is 0.03 % of a ~3 um Hertz deflection. Film forces
-    (``nz`` = 2 nb states with the film element): 3e-3 N, the film force that an unloaded
-    film's stiffness (k_EHL(q_reg), about 3e6 N/m) turns into 1e-9 m of compression, the balls'
-    atol. With rtol = DEFAULT_RTOL (1e-4) these are the cheapest setting that keeps the 1x-3x
-    BPFO amplitudes of the default case within 1 % of RK4 at 2.5e-7 s, dry and lubricated,
-    over an rtol scan with atol scaled with it (measured: 0.63 % dry, 0.60 % lubricated at
-    62k / 92k steps per simulated second; 3e-4 gave 1.1 % dry, 0.6-2 % lubricated; bench/run.py
-    repeats the scan, docs/performance.md). In the reduced model (``balls="quasistatic"``)
-    neither balls nor films have a state: [X_s, X_h, V_s, V_h], at a tenth of the full
-    model's atol (1e-11 m, 1e-7 m/s; with :func:`default_rtol`).
+    Each state's atol is scaled to the signal it must resolve (issue 19). Shaft and housing:
+    1e-12 m and 1e-9 m/s, 0.002-0.02 % of a healthy bearing's housing motion (about 2-5e-5
+    m/s RMS, a few nm in band) and of the smallest fault line of the paper's grid (~0.004
+    mm/s): the solver's error otherwise excites the lightly damped shaft-and-housing mode
+    (Q ~ 80, ~400 Hz); at the former 1e-10 m and 1e-6 m/s the healthy velocity RMS came out
+    +88 % (22 kg) to +590 % (32 kg) off with the centrifugal force on, and a lubricated
+    defect's 0.004 mm/s 1x line 1.6 %. Balls: 1e-9 m and 1e-5 m/s; a ball matters through its
+    contact force, and 1 nm is 0.03 % of a ~3 um Hertz deflection. Film forces (``nz`` = 2 nb
+    states with the film element): 3e-3 N, about 1e-9 m of an unloaded film's compression at
+    its tangent (-dP/dh_c ~ 3-9e6 N/m at q_reg). With rtol = DEFAULT_RTOL (1e-4) these keep
+    the velocity RMS and the 1x-3x fault lines (the ball-pass lines when healthy) within 1 %
+    of a converged reference (rtol 1e-6, atol / 100) across the paper's grid, for 1.1-1.9x
+    the steps of the former setting (bench/tolerances.py, bench/tolerances.json;
+    docs/performance.md). In the reduced model (``balls="quasistatic"``) neither balls nor
+    films have a state: [X_s, X_h, V_s, V_h], 3e-12 m and 3e-8 m/s with :func:`default_rtol`
+    (a third of its former setting: the 2x ball-pass line at no load was 1.7 % off).
     """
     if balls == "quasistatic":
-        return np.array([1e-11] * 2 + [1e-7] * 2)
-    return np.array([1e-10] * 2 + [1e-9] * nb + [1e-6] * 2 + [1e-5] * nb + [3e-3] * nz)
+        return np.array([3e-12] * 2 + [3e-8] * 2)
+    return np.array([1e-12] * 2 + [1e-9] * nb + [1e-9] * 2 + [1e-5] * nb + [3e-3] * nz)
 
 
 def default_rtol(kernel):

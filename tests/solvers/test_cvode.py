@@ -120,3 +120,23 @@ def test_ctrl_c_stops_a_long_run_cleanly(solver, sigint_raises):
     assert elapsed < 3.0          # stopped within a chunk, not after 100 s
     # nothing is left in a bad state: the next run works
     assert simulate(Scenario(), solver, duration=0.01, settle=0.0).success
+
+
+@pytest.mark.parametrize("load_kg", [22, 32])
+@pytest.mark.parametrize("lubricated", [False, True], ids=["dry", "lubricated"])
+def test_healthy_velocity_rms_at_default_tolerances_matches_rk4(load_kg, lubricated):
+    """A healthy bearing's housing velocity (about 2e-5 m/s RMS here) is the smallest signal the
+    defaults must resolve: CVODE at its default tolerances against RK4 at its default step, the
+    same trajectory from the same static state, within 1 % on the velocity RMS (issue 19; at the
+    former atol of 1e-6 m/s CVODE was 10-600 % off, the solver's error ringing the
+    shaft-and-housing mode)."""
+    from bearing_cy.units import G
+    s = Scenario(load=load_kg * G, lubricated=lubricated, defects=())
+    kw = dict(duration=0.3, settle=0.1, progress=False)
+    a, b = simulate(s, "cvode", **kw), simulate(s, "rk4", **kw)
+
+    def rms(r):
+        v = r.v_h
+        return np.sqrt(np.mean((v - v.mean()) ** 2))
+    assert rms(b) > 5e-6                    # a healthy bearing's small signal, not nothing
+    assert rms(a) == pytest.approx(rms(b), rel=0.01)

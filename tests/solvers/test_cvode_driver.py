@@ -30,6 +30,7 @@ from bearing_cy.static import equilibrium
 
 import solvers._cvode as cv
 from solvers._cvode import CvodeIntegrator
+from solvers.options import default_atol
 
 CV_TOO_MUCH_WORK = -1
 SUNLS_LUFACT_FAIL = 808          # positive: CVODE treats it as recoverable (smaller step)
@@ -580,8 +581,15 @@ def test_arrowhead_in_cvode_every_newton_system_matches_dense_lu(arrow_case, jac
     if sc.film_element:
         # with the film states A's condition number reaches 1e16-1e17 and the dense LU loses
         # digits (measured against rational arithmetic: 1e-11 in x, 5e-14 in v on one matrix;
-        # the arrowhead 1e-16), so the two agree only as far as the dense LU is right
-        assert st["shadow_rel_diff_v"] < 1e-5 and st["shadow_rel_diff_z"] < 1e-6
+        # the arrowhead 1e-16), so the two agree only as far as the dense LU is right: its
+        # error in the states' own scales (the default atol, D) is bounded by eps cond(A D),
+        # A = I - gamma J at the equilibrium over the step sizes CVODE takes here
+        J = np.asarray(k.jac(0.0, y0))
+        J = J.reshape(k.n, k.n, order="F") if J.ndim == 1 else J
+        D = np.diag(default_atol(k.nb, k.nz))
+        kappa = max(np.linalg.cond((np.eye(k.n) - g * J) @ D) for g in (1e-7, 1e-6, 1e-5, 1e-4))
+        bound = 10 * np.finfo(float).eps * kappa
+        assert st["shadow_rel_diff_v"] < bound and st["shadow_rel_diff_z"] < bound
         assert st["shadow_rel_diff_x"] < 0.1
     else:
         assert st["shadow_rel_diff_v"] < 1e-10
