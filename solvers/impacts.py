@@ -6,7 +6,8 @@ of microseconds. :func:`simulate` therefore adds a fine local grid (every
 form from the kinematics (:func:`bearing_cy.defects.crossing_times`), and hands those extra
 rows, together with the output rows and the event log, to a :class:`PeakTracker`; the extra rows
 are not kept. On the ball path the largest force on the defective ball builds over about 0.3 ms
-after the strike (the contact re-forms as the trailing edge lifts the ball); on the rectangle it
+after the strike, up to ~0.6 ms after the exit (the contact re-forms as the trailing edge lifts
+the ball); on the rectangle it
 is the force jump at the exit itself, which the event log records exactly (``f_*_after``). The
 peak of the fine samples is refined by the parabola through the three samples around it.
 """
@@ -15,7 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 FINE_DT = 2e-6     # s: 17 samples per period of the balls' ~30 kHz contact modes
-TAIL = 5e-4        # s after each exit (the strike's response peaks ~0.3 ms after the centre)
+TAIL = 1e-3        # s after each exit: the strike's response peaks up to ~0.6 ms after the
+#                    exit (1 mm outer, 22 kg, the balls held on the outer race by their
+#                    centrifugal force: the ball re-forms its contact as the trailing edge
+#                    lifts it)
 
 
 def fine_times(scenario, t0, t1, dt=FINE_DT, tail=TAIL):

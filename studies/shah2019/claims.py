@@ -96,11 +96,37 @@ def _inner_shows_bpfi_and_sidebands(doc, g):
             "verdict": v, "why": why}
 
 
+def defect_share(r, healthy, name="1xBPFO"):
+    """The defect's own share of line ``name`` in case ``r`` (mm/s): the complex line minus
+    the healthy bearing's at the same load and contact, on the same phase reference (the same
+    record window); NaN without that healthy case or the complex values."""
+    h = healthy.get((r["load_kg"], r["lubricated"]))
+    a = r["lines"].get(name, {})
+    b = h["lines"].get(name, {}) if h else {}
+    if "re" not in a or "re" not in b:
+        return float("nan")
+    return float(abs(complex(a["re"] - b["re"], a["im"] - b["im"])))
+
+
 def _bpfo_falls_with_load(doc, g):
-    """Claim 4 BPFO falls with load; f_s rises."""
-    ph, healthy, outer, P, A = g.ph, g.healthy, g.outer, g.P, g.A
+    """Claim 4 BPFO falls with load; f_s rises. Judged on the defect's own share of the
+    1xBPFO line (the complex line minus the healthy case's at the same load), beside the
+    total line."""
+    healthy, outer, P, A = g.healthy, g.outer, g.P, g.A
+    hmap = {(r["load_kg"], r["lubricated"]): r for r in healthy}
     st = _steps(outer, "load_kg", lambda r: A(r, "1xBPFO"), ("width_mm", "lubricated"))
-    s4, k4, n4 = _share(b < a for _, _, _, a, b in st)
+    s_tot, k_tot, n_tot = _share(b < a for _, _, _, a, b in st)
+    st_d = [x for x in _steps(outer, "load_kg", lambda r: defect_share(r, hmap),
+                              ("width_mm", "lubricated")) if x[3] == x[3] and x[4] == x[4]]
+    s4, k4, n4 = _share(b < a for _, _, _, a, b in st_d)
+    # the share per load step (0 -> 12 kg, ...), of the defect's share and of the total
+    loads = sorted({r["load_kg"] for r in outer})
+    by_step = {}
+    for lo, hi in zip(loads, loads[1:]):
+        fd = _share(b < a for _, x0, x1, a, b in st_d if (x0, x1) == (lo, hi))
+        ft = _share(b < a for _, x0, x1, a, b in st if (x0, x1) == (lo, hi))
+        by_step[f"{lo:g}-{hi:g} kg"] = {"defect_share_falls": fd[0], "total_falls": ft[0],
+                                       "n": fd[2]}
     # f_s "rises" only where there is an f_s line to rise (present at the higher load)
     st_f = _steps(outer, "load_kg", lambda r: (A(r, "1xfr"), P(r, "1xfr")),
                   ("width_mm", "lubricated"))
@@ -108,48 +134,47 @@ def _bpfo_falls_with_load(doc, g):
     fs_floor = float(np.median([A(r, "1xfr") / r["floor_mm_s"] for r in outer])) if outer \
         else float("nan")
     v = "undecided" if s4 != s4 else ("agrees" if min(s4, s4f) >= TREND_SHARE else "disagrees")
-    why = ""
-    if v == "disagrees":
-        lo, hi = ph["loads"][0], ph["loads"][-1]
-        w0 = min(lo["force_lost_N"], key=float)
-        parts = []
-        if s4 < TREND_SHARE:
-            # the BPFO line also carries the ball-pass (varying compliance) excitation
-            hv = sorted((r["load_kg"], A(r, "1xBPFO")) for r in healthy if not r["lubricated"])
-            w_min = min(r["width_mm"] for r in outer)
-            dv = sorted((r["load_kg"], r["fault_mm_s"]) for r in outer
-                        if not r["lubricated"] and r["width_mm"] == w_min)
-            vc = (" At 1×BPFO the defect adds to the ball-pass (varying-compliance) line "
-                  "that a healthy bearing has too: healthy, dry "
-                  + ", ".join(f"{a:.3g}" for _, a in hv) + " mm/s at "
-                  + ", ".join(f"{m:g}" for m, _ in hv) + " kg, against "
-                  + ", ".join(f"{a:.3g}" for _, a in dv) + f" mm/s with the {w_min:g} mm "
-                  f"defect. The two add with their phases, so the small-defect line need not "
-                  f"follow either.") if hv and dv else ""
-            parts.append(
-                f"BPFO: the defect takes ψ = {ph['psi_um'][w0]:.2f} µm ({w0} mm) out of a ball's "
-                f"contact, whose Hertz approach grows with the load (most loaded ball "
-                f"{lo['q_max_N']:.1f} N, {lo['delta_um']:.2f} µm at {lo['load_kg']:g} kg; "
-                f"{hi['q_max_N']:.1f} N, {hi['delta_um']:.2f} µm at {hi['load_kg']:g} kg). The "
-                f"force a ball loses in the defect, Q − K⟨δ − ψ⟩^3/2, grows with it "
-                f"({lo['force_lost_N'][w0]:.1f} N to {hi['force_lost_N'][w0]:.1f} N), so the "
-                f"excitation does not fall with the load. The paper's reasons (less ball-speed "
-                f"fluctuation, a closing clearance) need ball slip and speed variation; the "
-                f"equations prescribe θ_i(t). The line rises in {_pct(1 - s4)} of the "
-                f"steps." + vc)
-        if s4f < TREND_SHARE:
-            parts.append(
-                f"f_s: an outer-race defect does not turn, and nothing else in the outer-race "
-                f"cases turns at f_s (no unbalance): A(f_s) = {fs_floor:.3g} × the floor "
-                f"(median), so its steps follow the floor, not the load.")
-        why = " ".join(parts)
-    return {"number": f"1×BPFO falls in {k4}/{n4} load steps ({_pct(s4)}); 1×f_s rises in "
-                      f"{k4f}/{n4f} ({_pct(s4f)})",
-            "values": {"share_bpfo_falls": s4, "share_fs_rises": s4f,
-                       "fs_over_floor": fs_floor},
-            "rule": "both shares ≥ " + _pct(TREND_SHARE) + " (an f_s step counts as rising "
-                    "only if the line is present at the higher load); " + RULES["trend"],
-            "verdict": v, "why": why}
+    # the numbers the explanation is written from: the healthy bearing's ball-pass line and
+    # the smallest defect's share and total, dry, at each load
+    w_min = min((r["width_mm"] for r in outer), default=float("nan"))
+    hv = {m: A(hmap[(m, False)], "1xBPFO") for m in loads if (m, False) in hmap}
+    small = {r["load_kg"]: r for r in outer if not r["lubricated"] and r["width_mm"] == w_min}
+    dv = {m: defect_share(small[m], hmap) for m in loads if m in small}
+    tv = {m: A(small[m], "1xBPFO") for m in loads if m in small}
+    parts = []
+    if hv and dv:
+        parts.append(
+            f"A healthy bearing has a 1×BPFO line of its own, the ball pass (the varying "
+            f"compliance): dry, {', '.join(f'{hv[m]:.3g}' for m in hv)} mm/s at "
+            f"{', '.join(f'{m:g}' for m in hv)} kg. The {w_min:g} mm defect's own share (its "
+            f"complex line minus that one) is {', '.join(f'{dv[m]:.3g}' for m in dv)} mm/s, "
+            f"its total line {', '.join(f'{tv[m]:.3g}' for m in tv)} mm/s: for small defects "
+            f"the total follows the healthy line, so the claim is judged on the share.")
+    parts.append(
+        f"The defect's share falls in {k4}/{n4} load steps ({_pct(s4)}), the total line in "
+        f"{k_tot}/{n_tot} ({_pct(s_tot)}); by step, the share falls in "
+        + ", ".join(f"{_pct(d['defect_share_falls'])} of the {k} steps" for k, d in
+                    by_step.items())
+        + " (the total: " + ", ".join(f"{_pct(d['total_falls'])}" for d in by_step.values())
+        + ").")
+    if s4f < TREND_SHARE:
+        parts.append(
+            f"f_s: an outer-race defect does not turn, and nothing else in the outer-race "
+            f"cases turns at f_s (no unbalance): A(f_s) = {fs_floor:.3g} × the floor "
+            f"(median), so its steps follow the floor, not the load.")
+    why = " ".join(parts) if v == "disagrees" else ""
+    return {"number": f"the defect's share of 1×BPFO falls in {k4}/{n4} load steps "
+                      f"({_pct(s4)}; the total line in {k_tot}/{n_tot}, {_pct(s_tot)}); 1×f_s "
+                      f"rises in {k4f}/{n4f} ({_pct(s4f)})",
+            "values": {"share_bpfo_falls": s4, "share_bpfo_total_falls": s_tot,
+                       "share_fs_rises": s4f, "fs_over_floor": fs_floor, "by_step": by_step,
+                       "healthy_bpfo_dry_mm_s": hv, "defect_share_dry_mm_s": dv,
+                       "total_dry_mm_s": tv, "width_mm": w_min},
+            "rule": "the defect's share (the complex 1×BPFO line minus the healthy case's at "
+                    "the same load and contact) and f_s both ≥ " + _pct(TREND_SHARE)
+                    + " of the steps (an f_s step counts as rising only if the line is present "
+                    "at the higher load); " + RULES["trend"],
+            "verdict": v, "why": why, "explanation": " ".join(parts)}
 
 
 def _no_clear_bpfi_trend_with_load(doc, g):
@@ -258,8 +283,13 @@ def _outer_above_inner(doc, g):
         "The inner-race defect carries load only while it passes the load zone (once per "
         "revolution), the outer-race one at every ball pass; where the inner line is larger "
         "the inner contact's higher curvature and stiffness make each impact sharper.")
+    angles = sorted({round(r.get("angle_deg", 0.0), 6) for r in outer})
+    where = ", ".join(f"{x:g}°" for x in angles) or "0°"
     return {"number": f"1×BPFO(outer) > 1×BPFI(inner) in {k8}/{n8} cases ({_pct(s8)}); "
-                      f"median ratio {rat8:.3g}",
+                      f"median ratio {rat8:.3g}, the outer defect at θ = {where} from the "
+                      f"load-zone centre (its most favourable angle: every ball pass there is "
+                      f"the most loaded ball's); the inner defect turns with the shaft",
+            "defect_angle_deg": angles,
             "values": {"share": s8, "median_ratio": rat8},
             "rule": "share ≥ " + _pct(TREND_SHARE) + " (same load, size, contact)",
             "verdict": v, "why": why}

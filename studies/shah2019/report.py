@@ -265,6 +265,12 @@ def _claims(doc, c, w):
         for c in dis:
             w(f"- **Claim {c['n']}.** {c['why']}")
         w("")
+    ex = [c for c in doc["claims"] if c.get("explanation") and not c["why"]]
+    if ex:
+        w("### What the numbers say where we agree\n")
+        for c in ex:
+            w(f"- **Claim {c['n']}.** {c['explanation']}")
+        w("")
 
 
 def _sensitivity(doc, c, w):

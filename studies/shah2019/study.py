@@ -105,6 +105,8 @@ SPEED_CASE = {"load_kg": 22.0, "width_mm": 0.5}          # the speed sweep's def
 EHL_VARIANTS = (("k_EHL x 0.5", {"k_scale": 0.5}), ("k_EHL x 2", {"k_scale": 2.0}),
                 ("c_EHL x 0.5", {"c_scale": 0.5}), ("c_EHL x 2", {"c_scale": 2.0}),
                 ("EHL frozen at Q_max", {"ehl": "frozen"}),
+                ("the regressions' k_EHL as the film's tangent",
+                 {"film_stiffness": "regression"}),
                 ("paper's coupling (eq. 17)", {"coupling": "paper"}),
                 ("legacy film damper (c_EHL across the approach)", {"coupling": "legacy"}))
 LOSS_FACTORS = (2e-4, 1e-3)                               # MODEL.md §7: range of steel
@@ -112,22 +114,43 @@ MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "
                   ("hanger rigidly fixed to the housing", {"hanger": "rigid"}),
                   ("modal rig damping, zeta 1 %", {"rig_damping": "modal", "zeta": 0.01}),
                   ("modal rig damping, zeta 3 %", {"rig_damping": "modal", "zeta": 0.03}),
-                  ("Hunt-Crossley contact damping", {"dry_damping": "hunt_crossley"}))
+                  ("Hunt-Crossley contact damping", {"dry_damping": "hunt_crossley"}),
+                  ("centrifugal force off (the paper's choice)", {"centrifugal": False}),
+                  ("contact damping beta = 5e-6 s (Mitsuya's measured damping)",
+                   {"beta": 5e-6}))
+# slip (MODEL.md D13) is an option of a later branch: its row runs only where Options has it
+SLIP_VARIANT = ("slip off (the paper's kinematics)", {"slip": 0.0})
+
+
+def _has_option(name):
+    from dataclasses import fields
+    from bearing_cy.scenario import Options
+    return name in {f.name for f in fields(Options)}
+
+
+def model_variants():
+    """The model variants of the sensitivity study, the slip row where the model has slip."""
+    return MODEL_VARIANTS + ((SLIP_VARIANT,) if _has_option("slip") else ())
 
 
 # ----------------------------------------------------------------------------------------------
 def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=1500.0,
          variant="baseline", k_scale=1.0, c_scale=1.0, ehl="instantaneous", coupling="series",
          loss_factor=None, profile="path", hanger="force", rig_damping="paper", zeta=0.02,
-         dry_damping="tangent", balls="dynamic"):
+         dry_damping="tangent", balls="dynamic", centrifugal=True, film_stiffness="central_film",
+         beta=None, slip=None):
     """One case of the study as plain data (CLI units: mm, kg, rpm). ``race`` "none": healthy.
-    ``balls``: the ball model (``Options.balls``)."""
+    ``balls``: the ball model (``Options.balls``); ``centrifugal``, ``film_stiffness``: the
+    options of those names; ``beta``: the D4 law's coefficient (``dry_damping_value``, s for
+    the tangent law; None its default); ``slip``: the slip option where the model has one
+    (None: its default)."""
     return {"group": group, "race": race, "width_mm": float(width_mm) if race != "none" else 0.0,
             "load_kg": float(load_kg), "lubricated": bool(lubricated), "rpm": float(rpm),
             "variant": variant, "k_scale": k_scale, "c_scale": c_scale, "ehl": ehl,
             "coupling": coupling, "loss_factor": loss_factor, "profile": profile,
             "hanger": hanger, "rig_damping": rig_damping, "zeta": zeta,
-            "dry_damping": dry_damping, "balls": balls}
+            "dry_damping": dry_damping, "balls": balls, "centrifugal": bool(centrifugal),
+            "film_stiffness": film_stiffness, "beta": beta, "slip": slip}
 
 
 def takes_reduced(c):
@@ -149,8 +172,14 @@ def scenario_of(c):
          "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
          "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
          "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
-    if c.get("centrifugal"):
-        p["centrifugal"] = True
+    if "centrifugal" in c:
+        p["centrifugal"] = bool(c["centrifugal"])
+    if c.get("film_stiffness") and c.get("coupling", "series") == "series":
+        p["film_stiffness"] = c["film_stiffness"]
+    if c.get("beta") is not None:
+        p["dry_damping_value"] = c["beta"]
+    if c.get("slip") is not None and _has_option("slip"):
+        p["slip"] = c["slip"]
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
     if c["loss_factor"] is not None:
@@ -226,7 +255,19 @@ def case_summary(result, fs=1000.0, n=4096):
     from bearing_cy.signals.spectra import amplitude_spectrum
     v = record(result, fs, n)
     f, A = amplitude_spectrum(v * 1e3, fs, window="hann")
-    floor, lines = read_spectrum(f, A, line_frequencies(result.scenario))
+    freqs = line_frequencies(result.scenario)
+    floor, lines = read_spectrum(f, A, freqs)
+    # each line's complex amplitude (mm/s) at the bin nearest its frequency, on the record's
+    # own time axis: cases of the same duration share the phase reference (claim 4 subtracts
+    # the healthy bearing's line from a defect's)
+    from scipy.signal import get_window
+    x = v * 1e3 - np.mean(v * 1e3)
+    w = get_window("hann", len(x))
+    X = 2.0 * np.fft.rfft(w * x) / np.sum(w)
+    for name, ln in lines.items():
+        k = int(round(freqs[name] / (f[1] - f[0])))
+        if 0 <= k < len(X):
+            ln["re"], ln["im"] = float(X[k].real), float(X[k].imag)
     name, f0 = fault_frequency(result.scenario)
     key = {"BPFO": "1xBPFO", "BPFI": "1xBPFI"}.get(name)
     return {"fault": name, "fault_hz": f0,
@@ -285,7 +326,7 @@ def study_cases(reduced=False, balls="dynamic"):
                     for lub in (False, True):
                         sens.append(case("sensitivity", race, w, m, lub,
                                          variant=f"loss factor {eta:g}", loss_factor=eta))
-                for name, ch in MODEL_VARIANTS:
+                for name, ch in model_variants():
                     for lub in (False, True):
                         sens.append(case("sensitivity", race, w, m, lub, variant=name, **ch))
     speed = [case("speed", race, SPEED_CASE["width_mm"], SPEED_CASE["load_kg"], lub, rpm)
