@@ -130,26 +130,39 @@ def summarise(rows):
     return out
 
 
-def run(duration=0.5, settle=0.2, workers=1, smoke=False, log=print):
+def run(duration=0.5, settle=0.2, workers=1, smoke=False, log=print, partial=None):
+    """The grid; returns the JSON document. ``partial``: a JSON-lines file each finished case
+    is appended to (and read back from: a rerun resumes where it stopped)."""
     from studies.jobs import map_jobs
     cases = grid()
     if smoke:
         cases = [c for c in cases if c["load_kg"] == 22.0 and c["race"] in ("none", "outer")
                  and (c["centrifugal"], c["balls"]) == (True, "dynamic")
                  and c.get("width_mm", 0.3) == 0.3]
-    jobs = [(c, w, duration, settle) for c in cases for w in RUNS]
+    done = {}
+    if partial and os.path.exists(partial):
+        with open(partial) as fh:
+            for line in fh:
+                row = json.loads(line)
+                done[json.dumps(row["case"], sort_keys=True)] = row
     log(f"  {len(cases)} cases x {len(RUNS)} runs, {duration:g} s + {settle:g} s each, "
-        f"{workers} workers")
+        f"{workers} workers, {len(done)} done before")
     t0 = time.perf_counter()
-    res = map_jobs(run_case, jobs, workers=workers, progress=False, label="tolerances")
     rows = []
-    for i, c in enumerate(cases):
-        row = {"case": c}
-        for j, w in enumerate(RUNS):
-            row[w] = res[i * len(RUNS) + j]
+    for c in cases:
+        key = json.dumps(c, sort_keys=True)
+        if key in done:
+            rows.append(done[key])
+            continue
+        res = map_jobs(run_case, [(c, w, duration, settle) for w in RUNS], workers=workers,
+                       progress=False, label="tolerances")
+        row = {"case": c, **dict(zip(RUNS, res))}
         row["err_default_pct"] = _err(row["reference"], row["default"])
         row["err_former_pct"] = _err(row["reference"], row["former"])
         rows.append(row)
+        if partial:
+            with open(partial, "a") as fh:
+                fh.write(json.dumps(row) + "\n")
     return {"duration_s": duration, "settle_s": settle, "workers": workers,
             "wall_s": time.perf_counter() - t0, "rows": rows, "summary": summarise(rows)}
 
@@ -161,6 +174,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--duration", type=float, default=0.5)
     ap.add_argument("--settle", type=float, default=0.2)
+    ap.add_argument("--partial", default=None,
+                    help="JSON-lines file of the finished cases (appended; a rerun resumes)")
     a = ap.parse_args(argv)
     if a.smoke:
         a.duration, a.settle = 0.25, 0.05
@@ -168,7 +183,7 @@ def main(argv=None):
     if os.path.isdir(path) or not path.endswith(".json"):
         os.makedirs(path, exist_ok=True)
         path = os.path.join(path, "tolerances.json")
-    doc = run(a.duration, a.settle, a.workers, a.smoke)
+    doc = run(a.duration, a.settle, a.workers, a.smoke, partial=a.partial)
     with open(path, "w") as fh:
         json.dump(doc, fh, indent=1)
     for k, d in doc["summary"].items():
