@@ -415,6 +415,50 @@ def reduced_sections(res):
     return L
 
 
+def tolerance_section(res):
+    """The default tolerances against a converged reference on every kind of case
+    (bench/tolerances.json, issue 19), and what they cost against the former setting."""
+    tol = res.get("tolerances")
+    if not tol:
+        return []
+    L = ["## Default tolerances on every kind of case (bench/tolerances.json)\n",
+         f"`python bench/tolerances.py`: {len(tol['rows'])} cases (0/12/22/32 kg x healthy, "
+         f"0.3 and 1.5 mm outer and inner x dry and lubricated x centrifugal force on and off x "
+         f"both ball models), each {tol['duration_s']:g} s after {tol['settle_s']:g} s of "
+         f"settling, read at the 1 kHz instrument (Hann). Reference: CVODE at rtol 1e-6 (1e-7 "
+         f"for the reduced model) and atol / 100. *default*: the project's defaults since issue "
+         f"19 (shaft and housing 1e-12 m and 1e-9 m/s; reduced model 3e-12 m, 3e-8 m/s); "
+         f"*former*: the defaults before (1e-10 m and 1e-6 m/s; reduced 1e-11 m, 1e-7 m/s). "
+         f"Errors: the 1x-3x fault lines (BPFO, BPFI; the ball-pass BPFO line when healthy) "
+         f"and the velocity RMS; steps per simulated second, wall time on a shared 2-core "
+         f"machine ({tol['wall_s']:.0f} s in all).\n",
+         "| variant | default: lines worst / median % | default: RMS worst / median % | "
+         "cases > 1 % | former: lines worst % | former: RMS worst % | former: cases > 1 % | "
+         "steps/s default / former (median) | steps x (median, range) | wall x (median) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for k, d in tol["summary"].items():
+        de, fo = d["default"], d["former"]
+        L.append(f"| {k} | {_f(de['lines_worst_pct'])} / {_f(de['lines_median_pct'])} | "
+                 f"{_f(de['rms_worst_pct'])} / {_f(de['rms_median_pct'])} | "
+                 f"{len(de['over_1pct'])} | {_f(fo['lines_worst_pct'])} | "
+                 f"{_f(fo['rms_worst_pct'])} | {len(fo['over_1pct'])} | "
+                 f"{d['steps_per_s_default_median']:,.0f} / {d['steps_per_s_former_median']:,.0f} | "
+                 f"{_f(d['steps_ratio_median'])} ({_f(d['steps_ratio_range'][0])}-"
+                 f"{_f(d['steps_ratio_range'][1])}) | {_f(d['wall_ratio_median'])} |")
+    L.append("")
+    over = [(k, c) for k, d in tol["summary"].items() for c in d["default"]["over_1pct"]]
+    if over:
+        L.append("Cases over 1 % at the defaults: " + "; ".join(
+            f"{k}, {c['race']} {c.get('width_mm', 0):g} mm, {c['load_kg']:g} kg, "
+            f"{'lubricated' if c['lubricated'] else 'dry'}: "
+            + ", ".join(f"{x:+.2f}" for x in c["err_pct"]) + " % (1x, 2x, 3x, RMS)"
+            for k, c in over) + ".\n")
+    L.append("The tables below come from `bench/run.py` (`bench/results.json`) and predate "
+             "this change unless its commit says otherwise: their CVODE steps and speed ratios "
+             "are those of the former tolerances.\n")
+    return L
+
+
 def render(res, history, png_rel):
     m = res["meta"]
     L = []
@@ -435,6 +479,7 @@ def render(res, history, png_rel):
              f"solvers run {m['py_span_s']:g} s, the NumPy RHS {m['np_span_s']:g} s (errors on "
              f"those spans; cost per simulated second).\n")
     L.append(f"![benchmark]({png_rel})\n")
+    L.extend(tolerance_section(res))
     L.append("## Targets\n")
     L.append("| target | measured | met |\n|---|---|---|")
     for t, v, ok in targets(res):
@@ -646,6 +691,10 @@ def main(argv=None):
     if os.path.exists(cpath):
         with open(cpath) as fh:
             res["equivalence_centrifugal"] = json.load(fh)
+    tpath = os.path.join(os.path.dirname(os.path.abspath(a.json)), "tolerances.json")
+    if os.path.exists(tpath):
+        with open(tpath) as fh:
+            res["tolerances"] = json.load(fh)
     history = []
     if a.history != "none" and os.path.exists(a.history):
         with open(a.history) as fh:
