@@ -486,7 +486,7 @@ class Scenario:
         --------
         >>> from bearing_cy import Scenario
         >>> f = Scenario(lubricated=True).film_summary()
-        >>> 5 < f["c_eff_in"] < 20 and f["c_eff_in"] < 1e-2 * f["c_ehl_in"]
+        >>> 1 < f["c_eff_in"] < 20 and f["c_eff_in"] < 1e-3 * f["c_ehl_in"]
         True
         """
         if not self.lubricated:

@@ -43,16 +43,26 @@ def load_distribution(scenario, theta0=None) -> dict:
             "q_max": float(Q.max()), "load_zone_deg": zone}
 
 
-def _ball_position(kernel, A, B, f_ext):
+def _film_zeros(kernel):
+    """(z_in(0), z_out(0)) m: minus the unloaded films' thickness (0, 0 without films): a
+    contact carries load once its approach exceeds it."""
+    if not kernel.nz:
+        return 0.0, 0.0
+    return (kernel.film_compression("inner", 0.0)[0], kernel.film_compression("outer", 0.0)[0])
+
+
+def _ball_position(kernel, A, B, f_ext, zeros=(0.0, 0.0)):
     """Radial position q of a ball between delta_in = A - q and delta_out = q - B in static
-    balance F_in - F_out + f_ext = 0 (h(q) is non-increasing)."""
+    balance F_in - F_out + f_ext = 0 (h(q) is non-increasing). ``zeros``: the approaches at
+    which the contacts start to carry load (:func:`_film_zeros`)."""
     def h(q):
         return (kernel.contact_force("inner", A - q)[0] - kernel.contact_force("outer", q - B)[0]
                 + f_ext)
     lo, hi = min(A, B), max(A, B)
-    if f_ext == 0.0 and A <= B:
-        # free in its clearance: no force either way; put it in the middle of the gap
-        return 0.5 * (A + B)
+    if f_ext == 0.0 and A - B <= zeros[0] + zeros[1]:
+        # free in its clearance (its films included): no force either way; put it in the
+        # middle of the gap
+        return 0.5 * (A + B) + 0.5 * (zeros[1] - zeros[0])
     s = 1e-7
     while h(lo - s) <= 0.0:
         s *= 2
@@ -100,10 +110,12 @@ def equilibrium(scenario, t=0.0, kernel=None):
     f_ext = p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
     Cr = 0.5 * p["Pd"] * (1 - c)
 
+    zeros = _film_zeros(k)
+
     def balls(Xs, Xh):
         A = Xs * c - Cr - psi_in
         B = Xh * c + psi_out
-        q = np.array([_ball_position(k, A[i], B[i], f_ext[i]) for i in range(nb)])
+        q = np.array([_ball_position(k, A[i], B[i], f_ext[i], zeros) for i in range(nb)])
         fi = np.array([k.contact_force("inner", A[i] - q[i])[0] for i in range(nb)])
         fo = np.array([k.contact_force("outer", q[i] - B[i])[0] for i in range(nb)])
         return q, fi, fo
@@ -118,7 +130,11 @@ def equilibrium(scenario, t=0.0, kernel=None):
 
         def res(Xh):
             return np.sum(balls(Xs, Xh)[2] * c) - Fr
-        if Fr - np.sum(f_ext * c) <= 0.0 and res(Xs) >= 0:
+        r0 = res(Xs) if Fr - np.sum(f_ext * c) <= 0.0 else -1.0
+        if r0 == 0.0:
+            # nothing to carry and no contact loaded with the rings concentric (dry): there
+            Xh = Xs
+        elif r0 > 0.0 and Fr - np.sum(f_ext * c) <= 0.0 and not k.nz:
             Xh = Xs
         else:
             lo, hi = guess - 1e-6, guess + 1e-6
