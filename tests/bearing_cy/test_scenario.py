@@ -55,3 +55,29 @@ def test_overrides_become_constants():
     assert p["film_in"]["frozen"] and p["film_in"]["k_const"] == 1.0e9
     assert p["film_out"]["c_const"] == 500.0
     assert s.film_summary()["k_ehl_out"] == 1.0e9
+
+
+def test_centrifugal_force_is_on_by_default_and_is_m_omega_c_squared_dm_over_2():
+    """MODEL.md D7 (revised): m_b omega_c^2 d_m / 2 outward on each ball, omega_c = (omega_s / 2)
+    (1 - d / D) (0.377 N at 1500 rpm, 8.6 x the ball's weight); off is the paper's choice."""
+    import math
+    from bearing_cy.scenario import G
+    s = Scenario()
+    assert s.options.centrifugal is True
+    b = s.bearing
+    w_c = 0.5 * (2 * math.pi * 1500 / 60) * (1 - b.d / b.D)
+    ref = b.m_ball * w_c ** 2 * b.D / 2
+    assert s.kernel_params()["f_centrifugal"] == pytest.approx(ref, rel=1e-12)
+    assert ref == pytest.approx(0.377, abs=0.001)
+    assert 8.4 < ref / (b.m_ball * G) < 8.8
+    assert Scenario(options=Options(centrifugal=False)).kernel_params()["f_centrifugal"] == 0.0
+
+
+def test_cli_no_centrifugal_is_the_paper_s_choice():
+    from studies.cli import build_parser, scenario_from_args
+    ap = build_parser()
+    on = scenario_from_args(ap.parse_args(["describe"]))
+    off = scenario_from_args(ap.parse_args(["describe", "--no-centrifugal"]))
+    assert on.options.centrifugal is True and off.options.centrifugal is False
+    reg = scenario_from_args(ap.parse_args(["describe", "--film-stiffness", "regression"]))
+    assert reg.options.film_stiffness == "regression"
