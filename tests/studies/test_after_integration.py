@@ -244,3 +244,42 @@ def test_the_fine_grid_tail_holds_the_impact_peak(width_mm):
     assert np.any((exits < t_pk) & (exits > t_pk - 1e-3))
     ft = fine_times(s, 0.02, 0.05)
     assert np.min(np.abs(ft - t_pk)) <= 2e-6 + 1e-12
+
+
+def test_claim_4_is_judged_on_the_defect_share_not_the_total():
+    """A ball-pass line that falls with the load under a defect share that rises: the total
+    falls in every step, the share in none, and the verdict follows the share."""
+    from studies.shah2019.claims import _bpfo_falls_with_load, _Grid
+    loads = (12.0, 22.0, 32.0)
+
+    def row(race, m, re, fs):
+        return {"race": race, "load_kg": m, "lubricated": False, "width_mm": 0.3 if race != "none"
+                else 0.0, "floor_mm_s": 1e-4, "fault_mm_s": re,
+                "lines": {"1xBPFO": {"re": re, "im": 0.0, "mm_s": re, "present": True},
+                          "1xfr": {"re": fs, "im": 0.0, "mm_s": fs, "present": True}}}
+    healthy = [row("none", m, h, 1e-3 * (i + 1)) for i, (m, h) in enumerate(zip(loads, (0.05, 0.03, 0.01)))]
+    outer = [row("outer", m, h + d, 1e-3 * (i + 1)) for i, (m, h, d) in
+             enumerate(zip(loads, (0.05, 0.03, 0.01), (0.001, 0.002, 0.003)))]
+    ph = {"loads": [], "psi_um": {}}
+    out = _bpfo_falls_with_load({"physics": ph}, _Grid(ph=ph, healthy=healthy, outer=outer,
+                                                       inner=[]))
+    assert out["values"]["share_bpfo_total_falls"] == 1.0
+    assert out["values"]["share_bpfo_falls"] == 0.0
+    assert out["values"]["share_fs_rises"] == 1.0
+    assert out["verdict"] == "disagrees"
+
+
+def test_case_summary_complex_lines_are_the_spectrum_s_bins():
+    """Each line's complex amplitude is the spectrum's bin nearest its frequency: its modulus
+    is the amplitude spectrum there (a bin off would read the neighbour)."""
+    from bearing_cy.signals.spectra import amplitude_spectrum
+    from studies.shah2019.study import case_summary, line_frequencies, record
+    r = simulate(Scenario(options=QS), duration=0.5, settle=0.1, progress=False)
+    cs = case_summary(r, n=500)
+    f, A = amplitude_spectrum(record(r, 1000.0, 500) * 1e3, 1000.0, window="hann")
+    df = f[1] - f[0]
+    for name, f0 in line_frequencies(r.scenario).items():
+        ln = cs["lines"][name]
+        k = int(round(f0 / df))
+        assert abs(complex(ln["re"], ln["im"])) == pytest.approx(A[k], rel=1e-9, abs=1e-12)
+        assert A[k] != pytest.approx(A[k + 1], rel=1e-3)
