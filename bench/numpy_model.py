@@ -170,13 +170,21 @@ class NumpyModel:
 
     # ---- the film element ---------------------------------------------------------------------
     def film_compression(self, r, P):
-        """Film compression z(P) = int_0^P dF / k_EHL(F + q_reg) (m) at film forces P (N): an
-        adaptive ODE solve of dz/du = P / k_EHL(P + q_reg) in u = ln P, once per race, its
-        dense output evaluated here; below 1e-6 N by quadrature; linear for P < 0."""
+        """Film compression z(P) (m) at film forces P (N), minus the film's thickness: the
+        central film z = -h_c(P + q_reg) in closed form (Hamrock-Dowson, MODEL.md §6), linear
+        with the tangent at 0 for P < 0; with the regressions' law z0 + int_0^P dF /
+        k_EHL(F + q_reg), an adaptive ODE solve of dz/du = P / k_EHL(P + q_reg) in u = ln P,
+        once per race, its dense output evaluated here; below 1e-6 N by quadrature."""
         f = self.film[r]
         P = np.asarray(P, dtype=float)
         if f.get("frozen"):
-            return P / f["k_const"]
+            return f["z0"] + P / f["k_const"]
+        if f["law"] == "central_film":
+            q = f["q_reg"]
+            Pp = np.maximum(P, 0.0)
+            z = -f["hc1"] * (Pp + q) ** -0.067
+            return np.where(P >= 0, z, -f["hc1"] * q ** -0.067
+                            + P * 0.067 * f["hc1"] * q ** -1.067)
         if self._zP[r] is None:
             from scipy.integrate import quad, solve_ivp
             q = f["q_reg"]
@@ -189,8 +197,9 @@ class NumpyModel:
                             atol=1e-22, dense_output=True)
             self._zP[r] = (p0, z0, sol.sol, 1.0 / float(lubrication.k_ehl(fc, q)))
         p0, z0, sol, s0 = self._zP[r]
+        sol = (lambda u, _s=sol: _s(u) + f["z0"])
         # below 1e-6 N (and for P < 0) 1/k is constant to ~2e-6 relative: z = P / k(q_reg)
-        out = np.atleast_1d(P * s0).astype(float)
+        out = np.atleast_1d(f["z0"] + P * s0).astype(float)
         Pa = np.atleast_1d(P)
         big = Pa >= p0
         if np.any(big):
@@ -203,14 +212,14 @@ class NumpyModel:
         f = self.film[r]
         K = self.K[r]
         z = self.film_compression(r, P)
-        x = np.clip(d - np.maximum(z, 0.0), 0.0, None)
+        x = np.clip(d - z, 0.0, None)
         FH = K * x ** 1.5
         Pp = np.maximum(P, 0.0)
         if f.get("frozen"):
             kf = np.full_like(P, f["k_const"])
             c = np.full_like(P, f["c_const"])
         else:
-            kf = lubrication.k_ehl(self._film(r), Pp + f["q_reg"])
+            kf = self._k_element(r, Pp)
             c = lubrication.c_ehl(self._film(r), Pp + f["q_reg"])
         # F_H = P + c z', z' = P' dz/dP = P' / k
         Pdot = kf * (FH - P) / c
@@ -227,6 +236,15 @@ class NumpyModel:
     def _film(self, r):
         f = self.film[r]
         return SimpleNamespace(lam1=f["lam1"], kl1=f["kl1"], kc1=f["kc1"], c1=f["c1"])
+
+    def _k_element(self, r, P):
+        """The film element's tangent dP/dz (N/m) at film forces P >= 0 (not frozen): the
+        central film's P / (0.067 h_c) at P + q_reg, or the regression k_EHL(P + q_reg)."""
+        f = self.film[r]
+        Q = np.asarray(P, dtype=float) + f["q_reg"]
+        if f["law"] == "central_film":
+            return Q / (0.067 * f["hc1"] * Q ** -0.067)
+        return lubrication.k_ehl(self._film(r), Q)
 
     def _k_film(self, r, Q):
         f = self.film[r]
@@ -326,8 +344,7 @@ class NumpyModel:
             return x, dx
         f = self.film[r]
         z = float(self.film_compression(r, np.array([S]))[0])
-        k = f["k_const"] if f.get("frozen") else float(lubrication.k_ehl(self._film(r),
-                                                                         S + f["q_reg"]))
+        k = f["k_const"] if f.get("frozen") else float(self._k_element(r, S))
         return x + z, dx + 1.0 / k
 
     def _film_c_k(self, r, S):
@@ -335,7 +352,7 @@ class NumpyModel:
         if f.get("frozen"):
             return f["c_const"], f["k_const"]
         return (float(lubrication.c_ehl(self._film(r), S + f["q_reg"])),
-                float(lubrication.k_ehl(self._film(r), S + f["q_reg"])))
+                float(self._k_element(r, S)))
 
     def reduced_ball(self, Delta, Ddot, f):
         """One ball between the rings: (F_in, F_out, r) for the rings' approach Delta (m), its
@@ -344,7 +361,9 @@ class NumpyModel:
         from scipy.optimize import brentq
         light, heavy = (0, 1) if f >= 0 else (1, 0)
         af = abs(f)
-        if Delta <= self._delta(heavy, af)[0]:
+        closes = self._delta(heavy, af)[0] + (self._delta(light, 0.0)[0]
+                                              if self.coupling == "series" else 0.0)
+        if Delta <= closes:
             # the lighter contact open: the ball rests on the other race (or floats, f = 0)
             r = 1.0 if f > 0 else (0.0 if f < 0 else
                                    self.K[0] ** (-2 / 3) / (self.K[0] ** (-2 / 3)
@@ -538,14 +557,46 @@ def model_params(s):
     # an override is a constant; so is every coefficient with ehl = "frozen" (at the static Q_max)
     frozen = opt.ehl == "frozen" or lub.k_ehl is not None or lub.c_ehl is not None
     qmax = None
-    if frozen:
-        from bearing_cy.static import load_distribution
+    law = opt.film_stiffness
+    from bearing_cy.static import load_distribution
+    if frozen or law == "regression":
         qmax = load_distribution(s)["q_max"]
+    q = lub.q_reg
     for tag, fc, ko, co in zip(("film_in", "film_out"), s.films(), k_over, c_over):
+        hc1 = _central_film_factor(s, fc.race) / lub.k_ehl_scale
         f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
-             "q_reg": lub.q_reg}
+             "q_reg": q, "law": law, "hc1": hc1, "z0": 0.0}
         if frozen:
-            f["k_const"] = ko if ko is not None else float(lubrication.k_ehl(fc, qmax))
+            q0 = max(qmax, 0.0)
+            # the tangent at Q_max: the central film's -dP/dh_c, or the regression
+            kc = (q0 + q) / (0.067 * hc1 * (q0 + q) ** -0.067) if law == "central_film" \
+                else float(lubrication.k_ehl(fc, q0))
+            f["k_const"] = ko if ko is not None else kc
             f["c_const"] = co if co is not None else float(lubrication.c_ehl(fc, qmax))
+            # a linear film whose zero is the central film at Q_max (MODEL.md §6)
+            f["z0"] = -hc1 * (q0 + q) ** -0.067 - q0 / f["k_const"]
+        elif law == "regression" and opt.film_coupling == "series":
+            from scipy.integrate import quad
+            qa = max(qmax, 1.0)
+            f["z0"] = -hc1 * (qa + q) ** -0.067 - quad(
+                lambda F: 1.0 / float(lubrication.k_ehl(fc, F + q)), 0.0, qa,
+                epsabs=0.0, epsrel=1e-12, limit=200)[0]
         p[tag] = f
     return p
+
+
+def _central_film_factor(s, race):
+    """hc1 (m N^0.067) of Hamrock & Dowson's central film h_c = hc1 Q^-0.067 (1977):
+    H_c = 2.69 U^0.67 G^0.53 W^-0.067 (1 - 0.61 e^(-0.73 k)) with the geometry of MODEL.md §3
+    (contact angle 0) and the entraining velocity of §5, written out here."""
+    b, lub = s.bearing, s.lubricant
+    d, D = b.d * np.cos(b.contact_angle), b.D
+    Rx = b.d * (D - d) / (2 * D) if race == "inner" else b.d * (D + d) / (2 * D)
+    r = b.r_i if race == "inner" else b.r_o
+    Ry = r * b.d / (2 * r - b.d)
+    E = b.e_prime
+    u = (D ** 2 - d ** 2) * s.speed / (4 * D)
+    U, Gp = lub.eta0 * u / (E * Rx), lub.alpha_p * E
+    k = 1.0339 * (Ry / Rx) ** 0.636
+    return (2.69 * Rx * U ** 0.67 * Gp ** 0.53 * (E * Rx ** 2) ** 0.067
+            * (1.0 - 0.61 * np.exp(-0.73 * k)))

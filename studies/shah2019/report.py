@@ -273,6 +273,12 @@ def _claims(doc, c, w):
         for c in dis:
             w(f"- **Claim {c['n']}.** {c['why']}")
         w("")
+    ex = [c for c in doc["claims"] if c.get("explanation") and not c["why"]]
+    if ex:
+        w("### What the numbers say where we agree\n")
+        for c in ex:
+            w(f"- **Claim {c['n']}.** {c['explanation']}")
+        w("")
 
 
 def _sensitivity(doc, c, w):
@@ -287,11 +293,15 @@ def _sensitivity(doc, c, w):
           f"1e-3; default 6e-4). The lubricated cases at {', '.join(_f(m) for m in sl)} kg, "
           f"widths {', '.join(_f(x) for x in sw)} mm, both races, rerun with each change "
           f"(`Lubricant(k_ehl_scale=…, c_ehl_scale=…)`, `Options(ehl=\"frozen\")`, "
+          f"`Options(film_stiffness=\"regression\")`, "
           f"`Options(film_coupling=\"paper\")`, `Options(film_coupling=\"legacy\")`, "
           f"`Rig(loss_factor=…)`); the loss-factor rows and the model's decisions "
           f"(`Options(defect_profile=\"step\")`, `Options(hanger=\"rigid\")`, "
           f"`Options(rig_damping=\"modal\", zeta=…)`, "
-          f"`Options(dry_damping=\"hunt_crossley\")`) rerun the dry cases too. Ratios are "
+          f"`Options(dry_damping=\"hunt_crossley\")`, `Options(centrifugal=False)`, "
+          f"`Options(dry_damping_value=5e-6)` (β = 5e-6 s, which matches Mitsuya's measured "
+          f"0.15–0.35 N s/mm where the default 1e-5 s gives about twice that), and slip off "
+          f"where the model has slip) rerun the dry cases too. Ratios are "
           f"medians over the cases; the last columns decide claim 7 on this subset with the "
           f"rule above. This is the model's uncertainty.\n")
         w("| variant | cases | lubricated 1× line / default, outer | … inner | dry 1× line / "
