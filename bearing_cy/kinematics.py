@@ -3,7 +3,7 @@
 Ball i sits at
 
     theta_i(t) = theta_c(t) + 2 pi i / N_b + phi_i(t)
-    theta_c(t) = theta_0 + omega_c (1 - s) t + sum_j A_j sin(W_j t + P_j)      (the cage)
+    theta_c(t) = theta_0 + omega_c (1 - s_m) t + sum_j A_j sin(W_j t + P_j)    (the cage)
     phi_i(t)   = sum_j a sin(w_j t + p_ij)                                     (its pocket)
 
 with s = ``Options.slip`` and every amplitude, frequency and phase drawn once from
@@ -13,9 +13,12 @@ The compiled kernel evaluates the same sums (``bearing_cy._model``, no Python in
 module builds them and evaluates them in NumPy, for the independent root solves of the tests and
 the fine grid of :mod:`solvers.impacts`.
 
-One number sets the level: s is the cage's mean slip and the impact-spacing jitter the random
-parts are scaled to (std / mean of the intervals between strikes; Randall & Antoni 2001: 1-2 %,
-a CWRU record: 1.04 %). The budget, for the interval between two balls passing a fixed point,
+One number sets the level: s = ``Options.slip`` is the impact-spacing jitter the random parts
+are scaled to (std / mean of the intervals between strikes; Randall & Antoni 2001: 1-2 %, a CWRU
+record: 1.04 %), and the cage's mean slip is s_m = :data:`MEAN_SHARE` s: on the CWRU records
+the lines sit a few tenths of a per cent below their nominal frequencies (Smith & Randall 2015)
+while the spacing jitters by about 1 %, so a mean slip equal to the jitter would put every
+line 1 % low, three times what is measured. The budget, for the interval between two balls passing a fixed point,
 T = (2 pi / N_b + phi_{i+1} - phi_i) / theta_c':
 
 - the cage speed wanders slowly (W_j in [0.05, 0.3] omega_c) by an rms fraction eps = s / 4;
@@ -44,6 +47,7 @@ import numpy as np
 N_CAGE = 2            # sinusoids of the cage wander
 N_POCKET = 3          # sinusoids of each ball's pocket wander (frequencies shared)
 CAGE_SHARE = 0.25     # eps / s: the cage speed's rms fluctuation, a fraction of the slip
+MEAN_SHARE = 0.3      # s_m / s: the cage's mean slip (CWRU: lines a few tenths of % low)
 POCKET_CLEARANCE = 0.06   # pocket diametral clearance / ball diameter (assumed)
 CAGE_BAND = (0.05, 0.3)   # cage wander frequencies, x omega_c
 POCKET_BAND = (0.5, 2.0)  # pocket wander frequencies, x omega_c
@@ -60,7 +64,7 @@ class Kinematics:
     theta0, omega_c : float
         Cage angle at t = 0 (rad) and the kinematic cage speed (rad/s).
     slip : float
-        s: the cage runs at omega_c (1 - s) on average.
+        s: the jitter level; the cage runs at omega_c (1 - MEAN_SHARE s) on average.
     seed : int
     cage : ndarray (3, N_CAGE)
         Rows A (rad), W (rad/s), P (rad) of the cage wander.
@@ -92,7 +96,7 @@ class Kinematics:
             wc = omega_c * rng.uniform(*CAGE_BAND, N_CAGE)
             eps = CAGE_SHARE * slip
             # rms of sum_j A_j W_j cos(.) = eps omega_c (1 - s), equal shares
-            cage[0] = eps * omega_c * (1.0 - slip) * math.sqrt(2.0 / N_CAGE) / wc
+            cage[0] = eps * omega_c * (1.0 - MEAN_SHARE * slip) * math.sqrt(2.0 / N_CAGE) / wc
             cage[1] = wc
             cage[2] = rng.uniform(0.0, 2 * math.pi, N_CAGE)
             sigma = slip * math.sqrt(1.0 - CAGE_SHARE ** 2) * (2 * math.pi / nb) / math.sqrt(2.0)
@@ -118,9 +122,14 @@ class Kinematics:
         return self.slip > 0.0
 
     @property
+    def mean_slip(self) -> float:
+        """s_m = MEAN_SHARE s, the cage's mean slip (fraction)."""
+        return MEAN_SHARE * self.slip
+
+    @property
     def omega_mean(self) -> float:
-        """Mean cage speed omega_c (1 - s), rad/s."""
-        return self.omega_c * (1.0 - self.slip)
+        """Mean cage speed omega_c (1 - s_m), rad/s."""
+        return self.omega_c * (1.0 - self.mean_slip)
 
     def cage_angle(self, t):
         """theta_c(t), rad (unwrapped), for an array of times (s)."""
@@ -173,7 +182,8 @@ class Kinematics:
         sig = float(np.sqrt(np.mean(np.sum(a ** 2, axis=-1) / 2))) if self.on else 0.0
         A, W, _ = self.cage
         eps = float(np.sqrt(np.sum((A * W) ** 2) / 2) / self.omega_mean) if self.on else 0.0
-        return {"slip": self.slip, "seed": self.seed, "omega_cage": self.omega_mean,
+        return {"slip": self.slip, "seed": self.seed, "mean_slip": self.mean_slip,
+                "omega_cage": self.omega_mean,
                 "cage_speed_rms": eps, "pocket_rms_rad": sig,
                 "pocket_bound_rad": float(np.max(np.sum(np.abs(a), axis=-1))) if self.on else 0.0,
                 "design_jitter": float(math.sqrt(eps ** 2 + 2 * sig ** 2 / (2 * math.pi / self.nb) ** 2)),

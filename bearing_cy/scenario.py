@@ -225,10 +225,11 @@ class Options:
         needs ``dry_damping`` "tangent" or "none" and, lubricated, the film element.
     slip : float
         D13, a fraction in [0, 0.05] (default 0.01, the measured level). The cage runs at
-        omega_c (1 - slip) with a slow, smooth random wander of its speed, and each ball wanders
-        smoothly in its pocket (bounded by the pocket clearance), scaled so that the spacing of
-        the impacts jitters by about ``slip`` (std / mean; Randall & Antoni 2001: 1-2 %, a CWRU
-        outer-race record: 1.04 %): :mod:`bearing_cy.kinematics`. 0: the paper's prescribed
+        omega_c (1 - 0.3 slip) on average (CWRU: lines a few tenths of a per cent low) with a
+        slow, smooth random wander of its speed, and each ball wanders smoothly in its pocket
+        (bounded by the pocket clearance), scaled so that the spacing of the impacts jitters by
+        about ``slip`` (std / mean; Randall & Antoni 2001: 1-2 %, a CWRU outer-race record:
+        1.04 %): :mod:`bearing_cy.kinematics`. 0: the paper's prescribed
         kinematics, theta_i = theta_0 + omega_c t + 2 pi i / N_b, exactly.
     seed : int
         D13: the seed of the slip's random wander (default 0; [0, 2^32 - 1]): a run is
@@ -449,13 +450,15 @@ class Scenario:
 
     def frequencies(self) -> dict:
         """Characteristic frequencies of the model, Hz (``fr, ftf, bpfo, bpfi, bsf``): at the
-        cage's mean speed omega_c (1 - slip) (MODEL.md D13), where the model's fault lines are.
+        cage's mean speed omega_c (1 - s_m), s_m = 0.3 slip (MODEL.md D13,
+        :mod:`bearing_cy.kinematics`), where the model's fault lines are.
         ``slip = 0``, or ``self.bearing.frequencies(self.speed)``: the kinematic values.
 
         A ball's spin is tied to its orbit (it rolls on the outer race), so BSF, FTF and BPFO
-        all scale by (1 - slip) and BPFI = N_b (f_s - FTF)."""
+        all scale by (1 - s_m) and BPFI = N_b (f_s - FTF)."""
+        from .kinematics import MEAN_SHARE
         f = self.bearing.frequencies(self.speed)
-        s = self.options.slip
+        s = MEAN_SHARE * self.options.slip
         if s > 0.0:
             ftf = f["ftf"] * (1.0 - s)
             f = {"fr": f["fr"], "ftf": ftf, "bpfo": f["bpfo"] * (1.0 - s),
@@ -550,7 +553,9 @@ class Scenario:
         check_real("t", t, "s", 0.0, 1e4)
         # the linearisation of the full model (the reduced one has the same low-frequency
         # stiffness and damping by construction, docs/model.md §5b)
-        healthy = self.with_(defects=(), options=replace(self.options, balls="dynamic"))
+        # at the paper's ball positions (slip 0): a property of the bearing, not of one
+        # instant of the wander (MODEL.md D13)
+        healthy = self.with_(defects=(), options=replace(self.options, balls="dynamic", slip=0.0))
         k = healthy.kernel()
         y0 = equilibrium(healthy, t, k)
         kk = k.copy()

@@ -99,7 +99,7 @@ class NumpyModel:
         sl = self.p.get("slip")
         if sl is None:
             return self.p.get("theta0", 0.0) + self.p["omega_c"] * t + self.pitch
-        th = self.p.get("theta0", 0.0) + self.p["omega_c"] * (1.0 - sl["s"]) * t
+        th = self.p.get("theta0", 0.0) + self.p["omega_c"] * (1.0 - sl["s_m"]) * t
         for A, W, P in zip(*sl["cage"]):
             th = th + A * np.sin(W * t + P)
         a, w, ph = sl["pocket"]                      # (nb, J) each
@@ -110,7 +110,7 @@ class NumpyModel:
         sl = self.p.get("slip")
         if sl is None:
             return np.full(self.nb, self.p["omega_c"])
-        w0 = self.p["omega_c"] * (1.0 - sl["s"])
+        w0 = self.p["omega_c"] * (1.0 - sl["s_m"])
         for A, W, P in zip(*sl["cage"]):
             w0 = w0 + A * W * np.cos(W * t + P)
         a, w, ph = sl["pocket"]
@@ -489,7 +489,8 @@ def model_params(s):
         # D13: the seeded draw of the wander is an input (bearing_cy.kinematics draws it);
         # its evaluation here is this model's own
         kin = s.kinematics()
-        p["slip"] = {"s": opt.slip, "cage": kin.cage,
+        # docs/model.md: the cage's mean slip is 0.3 x the slip (the jitter level)
+        p["slip"] = {"s_m": 0.3 * opt.slip, "cage": kin.cage,
                      "pocket": (kin.pocket[0], kin.pocket[1], kin.pocket[2])}
     for d in s.defects:
         if d.race == "ball":

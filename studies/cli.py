@@ -204,6 +204,7 @@ def describe(s) -> dict:
                       "film_coupling": s.options.film_coupling if s.lubricated else None,
                       "balls": s.options.balls},
         "frequencies": s.frequencies(),
+        "frequencies_kinematic": s.bearing.frequencies(s.speed),
         "kinematics": s.kinematics().summary(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
         "static": {"radial_load": dist["radial_load"], "q_max": dist["q_max"],

@@ -63,7 +63,8 @@ def physics(doc):
 def analyse(doc):
     """Add the frequency table, the claims, the sensitivity and the speed tables to ``doc``."""
     from bearing_cy import Scenario
-    fr = Scenario().frequencies()
+    s = Scenario()
+    fr = s.bearing.frequencies(s.speed)         # the kinematic values (no slip)
     doc["kinematics"] = {**fr, "fr_minus_ftf": fr["fr"] - fr["ftf"]}
     doc["physics"] = physics(doc)
     doc["frequency_table"] = frequency_table(doc)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
-from bearing_cy.scenario import Scenario
+from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import equilibrium
 
 
@@ -20,8 +20,9 @@ from bearing_cy.static import equilibrium
 def test_the_deepest_of_overlapping_defects_counts(race):
     A = Defect(race, 1.0e-3, depth=3e-6)
     B = Defect(race, 0.5e-3, depth=1e-6)
-    s_ab = Scenario(defects=(A, B))
-    s_a = Scenario(defects=(A,))
+    # the paper's kinematics (slip 0): ball 0 at theta = 0 at t = 0
+    s_ab = Scenario(defects=(A, B), options=Options(slip=0.0))
+    s_a = Scenario(defects=(A,), options=Options(slip=0.0))
     b = s_ab.bearing
     # ball 0 is at theta = 0 (the load-zone centre) at t = 0, where both defects are centred;
     # half-way into B's half-window it is inside both

@@ -302,7 +302,8 @@ def test_the_film_element_needs_a_damper_and_a_spring():
 @given(t=st.floats(0, 1.0), race=st.sampled_from(["inner", "outer"]),
        angle=st.floats(-3.0, 3.0), width=st.floats(0.2e-3, 2.0e-3))
 def test_roots_change_sign_exactly_at_the_edges_and_the_centre(t, race, angle, width):
-    s = Scenario(defects=(Defect(race, width, angle=angle),))
+    # the closed-form angles (slip 0); with slip: tests/solvers/test_slip.py (brentq)
+    s = Scenario(defects=(Defect(race, width, angle=angle),), options=Options(slip=0.0))
     k = s.kernel()
     g = k.roots(t)
     assert g.shape == (16,)
@@ -326,7 +327,7 @@ def test_roots_change_sign_exactly_at_the_edges_and_the_centre(t, race, angle, w
 
 
 def test_kernel_psi_follows_the_path_and_its_rate():
-    s = Scenario(defects=(Defect("outer", 1.0e-3),))
+    s = Scenario(defects=(Defect("outer", 1.0e-3),), options=Options(slip=0.0))
     k = s.kernel()
     d = s.defects[0]
     h = d.half_angle(s.bearing)
@@ -341,7 +342,7 @@ def test_kernel_psi_follows_the_path_and_its_rate():
                 - float(d.psi_path(s.bearing, frac * h - s.omega_c * e))) / (2 * e)
         assert dpout[0] == pytest.approx(rate, rel=1e-5)
     # the rectangle: the full drop, no rate
-    ks = Scenario(defects=(d,), options=Options(defect_profile="step")).kernel()
+    ks = Scenario(defects=(d,), options=Options(defect_profile="step", slip=0.0)).kernel()
     ks.set_modes_from_geometry(0.0)
     pin, pout, _, dpout = ks.psi(0.0)
     assert pout[0] == d.psi(s.bearing) and dpout[0] == 0.0
@@ -350,9 +351,9 @@ def test_kernel_psi_follows_the_path_and_its_rate():
 def test_forces_drop_inside_an_outer_defect():
     for prof in ("step", "path"):
         s = Scenario(defects=(Defect("outer", 0.5e-3, angle=0.0),),
-                     options=Options(defect_profile=prof))
+                     options=Options(defect_profile=prof, slip=0.0))   # ball 0 at theta = 0
         k = s.kernel()
-        y0 = equilibrium(Scenario(defects=()))     # healthy equilibrium
+        y0 = equilibrium(s.with_(defects=()))      # healthy equilibrium
         k.modes = np.zeros((8, 1))
         f_out_healthy = k.forces(0.0, y0)[1][0]
         k.modes = np.array([[1]] + [[0]] * 7)

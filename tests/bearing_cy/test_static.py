@@ -35,14 +35,15 @@ def test_equilibrium_is_a_rest_point(lub):
     # accelerations vanish: forces balance to round-off relative to the load
     assert np.max(np.abs(dy[10:12])) * 1.8 < 1e-9 * s.radial_load
     assert np.max(np.abs(dy[12:])) * s.bearing.m_ball < 1e-9 * s.radial_load
-    # the hanging housing passes the whole load through the balls
-    c = np.cos(2 * np.pi * np.arange(8) / 8)
+    # the hanging housing passes the whole load through the balls (at their angles, slip on)
+    c = np.cos(k.ball_angles(0.0)[0])
     assert np.sum(fo * c) == pytest.approx(s.radial_load, rel=1e-9)
 
 
 def test_equilibrium_matches_harris_when_dry_and_weightless():
     # no ball gravity, no defect: each ball carries Q = K <delta>^1.5 with the combined K
-    s = Scenario(defects=(), options=Options(weights=False))
+    # at the paper's ball positions (slip 0), where Harris' distribution is taken
+    s = Scenario(defects=(), options=Options(weights=False, slip=0.0))
     fi, fo = s.kernel().forces(0.0, equilibrium(s))
     d = load_distribution(s)
     np.testing.assert_allclose(fo, d["ball_loads"], rtol=1e-6, atol=1e-9)

@@ -10,7 +10,8 @@ import pytest
 from scipy.optimize import brentq
 
 from bearing_cy.defects import Defect
-from bearing_cy.kinematics import CAGE_SHARE, POCKET_CLEARANCE, Kinematics, crossings
+from bearing_cy.kinematics import (CAGE_SHARE, MEAN_SHARE, POCKET_CLEARANCE, Kinematics,
+                                   crossings)
 from bearing_cy.scenario import Options, Scenario
 from solvers import simulate
 from solvers.impacts import strike_jitter
@@ -75,12 +76,13 @@ def test_slip_statistics_follow_their_definition():
     s = 0.01
     T = 400.0
     t = np.linspace(0.0, T, 400001)
-    # the cage's mean speed is omega_c (1 - s): the wander is bounded, so over T the mean
+    # the cage's mean speed is omega_c (1 - 0.3 s): the wander is bounded, so over T the mean
     # speed is within 2 sum |A| / T of it
+    assert MEAN_SHARE == 0.3
     A = kin.cage[0]
     th_c = kin.cage_angle(t)
     mean = (th_c[-1] - th_c[0]) / T
-    assert abs(mean - sc.omega_c * (1 - s)) <= 2 * np.sum(np.abs(A)) / T
+    assert abs(mean - sc.omega_c * (1 - 0.3 * s)) <= 2 * np.sum(np.abs(A)) / T
     # the cage speed's rms fluctuation is CAGE_SHARE s of its mean speed
     wc = np.gradient(th_c, t)
     eps = np.std(wc) / np.mean(wc)

@@ -15,9 +15,17 @@ def _json(capsys, *args):
 
 def test_describe_json_defaults(capsys):
     d = _json(capsys)
-    f = d["frequencies"]
+    f = d["frequencies_kinematic"]
     assert f["bpfo"] == pytest.approx(77.28, abs=0.01) and f["bpfi"] == pytest.approx(122.72, abs=0.01)
     assert set(f) >= {"fr", "ftf", "bpfo", "bpfi", "bsf"}
+    # the model's lines, at the cage's mean speed omega_c (1 - slip) (MODEL.md D13)
+    s = d["kinematics"]["slip"]
+    assert s == 0.01
+    m = d["frequencies"]
+    assert d["kinematics"]["mean_slip"] == pytest.approx(0.3 * s)
+    sm = 0.3 * s
+    assert m["bpfo"] == pytest.approx(f["bpfo"] * (1 - sm), rel=1e-12)
+    assert m["bpfi"] == pytest.approx(8 * (f["fr"] - f["ftf"] * (1 - sm)), rel=1e-12)
     st = d["stiffness"]
     assert st["k_in"] == pytest.approx(9.31e5 * 1e3 ** 1.5, rel=5e-3)      # N/m^1.5
     assert st["k_out"] == pytest.approx(8.68e5 * 1e3 ** 1.5, rel=5e-3)
@@ -104,7 +112,7 @@ def test_bad_input_exit_code_and_message(capsys, args, field):
 def test_module_entry_point():
     out = subprocess.run([sys.executable, "-m", "studies.cli", "describe", "--json"],
                          capture_output=True, text=True, check=True).stdout
-    assert json.loads(out)["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
+    assert json.loads(out)["frequencies_kinematic"]["bpfo"] == pytest.approx(77.28, abs=0.01)
 
 
 def test_help_states_the_options_tables_default_rtol():

@@ -18,7 +18,8 @@ def test_simulate_writes_outputs(tmp_path, capsys):
     for k in ("steps", "rhs_evals", "jac_evals", "events", "wall_s"):
         assert doc["stats"][k] is not None
     assert doc["stats"]["events"] > 0
-    assert doc["frequencies"]["bpfo"] == pytest.approx(77.28, abs=0.01)
+    # the model's lines, at the cage's mean speed omega_c (1 - 0.3 slip) (MODEL.md D13)
+    assert doc["frequencies"]["bpfo"] == pytest.approx(77.28 * (1 - 0.3 * 0.01), abs=0.01)
     assert doc["peaks"] and {"label", "freq_hz", "amplitude_mm_s"} <= set(doc["peaks"][0])
     assert doc["velocity_rms_mm_s"] > 0
     # the peak contact force after settling (fine grid around the passages) and its pressure

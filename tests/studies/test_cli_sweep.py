@@ -110,7 +110,7 @@ def test_cli_sweep_bad_input(capsys, tmp_path):
     assert main(["sweep", "--vary", "rpm", "--out", str(out)]) == 2
     assert "NAME=V1,V2" in capsys.readouterr().err
     assert main(["sweep", "--vary", "spede=1,2", "--out", str(out)]) == 2
-    assert "'spede' is not known; did you mean 'speed'?" in capsys.readouterr().err
+    assert "'spede' is not known; did you mean 'speed'" in capsys.readouterr().err
     assert not out.exists()
 
 

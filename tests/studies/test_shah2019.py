@@ -74,7 +74,8 @@ def test_claims_table_has_all_eight_rows_with_a_verdict(run):
 
 def test_frequency_table_kinematics_equal_the_scenarios(run):
     _, doc, text = run
-    fr = Scenario().frequencies()
+    s = Scenario()
+    fr = s.bearing.frequencies(s.speed)
     rows = {r["line"]: r for r in doc["frequency_table"]}
     assert rows["BPFO"]["kinematic_hz"] == fr["bpfo"]
     assert rows["BPFI"]["kinematic_hz"] == fr["bpfi"]

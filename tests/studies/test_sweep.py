@@ -299,10 +299,12 @@ def test_dataset_windows_and_labels_agree_with_the_event_log(tmp_path, rate):
         # ... and the balls are where the kinematics put them: inside the defect's window
         s = res.scenario
         d, nb = s.defects[0], s.bearing.n_balls
-        w = s.omega_c - (s.speed if d.race == "inner" else 0.0)
         ball = z["ball"]
         inside = ball >= 0
-        phi = s.theta0 + 2 * np.pi * ball[inside] / nb - d.angle + w * t[inside]
+        th = s.kinematics().ball_angles(t[inside])            # with slip (MODEL.md D13)
+        phi = th[np.arange(len(th)), ball[inside]] - d.angle
+        if d.race == "inner":
+            phi = phi - s.speed * t[inside]
         phi = (phi + np.pi) % (2 * np.pi) - np.pi
         assert np.all(np.abs(phi) <= d.half_angle(s.bearing) * (1 + 1e-6))
         # last passage: the latest entry at or before each sample
