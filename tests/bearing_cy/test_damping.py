@@ -3,6 +3,8 @@ rig damping (D12), held against independent references: the quasi-static series 
 two contacts, and two-mass models of the rig."""
 import math
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -19,7 +21,8 @@ def ball_series(s, t=0.0):
     X. Each contact is its static tangent k (Hertz K_H' = 1.5 K^(2/3) Q^(1/3), in series with
     the film's k_EHL when lubricated) with damping beta k (+ the film's c_eff =
     c_EHL (K_H' / (K_H' + k_EHL))^2)."""
-    h = s.with_(defects=())
+    # at the paper's ball positions (slip 0), as Scenario.bearing_damping takes them
+    h = s.with_(defects=(), options=replace(s.options, slip=0.0))
     k = h.kernel()
     y = equilibrium(h, t, k)
     fi, fo = k.forces(t, y)

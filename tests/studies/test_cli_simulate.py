@@ -132,7 +132,14 @@ def test_simulate_record_switch_and_diagnosis_in_summary(tmp_path, capsys):
                  "--record", str(rec), "--record-fs", "12000"]) == 0
     doc = json.loads(capsys.readouterr().out)
     labels = [p["label"] for p in doc["peaks"]]
-    assert labels and not [lb for lb in labels if "BPFI" in lb or "BSF" in lb], labels
+    assert labels and not [lb for lb in labels if "BPFI" in lb], labels
+    # on this bearing BPFO - f_s (52.07 Hz with the default slip) lies within the labelling
+    # tolerance of BSF (52.02 Hz): a line labelled BSF must be that one, weak
+    fq, top = doc["frequencies"], max(p["amplitude_mm_s"] for p in doc["peaks"])
+    for p in doc["peaks"]:
+        if "BSF" in p["label"]:
+            assert abs(p["freq_hz"] - (fq["bpfo"] - fq["fr"])) < 0.25, p
+            assert p["amplitude_mm_s"] < 0.05 * top, p
     assert all(p["snr_db"] >= 14.0 for p in doc["peaks"])
     assert doc["diagnosis"]["fault"] == "outer", doc["diagnosis"]["reason"]
     assert doc["diagnosis"]["fs_hz"] == 12000.0

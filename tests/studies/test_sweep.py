@@ -311,11 +311,12 @@ def test_dataset_windows_and_labels_agree_with_the_event_log(tmp_path, rate):
         entries = z["passage_entry"]
         lp = z["last_passage"]
         assert np.all(entries[lp[lp >= 0]] <= t[lp >= 0])
-        # the strike (ball path) lies half-way through its passage, where the log puts it
+        # the strike (ball path) lies half-way through its passage in angle, where the log puts
+        # it: half-way in time too within the slip's speed change over a passage (< 1e-7 s)
         st, ex = z["passage_strike"], z["passage_exit"]
         full = np.isfinite(entries) & np.isfinite(ex)
         assert full.any() and np.all(np.isfinite(st[full]))
-        np.testing.assert_allclose(st[full], 0.5 * (entries[full] + ex[full]), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st[full], 0.5 * (entries[full] + ex[full]), rtol=0, atol=1e-7)
         np.testing.assert_allclose(np.sort(st[np.isfinite(st)]),
                                    np.sort(res.events.t[res.events.kind == 0]), atol=0)
         assert json.loads(str(z["params_json"]))["race"] == d.race
