@@ -217,6 +217,7 @@ def describe(s) -> dict:
                       "balls": s.options.balls},
         "options": asdict(s.options),
         "frequencies": s.frequencies(),
+        "frequencies_kinematic": s.bearing.frequencies(s.speed),
         "kinematics": s.kinematics().summary(),
         "stiffness": {**st, "C_s": Cs, "C_h_grounded": Ch},
         "static": {"radial_load": dist["radial_load"], "q_max": healthy.static_q_max(),

@@ -3,6 +3,8 @@ rig damping (D12), held against independent references: the quasi-static series 
 two contacts, and two-mass models of the rig."""
 import math
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -20,7 +22,8 @@ def ball_series(s, t=0.0):
     the film's tangent when lubricated: -dP/dh_c = Q / (0.067 h_c(Q)) at Q = F + q_reg for the
     central film, k_EHL(F + q_reg) for the regression) with damping beta k (+ the film's
     c_eff = c_EHL (K_H' / (K_H' + k_f))^2)."""
-    h = s.with_(defects=())
+    # at the paper's ball positions (slip 0), as Scenario.bearing_damping takes them
+    h = s.with_(defects=(), options=replace(s.options, slip=0.0))
     k = h.kernel()
     y = equilibrium(h, t, k)
     fi, fo = k.forces(t, y)

@@ -299,21 +299,24 @@ def test_dataset_windows_and_labels_agree_with_the_event_log(tmp_path, rate):
         # ... and the balls are where the kinematics put them: inside the defect's window
         s = res.scenario
         d, nb = s.defects[0], s.bearing.n_balls
-        w = s.omega_c - (s.speed if d.race == "inner" else 0.0)
         ball = z["ball"]
         inside = ball >= 0
-        phi = s.theta0 + 2 * np.pi * ball[inside] / nb - d.angle + w * t[inside]
+        th = s.kinematics().ball_angles(t[inside])            # with slip (MODEL.md D13)
+        phi = th[np.arange(len(th)), ball[inside]] - d.angle
+        if d.race == "inner":
+            phi = phi - s.speed * t[inside]
         phi = (phi + np.pi) % (2 * np.pi) - np.pi
         assert np.all(np.abs(phi) <= d.half_angle(s.bearing) * (1 + 1e-6))
         # last passage: the latest entry at or before each sample
         entries = z["passage_entry"]
         lp = z["last_passage"]
         assert np.all(entries[lp[lp >= 0]] <= t[lp >= 0])
-        # the strike (ball path) lies half-way through its passage, where the log puts it
+        # the strike (ball path) lies half-way through its passage in angle, where the log puts
+        # it: half-way in time too within the slip's speed change over a passage (< 1e-7 s)
         st, ex = z["passage_strike"], z["passage_exit"]
         full = np.isfinite(entries) & np.isfinite(ex)
         assert full.any() and np.all(np.isfinite(st[full]))
-        np.testing.assert_allclose(st[full], 0.5 * (entries[full] + ex[full]), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st[full], 0.5 * (entries[full] + ex[full]), rtol=0, atol=1e-7)
         np.testing.assert_allclose(np.sort(st[np.isfinite(st)]),
                                    np.sort(res.events.t[res.events.kind == 0]), atol=0)
         assert json.loads(str(z["params_json"]))["race"] == d.race
