@@ -35,12 +35,27 @@ def test_describe_json_defaults(capsys):
 
 def test_describe_lubricated_no_weights(capsys):
     d = _json(capsys, "--lubricated", "--no-weights", "--load-kg", "22")
-    assert d["static"]["q_max"] == pytest.approx(149.1, rel=0.01)
+    # Harris' dry distribution, MODEL.md §4; the lubricated model's own Q_max is lower (the
+    # films take clearance, MODEL.md §6), and the film summary is taken there
+    assert d["static"]["q_max_harris"] == pytest.approx(149.1, rel=0.01)
+    q = d["static"]["q_max"]
+    assert q < d["static"]["q_max_harris"] - 5.0
     fl = d["film"]
-    assert fl["h_min_in"] == pytest.approx(0.455e-6, rel=0.01)
-    assert fl["lambda_out"] == pytest.approx(5.0, rel=0.02)
-    assert fl["k_ehl_in"] == pytest.approx(2.1e9, rel=0.03)                # N/m
-    assert fl["c_ehl_out"] == pytest.approx(4.9e3, rel=0.03)               # N s/m
+    assert fl["q_max"] == q
+    assert fl["h_c_in"] < 0.6e-6 and fl["h_c_out"] < 0.75e-6
+    # MODEL.md §5-6's reference values at 149.1 N, carried to q by the laws' own load
+    # dependence (h ~ Q^-0.073; the regressions)
+    from bearing_cy import Options, Scenario, lubrication
+    from bearing_cy.units import G
+    s = Scenario(lubricated=True, load=22 * G, defects=(), options=Options(weights=False))
+    fi, fo = s.films()
+    assert float(lubrication.h_min(fi, 149.1)) == pytest.approx(0.455e-6, rel=0.01)
+    assert float(lubrication.film_lambda(fo, 149.1)) == pytest.approx(5.0, rel=0.02)
+    assert float(lubrication.k_ehl(fi, 149.1)) == pytest.approx(2.1e9, rel=0.03)     # N/m
+    assert float(lubrication.c_ehl(fo, 149.1)) == pytest.approx(4.9e3, rel=0.03)     # N s/m
+    assert fl["h_min_in"] == pytest.approx(float(lubrication.h_min(fi, q)), rel=1e-9)
+    assert fl["k_ehl_in"] == pytest.approx(float(lubrication.k_ehl(fi, q)), rel=1e-9)
+    assert fl["c_ehl_out"] == pytest.approx(float(lubrication.c_ehl(fo, q)), rel=1e-9)
 
 
 def test_describe_json_psi_damping_and_film(capsys):
@@ -57,7 +72,7 @@ def test_describe_json_psi_damping_and_film(capsys):
     for tag in ("in", "out"):
         kh = 1.5 * lub["stiffness"][f"k_{tag}"] ** (2 / 3) * lub["static"]["q_max"] ** (1 / 3)
         assert fl[f"c_eff_{tag}"] == pytest.approx(
-            fl[f"c_ehl_{tag}"] * (kh / (kh + fl[f"k_ehl_{tag}"])) ** 2, rel=1e-9)
+            fl[f"c_ehl_{tag}"] * (kh / (kh + fl[f"k_film_{tag}"])) ** 2, rel=1e-9)
     assert lub["damping"]["c_radial"] > 1e-5 * lub["damping"]["k_radial"]   # + the films' c_eff
 
 

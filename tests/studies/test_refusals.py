@@ -173,7 +173,7 @@ CLI = [
      "swh"),
     # --- finding 7: below the output-rate floor
     ("output-rate 1500", SIM + ["--duration", "0.05", "--output-rate", "1500"], 2,
-     ["--output-rate (Hz) = 1500", "alias-free floor", "12935"], None),
+     ["--output-rate (Hz) = 1500", "alias-free floor", "16472.8"], None),
     # --- finding 1: the user's folders
     ("stream-to a file", lambda t: (t / "afile").write_text("x") and
      SIM + ["--duration", "0.01", "--stream-to", "afile"], 2, ["--stream-to", "is a file"], None),
