@@ -74,6 +74,13 @@ def estimate_run(scenario, solver="cvode", duration=1.0, settle=0.2, output_rate
         steps, exact = math.ceil(span / float(dt) - 1e-9), True
     else:
         steps, exact = ADAPTIVE_STEPS_PER_S * span, False
+        # an option that bounds the step raises the count: CVODE takes at least span / max_step
+        # steps (max_step = 0 or inf is no bound); first_step and max_num_steps do not lower it
+        hmax = options.get("max_step")
+        if hmax is not None and not isinstance(hmax, bool):
+            hmax = float(hmax)
+            if 0.0 < hmax < math.inf:
+                steps = max(steps, math.ceil(span / hmax - 1e-9))
     memory = 2 * samples * row if keep == "all" else 0
     return RunCost(samples=samples, row_bytes=row, memory=memory, disk=samples * row,
                    steps=float(steps), steps_exact=exact, span=span, solver=solver)
@@ -129,8 +136,9 @@ def check_run(cost, *, allow_large=False, stream_to=None, names=None):
     if cost.steps_exact:
         what = f"the RK4 steps ({nm['settle']} + {nm['duration']}) / {nm['dt']}"
     else:
-        what = (f"the {cost.solver} steps, estimated at {ADAPTIVE_STEPS_PER_S:.0e} per simulated "
-                f"second over {nm['settle']} + {nm['duration']} = {cost.span:g} s,")
+        what = (f"the {cost.solver} steps, estimated at the larger of {ADAPTIVE_STEPS_PER_S:.0e} "
+                f"per simulated second and (settle + duration) / max_step over {nm['settle']} + "
+                f"{nm['duration']} = {cost.span:g} s,")
     check_limit("steps", cost.steps, what, allow_large=allow_large,
                 hint=f"a shorter {nm['settle']} + {nm['duration']}")
     if cost.memory:

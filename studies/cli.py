@@ -429,6 +429,10 @@ def check_simulate_inputs(a, s, opts):
         raise ValueError(f"--duration (s) = {dur:g} gives {int(dur * INSTRUMENT_FS)} sample(s) "
                          f"at the {INSTRUMENT_FS:g} Hz instrument; the summary needs at least "
                          f"{MIN_RECORD_SAMPLES}: accepted range [{lo:g}, 10000]")
+    # the option values first: the estimate divides by them (--dt 0, --max-step 0)
+    flag_of = {opt: f"--{flag.replace('_', '-')}" for flag, opt in RUN_OPTION_FLAGS.items()}
+    for k, v in opts.items():
+        OPTIONS[a.solver][k].check(flag_of.get(k, k), v, opts, s.n_integrated)
     cost = estimate_run(s, a.solver, dur, a.settle, rate,
                         "none" if a.stream_to else "all", **opts)
     check_run(cost, allow_large=a.allow_large, stream_to=a.stream_to, names=CLI_NAMES)
