@@ -476,9 +476,13 @@ class Result:
         its scenario (a row count that differs between arrays, force arrays of another ball
         count, a state of another width): a damaged file is refused, never read from the wrong
         columns."""
+        from bearing_cy.plumbing.output import check_set
         from bearing_cy.scenario import Scenario
         import os
         import zipfile
+        # a file or run folder of a set the manifest says is incomplete (a run stopped while
+        # writing it, its files possibly of two runs) is refused
+        check_set(path, what="the Result")
         if os.path.isdir(path):
             from .stream import load_run          # stream imports events, not result
             a, ev, meta = load_run(path)
@@ -537,3 +541,9 @@ def _check_shapes(where, a, scenario):
             raise ValueError(f"{where!r}: {k} has shape {got}, but its scenario "
                              f"({scenario.bearing.name}, {nb} balls) needs {shape}: the file is "
                              f"damaged or not a Result of this scenario; nothing was read from it")
+    for k in want:
+        dt = np.asarray(a[k][:0]).dtype if hasattr(a[k], "dtype") else np.dtype(object)
+        if dt.kind != "f":
+            raise ValueError(f"{where!r}: {k} is of type {dt} ({dt.kind!r}), but a Result's "
+                             f"arrays are floating point (float64): the file is damaged or not "
+                             f"a Result; nothing was read from it")

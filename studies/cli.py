@@ -135,11 +135,15 @@ def scenario_from_args(a):
         if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
             raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
                              f"[0, {hi:.6g}]")
-    from bearing_cy.scenario import SPEED_MAX
-    rpm_max = rpm_of(SPEED_MAX)
-    if not (math.isfinite(a.rpm) and 0 < a.rpm <= rpm_max):
+    rpm_max = _rpm_max()
+    if not (math.isfinite(a.rpm) and RPM_MIN <= a.rpm <= rpm_max):
         raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range "
-                         f"(0, {rpm_max:.7g}]")
+                         f"[{RPM_MIN:g}, {rpm_max:.7g}] (a shaft slower than {RPM_MIN:g} rpm "
+                         f"gives no fault line a record can hold)")
+    if a.defect and "none" in a.defect and len(a.defect) > 1:
+        raise ValueError(f"--defect none cannot be given with other defects "
+                         f"({', '.join(d for d in a.defect if d != 'none')}): give either "
+                         f"--defect none (a healthy bearing) or the defects")
     D = scenario_defaults()
     races = a.defect if a.defect else [D["race"]]
     defects = [] if "none" in races else [
@@ -326,6 +330,7 @@ def _simulate(a, s):
     check_simulate_inputs(a, s, opts)              # everything refused before anything runs
     # one bar for the whole job: the run, then every file and figure written
     outputs = _outputs(a) if a.out else []
+    check_output_collisions(a, [o[0] for o in outputs])
     record = _BAR_FILE * max(1.0, a.duration * a.record_fs / 2e5) if a.record else 0.0
     sim_share = max(1.0, _BAR_SIM_PER_S * (a.settle + a.duration))
     show = wanted(False if a.no_progress else None) and bool(a.out or a.settle + a.duration >= 0.5)
@@ -355,6 +360,13 @@ def _simulate(a, s):
             bar.stage(f"writing {name}")
             write(r, doc)
             bar.step(n=share)
+        if a.out:
+            from bearing_cy.plumbing.output import finish_set
+            from solvers.stream import RUN_FILES
+            names = [o[0] for o in outputs]
+            if a.stream_to and _same_path(a.out, a.stream_to):
+                names += list(RUN_FILES)
+            finish_set(a.out, names)              # the last write: complete = true
         bar.stage("done")
     if a.record and not a.json:
         print(f"wrote {a.record}: housing {a.record_quantity} at {a.record_fs:g} Hz")
@@ -448,15 +460,25 @@ def claimed_outputs(a):
     from bearing_cy.plumbing.output import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
     if a.rrd and os.path.isdir(a.rrd):
         AtomicTarget(a.rrd)                         # IsADirectoryError naming it
-    made, locks = [], []
+    from bearing_cy.plumbing.output import begin_set
+    made, locks, held = [], [], set()
+    same = bool(a.out and a.stream_to and _same_path(a.out, a.stream_to))
     try:
         for flag, path, kind in (("--stream-to", a.stream_to, "run"),
-                                 ("--out", a.out, "simulate")):
+                                 ("--out", a.out, "run" if same else "simulate")):
             if path:
                 if not os.path.lexists(path):
                     made.append(path)
                 claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
+                real = os.path.realpath(path)
+                if real in held:           # --out D --stream-to D: one folder, one lock
+                    continue
                 locks.append(OutputLock(path, f"bearing-cy simulate {flag}").acquire())
+                held.add(real)
+        if a.out:
+            # the set is incomplete from here until every file is written (run.json)
+            begin_set(a.out, {"command": "bearing-cy simulate", "argv": sys.argv[1:],
+                              "pid": os.getpid()})
         yield
     except BaseException:
         for lock in locks:
@@ -470,6 +492,39 @@ def claimed_outputs(a):
             lock.release()
 
 
+def _same_path(p, q):
+    try:
+        return os.path.samefile(p, q)
+    except OSError:
+        return os.path.realpath(p) == os.path.realpath(q)
+
+
+def check_output_collisions(a, names):
+    """``--rrd`` and ``--record`` must not be a file that ``--out`` also writes (or its
+    manifest), nor the same file as each other: one of them would overwrite the other."""
+    from bearing_cy.plumbing.output import MANIFEST
+    for flag in ("--rrd", "--record"):
+        v = getattr(a, flag[2:])
+        if v is not None and not str(v).strip():
+            raise ValueError(f"{flag} is empty; give a file path")
+    for flag in ("--out", "--stream-to"):
+        v = getattr(a, flag[2:].replace("-", "_"))
+        if v is not None and not str(v).strip():
+            raise ValueError(f"{flag} is empty; give a folder path")
+    if a.rrd and a.record and os.path.realpath(a.rrd) == os.path.realpath(a.record):
+        raise ValueError(f"--rrd and --record are the same file {a.rrd!r}; give two paths")
+    if not a.out:
+        return
+    out = os.path.realpath(a.out)
+    taken = set(names) | {MANIFEST}
+    for flag in ("--rrd", "--record"):
+        v = getattr(a, flag[2:])
+        if v and os.path.dirname(os.path.realpath(v)) == out and \
+                os.path.basename(os.path.realpath(v)) in taken:
+            raise ValueError(f"{flag} {v!r} is a file --out {a.out!r} also writes; give "
+                             f"another name (--out writes {', '.join(sorted(taken))})")
+
+
 def _analyze(a):
     from bearing_cy.signals.diagnosis import diagnose
     from bearing_cy.geometry import preset
@@ -477,15 +532,22 @@ def _analyze(a):
     from bearing_cy.units import RPM
     check_analyze_args(a)
     check_signal_cost(a)
-    sig = load_signal(a.file, var=a.var, fs=a.fs)
+    # the file's own rate (an fs variable, a time column), then the stated one checked against
+    # it: a stated --fs that contradicts the record is refused
+    sig = load_signal(a.file, var=a.var, allow_large=a.allow_large)
+    sig = check_stated_fs(a, sig)
     if sig.fs is None:
         raise ValueError("--fs (Hz): the file does not say its sampling rate; give --fs")
     check_signal_rates(a, sig)
     rpm = a.rpm if a.rpm is not None else sig.rpm
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
+    if a.rpm is None:
+        from bearing_cy.plumbing.validate import check_real
+        check_real(f"the shaft speed stored in {a.file!r}", rpm, "rpm", RPM_MIN, _rpm_max())
     b = preset(a.bearing)
     freqs = b.frequencies(rpm * RPM)
+    check_record_for_speed(a, sig, rpm, freqs)
     d = diagnose(sig.x, sig.fs, freqs, band=tuple(a.band_hz) if a.band_hz else None,
                  prewhiten=a.prewhiten, prominence_db=a.prominence_db)
     unit = a.unit
@@ -519,6 +581,58 @@ def _analyze(a):
 
 #: the fastest sampling rate analyze takes, Hz (no vibration instrument samples faster)
 MAX_SIGNAL_FS = 1e7
+#: the slowest shaft the CLI takes, rpm: one revolution a minute (slower, no record of an
+#: accepted length holds the fault lines' periods)
+RPM_MIN = 1.0
+#: a record must span this many periods of the slowest fault line (BSF, BPFO) it is analysed
+#: for: the squared envelope spectrum then resolves the line from its neighbours
+MIN_FAULT_PERIODS = 10
+#: a stated --fs and the file's own rate agree to this relative tolerance
+FS_AGREEMENT = 1e-3
+
+
+def _rpm_max():
+    from bearing_cy.scenario import SPEED_MAX
+    return rpm_of(SPEED_MAX)
+
+
+def check_stated_fs(a, sig):
+    """The sample rate: the file's own (an ``fs`` variable, a time column, a data-set name such
+    as CWRU's ``12k_...``) unless ``--fs`` is given, which must then agree with it within
+    :data:`FS_AGREEMENT`. Returns the Signal with the rate to use."""
+    import dataclasses
+
+    from bearing_cy.signals.readers import fs_in_name
+    own, where = sig.fs, "the file's own rate"
+    if own is None:
+        own, where = fs_in_name(a.file), "its name"
+    if a.fs is None:
+        return sig if sig.fs is not None else dataclasses.replace(sig, fs=own)
+    if own is not None and abs(a.fs - own) > FS_AGREEMENT * own:
+        raise ValueError(f"--fs (Hz) = {a.fs:g} contradicts {a.file!r}, whose sampling rate is "
+                         f"{own:g} Hz ({where}); leave out --fs, or give {own:g}")
+    return dataclasses.replace(sig, fs=float(a.fs))
+
+
+def check_record_for_speed(a, sig, rpm, freqs):
+    """The record can hold the fault lines at this speed and rate: the Nyquist frequency above
+    the highest line the diagnosis reads (3 x max(BPFO, BPFI, 2 BSF) + f_r), and the record
+    long enough for :data:`MIN_FAULT_PERIODS` periods of the slowest one."""
+    f_hi = 3.0 * max(freqs["bpfo"], freqs["bpfi"], 2.0 * freqs["bsf"]) + freqs["fr"]
+    src = "--fs" if a.fs is not None else f"the sample rate of {a.file!r}"
+    if sig.fs < 2.0 * f_hi:
+        raise ValueError(f"{src} (Hz) = {sig.fs:g} is too low for {rpm:g} rpm: the fault lines "
+                         f"up to 3 x max(BPFO, BPFI, 2 BSF) + f_r = {f_hi:.4g} Hz need a rate of "
+                         f"at least {2 * f_hi:.4g} Hz (is --fs right?)")
+    f_lo = min(freqs["bpfo"], freqs["bpfi"], freqs["bsf"])
+    need = MIN_FAULT_PERIODS / f_lo
+    have = len(sig.x) / sig.fs
+    if have < need:
+        speed = "--rpm" if a.rpm is not None else f"the speed stored in {a.file!r}"
+        raise ValueError(f"the record ({len(sig.x)} samples at {sig.fs:g} Hz = {have:.4g} s) is "
+                         f"too short for {speed} = {rpm:g} rpm: {MIN_FAULT_PERIODS} periods of "
+                         f"its slowest fault line ({f_lo:.4g} Hz) take {need:.4g} s; give a "
+                         f"longer record (or check --rpm and --fs)")
 
 
 def check_analyze_args(a):
@@ -527,27 +641,20 @@ def check_analyze_args(a):
     if a.fs is not None:
         check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.rpm is not None:
-        from bearing_cy.scenario import SPEED_MAX
-        check_real("--rpm", a.rpm, "rpm", 0.0, rpm_of(SPEED_MAX), lo_open=True)
+        check_real("--rpm", a.rpm, "rpm", RPM_MIN, _rpm_max())
     check_int("--top", a.top, "rows", 0, 10000)
 
 
 def check_signal_cost(a):
-    """The file is read whole (.mat, .npz) or by blocks (.csv), then analysed in memory: both
-    estimated from the file before it is read (:mod:`bearing_cy.plumbing.limits`)."""
-    from bearing_cy.plumbing.limits import check_limit
-    from bearing_cy.signals.readers import ANALYSIS_BYTES_PER_SAMPLE, estimated_samples
+    """The file's declared size (headers, counted CSV rows: never its size on disk) against the
+    limits (:func:`bearing_cy.signals.readers.check_declared_size`), and its set: a file of an
+    incomplete run is refused (:func:`bearing_cy.plumbing.output.check_set`)."""
+    from bearing_cy.plumbing.output import check_set
+    from bearing_cy.signals.readers import check_declared_size
     if not os.path.isfile(a.file):
         return                               # load_signal says what it is
-    ext = os.path.splitext(a.file)[1].lower()
-    if ext in (".mat", ".npz"):
-        check_limit("signal_bytes", os.path.getsize(a.file), f"{a.file!r} (read whole)",
-                    allow_large=a.allow_large)
-    n = estimated_samples(a.file)
-    check_limit("memory", n * ANALYSIS_BYTES_PER_SAMPLE,
-                f"the envelope analysis of {a.file!r} (about {n:.3g} samples, "
-                f"{ANALYSIS_BYTES_PER_SAMPLE} bytes each)", allow_large=a.allow_large,
-                hint="cut the record")
+    check_set(a.file, what="the signal file")
+    check_declared_size(a.file, a.var, allow_large=a.allow_large)
 
 
 def check_signal_rates(a, sig):
@@ -1017,7 +1124,15 @@ def main(argv=None):
 def _view(a):
     """``bearing-cy view``: the viewer as our child (it ends with us: Ctrl-C, SIGTERM, or our
     death); a port in use is an input error (exit 2), before the viewer starts."""
-    from viz.viewer import check_port_free, view
+    from viz.viewer import check_port_free, check_recording, view
+    from bearing_cy.plumbing.validate import check_int
+    check_recording(a.path)
+    check_int("--grpc-port", a.grpc_port, "", 1, 65535)
+    if a.web:
+        check_int("--port", a.port, "", 1, 65535)
+        if a.port == a.grpc_port:
+            raise ValueError(f"--port and --grpc-port are both {a.port}: the web viewer's page "
+                             f"and its gRPC server need two different ports")
     check_port_free(a.grpc_port, "--grpc-port")
     if a.web:
         check_port_free(a.port, "--port")

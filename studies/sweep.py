@@ -170,7 +170,13 @@ class ResultsTable:
                     continue
                 try:
                     r = json.loads(line)
-                except json.JSONDecodeError:     # a line cut by a kill
+                except (json.JSONDecodeError, RecursionError):     # a line cut by a kill
+                    continue
+                why = _not_a_row(r)
+                if why:
+                    # never let a line that is not a whole row replace a computed one: the
+                    # case keeps its row, or is computed again
+                    print(f"note: {self.journal} line {i} skipped: {why}", file=sys.stderr)
                     continue
                 r = check_row(r, f"{self.journal} line {i}")
                 self.rows[r["case_id"]] = r
@@ -180,7 +186,7 @@ class ResultsTable:
         self.rows[row["case_id"]] = row
         if self._fh is None:
             os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-            self._fh = open(self.journal, "a+")
+            self._fh = _open_journal(self.journal)
             # a line cut by a kill has no newline: end it, or the next row would join it
             self._fh.seek(0, os.SEEK_END)
             if self._fh.tell():
@@ -226,6 +232,42 @@ class ResultsTable:
 
 
 _HEAD = ("case_id", "ok", "status", "error_type", "message")
+
+
+def _not_a_row(r):
+    """Why a journal line is not a whole row of the table (None if it is one): every row the
+    sweep writes has its case id, ``ok`` (bool) and ``status`` (str)."""
+    if not isinstance(r, dict):
+        return "not a JSON object"
+    if not isinstance(r.get("case_id"), str) or not r["case_id"]:
+        return "no case_id"
+    if not isinstance(r.get("ok"), bool) or not isinstance(r.get("status"), str):
+        return f"no ok (true/false) and status: not a row of case {r['case_id']!r}"
+    return None
+
+
+def _open_journal(path):
+    """The journal opened for appending without following a link at its path (a planted link
+    or hard link is refused, never written through)."""
+    import errno
+    import stat as st_
+    from bearing_cy.plumbing.output import LinkRefusedError
+    flags = os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0) | \
+        getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise LinkRefusedError(errno.ELOOP, f"the sweep journal {str(path)!r} is a symbolic "
+                                   f"link; it is never followed: remove it", str(path)) from None
+        raise
+    st = os.fstat(fd)
+    if not st_.S_ISREG(st.st_mode) or st.st_nlink != 1:
+        os.close(fd)
+        raise LinkRefusedError(errno.EEXIST, f"the sweep journal {str(path)!r} is not a regular "
+                               f"file with one link; it is never written: remove it", str(path))
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "a+")
 
 
 def _column_order(rows):

@@ -148,6 +148,28 @@ def _kill_tree(p, timeout):
         p.wait(timeout)
 
 
+#: the first bytes of a Rerun recording (RRF0 of old releases, RRF2 of current ones)
+RRD_MAGICS = (b"RRF0", b"RRF1", b"RRF2")
+
+
+def check_recording(path):
+    """Refuse what is not a Rerun recording before a viewer starts: a missing file
+    (FileNotFoundError), a file without the ``.rrd`` magic bytes, or a recording of a set whose
+    manifest says it is incomplete (ValueError naming it)."""
+    from bearing_cy.plumbing.output import check_set
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no recording at {path}")
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    if head not in RRD_MAGICS:
+        raise ValueError(f"{str(path)!r} is not a Rerun recording (it starts with {head!r}, "
+                         f"not {RRD_MAGICS[-1]!r}); give a .rrd file written by bearing-cy "
+                         f"simulate --rrd")
+    check_set(path, what="the recording")
+    return path
+
+
 def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block=True,
          renderer=None, startup_timeout=30.0):
     """Open a recording in the Rerun viewer, bound to 127.0.0.1 only.
@@ -179,8 +201,10 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
     int or ViewerProcess
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no recording at {path}")
+    check_recording(path)
+    if web and port is not None and grpc_port is not None and int(port) == int(grpc_port):
+        raise ValueError(f"port = grpc_port = {port}: the web viewer's page and its gRPC "
+                         f"server need two different ports")
     port = _free_port() if (web and port is None) else port
     grpc_port = _free_port() if grpc_port is None else grpc_port
     check_port_free(grpc_port, "grpc_port")

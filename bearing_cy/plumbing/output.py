@@ -11,9 +11,14 @@ complete. The target decides how:
 
 * a regular file, or nothing yet: the atomic rename above (an existing file keeps its
   permission bits);
-* a symbolic link: it is followed, as ``open()`` follows it: the link's final target is written
-  atomically as above (the temporary is made next to the target, not next to the link), and the
-  link stays a link. A dangling link is refused (``FileNotFoundError`` naming both ends);
+* a symbolic link: refused (:class:`LinkRefusedError`, exit status 2) when it lies inside a
+  folder of ours (a link planted in an output folder is never followed) or is owned by another
+  user (a link planted in a shared folder such as ``/tmp``, as the kernel's
+  ``fs.protected_symlinks`` does); a link the user made elsewhere is followed, as ``open()``
+  follows it: the link's final target is written atomically as above (the temporary is made
+  next to the target, not next to the link), and the link stays a link. A dangling link is
+  refused (``FileNotFoundError`` naming both ends). The same rule holds for the folder a file
+  is written into;
 * a device, a FIFO or a socket (``/dev/null``, ``/dev/full``, a named pipe): written in place,
   as ``open(path, "w")`` would; it is never renamed over. ``/dev/full`` therefore gives
   ``OSError(ENOSPC)``, which the CLI reports with exit status 1;
@@ -29,10 +34,26 @@ someone else, a regular file, a device) is refused with :class:`OutputExistsErro
 ``overwrite=True``, which writes our files into the folder next to the user's and deletes
 nothing. A folder's permission bits are never changed.
 
+Sets
+----
+A command that writes several files into one folder keeps a manifest ``run.json`` there
+(:func:`begin_set`, :func:`finish_set`): written first with ``"complete": false`` and the run's
+identity, rewritten last with every file's size and SHA-256 and ``"complete": true``. A run
+stopped at any point (SIGKILL included) therefore leaves a folder that says it is incomplete;
+:func:`check_set` refuses (:class:`IncompleteOutputError`) a file of an incomplete set, or one
+whose size differs from the manifest's.
+
+Temporaries
+-----------
+Every temporary this module names is ``.<name>.<8 characters>.tmp[<suffix>]``; a holder of a
+folder's lock removes those it finds there (:func:`clean_stale_temporaries`: a writer killed
+with SIGKILL leaves them, and only a lock holder may write there).
+
 Locks
 -----
 :class:`OutputLock` is an exclusive ``fcntl.flock`` on ``<folder>/.bearing-cy.lock`` holding the
-holder's pid, host, start time and command; released, the file is removed. A second holder gets
+holder's pid, host, start time and command; released, the file is removed. The lock file is opened with ``O_NOFOLLOW`` and must be a regular file with one
+link (a planted symbolic or hard link is refused, never truncated). A second holder gets
 :class:`OutputLockedError` naming the first. The kernel drops a flock when its holder dies, so a
 lock file left by a killed process is stale by construction: the next holder takes it and
 reports the dead one (:attr:`OutputLock.stale`). Forked children (sweep workers) close their copy of the lock at fork,
@@ -52,12 +73,63 @@ import time
 from pathlib import Path
 
 __all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "check_output_dir",
-           "is_ours", "remove_if_unused",
+           "is_ours", "remove_if_unused", "LinkRefusedError", "check_no_link",
            "OutputExistsError", "OutputLock", "OutputLockedError", "MARKER", "LOCK_NAME",
-           "replace_dir"]
+           "MANIFEST", "IncompleteOutputError", "begin_set", "finish_set", "check_set",
+           "read_manifest", "clean_stale_temporaries", "replace_dir"]
 
 MARKER = ".bearing-cy"            # marks a folder the project created or adopted
 LOCK_NAME = ".bearing-cy.lock"    # the exclusive lock of an output folder
+MANIFEST = "run.json"             # the manifest of a set of files written together
+
+_TMP_RE = None
+
+
+def _tmp_pattern():
+    global _TMP_RE
+    if _TMP_RE is None:
+        import re
+        # tempfile's names: 8 characters of [a-z0-9_]
+        _TMP_RE = re.compile(r"^\..+\.[a-z0-9_]{8}\.(tmp|old)(\.[A-Za-z0-9]+)?$")
+    return _TMP_RE
+
+
+class OutputExistsError(FileExistsError):
+    """An output folder that is not ours (or not a folder at all) would be written into; the
+    message names it, what is there and how to go on (``--overwrite``, another folder)."""
+
+class LinkRefusedError(OutputExistsError):
+    """A symbolic link where bearing-cy would write (inside a folder of ours, or made by
+    another user): it is never followed. A ``ValueError``-like input refusal: exit status 2."""
+
+
+def _may_follow(link: Path) -> bool:
+    """A link is followed only when the user made it, outside a folder of ours."""
+    try:
+        st = os.lstat(link)
+    except OSError:
+        return False
+    if st.st_uid != os.geteuid():
+        return False
+    return not is_ours(link.parent)
+
+
+def check_no_link(path, what="the output") -> Path:
+    """Refuse ``path`` when it is a symbolic link that may not be followed (:func:`_may_follow`),
+    or lies in a folder that is such a link; return it as a Path."""
+    p = Path(os.fspath(path))
+    for q in (p, p.parent):
+        if q.is_symlink() and not _may_follow(q):
+            try:
+                to = os.readlink(q)
+            except OSError:
+                to = "?"
+            why = ("inside a folder bearing-cy writes" if is_ours(q.parent) else
+                   "owned by another user")
+            raise LinkRefusedError(errno.ELOOP, f"{what} {str(q)!r} is a symbolic link (to "
+                                   f"{to!r}) {why}; bearing-cy never writes through such a link: "
+                                   f"remove it, or give another path", str(q))
+    return p
 
 
 # ----------------------------------------------------------------------------------- files
@@ -128,7 +200,7 @@ class AtomicTarget:
     """
 
     def __init__(self, path, *, keep_suffix=True, mkdir=True):
-        target = Path(os.fspath(path))
+        target = check_no_link(path)
         if target.is_symlink():
             target = _resolve_link(target)
         self.requested = Path(os.fspath(path))
@@ -256,10 +328,6 @@ def replace_dir(src, dst) -> None:
 
 
 # ----------------------------------------------------------------------------------- folders
-
-class OutputExistsError(FileExistsError):
-    """An output folder that is not ours (or not a folder at all) would be written into; the
-    message names it, what is there and how to go on (``--overwrite``, another folder)."""
 
 
 def is_ours(path, kind=None) -> bool:
@@ -470,10 +538,30 @@ class OutputLock:
 
     def acquire(self):
         import fcntl
+        check_no_link(self.folder, "the output folder")
         self.folder.mkdir(parents=True, exist_ok=True)
+        if not self.folder.is_dir():
+            raise OutputExistsError(errno.ENOTDIR, f"{str(self.folder)!r} is not a folder",
+                                    str(self.folder))
+        flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | \
+            getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NONBLOCK", 0)
         for _ in range(20):
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
             try:
+                fd = os.open(self.path, flags, 0o666 & ~_umask())
+            except OSError as e:
+                if e.errno == errno.ELOOP:
+                    raise LinkRefusedError(errno.ELOOP, f"the lock file {str(self.path)!r} is a "
+                                           f"symbolic link; it is never followed: remove it",
+                                           str(self.path)) from None
+                raise
+            try:
+                st = os.fstat(fd)
+                if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+                    what = ("not a regular file" if not stat.S_ISREG(st.st_mode) else
+                            f"a file with {st.st_nlink} hard links")
+                    raise LinkRefusedError(errno.EEXIST, f"the lock file {str(self.path)!r} is "
+                                           f"{what}; it is never written: remove it",
+                                           str(self.path))
                 self._lock(fd, fcntl)
                 # a holder that released meanwhile unlinked the file we opened: lock the new one
                 try:
@@ -498,6 +586,7 @@ class OutputLock:
                 raise
             self.fd = fd
             _HELD_FDS.add(fd)
+            self.cleaned = clean_stale_temporaries(self.folder)
             return self
         raise OutputLockedError(f"{self.folder}: could not take the lock {self.path} (it kept "
                                 f"changing)")
@@ -545,3 +634,139 @@ class OutputLock:
     def __exit__(self, *exc):
         self.release()
         return False
+
+
+# ----------------------------------------------------------------------------------- stale
+
+def clean_stale_temporaries(folder):
+    """Remove the temporaries of this module's naming (``.<name>.<8 chars>.tmp[.ext]``, and
+    the ``.old`` folders of :func:`replace_dir`) directly in ``folder``: call it only while
+    holding the folder's :class:`OutputLock` (no writer of ours is then at work there).
+
+    Returns
+    -------
+    list of str
+        The names removed.
+    """
+    import shutil
+    pat = _tmp_pattern()
+    gone = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return gone
+    for name in names:
+        if not pat.match(name):
+            continue
+        p = Path(folder) / name
+        try:
+            st = os.lstat(p)
+            if stat.S_ISDIR(st.st_mode):
+                if name.endswith(".old"):
+                    shutil.rmtree(p, ignore_errors=True)
+                    gone.append(name)
+            elif stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode):
+                os.unlink(p)
+                gone.append(name)
+        except OSError:
+            pass
+    return gone
+
+
+# ----------------------------------------------------------------------------------- sets
+
+class IncompleteOutputError(ValueError):
+    """A file of a set whose manifest says it is incomplete (the run that wrote it was
+    stopped) or that no longer matches the manifest."""
+
+
+def _sha256(path, block=1 << 20):
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while True:
+            b = fh.read(block)
+            if not b:
+                break
+            h.update(b)
+    return h.hexdigest()
+
+
+def read_manifest(folder):
+    """The manifest ``run.json`` of ``folder`` as a dict, None if there is none; a manifest
+    that cannot be read counts as incomplete."""
+    p = Path(os.fspath(folder)) / MANIFEST
+    if not os.path.lexists(p):
+        return None
+    try:
+        if p.is_symlink():
+            return {"complete": False, "why": "run.json is a symbolic link"}
+        with open(p, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError, RecursionError):
+        return {"complete": False, "why": "run.json cannot be read"}
+    if not isinstance(doc, dict):
+        return {"complete": False, "why": "run.json is not a JSON object"}
+    return doc
+
+
+def begin_set(folder, identity):
+    """Mark ``folder``'s set incomplete before anything of it is written: ``run.json`` with the
+    run's ``identity`` (a dict: command, arguments, start time) and ``"complete": false``."""
+    doc = {"format": "bearing-cy run manifest", "version": 1, "identity": dict(identity),
+           "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": {}, "complete": False}
+    with atomic_write(Path(os.fspath(folder)) / MANIFEST) as fh:
+        json.dump(doc, fh, indent=1, default=str)
+    return doc
+
+
+def finish_set(folder, names, doc=None):
+    """Record every file of the set (size and SHA-256) and ``"complete": true``, the last
+    write of the set. ``names`` are file names in ``folder``."""
+    folder = Path(os.fspath(folder))
+    doc = dict(doc or read_manifest(folder) or {})
+    files = {}
+    for name in names:
+        p = folder / name
+        files[name] = {"size": os.path.getsize(p), "sha256": _sha256(p)}
+    doc.update(files=files, finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    doc["complete"] = True                 # the key last, and the file renamed in last
+    with atomic_write(folder / MANIFEST) as fh:
+        json.dump(doc, fh, indent=1, default=str)
+    return doc
+
+
+def check_set(path, *, what="the file", verify_hash=False):
+    """Refuse a file whose folder holds a manifest that says the set is incomplete, or that
+    lists the file with another size (or hash, with ``verify_hash``). A file in a folder
+    without a manifest passes (it is not one of a set).
+
+    Raises
+    ------
+    IncompleteOutputError
+    """
+    p = Path(os.fspath(path))
+    folder = p if p.is_dir() else p.parent
+    doc = read_manifest(folder)
+    if doc is None:
+        return None
+    if doc.get("complete") is not True:
+        why = doc.get("why") or ("the run that wrote it was stopped before it finished, or is "
+                                 "still running")
+        raise IncompleteOutputError(
+            f"{what} {str(p)!r} belongs to an incomplete set of files: {folder / MANIFEST} says "
+            f"complete = false ({why}); its files may mix two runs. Run the command again")
+    if p.is_dir():
+        return doc
+    entry = (doc.get("files") or {}).get(p.name)
+    if isinstance(entry, dict):
+        try:
+            size = os.path.getsize(p)
+        except OSError:
+            size = None
+        if size != entry.get("size") or (verify_hash and _sha256(p) != entry.get("sha256")):
+            raise IncompleteOutputError(
+                f"{what} {str(p)!r} does not match its set's manifest {folder / MANIFEST} "
+                f"(size {size} bytes, recorded {entry.get('size')}): it was changed after the "
+                f"run. Run the command again")
+    return doc

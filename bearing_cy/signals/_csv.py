@@ -12,7 +12,8 @@ import os
 
 import numpy as np
 
-__all__ = ["load_csv", "sniff_csv", "read_csv_columns", "estimated_rows", "CSV_BLOCK_BYTES"]
+__all__ = ["load_csv", "sniff_csv", "read_csv_columns", "estimated_rows", "count_rows",
+           "CSV_BLOCK_BYTES"]
 
 _TIME_NAMES = ("t", "time", "t_s", "time_s")
 
@@ -108,6 +109,27 @@ def read_csv_columns(path, cols, layout):
                 parts[c].append(block[:, k].copy())
             row0 += block.shape[0]
     return {c: (np.concatenate(parts[c]) if parts[c] else np.empty(0)) for c in cols}
+
+
+def count_rows(path, layout, max_rows=None):
+    """Data rows of a CSV file, counted by streaming it (blocks of ``CSV_BLOCK_BYTES``, bounded
+    memory, newlines counted in C): every line after the header, so blank and ``#`` lines
+    count too (an upper bound, which is what a limit needs). Stops, returning
+    ``max_rows + 1``, as soon as the count passes ``max_rows``."""
+    n = 0
+    last = b"\n"
+    with open(path, "rb") as fh:
+        for _ in range(layout["skip"]):
+            fh.readline()
+        while True:
+            block = fh.read(CSV_BLOCK_BYTES)
+            if not block:
+                break
+            n += block.count(b"\n")
+            last = block[-1:]
+            if max_rows is not None and n > max_rows:
+                return int(max_rows) + 1
+    return n + (last != b"\n")
 
 
 def estimated_rows(path, layout):

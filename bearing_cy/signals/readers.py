@@ -26,9 +26,13 @@ from typing import Optional
 import numpy as np
 
 __all__ = ["Signal", "SignalFileNotFoundError", "load_signal", "estimated_samples",
-           "ANALYSIS_BYTES_PER_SAMPLE"]
+           "declared_size", "Declared", "fs_in_name", "check_declared_size", "ANALYSIS_BYTES_PER_SAMPLE",
+           "SIGNAL_DTYPE_KINDS"]
 
 _FS_NAMES = ("fs", "sample_rate", "sampling_rate")
+
+#: dtype kinds read as signal samples: signed and unsigned integers, floating point
+SIGNAL_DTYPE_KINDS = "iuf"
 
 
 class SignalFileNotFoundError(FileNotFoundError, ValueError):
@@ -79,6 +83,13 @@ def _where(path: str, var) -> str:
 
 def _finish(x, path: str, var, fs, rpm) -> Signal:
     """Validate the samples and build the Signal (one place for the data checks)."""
+    kind = getattr(np.asarray(x[:0]) if hasattr(x, "dtype") else np.asarray(x), "dtype",
+                   np.dtype(object)).kind
+    if kind not in SIGNAL_DTYPE_KINDS and kind != "c":
+        what = {"M": "dates (datetime64)", "m": "time spans (timedelta64)", "b": "booleans",
+                "U": "text", "S": "bytes", "O": "Python objects", "V": "records"}.get(kind, kind)
+        raise ValueError(f"{_where(path, var)}: the data are {what}, not samples of a "
+                         f"vibration signal (integers or floating point)")
     if np.iscomplexobj(x):
         raise ValueError(f"{_where(path, var)}: the data are complex; a vibration signal is "
                          f"real (give its real part, or the magnitude, explicitly)")
@@ -162,32 +173,44 @@ def _load_npy(path: str, var, fs):
 
 
 def _load_npz(path: str, var, fs):
+    members = _npz_members(path)       # headers only: the signal is the one array loaded
     with np.load(path, allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files}
-    if fs is None:
-        fs = _pick_named_scalar(arrays, _FS_NAMES)
-    rpm = _pick_named_scalar(arrays, ("rpm",))
-    if var is None:
-        # Scalars are metadata (fs, rpm, ...), never the signal.
-        data_vars = [k for k, v in arrays.items() if np.size(v) > 1]
-        if len(data_vars) != 1:
-            raise ValueError(
-                f"{path!r} holds arrays {sorted(arrays)}; choose the signal with var=NAME"
-            )
-        var = data_vars[0]
-    elif var not in arrays:
-        raise ValueError(f"{path!r}: no array {var!r}; arrays are {sorted(arrays)}")
-    return arrays[var], var, fs, rpm
+        scalars = {k: z[k] for k in z.files if k in members and _prod(members[k][0]) == 1}
+        if fs is None:
+            fs = _pick_named_scalar(scalars, _FS_NAMES)
+        rpm = _pick_named_scalar(scalars, ("rpm",))
+        if var is None:
+            # Scalars are metadata (fs, rpm, ...), never the signal.
+            data_vars = [k for k in z.files if k not in members or _prod(members[k][0]) > 1]
+            if len(data_vars) != 1:
+                raise ValueError(
+                    f"{path!r} holds arrays {sorted(z.files)}; choose the signal with var=NAME"
+                )
+            var = data_vars[0]
+        elif var not in z.files:
+            raise ValueError(f"{path!r}: no array {var!r}; arrays are {sorted(z.files)}")
+        x = z[var]
+    return x, var, fs, rpm
 
 
 # --------------------------------------------------------------------------- mat
 
 
+def _mat_wanted(members, var):
+    """The variables the mat reader loads: the chosen one (or, without ``var``, those ending in
+    ``_DE_time``) and the scalars (fs, rpm)."""
+    return [k for k, (sh, _) in members.items()
+            if _prod(sh) <= 1 or k == var or (var is None and k.endswith("_DE_time"))]
+
+
 def _load_mat(path: str, var, fs):
     from scipy import io as sio
 
+    members = _mat_members(path)
+    all_names = sorted(k for k in (members or {}) if not k.startswith("__"))
     try:
-        mat = sio.loadmat(path)
+        mat = sio.loadmat(path, variable_names=_mat_wanted(members, var)) if members else \
+            sio.loadmat(path)
     except NotImplementedError:
         raise ValueError(
             f"{path!r} is a MATLAB v7.3 (HDF5) file, which scipy.io.loadmat cannot read; "
@@ -201,6 +224,7 @@ def _load_mat(path: str, var, fs):
         raise ValueError(f"{path!r} is not a MATLAB .mat file scipy can read "
                          f"({type(exc).__name__}: {exc})") from None
     variables = {k: v for k, v in mat.items() if not k.startswith("__")}
+    all_names = all_names or sorted(variables)
     if var is None:
         de = [k for k in variables if k.endswith("_DE_time")]
         if len(de) > 1:
@@ -214,11 +238,11 @@ def _load_mat(path: str, var, fs):
         if len(de) != 1:
             why = "no variable ends with '_DE_time'" if not de else f"several end with '_DE_time' {sorted(de)}"
             raise ValueError(
-                f"{path!r}: {why}; choose one with var=NAME from {sorted(variables)}"
+                f"{path!r}: {why}; choose one with var=NAME from {all_names}"
             )
         var = de[0]
     elif var not in variables:
-        raise ValueError(f"{path!r}: no variable {var!r}; variables are {sorted(variables)}")
+        raise ValueError(f"{path!r}: no variable {var!r}; variables are {all_names}")
 
     # CWRU: 'X097RPM' belongs to 'X097_DE_time'; prefer the one sharing the prefix
     # (some files hold two records), else a unique RPM variable.
@@ -247,25 +271,176 @@ _READERS = {".csv": _load_csv_bounded, ".txt": _load_csv_bounded, ".npy": _load_
 ANALYSIS_BYTES_PER_SAMPLE = 96
 
 
-def estimated_samples(path) -> int:
-    """Samples a signal file holds, estimated from its size or header without reading it
-    (CSV: the file size over the mean length of its first lines; .npy: its header; .mat and
-    .npz: the size over 8 bytes)."""
+def check_declared_size(path, var=None, *, allow_large=False):
+    """Refuse a signal file by what it declares (:func:`declared_size`), before any array is
+    read: the bytes its reader allocates (limit ``signal_bytes``) and the memory of the
+    envelope analysis of its samples (limit ``memory``). Returns the :class:`Declared`.
+
+    Raises
+    ------
+    bearing_cy.plumbing.limits.TooLargeError
+    """
+    from bearing_cy.plumbing.limits import LIMITS, check_limit
+    cap = None if allow_large else int(LIMITS["memory"] // ANALYSIS_BYTES_PER_SAMPLE) + 1
+    d = declared_size(path, var, max_rows=cap)
+    p = os.fspath(path)
+    check_limit("signal_bytes", d.bytes, f"reading {p!r} ({d.samples:.3g} samples declared by "
+                f"its {d.how})", allow_large=allow_large, hint="cut the record")
+    check_limit("memory", d.samples * ANALYSIS_BYTES_PER_SAMPLE,
+                f"the envelope analysis of {p!r} ({'more than ' if cap and d.samples > cap else ''}"
+                f"{min(d.samples, cap or d.samples):.3g} samples declared by its {d.how}, "
+                f"{ANALYSIS_BYTES_PER_SAMPLE} bytes each)", allow_large=allow_large,
+                hint="cut the record")
+    return d
+
+
+@dataclass(frozen=True)
+class Declared:
+    """What a signal file declares before any array is read: ``samples`` (elements of the
+    largest array the reader may take, or the CSV's data rows), ``bytes`` (memory the reader
+    allocates to read it: every array it loads, at its declared dtype, plus the float64 copy)
+    and ``how`` (where it was read: header, mat header, counted rows)."""
+
+    samples: int
+    bytes: int
+    how: str
+
+
+def _npy_header(fh):
+    version = np.lib.format.read_magic(fh)
+    if version == (1, 0):
+        return np.lib.format.read_array_header_1_0(fh, max_header_size=1 << 20)
+    return np.lib.format.read_array_header_2_0(fh, max_header_size=1 << 20)
+
+
+def _prod(shape):
+    n = 1
+    for d in shape:
+        n *= int(d)
+    return n
+
+
+def _npz_members(path):
+    """``{name: (shape, dtype)}`` of an ``.npz`` from each member's ``.npy`` header (the
+    members are opened, decompressing only their first bytes)."""
+    import zipfile
+    out = {}
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                if not info.filename.endswith(".npy"):
+                    continue
+                with zf.open(info) as fh:
+                    shape, _, dtype = _npy_header(fh)
+                out[info.filename[:-4]] = (tuple(shape), np.dtype(dtype))
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise ValueError(f"{path!r} is not a NumPy .npz archive numpy can read "
+                         f"({type(exc).__name__}: {exc})") from None
+    return out
+
+
+def _mat_members(path):
+    """``{name: (shape, class)}`` of a MATLAB file from its variable headers
+    (:func:`scipy.io.whosmat`); nothing is decompressed beyond the headers."""
+    from scipy import io as sio
+    try:
+        return {n: (tuple(shape), cls) for n, shape, cls in sio.whosmat(path)}
+    except NotImplementedError:
+        return None                      # v7.3 (HDF5): the reader says so
+    except Exception:                    # noqa: BLE001 - the reader gives the error naming it
+        return None
+
+
+_MAT_ITEMSIZE = {"double": 8, "single": 4, "int8": 1, "uint8": 1, "int16": 2, "uint16": 2,
+                 "int32": 4, "uint32": 4, "int64": 8, "uint64": 8, "logical": 1, "char": 4}
+
+
+def fs_in_name(path) -> Optional[float]:
+    """The sampling rate a data set's file name states, Hz, or None: CWRU's records are named
+    ``12k_Drive_End_...`` and ``48k_Drive_End_...`` (12 000 and 48 000 Hz)."""
+    import re
+    m = re.match(r"^(\d{1,3})k(?:hz)?[_\-]", os.path.basename(os.fspath(path)), re.IGNORECASE)
+    return None if m is None else 1000.0 * int(m.group(1))
+
+
+def declared_size(path, var=None, *, max_rows=None) -> Declared:
+    """The samples and bytes a signal file declares, read from its headers, before any array
+    is loaded: ``.npy`` (its header's shape and dtype, every axis counted), ``.npz`` (each
+    member's ``.npy`` header), ``.mat`` (the variable headers, :func:`scipy.io.whosmat`), CSV
+    (its data rows counted by streaming the file, stopping past ``max_rows``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    var : str, optional
+        The variable the reader will take (else the largest one counts).
+    max_rows : int, optional
+        CSV: stop counting past this many rows (the count is then ``max_rows + 1``).
+
+    Returns
+    -------
+    Declared
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "b.npz")
+    >>> np.savez_compressed(p, x=np.zeros(300_000), fs=12000.0)   # 3e5 samples, a few kB
+    >>> d = declared_size(p)
+    >>> d.samples, d.bytes > 8 * 300_000
+    (300000, True)
+    """
     p = os.fspath(path)
     ext = os.path.splitext(p)[1].lower()
     if ext in (".csv", ".txt"):
-        from ._csv import estimated_rows, sniff_csv
-        return estimated_rows(p, sniff_csv(p))
+        from ._csv import count_rows, sniff_csv
+        layout = sniff_csv(p)
+        n = count_rows(p, layout, max_rows)
+        return Declared(n, n * 8 * 2, "rows counted")
     if ext == ".npy":
-        with open(p, "rb") as fh:
-            version = np.lib.format.read_magic(fh)
-            shape = (np.lib.format.read_array_header_1_0(fh) if version == (1, 0) else
-                     np.lib.format.read_array_header_2_0(fh))[0]
-        return int(shape[0]) if shape else 1
-    return os.path.getsize(p) // 8
+        try:
+            with open(p, "rb") as fh:
+                shape, _, dtype = _npy_header(fh)
+        except (ValueError, OSError, EOFError) as exc:
+            raise ValueError(f"{p!r} is not a NumPy .npy file numpy can read "
+                             f"({type(exc).__name__}: {exc})") from None
+        n = _prod(shape)
+        return Declared(n, n * (np.dtype(dtype).itemsize + 8), ".npy header")
+    if ext == ".npz":
+        members = _npz_members(p)
+        sizes = {k: _prod(sh) for k, (sh, _) in members.items()}
+        if var is not None and var in members:
+            big = sizes[var]
+            nbytes = big * (members[var][1].itemsize + 8)
+        else:
+            big = max(sizes.values(), default=0)
+            nbytes = max((sizes[k] * (members[k][1].itemsize + 8) for k in sizes), default=0)
+        return Declared(big, nbytes, ".npz member headers")
+    if ext == ".mat":
+        members = _mat_members(p)
+        if members is None:
+            n = os.path.getsize(p) // 8
+            return Declared(n, os.path.getsize(p), "file size")
+        sizes = {k: _prod(sh) for k, (sh, _) in members.items()}
+        item = {k: _MAT_ITEMSIZE.get(c, 8) for k, (_, c) in members.items()}
+        if var is not None and var in members:
+            big = sizes[var]
+        else:
+            big = max(sizes.values(), default=0)
+        # scipy.io.loadmat reads every variable it is asked for; the reader asks for the signal
+        # (or the candidates for it) and the scalars (fs, rpm) only
+        wanted = _mat_wanted(members, var)
+        nbytes = sum(sizes[k] * item[k] for k in wanted) + 8 * big
+        return Declared(big, nbytes, "mat variable headers")
+    return Declared(os.path.getsize(p) // 8, os.path.getsize(p), "file size")
 
 
-def load_signal(path, var=None, fs=None) -> Signal:
+def estimated_samples(path) -> int:
+    """Samples a signal file declares (:func:`declared_size`), without reading its arrays."""
+    return declared_size(path).samples
+
+
+def load_signal(path, var=None, fs=None, *, allow_large=False) -> Signal:
     """Read a 1-D vibration signal from a .csv, .txt, .npy, .npz or MATLAB .mat file.
 
     Parameters
@@ -285,6 +460,10 @@ def load_signal(path, var=None, fs=None) -> Signal:
     fs : float, optional
         Sample rate, Hz.  Overrides any rate found in the file (``fs`` scalar in
         .npz / .mat, time column in .csv).
+    allow_large : bool
+        Read a file whose declared size (:func:`declared_size`: headers, counted CSV rows) is
+        above the limits of :mod:`bearing_cy.plumbing.limits`; refused otherwise
+        (:class:`~bearing_cy.plumbing.limits.TooLargeError`, a ``ValueError``).
 
     Returns
     -------
@@ -327,6 +506,7 @@ def load_signal(path, var=None, fs=None) -> Signal:
     if reader is None:
         raise ValueError(f"{p!r}: unsupported extension {ext!r}; use one of {sorted(_READERS)}")
     fs = _check_fs(fs, repr(p))
+    check_declared_size(p, var, allow_large=allow_large)
     x, name, fs_found, rpm = reader(p, var, fs)
     fs_found = _check_fs(fs_found, _where(p, name)) if fs_found is not None else None
     return _finish(x, p, name, fs_found, rpm)
