@@ -174,10 +174,10 @@ class ResultsTable:
                     continue
                 why = _not_a_row(r)
                 if why:
-                    # never let a line that is not a whole row replace a computed one: the
-                    # case keeps its row, or is computed again
-                    print(f"note: {self.journal} line {i} skipped: {why}", file=sys.stderr)
-                    continue
+                    # a line that is not a whole row never replaces a computed one
+                    raise ValueError(f"{self.journal} line {i} is not a row of a bearing-cy "
+                                     f"sweep table ({why}); the table was not changed: remove "
+                                     f"the line, or give another --out")
                 r = check_row(r, f"{self.journal} line {i}")
                 self.rows[r["case_id"]] = r
         return self.rows

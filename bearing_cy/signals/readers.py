@@ -281,14 +281,15 @@ def check_declared_size(path, var=None, *, allow_large=False):
     bearing_cy.plumbing.limits.TooLargeError
     """
     from bearing_cy.plumbing.limits import LIMITS, check_limit
-    cap = None if allow_large else int(LIMITS["memory"] // ANALYSIS_BYTES_PER_SAMPLE) + 1
+    # counting CSV rows stops at twice what the limit allows: enough to refuse, in bounded time
+    cap = None if allow_large else 2 * int(LIMITS["memory"] // ANALYSIS_BYTES_PER_SAMPLE) + 1
     d = declared_size(path, var, max_rows=cap)
     p = os.fspath(path)
-    check_limit("signal_bytes", d.bytes, f"reading {p!r} ({d.samples:.3g} samples declared by "
-                f"its {d.how})", allow_large=allow_large, hint="cut the record")
+    check_limit("signal_bytes", d.bytes, f"reading {p!r} ({d.samples:.3g} samples, from its "
+                f"{d.how})", allow_large=allow_large, hint="cut the record")
     check_limit("memory", d.samples * ANALYSIS_BYTES_PER_SAMPLE,
                 f"the envelope analysis of {p!r} ({'more than ' if cap and d.samples > cap else ''}"
-                f"{min(d.samples, cap or d.samples):.3g} samples declared by its {d.how}, "
+                f"{min(d.samples, cap or d.samples):.3g} samples, from its {d.how}; "
                 f"{ANALYSIS_BYTES_PER_SAMPLE} bytes each)", allow_large=allow_large,
                 hint="cut the record")
     return d
@@ -396,7 +397,7 @@ def declared_size(path, var=None, *, max_rows=None) -> Declared:
         from ._csv import count_rows, sniff_csv
         layout = sniff_csv(p)
         n = count_rows(p, layout, max_rows)
-        return Declared(n, n * 8 * 2, "rows counted")
+        return Declared(n, n * 8 * 2, "counted rows")
     if ext == ".npy":
         try:
             with open(p, "rb") as fh:

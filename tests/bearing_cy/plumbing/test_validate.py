@@ -195,7 +195,7 @@ def test_inner_defect_wider_than_the_ball_spacing_is_simulated_ball_by_ball():
 
 
 @pytest.mark.parametrize("argv, parts", [
-    (["describe", "--rpm", "-5"], ["--rpm (rpm)", "-5", "accepted range (0, 95492.97]"]),
+    (["describe", "--rpm", "-5"], ["--rpm (rpm)", "-5", "accepted range [1, 95492.97]"]),
     (["describe", "--width-mm", "0"], ["--width-mm (mm)", "0", "accepted range"]),
     (["describe", "--load-kg", "nan"], ["--load-kg (kg)", "nan", "accepted range"]),
     (["simulate", "--duration", "0", "--no-progress"], ["duration (s)", "accepted range"]),

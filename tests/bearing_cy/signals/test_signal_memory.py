@@ -58,5 +58,5 @@ def test_an_analysis_above_the_memory_limit_is_refused_before_reading(tmp_path, 
     rc = main(["analyze", "s.csv", "--fs", "12000", "--rpm", "1797"])
     err = capsys.readouterr().err
     assert rc == 2 and "Traceback" not in err
-    assert "the envelope analysis of 's.csv' (about 2e+04 samples" in err
+    assert "the envelope analysis of 's.csv' (2e+04 samples, from its counted rows" in err
     assert "the limit is 977 KiB" in err and "--allow-large" in err
