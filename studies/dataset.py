@@ -149,6 +149,20 @@ def write_index(spec, params_by_case):
         out.append({"case_id": cid, "file": f"{cid}.npz", "n_windows": nw, "window": win,
                     "hop": hop, "rate": rate, "channels": ch,
                     **{k: v for k, v in params.items() if k != "case_id"}})
+    # the rows of the index already there (another sweep's cases) are kept while their file is
+    # (the dataset folder is locked by the sweep that writes it: studies.sweep.run_sweep)
+    ipath = os.path.join(spec.path, "index.parquet")
+    if os.path.exists(ipath):
+        try:
+            old = pq.read_table(ipath).to_pylist()
+        except (pa.ArrowException, OSError) as e:
+            raise ValueError(f"{ipath} is not a readable dataset index ({e}); move it away") \
+                from None
+        mine = {r["case_id"] for r in out}
+        kept = [r for r in old if isinstance(r.get("case_id"), str) and r["case_id"] not in mine
+                and isinstance(r.get("file"), str) and os.path.basename(r["file"]) == r["file"]
+                and os.path.exists(os.path.join(spec.path, r["file"]))]
+        out = kept + out
     if out:
         keys = []
         for r in out:

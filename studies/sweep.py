@@ -458,15 +458,24 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     order, jobs, early = resolve_cases(cases, base, metrics, dataset, results_dir, allow_large)
 
     folder = os.path.dirname(os.path.abspath(out))
+    if dataset is not None and os.path.realpath(dataset.path) == os.path.realpath(folder):
+        raise ValueError(f"the dataset folder {dataset.path!r} is the sweep's own folder; give "
+                         f"the dataset a folder of its own (--dataset DIR)")
     lock = OutputLock(folder, "bearing-cy sweep").acquire()       # one sweep per table
+    locks = [lock]
     try:
-        if lock.stale:
-            print(f"note: {folder}: took over the lock of pid {lock.stale.get('pid')} on "
-                  f"{lock.stale.get('host')}, which is no longer running", file=sys.stderr)
+        if dataset is not None:
+            # one sweep at a time writes a dataset (its files and its index)
+            locks.append(OutputLock(dataset.path, "bearing-cy sweep --dataset").acquire())
+        for lk in locks:
+            if lk.stale:
+                print(f"note: {lk.folder}: took over the lock of pid {lk.stale.get('pid')} on "
+                      f"{lk.stale.get('host')}, which is no longer running", file=sys.stderr)
         return _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
                            retry_failed, max_cases, progress, on_row, csv, wall0)
     finally:
-        lock.release()
+        for lk in reversed(locks):
+            lk.release()
 
 
 def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
