@@ -682,7 +682,18 @@ class Scenario:
 
     @classmethod
     def from_json(cls, s: str) -> "Scenario":
-        return cls.from_dict(json.loads(s))
+        """A Scenario from :meth:`to_json`'s text (ValueError for text that is not one)."""
+        try:
+            doc = json.loads(s)
+        except (json.JSONDecodeError, RecursionError) as e:
+            raise ValueError(f"Scenario.from_json: not valid JSON ({type(e).__name__})") from None
+        if not isinstance(doc, dict):
+            raise ValueError(f"Scenario.from_json: expected a JSON object of the Scenario's "
+                             f"fields, got a {type(doc).__name__}")
+        try:
+            return cls.from_dict(doc)
+        except KeyError as e:
+            raise ValueError(f"Scenario.from_json: the object has no field {e}") from None
 
     # ----- the units people use ---------------------------------------------------------------
     @classmethod

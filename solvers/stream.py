@@ -36,7 +36,8 @@ RUN_FILES = tuple(f"{k}.npy" for k in ARRAYS) + ("events.npz", "meta.json")
 
 
 def _tmp_in(folder, name):
-    fd, p = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    from bearing_cy.plumbing.output import tmp_prefix_name
+    fd, p = tempfile.mkstemp(prefix=f".{tmp_prefix_name(name)}.", suffix=".tmp", dir=folder)
     os.close(fd)
     return Path(p)
 

@@ -699,12 +699,25 @@ def sweep_cases_from_args(a):
         name, sep, vals = spec.partition("=")
         if not sep or not name.strip() or not vals.strip():
             raise ValueError(f"--vary {spec!r}: expected NAME=V1,V2,... (e.g. rpm=1000,1500)")
-        axes[name.strip()] = [_parse_value(v) for v in vals.split(",") if v.strip()]
+        values = [_parse_value(v) for v in vals.split(",") if v.strip()]
+        if not values:
+            raise ValueError(f"--vary {spec!r}: no values; expected NAME=V1,V2,... (e.g. "
+                             f"rpm=1000,1500)")
+        if name.strip() in axes:
+            raise ValueError(f"--vary {name.strip()} is given twice ({axes[name.strip()]} and "
+                             f"{values}); give each axis once, with all its values")
+        axes[name.strip()] = values
     legacy = a.loads_kg is not None or a.widths_mm is not None or a.contacts is not None
     if not a.config and not a.vary and not legacy:
         # no grid given: the paper's (loads x widths x contacts)
         a.loads_kg, a.widths_mm, a.contacts = [0, 12, 22, 32], [0.3, 0.5, 1.0, 1.5], \
             ["dry", "lubricated"]
+    for flag, name, given in (("--loads-kg", "load_kg", a.loads_kg),
+                              ("--widths-mm", "width_mm", a.widths_mm),
+                              ("--contacts", "lubricated", a.contacts)):
+        if given is not None and name in axes:
+            raise ValueError(f"{flag} and --vary {name}=... give the same axis twice; give it "
+                             f"once")
     if a.loads_kg is not None:
         axes["load_kg"] = list(a.loads_kg)
     if a.widths_mm is not None:
@@ -730,6 +743,12 @@ def check_sweep_args(a):
     check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
     if a.workers is not None:
         check_int("--workers", a.workers, "processes", 1, 4096)
+        if a.scheduler:
+            raise ValueError("--workers is for local processes; with --scheduler the Dask "
+                             "cluster's workers run the cases: give one of the two")
+    if a.dataset and a.out and os.path.realpath(a.dataset) == os.path.realpath(a.out):
+        raise ValueError(f"--dataset and --out are the same folder {a.out!r}; give the dataset "
+                         f"a folder of its own")
     if a.max_cases is not None:
         check_int("--max-cases", a.max_cases, "cases", 1, 2**62)
 
@@ -1103,7 +1122,16 @@ def main(argv=None):
         # SIGTERM (and SIGHUP) end a command as Ctrl-C does: children ended, partial files
         # removed, the sweep table flushed
         with sigterm_as_interrupt():
-            return _dispatch(a)
+            rc = _dispatch(a)
+            sys.stdout.flush()              # a closed pipe is found here, not at exit
+            return rc
+    except BrokenPipeError:
+        # the reader of our output went away (``| head``): nothing more to say, and nothing to
+        # say it to; exit as a shell reports a process ended by SIGPIPE
+        with contextlib.suppress(OSError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13
     except OutputExistsError as e:          # an output folder of the user's: refused, exit 2
         return error(e, 2)
     except (ValueError, TypeError, FileNotFoundError) as e:
@@ -1145,7 +1173,25 @@ def signal_name(signum):
     return signal.Signals(signum).name
 
 
+#: the options that name a file or folder: an empty value is an error, never "not given"
+PATH_OPTIONS = ("out", "rrd", "record", "stream_to", "dataset", "png", "config", "file", "path")
+
+
+def check_path_options(a):
+    """Every path option that was given is a non-empty path; ``analyze --png`` ends in
+    ``.png`` (the figure is written as PNG whatever the name says)."""
+    for attr in PATH_OPTIONS:
+        v = getattr(a, attr, None)
+        if isinstance(v, str) and not v.strip():
+            flag = attr if attr in ("file", "path") else "--" + attr.replace("_", "-")
+            raise ValueError(f"{flag} is empty; give a path (or leave the option out)")
+    if a.cmd == "analyze" and a.png and os.path.splitext(a.png)[1].lower() != ".png":
+        raise ValueError(f"--png {a.png!r}: the figure is a PNG image; give a name ending in "
+                         f".png")
+
+
 def _dispatch(a):
+    check_path_options(a)
     if a.cmd == "describe":
         d = describe(scenario_from_args(a))
         if a.json:

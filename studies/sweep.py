@@ -371,6 +371,11 @@ def load_config(path, *, allow_large=False):
             doc = tomllib.load(fh)
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: not a valid TOML file ({e})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not a sweep file (its tables or arrays nest too deeply for "
+                         f"TOML's parser)") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not a valid TOML file (not UTF-8 text: {e})") from None
     unknown = set(doc) - {"base", "grid", "case"}
     if unknown:
         raise ValueError(f"{path}: unknown table(s) {sorted(unknown)}; accepted: [base], [grid], "

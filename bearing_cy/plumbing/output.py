@@ -136,13 +136,26 @@ def check_no_link(path, what="the output") -> Path:
 
 def _tmp_name(target: Path, suffix: str) -> Path:
     # keep the target's extension last: numpy, matplotlib and rerun pick formats from it
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{suffix}",
-                                dir=target.parent)
+    fd, name = tempfile.mkstemp(prefix=f".{_short(target.name, suffix)}.",
+                                suffix=f".tmp{suffix}", dir=target.parent)
     try:
         os.fchmod(fd, 0o666 & ~_umask())   # mkstemp makes 0600; give what open() would
     finally:
         os.close(fd)
     return Path(name)
+
+
+def tmp_prefix_name(name: str, suffix: str = "") -> str:
+    """``name`` cut so that ``.<name>.<8 chars>.tmp<suffix>`` fits a file name (255 bytes): a
+    target whose own name is valid always gets a valid temporary."""
+    room = 255 - len(f"..{'x' * 8}.tmp{suffix}".encode())
+    b = name.encode()
+    if len(b) <= room:
+        return name
+    return b[:room].decode("utf-8", "ignore")
+
+
+_short = tmp_prefix_name
 
 
 def _umask() -> int:

@@ -508,6 +508,13 @@ def load_signal(path, var=None, fs=None, *, allow_large=False) -> Signal:
         raise ValueError(f"{p!r}: unsupported extension {ext!r}; use one of {sorted(_READERS)}")
     fs = _check_fs(fs, repr(p))
     check_declared_size(p, var, allow_large=allow_large)
-    x, name, fs_found, rpm = reader(p, var, fs)
+    try:
+        x, name, fs_found, rpm = reader(p, var, fs)
+    except (ValueError, EOFError, OSError) as exc:
+        if isinstance(exc, FileNotFoundError) or p in str(exc):
+            raise
+        # every loader error names the file (numpy's and scipy's own do not)
+        raise ValueError(f"{p!r} cannot be read as a {ext} signal file ({type(exc).__name__}: "
+                         f"{exc})") from None
     fs_found = _check_fs(fs_found, _where(p, name)) if fs_found is not None else None
     return _finish(x, p, name, fs_found, rpm)

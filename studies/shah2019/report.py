@@ -441,11 +441,16 @@ def report_from(out, source=None, progress=None):
     try:
         with open(path) as fh:
             doc = json.load(fh)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path} is not valid JSON ({e}); re-run the study without "
-                         f"--report-only") from None
+    except (json.JSONDecodeError, RecursionError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path} is not valid JSON ({type(e).__name__}: {str(e)[:120]}); "
+                         f"re-run the study without --report-only") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("cases"), list):
         raise ValueError(f"{path} does not hold a reproduction run (no list of cases)")
+    need = [k for k in ("settings", "kinematics", "physics") if not isinstance(doc.get(k), dict)]
+    if not doc["cases"] or need:
+        why = "no cases" if not doc["cases"] else f"no {', '.join(need)}"
+        raise ValueError(f"{path} does not hold a complete reproduction run ({why}); re-run the "
+                         f"study without --report-only")
     doc["paper"], doc["rules"] = PAPER, RULES
     try:
         analyse(doc)
