@@ -170,8 +170,12 @@ class ResultsTable:
                     continue
                 try:
                     r = json.loads(line)
-                except (json.JSONDecodeError, RecursionError):     # a line cut by a kill
+                except json.JSONDecodeError:     # a line cut by a kill
                     continue
+                except RecursionError:
+                    raise ValueError(f"{self.journal} line {i} is not a row of a bearing-cy "
+                                     f"sweep table (it nests too deeply); the table was not "
+                                     f"changed: remove the line, or give another --out") from None
                 why = _not_a_row(r)
                 if why:
                     # a line that is not a whole row never replaces a computed one
@@ -569,8 +573,10 @@ def _run_locked(order, jobs, early, out, workers, scheduler, results_dir, datase
     skipped = [c for c in order if c not in todo]
     if max_cases is not None:
         todo = todo[:max(0, int(max_cases))]
+    from bearing_cy.plumbing.output import check_no_link
     for d in (results_dir, dataset.path if dataset is not None else None):
         if d:
+            check_no_link(d, "the results folder")      # a planted link is never followed
             os.makedirs(d, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
