@@ -488,6 +488,9 @@ def claimed_outputs(a):
             remove_if_unused(path)
         raise
     finally:
+        if a.out:
+            from bearing_cy.plumbing.output import end_set
+            end_set(a.out)                 # stopped or failed: run.json stays incomplete
         for lock in locks:
             lock.release()
 

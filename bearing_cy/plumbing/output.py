@@ -75,7 +75,7 @@ from pathlib import Path
 __all__ = ["atomic_path", "atomic_write", "AtomicTarget", "claim_output_dir", "check_output_dir",
            "is_ours", "remove_if_unused", "LinkRefusedError", "check_no_link",
            "OutputExistsError", "OutputLock", "OutputLockedError", "MARKER", "LOCK_NAME",
-           "MANIFEST", "IncompleteOutputError", "begin_set", "finish_set", "check_set",
+           "MANIFEST", "IncompleteOutputError", "begin_set", "finish_set", "end_set", "check_set",
            "read_manifest", "clean_stale_temporaries", "replace_dir"]
 
 MARKER = ".bearing-cy"            # marks a folder the project created or adopted
@@ -434,14 +434,19 @@ def claim_output_dir(path, kind, *, overwrite=False, flag="the output folder"):
 
 
 def remove_if_unused(path):
-    """Remove a folder of ours that holds nothing but our marker and lock (a folder a command
-    made and then did not use); anything else is left as it is. True if removed."""
+    """Remove a folder of ours that holds nothing but our marker, lock and the manifest of a
+    set that was begun and never written (a folder a command made and then did not use);
+    anything else is left as it is. True if removed."""
     p = Path(os.fspath(path))
     try:
         left = set(os.listdir(p))
     except OSError:
         return False
-    if not left <= {MARKER, LOCK_NAME} or (MARKER in left and not is_ours(p)):
+    if MANIFEST in left:
+        doc = read_manifest(p)
+        if doc is None or doc.get("complete") is True or doc.get("files"):
+            return False               # a finished set, or one that lists files: not unused
+    if not left <= {MARKER, LOCK_NAME, MANIFEST} or (MARKER in left and not is_ours(p)):
         return False
     try:
         for name in left:
@@ -723,13 +728,24 @@ def read_manifest(folder):
     return doc
 
 
+_WRITING = set()            # real paths of the sets this process is writing now
+
+
+def end_set(folder):
+    """This process no longer writes ``folder``'s set (finished, or stopped: the manifest
+    then stays incomplete)."""
+    _WRITING.discard(os.path.realpath(os.fspath(folder)))
+
+
 def begin_set(folder, identity):
     """Mark ``folder``'s set incomplete before anything of it is written: ``run.json`` with the
     run's ``identity`` (a dict: command, arguments, start time) and ``"complete": false``."""
-    doc = {"format": "bearing-cy run manifest", "version": 1, "identity": dict(identity),
+    identity = {"pid": os.getpid(), "host": socket.gethostname(), **dict(identity)}
+    doc = {"format": "bearing-cy run manifest", "version": 1, "identity": identity,
            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": {}, "complete": False}
     with atomic_write(Path(os.fspath(folder)) / MANIFEST) as fh:
         json.dump(doc, fh, indent=1, default=str)
+    _WRITING.add(os.path.realpath(os.fspath(folder)))
     return doc
 
 
@@ -746,6 +762,7 @@ def finish_set(folder, names, doc=None):
     doc["complete"] = True                 # the key last, and the file renamed in last
     with atomic_write(folder / MANIFEST) as fh:
         json.dump(doc, fh, indent=1, default=str)
+    end_set(folder)
     return doc
 
 
@@ -763,6 +780,8 @@ def check_set(path, *, what="the file", verify_hash=False):
     doc = read_manifest(folder)
     if doc is None:
         return None
+    if doc.get("complete") is not True and os.path.realpath(folder) in _WRITING:
+        return doc                 # the set this process is writing (it reads its own run)
     if doc.get("complete") is not True:
         why = doc.get("why") or ("the run that wrote it was stopped before it finished, or is "
                                  "still running")

@@ -12,7 +12,7 @@ import pytest
 
 from bearing_cy.plumbing.output import (LOCK_NAME, MANIFEST, IncompleteOutputError,
                                         LinkRefusedError, OutputLock, atomic_write, begin_set,
-                                        check_set, claim_output_dir, finish_set,
+                                        check_set, claim_output_dir, end_set, finish_set,
                                         tmp_prefix_name)
 
 
@@ -86,7 +86,9 @@ def test_the_manifest_says_incomplete_until_its_last_write(tmp_path):
     begin_set(o, {"command": "test"})
     # stopped here: the folder says it is incomplete, whatever else it holds
     doc = json.loads((o / MANIFEST).read_text())
-    assert doc["complete"] is False and doc["identity"] == {"command": "test"}
+    assert doc["complete"] is False and doc["identity"]["command"] == "test"
+    assert check_set(o / "a.txt") is not None          # the writer may read its own set
+    end_set(o)                                           # stopped: anyone is refused
     with pytest.raises(IncompleteOutputError, match="incomplete"):
         check_set(o / "a.txt")
     (o / "a.txt").write_text("new run")
