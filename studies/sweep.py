@@ -240,13 +240,16 @@ _HEAD = ("case_id", "ok", "status", "error_type", "message")
 
 def _not_a_row(r):
     """Why a journal line is not a whole row of the table (None if it is one): every row the
-    sweep writes has its case id, ``ok`` (bool) and ``status`` (str)."""
+    sweep writes has its case id, ``ok`` (bool) and ``status`` (the solver's integer, or
+    null for a case refused before it ran)."""
     if not isinstance(r, dict):
         return "not a JSON object"
     if not isinstance(r.get("case_id"), str) or not r["case_id"]:
         return "no case_id"
-    if not isinstance(r.get("ok"), bool) or not isinstance(r.get("status"), str):
-        return f"no ok (true/false) and status: not a row of case {r['case_id']!r}"
+    if not isinstance(r.get("ok"), bool) or "status" not in r or not (
+            r["status"] is None or (isinstance(r["status"], int)
+                                    and not isinstance(r["status"], bool))):
+        return f"no ok (true/false) and status (an integer): not a row of case {r['case_id']!r}"
     return None
 
 

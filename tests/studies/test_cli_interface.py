@@ -38,14 +38,14 @@ def test_no_figures_and_no_csv(tmp_path, capsys):
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-figures", "--no-csv", "--no-progress"]) == 0
     # (the folder's .bearing-cy marker aside: it says the folder is ours)
-    assert sorted(n for n in os.listdir(out) if n[0] != ".") == ["result.npz", "signal.npz",
-                                                                 "summary.json"]
+    assert sorted(n for n in os.listdir(out) if n[0] != ".") == ["result.npz", "run.json",
+                                                                 "signal.npz", "summary.json"]
     assert "wrote summary.json, signal.npz, result.npz to" in capsys.readouterr().out
     out2 = tmp_path / "run2"
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out2),
                  "--no-figures", "--no-progress"]) == 0
     assert sorted(n for n in os.listdir(out2) if n[0] != ".") == [
-        "result.npz", "signal.csv", "signal.npz", "summary.json"]
+        "result.npz", "run.json", "signal.csv", "signal.npz", "summary.json"]
 
 
 def test_signal_csv_round_trips_exactly(tmp_path):
