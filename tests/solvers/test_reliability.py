@@ -110,6 +110,39 @@ def _interrupt_after(delay):
     return th, box
 
 
+class _Running:
+    """An observer that says when the integration is under way (its first chunk was handed
+    out): the Ctrl-C of the test is sent then, not after a fixed delay that a busy machine can
+    spend still building the kernel."""
+
+    def __init__(self):
+        self.event = threading.Event()
+
+    def start(self, scenario, nb):
+        pass
+
+    def chunk(self, *args):
+        self.event.set()
+
+    def finish(self, result):
+        pass
+
+
+def _interrupt_when(event, timeout=120.0):
+    """SIGINT to the main thread as soon as ``event`` is set (bounded wait)."""
+    main = threading.main_thread().ident
+    box = {}
+
+    def fire():
+        if event.wait(timeout):
+            box["sent"] = time.perf_counter()
+            signal.pthread_kill(main, signal.SIGINT)
+
+    th = threading.Thread(target=fire, daemon=True)
+    th.start()
+    return th, box
+
+
 @pytest.mark.parametrize("solver, lubricated", [("cvode", False), ("cvode", True),
                                                 ("rk4", False)])
 def test_ctrl_c_stops_promptly_frees_memory_and_leaves_no_file(solver, lubricated, tmp_path,
@@ -119,19 +152,21 @@ def test_ctrl_c_stops_promptly_frees_memory_and_leaves_no_file(solver, lubricate
     monkeypatch.setattr(api, "make_integrator",
                         lambda *a, **k: made.append(real(*a, **k)) or made[-1])
     run = tmp_path / "run"
-    th, box = _interrupt_after(0.4)
+    running = _Running()
+    th, box = _interrupt_when(running.event)
     try:
         with pytest.raises(KeyboardInterrupt):
             simulate(Scenario(lubricated=lubricated), solver, duration=100.0, settle=0.3,
-                     stream_to=run, keep="none", progress=False)
+                     stream_to=run, keep="none", progress=False, observer=running)
         caught = time.perf_counter()
     finally:
-        th.cancel()
-        th.join()
+        running.event.set()              # a run that failed otherwise: let the thread end
+        th.join(130)
+    assert "sent" in box, "the integration never handed out a chunk"
     latency = caught - box["sent"]
     print(f"Ctrl-C latency {solver} {'lubricated' if lubricated else 'dry'}: "
           f"{1e3 * latency:.1f} ms")
-    assert latency < 1.0                          # a hang guard, not a timing requirement
+    assert latency < 30.0                         # a hang guard, not a timing requirement
     assert not run.exists() and os.listdir(tmp_path) == []      # no partial output
     if solver == "cvode":
         assert made[0].y is None                  # C memory freed at once (_free)

@@ -91,7 +91,12 @@ class Chromium:
             out.append(json.loads(raw))
         return out
 
-    def screenshot(self, url, wait_s=15.0, width=1400, height=900):
+    def screenshot(self, url, wait_s=15.0, width=1400, height=900, until=None, timeout=180.0,
+                   poll_s=1.0):
+        """A PNG of ``url``. Without ``until``: taken ``wait_s`` after navigating. With
+        ``until(png) -> bool``: screenshots are taken every ``poll_s`` until one satisfies it
+        (returned at once) or ``timeout`` s have passed (the last one is returned): the wait is
+        for the condition itself, however slow a loaded machine renders."""
         tid = self.send("Target.createTarget", {"url": "about:blank"})["targetId"]
         sid = self.send("Target.attachToTarget", {"targetId": tid, "flatten": True})["sessionId"]
         self.send("Emulation.setDeviceMetricsOverride",
@@ -99,10 +104,20 @@ class Chromium:
                   session=sid)
         self.send("Page.enable", session=sid)
         self.send("Page.navigate", {"url": url}, session=sid)
-        time.sleep(wait_s)
-        data = self.send("Page.captureScreenshot", {"format": "png"}, session=sid,
-                         timeout=60.0)["data"]
-        return base64.b64decode(data)
+
+        def shot():
+            data = self.send("Page.captureScreenshot", {"format": "png"}, session=sid,
+                             timeout=60.0)["data"]
+            return base64.b64decode(data)
+        if until is None:
+            time.sleep(wait_s)
+            return shot()
+        deadline = time.monotonic() + timeout
+        while True:
+            png = shot()
+            if until(png) or time.monotonic() > deadline:
+                return png
+            time.sleep(poll_s)
 
     def close(self):
         for fd in (self._w, self._r):

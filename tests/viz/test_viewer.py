@@ -132,21 +132,33 @@ def test_view_ends_its_child_when_closed(rr, rrd_path):
 @pytest.mark.skipif(chromium_executable() is None,
                     reason="headless chromium not installed (apt-get install -y chromium)")
 def test_web_viewer_renders_in_headless_chromium(web_viewer, tmp_path):
-    """Software WebGL (SwiftShader); the data shows some seconds after load: wait 15 s."""
+    """Software WebGL (SwiftShader); the data shows some seconds after load, later on a busy
+    machine: screenshots are taken until the recording is drawn (bounded: 3 minutes)."""
+    import io
+
     from PIL import Image
+
+    def measure(png):
+        img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+        # the recording is drawn, not the loading screen: the magenta defect marker and event
+        # crosses (255, 40, 200) and many distinct colours
+        magenta = (np.abs(img - np.array([255, 40, 200])).max(axis=2) < 40).sum()
+        colours = len(np.unique(img.reshape(-1, 3) // 8, axis=0))
+        return img, magenta, colours
+
+    def drawn(png):
+        _, magenta, colours = measure(png)
+        return magenta > 50 and colours > 200
+
     with Chromium(tmp_path / "chromium-profile") as c:
-        png = c.screenshot(web_viewer.url, wait_s=15.0)
+        png = c.screenshot(web_viewer.url, until=drawn, timeout=180.0)
     shot = tmp_path / "viewer.png"
     shot.write_bytes(png)
     keep = os.environ.get("BEARING_CY_SCREENSHOT")
     if keep:
         shutil.copy(shot, keep)
-    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    img, magenta, colours = measure(png)
     assert img.shape[:2] == (900, 1400)
-    # the recording is drawn, not the loading screen: the magenta defect marker and event
-    # crosses (255, 40, 200) and many distinct colours
-    magenta = (np.abs(img - np.array([255, 40, 200])).max(axis=2) < 40).sum()
-    colours = len(np.unique(img.reshape(-1, 3) // 8, axis=0))
     assert magenta > 50, f"{magenta} magenta pixels: recording not rendered? see {shot}"
     assert colours > 200, colours
 
