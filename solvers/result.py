@@ -27,6 +27,88 @@ def _whole(a):
     return a
 
 
+#: the most samples a figure or summary diagnoses or envelope-analyses (the last ones): 2^16
+#: at 12 kHz is 5.46 s (0.18 Hz resolution); the memory of those analyses is then bounded
+#: however long the run, and a streamed run's stays flat
+DIAGNOSIS_MAX_SAMPLES = 1 << 16
+#: the same bound at the output rate (2^17: 6.55 s at 20 kHz), for the envelope figure
+ENVELOPE_MAX_SAMPLES = 1 << 17
+
+
+def _rows(a, j, start, stop):
+    """Rows ``start:stop`` of column ``j`` (None: a 1-D array), read from a streamed run's
+    file without touching the map (see :func:`_column`)."""
+    f = _streamed_file(a)
+    if f is not None:
+        from .npyfile import read_column
+        return read_column(f, j, start, stop)
+    return np.asarray(a[start:stop] if j is None else a[start:stop, j])
+
+
+def decimation_ratio(fs_in, fs_out):
+    """``(up, down)`` of the instrument's rate change (1, 1 when no change)."""
+    if fs_out >= fs_in:
+        return 1, 1
+    from bearing_cy.signals.spectra import decimation_factors
+    return decimation_factors(fs_in, fs_out)
+
+
+def _streamed_file(a):
+    """The file of a streamed run's memory map (None for an array in memory)."""
+    if isinstance(a, np.memmap) and getattr(a, "filename", None):
+        return a.filename
+    return None
+
+
+#: input samples decimated per block of a streamed run (memory: one block and the output)
+DECIMATE_BLOCK = 1 << 16
+
+
+def _decimate_file(path, j, fs_in, fs_out, n_in, tail=None):
+    """:func:`bearing_cy.signals.spectra.decimate_to` of column ``j`` (None: a 1-D file) of a
+    streamed ``.npy``, computed block by block from the file: memory is one block and the
+    output (``tail``: its last ``tail`` samples only), however long the run. Each block is read
+    with a margin longer than the filter on both sides and only its middle is kept, so every
+    output sample sees the same input as the whole-record filter; the record's mean is removed
+    and restored as ``padtype="mean"`` does for the whole record, so the ends agree too (to
+    rounding)."""
+    from scipy import signal as sig
+
+    from bearing_cy.signals import spectra as sp
+    from .npyfile import read_column
+    up, down = sp.decimation_factors(fs_in, fs_out)
+    fs_up = float(fs_in) * up
+    f_stop = float(fs_out) / 2.0
+    f_pass = sp._DECIM_PASS_FRAC * f_stop
+    numtaps, beta = sig.kaiserord(sp._DECIM_ATTEN_DB, (f_stop - f_pass) / (fs_up / 2.0))
+    numtaps |= 1
+    h = sig.firwin(numtaps, 0.5 * (f_pass + f_stop), window=("kaiser", beta), fs=fs_up)
+    n_out = -(-n_in * up // down)
+    first = 0 if tail is None else max(0, n_out - int(tail))
+    first -= first % up                      # a block starts on an input sample
+    margin = (numtaps // up + 2) * down      # input samples, a multiple of down
+    # a block of outputs holds about DECIMATE_BLOCK input samples (a multiple of up outputs)
+    block = DECIMATE_BLOCK * up // down
+    block = max(up, block - block % up)
+    # the record's mean, by blocks (what padtype="mean" removes before filtering)
+    total, count = 0.0, 0
+    for a in range(0, n_in, DECIMATE_BLOCK):
+        seg = read_column(path, j, a, min(n_in, a + DECIMATE_BLOCK))
+        total += float(seg.sum())
+        count += seg.size
+    mu = total / max(count, 1)
+    out = np.empty(n_out - first)
+    for k0 in range(first, n_out, block):
+        k1 = min(n_out, k0 + block)
+        i0, i1 = k0 // up * down, -(-k1 * down // up)
+        s0, s1 = max(0, i0 - margin), min(n_in, i1 + margin)
+        seg = read_column(path, j, s0, s1) - mu
+        y = sig.resample_poly(seg, up, down, window=h, padtype="constant", cval=0.0)
+        off = s0 // down * up                # output index of the segment's first sample
+        out[k0 - first:k1 - first] = y[k0 - off:k1 - off] + mu
+    return out[len(out) - tail:] if tail is not None and tail < len(out) else out
+
+
 @dataclass
 class Result:
     """Outcome of :func:`solvers.simulate`, whatever the solver (like SciPy's OdeResult).
@@ -193,6 +275,17 @@ class Result:
             return _column(self.acc, idx[2])
         raise ValueError(f"quantity = {quantity!r}; choose displacement, velocity or acceleration")
 
+    def _source(self, quantity, body="housing"):
+        """The array and column of a housing or shaft signal (``signal``'s choice)."""
+        idx = {"housing": (1, 3 + self.nb, 1), "shaft": (0, 2 + self.nb, 0)}[body]
+        if quantity == "displacement":
+            return self.y, idx[0]
+        if quantity == "velocity":
+            return self.y, idx[1]
+        if quantity == "acceleration":
+            return self.acc, idx[2]
+        raise ValueError(f"quantity = {quantity!r}; choose displacement, velocity or acceleration")
+
     def sensor(self, quantity="velocity", fs=1000.0, n=None, body="housing"):
         """The sensor signal at an instrument rate, through an anti-alias filter (MODEL.md D8).
 
@@ -210,6 +303,21 @@ class Result:
         t, x : ndarrays
         """
         from bearing_cy.signals.spectra import decimate_to
+        src, col = self._source(quantity, body)
+        fs_in = self.fs
+        if _streamed_file(src) is not None and fs < fs_in:
+            # a streamed run: decimated block by block from its file (flat memory)
+            n_in = src.shape[0]
+            if n is not None and n > -(-n_in * decimation_ratio(fs_in, fs)[0] //
+                                        decimation_ratio(fs_in, fs)[1]):
+                n_avail = -(-n_in * decimation_ratio(fs_in, fs)[0] //
+                            decimation_ratio(fs_in, fs)[1])
+                raise ValueError(f"n = {n} samples asked, but only {n_avail} exist at {fs:g} "
+                                 f"Hz; simulate at least {n / fs:g} s")
+            x = _decimate_file(_streamed_file(src), col, fs_in, fs, n_in, tail=n)
+            n_all = -(-n_in * decimation_ratio(fs_in, fs)[0] // decimation_ratio(fs_in, fs)[1])
+            t = self.t[0] + np.arange(n_all - x.shape[0], n_all) / fs
+            return t, x
         x = decimate_to(self.signal(quantity, body), self.fs, fs)
         t = self.t[0] + np.arange(x.shape[0]) / fs
         if n is not None:
@@ -231,14 +339,24 @@ class Result:
         f, A = amplitude_spectrum(x * 1e3, rate, window=window)
         return f, A
 
-    def envelope_spectrum(self, quantity="acceleration", fs=None, band=None):
+    def envelope_spectrum(self, quantity="acceleration", fs=None, band=None, n=None):
         """Envelope spectrum of the housing signal (default: acceleration, as an accelerometer
-        gives) in the signal's unit."""
+        gives) in the signal's unit; ``n``: of its last ``n`` samples (None: all)."""
         from bearing_cy.signals.spectra import envelope_spectrum
         if fs is None:
-            x, rate = self.signal(quantity), self.fs
+            if n is None:
+                x = self.signal(quantity)
+            else:
+                src, col = self._source(quantity)
+                m = src.shape[0]
+                x = _rows(src, col, max(0, m - int(n)), m)
+            rate = self.fs
         else:
-            _, x = self.sensor(quantity, fs)
+            m = None
+            if n is not None:
+                up, down = decimation_ratio(self.fs, fs)
+                m = min(int(n), -(-len(self.t) * up // down))
+            _, x = self.sensor(quantity, fs, n=m)
             rate = fs
         return envelope_spectrum(x, rate, band=band)
 
@@ -270,15 +388,22 @@ class Result:
         keep = f <= fmax
         return peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
 
-    def diagnose(self, fs=12000.0, quantity="acceleration", **kw):
+    def diagnose(self, fs=12000.0, quantity="acceleration", n=None, **kw):
         """The verdict on the housing ``quantity`` as an accelerometer at ``fs`` Hz records it
         (:meth:`sensor`, anti-aliased): :func:`bearing_cy.signals.diagnosis.diagnose` (``kw``:
-        ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate."""
+        ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate. ``n``:
+        the last ``n`` samples only (None: the whole record)."""
         from bearing_cy.signals.diagnosis import diagnose
         if fs is None:
             x, rate = self.signal(quantity), self.fs
+            if n is not None:
+                x = x[-int(n):]
         else:
-            _, x = self.sensor(quantity, fs)
+            m = None
+            if n is not None:
+                up, down = decimation_ratio(self.fs, fs)
+                m = min(int(n), -(-len(self.t) * up // down))
+            _, x = self.sensor(quantity, fs, n=m)
             rate = fs
         return diagnose(x, rate, self.scenario.frequencies(), **kw)
 

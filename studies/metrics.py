@@ -109,13 +109,20 @@ STAT_KEYS = ("steps", "rhs_evals", "jac_evals", "root_evals", "events", "err_tes
 DIAGNOSIS_FS = 12000.0
 
 
-def diagnosis_of(result, fs=DIAGNOSIS_FS, **kw):
+#: the summary diagnoses at most the last 2^16 samples of the accelerometer (5.46 s at 12 kHz,
+#: a resolution of 0.18 Hz): its memory is then bounded however long the run (a streamed run's
+#: stays flat); the diagnosis figure reads the same samples
+from solvers.result import DIAGNOSIS_MAX_SAMPLES  # noqa: E402
+
+
+def diagnosis_of(result, fs=DIAGNOSIS_FS, n=DIAGNOSIS_MAX_SAMPLES, **kw):
     """The verdict (:func:`bearing_cy.signals.diagnosis.diagnose`) on the housing acceleration as an
-    accelerometer at ``fs`` Hz records it (the output rate when that is lower), or ``None`` with
-    the reason when the record cannot be diagnosed (too short, a failed run)."""
+    accelerometer at ``fs`` Hz records it (the output rate when that is lower), over its last
+    ``n`` samples (None: all), or ``None`` with the reason when the record cannot be diagnosed
+    (too short, a failed run)."""
     try:
         rate = fs if result.fs >= fs * (1 - 1e-9) else None
-        return result.diagnose(fs=rate, **kw), None
+        return result.diagnose(fs=rate, n=n, **kw), None
     except (ValueError, ZeroDivisionError) as e:
         return None, str(e)
 
@@ -128,7 +135,7 @@ def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=Tr
     after settling and its Hertz pressure) and (``diagnosis``) the verdict on the housing
     acceleration at 12 kHz (:func:`diagnosis_of`)."""
     from bearing_cy.signals.spectra import peak_table
-    v = velocity_record(result, fs)
+    v = velocity_record(result, fs)          # at the instrument's rate: small
     n = min(n, len(v))
     f, A = result.spectrum(fs=fs, n=n)
     table = peak_table(f, A, result.spectrum_bands(fs / 2))

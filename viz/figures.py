@@ -189,7 +189,9 @@ def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, f
     """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
     band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with the lines of the defect's
     family and the significant lines labelled."""
-    f, A = result.envelope_spectrum(quantity=quantity, band=band)
+    from solvers.result import ENVELOPE_MAX_SAMPLES
+    # the last ENVELOPE_MAX_SAMPLES output samples (6.55 s at 20 kHz): bounded memory
+    f, A = result.envelope_spectrum(quantity=quantity, band=band, n=ENVELOPE_MAX_SAMPLES)
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
     from bearing_cy.signals.spectra import default_envelope_band, peak_table
@@ -222,24 +224,29 @@ def housing_velocity_png(result, path, *, window=None, load_unit="N"):
     the trailing edge on the ball path, the exit on the rectangle) marked and labelled with the
     ball, and on the path the exits (dotted); below it the balls' contact forces on both
     races."""
+    from solvers.result import _rows
     t0, t1 = _default_window(result) if window is None else map(float, window)
-    sel = (result.t >= t0) & (result.t <= t1)
-    if sel.sum() < 2:
+    # the window's rows only (t is sorted): a long streamed run is not read whole
+    i0 = int(np.searchsorted(result.t, t0, side="left"))
+    i1 = int(np.searchsorted(result.t, t1, side="right"))
+    sel = slice(i0, i1)
+    if i1 - i0 < 2:
         raise ValueError(f"window ({t0:g}, {t1:g}) s holds fewer than 2 samples of the record "
                          f"{result.t[0]:g} .. {result.t[-1]:g} s")
-    t_ms = result.t[sel] * 1e3
+    t_ms = _rows(result.t, None, i0, i1) * 1e3
     ev = result.events
     in_win = (ev.t >= t0) & (ev.t <= t1)
 
     fig = _figure((10, 6.2))
     ax, axf = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
-    ax.plot(t_ms, result.v_h[sel] * 1e3, color="#1f3b73", lw=0.9, zorder=3)
+    ax.plot(t_ms, _rows(result.y, 3 + result.nb, i0, i1) * 1e3, color="#1f3b73", lw=0.9,
+            zorder=3)
     ax.set_ylabel("Housing velocity (mm/s)")
     ax.grid(alpha=0.25)
     for i in range(result.nb):
         col = _ball_rgb(i)
-        axf.plot(t_ms, result.f_out[sel, i], color=col, lw=0.8)
-        axf.plot(t_ms, result.f_in[sel, i], color=col, lw=0.6, ls="--", alpha=0.6)
+        axf.plot(t_ms, _rows(result.f_out, i, i0, i1), color=col, lw=0.8)
+        axf.plot(t_ms, _rows(result.f_in, i, i0, i1), color=col, lw=0.6, ls="--", alpha=0.6)
     axf.set_ylabel("Contact force (N)\nouter solid, inner dashed")
     axf.set_xlabel("Time (ms)")
     axf.grid(alpha=0.25)
@@ -388,7 +395,9 @@ def result_diagnosis_png(result, path, *, fs=12000.0, load_unit="N", **kw):
     """:func:`diagnosis_png` of the housing acceleration as an accelerometer at ``fs`` Hz
     records it (:meth:`solvers.result.Result.diagnose`; ``fs`` falls back to the output rate
     when that is lower). ``kw``: ``band``, ``prewhiten``, ``prominence_db``."""
+    from solvers.result import DIAGNOSIS_MAX_SAMPLES
     fs = fs if result.fs >= fs * (1 - 1e-9) else None
+    kw.setdefault("n", DIAGNOSIS_MAX_SAMPLES)      # the summary's samples: bounded memory
     d = result.diagnose(fs=fs, **kw)
     rate = fs or result.fs
     return diagnosis_png(d, path, unit="m/s²", title=_title(

@@ -113,11 +113,18 @@ class Chromium:
             time.sleep(wait_s)
             return shot()
         deadline = time.monotonic() + timeout
+        png = None
         while True:
-            png = shot()
+            time.sleep(poll_s)
+            try:
+                png = shot()
+            except RuntimeError as e:
+                # the page is still being swapped in by the navigation: try again
+                if "Not attached" not in str(e) or time.monotonic() > deadline:
+                    raise
+                continue
             if until(png) or time.monotonic() > deadline:
                 return png
-            time.sleep(poll_s)
 
     def close(self):
         for fd in (self._w, self._r):
