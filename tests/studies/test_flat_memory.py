@@ -1,6 +1,9 @@
-"""Flat memory through the CLI on ``--stream-to`` runs (issue 14, finding 14): the summary, the
-signal files and the figures read the streamed files block by block. Peak RSS of the whole
-``bearing-cy simulate`` process (ru_maxrss of a child), 1 s against 10 s simulated."""
+"""Flat memory through the CLI on ``--stream-to`` runs (issue 14, finding 14; issue 24): the
+summary, the signal files and the figures read the streamed files block by block (the
+instrument's decimation too), and the diagnoses and the envelope figure read a bounded tail.
+Peak RSS of the whole ``bearing-cy simulate --out --stream-to`` process (ru_maxrss of a
+child), 1 s against 60 s simulated: the reduced model at 12 kHz keeps the 60 s run quick (issue
+24 measured 237 MB at 1 s and 378 MB at 60 s before, about 120 bytes a sample)."""
 import os
 import resource
 import subprocess
@@ -20,7 +23,8 @@ _MEASURE = textwrap.dedent("""
 def _peak_rss_mb(tmp_path, duration, stream):
     tag = f"{duration:g}{'s' if stream else 'k'}"
     argv = [sys.executable, "-m", "studies.cli", "simulate", "--duration", str(duration),
-            "--settle", "0.05", "--out", str(tmp_path / f"out{tag}"), "--no-progress"]
+            "--settle", "0.05", "--out", str(tmp_path / f"out{tag}"), "--no-progress",
+            "--balls", "quasistatic", "--output-rate", "12000"]
     if stream:
         argv += ["--stream-to", str(tmp_path / f"run{tag}")]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
@@ -31,13 +35,13 @@ def _peak_rss_mb(tmp_path, duration, stream):
 
 def test_streamed_cli_run_peak_memory_is_flat(tmp_path):
     short = _peak_rss_mb(tmp_path, 1.0, True)
-    long_ = _peak_rss_mb(tmp_path, 10.0, True)
-    print(f"peak RSS through the CLI, streamed: 1 s {short:.1f} MB, 10 s {long_:.1f} MB "
+    long_ = _peak_rss_mb(tmp_path, 60.0, True)
+    print(f"peak RSS through the CLI, streamed: 1 s {short:.1f} MB, 60 s {long_:.1f} MB "
           f"({100 * (long_ / short - 1):+.1f} %)")
-    assert long_ <= 1.15 * short
-    files = sorted(os.listdir(tmp_path / "out10s"))
+    assert long_ <= 1.10 * short
+    files = sorted(os.listdir(tmp_path / "out60s"))
     assert "result.npz" not in files and "summary.json" in files      # the run folder is it
-    # the control: the same 10 s kept in memory is visibly larger (the measurement sees it)
+    # the control: 10 s kept in memory is visibly larger (the measurement sees it)
     kept = _peak_rss_mb(tmp_path, 10.0, False)
     print(f"kept in memory, 10 s: {kept:.1f} MB")
-    assert kept > long_ + 30
+    assert kept > long_ + 20
