@@ -297,10 +297,12 @@ def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     # the CLI reports the failed write without a traceback and exits 1
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-progress"]) == 1
-    # summary.json and signal.npz were complete before the crash; signal.csv is absent
-    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == ["signal.npz",
-                                                                         "summary.json"]
+    # summary.json and signal.npz were complete before the crash; signal.csv is absent, and
+    # the set's manifest says it is incomplete
+    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == [
+        "run.json", "signal.npz", "summary.json"]
     json.loads((out / "summary.json").read_text())
+    assert json.loads((out / "run.json").read_text())["complete"] is False
     monkeypatch.undo()
     monkeypatch.setattr(Result, "save", lambda self, p: (_ for _ in ()).throw(KeyboardInterrupt))
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
