@@ -175,6 +175,16 @@ class ResultsTable:
                     r = json.loads(line)
                 except json.JSONDecodeError:     # a line cut by a kill
                     continue
+                except RecursionError:
+                    raise ValueError(f"{self.journal} line {i} is not a row of a bearing-cy "
+                                     f"sweep table (it nests too deeply); the table was not "
+                                     f"changed: remove the line, or give another --out") from None
+                why = _not_a_row(r)
+                if why:
+                    # a line that is not a whole row never replaces a computed one
+                    raise ValueError(f"{self.journal} line {i} is not a row of a bearing-cy "
+                                     f"sweep table ({why}); the table was not changed: remove "
+                                     f"the line, or give another --out")
                 r = check_row(r, f"{self.journal} line {i}")
                 self.rows[r["case_id"]] = r
         return self.rows
@@ -183,7 +193,7 @@ class ResultsTable:
         self.rows[row["case_id"]] = row
         if self._fh is None:
             os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-            self._fh = open(self.journal, "a+")
+            self._fh = _open_journal(self.journal)
             # a line cut by a kill has no newline: end it, or the next row would join it
             self._fh.seek(0, os.SEEK_END)
             if self._fh.tell():
@@ -229,6 +239,45 @@ class ResultsTable:
 
 
 _HEAD = ("case_id", "ok", "status", "error_type", "message")
+
+
+def _not_a_row(r):
+    """Why a journal line is not a whole row of the table (None if it is one): every row the
+    sweep writes has its case id, ``ok`` (bool) and ``status`` (the solver's integer, or
+    null for a case refused before it ran)."""
+    if not isinstance(r, dict):
+        return "not a JSON object"
+    if not isinstance(r.get("case_id"), str) or not r["case_id"]:
+        return "no case_id"
+    if not isinstance(r.get("ok"), bool) or "status" not in r or not (
+            r["status"] is None or (isinstance(r["status"], int)
+                                    and not isinstance(r["status"], bool))):
+        return f"no ok (true/false) and status (an integer): not a row of case {r['case_id']!r}"
+    return None
+
+
+def _open_journal(path):
+    """The journal opened for appending without following a link at its path (a planted link
+    or hard link is refused, never written through)."""
+    import errno
+    import stat as st_
+    from bearing_cy.plumbing.output import LinkRefusedError
+    flags = os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0) | \
+        getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise LinkRefusedError(errno.ELOOP, f"the sweep journal {str(path)!r} is a symbolic "
+                                   f"link; it is never followed: remove it", str(path)) from None
+        raise
+    st = os.fstat(fd)
+    if not st_.S_ISREG(st.st_mode) or st.st_nlink != 1:
+        os.close(fd)
+        raise LinkRefusedError(errno.EEXIST, f"the sweep journal {str(path)!r} is not a regular "
+                               f"file with one link; it is never written: remove it", str(path))
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "a+")
 
 
 def _column_order(rows):
@@ -332,6 +381,11 @@ def load_config(path, *, allow_large=False):
             doc = tomllib.load(fh)
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: not a valid TOML file ({e})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not a sweep file (its tables or arrays nest too deeply for "
+                         f"TOML's parser)") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not a valid TOML file (not UTF-8 text: {e})") from None
     unknown = set(doc) - {"base", "grid", "case"}
     if unknown:
         raise ValueError(f"{path}: unknown table(s) {sorted(unknown)}; accepted: [base], [grid], "
@@ -419,15 +473,24 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     order, jobs, early = resolve_cases(cases, base, metrics, dataset, results_dir, allow_large)
 
     folder = os.path.dirname(os.path.abspath(out))
+    if dataset is not None and os.path.realpath(dataset.path) == os.path.realpath(folder):
+        raise ValueError(f"the dataset folder {dataset.path!r} is the sweep's own folder; give "
+                         f"the dataset a folder of its own (--dataset DIR)")
     lock = OutputLock(folder, "bearing-cy sweep").acquire()       # one sweep per table
+    locks = [lock]
     try:
-        if lock.stale:
-            print(f"note: {folder}: took over the lock of pid {lock.stale.get('pid')} on "
-                  f"{lock.stale.get('host')}, which is no longer running", file=sys.stderr)
+        if dataset is not None:
+            # one sweep at a time writes a dataset (its files and its index)
+            locks.append(OutputLock(dataset.path, "bearing-cy sweep --dataset").acquire())
+        for lk in locks:
+            if lk.stale:
+                print(f"note: {lk.folder}: took over the lock of pid {lk.stale.get('pid')} on "
+                      f"{lk.stale.get('host')}, which is no longer running", file=sys.stderr)
         return _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
                            retry_failed, max_cases, progress, on_row, csv, wall0)
     finally:
-        lock.release()
+        for lk in reversed(locks):
+            lk.release()
 
 
 def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
@@ -516,8 +579,10 @@ def _run_locked(order, jobs, early, out, workers, scheduler, results_dir, datase
     skipped = [c for c in order if c not in todo]
     if max_cases is not None:
         todo = todo[:max(0, int(max_cases))]
+    from bearing_cy.plumbing.output import check_no_link
     for d in (results_dir, dataset.path if dataset is not None else None):
         if d:
+            check_no_link(d, "the results folder")      # a planted link is never followed
             os.makedirs(d, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
