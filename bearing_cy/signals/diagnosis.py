@@ -39,7 +39,8 @@ from ..plumbing.validate import positive_freq as _positive_freq
 from ..plumbing.validate import positive_rate as _positive_rate
 from ..plumbing.validate import signal_1d as _signal_1d
 from .spectra import (_check_band, _check_prominence, amplitude_spectrum, band_analytic,
-                       envelope_spectrum, line_amplitude, line_floor, peak_table, spectrum_bands)
+                       envelope_spectrum, line_amplitude, line_floor, significant_lines,
+                       spectrum_bands)
 
 __all__ = ["FAULTS", "FAMILY_OF", "RULES", "SK_Z_CRIT", "RHO_MAX", "IMPACT_RATIO_MIN",
            "Kurtogram", "Diagnosis", "kurtogram", "cepstral_prewhiten", "sk_threshold",
@@ -480,6 +481,8 @@ class Diagnosis:
     freqs: dict
     prominence_db: float
     bands: list = field(default_factory=list)
+    faults: list = field(default_factory=list)
+    band_metrics: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """JSON-ready summary: verdict, rule, evidence, band, lines (no arrays)."""
@@ -491,7 +494,9 @@ class Diagnosis:
             "band_source": self.band_source, "prewhitened": bool(self.prewhitened),
             "prominence_db": float(self.prominence_db),
             "kurtogram": None if self.kurtogram is None else self.kurtogram.to_dict(),
+            "faults": self.faults,
             "evidence": self.evidence,
+            "band_metrics": self.band_metrics,
             "lines": self.lines,
             "spectrum": "squared envelope spectrum, 0-pk amplitude, signal units squared",
         }
@@ -520,92 +525,12 @@ class Diagnosis:
         return "\n".join(out)
 
 
-def _comb_stats(f, A, E0, K, bands, f_use):
-    """Per family: the modulation depth of its fundamental (A / E0; ball: the larger of 1x and
-    2x BSF) and its cyclic content I = sum of (A / E0)^2 / 2 over its lines in the band (each
-    bin counted once), and rho = I / K."""
-    out = {}
-    fl = line_floor(A)
-    step = float(f[1] - f[0])
-    for fam in ("BPFO", "BPFI", "BSF", "FTF"):
-        amp, used, I = {}, set(), 0.0
-        for b in bands:
-            if b.family != fam or b.centre > f_use:
-                continue
-            sel = np.flatnonzero((f >= b.lo) & (f <= b.hi))
-            if sel.size == 0:
-                continue
-            k = int(sel[np.argmax(A[sel])])
-            j = [i for i in range(max(k - 2, 0), min(k + 3, f.size)) if i not in used]
-            used.update(j)
-            a = line_amplitude(f[j], A[j], f[j[0]] - step, f[j[-1]] + step, fl[j]) if j else 0.0
-            amp[b.label] = a
-            I += 0.5 * (a / E0) ** 2 if E0 > 0 else 0.0
-        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
-        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
-        rho = I / K if K > 0 else (0.0 if I == 0.0 else math.inf)
-        out[fam] = (float(m1), float(I), float(rho))
-    return out
-
-
-def _ball_pass_ratio(x, fs, fq, band, bands):
-    """In-band power of the BPFO comb, A_SES(1xBPFO) / 4, over the power of the record's raw
-    lines at 1-5 x BPFO; inf when the record has no ball-pass line."""
-    f, A = envelope_spectrum(x, fs, band=band, squared=True)
-    by = {b.label: b for b in bands}
-    b1 = by.get("1xBPFO")
-    if b1 is None:
-        return 0.0
-    pc = line_amplitude(f, A, b1.lo, b1.hi) / 4.0
-    fr, Ar = amplitude_spectrum(x, fs)
-    flr = line_floor(Ar)
-    F, w = fq["bpfo"], 0.05 * fq["fr"]
-    pv = sum(0.5 * line_amplitude(fr, Ar, k * F - w, k * F + w, flr) ** 2 for k in range(1, 6)
-             if k * F + w < fr[-1])
-    if pc <= 0.0:
-        return 0.0
-    return math.inf if pv <= 0.0 else float(pc / pv)
-
-
-def _family_evidence(lines, freqs, f_use, comb, bp_ratio):
-    ev = {}
-    for fam in ("BPFO", "BPFI", "BSF", "FTF"):
-        F = freqs[fam.lower()]
-        n_max = _N_EVAL_CAGE if fam == "FTF" else _N_EVAL
-        n_eval = max(1, min(n_max, int(math.floor(f_use / F))))
-        harm = [r for r in lines if r["family"] == fam and r["sideband"] == 0]
-        side = [r for r in lines if r["family"] == fam and r["sideband"] != 0]
-        first = [r for r in harm if r["harmonic"] <= n_eval]
-        hs = {r["harmonic"] for r in first}
-        fundamental = 1 in hs or (fam == "BSF" and 2 in hs)
-        score = sum(r["snr_db"] for r in first) + 0.5 * sum(r["snr_db"] for r in side)
-        needs_sb = fam in ("BPFI", "BSF")
-        need = min(3, n_eval)
-        if fundamental and len(hs) >= need and (side or not needs_sb):
-            pattern = "clear"
-        elif (fundamental and (len(hs) >= 2 or side)) or len(hs) >= 3:
-            pattern = "partial"
-        else:
-            pattern = "none"
-        m1, I, rho = comb[fam]
-        impulsive_comb = bool(rho <= RHO_MAX)
-        q = bp_ratio / max(1.0, rho) ** 2
-        above = bool(q >= IMPACT_RATIO_MIN) if fam == "BPFO" else True
-        keep = ("label", "freq_hz", "amplitude", "snr_db")
-        ev[fam] = {"fault": _FAULT_OF[fam], "frequency_hz": F, "n_eval": n_eval,
-                   "harmonics": [{k: r[k] for k in keep} for r in harm],
-                   "sidebands": [{k: r[k] for k in keep} for r in side],
-                   "n_harmonics": len(hs), "fundamental": bool(fundamental),
-                   "score": float(score), "pattern": pattern,
-                   "modulation_depth": m1, "cyclic_content": I,
-                   "rho": rho if math.isfinite(rho) else None,
-                   "impulsive_comb": impulsive_comb,
-                   "fault_like": bool(pattern != "none" and impulsive_comb and above)}
-        if fam == "BPFO":
-            ev[fam]["ball_pass_ratio"] = bp_ratio if math.isfinite(bp_ratio) else None
-            ev[fam]["impact_ratio"] = q if math.isfinite(q) else None
-            ev[fam]["above_healthy"] = above
-    return ev
+def _empty_evidence(fam, fq):
+    return {"fault": _FAULT_OF[fam], "frequency_hz": float(fq[fam.lower()]),
+            "comb_fundamental_hz": 0.0, "slip": 0.0, "n_eval": 0, "harmonics": [],
+            "sidebands": [], "n_harmonics": 0, "fundamental": False, "score": 0.0,
+            "raw_score": 0.0, "pattern": "none", "alias": False, "modulation_depth": 0.0,
+            "cyclic_content": 0.0, "rho": None, "impulsive_comb": False, "fault_like": False}
 
 
 def _why_not(e):
@@ -621,44 +546,433 @@ def _why_not(e):
             + ")")
 
 
-def _verdict(ev, impulsive, kurt, thr):
-    ranked = sorted(ev, key=lambda k: -ev[k]["score"])
-    patterned = [k for k in ranked if ev[k]["pattern"] != "none"]
-    cands = [k for k in ranked if ev[k]["fault_like"]]
-    # families whose lines a healthy bearing or a smooth modulation explains do not compete
-    competing = [k for k in ranked if ev[k]["fault_like"] or ev[k]["pattern"] == "none"]
+# ------------------------------------------------------------------------- comb hypotheses
+
+#: The slip window of a comb's fundamental, relative to its nominal value: rolling elements
+#: lag the kinematic speed by a few tenths of a per cent to a few per cent (slip), and a
+#: tachometer reads the speed to a fraction of a per cent; -3 % ... +1 % (issue 21).
+SLIP_WINDOW = (-0.03, 0.01)
+#: A harmonic's tolerance grows with its order ``k``: ``TOL_BINS`` bins plus
+#: ``HARMONIC_TOL * k * F`` (the speed wanders during the record and the impacts jitter, so a
+#: comb fitted with one slip still scatters by a few tenths of a per cent per line).
+HARMONIC_TOL = 0.003
+TOL_BINS = 1.5
+#: The shaft comb (k x fr) is read off the tachometer: a narrow window, the same tolerance law.
+SHAFT_SLIP = 0.005
+SHAFT_TOL = 0.001
+#: What each fitted quantity costs the comb that fits it, dB: a line's position inside its
+#: tolerance window is a free parameter (the largest of w noise bins is biased upward), and so
+#: is the comb's slip.  A hypothesis's score is the sum over its present lines of
+#: weight x (snr_db - LINE_PENALTY_DB), less SLIP_PENALTY_DB for its slip.
+LINE_PENALTY_DB = 6.0
+#: ... and the comb's freedom as a whole (its slip, its tolerances, its sidebands) is priced by
+#: the spectrum itself: the same comb fitted at fundamentals off every nominal value, 0.75 -
+#: 0.93 and 1.07 - 1.3 x nominal, scores by chance; the NULL_QUANTILE of those scores is taken
+#: off (a dense spectrum of many lines fits any comb a little).
+NULL_RATIOS = tuple(np.r_[np.linspace(0.75, 0.93, 12), np.linspace(1.07, 1.3, 12)])
+NULL_QUANTILE = 0.9
+#: A comb that keeps less than this share of its score once the lines of the combs ranked above
+#: it are taken away is a subset or an alias of them: it loses.
+ALIAS_KEEP = 0.5
+#: The comparison rule: confidence 'clear' needs the comb's score to be at least CLEAR_RATIO x
+#: that of any comb that shares lines with it (its rival for those lines), 'partial'
+#: PARTIAL_RATIO x; within PARTIAL_RATIO of each other two rivals are not told apart.
+CLEAR_RATIO = 2.0
+PARTIAL_RATIO = 1.5
+#: Highest harmonic a comb claims lines for (labels), beyond the ones it is judged on.
+_N_CLAIM = 12
+
+
+@dataclass
+class _Comb:
+    """A fitted comb: its family, fundamental (Hz, after slip), slip, the lines it claims and
+    the score they give it."""
+    family: str
+    nominal: float
+    F: float = 0.0
+    slip: float = 0.0
+    lines: list = field(default_factory=list)     # (peak index, label, harmonic, sideband, weight)
+    score: float = 0.0
+    raw_score: float = 0.0
+    n_eval: int = 5
+    slots: list = field(default_factory=list)     # (centre, tol, label, k, s, weight, scored)
+    pattern: str = "none"
+    null: float = 0.0
+    alias: bool = False
+    accepted: bool = False
+
+
+def _comb_slots(fam, F, fq, f_use, df, n_eval):
+    """The line positions of a comb of fundamental F: (centre, tolerance, label, harmonic,
+    signed sideband, weight, scored).  Scored lines are those the comb is judged on: the
+    first ``n_eval`` harmonics and their required sidebands; the others only take labels."""
+    out = []
+    tol_frac = SHAFT_TOL if fam == "fr" else HARMONIC_TOL
+    scale = F / fq[{"BPFO": "bpfo", "BPFI": "bpfi", "BSF": "bsf", "FTF": "ftf",
+                    "fr": "fr"}[fam]] / (2.0 if fam == "BSF" else 1.0)
+
+    def tol(order_hz):
+        return TOL_BINS * df + tol_frac * order_hz
+
+    if fam == "BSF":
+        # judged on 2 x BSF (the data centre's ball-defect frequency): its harmonics are the
+        # even BSF multiples; the odd ones (a ball strikes both races) and the +- FTF cage
+        # modulation are supporting lines
+        bsf, ftf = F / 2.0, fq["ftf"] * scale
+        if ftf <= f_use:                  # the cage's modulation of the ball's impacts
+            out.append((ftf, tol(ftf), "1xFTF", 0, 0, 0.5, True))
+        for m in range(1, 2 * _N_CLAIM + 1):
+            c = m * bsf
+            if c > f_use:
+                break
+            k = m // 2
+            even = m % 2 == 0
+            scored = even and k <= n_eval
+            out.append((c, tol(c), f"{m}xBSF", m, 0, 1.0 if even else 0.5, scored or
+                        (m <= 2 * n_eval)))
+            if even:
+                for sgn in (-1, 1):
+                    cs = c + sgn * ftf
+                    if 0 < cs <= f_use:
+                        out.append((cs, tol(c) + tol_frac * ftf,
+                                    f"{m}xBSF{'+' if sgn > 0 else '-'}1xFTF", m, sgn, 0.5,
+                                    scored))
+        return out
+    nmax = _N_CLAIM if fam != "fr" else MAX_HARMONICS_FR
+    if fam == "FTF":
+        nb = max(2, int(round(fq["bpfo"] / fq["ftf"])))
+        nmax = min(nmax, nb - 1)          # the N_b-th cage harmonic is the ball-pass line
+    for k in range(1, nmax + 1):
+        c = k * F
+        if c > f_use:
+            break
+        scored = k <= n_eval
+        out.append((c, tol(c), f"{k}x{fam}", k, 0, 1.0, scored))
+        if fam == "BPFO":
+            # none required; an outer-race comb may carry the cage's and the shaft's
+            # modulation (a fault outside the load zone, a bent shaft)
+            for sname, sp in (("FTF", fq["ftf"] * scale), ("fr", fq["fr"])):
+                for sgn in (-1, 1):
+                    cs = c + sgn * sp
+                    if 0 < cs <= f_use:
+                        out.append((cs, tol(c) + tol_frac * sp,
+                                    f"{k}xBPFO{'+' if sgn > 0 else '-'}1x{sname}", k,
+                                    sgn * (1 if sname == "fr" else 100), 0.5, scored))
+        if fam == "BPFI":
+            fr = fq["fr"]
+            for m in (1, 2):
+                for sgn in (-1, 1):
+                    cs = c + sgn * m * fr
+                    if 0 < cs <= f_use:
+                        out.append((cs, tol(c) + tol_frac * m * fr,
+                                    f"{k}xBPFI{'+' if sgn > 0 else '-'}{m}xfr", k, sgn * m,
+                                    0.5, scored))
+    return out
+
+
+MAX_HARMONICS_FR = 50
+
+
+def _fill(slots, pf, psnr, free):
+    """Assign to each slot the strongest free line within its tolerance (a line fills one
+    slot: carriers first, in slot order); sidebands count only with their carrier.  Returns
+    (score, [(slot index, line index)])."""
+    used, got, carriers = set(), [], set()
+    order = sorted(range(len(slots)), key=lambda i: (slots[i][4] != 0, i))
+    for i in order:
+        c, t, label, k, s, w, scored = slots[i]
+        if s != 0 and k not in carriers:
+            continue
+        a = np.searchsorted(pf, c - t, "left")
+        b = np.searchsorted(pf, c + t, "right")
+        best, bj = -1.0, -1
+        for j in range(a, b):
+            if free[j] and j not in used and psnr[j] > best:
+                best, bj = psnr[j], j
+        if bj < 0:
+            continue
+        used.add(bj)
+        got.append((i, bj))
+        if s == 0:
+            carriers.add(k)
+    score = sum(slots[i][5] * (psnr[j] - LINE_PENALTY_DB) for i, j in got if slots[i][6])
+    return score, got
+
+
+def _fit(fam, nominal, fq, f_use, df, pf, psnr, free, n_eval, coarse=1.0):
+    """The comb of ``fam`` that scores most over the slip window (one slip for all its lines)."""
+    lo, hi = (-SHAFT_SLIP, SHAFT_SLIP) if fam == "fr" else SLIP_WINDOW
+    n_top = max(1, min(n_eval, int(f_use // max(nominal, 1e-300))))
+    step = coarse * 0.5 * df / (max(n_top, 1) * nominal)
+    n = int(min(4001, max(3, math.ceil((hi - lo) / step) + 1)))
+    grid = np.unique(np.concatenate([np.linspace(lo, hi, n), [0.0]]))
+    best = None
+    for e in grid:
+        F = nominal * (1.0 + e)
+        slots = _comb_slots(fam, F, fq, f_use, df, n_eval)
+        sc, got = _fill(slots, pf, psnr, free)
+        # ties go to the smaller slip
+        key = (round(sc, 9), -abs(e))
+        if best is None or key > best[0]:
+            best = (key, e, F, slots, got, sc)
+    _, e, F, slots, got, sc = best
+    return e, F, slots, got, sc
+
+
+def _pattern(fam, comb, pf, psnr):
+    """clear / partial / none, from the comb's present scored lines (module RULES)."""
+    if fam == "BSF":
+        hs = {s[3] // 2 for (i, _) in comb.lines for s in [comb.slots[i]]
+              if s[4] == 0 and s[3] > 0 and s[3] % 2 == 0 and s[6]}
+    else:
+        hs = {comb.slots[i][3] for (i, _) in comb.lines
+              if comb.slots[i][4] == 0 and comb.slots[i][6]}
+    side = [i for (i, _) in comb.lines if comb.slots[i][4] != 0 and comb.slots[i][6]]
+    fundamental = 1 in hs
+    need = min(3, comb.n_eval)
+    needs_sb = fam in ("BPFI", "BSF")
+    if fundamental and len(hs) >= need and (side or not needs_sb):
+        return "clear", hs, side, fundamental
+    if (fundamental and (len(hs) >= 2 or side)) or len(hs) >= 3:
+        return "partial", hs, side, fundamental
+    return "none", hs, side, fundamental
+
+
+def _comb_amplitudes(f, A, fl, slots, f_use):
+    """SES amplitude (main-lobe power less the noise, :func:`line_amplitude`) at each of a
+    comb's slots in the band, each bin counted once: {label: amplitude}."""
+    amp, used = {}, set()
+    step = float(f[1] - f[0]) if f.size > 1 else 1.0
+    for c, t, label, k, s, w, scored in slots:
+        if c > f_use:
+            continue
+        sel = np.flatnonzero((f >= c - t) & (f <= c + t))
+        if sel.size == 0:
+            continue
+        kk = int(sel[np.argmax(A[sel])])
+        j = [i for i in range(max(kk - 2, 0), min(kk + 3, f.size)) if i not in used]
+        used.update(j)
+        amp[label] = (line_amplitude(f[j], A[j], f[j[0]] - step, f[j[-1]] + step, fl[j])
+                      if j else 0.0)
+    return amp
+
+
+def _ball_pass_ratio(x, fs, fq, F, A1):
+    """In-band power of the BPFO comb, A_SES(1xBPFO) / 4 (``A1``), over the power of the
+    record's raw lines at 1-5 x the fitted ball-pass frequency ``F``; inf when the record
+    has no ball-pass line."""
+    pc = A1 / 4.0
+    if pc <= 0.0:
+        return 0.0
+    fr_, Ar = amplitude_spectrum(x, fs)
+    flr = line_floor(Ar)
+    w = max(0.05 * fq["fr"], 1.5 * float(fr_[1] - fr_[0]))
+    pv = sum(0.5 * line_amplitude(fr_, Ar, k * F - w, k * F + w, flr) ** 2 for k in range(1, 6)
+             if k * F + w < fr_[-1])
+    return math.inf if pv <= 0.0 else float(pc / pv)
+
+
+def band_metrics(f, A, fq, combs, fmax):
+    """The fault-band metrics of a squared envelope spectrum, in the manner of MATLAB's
+    ``faultBandMetrics``: for each family's first harmonics (centred on the fitted comb,
+    width 0.1 fr as ``bearingFaultBands``), the peak amplitude and its frequency, the band
+    RMS and the band's share of the spectrum's power up to ``fmax``."""
+    rows = []
+    if f.size < 2:
+        return rows
+    step = float(f[1] - f[0])
+    enbw = 1.5                                  # hann, bins
+    P = A * A / 2.0 / enbw
+    keep = (f > 0) & (f <= fmax)
+    total = float(P[keep].sum())
+    half = max(0.05 * fq["fr"], step)
+    for fam in ("BPFO", "BPFI", "BSF", "FTF"):
+        c = combs[fam]
+        F = c.F if c.F > 0 else c.nominal
+        for k in range(1, c.n_eval + 1):
+            cen = k * F
+            if cen > fmax:
+                break
+            sel = np.flatnonzero((f >= cen - half) & (f <= cen + half))
+            if sel.size == 0:
+                continue
+            j = int(sel[np.argmax(A[sel])])
+            pb = float(P[sel].sum())
+            lab = f"{2 * k}xBSF" if fam == "BSF" else f"{k}x{fam}"
+            rows.append({"family": fam, "fault": _FAULT_OF[fam], "band": lab,
+                         "centre_hz": float(cen), "lo_hz": float(cen - half),
+                         "hi_hz": float(cen + half), "peak_hz": float(f[j]),
+                         "peak_amplitude": float(A[j]), "band_rms": math.sqrt(pb),
+                         "power_ratio": pb / total if total > 0 else 0.0})
+    return rows
+
+
+_FAMS = ("BPFO", "BPFI", "BSF", "FTF")
+
+
+def _hypotheses(f, A, fq, f_use, prom, floor_bins):
+    """Fit every comb to the significant lines, then take their lines in rank order: each
+    comb, refitted on the lines the combs ranked above it left, claims its lines if it still
+    has a pattern and is no alias.  Returns (peaks, combs, claim, rivals)."""
+    pk = significant_lines(f, A, prom, floor_bins=floor_bins)
+    order = np.argsort(pk["freq_hz"], kind="stable")
+    pf, psnr = pk["freq_hz"][order], pk["snr_db"][order]
+    pbin, pamp = pk["bin"][order], pk["amplitude"][order]
+    df = float(f[1] - f[0])
+    nominal = {"BPFO": fq["bpfo"], "BPFI": fq["bpfi"], "BSF": 2.0 * fq["bsf"], "FTF": fq["ftf"],
+               "fr": fq["fr"]}
+    combs, raw_sets = {}, {}
+    free = np.ones(pf.size, bool)
+    for fam in _FAMS + ("fr",):
+        n_max = _N_EVAL_CAGE if fam == "FTF" else (MAX_HARMONICS_FR if fam == "fr" else _N_EVAL)
+        n_eval = max(1, min(n_max, int(math.floor(f_use / nominal[fam]))))
+        c = _Comb(family=fam, nominal=nominal[fam], n_eval=n_eval)
+        e, F, slots, got, sc = _fit(fam, nominal[fam], fq, f_use, df, pf, psnr, free, n_eval)
+        if fam != "fr":
+            # the chance score of this comb on this spectrum: the same comb, with the same
+            # freedom, at fundamentals off every nominal value (NULL_RATIOS)
+            nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
+                          coarse=3.0)[4] for r in NULL_RATIOS]
+            c.null = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+        c.raw_score = max(0.0, sc - c.null) if got else 0.0
+        c.F, c.slip, c.slots, c.lines = F, e, slots, got
+        raw_sets[fam] = {j for _, j in got}
+        combs[fam] = c
+    # the fault combs by their score, then the shaft's lines (a tachometer's comb explains
+    # what no fault comb took; first, it would take 5 x BPFO = 17.9 fr on a 6205)
+    # the cage's lines are also those of every modulation a ball carries: it claims last
+    rank = sorted(_FAMS[:3], key=lambda k: -combs[k].raw_score) + ["FTF", "fr"]
+    claim = {}
+    for fam in rank:
+        c = combs[fam]
+        e, F, slots, got, sc = _fit(fam, c.nominal, fq, f_use, df, pf, psnr, free, c.n_eval)
+        c.F, c.slip, c.slots, c.lines = F, e, slots, got
+        c.score = max(0.0, sc - c.null) if got else 0.0
+        if fam == "fr":
+            c.accepted = bool(got)
+        else:
+            c.pattern, *_ = _pattern(fam, c, pf, psnr)
+            c.alias = bool(c.raw_score > 0 and c.score < ALIAS_KEEP * c.raw_score)
+            c.accepted = c.pattern != "none" and not c.alias and c.score > 0.0
+        if c.accepted:
+            for i, j in got:
+                free[j] = False
+                claim[j] = (fam, i)
+    # rivals: combs whose first fit shared lines with this one's
+    rivals = {k: [r for r in _FAMS if r != k and raw_sets[k] & raw_sets[r]] for k in _FAMS}
+    peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
+    return peaks, combs, claim, rivals, rank
+
+
+def _line_rows(peaks, combs, claim, faults):
+    """The significant lines, labelled after the verdict: a line of a fault found takes its
+    comb's label; a line of the shaft comb ``kxfr``; a line of a ball-pass comb that is no
+    fault ``kxVC`` (the varying compliance, N_b FTF, as the sweep names it); every other
+    line is labelled by its frequency alone (family None)."""
+    rows = []
+    for j in np.argsort(-peaks["amplitude"], kind="stable"):
+        fk = float(peaks["freq_hz"][j])
+        lab, fam, h, s = f"{fk:.1f} Hz", None, 0, 0
+        if j in claim:
+            cf, i = claim[j]
+            slot = combs[cf].slots[i]
+            if cf in faults:
+                lab, fam, h, s = slot[2], cf, slot[3], (slot[4] if abs(slot[4]) < 100 else slot[4] // 100)
+            elif cf == "fr":
+                lab, fam, h = slot[2], "fr", slot[3]
+            elif cf == "BPFO" and slot[4] == 0:
+                lab, fam, h = f"{slot[3]}xVC", "VC", slot[3]
+        rows.append({"label": lab, "family": fam, "harmonic": int(h), "sideband": int(s),
+                     "freq_hz": fk, "amplitude": float(peaks["amplitude"][j]),
+                     "snr_db": float(peaks["snr_db"][j])})
+    return rows
+
+
+def _evidence(fam, c, peaks, stats, bp, fq):
+    pf, psnr, pamp = peaks["freq_hz"], peaks["snr_db"], peaks["amplitude"]
+    pattern, hs, side, fundamental = _pattern(fam, c, pf, psnr)
+    if not c.accepted:
+        pattern = "none"
+    keep = lambda i, j: {"label": c.slots[i][2], "freq_hz": float(pf[j]),
+                         "amplitude": float(pamp[j]), "snr_db": float(psnr[j])}
+    harm = [keep(i, j) for i, j in sorted(c.lines, key=lambda q: c.slots[q[0]][0])
+            if c.slots[i][4] == 0]
+    sb = [keep(i, j) for i, j in sorted(c.lines, key=lambda q: c.slots[q[0]][0])
+          if c.slots[i][4] != 0]
+    m1, I, rho = stats
+    impulsive_comb = bool(rho <= RHO_MAX)
+    q = bp / max(1.0, rho) ** 2
+    above = bool(q >= IMPACT_RATIO_MIN) if fam == "BPFO" else True
+    ev = {"fault": _FAULT_OF[fam], "frequency_hz": float(fq[fam.lower()]),
+          "comb_fundamental_hz": float(c.F), "slip": float(c.slip), "n_eval": c.n_eval,
+          "harmonics": harm, "sidebands": sb, "n_harmonics": len(hs),
+          "fundamental": bool(fundamental), "score": float(c.score),
+          "raw_score": float(c.raw_score), "pattern": pattern,
+          "alias": bool(getattr(c, "alias", False)),
+          "modulation_depth": m1, "cyclic_content": I,
+          "rho": rho if math.isfinite(rho) else None, "impulsive_comb": impulsive_comb,
+          "fault_like": bool(pattern != "none" and impulsive_comb and above)}
+    if fam == "BPFO":
+        ev["ball_pass_ratio"] = bp if math.isfinite(bp) else None
+        ev["impact_ratio"] = q if math.isfinite(q) else None
+        ev["above_healthy"] = above
+    return ev
+
+
+def _verdict(ev, rivals, impulsive, kurt, thr):
+    """(fault, confidence, reason, faults): the verdict by the rule of :data:`RULES`."""
     ks = f"spectral kurtosis {kurt:.3g} {'>' if impulsive else '<='} {thr:.3g}"
+    patterned = [k for k in sorted(_FAMS, key=lambda k: -ev[k]["score"])
+                 if ev[k]["pattern"] != "none"]
     if not impulsive:
         odd = [k for k in patterned if k != "BPFO"]
         if odd:
             return "none", "not diagnosable", (
-                f"not impulsive ({ks}) although the {odd[0]} family shows a pattern")
+                f"not impulsive ({ks}) although the {odd[0]} comb shows a pattern"), []
         extra = (" (ball-pass lines without impulsiveness: the varying compliance of a "
                  "healthy bearing)" if "BPFO" in patterned else "")
-        return "none", "clear", f"not impulsive ({ks}){extra}"
+        return "none", "clear", f"not impulsive ({ks}){extra}", []
+    cands = [k for k in patterned if ev[k]["fault_like"]]
     if not cands:
         if patterned == ["BPFO"]:
             return "none", "clear", (
-                f"impulsive ({ks}), but the BPFO comb is " + _why_not(ev["BPFO"]))
+                f"impulsive ({ks}), but the BPFO comb is " + _why_not(ev["BPFO"])), []
         if patterned:
             return "none", "not diagnosable", (
-                f"impulsive ({ks}); the {patterned[0]} comb is " + _why_not(ev[patterned[0]]))
-        return "none", "not diagnosable", f"impulsive ({ks}) but no fault family's pattern"
-    top = cands[0]
-    s0 = ev[top]["score"]
-    others = [ev[k]["score"] for k in competing if k != top]
-    s1 = max(others) if others else 0.0
-    if s1 > 0 and s0 < 1.5 * s1:
-        second = next(k for k in competing if k != top and ev[k]["score"] == s1)
-        return "none", "not diagnosable", (
-            f"impulsive ({ks}); {top} and {second} families score alike "
-            f"({s0:.0f} and {s1:.0f})")
-    conf = "clear" if ev[top]["pattern"] == "clear" and (s1 == 0 or s0 >= 2.0 * s1) else "partial"
-    e = ev[top]
-    return _FAULT_OF[top], conf, (
-        f"impulsive ({ks}); {e['n_harmonics']} of the first {e['n_eval']} {top} harmonics"
-        + (f" and {len(e['sidebands'])} sideband(s)" if e["sidebands"] else "")
-        + f", score {s0:.0f} against {s1:.0f}; modulation depth {e['modulation_depth']:.2f}")
+                f"impulsive ({ks}); the {patterned[0]} comb is " + _why_not(ev[patterned[0]])), []
+        return "none", "not diagnosable", f"impulsive ({ks}) but no fault family's comb", []
+    faults = []
+    for k in cands:
+        e = ev[k]
+        # its rivals: the combs that wanted the same lines and are not found on their own
+        riv = [r for r in rivals[k] if r not in patterned]
+        r = max(riv, key=lambda q: ev[q]["raw_score"]) if riv else None
+        s0, s1 = e["raw_score"], (ev[r]["raw_score"] if r else 0.0)
+        if s1 > 0 and s0 < PARTIAL_RATIO * s1:
+            conf = "not diagnosable"
+            why = (f"its comb and the {r} comb share lines and score alike "
+                   f"({s0:.0f} and {s1:.0f})")
+        else:
+            conf = "clear" if e["pattern"] == "clear" and s0 >= CLEAR_RATIO * s1 else "partial"
+            why = (f"{e['n_harmonics']} of the first {e['n_eval']} harmonics"
+                   + (f" and {len(e['sidebands'])} sideband(s)" if e["sidebands"] else "")
+                   + f" (slip {100 * e['slip']:+.2f} %), score {e['score']:.0f}"
+                   + (f" against {s1:.0f} for the {r} comb on the same lines" if r else "")
+                   + f"; modulation depth {e['modulation_depth']:.2f}")
+        faults.append({"fault": _FAULT_OF[k], "family": k, "confidence": conf,
+                       "score": e["score"], "fundamental_hz": e["comb_fundamental_hz"],
+                       "slip": e["slip"], "rival": r, "reason": why})
+    found = [x for x in faults if x["confidence"] != "not diagnosable"]
+    if not found:
+        x = faults[0]
+        return "none", "not diagnosable", f"impulsive ({ks}); {x['family']}: {x['reason']}", []
+    rank = {"clear": 0, "partial": 1}
+    found.sort(key=lambda x: (rank[x["confidence"]], -x["score"]))
+    top = found[0]
+    more = (f"; also {', '.join(x['fault'] + ' (' + x['confidence'] + ')' for x in found[1:])}"
+            if len(found) > 1 else "")
+    return top["fault"], top["confidence"], (
+        f"impulsive ({ks}); {top['family']}: {top['reason']}{more}"), found
 
 
 def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fmax=None,
@@ -739,18 +1053,45 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     f, A = f[keep], A[keep]
     bands = spectrum_bands(fq, fmax)
     prom = _check_prominence(prominence_db)
-    lines = peak_table(f, A, bands, prom, floor_bins=floor_bins)
     # the envelope of a band of width B holds modulations up to B only
     f_use = min(fmax, band[1] - band[0])
+    df = float(f[1] - f[0]) if f.size > 1 else math.inf
+    lowest = min(fq["ftf"], fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"])
+    if f.size < 16 or lowest < 2.0 * df or f_use < 2.0 * lowest:
+        # the record cannot resolve the fault frequencies (too short, too slow, or sampled
+        # far faster than the fault rates need): no comb can be fitted
+        ev = {fam: _empty_evidence(fam, fq) for fam in _FAMS}
+        return Diagnosis(
+            fault="none", confidence="not diagnosable",
+            reason=(f"the squared envelope spectrum cannot resolve the fault frequencies: "
+                    f"{f.size} bins of {df:.3g} Hz up to {fmax:.3g} Hz, lowest fault "
+                    f"frequency {lowest:.3g} Hz (a longer record, or a lower rate, is needed)"),
+            evidence=ev, impulsive=impulsive, kurtosis=float(kurt),
+            kurtosis_threshold=float(thr), band=(float(band[0]), float(band[1])),
+            band_source=source, prewhitened=bool(prewhiten), lines=[], f=f, A=A,
+            kurtogram=kg, freqs=fq, prominence_db=prom, bands=bands)
+    peaks, combs, claim, rivals, _ = _hypotheses(f, A, fq, f_use, prom, floor_bins)
     K_e, _, E0 = _band_stats(y, fs, band)
-    comb = _comb_stats(f, A, E0, K_e, bands, f_use)
-    # the healthy expectation is read on the record as recorded (pre-whitening levels the
-    # ball-pass lines with everything else)
-    bp = _ball_pass_ratio(x, fs, fq, band, bands)
-    ev = _family_evidence(lines, fq, f_use, comb, bp)
-    fault, conf, reason = _verdict(ev, impulsive, kurt, thr)
+    fl = line_floor(A)
+    ev = {}
+    for fam in _FAMS:
+        c = combs[fam]
+        amp = _comb_amplitudes(f, A, fl, c.slots, f_use)
+        I = sum(0.5 * (a / E0) ** 2 for a in amp.values()) if E0 > 0 else 0.0
+        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
+        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
+        rho = I / K_e if K_e > 0 else (0.0 if I == 0.0 else math.inf)
+        # the healthy expectation is read on the record as recorded (pre-whitening levels
+        # the ball-pass lines with everything else)
+        bp = (_ball_pass_ratio(x, fs, fq, c.F, amp.get("1xBPFO", 0.0))
+              if fam == "BPFO" else 0.0)
+        ev[fam] = _evidence(fam, c, peaks, (float(m1), float(I), float(rho)), bp, fq)
+    fault, conf, reason, faults = _verdict(ev, rivals, impulsive, kurt, thr)
+    lines = _line_rows(peaks, combs, claim, {x["family"] for x in faults})
+    metrics = band_metrics(f, A, fq, combs, f_use)
     return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev,
                      impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
                      band=(float(band[0]), float(band[1])), band_source=source,
                      prewhitened=bool(prewhiten), lines=lines, f=f, A=A, kurtogram=kg,
+                     faults=faults, band_metrics=metrics,
                      freqs=fq, prominence_db=prom, bands=bands)

@@ -44,6 +44,7 @@ __all__ = [
     "FAULT_NAMES",
     "ENVELOPE_LO_CAP_HZ",
     "DEFAULT_PROMINENCE_DB",
+    "significant_lines",
     "DEFAULT_FLOOR_BINS",
     "MAX_HARMONICS",
     "decimate_to",
@@ -890,6 +891,83 @@ def _check_prominence(prominence_db) -> float:
     return p
 
 
+def _significant(f, A, prom, floor_bins=None, window="hann"):
+    """Steps 1 and 2 of :func:`peak_table`: the bins of the significant lines (strongest
+    first), their interpolated frequencies, and the spectrum and its floor in dB."""
+    step = float(np.median(np.diff(f)))
+    floor = line_floor(A, floor_bins)
+    tiny = max(float(np.max(np.abs(A))), 1e-300) * 1e-15     # a noise-free spectrum's floor
+    floor = np.maximum(floor, tiny)
+    with np.errstate(divide="ignore"):
+        A_db = 20.0 * np.log10(np.maximum(A, tiny * 1e-3))
+    floor_db = 20.0 * np.log10(floor)
+    idx, _ = _sig.find_peaks(A_db, height=floor_db + prom)
+    if idx.size == 0:
+        return [], [], A_db, floor_db
+    idx = idx[np.argsort(-A[idx], kind="stable")]
+    # 2. leakage of stronger lines
+    kept = []
+    for k in idx:
+        if kept:
+            q = np.asarray(kept)
+            leak = A[q] * _leak(window, np.abs(f[k] - f[q]) / step)
+            if np.any(A[k] <= 2.0 * leak):
+                continue
+        kept.append(int(k))
+    # the line's frequency between bins: a parabola through the dB values of the peak bin and
+    # its neighbours (a few % of a bin for the hann window), never more than half a bin off
+    fint = []
+    for k in kept:
+        if 0 < k < f.size - 1:
+            y0, y1, y2 = A_db[k - 1], A_db[k], A_db[k + 1]
+            den = y0 - 2.0 * y1 + y2
+            d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+            fint.append(float(f[k] + np.clip(d, -0.5, 0.5) * step))
+        else:
+            fint.append(float(f[k]))
+    return kept, fint, A_db, floor_db
+
+
+def significant_lines(f, A, prominence_db=None, *, floor_bins=None, window="hann"):
+    """The significant lines of a spectrum, unlabelled: the finding and leakage steps of
+    :func:`peak_table`.
+
+    Parameters
+    ----------
+    f, A : array_like
+        Evenly spaced frequencies (Hz) and the amplitude spectrum on them.
+    prominence_db : float, optional
+        Significance over the local median floor (default :data:`DEFAULT_PROMINENCE_DB`).
+    floor_bins : int, optional, keyword-only
+    window : str, tuple or array_like, optional, keyword-only
+
+    Returns
+    -------
+    dict of ndarray
+        ``bin``, ``freq_hz`` (interpolated), ``amplitude`` (the peak bin's) and ``snr_db``,
+        strongest first.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f = np.arange(0.0, 200.0, 1.0)
+    >>> A = np.full_like(f, 0.01); A[100] = 3.0
+    >>> significant_lines(f, A)["freq_hz"].tolist()
+    [100.0]
+    """
+    f = np.asarray(f, dtype=np.float64)
+    A = np.asarray(A, dtype=np.float64)
+    prom = _check_prominence(prominence_db)
+    if f.size < 3:
+        kept, fint, A_db, floor_db = [], [], np.zeros(f.size), np.zeros(f.size)
+    else:
+        kept, fint, A_db, floor_db = _significant(f, A, prom, floor_bins, window)
+    k = np.asarray(kept, dtype=np.int64)
+    return {"bin": k, "freq_hz": np.asarray(fint, dtype=np.float64),
+            "amplitude": A[k] if k.size else np.zeros(0),
+            "snr_db": (A_db[k] - floor_db[k]) if k.size else np.zeros(0)}
+
+
 def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann", min_rel=0.0):
     """The significant lines of a spectrum, each labelled with the band it belongs to.
 
@@ -967,27 +1045,9 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     if not 0.0 <= min_rel <= 1.0:
         raise ValueError(f"min_rel must be in [0, 1]; got {min_rel}")
     step = float(np.median(df))
-
-    floor = line_floor(A, floor_bins)
-    tiny = max(float(np.max(np.abs(A))), 1e-300) * 1e-15     # a noise-free spectrum's floor
-    floor = np.maximum(floor, tiny)
-    with np.errstate(divide="ignore"):
-        A_db = 20.0 * np.log10(np.maximum(A, tiny * 1e-3))
-    floor_db = 20.0 * np.log10(floor)
-    idx, _ = _sig.find_peaks(A_db, height=floor_db + prom)
-    if idx.size == 0:
+    kept, fint_all, A_db, floor_db = _significant(f, A, prom, floor_bins, window)
+    if not kept:
         return []
-    idx = idx[np.argsort(-A[idx], kind="stable")]
-
-    # 2. leakage of stronger lines
-    kept = []
-    for k in idx:
-        if kept:
-            q = np.asarray(kept)
-            leak = A[q] * _leak(window, np.abs(f[k] - f[q]) / step)
-            if np.any(A[k] <= 2.0 * leak):
-                continue
-        kept.append(int(k))
 
     # 3. labels
     parsed = []
@@ -1000,17 +1060,7 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         parsed.append((label, c, lo - 0.1 * step, hi + 0.1 * step, fam, h, s))
     if not parsed:
         return []
-    # the line's frequency between bins: a parabola through the dB values of the peak bin and
-    # its neighbours (a few % of a bin for the hann window), never more than half a bin off
-    fint = {}
-    for k in kept:
-        if 0 < k < f.size - 1:
-            y0, y1, y2 = A_db[k - 1], A_db[k], A_db[k + 1]
-            den = y0 - 2.0 * y1 + y2
-            d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
-            fint[k] = float(f[k] + np.clip(d, -0.5, 0.5) * step)
-        else:
-            fint[k] = float(f[k])
+    fint = dict(zip(kept, fint_all))
     centres = np.array([p[1] for p in parsed])
     los = np.array([p[2] for p in parsed])
     his = np.array([p[3] for p in parsed])
