@@ -850,6 +850,13 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
         c.score = max(0.0, sc - c.null) if got else 0.0
         if fam == "fr":
             c.accepted = bool(got)
+        elif fam == "FTF" and any(
+                combs[o].accepted and any("FTF" in combs[o].slots[i][2] for i, _ in combs[o].lines)
+                for o in _FAMS[:3]):
+            # a comb found above carries the cage's modulation (+- FTF): the FTF lines are
+            # that modulation, demodulated, not a cage fault
+            c.pattern, *_ = _pattern(fam, c, pf, psnr)
+            c.alias, c.accepted = True, False
         else:
             c.pattern, *_ = _pattern(fam, c, pf, psnr)
             c.alias = bool(c.raw_score > 0 and c.score < ALIAS_KEEP * c.raw_score)
