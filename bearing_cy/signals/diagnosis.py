@@ -903,9 +903,9 @@ def _evidence(fam, c, peaks, stats, bp, fq):
     keep = lambda i, j: {"label": c.slots[i][2], "freq_hz": float(pf[j]),
                          "amplitude": float(pamp[j]), "snr_db": float(psnr[j])}
     harm = [keep(i, j) for i, j in sorted(c.lines, key=lambda q: c.slots[q[0]][0])
-            if c.slots[i][4] == 0]
+            if c.slots[i][4] == 0 and c.slots[i][3] > 0]
     sb = [keep(i, j) for i, j in sorted(c.lines, key=lambda q: c.slots[q[0]][0])
-          if c.slots[i][4] != 0]
+          if c.slots[i][4] != 0 or c.slots[i][3] == 0]
     m1, I, rho = stats
     impulsive_comb = bool(rho <= RHO_MAX)
     q = bp / max(1.0, rho) ** 2
