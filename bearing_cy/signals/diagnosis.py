@@ -552,6 +552,9 @@ def _why_not(e):
 #: lag the kinematic speed by a few tenths of a per cent to a few per cent (slip), and a
 #: tachometer reads the speed to a fraction of a per cent; -3 % ... +1 % (issue 21).
 SLIP_WINDOW = (-0.03, 0.01)
+#: The inner race turns with the shaft: when the balls slip by s, it meets them s x BPFO more
+#: often, so its comb moves up (+1.3 % at 2 % slip on a 6205): its window is -1 % ... +2 %.
+SLIP_WINDOW_INNER = (-0.01, 0.02)
 #: A harmonic's tolerance grows with its order ``k``: ``TOL_BINS`` bins plus
 #: ``HARMONIC_TOL * k * F`` (the speed wanders during the record and the impacts jitter, so a
 #: comb fitted with one slip still scatters by a few tenths of a per cent per line).
@@ -701,7 +704,8 @@ def _fill(slots, pf, psnr, free):
 
 def _fit(fam, nominal, fq, f_use, df, pf, psnr, free, n_eval, coarse=1.0):
     """The comb of ``fam`` that scores most over the slip window (one slip for all its lines)."""
-    lo, hi = (-SHAFT_SLIP, SHAFT_SLIP) if fam == "fr" else SLIP_WINDOW
+    lo, hi = ((-SHAFT_SLIP, SHAFT_SLIP) if fam == "fr" else
+              SLIP_WINDOW_INNER if fam == "BPFI" else SLIP_WINDOW)
     n_top = max(1, min(n_eval, int(f_use // max(nominal, 1e-300))))
     step = coarse * 0.5 * df / (max(n_top, 1) * nominal)
     n = int(min(4001, max(3, math.ceil((hi - lo) / step) + 1)))

@@ -25,14 +25,21 @@ ZETA = 0.05          # its damping ratio
 GEAR_HZ = 27 * FR    # a 27-tooth gear on the shaft: mesh 808.65 Hz (and its 2nd harmonic)
 
 
-def impulse_train(fault, duration=1.0, fs=FS, jitter=0.015, seed=0, f_res=F_RES, zeta=ZETA):
+def impulse_train(fault, duration=1.0, fs=FS, jitter=0.015, seed=0, f_res=F_RES, zeta=ZETA,
+                  slip=0.0):
     """The noise-free bearing signal of a ``fault`` in outer, inner, ball, cage (unit peak
-    impacts before modulation)."""
+    impacts before modulation); ``slip``: the rolling elements lag by this fraction (the
+    fault rate and the cage's modulation below nominal)."""
     rng = np.random.default_rng(seed)
     n = int(round(duration * fs))
     t = np.arange(n) / fs
     rate = {"outer": FREQS["bpfo"], "inner": FREQS["bpfi"], "ball": 2 * FREQS["bsf"],
             "cage": FREQS["ftf"]}[fault]
+    if fault != "inner":
+        rate *= 1.0 - slip               # the cage (and the balls) lag; the inner race turns
+    else:                                # with the shaft: it passes the slipping balls faster
+        rate = (FREQS["bpfi"] + slip * FREQS["bpfo"])
+    ftf = FREQS["ftf"] * (1.0 - slip)
     T = 1.0 / rate
     tk = np.arange(0.0, duration, T)
     tk = tk + rng.normal(0.0, jitter * T, tk.size)
@@ -40,7 +47,7 @@ def impulse_train(fault, duration=1.0, fs=FS, jitter=0.015, seed=0, f_res=F_RES,
     if fault == "inner":            # the defect turns through the load zone once a revolution
         amp = 1.0 + 0.8 * np.cos(2 * np.pi * FREQS["fr"] * tk)
     elif fault == "ball":           # the ball goes round with the cage; its two races alternate
-        amp = (1.0 + 0.8 * np.cos(2 * np.pi * FREQS["ftf"] * tk)) * np.where(
+        amp = (1.0 + 0.8 * np.cos(2 * np.pi * ftf * tk)) * np.where(
             np.arange(tk.size) % 2 == 0, 1.0, 0.6)
     sigma = zeta * 2 * np.pi * f_res
     wd = 2 * np.pi * f_res * math.sqrt(1 - zeta ** 2)
@@ -56,14 +63,15 @@ def impulse_train(fault, duration=1.0, fs=FS, jitter=0.015, seed=0, f_res=F_RES,
 
 
 def record(fault, snr_db, duration=1.0, fs=FS, seed=0, gear_db=None, jitter=0.015,
-           ballpass_db=None):
+           ballpass_db=None, slip=0.0):
     """``impulse_train`` plus white Gaussian noise at ``snr_db``; ``gear_db``: a gear-mesh tone
     (and its 2nd harmonic at half the amplitude) whose power is ``gear_db`` above the bearing
     signal's; ``ballpass_db``: a healthy bearing's varying-compliance vibration, the lines at
     1 - 5 x BPFO (amplitudes 1 / k), ``ballpass_db`` above the bearing signal's power.
     ``fault="none"``: the masks alone, at the power an outer-race signal would have."""
     rng = np.random.default_rng(10_000 + seed)
-    x = impulse_train("outer" if fault == "none" else fault, duration, fs, jitter, seed)
+    x = impulse_train("outer" if fault == "none" else fault, duration, fs, jitter, seed,
+                      slip=slip)
     p = float(np.mean(x ** 2))
     if fault == "none":
         x = np.zeros_like(x)
