@@ -600,6 +600,7 @@ class _Comb:
     n_eval: int = 5
     slots: list = field(default_factory=list)     # (centre, tol, label, k, s, weight, scored)
     pattern: str = "none"
+    raw_pattern: str = "none"
     null: float = 0.0
     alias: bool = False
     accepted: bool = False
@@ -623,7 +624,7 @@ def _comb_slots(fam, F, fq, f_use, df, n_eval):
         # modulation are supporting lines
         bsf, ftf = F / 2.0, fq["ftf"] * scale
         if ftf <= f_use:                  # the cage's modulation of the ball's impacts
-            out.append((ftf, tol(ftf), "1xFTF", 0, 0, 0.5, True))
+            out.append((ftf, tol(ftf), "1xFTF", 0, 0, 0.0, True))
         for m in range(1, 2 * _N_CLAIM + 1):
             c = m * bsf
             if c > f_use:
@@ -631,7 +632,7 @@ def _comb_slots(fam, F, fq, f_use, df, n_eval):
             k = m // 2
             even = m % 2 == 0
             scored = even and k <= n_eval
-            out.append((c, tol(c), f"{m}xBSF", m, 0, 1.0 if even else 0.5, scored or
+            out.append((c, tol(c), f"{m}xBSF", m, 0, 1.0 if even else 0.0, scored or
                         (m <= 2 * n_eval)))
             if even:
                 for sgn in (-1, 1):
@@ -839,6 +840,9 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
                           coarse=3.0)[4] for r in NULL_RATIOS]
             c.null = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
         c.raw_score = max(0.0, sc - c.null) if got else 0.0
+        if fam != "fr":
+            c.lines, c.slots = got, slots
+            c.raw_pattern = _pattern(fam, c, pf, psnr)[0]
         c.F, c.slip, c.slots, c.lines = F, e, slots, got
         raw_sets[fam] = {j for _, j in got}
         combs[fam] = c
@@ -918,7 +922,7 @@ def _evidence(fam, c, peaks, stats, bp, fq):
           "comb_fundamental_hz": float(c.F), "slip": float(c.slip), "n_eval": c.n_eval,
           "harmonics": harm, "sidebands": sb, "n_harmonics": len(hs),
           "fundamental": bool(fundamental), "score": float(c.score),
-          "raw_score": float(c.raw_score), "pattern": pattern,
+          "raw_score": float(c.raw_score), "pattern": pattern, "raw_pattern": c.raw_pattern,
           "alias": bool(getattr(c, "alias", False)),
           "modulation_depth": m1, "cyclic_content": I,
           "rho": rho if math.isfinite(rho) else None, "impulsive_comb": impulsive_comb,
@@ -959,7 +963,7 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
         riv = [r for r in rivals[k] if r not in patterned]
         r = max(riv, key=lambda q: ev[q]["raw_score"]) if riv else None
         s0, s1 = e["raw_score"], (ev[r]["raw_score"] if r else 0.0)
-        if s1 > 0 and s0 < PARTIAL_RATIO * s1:
+        if s1 > 0 and s0 < PARTIAL_RATIO * s1 and ev[r].get("raw_pattern") == "clear":
             conf = "not diagnosable"
             why = (f"its comb and the {r} comb share lines and score alike "
                    f"({s0:.0f} and {s1:.0f})")
