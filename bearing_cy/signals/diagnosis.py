@@ -849,12 +849,17 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
     # the fault combs by their score, then the shaft's lines (a tachometer's comb explains
     # what no fault comb took; first, it would take 5 x BPFO = 17.9 fr on a 6205)
     # the cage's lines are also those of every modulation a ball carries: it claims last
-    rank = sorted(_FAMS[:3], key=lambda k: -combs[k].raw_score) + ["FTF", "fr"]
+    rank = sorted(_FAMS, key=lambda k: -combs[k].raw_score) + ["fr"]
     claim = {}
     for fam in rank:
         c = combs[fam]
         e, F, slots, got, sc = _fit(fam, c.nominal, fq, f_use, df, pf, psnr, free, c.n_eval)
         c.F, c.slip, c.slots, c.lines = F, e, slots, got
+        if fam != "fr" and not free.all():
+            # the chance score on the lines left to it
+            nulls = [_fit(fam, c.nominal * r, fq, f_use, df, pf, psnr, free, c.n_eval,
+                          coarse=3.0)[4] for r in NULL_RATIOS]
+            c.null = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
         c.score = max(0.0, sc - c.null) if got else 0.0
         if fam == "fr":
             c.accepted = bool(got)
