@@ -570,8 +570,9 @@ SHAFT_TOL = 0.001
 LINE_PENALTY_DB = 6.0
 #: ... and the comb's freedom as a whole (its slip, its tolerances, its sidebands) is priced by
 #: the spectrum itself: the same comb fitted at fundamentals off every nominal value, 0.75 -
-#: 0.93 and 1.07 - 1.3 x nominal, scores by chance; the NULL_QUANTILE of those scores is taken
-#: off (a dense spectrum of many lines fits any comb a little).
+#: 0.93 and 1.07 - 1.3 x nominal, scores by chance (a dense spectrum of many lines fits any
+#: comb a little).  Their median is taken off the comb's score; a comb is significant when it
+#: scores above the NULL_QUANTILE of them (better than all but the best tenth).
 NULL_RATIOS = tuple(np.r_[np.linspace(0.75, 0.93, 12), np.linspace(1.07, 1.3, 12)])
 NULL_QUANTILE = 0.9
 #: A comb that keeps less than this share of its score once the lines of the combs ranked above
@@ -602,6 +603,10 @@ class _Comb:
     pattern: str = "none"
     raw_pattern: str = "none"
     null: float = 0.0
+    null0: float = 0.0
+    bar: float = 0.0
+    significant: bool = False
+    raw_significant: bool = False
     alias: bool = False
     accepted: bool = False
 
@@ -838,7 +843,10 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             # freedom, at fundamentals off every nominal value (NULL_RATIOS)
             nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
                           coarse=3.0)[4] for r in NULL_RATIOS]
-            c.null = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+            c.null = float(np.median(nulls)) if nulls else 0.0
+            c.null0 = c.null
+            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+            c.raw_significant = bool(got) and sc > c.bar
         c.raw_score = max(0.0, sc - c.null) if got else 0.0
         if fam != "fr":
             c.lines, c.slots = got, slots
@@ -859,7 +867,9 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             # the chance score on the lines left to it
             nulls = [_fit(fam, c.nominal * r, fq, f_use, df, pf, psnr, free, c.n_eval,
                           coarse=3.0)[4] for r in NULL_RATIOS]
-            c.null = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+            c.null = float(np.median(nulls)) if nulls else 0.0
+            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+        c.significant = bool(got) and sc > c.bar
         c.score = max(0.0, sc - c.null) if got else 0.0
         if fam == "fr":
             c.accepted = bool(got)
@@ -873,13 +883,27 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
         else:
             c.pattern, *_ = _pattern(fam, c, pf, psnr)
             c.alias = bool(c.raw_score > 0 and c.score < ALIAS_KEEP * c.raw_score)
-            c.accepted = c.pattern != "none" and not c.alias and c.score > 0.0
+            c.accepted = (c.pattern != "none" and not c.alias and c.score > 0.0
+                          and c.significant)
         if c.accepted:
             for i, j in got:
                 free[j] = False
                 claim[j] = (fam, i)
-    # rivals: combs whose first fit shared lines with this one's
-    rivals = {k: [r for r in _FAMS if r != k and raw_sets[k] & raw_sets[r]] for k in _FAMS}
+    # rivals: the combs whose lines this one needs: refitted without a comb's lines (as it
+    # first fitted them), it keeps less than ALIAS_KEEP of its score
+    rivals = {k: [] for k in _FAMS}
+    for k in _FAMS:
+        ck = combs[k]
+        if ck.raw_score <= 0:
+            continue
+        for r in _FAMS:
+            if r == k or not (raw_sets[k] & raw_sets[r]):
+                continue
+            fr_ = np.ones(pf.size, bool)
+            fr_[list(raw_sets[r])] = False
+            sc = _fit(k, ck.nominal, fq, f_use, df, pf, psnr, fr_, ck.n_eval)[4]
+            if sc - ck.null0 < ALIAS_KEEP * ck.raw_score:
+                rivals[k].append(r)
     peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
     return peaks, combs, claim, rivals, rank
 
@@ -968,7 +992,7 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
         riv = [r for r in rivals[k] if r not in patterned]
         r = max(riv, key=lambda q: ev[q]["raw_score"]) if riv else None
         s0, s1 = e["raw_score"], (ev[r]["raw_score"] if r else 0.0)
-        if s1 > 0 and s0 < PARTIAL_RATIO * s1 and ev[r].get("raw_pattern") == "clear":
+        if s1 > 0 and s0 < PARTIAL_RATIO * s1:
             conf = "not diagnosable"
             why = (f"its comb and the {r} comb share lines and score alike "
                    f"({s0:.0f} and {s1:.0f})")

@@ -99,8 +99,7 @@ def test_the_margin_between_two_rivals():
     for s1, want in ((100.0 / 1.49, "not diagnosable"), (100.0 / 1.51, "partial"),
                      (100.0 / 2.01, "clear")):
         ev["BPFO"] = dict(base, score=100.0, raw_score=100.0)
-        ev["BSF"] = {"score": 0.0, "raw_score": s1, "pattern": "none", "fault_like": False,
-                     "raw_pattern": "clear"}
+        ev["BSF"] = {"score": 0.0, "raw_score": s1, "pattern": "none", "fault_like": False}
         fault, conf, _, faults = diagnosis._verdict(ev, rivals, True, 1.0, 0.1)
         assert conf == want and (fault == "outer") == (want != "not diagnosable")
 
