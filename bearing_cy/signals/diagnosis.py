@@ -583,6 +583,8 @@ ALIAS_KEEP = 0.5
 #: PARTIAL_RATIO x; within PARTIAL_RATIO of each other two rivals are not told apart.
 CLEAR_RATIO = 2.0
 PARTIAL_RATIO = 1.5
+#: A second fault is called when its comb scores at least this share of the first's.
+SECONDARY_SHARE = 0.35
 #: Highest harmonic a comb claims lines for (labels), beyond the ones it is judged on.
 _N_CLAIM = 12
 
@@ -1007,6 +1009,10 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
                        "score": e["score"], "fundamental_hz": e["comb_fundamental_hz"],
                        "slip": e["slip"], "rival": r, "reason": why})
     found = [x for x in faults if x["confidence"] != "not diagnosable"]
+    # a second fault explains a fair share of what the first does, or it is not called
+    if found:
+        s_top = max(x["score"] for x in found)
+        found = [x for x in found if x["score"] >= SECONDARY_SHARE * s_top]
     if not found:
         x = faults[0]
         return "none", "not diagnosable", f"impulsive ({ks}); {x['family']}: {x['reason']}", []
