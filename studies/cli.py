@@ -350,6 +350,7 @@ def _simulate(a, s):
             bar.stage(f"writing {os.path.basename(a.record)}")
             r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
                            seed=0)
+            _write_record_context(a, r)
             bar.step(n=record)
         for name, share, write in outputs:
             bar.stage(f"writing {name}")
@@ -466,9 +467,42 @@ def claimed_outputs(a):
             lock.release()
 
 
+def _write_record_context(a, r):
+    """What the record is of, in the record (.npz, .mat): the bearing (preset name and
+    geometry), the speed, the scenario and the sensor, for ``analyze`` to read back."""
+    from bearing_cy.signals.readers import write_context
+    sc = r.scenario
+    units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
+    write_context(a.record, {
+        "written_by": "bearing-cy simulate --record",
+        "bearing": {"name": sc.bearing.name, "geometry": sc.bearing.to_dict()},
+        "rpm": float(rpm_of(sc.speed)),
+        "scenario": sc.to_dict(),
+        "sensor": {"quantity": a.record_quantity, "unit": units[a.record_quantity],
+                   "fs_hz": float(a.record_fs), "noise_rms": float(a.record_noise),
+                   "location": "housing, X, through the instrument's anti-alias filter"}})
+
+
+def _analyze_bearing(a, sig):
+    """(Bearing, source): the command line's preset, else the record's own bearing, else the
+    CWRU drive end's skf6205."""
+    from bearing_cy.geometry import Bearing, preset
+    if a.bearing is not None:
+        return preset(a.bearing), "command line"
+    ctx = (sig.context or {}).get("bearing") or {}
+    geo = ctx.get("geometry")
+    if isinstance(geo, dict):
+        try:
+            return Bearing(**geo), "file"
+        except (TypeError, ValueError):
+            pass
+    if ctx.get("name"):
+        return preset(str(ctx["name"])), "file"
+    return preset("skf6205"), "default (skf6205, the CWRU drive end)"
+
+
 def _analyze(a):
     from bearing_cy.signals.diagnosis import diagnose
-    from bearing_cy.geometry import preset
     from bearing_cy.signals.readers import load_signal
     from bearing_cy.units import RPM
     check_analyze_args(a)
@@ -480,11 +514,25 @@ def _analyze(a):
     rpm = a.rpm if a.rpm is not None else sig.rpm
     if rpm is None:
         raise ValueError("--rpm (rpm): the file does not say the shaft speed; give --rpm")
-    b = preset(a.bearing)
+    b, b_src = _analyze_bearing(a, sig)
+    sensor = (sig.context or {}).get("sensor") or {}
+    unit = a.unit if a.unit is not None else sensor.get("unit", "signal units")
+    inputs = {
+        "fs": {"value": sig.fs, "unit": "Hz", "source": "command line" if a.fs is not None
+               else "file"},
+        "rpm": {"value": rpm, "unit": "rpm", "source": "command line" if a.rpm is not None
+                else "file"},
+        "bearing": {"value": b.name, "source": b_src},
+        "unit": {"value": unit, "source": "command line" if a.unit is not None else
+                 ("file" if "unit" in sensor else "default")},
+    }
+    if sig.context:
+        for k in ("scenario", "sensor"):
+            if k in sig.context:
+                inputs[k] = {"value": sig.context[k], "source": "file"}
     freqs = b.frequencies(rpm * RPM)
     d = diagnose(sig.x, sig.fs, freqs, band=tuple(a.band_hz) if a.band_hz else None,
                  prewhiten=a.prewhiten, prominence_db=a.prominence_db)
-    unit = a.unit
     if a.png:
         from viz.figures import diagnosis_png
         diagnosis_png(d, a.png, unit=unit,
@@ -492,12 +540,16 @@ def _analyze(a):
                             f", {sig.fs:g} Hz, {len(sig.x)} samples - {b.name}, {rpm:g} rpm")
     if a.json:
         print(json.dumps({"file": a.file, "var": sig.var, "fs": sig.fs, "rpm": rpm,
-                          "bearing": b.name, "frequencies": freqs,
+                          "bearing": b.name, "inputs": inputs, "frequencies": freqs,
                           "diagnosis": d.to_dict(), "band_hz": list(d.band),
+                          "band_metrics": d.band_metrics,
                           "peaks": d.lines[:a.top]}, indent=2, default=float))
         return 0
     print(d.summary())
     print(f"{a.file}: {len(sig.x)} samples at {sig.fs:g} Hz, {rpm:g} rpm, bearing {b.name}")
+    print("  inputs: " + "; ".join(f"{k} {v['value']}{' ' + v['unit'] if 'unit' in v else ''}"
+                                   f" ({v['source']})" for k, v in inputs.items()
+                                   if k in ("fs", "rpm", "bearing", "unit")))
     print(f"  FTF {freqs['ftf']:.2f}  BPFO {freqs['bpfo']:.2f}  BPFI {freqs['bpfi']:.2f}  "
           f"BSF {freqs['bsf']:.2f} Hz")
     print(f"  significant lines of the squared envelope spectrum (>= {d.prominence_db:g} dB "
@@ -508,6 +560,14 @@ def _analyze(a):
         print(f"  {'label':<16} {'freq, Hz':>9} {'SNR, dB':>8}  amplitude 0-pk ({unit})^2")
     for p in d.lines[:a.top]:
         print(f"  {p['label']:<16} {p['freq_hz']:9.2f} {p['snr_db']:8.1f}  {p['amplitude']:.4g}")
+    if d.band_metrics:
+        print(f"  fault-band metrics of the squared envelope spectrum (bands 0.1 fr wide on "
+              f"the fitted combs; power share of the spectrum up to {d.f[-1]:.0f} Hz):")
+        print(f"  {'band':<9} {'centre, Hz':>10} {'peak, Hz':>9} {'peak':>10} {'band RMS':>10}"
+              f" {'power ratio':>11}")
+        for m in d.band_metrics:
+            print(f"  {m['band']:<9} {m['centre_hz']:10.2f} {m['peak_hz']:9.2f} "
+                  f"{m['peak_amplitude']:10.4g} {m['band_rms']:10.4g} {m['power_ratio']:11.4f}")
     if a.png:
         print(f"  wrote {a.png}")
     return 0
@@ -907,7 +967,9 @@ def build_parser():
     z.add_argument("file")
     z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")
     z.add_argument("--fs", type=float, default=None, help="sampling rate, Hz")
-    z.add_argument("--bearing", default="skf6205", help="bearing preset (default skf6205, CWRU)")
+    z.add_argument("--bearing", default=None,
+                   help="bearing preset (default: the record's own bearing when it carries "
+                        "one, e.g. from simulate --record, else skf6205, the CWRU drive end)")
     z.add_argument("--rpm", type=float, default=None, help="shaft speed, rpm (default: from file)")
     z.add_argument("--band-hz", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                    help="demodulation band, Hz (default: chosen by the fast kurtogram)")
@@ -916,8 +978,9 @@ def build_parser():
     z.add_argument("--prominence-db", type=float, default=None, metavar="DB",
                    help=f"a line is significant this many dB over the local median floor "
                         f"(default {DEFAULT_PROMINENCE_DB:g})")
-    z.add_argument("--unit", default="signal units",
-                   help="unit of the signal, for the axes and the table (e.g. m/s^2, g)")
+    z.add_argument("--unit", default=None,
+                   help="unit of the signal, for the axes and the table (e.g. m/s^2, g; "
+                        "default: the record's own, else 'signal units')")
     z.add_argument("--top", type=int, default=12, help="rows of the line table")
     z.add_argument("--png", default=None,
                    help="also draw the kurtogram beside the squared envelope spectrum here")

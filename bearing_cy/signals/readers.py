@@ -26,7 +26,11 @@ from typing import Optional
 import numpy as np
 
 __all__ = ["Signal", "SignalFileNotFoundError", "load_signal", "estimated_samples",
-           "ANALYSIS_BYTES_PER_SAMPLE"]
+           "ANALYSIS_BYTES_PER_SAMPLE", "CONTEXT_KEY", "write_context"]
+
+#: The variable of a .npz / .mat record that holds its context (JSON text): what a simulated
+#: record was made of, so that ``analyze`` needs no flag to read it back (issue 21).
+CONTEXT_KEY = "bearing_cy_context"
 
 _FS_NAMES = ("fs", "sample_rate", "sampling_rate")
 
@@ -51,6 +55,10 @@ class Signal:
         Path the signal was read from.
     var : str or None
         Variable / column that was read (``None`` for a bare one-column file or ``.npy``).
+    context : dict or None
+        The record's context when the file carries one (:data:`CONTEXT_KEY`, written by
+        ``bearing-cy simulate --record``): ``bearing`` (``name`` and ``geometry``), ``rpm``,
+        ``scenario``, ``sensor``.
     """
 
     x: np.ndarray
@@ -58,6 +66,7 @@ class Signal:
     rpm: Optional[float]
     source: str
     var: Optional[str]
+    context: Optional[dict] = None
 
     @property
     def fr(self) -> Optional[float]:
@@ -329,4 +338,71 @@ def load_signal(path, var=None, fs=None) -> Signal:
     fs = _check_fs(fs, repr(p))
     x, name, fs_found, rpm = reader(p, var, fs)
     fs_found = _check_fs(fs_found, _where(p, name)) if fs_found is not None else None
-    return _finish(x, p, name, fs_found, rpm)
+    sig = _finish(x, p, name, fs_found, rpm)
+    ctx = _read_context(p, ext)
+    if ctx is not None:
+        from dataclasses import replace
+        sig = replace(sig, context=ctx)
+    return sig
+
+
+def _read_context(path: str, ext: str):
+    """The record's context dict, or None (absent, or not a JSON object)."""
+    import json
+    text = None
+    try:
+        if ext == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                if CONTEXT_KEY in z.files:
+                    text = str(z[CONTEXT_KEY])
+        elif ext == ".mat":
+            from scipy import io as sio
+            m = sio.loadmat(path, variable_names=[CONTEXT_KEY])
+            if CONTEXT_KEY in m:
+                text = str(np.asarray(m[CONTEXT_KEY]).reshape(-1)[0])
+    except (OSError, ValueError, KeyError, IndexError):
+        return None
+    if not text:
+        return None
+    try:
+        ctx = json.loads(text)
+    except ValueError:
+        return None
+    return ctx if isinstance(ctx, dict) else None
+
+
+def write_context(path, context) -> bool:
+    """Add a context (a JSON-able dict) to a .npz or .mat record, in place and atomically;
+    ``False`` for a format that has no room for it (.csv).
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.npz")
+    >>> np.savez(p, acceleration=np.ones(300), fs=1000.0, rpm=600.0)
+    >>> write_context(p, {"bearing": {"name": "skf6205"}})
+    True
+    >>> load_signal(p).context["bearing"]["name"]
+    'skf6205'
+    """
+    import json
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    text = json.dumps(context, default=float)
+    tmp = p + ".ctx-tmp"
+    if ext == ".npz":
+        with np.load(p, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        arrays[CONTEXT_KEY] = np.array(text)
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+    elif ext == ".mat":
+        from scipy import io as sio
+        m = {k: v for k, v in sio.loadmat(p).items() if not k.startswith("__")}
+        m[CONTEXT_KEY] = text
+        with open(tmp, "wb") as fh:
+            sio.savemat(fh, m)
+    else:
+        return False
+    os.replace(tmp, p)
+    return True
