@@ -1114,8 +1114,9 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
         return Diagnosis(
             fault="none", confidence="not diagnosable",
             reason=(f"the squared envelope spectrum cannot resolve the fault frequencies: "
-                    f"{f.size} bins of {df:.3g} Hz up to {fmax:.3g} Hz, lowest fault "
-                    f"frequency {lowest:.3g} Hz (a longer record, or a lower rate, is needed)"),
+                    f"{f.size} bin(s) of {fs / x.size:.3g} Hz up to {fmax:.3g} Hz, the lowest "
+                    f"fault frequency {lowest:.3g} Hz, the band {band[1] - band[0]:.3g} Hz "
+                    f"wide (a longer record, or a rate nearer the fault's, is needed)"),
             evidence=ev, impulsive=impulsive, kurtosis=float(kurt),
             kurtosis_threshold=float(thr), band=(float(band[0]), float(band[1])),
             band_source=source, prewhitened=bool(prewhiten), lines=[], f=f, A=A,

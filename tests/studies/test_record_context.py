@@ -32,3 +32,18 @@ def test_a_simulated_record_keeps_its_bearing(tmp_path, capsys, ext):
     assert doc["inputs"]["rpm"]["source"] == "command line"
     assert isinstance(doc["band_metrics"], list) and doc["band_metrics"]
     assert {"band", "peak_amplitude", "band_rms", "power_ratio"} <= set(doc["band_metrics"][0])
+
+
+def test_low_speed_and_high_rate_end_in_a_verdict(tmp_path, capsys):
+    # issue 24: analyze --rpm 2 or --fs 1e7 ended in an IndexError; simulate --rpm 2 crashed
+    rec = tmp_path / "acc.npz"
+    assert main(["simulate", "--duration", "0.3", "--record", str(rec), "--no-progress",
+                 "--json"]) == 0
+    capsys.readouterr()
+    for extra in (["--rpm", "2"], ["--fs", "1e7"]):
+        assert main(["analyze", str(rec), "--json"] + extra) == 0
+        d = json.loads(capsys.readouterr().out)["diagnosis"]
+        assert d["fault"] == "none" and d["confidence"] == "not diagnosable"
+        assert "cannot resolve" in d["reason"]
+    assert main(["simulate", "--rpm", "2", "--duration", "0.3", "--no-progress", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)
