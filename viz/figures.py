@@ -526,9 +526,17 @@ def diagnosis_png(diag, path, *, title="", unit="m/s²", n_labels=8):
                         extent=(0, nyq, len(kg.levels) - 0.5, -0.5), interpolation="nearest")
         axk.set_yticks(range(len(kg.levels)))
         axk.set_yticklabels([f"{v:.1f}" for v in kg.levels], fontsize=7)
+        # the bands the method excludes (narrower than the fault's sidebands need, or at the
+        # ends of a level, where the short filters see the mirror image) are masked: the box
+        # sits on the brightest cell that was allowed
+        for li, ok in enumerate(kg.allowed()):
+            bw = nyq / ok.size
+            for j in np.flatnonzero(~ok):
+                axk.add_patch(Rectangle((j * bw, li - 0.5), bw, 1.0, fill=True, fc="0.55",
+                                        ec="none", alpha=0.75, hatch="///", zorder=2))
         i, _ = kg.index
         axk.add_patch(Rectangle((kg.band[0], i - 0.5), kg.bandwidth, 1.0, fill=False,
-                                ec="red", lw=1.6))
+                                ec="red", lw=1.6, zorder=3))
         axk.set_xlabel("Frequency (Hz)")
         axk.set_ylabel("Level (band = fs / 2^(level+1))")
         cb = fig.colorbar(im, ax=axk, fraction=0.05, pad=0.02)

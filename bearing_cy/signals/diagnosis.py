@@ -235,6 +235,18 @@ class Kurtogram:
         i = self.index[0]
         return sk_threshold(self.m[i], real=(i == 0))
 
+    def allowed(self):
+        """Per level, a boolean array: the bands the selection could choose (at least
+        ``min_bandwidth`` wide, and not the first or last band of a split level)."""
+        out = []
+        for k in self.K:
+            bw = self.fs / 2.0 / k.size
+            ok = np.full(k.size, bw >= self.min_bandwidth * (1 - 1e-9))
+            if k.size > 1:
+                ok[0] = ok[-1] = False
+            out.append(ok)
+        return out
+
     def matrix(self, ncols=None):
         """The kurtogram as a (levels x ncols) image, each band repeated over its columns
         (as Antoni's display), negative values clipped to 0."""
