@@ -1021,6 +1021,19 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
                        "score": e["score"], "fundamental_hz": e["comb_fundamental_hz"],
                        "slip": e["slip"], "rival": r, "reason": why})
     found = [x for x in faults if x["confidence"] != "not diagnosable"]
+    # a stronger comb that is no fault (a ball-pass comb within a healthy bearing's
+    # vibration, a smooth modulation) leaves a weaker fault comb undecided: its lines may be
+    # that comb's intermodulation
+    strong = [k for k in patterned if not ev[k]["fault_like"]]
+    if found and strong:
+        k = strong[0]
+        s_top = max(x["score"] for x in found)
+        if s_top < PARTIAL_RATIO * ev[k]["score"]:
+            x = max(found, key=lambda q: q["score"])
+            return "none", "not diagnosable", (
+                f"impulsive ({ks}); the strongest comb, {k} (score {ev[k]['score']:.0f}), is "
+                f"{_why_not(ev[k])}, and the {x['family']} comb (score {x['score']:.0f}) is "
+                f"not {PARTIAL_RATIO:g} x stronger"), []
     # a second fault explains a fair share of what the first does, or it is not called
     if found:
         s_top = max(x["score"] for x in found)

@@ -150,3 +150,16 @@ def test_the_default_bearing_healthy_is_none():
     d = r.diagnose(fs=12000.0)
     assert d.fault == "none", d.summary()
     assert not [ln for ln in d.lines if ln["family"] in ("BPFI", "BSF")]
+
+
+def test_the_wide_outer_race_defect_is_not_called_inner():
+    # issue 19: the paper's outer-race 1.5 mm defect, 22 kg, dry, was diagnosed "inner
+    # (partial)" at 4.096 s. Its BPFO comb is the strongest in the squared envelope spectrum
+    # but, by its impact ratio, within the ball-pass vibration the wide defect itself makes;
+    # the weaker BPFI-like comb is its intermodulation: never a wrong fault.
+    s = Scenario(defects=(Defect("outer", 1.5e-3),), load=22.0 * 9.80665)
+    d = simulate(s, duration=1.0, settle=0.2).diagnose(fs=12000.0)
+    assert d.fault in ("outer", "none"), d.summary()
+    assert d.evidence["BPFO"]["pattern"] == "clear"
+    assert d.evidence["BPFO"]["score"] > d.evidence["BPFI"]["score"]
+    assert not [ln for ln in d.lines if ln["family"] in ("BPFI", "BSF", "FTF")]
