@@ -1008,8 +1008,8 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
         s0, s1 = e["raw_score"], (ev[r]["raw_score"] if r else 0.0)
         if s1 > 0 and s0 < PARTIAL_RATIO * s1:
             conf = "not diagnosable"
-            why = (f"its comb and the {r} comb share lines and score alike "
-                   f"({s0:.0f} and {s1:.0f})")
+            why = (f"the {r} comb needs the same lines and scores as much or nearly "
+                   f"({s0:.0f} against {s1:.0f}, under {PARTIAL_RATIO:g} x)")
         else:
             conf = "clear" if e["pattern"] == "clear" and s0 >= CLEAR_RATIO * s1 else "partial"
             why = (f"{e['n_harmonics']} of the first {e['n_eval']} harmonics"
