@@ -23,13 +23,13 @@ def cases():
     b = dict(bearing="skf6205", speed=1797 * 2 * math.pi / 60)
     for kg, lub in ((22, False), (12, True), (32, False), (0, False)):
         yield f"6205 healthy {kg} kg{' lub' if lub else ''}", "none", Scenario(
-            **b, load=kg * KG, lubricated=lub)
+            **b, load=kg * KG, lubricated=lub, defects=())
     for race in ("outer", "inner"):
         for w in (0.1e-3, 0.18e-3):
             for kg, lub in ((22, False), (12, True)):
                 yield (f"6205 {race} {w * 1e3:g} mm {kg} kg{' lub' if lub else ''}", race,
                        Scenario(**b, load=kg * KG, lubricated=lub, defects=(Defect(race, w),)))
-    yield "shah2019 healthy 22 kg", "none", Scenario(load=22 * KG)
+    yield "shah2019 healthy 22 kg", "none", Scenario(load=22 * KG, defects=())
     yield "shah2019 outer 1.5 mm 22 kg", "outer", Scenario(load=22 * KG,
                                                            defects=(Defect("outer", 1.5e-3),))
     yield "shah2019 inner 0.5 mm 22 kg", "inner", Scenario(load=22 * KG,

@@ -156,3 +156,17 @@ def test_measured_cwru_records(name, var, bearing, want):
     d = diagnose(x, 12000.0, preset(bearing).frequencies(s.rpm * 2 * math.pi / 60))
     assert d.fault == want, d.reason
     assert d.confidence == "clear"
+
+
+@pytest.mark.parametrize("name,want", [
+    ("skf6205", {"bpfo": 3.5848, "bpfi": 5.4152, "ftf": 0.39828, "ball": 4.7135}),
+    ("skf6203", {"bpfo": 3.0530, "bpfi": 4.9469, "ftf": 0.3817, "ball": 3.9874}),
+])
+def test_presets_carry_the_data_centres_multipliers(name, want):
+    from bearing_cy.geometry import preset
+    f = preset(name).frequencies(2 * math.pi)          # 1 rev/s: multiples of f_r
+    got = {"bpfo": f["bpfo"], "bpfi": f["bpfi"], "ftf": f["ftf"], "ball": 2 * f["bsf"]}
+    for k, v in want.items():
+        # the catalogue geometry against the data centre's table: within 2e-4 (6203 ball:
+        # 3.9880 against 3.9874)
+        assert got[k] == pytest.approx(v, rel=2e-4), k
