@@ -1080,7 +1080,7 @@ cdef void _fill_film(Film* f, dict d, bint table):
     npts = min(int(np.ceil(dec * TABLE_PPD)) + 1, MAXT - 1)
     P = np.concatenate([[0.0], TABLE_PLO * f.q_reg * np.logspace(0.0, dec, npts)])
     xg, wg = np.polynomial.legendre.leggauss(8)
-    a, b = P[:-1], P[1:]
+    a, b = P[:npts], P[1:]                 # P holds npts + 1 nodes
     pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xg[None, :]
     inv = np.empty_like(pts)
     for j in range(pts.size):

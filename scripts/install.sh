@@ -1,55 +1,78 @@
 #!/usr/bin/env bash
-# Install everything bearing_cy needs on Debian 12, then build it in place. Safe to run twice.
+# Install everything bearing_cy needs on Debian 12 into the project's own virtual environment
+# .venv (git-ignored), from the locked versions in requirements/lock.txt, then build the Cython
+# extensions in place and install the project editable into .venv (console script
+# .venv/bin/bearing-cy). Nothing is pip-installed into the system's interpreter. Safe to run twice:
+# the second run skips pip while the lock file is unchanged, and the build while the sources are.
+#   bash scripts/install.sh [--with-browser]     (--with-browser: also apt's chromium, for the test
+#                                                 that renders the Rerun web viewer)
+# PYTHON=/path/to/python3.11 picks the interpreter the environment is made from (default python3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+HERE=$(pwd)
 SUDO=""
 if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
+PY=${PYTHON:-python3}
+VENV="$HERE/.venv"
+VPY="$VENV/bin/python"
+LOCK=requirements/lock.txt
+
 APT="libsundials-dev"
 command -v gcc >/dev/null 2>&1 || APT="$APT build-essential"
-# the test suite also renders the Rerun web viewer in headless Chromium
 if [ "${1:-}" = "--with-browser" ]; then APT="$APT chromium"; fi
+# Debian's own python3 makes a virtual environment only with python3-venv (ensurepip)
+if [ ! -x "$VPY" ] && ! "$PY" -c "import ensurepip, venv" >/dev/null 2>&1; then
+  APT="$APT python3-venv"
+fi
+# pip, quiet; this machine's pip configuration names extra local package folders that may not
+# hold a given package, and pip says so once per package: those notices are dropped, not others
+pipq() {
+  "$VPY" -m pip "$@" 2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
+}
 missing=""
 for p in $APT; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then
   echo "[install] apt:$missing"
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing </dev/null
 fi
-PY=${PYTHON:-python3}
-# Debian's own python3 is "externally managed" (PEP 668): pip then needs an explicit go-ahead
-PIPX=""
-if [ -f "$($PY -c 'import sysconfig; print(sysconfig.get_path("stdlib"))')/EXTERNALLY-MANAGED" ]; then
-  PIPX="--break-system-packages"
+
+# the environment: made once; made again if its interpreter no longer runs (moved, upgraded)
+if [ -x "$VPY" ] && ! "$VPY" -c "import sys" >/dev/null 2>&1; then
+  echo "[install] .venv does not run any more: making it again"
+  rm -rf "$VENV"
 fi
-need=0
-$PY - <<'PYEOF' || need=1
-import importlib.util, sys
-mods = ["numpy", "scipy", "matplotlib", "pandas", "pyarrow", "tqdm", "Cython", "sksundae", "rerun",
-        "pytest", "hypothesis", "datafusion", "dask", "distributed", "xarray"]
-missing = [m for m in mods if importlib.util.find_spec(m) is None]
-sys.exit(1 if missing else 0)
-PYEOF
-if [ "$need" = "1" ]; then
-  echo "[install] pip: Python dependencies"
-  $PY -m pip install -q --disable-pip-version-check $PIPX "setuptools>=61" wheel "cython>=3.0" \
-      "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.6" "pandas>=2.0" "pyarrow>=14" "tqdm>=4.60" \
-      "scikit-sundae>=1.2" "rerun-sdk[catalog]==0.41.*" "pytest>=7" "hypothesis>=6" \
-      "dask>=2024" "distributed>=2024" "xarray>=2023.1"
+if [ ! -x "$VPY" ]; then
+  echo "[install] making the virtual environment .venv ($("$PY" --version 2>&1), $PY -m venv)"
+  "$PY" -m venv "$VENV"
 fi
-echo "[install] building the Cython extensions (setup.py build_ext --inplace)"
-$PY setup.py -q build_ext --inplace >/dev/null
-# console script `bearing-cy`: an editable install without rebuilding isolation
-# (checked from / so that this folder's own packages do not hide where the installed ones are;
-# an install of an older layout, without studies/ or with another entry point, is redone)
-HERE=$(pwd)
-if ! command -v bearing-cy >/dev/null 2>&1 || ! (cd / && $PY -c "
-import sys
-from importlib.metadata import entry_points
-import bearing_cy, studies
-ep = [e.value for e in entry_points(group='console_scripts') if e.name == 'bearing-cy']
-here = all(m.__file__.startswith('$HERE/') for m in (bearing_cy, studies))
-sys.exit(0 if here and ep == ['studies.cli:main'] else 1)") 2>/dev/null; then
-  echo "[install] pip install -e . (console script bearing-cy)"
-  $PY -m pip install -q --disable-pip-version-check $PIPX --no-build-isolation --no-deps -e .
+
+# the locked Python packages: only when the lock file differs from the one last installed
+want=$(sha256sum "$LOCK" | cut -d' ' -f1)
+have=$(cat "$VENV/.bearing_cy-lock.sha256" 2>/dev/null || true)
+if [ "$want" != "$have" ]; then
+  echo "[install] pip: the locked versions of $LOCK into .venv (a few minutes the first time)"
+  pipq install -q --disable-pip-version-check --no-input -r "$LOCK"
+  echo "$want" > "$VENV/.bearing_cy-lock.sha256"
+  rm -f "$VENV/.bearing_cy-editable"        # new build tools: install the project again
+else
+  echo "[install] .venv already holds the versions of $LOCK (pip skipped)"
 fi
-echo "[install] ok"
+
+# the compiled extensions, in place; setup.py rebuilds only what changed
+echo "[install] building the Cython extensions in place (setup.py build_ext --inplace;" \
+     "about 3 minutes when the .pyx files changed, seconds otherwise)"
+"$VPY" setup.py -q build_ext --inplace
+echo "[install] extensions: $(ls bearing_cy/*.so solvers/*.so 2>/dev/null | wc -l) built"
+
+# console script .venv/bin/bearing-cy: the project installed editable into .venv, once per
+# checkout (redone when the environment's build tools changed or the checkout moved)
+if [ "$(cat "$VENV/.bearing_cy-editable" 2>/dev/null || true)" != "$HERE" ] \
+   || [ ! -x "$VENV/bin/bearing-cy" ]; then
+  echo "[install] pip install -e . into .venv (console script .venv/bin/bearing-cy)"
+  pipq install -q --disable-pip-version-check --no-input --no-build-isolation \
+      --no-deps -e .
+  echo "$HERE" > "$VENV/.bearing_cy-editable"
+fi
+echo "[install] ok: $VPY ($("$VPY" --version 2>&1)); run .venv/bin/bearing-cy, or" \
+     "source .venv/bin/activate first"
