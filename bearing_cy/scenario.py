@@ -690,12 +690,15 @@ class Scenario:
         """A Scenario from flat parameters, in the units people use or in SI.
 
         The names are those of the command line and the sweep files (one vocabulary,
-        :data:`bearing_cy.units.ALIASES` converts the CLI units): ``rpm``, ``load_kg`` or
-        ``load_n``, ``width_mm``, ``depth_mm``, ``angle_deg`` (the first defect), and
-        ``unbalance_gmm``; ``race`` (``"outer"``, ``"inner"``, or ``"none"``: healthy); every
-        Scenario field in SI (``speed``, ``load``, ``lubricated``, ``bearing``, ``defects``,
-        ...); every :class:`Options` field by its name (``housing="grounded"``); and
-        ``rig.X`` / ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``).
+        :data:`bearing_cy.units.ALIASES` converts the CLI units): ``rpm`` or ``speed_rad_s``,
+        ``load_kg`` or ``load_n``, ``width_mm``, ``depth_mm``, ``angle_deg`` (the first
+        defect), and ``unbalance_gmm``; ``race`` (``"outer"``, ``"inner"``, or ``"none"``:
+        healthy; ``defect`` is an alias, as the command line's ``--defect``); the other
+        Scenario fields in SI (``lubricated``, ``bearing``, ``defects``, ...); every
+        :class:`Options` field by its name (``housing="grounded"``); and ``rig.X`` /
+        ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``). Speed and load only by a
+        name that carries the unit: ``speed`` and ``load`` are refused (``Scenario(speed=...,
+        load=...)`` takes them in SI).
 
         Parameters
         ----------
@@ -712,7 +715,8 @@ class Scenario:
         Raises
         ------
         TypeError
-            An unknown name (with the close matches) or a non-number for a unit alias.
+            An unknown name (with the close matches), ``speed`` or ``load`` (naming the
+            unit-carrying names), or a non-number for a unit alias.
         ValueError
             A value out of range, naming the field, its SI unit and the value as given.
 
@@ -726,9 +730,20 @@ class Scenario:
         >>> Scenario.from_units(rpm=1000, race="none").defects
         ()
         """
-        names = _flat_names()
+        from .units import UNIT_NAMES
+        names = _flat_names() - set(UNIT_NAMES)
         si, given = {}, {}
+        if "defect" in params:                  # the command line's name of the race
+            if "race" in params:
+                raise ValueError("Scenario.from_units: 'race' given twice (as 'race' and its "
+                                 "alias 'defect')")
+            params = {("race" if k == "defect" else k): v for k, v in params.items()}
         for k, v in params.items():
+            if k in UNIT_NAMES:
+                a, b = UNIT_NAMES[k]
+                raise TypeError(f"Scenario.from_units: {k!r} does not say its unit; give {a!r} "
+                                f"or {b!r} (e.g. load_kg=22 is 215.7 N, load_n=22 is 22 N), or "
+                                f"Scenario({k}=...) in SI")
             if k not in names:
                 raise TypeError("Scenario.from_units: "
                                 + unknown_name_message("parameter", k, sorted(names)))

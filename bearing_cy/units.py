@@ -24,9 +24,14 @@ DEG = math.pi / 180.0            # rad per degree
 GMM = 1e-6                       # kg m per g mm (an unbalance m e)
 
 # CLI-unit name -> (SI name, factor): value_SI = value * factor
-ALIASES = {"rpm": ("speed", RPM), "load_kg": ("load", G), "load_n": ("load", 1.0),
+ALIASES = {"rpm": ("speed", RPM), "speed_rad_s": ("speed", 1.0), "load_kg": ("load", G),
+           "load_n": ("load", 1.0),
            "width_mm": ("width", MM), "depth_mm": ("depth", MM), "angle_deg": ("angle", DEG),
            "unbalance_gmm": ("unbalance", GMM)}
+
+#: names without their unit that :meth:`bearing_cy.Scenario.from_units` refuses, with the names
+#: that carry it (a load "22" is 22 N in SI but 22 kg on the command line)
+UNIT_NAMES = {"speed": ("rpm", "speed_rad_s"), "load": ("load_kg", "load_n")}
 
 
 def rpm_of(speed):

@@ -6,5 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
 export MPLBACKEND=Agg
-# 4.096 s after settling: the paper's instrument record, 4096 samples at 1 kHz
-exec .venv/bin/python -m studies.cli simulate --duration 4.096 --out out --rrd out/default.rrd "$@"
+# 4.096 s after settling: the paper's instrument record, 4096 samples at 1 kHz; out/ is this job's own
+# folder: --overwrite replaces its previous outputs (safe to run twice)
+exec .venv/bin/python -m studies.cli simulate --duration 4.096 --out out --overwrite --rrd out/default.rrd "$@"

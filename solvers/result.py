@@ -464,7 +464,14 @@ class Result:
     def _meta(self):
         return {"solver": self.solver, "status": self.status, "message": self.message,
                 "stats": self.stats, "scenario": self.scenario.to_dict(), "options": self.options,
-                "peak": self.peak}
+                "peak": self.peak, "provenance": self.provenance()}
+
+    def provenance(self, **extra) -> dict:
+        """What made this result: scenario, options, solver and tolerances, seed, package
+        version (and git commit), command line and UTC time
+        (:func:`bearing_cy.plumbing.provenance.provenance`; saved with it by :meth:`save`)."""
+        from bearing_cy.plumbing.provenance import provenance
+        return provenance(self.scenario, solver=self.solver, run=self.options, **extra)
 
     @classmethod
     def load(cls, path):

@@ -8,7 +8,8 @@ Parameter names (SI unless the name says otherwise):
 scenario                      ``bearing`` (preset name), ``speed`` (rad/s), ``load`` (N),
                               ``lubricated``, ``unbalance`` (kg m), ``unbalance_phase`` (rad),
                               ``theta0`` (rad)
-first defect                  ``race`` ("outer", "inner" or "none": healthy), ``width`` (m),
+first defect                  ``race`` ("outer", "inner" or "none": healthy; alias
+                              ``defect``, the command line's ``--defect``), ``width`` (m),
                               ``depth`` (m), ``angle`` (rad)
 modelling options             ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value``,
                               ``film_coupling``, ``ehl``, ``centrifugal``, ``defect_profile``,
@@ -19,7 +20,7 @@ run                           ``solver``, ``duration`` (s), ``settle`` (s), ``ou
 solver options                every option of :data:`solvers.options.OPTIONS` (``rtol``,
                               ``atol``, ``dt`` (s), ``method``, ``max_step`` (s), ...,
                               ``lsetup_frequency``, ``fused_ops``)
-CLI-unit aliases              ``rpm``, ``load_kg``, ``load_n``, ``width_mm``, ``depth_mm``,
+CLI-unit aliases              ``rpm``, ``speed_rad_s``, ``load_kg``, ``load_n``, ``width_mm``, ``depth_mm``,
                               ``angle_deg``, ``unbalance_gmm`` (:data:`bearing_cy.units.ALIASES`)
 ============================  =================================================================
 
@@ -67,8 +68,8 @@ def _sub_fields(prefix):
 
 def accepted_names():
     """Every parameter name a case may use."""
-    return (SCENARIO_FIELDS + DEFECT_FIELDS + OPTION_FIELDS + RUN_FIELDS + SOLVER_OPTION_FIELDS
-            + tuple(ALIASES) + tuple(f"rig.{n}" for n in _sub_fields("rig"))
+    return (SCENARIO_FIELDS + DEFECT_FIELDS + ("defect",) + OPTION_FIELDS + RUN_FIELDS
+            + SOLVER_OPTION_FIELDS + tuple(ALIASES) + tuple(f"rig.{n}" for n in _sub_fields("rig"))
             + tuple(f"lubricant.{n}" for n in _sub_fields("lubricant"))
             + tuple(f"options.{n}" for n in _sub_fields("options")))
 
@@ -94,6 +95,8 @@ def canonical_params(params):
                             f"Accepted: {', '.join(names)}")
         if k.startswith("options."):
             k = k[len("options."):]
+        if k == "defect":                   # the command line's name of the race (--defect)
+            k = "race"
         try:
             k, v = to_si(k, v)
         except TypeError as e:
@@ -119,7 +122,10 @@ def scenario_of(params, base=None):
     from bearing_cy.scenario import Scenario
     p = canonical_params(params)
     run = set(RUN_FIELDS) | set(SOLVER_OPTION_FIELDS)
-    return Scenario.from_units(base, **{k: v for k, v in p.items() if k not in run})
+    # a case's SI speed and load go to from_units by their unit-carrying names
+    si_named = {"speed": "speed_rad_s", "load": "load_n"}
+    return Scenario.from_units(base, **{si_named.get(k, k): v for k, v in p.items()
+                                        if k not in run})
 
 
 def run_of(params):

@@ -63,8 +63,10 @@ def _scenario_args(ap):
     ld.add_argument("--load-kg", type=float, default=None,
                     help=f"applied radial load as a hanging mass, kg (default {D['load_kg']:g})")
     ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
-    g.add_argument("--defect", action="append", choices=("none", "inner", "outer"), default=None,
-                   help=f"defect race (repeat for several defects; default {D['race']})")
+    g.add_argument("--race", "--defect", dest="defect", action="append",
+                   choices=("none", "inner", "outer"), default=None,
+                   help=f"the defect's race, as `race` in the API and the sweep files (--defect "
+                        f"is an alias; repeat for several defects; default {D['race']})")
     g.add_argument("--width-mm", type=float, action="append", default=None,
                    help=f"defect width, mm (default {D['width_mm']:g}; one per --defect or one "
                         f"for all)")
@@ -270,6 +272,10 @@ def solver_options_from_args(a):
             raise ValueError(f"--{flag.replace('_', '-')} ({opt}) is not an option of "
                              f"{a.solver}; it is one of {', '.join(takes)}")
         opts[opt] = v
+    for opt, v in getattr(a, "config_options", {}).items():     # simulate --config's others
+        if opt not in table:
+            raise ValueError(f"--config: {opt} is not an option of {a.solver}")
+        opts.setdefault(opt, v)
     return opts
 
 
@@ -301,8 +307,14 @@ def _outputs(a):
     def result_npz(r, doc):
         r.save(os.path.join(out, "result.npz"))
 
+    def run_toml(r, doc):
+        from .runconfig import write_run_toml
+        write_run_toml(os.path.join(out, "run.toml"), r.scenario,
+                       {"solver": r.solver, **r.options}, doc)
+
     rows = a.duration * a.output_rate
-    files = [("summary.json", _BAR_FILE, summary_json), ("signal.npz", _BAR_FILE, signal_npz)]
+    files = [("summary.json", _BAR_FILE, summary_json), ("run.toml", _BAR_FILE, run_toml),
+             ("signal.npz", _BAR_FILE, signal_npz)]
     if not a.no_csv:
         files.append(("signal.csv", _BAR_FILE * max(1.0, rows / 2e5), signal_csv))
     if not a.stream_to:                 # a streamed run's folder is its result: no copy
@@ -346,6 +358,11 @@ def _simulate(a, s):
             print(f"error: {e}", file=sys.stderr)
             return 3
         doc = summary(r)
+        # what made it (bearing_cy.plumbing.provenance): scenario, options, solver, tolerances,
+        # seed, version, git commit, command line, UTC time; summary's own keys stay first
+        seed = 0 if a.record and a.record_noise else None
+        for k, v in r.provenance(seed=seed).items():
+            doc.setdefault(k, v)
         if a.record:
             bar.stage(f"writing {os.path.basename(a.record)}")
             r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
@@ -451,6 +468,9 @@ def claimed_outputs(a):
             if path:
                 if not os.path.lexists(path):
                     made.append(path)
+                if flag == "--out":
+                    from .runconfig import check_out_free
+                    check_out_free(path, a.overwrite)      # another run's files: exit 2
                 claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
                 locks.append(OutputLock(path, f"bearing-cy simulate {flag}").acquire())
         yield
@@ -762,7 +782,8 @@ def _safety_args(p):
     """``--overwrite`` and ``--allow-large``: the two ways past a refusal, never defaults."""
     p.add_argument("--overwrite", action="store_true",
                    help="write into an existing non-empty output folder that bearing-cy did not "
-                        "make (its files are kept; only ours are written or replaced)")
+                        "make, or that holds another run's outputs (the user's files are kept; "
+                        "only ours are written or replaced; default: refused)")
     p.add_argument("--allow-large", action="store_true",
                    help="run even when the cost estimate (samples, steps, memory, cases) is "
                         "above the limits of bearing_cy.plumbing.limits")
@@ -877,9 +898,15 @@ def build_parser():
     s.add_argument("--dt", type=float, default=None,
                    help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
                         f"lubricated: the steps its spectrum needs)")
+    s.add_argument("--config", default=None, metavar="RUN.TOML",
+                   help="the run as a TOML file: a sweep case (rpm, load_kg, race, width_mm, "
+                        "..., duration, solver, rtol ...), e.g. the run.toml another run's --out "
+                        "holds; run flags given here win over it (default: none, the flags)")
     s.add_argument("--out", default=None,
-                   help="output folder: summary.json, signal.npz, signal.csv, result.npz and "
-                        "the PNG figures (viz.figures.FIGURES)")
+                   help="output folder: summary.json (with what made it), run.toml (the run, "
+                        "for --config), signal.npz, signal.csv, result.npz and the PNG figures "
+                        "(viz.figures.FIGURES); a folder holding another run's files is "
+                        "refused without --overwrite (default: none)")
     s.add_argument("--no-csv", action="store_true",
                    help="with --out: leave out signal.csv (the largest file of a long run)")
     s.add_argument("--no-figures", action="store_true",
@@ -979,10 +1006,14 @@ def build_parser():
 def main(argv=None):
     from bearing_cy.plumbing.output import OutputExistsError
     from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
+    from bearing_cy.plumbing.provenance import set_command
     ap = build_parser()
+    set_command(["bearing-cy"] + list(sys.argv[1:] if argv is None else argv))
     a, extra = ap.parse_known_args(argv)
     if extra:
         _reject_unknown(ap, a, extra)
+    if getattr(a, "cmd", None) == "simulate":
+        a.given = _given_dests(ap, a)
 
     def error(e, rc):
         print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
@@ -1026,6 +1057,56 @@ def signal_name(signum):
     return signal.Signals(signum).name
 
 
+def _given_dests(ap, a):
+    """The destinations of the flags given on the command line (their value is not the
+    default), of the subcommand that runs."""
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction))
+    defaults = {}                   # a dest's default is its first action's (--lubricated/--dry)
+    for act in sub.choices[a.cmd]._actions:
+        defaults.setdefault(act.dest, act.default)
+    return {d for d, v in defaults.items() if d not in ("help", argparse.SUPPRESS)
+            and getattr(a, d, None) != v}
+
+
+def _scenario_dests():
+    p = argparse.ArgumentParser(add_help=False)
+    _scenario_args(p)
+    return {x.dest for x in p._actions}
+
+
+#: simulate's run flags that a --config file's values give way to (the flag wins when given)
+_RUN_FLAGS = {"solver": "solver", "duration": "duration", "settle": "settle",
+              "output_rate": "output_rate", "rtol": "rtol", "atol": "atol",
+              "max_steps": "max_num_steps", "dt": "dt"}
+
+
+def scenario_from_config(a):
+    """``simulate --config FILE``: the scenario of the file (a sweep case, studies.runconfig)
+    and its run settings put into ``a`` (a run flag given on the command line wins; a scenario
+    flag given with --config is an error naming it)."""
+    from .cases import RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
+    from .runconfig import read_run_config
+    params = read_run_config(a.config)
+    scen_flags = sorted(d for d in getattr(a, "given", ()) if d in _scenario_dests())
+    if scen_flags:
+        raise ValueError(f"--config {a.config} gives the scenario; "
+                         f"{', '.join('--' + d.replace('_', '-') for d in scen_flags)} "
+                         f"cannot be combined with it (edit the file, or leave out --config)")
+    s = scenario_of(params)
+    p = canonical_params(params)
+    a.config_options = {}
+    for k in RUN_FIELDS + tuple(SOLVER_OPTION_FIELDS):
+        if k not in p:
+            continue
+        flag = next((f for f, o in _RUN_FLAGS.items() if o == k), None)
+        if flag is not None:
+            if flag not in getattr(a, "given", ()):
+                setattr(a, flag, _output_rate(str(p[k])) if k == "output_rate" else p[k])
+        else:
+            a.config_options[k] = p[k]
+    return s
+
+
 def _dispatch(a):
     if a.cmd == "describe":
         d = describe(scenario_from_args(a))
@@ -1035,6 +1116,8 @@ def _dispatch(a):
             _print_describe(d)
         return 0
     if a.cmd == "simulate":
+        if getattr(a, "config", None):
+            return _simulate(a, scenario_from_config(a))
         return _simulate(a, scenario_from_args(a))
     if a.cmd == "analyze":
         return _analyze(a)

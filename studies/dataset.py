@@ -122,7 +122,11 @@ def dataset_arrays(result, spec):
     return {"x": np.ascontiguousarray(X[:, idx].transpose(1, 0, 2), dtype=np.float32),
             "t0": t[starts], "rate": np.float64(spec.rate), "window": np.int64(spec.window),
             "hop": np.int64(step), "channels": np.array(spec.channels),
-            **lab, **{f"passage_{k}": v for k, v in pas.items()}}
+            **lab, **{f"passage_{k}": v for k, v in pas.items()},
+            # what made the file (bearing_cy.plumbing.provenance), JSON text
+            "provenance": np.array(json.dumps(result.provenance(
+                dataset={"rate": spec.rate, "window": spec.window, "hop": step,
+                         "channels": list(spec.channels)}), default=float))}
 
 
 def write_case(spec, cid, params, data):
@@ -153,6 +157,10 @@ def write_index(spec, params_by_case):
         keys = []
         for r in out:
             keys += [k for k in r if k not in keys]
+        from bearing_cy.plumbing.provenance import parquet_metadata, provenance
+        tab = pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in out])
+        tab = tab.replace_schema_metadata(parquet_metadata(
+            provenance(cases=len(out), dataset={"rate": spec.rate, "window": spec.window,
+                                                "hop": spec.step}), tab.schema.metadata))
         with atomic_path(os.path.join(spec.path, "index.parquet")) as tmp:
-            pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in out]),
-                           str(tmp))
+            pq.write_table(tab, str(tmp))

@@ -205,8 +205,13 @@ class ResultsTable:
         """Rewrite the Parquet file atomically, then empty the journal."""
         import pyarrow.parquet as pq
         os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        from bearing_cy.plumbing.provenance import parquet_metadata, provenance
+        tab = self.arrow()
+        # the sweep's own record (its rows hold each case's scenario, run and solver options)
+        tab = tab.replace_schema_metadata(parquet_metadata(provenance(cases=len(self.rows)),
+                                                           tab.schema.metadata))
         with atomic_path(self.path) as tmp:
-            pq.write_table(self.arrow(), str(tmp))
+            pq.write_table(tab, str(tmp))
         if self._fh is not None:
             self._fh.close()
             self._fh = None

@@ -378,7 +378,18 @@ class RerunObserver:
             self._log_events(result.events.select(np.arange(len(result.events)) >= self._n_events))
         if self.spectra:
             self._log_spectra(result)
+        self._log_provenance(result)
         self.close()
+
+    def _log_provenance(self, result):
+        """``info/provenance``: what made the recording (bearing_cy.plumbing.provenance), as
+        JSON text."""
+        import json
+
+        import rerun as rr
+        doc = json.dumps(result.provenance(), indent=1, default=float)
+        self._rec.log("info/provenance", rr.TextDocument(doc, media_type="text/plain"),
+                      static=True)
 
     # ----- context manager -------------------------------------------------------------------
     def flush(self):

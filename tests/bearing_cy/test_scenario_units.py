@@ -55,7 +55,7 @@ def test_from_units_errors_name_the_field_and_the_value_given():
     with pytest.raises(TypeError, match="'rmp' is not accepted; did you mean 'rpm'"):
         Scenario.from_units(rmp=1500)
     with pytest.raises(ValueError, match="'load' given twice"):
-        Scenario.from_units(load_kg=22, load=100.0)
+        Scenario.from_units(load_kg=22, load_n=100.0)
     with pytest.raises(ValueError, match=r"speed \(rad/s\).*out of range.*\(from rpm = -5\)"):
         Scenario.from_units(rpm=-5)
     with pytest.raises(ValueError, match=r"defect\.width \(m\).*\(from width_mm = 80\)"):
@@ -88,3 +88,23 @@ def test_repr_is_multiline_readable_and_evaluates_back():
     assert eval(repr(Scenario())) == Scenario()
     healthy = Scenario(defects=(), bearing="skf6205")
     assert eval(repr(healthy)) == healthy and "# healthy" in repr(healthy)
+
+
+def test_from_units_refuses_names_without_their_unit():
+    # load=22 would be 22 N where the command line's 22 is kg (215.7 N): refused, naming both
+    with pytest.raises(TypeError, match=r"'load' does not say its unit; give 'load_kg' or "
+                                        r"'load_n'"):
+        Scenario.from_units(load=22)
+    with pytest.raises(TypeError, match=r"'speed' does not say its unit; give 'rpm' or "
+                                        r"'speed_rad_s'"):
+        Scenario.from_units(speed=1500)
+    # the unit-carrying names: 1500 rpm is 50 pi rad/s, 22 kg is 22 g N
+    assert Scenario.from_units(speed_rad_s=50 * math.pi).speed == \
+        pytest.approx(Scenario.from_units(rpm=1500).speed, rel=1e-15)
+    assert Scenario.from_units(load_kg=22).load == pytest.approx(22 * 9.80665, rel=1e-15)
+    # one name for the race: the command line's --defect is an alias
+    assert Scenario.from_units(defect="inner").defects[0].race == "inner"
+    with pytest.raises(ValueError, match="'race' given twice"):
+        Scenario.from_units(defect="inner", race="outer")
+    from studies.cases import scenario_of
+    assert scenario_of({"defect": "inner"}).defects[0].race == "inner"

@@ -262,14 +262,15 @@ def test_cli_outputs_are_atomic(tmp_path, monkeypatch):
     # the CLI reports the failed write without a traceback and exits 1
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-progress"]) == 1
-    # summary.json and signal.npz were complete before the crash; signal.csv is absent
-    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == ["signal.npz",
-                                                                         "summary.json"]
+    # summary.json, run.toml and signal.npz were complete before the crash; signal.csv is absent
+    assert sorted(n for n in os.listdir(out) if not n.startswith(".")) == [
+        "run.toml", "signal.npz", "summary.json"]
     json.loads((out / "summary.json").read_text())
     monkeypatch.undo()
     monkeypatch.setattr(Result, "save", lambda self, p: (_ for _ in ()).throw(KeyboardInterrupt))
+    # (the folder holds the first run's files: replacing them needs --overwrite)
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
-                 "--no-progress"]) == 130
+                 "--no-progress", "--overwrite"]) == 130
     assert _no_temp_files(out) == [] and "result.npz" not in os.listdir(out)
 
 

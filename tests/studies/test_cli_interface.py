@@ -38,14 +38,14 @@ def test_no_figures_and_no_csv(tmp_path, capsys):
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out),
                  "--no-figures", "--no-csv", "--no-progress"]) == 0
     # (the folder's .bearing-cy marker aside: it says the folder is ours)
-    assert sorted(n for n in os.listdir(out) if n[0] != ".") == ["result.npz", "signal.npz",
-                                                                 "summary.json"]
-    assert "wrote summary.json, signal.npz, result.npz to" in capsys.readouterr().out
+    assert sorted(n for n in os.listdir(out) if n[0] != ".") == ["result.npz", "run.toml",
+                                                                 "signal.npz", "summary.json"]
+    assert "wrote summary.json, run.toml, signal.npz, result.npz to" in capsys.readouterr().out
     out2 = tmp_path / "run2"
     assert main(["simulate", "--duration", "0.05", "--settle", "0", "--out", str(out2),
                  "--no-figures", "--no-progress"]) == 0
     assert sorted(n for n in os.listdir(out2) if n[0] != ".") == [
-        "result.npz", "signal.csv", "signal.npz", "summary.json"]
+        "result.npz", "run.toml", "signal.csv", "signal.npz", "summary.json"]
 
 
 def test_signal_csv_round_trips_exactly(tmp_path):
@@ -74,7 +74,7 @@ def test_one_bar_covers_the_run_the_files_and_the_figures(tmp_path, monkeypatch,
     assert main(["simulate", "--duration", "0.05", "--settle", "0.01",
                  "--out", str(tmp_path / "run")]) == 0
     labels = [s for s, _ in seen]
-    files = ["summary.json", "signal.npz", "signal.csv", "result.npz", "velocity_spectrum.png",
+    files = ["summary.json", "run.toml", "signal.npz", "signal.csv", "result.npz", "velocity_spectrum.png",
              "envelope_spectrum.png", "housing_velocity.png", "ball_load_polar.png",
              "diagnosis.png"]
     assert labels[0] == "cvode" and labels[-1] == "done"
