@@ -18,6 +18,9 @@ _INT_FIELDS = ("ball", "defect", "race", "kind")
 EVENT_UNITS = {"t": "s", "ball": "", "defect": "", "race": "0 inner, 1 outer",
                "kind": "+1 entry, -1 exit", "f_in_before": "N", "f_in_after": "N",
                "f_out_before": "N", "f_out_after": "N", "settling": "t < settle"}
+#: the names of the race codes (0, 1) and of the kind codes (-1, 0, +1) in ``to_pandas``
+RACE_NAMES = ("inner", "outer")
+KIND_NAMES = ("exit", "strike", "entry")
 
 
 class EventLog:
@@ -99,10 +102,15 @@ class EventLog:
         columns and ``settling`` (bool, see :attr:`settling`); units in ``df.attrs["units"]``
         and the settling time (s) in ``df.attrs["settle"]``."""
         import pandas as pd
-        df = pd.DataFrame({**{f: getattr(self, f) for f in EVENT_FIELDS},
-                           "settling": self.settling},
+        cols = {f: getattr(self, f) for f in EVENT_FIELDS}
+        # race and kind by name (categorical); the codes stay on the log (self.race, self.kind)
+        cols["race"] = pd.Categorical.from_codes(np.asarray(self.race, dtype=np.int64),
+                                                 categories=list(RACE_NAMES))
+        cols["kind"] = pd.Categorical.from_codes(np.asarray(self.kind, dtype=np.int64) + 1,
+                                                 categories=list(KIND_NAMES))
+        df = pd.DataFrame({**cols, "settling": self.settling},
                           index=pd.RangeIndex(len(self), name="event"))
-        df.attrs["units"] = dict(EVENT_UNITS)
+        df.attrs["units"] = {**EVENT_UNITS, "race": "category", "kind": "category"}
         df.attrs["settle"] = self.settle
         return df
 

@@ -27,6 +27,30 @@ def _whole(a):
     return a
 
 
+class Spectrum(tuple):
+    """``(f, A)``: frequencies (Hz) and amplitudes in :attr:`unit`; unpacks as a pair."""
+
+    def __new__(cls, f, A, unit):
+        self = super().__new__(cls, (f, A))
+        self.unit = unit
+        return self
+
+    def __getnewargs__(self):
+        return (self[0], self[1], self.unit)
+
+    @property
+    def f(self):
+        return self[0]
+
+    @property
+    def amplitude(self):
+        return self[1]
+
+    def __repr__(self):
+        return f"Spectrum({len(self[0])} lines, 0..{self[0][-1] if len(self[0]) else 0:g} Hz, " \
+               f"amplitude in {self.unit})"
+
+
 @dataclass
 class Result:
     """Outcome of :func:`solvers.simulate`, whatever the solver (like SciPy's OdeResult).
@@ -220,8 +244,9 @@ class Result:
         return t, x
 
     def spectrum(self, fs=None, window="hann", n=None):
-        """Velocity amplitude spectrum of the housing, mm/s (f in Hz). ``fs`` None: at the
-        output rate; else through the instrument at ``fs``."""
+        """Velocity amplitude spectrum of the housing, mm/s 0-pk (f in Hz). ``fs`` None: at the
+        output rate; else through the instrument at ``fs``. Returns a :class:`Spectrum`: it
+        unpacks as ``f, A`` and says its unit (``.unit == "mm/s"``)."""
         from bearing_cy.signals.spectra import amplitude_spectrum
         if fs is None:
             x, rate = self.v_h, self.fs
@@ -229,7 +254,7 @@ class Result:
             _, x = self.sensor("velocity", fs, n)
             rate = fs
         f, A = amplitude_spectrum(x * 1e3, rate, window=window)
-        return f, A
+        return Spectrum(f, A, "mm/s")
 
     def envelope_spectrum(self, quantity="acceleration", fs=None, band=None):
         """Envelope spectrum of the housing signal (default: acceleration, as an accelerometer
@@ -254,12 +279,15 @@ class Result:
         from bearing_cy.signals.spectra import spectrum_bands
         return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
-    def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, **kw):
+    def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, *, as_frame=False,
+              **kw):
         """The significant labelled lines, strongest first (:func:`bearing_cy.signals.spectra.
         peak_table`: ``prominence_db`` over the local median floor, default 14 dB): of the
         velocity spectrum (mm/s 0-pk; at the instrument rate ``fs`` if given) or,
         ``kind="envelope"``, of the envelope spectrum of the housing acceleration. Bands up
-        to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``)."""
+        to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``).
+        A list of dicts, or with ``as_frame=True`` a :class:`pandas.DataFrame` (units in
+        ``df.attrs["units"]``)."""
         from bearing_cy.signals.spectra import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
@@ -268,7 +296,14 @@ class Result:
         else:
             raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
         keep = f <= fmax
-        return peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
+        rows = peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
+        if not as_frame:
+            return rows
+        import pandas as pd
+        df = pd.DataFrame(rows)
+        unit = "mm/s" if kind == "velocity" else "m/s^2"
+        df.attrs["units"] = {"freq_hz": "Hz", "amplitude": f"{unit} 0-pk", "snr_db": "dB"}
+        return df
 
     def diagnose(self, fs=12000.0, quantity="acceleration", **kw):
         """The verdict on the housing ``quantity`` as an accelerometer at ``fs`` Hz records it

@@ -201,7 +201,25 @@ def describe(s) -> dict:
         "damping": s.bearing_damping(),
         "film": s.film_summary(),
         "defects": [d.summary(s.bearing) for d in s.defects],
+        "units": DESCRIBE_UNITS,
     }
+
+
+#: the units of ``describe --json`` (SI), by section and field
+DESCRIBE_UNITS = {
+    "bearing": {"d": "m", "D": "m", "r_i": "m", "r_o": "m", "clearance": "m", "ball_mass": "kg"},
+    "operating": {"speed_rad_s": "rad/s", "rpm": "rpm", "applied_load": "N",
+                  "housing_mass": "kg"},
+    "frequencies": "Hz",
+    "stiffness": {"k_*": "N/m^1.5", "C_s": "N s/m", "C_h_grounded": "N s/m"},
+    "static": {"radial_load": "N", "q_max": "N", "load_zone_deg": "deg", "ball_loads": "N",
+               "delta_r": "m", "x_s": "m", "x_h": "m", "dynamic_ball_loads_in": "N",
+               "dynamic_ball_loads_out": "N"},
+    "damping": {"k_*": "N/m", "c_*": "N s/m", "f_*": "Hz", "zeta_*": "1"},
+    "film": {"h_*": "m", "lambda_*": "1", "k_ehl_*": "N/m", "c_ehl_*": "N s/m",
+             "c_eff_*": "N s/m"},
+    "defects": {"width": "m", "depth": "m", "angle": "rad", "psi": "m", "half_angle": "rad"},
+}
 
 
 def _print_describe(d):
@@ -385,6 +403,7 @@ def _simulate(a, s):
         print(f"{r.solver}: {r.message}")
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
               f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
+        print(f"  {rate_note(a)}")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
         im = doc.get("impacts") or {}
         if im:
@@ -440,6 +459,7 @@ def check_simulate_inputs(a, s, opts):
     check_real("--settle", a.settle, "s", 0.0, 1e4)
     from solvers import resolve_output_rate
     # "auto" becomes the scenario's number here, so every later step sees the rate that runs
+    a.rate_was_auto = isinstance(a.output_rate, str)
     rate = a.output_rate = resolve_output_rate(s, a.output_rate, "--output-rate", INSTRUMENT_FS)
     lo = MIN_RECORD_SAMPLES / INSTRUMENT_FS
     if dur < lo:
@@ -449,7 +469,26 @@ def check_simulate_inputs(a, s, opts):
     cost = estimate_run(s, a.solver, dur, a.settle, rate,
                         "none" if a.stream_to else "all", **opts)
     check_run(cost, allow_large=a.allow_large, stream_to=a.stream_to, names=CLI_NAMES)
-    check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+    a.rate_floor = check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+
+
+_FLOOR_WHY = {"carried": "twice the highest frequency the outputs carry, {f_carried:.4g} Hz",
+              "fault": "twice the highest fault frequency, {f_fault:.4g} Hz",
+              "instrument": "the {fs_instrument:g} Hz instrument"}
+
+
+def rate_note(a):
+    """One line: the output rate that ran, who chose it and why (its alias-free floor)."""
+    rate = float(a.output_rate)
+    fl = getattr(a, "rate_floor", None)
+    why = ""
+    if fl is not None:
+        why = (f"; the alias-free floor of this scenario is {fl.floor:.4g} Hz, set by "
+               + _FLOOR_WHY.get(fl.reason, fl.reason).format(**fl._asdict()))
+    who = ("auto: the first round rate at or above the floor" if getattr(a, "rate_was_auto", False)
+           else "--output-rate")
+    return (f"output rate {rate:g} Hz ({who}{why}); {int(round(a.duration * rate))} samples "
+            f"kept")
 
 
 @contextlib.contextmanager
@@ -868,6 +907,29 @@ def _version():
             f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
 
 
+def _state_defaults(ap):
+    """Every option that takes a value says its default in its help: the ones whose text does
+    not yet get "(default: none)" or "(default V)" appended, read from the parser (so that
+    the stated default is the one used)."""
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction))
+    for p in sub.choices.values():
+        for act in p._actions:
+            if not act.option_strings or act.dest == "help" or act.nargs == 0:
+                continue
+            if act.help and "default" in act.help:
+                continue
+            d = act.default
+            if d is None:
+                note = "default: none"
+            elif isinstance(d, float):
+                note = "default %(default)g"
+            elif isinstance(d, (list, tuple)):
+                note = "default " + " ".join(str(x) for x in d)
+            else:
+                note = "default %(default)s"
+            act.help = f"{act.help} ({note})" if act.help else f"({note})"
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     ap.add_argument("--version", action="version", version=_version())
@@ -894,7 +956,8 @@ def build_parser():
     s.add_argument("--atol", type=float, default=None,
                    help="absolute tolerance, SI units (default: solvers.options.default_atol)")
     s.add_argument("--max-steps", type=int, default=None,
-                   help="most internal steps between two outputs (cvode, sksundae)")
+                   help="most internal steps between two outputs (cvode, sksundae; default: "
+                        "the solver's, solvers.options)")
     s.add_argument("--dt", type=float, default=None,
                    help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
                         f"lubricated: the steps its spectrum needs)")
@@ -931,9 +994,11 @@ def build_parser():
     _safety_args(s)
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")
-    z.add_argument("file")
-    z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")
-    z.add_argument("--fs", type=float, default=None, help="sampling rate, Hz")
+    z.add_argument("file", help="the record: .csv, .npy, .npz or .mat (CWRU layout) (required)")
+    z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time; default: the "
+                                    "file's drive-end or only signal)")
+    z.add_argument("--fs", type=float, default=None,
+                   help="sampling rate, Hz (default: from the file, or from a csv time column)")
     z.add_argument("--bearing", default="skf6205", help="bearing preset (default skf6205, CWRU)")
     z.add_argument("--rpm", type=float, default=None, help="shaft speed, rpm (default: from file)")
     z.add_argument("--band-hz", type=float, nargs=2, default=None, metavar=("LO", "HI"),
@@ -992,7 +1057,7 @@ def build_parser():
                     help="write the report into an existing folder bearing-cy did not make "
                          "(its other files are kept)")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
-    v.add_argument("path")
+    v.add_argument("path", help="the .rrd recording to open (required)")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     v.add_argument("--port", type=int, default=9090,
                    help="web viewer page port on 127.0.0.1 (default 9090)")
@@ -1000,6 +1065,7 @@ def build_parser():
                    help="the viewer's gRPC port on 127.0.0.1 (default 9876)")
     v.add_argument("--no-browser", action="store_true",
                    help="only print the URL to open (web viewer)")
+    _state_defaults(ap)
     return ap
 
 
@@ -1028,6 +1094,15 @@ def main(argv=None):
         return error(e, 2)
     except (ValueError, TypeError, FileNotFoundError) as e:
         return error(e, 2)
+    except BrokenPipeError:
+        # the reader went away (`bearing-cy describe | head`): stop quietly, as `cat` does;
+        # stdout is pointed at /dev/null so that the interpreter's last flush stays quiet too
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141                          # 128 + SIGPIPE, the shell's code for it
     except MemoryError:
         return error("out of memory (the cost limits of bearing_cy.plumbing.limits let this through: "
                      "please report it)", 1)

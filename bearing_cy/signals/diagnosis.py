@@ -496,6 +496,12 @@ class Diagnosis:
             "spectrum": "squared envelope spectrum, 0-pk amplitude, signal units squared",
         }
 
+    def __repr__(self):
+        """The verdict and its evidence in a few lines (:meth:`summary`); the arrays stay in
+        the attributes (``f``, ``A``, ``kurtogram``)."""
+        return (f"Diagnosis({self.fault!r}, {self.confidence!r}; {len(self.lines)} lines, band "
+                f"{self.band[0]:.0f}-{self.band[1]:.0f} Hz)\n" + self.summary())
+
     def summary(self) -> str:
         """A few lines of text, the verdict first."""
         out = [f"diagnosis: {self.fault} ({self.confidence}): {self.reason}"]
