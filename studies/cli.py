@@ -338,12 +338,17 @@ def _outputs(a):
     if not a.stream_to:                 # a streamed run's folder is its result: no copy
         files.append(("result.npz", _BAR_FILE * max(1.0, rows / 1e6), result_npz))
     if not a.no_figures:
-        from viz.figures import FIGURES
+        from viz.figures import FIGURES, save_options
         load_unit = "N" if a.load_n is not None else "kg"
+
+        def figure(r, doc, fn, name):
+            with save_options(dpi=a.dpi):
+                fn(r, os.path.join(out, name), load_unit=load_unit)
+
         for name, fn in FIGURES:
+            name = name.rsplit(".", 1)[0] + "." + a.format      # --format png|svg|pdf
             files.append((name, _BAR_FIGURE,
-                          lambda r, doc, fn=fn, name=name: fn(r, os.path.join(out, name),
-                                                              load_unit=load_unit)))
+                          lambda r, doc, fn=fn, name=name: figure(r, doc, fn, name)))
     return files
 
 
@@ -457,6 +462,7 @@ def check_simulate_inputs(a, s, opts):
     from .metrics import INSTRUMENT_FS
     dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
     check_real("--settle", a.settle, "s", 0.0, 1e4)
+    check_real("--dpi", getattr(a, "dpi", 120.0), "dots per inch", 20.0, 1200.0)
     from solvers import resolve_output_rate
     # "auto" becomes the scenario's number here, so every later step sees the rate that runs
     a.rate_was_auto = isinstance(a.output_rate, str)
@@ -973,7 +979,12 @@ def build_parser():
     s.add_argument("--no-csv", action="store_true",
                    help="with --out: leave out signal.csv (the largest file of a long run)")
     s.add_argument("--no-figures", action="store_true",
-                   help="with --out: leave out the PNG figures")
+                   help="with --out: leave out the figures")
+    s.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="with --out: the figures' file format (default %(default)s)")
+    s.add_argument("--dpi", type=float, default=120.0,
+                   help="with --out: the PNG figures' resolution, dots per inch (default "
+                        "%(default)g; 20-1200)")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
     s.add_argument("--stream-to", default=None, metavar="DIR",
                    help="stream the outputs to this run folder as they are computed and keep "

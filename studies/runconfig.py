@@ -169,8 +169,8 @@ def check_out_free(path, overwrite=False, flag="--out"):
     if overwrite or not path or not os.path.isdir(path):
         return
     try:
-        from viz.figures import FIGURES
-        figures = tuple(n for n, _ in FIGURES)
+        from viz.figures import FIGURES, FORMATS
+        figures = tuple(n.rsplit(".", 1)[0] + "." + x for n, _ in FIGURES for x in FORMATS)
     except ImportError:                 # matplotlib absent: the figures are not written either
         figures = ()
     names = set(RUN_OUTPUTS) | set(figures)

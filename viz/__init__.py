@@ -17,8 +17,15 @@ Rerun
 
 See :mod:`viz.rerun_log` for the entity paths and units.
 
-Figures (PNG, matplotlib Agg)
------------------------------
+Figures (PNG, SVG or PDF, matplotlib)
+-------------------------------------
+For a notebook: :func:`plot_velocity_spectrum`, :func:`plot_envelope_spectrum`,
+:func:`plot_housing_velocity`, :func:`plot_ball_load_polar`, :func:`plot_diagnosis` and
+:func:`plot_sweep` draw into the ``ax`` (or ``axes``) given, or a new figure, and return the
+:class:`matplotlib.figure.Figure`. The ``*_png`` functions write them to a file whose suffix
+(``.png``, ``.svg``, ``.pdf``) names the format; :func:`save_options` sets the dpi. No two
+labels overlap (:func:`declutter`).
+
 :func:`velocity_spectrum_png`, :func:`envelope_spectrum_png`, :func:`housing_velocity_png`,
 :func:`ball_load_polar_png`, :func:`diagnosis_png` (kurtogram beside the squared envelope
 spectrum, the verdict in the title), :func:`result_diagnosis_png` and :func:`write_figures`
@@ -36,7 +43,10 @@ _RERUN = ("write_rrd", "RerunObserver", "blueprint", "DEFAULT_EXAGGERATION", "EN
           "spectrum_bands", "band_families", "to_ns")
 _VIEWER = ("view", "ViewerProcess", "rerun_executable")
 _FIGURES = ("velocity_spectrum_png", "envelope_spectrum_png", "housing_velocity_png",
-            "ball_load_polar_png", "diagnosis_png", "result_diagnosis_png", "write_figures")
+            "ball_load_polar_png", "diagnosis_png", "result_diagnosis_png", "write_figures",
+            "plot_velocity_spectrum", "plot_envelope_spectrum", "plot_housing_velocity",
+            "plot_ball_load_polar", "plot_diagnosis", "plot_sweep", "plot_measured_envelope",
+            "save_options", "declutter")
 
 __all__ = list(_RERUN + _VIEWER + _FIGURES)
 

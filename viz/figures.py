@@ -22,6 +22,7 @@ Titles give the applied load as the user gave it (``load_unit="kg"`` or ``"N"``)
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 
@@ -42,12 +43,87 @@ def _figure(figsize, polar=False):
     return fig
 
 
+#: the file formats of the figures (``--format``), and the resolution of raster output
+FORMATS = ("png", "svg", "pdf")
+_SAVE = {"dpi": None}
+
+
+@contextlib.contextmanager
+def save_options(dpi=None):
+    """Within it, figures are saved at ``dpi`` (PNG; default 120, the figures' own)."""
+    old = dict(_SAVE)
+    if dpi is not None:
+        from bearing_cy.plumbing.validate import check_real
+        dpi = check_real("dpi", dpi, "dots per inch", 20.0, 1200.0)
+    _SAVE["dpi"] = dpi
+    try:
+        yield
+    finally:
+        _SAVE.update(old)
+
+
 def _save(fig, path):
+    """Write ``fig`` to ``path`` in the format its suffix names (png, svg or pdf; another
+    suffix: PNG), labels decluttered first (:func:`declutter`)."""
     from bearing_cy.plumbing.output import atomic_path
     path = Path(path)
-    with atomic_path(path) as tmp:          # a whole PNG or none
-        fig.savefig(tmp, format="png")
+    fmt = path.suffix.lower().lstrip(".")
+    fmt = fmt if fmt in FORMATS else "png"
+    declutter(fig)
+    with atomic_path(path) as tmp:          # a whole file or none
+        fig.savefig(tmp, format=fmt, dpi=_SAVE["dpi"] or fig.dpi)
     return path
+
+
+#: the gid of the labels :func:`declutter` may move or drop
+LABEL_GID = "bearing_cy.label"
+
+
+def _label_box(t, renderer):
+    """The window box of a label's text and its padding (not its arrow)."""
+    from matplotlib.text import Annotation, Text
+    if isinstance(t, Annotation):
+        t.update_positions(renderer)
+    bb = Text.get_window_extent(t, renderer)
+    pad = 0.25 * t.get_fontsize() * t.figure.dpi / 72.0
+    return bb.expanded(1.0, 1.0).padded(pad)
+
+
+def declutter(fig):
+    """No two labels overlap: in each axes the labels (gid :data:`LABEL_GID`; strongest or
+    earliest first, their ``_bcy_rank``) keep their place if it is free, else move to the first
+    free one of their alternative heights (``_bcy_rows``, axes fraction), else are removed
+    (their marker stays). Runs on the laid-out figure; returns the labels removed."""
+    if not hasattr(fig.canvas, "get_renderer"):     # a bare Figure(): draw it with Agg
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    dropped = []
+    for ax in fig.axes:
+        labs = [t for t in ax.texts if t.get_gid() == LABEL_GID]
+        labs.sort(key=lambda t: getattr(t, "_bcy_rank", 0))
+        kept = []
+        for t in labs:
+            rows = list(getattr(t, "_bcy_rows", ())) or [None]
+            home = t.xyann if hasattr(t, "xyann") else t.get_position()
+            placed = False
+            for row in [None] + rows:
+                if row is not None:
+                    xy = (home[0], row)
+                    if hasattr(t, "xyann"):
+                        t.xyann = xy
+                    else:
+                        t.set_position(xy)
+                bb = _label_box(t, r)
+                if not any(bb.overlaps(k) for k in kept):
+                    kept.append(bb)
+                    placed = True
+                    break
+            if not placed:
+                dropped.append(t.get_text())
+                t.remove()
+    return dropped
 
 
 def _is_sideband(label):
@@ -96,13 +172,15 @@ def _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families=(), prominence
             continue
         placed[row].append(x)
         col = FAMILY_COLOURS.get(p.get("family"), "k")
-        ax.annotate(f"{p['label']}\n{x:.1f} Hz, {p['snr_db']:.0f} dB",
+        lab = ax.annotate(f"{p['label']}\n{x:.1f} Hz, {p['snr_db']:.0f} dB",
                     xy=(x, p["amplitude"]), xycoords="data",
                     xytext=(x, row), textcoords=("data", "axes fraction"),
                     ha="center", va="top", fontsize=6.5, color=col, zorder=5,
                     arrowprops=dict(arrowstyle="-", lw=0.5, color=col, alpha=0.7),
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=col, lw=0.5,
-                              alpha=0.9))
+                              alpha=0.9), gid=LABEL_GID)
+        lab.set_in_layout(False)
+        lab._bcy_rank, lab._bcy_rows = len(ax.texts), [q for q in rows if q != row]
     fams = [f for f in ("fr", "FTF", "BSF", "BPFO", "BPFI")
             if f in families or any(p.get("family") == f for p in shown)]
     handles = []
@@ -159,14 +237,15 @@ def _title(result, what, load_unit="N"):
             f"({result.solver}, {result.t[-1] - result.t[0] + 1 / result.fs:.3g} s)")
 
 
-def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_labels=6,
-                          n_harmonics=None, n_sidebands=None, prominence_db=None, load_unit="N"):
+def plot_velocity_spectrum(result, ax=None, *, fs=1000.0, fmax=None, n=None, n_labels=6,
+                           n_harmonics=None, n_sidebands=None, prominence_db=None,
+                           load_unit="N"):
     """Housing velocity amplitude spectrum (mm/s, 0-pk) at the instrument rate ``fs`` (default
     the paper's 1 kHz: ``Result.spectrum(fs=1000)``, through the anti-alias filter), 0 ..
     ``fmax`` (default fs/2 = 500 Hz), with the lines of the defect's family and the
     significant lines labelled. ``n``: keep the last n instrument samples (the paper's 4096).
-    ``load_unit``: the title's load in ``"N"`` or ``"kg"`` (as the user gave it). Returns the
-    path."""
+    ``load_unit``: the title's load in ``"N"`` or ``"kg"`` (as the user gave it). Drawn into
+    ``ax`` (a matplotlib Axes) or a new figure; returns the :class:`matplotlib.figure.Figure`."""
     f, A = result.spectrum(fs=fs, n=n)
     fmax = fs / 2 if fmax is None else fmax
     keep = f <= fmax
@@ -176,19 +255,25 @@ def velocity_spectrum_png(result, path, *, fs=1000.0, fmax=None, n=None, n_label
 
     title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)",
                    load_unit)
-    return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
-                                  ylabel="Velocity amplitude, 0-pk (mm/s)", unit="mm/s",
-                                  n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12,
-                                  families=families_in_question(result),
-                                  prominence_db=prominence_db)
+    return _labelled_spectrum(f, A, bands, peaks, title=title, fmax=fmax,
+                              ylabel="Velocity amplitude, 0-pk (mm/s)", unit="mm/s",
+                              n_labels=n_labels, color="#1f3b73", lw=1.0, floor=1e-12,
+                              families=families_in_question(result),
+                              prominence_db=prominence_db, ax=ax)
 
 
-def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, fmax=500.0,
-                          n_labels=6, n_harmonics=None, n_sidebands=None, prominence_db=None,
-                          load_unit="N"):
+def velocity_spectrum_png(result, path, **kw):
+    """:func:`plot_velocity_spectrum` written to ``path`` (png, svg or pdf by its suffix);
+    returns the path."""
+    return _save(plot_velocity_spectrum(result, **kw), path)
+
+
+def plot_envelope_spectrum(result, ax=None, *, quantity="acceleration", band=None,
+                           fmax=500.0, n_labels=6, n_harmonics=None, n_sidebands=None,
+                           prominence_db=None, load_unit="N"):
     """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
     band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with the lines of the defect's
-    family and the significant lines labelled."""
+    family and the significant lines labelled; into ``ax`` or a new figure (returned)."""
     f, A = result.envelope_spectrum(quantity=quantity, band=band)
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
@@ -196,11 +281,16 @@ def envelope_spectrum_png(result, path, *, quantity="acceleration", band=None, f
     peaks = peak_table(f[keep], A[keep], bands, prominence_db)
     lo, hi = band if band is not None else default_envelope_band(result.fs)
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
-    return measured_envelope_png(
-        f, A, bands, peaks, path, fmax=fmax, unit=unit, n_labels=n_labels,
+    return plot_measured_envelope(
+        f, A, bands, peaks, ax=ax, fmax=fmax, unit=unit, n_labels=n_labels,
         families=families_in_question(result), prominence_db=prominence_db,
         title=_title(result, f"Envelope spectrum of housing {quantity}, band {lo:g}-{hi:g} Hz",
                      load_unit))
+
+
+def envelope_spectrum_png(result, path, **kw):
+    """:func:`plot_envelope_spectrum` written to ``path``; returns the path."""
+    return _save(plot_envelope_spectrum(result, **kw), path)
 
 
 def _default_window(result):
@@ -216,12 +306,19 @@ def _default_window(result):
     return start, start + span
 
 
-def housing_velocity_png(result, path, *, window=None, load_unit="N"):
+def housing_velocity_png(result, path, **kw):
+    """:func:`plot_housing_velocity` written to ``path``; returns the path."""
+    return _save(plot_housing_velocity(result, **kw), path)
+
+
+def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
     """Housing velocity (mm/s) over a time ``window`` (s, default: about four impact periods from
     the first defect event) with every defect entry (dashed) and impact (solid: the strike on
     the trailing edge on the ball path, the exit on the rectangle) marked and labelled with the
-    ball, and on the path the exits (dotted); below it the balls' contact forces on both
-    races."""
+    ball, and on the path the exits (dotted); below it the balls' outer-race and inner-race
+    contact forces, each race in its own panel, one colour a ball (the key beside them).
+    ``axes``: three matplotlib Axes (velocity, outer, inner) or None (a new figure); returns
+    the Figure."""
     t0, t1 = _default_window(result) if window is None else map(float, window)
     sel = (result.t >= t0) & (result.t <= t1)
     if sel.sum() < 2:
@@ -231,18 +328,28 @@ def housing_velocity_png(result, path, *, window=None, load_unit="N"):
     ev = result.events
     in_win = (ev.t >= t0) & (ev.t <= t1)
 
-    fig = _figure((10, 6.2))
-    ax, axf = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
+    if axes is None:
+        fig = _figure((10, 7.4))
+        ax, axo, axi = fig.subplots(3, 1, sharex=True, height_ratios=[3, 2, 2])
+    else:
+        ax, axo, axi = axes
+        fig = ax.figure
     ax.plot(t_ms, result.v_h[sel] * 1e3, color="#1f3b73", lw=0.9, zorder=3)
     ax.set_ylabel("Housing velocity (mm/s)")
     ax.grid(alpha=0.25)
-    for i in range(result.nb):
-        col = _ball_rgb(i)
-        axf.plot(t_ms, result.f_out[sel, i], color=col, lw=0.8)
-        axf.plot(t_ms, result.f_in[sel, i], color=col, lw=0.6, ls="--", alpha=0.6)
-    axf.set_ylabel("Contact force (N)\nouter solid, inner dashed")
-    axf.set_xlabel("Time (ms)")
-    axf.grid(alpha=0.25)
+    # one panel a race (an inner force drawn under an outer one was hidden by it); the
+    # colour is the ball's, as in the Rerun ring view, the key beside the panels
+    from matplotlib.lines import Line2D
+    for axr, F, race in ((axo, result.f_out, "outer"), (axi, result.f_in, "inner")):
+        for i in range(result.nb):
+            axr.plot(t_ms, F[sel, i], color=_ball_rgb(i), lw=0.8)
+        axr.set_ylabel(f"{race}-race\ncontact force (N)")
+        axr.grid(alpha=0.25)
+    axi.set_xlabel("Time (ms)")
+    axo.legend(handles=[Line2D([], [], color=_ball_rgb(i), lw=1.5, label=f"ball {i}")
+                        for i in range(result.nb)], loc="upper left",
+               bbox_to_anchor=(1.005, 1.0), fontsize=7, title="ball colour", title_fontsize=7)
+    axf = axo
     ytop = ax.get_ylim()[1]
     # the impact: on the ball path the strike on the trailing edge (kind 0), on the paper's
     # rectangle the exit (kind -1)
@@ -253,11 +360,15 @@ def housing_velocity_png(result, path, *, window=None, load_unit="N"):
         k = int(ev.kind[j])
         col, ls = style.get(k, ("#7f7f7f", ":"))
         x = ev.t[j] * 1e3
-        for a in (ax, axf):
+        for a in (ax, axo, axi):
             a.axvline(x, color=col, lw=0.8, ls=ls, alpha=0.8, zorder=2)
         if k == impact_kind:
-            ax.text(x, ytop, f" ball {ev.ball[j]}", fontsize=7, va="top", ha="left",
-                    color="#d62728")
+            lab = ax.annotate(f"ball {ev.ball[j]}", xy=(x, 0.98), xytext=(x, 0.98),
+                              xycoords=("data", "axes fraction"),
+                              textcoords=("data", "axes fraction"), fontsize=7, va="top",
+                              ha="left", color="#d62728", gid=LABEL_GID)
+            lab.set_in_layout(False)
+            lab._bcy_rank, lab._bcy_rows = len(ax.texts), [0.88, 0.78]
     from matplotlib.lines import Line2D
     handles = [Line2D([], [], color="#1f3b73", lw=1, label="housing velocity"),
                Line2D([], [], color="#2ca02c", ls="--", label="ball enters defect")]
@@ -267,10 +378,11 @@ def housing_velocity_png(result, path, *, window=None, load_unit="N"):
                     Line2D([], [], color="#7f7f7f", ls=":", label="ball leaves defect")]
     else:
         handles += [Line2D([], [], color="#d62728", label="ball leaves defect (impact)")]
-    ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.9)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7)
     ax.set_xlim(t_ms[0], t_ms[-1])
     ax.set_title(_title(result, "Housing velocity and defect impacts", load_unit), fontsize=9)
-    return _save(fig, path)
+    declutter(fig)
+    return fig
 
 
 def _ball_rgb(i):
@@ -304,14 +416,20 @@ def _load_bins(result, bins, offset=0.0, rows=8192):
     return cnt, tot / np.maximum(cnt, 1), peak
 
 
-def ball_load_polar_png(result, path, *, bins=72, load_unit="N"):
+def ball_load_polar_png(result, path, **kw):
+    """:func:`plot_ball_load_polar` written to ``path``; returns the path."""
+    return _save(plot_ball_load_polar(result, **kw), path)
+
+
+def plot_ball_load_polar(result, ax=None, *, bins=72, load_unit="N"):
     """Ball-load distribution against the ball angle (theta = 0, the load-zone centre, at the
     top, clockwise as in the ring view): the static Harris distribution (curve, and the balls at
     t = 0), and over the record the mean and the peak outer-race contact load in ``bins`` angle
     bins; each outer-race defect is the labelled radial line at its angle.
 
     The radial scale (N, labelled) fits the largest load drawn, and the angles shown are the
-    loaded sector with a margin (the whole circle when the balls are loaded all round)."""
+    loaded sector with a margin (the whole circle when the balls are loaded all round).
+    ``ax``: a polar Axes (``projection="polar"``) or None; returns the Figure."""
     from matplotlib.lines import Line2D
 
     from bearing_cy import hertz
@@ -341,8 +459,10 @@ def ball_load_polar_png(result, path, *, bins=72, load_unit="N"):
     half = np.degrees(np.max(np.abs(loaded), initial=0.0)) + 20.0
     full = half >= 160.0
 
-    fig = _figure((7.2, 7.2) if full else (9.6, 4.4 + 3.0 * max(0.0, half - 90) / 70))
-    ax = fig.add_subplot(projection="polar")
+    if ax is None:
+        fig = _figure((7.2, 7.2) if full else (9.6, 4.4 + 3.0 * max(0.0, half - 90) / 70))
+        ax = fig.add_subplot(projection="polar")
+    fig = ax.figure
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     ax.plot(th, q_static, color="k", lw=1.4, label="static (Harris), combined K")
@@ -381,7 +501,7 @@ def ball_load_polar_png(result, path, *, bins=72, load_unit="N"):
                   fontsize=7.5, ncol=2)
     else:                       # a sector: the legend beside it, where the circle would be
         ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7.5)
-    return _save(fig, path)
+    return fig
 
 
 def result_diagnosis_png(result, path, *, fs=12000.0, load_unit="N", **kw):
@@ -433,16 +553,23 @@ def write_figures(result, outdir, *, prefix="", load_unit="N", progress=None):
 
 
 def sweep_png(rows, path):
+    """:func:`plot_sweep` written to ``path``; returns the path."""
+    return _save(plot_sweep(rows), path)
+
+
+def plot_sweep(rows, axes=None):
     """Amplitude at the fault frequency against defect width, one line per load, dry solid and
     lubricated dashed (the paper's Figs. 14-20 in one picture), and the velocity RMS.
 
     ``rows`` are the table rows of ``bearing-cy sweep`` (dicts with ``load_kg``, ``width_mm``,
     ``lubricated``, ``fault``, ``1x<fault>_mm_s``, ``velocity_rms_mm_s``).
     """
-    fig = _figure((12, 4.8))
     name = rows[0].get("fault", "BPFO")
     key = f"1x{name}_mm_s"
-    axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
+    if axes is None:
+        fig = _figure((12, 4.8))
+        axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
+    fig = axes[0].figure
     loads = sorted({r["load_kg"] for r in rows})
     for j, load in enumerate(loads):
         colour = f"C{j}"
@@ -461,12 +588,22 @@ def sweep_png(rows, path):
         ax.set_xlabel("defect width (mm)")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=8, ncol=2)
-    fig.suptitle(f"Amplitude at 1x{name} against defect size, load and lubrication")
-    return _save(fig, path)
+    # each panel its own title (one figure title over both read as the left panel's only)
+    axes[0].set_title(f"Velocity amplitude at 1x{name}", fontsize=10)
+    axes[1].set_title("Velocity RMS", fontsize=10)
+    fig.suptitle("Sweep: against defect width, by load; dry solid, lubricated dashed",
+                 fontsize=10)
+    return fig
 
 
-def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit="signal units",
-                          n_labels=6, families=(), prominence_db=None, squared=False):
+def measured_envelope_png(f, A, bands, peaks, path, **kw):
+    """:func:`plot_measured_envelope` written to ``path``; returns the path."""
+    return _save(plot_measured_envelope(f, A, bands, peaks, **kw), path)
+
+
+def plot_measured_envelope(f, A, bands, peaks, ax=None, *, title="", fmax=None,
+                           unit="signal units", n_labels=6, families=(), prominence_db=None,
+                           squared=False):
     """An envelope spectrum (a measured signal's, or a Result's through
     :func:`envelope_spectrum_png`) with the lines of the fault ``families`` in question and the
     significant lines of ``peaks`` (:func:`bearing_cy.signals.spectra.peak_table`) labelled.
@@ -475,23 +612,27 @@ def measured_envelope_png(f, A, bands, peaks, path, *, title="", fmax=None, unit
     fmax = float(f[-1]) if fmax is None else float(fmax)
     what = "Squared envelope" if squared else "Envelope"
     u = f"({unit})²" if squared else unit
-    return _labelled_spectrum_png(f, A, bands, peaks, path, title=title, fmax=fmax,
-                                  ylabel=f"{what} amplitude, 0-pk ({u})", unit=u,
-                                  n_labels=n_labels, color="#7a3b00", lw=0.9, floor=1e-30,
-                                  families=families, prominence_db=prominence_db)
+    return _labelled_spectrum(f, A, bands, peaks, title=title, fmax=fmax,
+                              ylabel=f"{what} amplitude, 0-pk ({u})", unit=u,
+                              n_labels=n_labels, color="#7a3b00", lw=0.9, floor=1e-30,
+                              families=families, prominence_db=prominence_db, ax=ax)
 
 
-def _labelled_spectrum_png(f, A, bands, peaks, path, *, title, fmax, ylabel, unit, n_labels,
-                           color, lw, floor, families=(), prominence_db=None):
-    """The one spectrum layout of the figures: 0 .. fmax, fault lines and labelled peaks."""
+def _labelled_spectrum(f, A, bands, peaks, *, title, fmax, ylabel, unit, n_labels,
+                       color, lw, floor, families=(), prominence_db=None, ax=None):
+    """The one spectrum layout of the figures: 0 .. fmax, fault lines and labelled peaks, into
+    ``ax`` or a new figure; returns the Figure (labels decluttered)."""
     f, A = np.asarray(f), np.asarray(A)
-    fig = _figure((11, 4.8))
-    ax = fig.add_subplot()
+    if ax is None:
+        fig = _figure((11, 4.8))
+        ax = fig.add_subplot()
+    fig = ax.figure
     _spectrum_axes(ax, f, A, bands, peaks, fmax=fmax, ylabel=ylabel, unit=unit,
                    n_labels=n_labels, color=color, lw=lw, floor=floor, families=families,
                    prominence_db=prominence_db)
     ax.set_title(title, fontsize=9)
-    return _save(fig, path)
+    declutter(fig)
+    return fig
 
 
 def _spectrum_axes(ax, f, A, bands, peaks, *, fmax, ylabel, unit, n_labels, color, lw, floor,
@@ -507,17 +648,27 @@ def _spectrum_axes(ax, f, A, bands, peaks, *, fmax, ylabel, unit, n_labels, colo
     _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families, prominence_db)
 
 
-def diagnosis_png(diag, path, *, title="", unit="m/s²", n_labels=8):
+def diagnosis_png(diag, path, **kw):
+    """:func:`plot_diagnosis` written to ``path``; returns the path."""
+    return _save(plot_diagnosis(diag, **kw), path)
+
+
+def plot_diagnosis(diag, axes=None, *, title="", unit="m/s²", n_labels=8):
     """The kurtogram beside the squared envelope spectrum of its chosen band: the band marked
     on the kurtogram, the verdict in the title, the diagnosed family's lines and the
-    significant lines labelled (``diag``: a :class:`bearing_cy.signals.diagnosis.Diagnosis`)."""
+    significant lines labelled (``diag``: a :class:`bearing_cy.signals.diagnosis.Diagnosis`).
+    ``axes``: two Axes (kurtogram, spectrum) or None; returns the Figure."""
     from matplotlib.patches import Rectangle
     from bearing_cy.signals.diagnosis import FAMILY_OF
 
-    fig = _figure((13, 4.9))
-    gs = fig.add_gridspec(1, 2, width_ratios=[1, 2.1])
-    axk = fig.add_subplot(gs[0])
-    axs = fig.add_subplot(gs[1])
+    if axes is None:
+        fig = _figure((13, 4.9))
+        gs = fig.add_gridspec(1, 2, width_ratios=[1, 2.1])
+        axk = fig.add_subplot(gs[0])
+        axs = fig.add_subplot(gs[1])
+    else:
+        axk, axs = axes
+        fig = axk.figure
     kg = diag.kurtogram
     if kg is not None:
         img = kg.matrix()
@@ -553,4 +704,5 @@ def diagnosis_png(diag, path, *, title="", unit="m/s²", n_labels=8):
                   f"{', pre-whitened' if diag.prewhitened else ''}", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=9)
-    return _save(fig, path)
+    declutter(fig)
+    return fig
