@@ -21,6 +21,8 @@ entity                         archetype           content
                                                    point radius d/2; colour by contact load
                                                    max(f_in, f_out) (grey-blue 0 N, green, yellow,
                                                    red at ``load_scale``, default 4 x static Q_max)
+``ring/load_key``              Points2D static     the ball-load colour key: five swatches
+                                                   under the ring, 0 .. ``load_scale`` N
 ``ring/defects``               Points2D            defect centres on their race; an inner-race
                                                    defect turns with the shaft (angle + omega_s t):
                                                    time-varying then, static otherwise
@@ -35,6 +37,9 @@ entity                         archetype           content
 ``events/log``                 TextLog             one line per entry (INFO) and exit (DEBUG):
                                                    ball, race, defect, t (ns), forces; every event
                                                    of Result.events, the settling ones included
+                                                   (those on the ``event`` timeline only, so
+                                                   that ``sim_time`` starts at the first kept
+                                                   sample, where the viewer opens)
 ``housing/x``, ``shaft/x``     Scalars             displacement along X (+ up), um
 ``housing/v``, ``shaft/v``     Scalars             velocity, mm/s
 ``housing/a``, ``shaft/a``     Scalars             acceleration, m/s^2
@@ -117,7 +122,7 @@ def band_families(scenario):
 def ENTITIES(nb, defects=True, spectra=True, families=()):
     """The entity paths a recording of ``nb`` balls holds (without the leading slash);
     ``families``: the fault-band lines on the spectra (:func:`band_families`)."""
-    out = ["ring/races", "ring/balls"]
+    out = ["ring/races", "ring/balls", "ring/load_key"]
     if defects:
         out.append("ring/defects")
     out += [f"forces/{race}/ball_{i}" for race in RACES for i in range(nb)]
@@ -145,6 +150,11 @@ _BALL_PALETTE = np.array([
 ], dtype=np.uint8)
 
 BODY_COLOURS = {"housing": (90, 170, 255), "shaft": (255, 170, 60)}
+#: the fault-band markers' width on the spectra, a share of the band's width
+BAND_MARKER_WIDTH = 0.15
+#: how the time series are drawn when zoomed out: the min and the max of each pixel's samples,
+#: so that peaks show at any zoom (Rerun's default averages them away)
+AGGREGATION = "MinMax"
 
 # load colour map: unloaded grey-blue -> green -> yellow -> red
 _LOAD_ANCHORS = np.array([0.0, 0.35, 0.7, 1.0])
@@ -445,16 +455,18 @@ class RerunObserver:
     # ----- pieces ----------------------------------------------------------------------------
     def _log_band_lines(self, entity, bands, top, fmax):
         """The fault-band lines of a spectrum: per family a BarChart child of the spectrum's
-        entity (so the spectrum's view shows it), one bar per band, as wide as the band and as
-        tall as the spectrum's largest value, semi-transparent in the family's colour."""
+        entity (so the spectrum's view shows it), one thin marker per band centre
+        (:data:`BAND_MARKER_WIDTH` of the band's width, the band itself in the peak table), as
+        tall as the spectrum's largest value and faint in the family's colour, so that the
+        spectrum stays readable over it."""
         import rerun as rr
         height = top if top > 0 else 1.0
         for fam, (centres, widths) in band_lines(bands, band_families(self.scenario),
                                                  fmax).items():
             self._rec.log(f"{entity}/{fam}",
                           rr.BarChart(np.full(centres.size, height), abscissa=centres,
-                                      widths=widths.astype(np.float32),
-                                      color=(*BAND_RGB[fam], 150)), static=True)
+                                      widths=(widths * BAND_MARKER_WIDTH).astype(np.float32),
+                                      color=(*BAND_RGB[fam], 90)), static=True)
 
     def _log_static(self):
         import rerun as rr
@@ -479,14 +491,26 @@ class RerunObserver:
             for i in range(self.nb):
                 rec.log(f"forces/{race}/ball_{i}",
                         rr.SeriesLines(names=f"ball {i} {race} (N)", colors=ball_colour(i),
-                                       widths=1.0), static=True)
+                                       widths=1.0, aggregation_policy=AGGREGATION),
+                        static=True)
         for race in RACES:
             rec.log(f"forces/{race}/events",
                     rr.SeriesPoints(names=f"{race}-race defect entry/exit", colors=(255, 40, 200),
                                     markers="cross", marker_sizes=4.0), static=True)
         for ent, (body, qty, _scale, unit) in BODY_SIGNALS.items():
             rec.log(ent, rr.SeriesLines(names=f"{body} {qty} ({unit})", widths=1.0,
-                                        colors=BODY_COLOURS[body]), static=True)
+                                        colors=BODY_COLOURS[body],
+                                        aggregation_policy=AGGREGATION), static=True)
+        # the ball-load colour key under the ring: five swatches, labelled in N
+        keys = np.linspace(0.0, 1.0, 5)
+        y_key = self._r_out + 4.0 * self._r_ball               # a row under the ring
+        pos = np.stack([-self._r_out + 2 * self._r_out * keys, np.full(keys.size, y_key)],
+                       axis=1)
+        rec.log("ring/load_key", rr.Points2D(
+            pos.astype(np.float32), radii=np.full(keys.size, self._r_ball, np.float32),
+            colors=load_colours(keys * self.load_scale, self.load_scale),
+            labels=[f"{k * self.load_scale:.0f} N" for k in keys], show_labels=True),
+            static=True)
         fr = s.frequencies()
         lines = [
             "### bearing_cy recording", "",
@@ -557,13 +581,25 @@ class RerunObserver:
                  + (" (settling)" if t_first is None or ev.t[j] < t_first else "")
                  for j in range(n)]
         # entries INFO, the strike on the trailing edge (ball path) WARN, exits DEBUG
-        levels = ["INFO" if k > 0 else ("WARN" if k == 0 else "DEBUG") for k in ev.kind]
-        self._rec.send_columns(
-            "events/log",
-            indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t)),
-                     rr.TimeColumn(EVENT_TIMELINE, sequence=seq)],
-            columns=rr.TextLog.columns(text=texts, level=levels))
+        levels = np.array(["INFO" if k > 0 else ("WARN" if k == 0 else "DEBUG")
+                           for k in ev.kind])
+        texts = np.array(texts, dtype=object)
         in_span = np.zeros(n, bool) if t_first is None else ev.t >= t_first
+        # the settling's events on the event timeline only (their time is in their text):
+        # on sim_time they would start the timeline before the first sample, where the viewer
+        # opens with an empty ring
+        if (~in_span).any():
+            self._rec.send_columns(
+                "events/log", indexes=[rr.TimeColumn(EVENT_TIMELINE, sequence=seq[~in_span])],
+                columns=rr.TextLog.columns(text=list(texts[~in_span]),
+                                           level=list(levels[~in_span])))
+        if in_span.any():
+            self._rec.send_columns(
+                "events/log",
+                indexes=[rr.TimeColumn(TIMELINE, duration=to_ns(ev.t[in_span])),
+                         rr.TimeColumn(EVENT_TIMELINE, sequence=seq[in_span])],
+                columns=rr.TextLog.columns(text=list(texts[in_span]),
+                                           level=list(levels[in_span])))
         for code, race in enumerate(RACES):               # race 0 inner, 1 outer
             keep = in_span & (ev.race == code)
             if keep.any():

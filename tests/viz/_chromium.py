@@ -91,7 +91,10 @@ class Chromium:
             out.append(json.loads(raw))
         return out
 
-    def screenshot(self, url, wait_s=15.0, width=1400, height=900):
+    def screenshot(self, url, wait_s=15.0, width=1400, height=900, ready=None, max_wait_s=None):
+        """A PNG of ``url`` after ``wait_s``; with ``ready`` (PNG bytes -> bool), taken again
+        every 5 s until it is ready or ``max_wait_s`` has passed (software WebGL on a loaded
+        machine can take much longer than 15 s to show the data); the last one is returned."""
         tid = self.send("Target.createTarget", {"url": "about:blank"})["targetId"]
         sid = self.send("Target.attachToTarget", {"targetId": tid, "flatten": True})["sessionId"]
         self.send("Emulation.setDeviceMetricsOverride",
@@ -100,9 +103,14 @@ class Chromium:
         self.send("Page.enable", session=sid)
         self.send("Page.navigate", {"url": url}, session=sid)
         time.sleep(wait_s)
-        data = self.send("Page.captureScreenshot", {"format": "png"}, session=sid,
-                         timeout=60.0)["data"]
-        return base64.b64decode(data)
+        deadline = time.monotonic() + max(0.0, (max_wait_s or wait_s) - wait_s)
+        while True:
+            data = self.send("Page.captureScreenshot", {"format": "png"}, session=sid,
+                             timeout=60.0)["data"]
+            png = base64.b64decode(data)
+            if ready is None or ready(png) or time.monotonic() >= deadline:
+                return png
+            time.sleep(5.0)
 
     def close(self):
         for fd in (self._w, self._r):

@@ -78,7 +78,9 @@ def test_fault_band_lines_on_both_spectra(mixed):
             assert len(centres) >= 3
             np.testing.assert_allclose(centres, expect[:len(centres)], rtol=1e-12)
             assert centres.max() <= 500.0
-            np.testing.assert_allclose(widths, width, rtol=1e-6)
+            # thin markers: a fixed share of the band's width, so the spectrum shows through
+            np.testing.assert_allclose(widths, width * viz.rerun_log.BAND_MARKER_WIDTH,
+                                       rtol=1e-6)
             np.testing.assert_allclose(heights, A_spec.max(), rtol=1e-12)
         # no sideband lines: BPFI +- f_r sit between the carriers
         centres, _, _ = _bars(st, f"/spectra/{kind}/BPFI")

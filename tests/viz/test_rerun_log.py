@@ -101,10 +101,17 @@ def test_every_event_appears_once_at_its_exact_time(store, result):
     df = frame(store, "/events/log", index="event")
     assert len(df) == len(ev)
     np.testing.assert_array_equal(df["event"].to_numpy(), np.arange(len(ev)))
-    t = df["sim_time"].to_numpy().astype("timedelta64[ns]").astype(np.int64)
-    np.testing.assert_array_equal(t, ns(ev.t))
-    assert np.all(np.abs(t * 1e-9 - ev.t) <= 0.5e-9)
+    # the output span's events at their exact sim_time; the settling's on the event timeline
+    # only (sim_time starts at the first kept sample, where the viewer opens)
+    span = ev.t >= result.t[0]
+    assert span.any() and (~span).any()
+    st = df["sim_time"]
+    assert st[~span].isna().all() and st[span].notna().all()
+    t = st[span].to_numpy().astype("timedelta64[ns]").astype(np.int64)
+    np.testing.assert_array_equal(t, ns(ev.t[span]))
+    assert np.all(np.abs(t * 1e-9 - ev.t[span]) <= 0.5e-9)
     texts = [c[0] for c in df["/events/log:TextLog:text"]]
+    assert all(texts[j].endswith("(settling)") for j in np.nonzero(~span)[0])
     for j, s in enumerate(texts):
         assert s.startswith(ev.label(j)), (j, s)
         assert f"t = {ev.t[j]:.9f} s" in s
@@ -258,8 +265,9 @@ def test_inner_defect_rotates_and_simultaneous_events_stay_apart(rr, tmp_path):
     assert len(np.unique(ns(ev.t))) < len(ev), "expected simultaneous events"
     df = frame(st, "/events/log", index="event")
     assert len(df) == len(ev)
-    t = df["sim_time"].to_numpy().astype("timedelta64[ns]").astype(np.int64)
-    np.testing.assert_array_equal(t, ns(ev.t))
+    span = ev.t >= r.t[0]
+    t = df["sim_time"][span].to_numpy().astype("timedelta64[ns]").astype(np.int64)
+    np.testing.assert_array_equal(t, ns(ev.t[span]))
     # ring every 4th sample; defects follow it, the inner one at angle + omega_s t
     dfd = frame(st, "/ring/defects")
     assert len(dfd) == len(frame(st, "/ring/balls")) == len(range(0, len(r.t), 4))
@@ -293,3 +301,38 @@ def test_bad_options_are_refused(tmp_path):
         viz.RerunObserver(tmp_path / "x.rrd", ring_every=0)
     with pytest.raises(FileNotFoundError):
         viz.view(tmp_path / "missing.rrd", block=False)
+
+
+def test_timeline_starts_at_the_first_kept_sample_with_the_balls(store, result):
+    """Nothing is on sim_time before the first output sample (the settling's events are on the
+    event timeline only), and the ring's balls are there at that first instant: the viewer
+    opens on a drawn ring, not an empty one at the first settling event."""
+    import viz
+    first = None
+    for e in viz.ENTITIES(result.nb, families=viz.band_families(result.scenario)):
+        df = store.reader(index="sim_time", contents="/" + e).to_pandas()
+        if len(df) and df["sim_time"].notna().any():
+            t0 = df["sim_time"].dropna().to_numpy().astype("timedelta64[ns]").astype(np.int64)
+            first = t0.min() if first is None else min(first, t0.min())
+    assert first == ns(result.t[:1])[0]
+    assert (result.events.t < result.t[0]).any()          # there were settling events
+    balls = frame(store, "/ring/balls")
+    t_b = balls["sim_time"].to_numpy().astype("timedelta64[ns]").astype(np.int64)
+    pos = balls["/ring/balls:Points2D:positions"].iloc[int(np.argmin(t_b))]
+    assert t_b.min() == first and len(pos) == result.nb
+
+
+def test_series_aggregate_min_max_and_the_load_key(store, result):
+    import viz
+    for ent in ("/housing/v", "/forces/outer/ball_0", "/forces/inner/ball_3"):
+        tb = store.reader(index=None, contents=ent).to_arrow_table()
+        col = [c for c in tb.column_names if c.endswith("aggregation_policy")]
+        assert col, (ent, tb.column_names)
+        # the component's enum: 'MinMax' is the 5th of Off, Average, Max, Min, MinMax (1-based)
+        v = tb.column(col[0]).to_pylist()[0][0]
+        assert v in (5, "MinMax"), v
+    key = store.reader(index=None, contents="/ring/load_key").to_arrow_table()
+    labels = key.column("/ring/load_key:Points2D:labels").to_pylist()[0]
+    assert labels[0] == "0 N" and len(labels) == 5
+    from bearing_cy.static import load_distribution
+    assert labels[-1] == f"{4.0 * load_distribution(result.scenario)['q_max']:.0f} N"

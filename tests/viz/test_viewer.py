@@ -131,24 +131,48 @@ def test_view_ends_its_child_when_closed(rr, rrd_path):
 
 @pytest.mark.skipif(chromium_executable() is None,
                     reason="headless chromium not installed (apt-get install -y chromium)")
-def test_web_viewer_renders_in_headless_chromium(web_viewer, tmp_path):
-    """Software WebGL (SwiftShader); the data shows some seconds after load: wait 15 s."""
+def test_web_viewer_renders_in_headless_chromium(web_viewer, result, tmp_path):
+    """Software WebGL (SwiftShader); the data shows some seconds after load (15 s here, more on
+    a loaded machine: the screenshot is retaken until the data shows, 120 s at most). The
+    viewer opens paused at the first kept sample, so the ring's balls are drawn in their load
+    colours of that instant (not an empty ring at the first settling event)."""
+    import io
+
     from PIL import Image
+
+    from bearing_cy.static import load_distribution
+    from viz.rerun_log import load_colours
+    scale = 4.0 * load_distribution(result.scenario)["q_max"]      # the observer's default
+    packed = load_colours(np.maximum(result.f_in[0], result.f_out[0]), scale)
+    ball_rgb = np.unique(np.stack([(packed >> 24) & 255, (packed >> 16) & 255,
+                                   (packed >> 8) & 255], axis=1).astype(int), axis=0)
+
+    def counts(png):
+        img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+        magenta = (np.abs(img - np.array([255, 40, 200])).max(axis=2) < 40).sum()
+        near = np.zeros(img.shape[:2], bool)
+        for c in ball_rgb:
+            near |= np.abs(img - c).max(axis=2) <= 10
+        return img, magenta, int(near.sum())
+
     with Chromium(tmp_path / "chromium-profile") as c:
-        png = c.screenshot(web_viewer.url, wait_s=15.0)
+        png = c.screenshot(web_viewer.url, wait_s=15.0, max_wait_s=120.0,
+                           ready=lambda p: counts(p)[1] > 50 and counts(p)[2] > 300)
     shot = tmp_path / "viewer.png"
     shot.write_bytes(png)
     keep = os.environ.get("BEARING_CY_SCREENSHOT")
     if keep:
         shutil.copy(shot, keep)
-    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    img, magenta, balls = counts(png)
     assert img.shape[:2] == (900, 1400)
     # the recording is drawn, not the loading screen: the magenta defect marker and event
     # crosses (255, 40, 200) and many distinct colours
-    magenta = (np.abs(img - np.array([255, 40, 200])).max(axis=2) < 40).sum()
     colours = len(np.unique(img.reshape(-1, 3) // 8, axis=0))
     assert magenta > 50, f"{magenta} magenta pixels: recording not rendered? see {shot}"
     assert colours > 200, colours
+    # the balls at the first frame: pixels of the load colours of the first sample's balls
+    # (each ball a disc of the ball's radius, a few hundred pixels at this size)
+    assert balls > 300, f"{balls} ball-coloured pixels: no balls at the first frame? see {shot}"
 
 
 @pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
