@@ -47,10 +47,12 @@ entity                         archetype           content
                                                    instrument (Result.spectrum(fs=1000)), mm/s
 ``spectra/envelope``           BarChart static     envelope spectrum of the housing acceleration
                                                    at the output rate, m/s^2, 0 .. 500 Hz
-``spectra/<kind>/<family>``    BarChart static     the fault-band lines on each spectrum: one bar
-                                                   per carrier band (harmonics, no sidebands) of
-                                                   the family, as wide as the band, as tall as
-                                                   the spectrum; families: the defects' (BPFO
+``spectra/<kind>/<family>``    BarChart static     the fault-band lines on each spectrum: one thin
+                                                   faint bar per carrier band (harmonics, no
+                                                   sidebands) of the family, 0.15 of the band's
+                                                   width, as tall as the spectrum; time series
+                                                   aggregate min-max when zoomed out;
+                                                   families: the defects' (BPFO
                                                    outer, BPFI inner; both when healthy) and
                                                    the shaft harmonics ``fr``
 ``spectra/peaks``              TextDocument        labelled peaks of both spectra (fault bands of
