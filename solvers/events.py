@@ -43,11 +43,11 @@ class EventLog:
     (2, 0.1, 'ball 0 enters outer-race defect 0')
     >>> ev.settling.tolist()
     [True, False]
-    >>> ev.to_pandas()[["t", "ball", "kind", "settling"]]       # doctest: +NORMALIZE_WHITESPACE
-             t  ball  kind  settling
+    >>> ev.to_pandas()[["t", "ball", "race", "kind", "settling"]]   # doctest: +NORMALIZE_WHITESPACE
+             t  ball   race   kind  settling
     event
-    0      0.1     0     1      True
-    1      0.3     0    -1     False
+    0      0.1     0  outer  entry      True
+    1      0.3     0  outer   exit     False
     """
 
     def __init__(self, settle=0.0, **arrays):
