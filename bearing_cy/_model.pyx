@@ -1284,7 +1284,7 @@ cdef void _fill_film(Film* f, dict d, bint table):
     # the regression: z_j = z0 + int_0^P_j dF/k(F + q_reg) by 8-point Gauss-Legendre on each
     # interval (1/k is smooth there)
     xg, wg = np.polynomial.legendre.leggauss(8)
-    a, b = P[:-1], P[1:]
+    a, b = P[:npts], P[1:]                 # P holds npts + 1 nodes
     pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xg[None, :]
     inv = np.empty_like(pts)
     for j in range(pts.size):

@@ -63,12 +63,13 @@ def _scenario_args(ap):
     ld.add_argument("--load-kg", type=float, default=None,
                     help=f"applied radial load as a hanging mass, kg (default {D['load_kg']:g})")
     ld.add_argument("--load-n", type=float, default=None, help="applied radial load, N")
-    g.add_argument("--defect", action="append", choices=("none", "inner", "outer", "ball"),
-                   default=None,
-                   help=f"defect race, or ball (a pitted ball, --ball K; repeat for several "
+    g.add_argument("--race", "--defect", dest="defect", action="append",
+                   choices=("none", "inner", "outer", "ball"), default=None,
+                   help=f"the defect's race, or ball (a pitted ball, --ball K), as `race` in the "
+                        f"API and the sweep files (--defect is an alias; repeat for several "
                         f"defects; default {D['race']})")
     g.add_argument("--ball", type=int, action="append", default=None,
-                   help="the pitted ball's index K of a --defect ball, 0 .. N_b - 1 (default 0; "
+                   help="the pitted ball's index K of a --race ball, 0 .. N_b - 1 (default 0; "
                         "its --angle-deg is the pit's spin angle from the outer contact)")
     g.add_argument("--width-mm", type=float, action="append", default=None,
                    help=f"defect width, mm (default {D['width_mm']:g}; one per --defect or one "
@@ -233,7 +234,25 @@ def describe(s) -> dict:
         "damping": s.bearing_damping(),
         "film": s.film_summary(),
         "defects": [d.summary(s.bearing) for d in s.defects],
+        "units": DESCRIBE_UNITS,
     }
+
+
+#: the units of ``describe --json`` (SI), by section and field
+DESCRIBE_UNITS = {
+    "bearing": {"d": "m", "D": "m", "r_i": "m", "r_o": "m", "clearance": "m", "ball_mass": "kg"},
+    "operating": {"speed_rad_s": "rad/s", "rpm": "rpm", "applied_load": "N",
+                  "housing_mass": "kg"},
+    "frequencies": "Hz",
+    "stiffness": {"k_*": "N/m^1.5", "C_s": "N s/m", "C_h_grounded": "N s/m"},
+    "static": {"radial_load": "N", "q_max": "N", "load_zone_deg": "deg", "ball_loads": "N",
+               "delta_r": "m", "x_s": "m", "x_h": "m", "dynamic_ball_loads_in": "N",
+               "dynamic_ball_loads_out": "N"},
+    "damping": {"k_*": "N/m", "c_*": "N s/m", "f_*": "Hz", "zeta_*": "1"},
+    "film": {"h_*": "m", "lambda_*": "1", "k_ehl_*": "N/m", "c_ehl_*": "N s/m",
+             "c_eff_*": "N s/m"},
+    "defects": {"width": "m", "depth": "m", "angle": "rad", "psi": "m", "half_angle": "rad"},
+}
 
 
 def _print_describe(d):
@@ -324,6 +343,10 @@ def solver_options_from_args(a):
             raise ValueError(f"--{flag.replace('_', '-')} ({opt}) is not an option of "
                              f"{a.solver}; it is one of {', '.join(takes)}")
         opts[opt] = v
+    for opt, v in getattr(a, "config_options", {}).items():     # simulate --config's others
+        if opt not in table:
+            raise ValueError(f"--config: {opt} is not an option of {a.solver}")
+        opts.setdefault(opt, v)
     return opts
 
 
@@ -355,19 +378,30 @@ def _outputs(a):
     def result_npz(r, doc):
         r.save(os.path.join(out, "result.npz"))
 
+    def run_toml(r, doc):
+        from .runconfig import write_run_toml
+        write_run_toml(os.path.join(out, "run.toml"), r.scenario,
+                       {"solver": r.solver, **r.options}, doc)
+
     rows = a.duration * a.output_rate
-    files = [("summary.json", _BAR_FILE, summary_json), ("signal.npz", _BAR_FILE, signal_npz)]
+    files = [("summary.json", _BAR_FILE, summary_json), ("run.toml", _BAR_FILE, run_toml),
+             ("signal.npz", _BAR_FILE, signal_npz)]
     if not a.no_csv:
         files.append(("signal.csv", _BAR_FILE * max(1.0, rows / 2e5), signal_csv))
     if not a.stream_to:                 # a streamed run's folder is its result: no copy
         files.append(("result.npz", _BAR_FILE * max(1.0, rows / 1e6), result_npz))
     if not a.no_figures:
-        from viz.figures import FIGURES
+        from viz.figures import FIGURES, save_options
         load_unit = "N" if a.load_n is not None else "kg"
+
+        def figure(r, doc, fn, name):
+            with save_options(dpi=a.dpi):
+                fn(r, os.path.join(out, name), load_unit=load_unit)
+
         for name, fn in FIGURES:
+            name = name.rsplit(".", 1)[0] + "." + a.format      # --format png|svg|pdf
             files.append((name, _BAR_FIGURE,
-                          lambda r, doc, fn=fn, name=name: fn(r, os.path.join(out, name),
-                                                              load_unit=load_unit)))
+                          lambda r, doc, fn=fn, name=name: figure(r, doc, fn, name)))
     return files
 
 
@@ -401,6 +435,11 @@ def _simulate(a, s):
             print(f"error: {e}", file=sys.stderr)
             return 3
         doc = summary(r)
+        # what made it (bearing_cy.plumbing.provenance): scenario, options, solver, tolerances,
+        # seed, version, git commit, command line, UTC time; summary's own keys stay first
+        seed = 0 if a.record and a.record_noise else None
+        for k, v in r.provenance(seed=seed).items():
+            doc.setdefault(k, v)
         if a.record:
             bar.stage(f"writing {os.path.basename(a.record)}")
             r.write_signal(a.record, a.record_quantity, fs=a.record_fs, noise=a.record_noise,
@@ -431,6 +470,7 @@ def _simulate(a, s):
         print(f"{r.solver}: {r.message}")
         print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
               f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
+        print(f"  {rate_note(a)}")
         print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
         im = doc.get("impacts") or {}
         if im:
@@ -484,8 +524,10 @@ def check_simulate_inputs(a, s, opts):
     from .metrics import INSTRUMENT_FS
     dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
     check_real("--settle", a.settle, "s", 0.0, 1e4)
+    check_real("--dpi", getattr(a, "dpi", 120.0), "dots per inch", 20.0, 1200.0)
     from solvers import resolve_output_rate
     # "auto" becomes the scenario's number here, so every later step sees the rate that runs
+    a.rate_was_auto = isinstance(a.output_rate, str)
     rate = a.output_rate = resolve_output_rate(s, a.output_rate, "--output-rate", INSTRUMENT_FS)
     lo = MIN_RECORD_SAMPLES / INSTRUMENT_FS
     if dur < lo:
@@ -499,7 +541,26 @@ def check_simulate_inputs(a, s, opts):
     cost = estimate_run(s, a.solver, dur, a.settle, rate,
                         "none" if a.stream_to else "all", **opts)
     check_run(cost, allow_large=a.allow_large, stream_to=a.stream_to, names=CLI_NAMES)
-    check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+    a.rate_floor = check_output_rate(s, rate, INSTRUMENT_FS, what="--output-rate")
+
+
+_FLOOR_WHY = {"carried": "twice the highest frequency the outputs carry, {f_carried:.4g} Hz",
+              "fault": "twice the highest fault frequency, {f_fault:.4g} Hz",
+              "instrument": "the {fs_instrument:g} Hz instrument"}
+
+
+def rate_note(a):
+    """One line: the output rate that ran, who chose it and why (its alias-free floor)."""
+    rate = float(a.output_rate)
+    fl = getattr(a, "rate_floor", None)
+    why = ""
+    if fl is not None:
+        why = (f"; the alias-free floor of this scenario is {fl.floor:.4g} Hz, set by "
+               + _FLOOR_WHY.get(fl.reason, fl.reason).format(**fl._asdict()))
+    who = ("auto: the first round rate at or above the floor" if getattr(a, "rate_was_auto", False)
+           else "--output-rate")
+    return (f"output rate {rate:g} Hz ({who}{why}); {int(round(a.duration * rate))} samples "
+            f"kept")
 
 
 @contextlib.contextmanager
@@ -520,6 +581,9 @@ def claimed_outputs(a):
             if path:
                 if not os.path.lexists(path):
                     made.append(path)
+                if flag == "--out":
+                    from .runconfig import check_out_free
+                    check_out_free(path, a.overwrite)      # another run's files: exit 2
                 claim_output_dir(path, kind, overwrite=a.overwrite, flag=flag)
                 real = os.path.realpath(path)
                 if real in held:           # --out D --stream-to D: one folder, one lock
@@ -1005,7 +1069,8 @@ def _safety_args(p):
     """``--overwrite`` and ``--allow-large``: the two ways past a refusal, never defaults."""
     p.add_argument("--overwrite", action="store_true",
                    help="write into an existing non-empty output folder that bearing-cy did not "
-                        "make (its files are kept; only ours are written or replaced)")
+                        "make, or that holds another run's outputs (the user's files are kept; "
+                        "only ours are written or replaced; default: refused)")
     p.add_argument("--allow-large", action="store_true",
                    help="run even when the cost estimate (samples, steps, memory, cases) is "
                         "above the limits of bearing_cy.plumbing.limits")
@@ -1090,6 +1155,29 @@ def _version():
             f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
 
 
+def _state_defaults(ap):
+    """Every option that takes a value says its default in its help: the ones whose text does
+    not yet get "(default: none)" or "(default V)" appended, read from the parser (so that
+    the stated default is the one used)."""
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction))
+    for p in sub.choices.values():
+        for act in p._actions:
+            if not act.option_strings or act.dest == "help" or act.nargs == 0:
+                continue
+            if act.help and "default" in act.help:
+                continue
+            d = act.default
+            if d is None:
+                note = "default: none"
+            elif isinstance(d, float):
+                note = "default %(default)g"
+            elif isinstance(d, (list, tuple)):
+                note = "default " + " ".join(str(x) for x in d)
+            else:
+                note = "default %(default)s"
+            act.help = f"{act.help} ({note})" if act.help else f"({note})"
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
     ap.add_argument("--version", action="version", version=_version())
@@ -1116,17 +1204,29 @@ def build_parser():
     s.add_argument("--atol", type=float, default=None,
                    help="absolute tolerance, SI units (default: solvers.options.default_atol)")
     s.add_argument("--max-steps", type=int, default=None,
-                   help="most internal steps between two outputs (cvode, sksundae)")
+                   help="most internal steps between two outputs (cvode, sksundae; default: "
+                        "the solver's, solvers.options)")
     s.add_argument("--dt", type=float, default=None,
                    help=f"RK4 step, s (default {DRY_RK4_DT:g} dry, {LUBRICATED_RK4_DT:g} "
                         f"lubricated: the steps its spectrum needs)")
+    s.add_argument("--config", default=None, metavar="RUN.TOML",
+                   help="the run as a TOML file: a sweep case (rpm, load_kg, race, width_mm, "
+                        "..., duration, solver, rtol ...), e.g. the run.toml another run's --out "
+                        "holds; run flags given here win over it (default: none, the flags)")
     s.add_argument("--out", default=None,
-                   help="output folder: summary.json, signal.npz, signal.csv, result.npz and "
-                        "the PNG figures (viz.figures.FIGURES)")
+                   help="output folder: summary.json (with what made it), run.toml (the run, "
+                        "for --config), signal.npz, signal.csv, result.npz and the PNG figures "
+                        "(viz.figures.FIGURES); a folder holding another run's files is "
+                        "refused without --overwrite (default: none)")
     s.add_argument("--no-csv", action="store_true",
                    help="with --out: leave out signal.csv (the largest file of a long run)")
     s.add_argument("--no-figures", action="store_true",
-                   help="with --out: leave out the PNG figures")
+                   help="with --out: leave out the figures")
+    s.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="with --out: the figures' file format (default %(default)s)")
+    s.add_argument("--dpi", type=float, default=120.0,
+                   help="with --out: the PNG figures' resolution, dots per inch (default "
+                        "%(default)g; 20-1200)")
     s.add_argument("--rrd", default=None, help="write a Rerun recording to this path")
     s.add_argument("--stream-to", default=None, metavar="DIR",
                    help="stream the outputs to this run folder as they are computed and keep "
@@ -1147,9 +1247,11 @@ def build_parser():
     _safety_args(s)
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")
-    z.add_argument("file")
-    z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time)")
-    z.add_argument("--fs", type=float, default=None, help="sampling rate, Hz")
+    z.add_argument("file", help="the record: .csv, .npy, .npz or .mat (CWRU layout) (required)")
+    z.add_argument("--var", default=None, help="variable or column name (MATLAB: e.g. X097_DE_time; default: the "
+                                    "file's drive-end or only signal)")
+    z.add_argument("--fs", type=float, default=None,
+                   help="sampling rate, Hz (default: from the file, or from a csv time column)")
     z.add_argument("--bearing", default=None,
                    help="bearing preset (default: the record's own bearing when it carries "
                         "one, e.g. from simulate --record, else skf6205, the CWRU drive end)")
@@ -1216,7 +1318,7 @@ def build_parser():
                     help="write the report into an existing folder bearing-cy did not make "
                          "(its other files are kept)")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
-    v.add_argument("path")
+    v.add_argument("path", help="the .rrd recording to open (required)")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     v.add_argument("--port", type=int, default=9090,
                    help="web viewer page port on 127.0.0.1 (default 9090)")
@@ -1224,16 +1326,21 @@ def build_parser():
                    help="the viewer's gRPC port on 127.0.0.1 (default 9876)")
     v.add_argument("--no-browser", action="store_true",
                    help="only print the URL to open (web viewer)")
+    _state_defaults(ap)
     return ap
 
 
 def main(argv=None):
     from bearing_cy.plumbing.output import OutputExistsError
     from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
+    from bearing_cy.plumbing.provenance import set_command
     ap = build_parser()
+    set_command(["bearing-cy"] + list(sys.argv[1:] if argv is None else argv))
     a, extra = ap.parse_known_args(argv)
     if extra:
         _reject_unknown(ap, a, extra)
+    if getattr(a, "cmd", None) == "simulate":
+        a.given = _given_dests(ap, a)
 
     def error(e, rc):
         print(f"bearing-cy {a.cmd}: error: {e}", file=sys.stderr)
@@ -1257,6 +1364,15 @@ def main(argv=None):
         return error(e, 2)
     except (ValueError, TypeError, FileNotFoundError) as e:
         return error(e, 2)
+    except BrokenPipeError:
+        # the reader went away (`bearing-cy describe | head`): stop quietly, as `cat` does;
+        # stdout is pointed at /dev/null so that the interpreter's last flush stays quiet too
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141                          # 128 + SIGPIPE, the shell's code for it
     except MemoryError:
         return error("out of memory (the cost limits of bearing_cy.plumbing.limits let this through: "
                      "please report it)", 1)
@@ -1311,6 +1427,56 @@ def check_path_options(a):
                          f".png")
 
 
+def _given_dests(ap, a):
+    """The destinations of the flags given on the command line (their value is not the
+    default), of the subcommand that runs."""
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction))
+    defaults = {}                   # a dest's default is its first action's (--lubricated/--dry)
+    for act in sub.choices[a.cmd]._actions:
+        defaults.setdefault(act.dest, act.default)
+    return {d for d, v in defaults.items() if d not in ("help", argparse.SUPPRESS)
+            and getattr(a, d, None) != v}
+
+
+def _scenario_dests():
+    p = argparse.ArgumentParser(add_help=False)
+    _scenario_args(p)
+    return {x.dest for x in p._actions}
+
+
+#: simulate's run flags that a --config file's values give way to (the flag wins when given)
+_RUN_FLAGS = {"solver": "solver", "duration": "duration", "settle": "settle",
+              "output_rate": "output_rate", "rtol": "rtol", "atol": "atol",
+              "max_steps": "max_num_steps", "dt": "dt"}
+
+
+def scenario_from_config(a):
+    """``simulate --config FILE``: the scenario of the file (a sweep case, studies.runconfig)
+    and its run settings put into ``a`` (a run flag given on the command line wins; a scenario
+    flag given with --config is an error naming it)."""
+    from .cases import RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
+    from .runconfig import read_run_config
+    params = read_run_config(a.config)
+    scen_flags = sorted(d for d in getattr(a, "given", ()) if d in _scenario_dests())
+    if scen_flags:
+        raise ValueError(f"--config {a.config} gives the scenario; "
+                         f"{', '.join('--' + d.replace('_', '-') for d in scen_flags)} "
+                         f"cannot be combined with it (edit the file, or leave out --config)")
+    s = scenario_of(params)
+    p = canonical_params(params)
+    a.config_options = {}
+    for k in RUN_FIELDS + tuple(SOLVER_OPTION_FIELDS):
+        if k not in p:
+            continue
+        flag = next((f for f, o in _RUN_FLAGS.items() if o == k), None)
+        if flag is not None:
+            if flag not in getattr(a, "given", ()):
+                setattr(a, flag, _output_rate(str(p[k])) if k == "output_rate" else p[k])
+        else:
+            a.config_options[k] = p[k]
+    return s
+
+
 def _dispatch(a):
     check_path_options(a)
     if a.cmd == "describe":
@@ -1321,6 +1487,8 @@ def _dispatch(a):
             _print_describe(d)
         return 0
     if a.cmd == "simulate":
+        if getattr(a, "config", None):
+            return _simulate(a, scenario_from_config(a))
         return _simulate(a, scenario_from_args(a))
     if a.cmd == "analyze":
         return _analyze(a)
