@@ -695,7 +695,11 @@ class Scenario:
         ``unbalance_gmm``; ``race`` (``"outer"``, ``"inner"``, or ``"none"``: healthy); every
         Scenario field in SI (``speed``, ``load``, ``lubricated``, ``bearing``, ``defects``,
         ...); every :class:`Options` field by its name (``housing="grounded"``); and
-        ``rig.X`` / ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``).
+        ``rig.X`` / ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``). ``rig="cwru"``
+        starts from the CWRU rig preset (:func:`bearing_cy.rigs.cwru.scenario`) and takes its
+        names ``end`` ("DE" or "FE"), ``hp`` (0-3), ``fault`` ("outer", "inner", "ball",
+        "none"), ``size_in`` (fault diameter, in) and ``clock`` (o'clock of an outer-race
+        fault); the other names lay over it.
 
         Parameters
         ----------
@@ -725,7 +729,17 @@ class Scenario:
         (157.0796, 215.7463, 'inner', 0.001)
         >>> Scenario.from_units(rpm=1000, race="none").defects
         ()
+        >>> c = Scenario.from_units(rig="cwru", end="FE", hp=1, fault="inner", size_in=0.007)
+        >>> c.bearing.name, round(c.speed * 30 / 3.141592653589793), c.defects[0].race
+        ('skf6203', 1772, 'inner')
         """
+        if isinstance(params.get("rig"), str):
+            # a rig preset (bearing_cy.rigs): its own names build the base, the rest lay over it
+            from .rigs import RIG_PARAMS, rig_scenario
+            params = dict(params)
+            name = params.pop("rig")
+            base = rig_scenario(name, **{k: params.pop(k) for k in list(params)
+                                         if k in RIG_PARAMS})
         names = _flat_names()
         si, given = {}, {}
         for k, v in params.items():

@@ -902,6 +902,19 @@ def build_parser():
     s.add_argument("--json", action="store_true", help="print summary.json to stdout")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     _safety_args(s)
+    rg = s.add_argument_group("rig preset (--rig cwru: the CWRU motor; the record written to "
+                              "--record in the data centre's .mat layout, g)")
+    rg.add_argument("--rig", choices=("cwru",), default=None,
+                    help="simulate a rig's record: both bearings, the sensor paths, background")
+    rg.add_argument("--end", choices=("DE", "FE"), default="DE",
+                    help="the faulty bearing: drive end (SKF 6205) or fan end (6203)")
+    rg.add_argument("--hp", type=float, default=1.0, help="motor load, hp (0-3): speed and load")
+    rg.add_argument("--fault", choices=("outer", "inner", "ball", "none"), default="outer")
+    rg.add_argument("--size-in", type=float, default=0.007, help="fault diameter, in")
+    rg.add_argument("--clock", type=float, default=6.0,
+                    help="outer-race fault position, o'clock (6: load-zone centre)")
+    rg.add_argument("--seed", type=int, default=0, help="background seed")
+    rg.add_argument("--record-id", type=int, default=900, help="X<id> of the .mat variables")
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")
     z.add_argument("file")
@@ -964,6 +977,30 @@ def build_parser():
     rp.add_argument("--overwrite", action="store_true",
                     help="write the report into an existing folder bearing-cy did not make "
                          "(its other files are kept)")
+    va = sub.add_parser("validate", help="hold every measured record of a rig against its "
+                                         "simulation (JSON, console table, figures)")
+    va.add_argument("rig", choices=("cwru",))
+    va.add_argument("dir", help="folder of records named as the data centre names them")
+    va.add_argument("--json", action="store_true", help="print the JSON to stdout")
+    va.add_argument("--out", default=None, help="folder for validate.json and the figures")
+    va.add_argument("--duration", type=float, default=1.0, help="simulated record, s")
+    va.add_argument("--seed", type=int, default=0, help="background seed")
+    va.add_argument("--limit", type=int, default=None, help="at most this many records")
+    va.add_argument("--dataset", default=None, metavar="DIR",
+                    help="the simulated training set (made by `dataset cwru` there if absent; "
+                         "default: <out>/dataset, or ./cwru_dataset)")
+    va.add_argument("--no-classifier", action="store_true",
+                    help="skip the sim-to-real classifier")
+    va.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ds = sub.add_parser("dataset", help="a labelled simulated data set of a rig (sweep engine)")
+    ds.add_argument("rig", choices=("cwru",))
+    ds.add_argument("--out", default="cwru_dataset", help="output folder (cached: resumes)")
+    ds.add_argument("--cases", type=int, default=240, help="number of cases (default 240)")
+    ds.add_argument("--duration", type=float, default=0.5, help="record length, s")
+    ds.add_argument("--seed", type=int, default=0, help="seed of the case draw")
+    ds.add_argument("--workers", type=int, default=None, help="local processes")
+    ds.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler")
+    ds.add_argument("--no-progress", action="store_true", help="no progress bar")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
@@ -981,6 +1018,8 @@ def main(argv=None):
     from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
     ap = build_parser()
     a, extra = ap.parse_known_args(argv)
+    a.given = {t.split("=")[0] for t in (sys.argv[1:] if argv is None else argv)
+               if str(t).startswith("--")}
     if extra:
         _reject_unknown(ap, a, extra)
 
@@ -1034,8 +1073,17 @@ def _dispatch(a):
         else:
             _print_describe(d)
         return 0
+    if a.cmd == "simulate" and a.rig:
+        from .cwru import simulate_cli
+        return simulate_cli(a)
     if a.cmd == "simulate":
         return _simulate(a, scenario_from_args(a))
+    if a.cmd == "validate":
+        from .cwru import validate_cli
+        return validate_cli(a)
+    if a.cmd == "dataset":
+        from .cwru import dataset_cli
+        return dataset_cli(a)
     if a.cmd == "analyze":
         return _analyze(a)
     if a.cmd == "sweep":

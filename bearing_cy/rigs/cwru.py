@@ -1,0 +1,284 @@
+"""The CWRU bearing test rig (Case Western Reserve University Bearing Data Center): a preset of
+the bearings, operating points, faults and the path to its two accelerometers.
+
+Sources and assumptions (docs/validation_cwru.md gives the calibration and the validation):
+
+* Bearings: SKF 6205-2RS JEM at the drive end (DE), 6203-2RS JEM at the fan end (FE); the
+  data centre gives N_b, d and D (9 / 0.3126 in / 1.537 in; 8 / 0.2656 in / 1.122 in), which are
+  the ``skf6205`` / ``skf6203`` presets (groove radii and clearance assumed there).
+* Operating points: 0-3 hp from the dynamometer at about 1797 / 1772 / 1750 / 1730 rpm (data
+  centre); a record's own speed is in ``X<id>RPM``.
+* Radial load: not stated by the data centre. Assumed: each bearing carries half the rotor's
+  weight (rotor assembly :data:`ROTOR_MASS` = 7 kg, an assumption for a 2 hp motor), and the drive
+  end also the coupling's reaction, taken proportional to the torque (:data:`COUPLING_N_PER_NM`
+  N per N m: 20 N at 1 hp). docs/validation_cwru.md shows the sensitivity to it.
+* Motor topology on the model (MODEL.md §9): the body on the outer ring (the model's
+  "housing", :data:`RIG_DE` / :data:`RIG_FE` ``M_h``) is the end shield's share that moves with the
+  outer ring; the model's "shaft" is the rotor's share on the rotor's own support (K_s); the load
+  acts between them (no other weights: ``weights=False``, the load is the whole radial load).
+* Faults: electro-discharge machined points of 0.007 / 0.014 / 0.021 in diameter (the defect's
+  width along the rolling direction) and 0.011 in (0.279 mm) deep, on the inner race, the outer
+  race (fixed at 3, 6 or 12 o'clock) or a ball. The data centre describes 6 o'clock as centred in
+  the load zone: o'clock ``c`` is at angle (c - 6) x 30 deg from the load-zone centre
+  (:func:`clock_angle`; 3 o'clock at -90 deg, 12 at 180 deg).
+* The measured signal (MODEL.md D15): :data:`SENSORS`, one :class:`~bearing_cy.rigs.sensor.
+  SensorPath` per accelerometer, fitted once per sensor position (docs/validation_cwru.md).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+
+import numpy as np
+
+from ..defects import Defect
+from ..geometry import preset
+from ..scenario import Options, Rig, Scenario
+from ..units import G, RPM
+from .sensor import Background, Mode, SensorPath
+
+INCH = 0.0254
+ENDS = ("DE", "FE")
+BEARINGS = {"DE": "skf6205", "FE": "skf6203"}
+#: speed at each load of the dynamometer, hp -> rpm (data centre)
+HP_RPM = {0: 1797.0, 1: 1772.0, 2: 1750.0, 3: 1730.0}
+SIZES_IN = (0.007, 0.014, 0.021)
+DEPTH_IN = 0.011
+CLOCKS = (3, 6, 12)
+FAULTS = ("outer", "inner", "ball", "none")
+#: assumed rotor assembly mass, kg (half on each bearing)
+ROTOR_MASS = 7.0
+#: assumed coupling reaction at the drive end, N per N m of torque
+COUPLING_N_PER_NM = 5.0
+#: the model's bodies (SI): rotor share (M_s) on its support (K_s), the end shield's share
+#: that moves with the outer ring (M_h); modal damping of those slow rig modes
+RIG_DE = Rig(M_s=3.5, M_h=1.0, m_hanger=0.0, K_s=2.0e7)
+RIG_FE = Rig(M_s=3.5, M_h=0.8, m_hanger=0.0, K_s=2.0e7)
+RIGS = {"DE": RIG_DE, "FE": RIG_FE}
+#: reduced model (massless balls, docs/model.md §5b): the in-band bearing force within a few
+#: per cent of the full model on these cases (docs/validation_cwru.md), 2x cheaper
+OPTIONS = Options(weights=False, centrifugal=True, rig_damping="modal", zeta=0.02,
+                  balls="quasistatic")
+
+
+def _end(end):
+    e = str(end).upper().replace("DRIVE_END", "DE").replace("FAN_END", "FE")
+    e = {"DRIVE": "DE", "FAN": "FE"}.get(e, e)
+    if e not in ENDS:
+        raise ValueError(f"end = {end!r}: choose 'DE' (drive end) or 'FE' (fan end)")
+    return e
+
+
+def speed_rpm(hp) -> float:
+    """Shaft speed at a dynamometer load of ``hp`` (0-3, interpolated between the data centre's
+    four points), rpm."""
+    hp = float(hp)
+    if not 0.0 <= hp <= 3.0:
+        raise ValueError(f"hp (motor load, hp) = {hp:g} outside the rig's range [0, 3]")
+    return float(np.interp(hp, list(HP_RPM), list(HP_RPM.values())))
+
+
+def radial_load(end, hp, rpm=None) -> float:
+    """Assumed radial load on the bearing at ``end`` at ``hp``, N: half the rotor's weight,
+    plus (drive end) the coupling's reaction :data:`COUPLING_N_PER_NM` x torque."""
+    e = _end(end)
+    rpm = speed_rpm(hp) if rpm is None else float(rpm)
+    torque = float(hp) * 745.7 / (rpm * RPM)
+    return 0.5 * ROTOR_MASS * G + (COUPLING_N_PER_NM * torque if e == "DE" else 0.0)
+
+
+def clock_angle(clock) -> float:
+    """Angle of an outer-race fault at ``clock`` o'clock from the load-zone centre (6 o'clock),
+    rad."""
+    c = float(clock)
+    if not 0.0 < c <= 12.0:
+        raise ValueError(f"clock (o'clock) = {clock!r} outside (0, 12]")
+    a = math.radians((c - 6.0) * 30.0)
+    return a
+
+
+def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN):
+    """The :class:`~bearing_cy.defects.Defect` of a CWRU fault (``outer``, ``inner``, ``ball``),
+    or None for ``none``. A ball fault needs the ball defect of the model (MODEL.md D14)."""
+    if fault not in FAULTS:
+        raise ValueError(f"fault = {fault!r}; choose one of {FAULTS}")
+    if fault == "none":
+        return None
+    size = float(size_in)
+    if not 0.0 < size < 0.3:
+        raise ValueError(f"size_in (fault diameter, in) = {size_in!r} outside (0, 0.3)")
+    w, h = size * INCH, float(depth_in) * INCH
+    angle = clock_angle(clock) if fault == "outer" else 0.0
+    try:
+        return Defect(fault, width=w, depth=h, angle=angle)
+    except ValueError as e:
+        if fault == "ball":
+            raise ValueError(f"a ball fault needs the model's ball defect (MODEL.md D14), which "
+                             f"this build does not have ({e})") from None
+        raise
+
+
+def scenario(end="DE", fault="outer", size_in=0.007, hp=1, clock=6, rpm=None, load=None,
+             balls="quasistatic", **options) -> Scenario:
+    """The model's case for one bearing of the rig.
+
+    Parameters
+    ----------
+    end : {"DE", "FE"}
+        The bearing: drive end (SKF 6205) or fan end (SKF 6203).
+    fault : {"outer", "inner", "ball", "none"}
+    size_in : float
+        Fault diameter, in (0.007, 0.014, 0.021 on the rig; others accepted).
+    hp : float
+        Motor load, hp (0-3): speed and radial load.
+    clock : float
+        Outer-race fault position, o'clock (6: the load-zone centre).
+    rpm : float, optional
+        Shaft speed, rpm (default: the data centre's speed at ``hp``).
+    load : float, optional
+        Radial load, N (default :func:`radial_load`).
+    balls : {"quasistatic", "dynamic"}
+        The reduced model by default.
+    **options
+        Further :class:`~bearing_cy.scenario.Options` fields (``slip``, ``seed`` where the
+        model has them).
+
+    Returns
+    -------
+    Scenario
+
+    Examples
+    --------
+    >>> s = scenario("DE", "outer", 0.007, hp=1)
+    >>> round(s.frequencies()["bpfo"] / s.frequencies()["fr"], 4)
+    3.5848
+    """
+    e = _end(end)
+    rpm = speed_rpm(hp) if rpm is None else float(rpm)
+    F = radial_load(e, hp, rpm) if load is None else float(load)
+    d = defect(fault, size_in, clock)
+    opt = Options(**{**{f: getattr(OPTIONS, f) for f in OPTIONS.__dataclass_fields__},
+                     "balls": balls, **options})
+    return Scenario(bearing=BEARINGS[e], rig=RIGS[e], speed=rpm * RPM, load=F,
+                    defects=() if d is None else (d,), options=opt)
+
+
+# ----- the accelerometers (fitted: docs/validation_cwru.md) --------------------------------------
+BAND_EDGES = (0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 5000.0,
+              5500.0, 6000.0)
+#: background of each sensor, RMS g in 500 Hz bands from 0 to 6 kHz (fitted)
+BACKGROUND = {
+    "DE": Background(BAND_EDGES, (0.030, 0.020, 0.020, 0.015, 0.020, 0.030, 0.035, 0.020, 0.010,
+                                  0.008, 0.006, 0.004)),
+    "FE": Background(BAND_EDGES, (0.030, 0.020, 0.020, 0.015, 0.015, 0.015, 0.015, 0.015, 0.025,
+                                  0.025, 0.020, 0.015)),
+}
+SENSORS = {
+    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.42), Mode(2850.0, 0.03, 1.5)),
+                            "FE": (Mode(3400.0, 0.026, 3.0),)},
+                     BACKGROUND["DE"], "fitted on the drive-end records (docs/validation_cwru.md)"),
+    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.42), Mode(1400.0, 0.04, 2.0)),
+                            "DE": (Mode(3300.0, 0.03, 2.0), Mode(1450.0, 0.04, 3.0))},
+                     BACKGROUND["FE"], "fitted on the fan-end records (docs/validation_cwru.md)"),
+}
+
+
+def sensors(overrides=None):
+    """The sensor paths, optionally with some replaced ({"DE": SensorPath})."""
+    out = dict(SENSORS)
+    out.update(overrides or {})
+    return out
+
+
+# ----- the data centre's file names and .mat layout ----------------------------------------------
+_NAME = re.compile(
+    r"^(?:(?P<rate>12|48)k_)?(?:(?P<end>Drive_End|Fan_End)_(?P<code>IR|OR|B)(?P<size>\d{3})"
+    r"(?:@(?P<clock>3|6|12))?|(?P<normal>Normal))_(?P<hp>[0-3])_(?P<id>\d{1,4})\.mat$")
+
+
+def parse_name(name) -> dict:
+    """The case of a record from its data-centre file name.
+
+    ``12k_Drive_End_OR007@6_1_131.mat`` -> fault ``outer``, size 0.007 in, clock 6, 1 hp, end
+    ``DE``, id 131, fs 12000 Hz; ``Normal_0_97.mat`` (optionally with a rate prefix) -> fault
+    ``none``. Anything else is refused: a file that cannot be placed is never guessed.
+
+    Raises
+    ------
+    ValueError
+        The name does not follow the data centre's pattern, or contradicts itself (an
+        outer-race fault without its clock position, or an inner or ball fault with one).
+
+    Examples
+    --------
+    >>> c = parse_name("12k_Fan_End_IR007_1_279.mat")
+    >>> c["fault"], c["end"], c["size_in"], c["hp"], c["id"], c["fs"]
+    ('inner', 'FE', 0.007, 1, 279, 12000.0)
+    """
+    base = os.path.basename(os.fspath(name))
+    m = _NAME.match(base)
+    if m is None:
+        raise ValueError(f"{base!r} is not named as the CWRU data centre names its records "
+                         f"([12k_|48k_](Drive_End|Fan_End)_(IR|OR|B)<size, mils>[@<3|6|12>]_"
+                         f"<hp 0-3>_<id>.mat or [12k_]Normal_<hp>_<id>.mat)")
+    g = m.groupdict()
+    if g["normal"]:
+        fault, end, size, clock = "none", None, 0.0, None
+    else:
+        fault = {"IR": "inner", "OR": "outer", "B": "ball"}[g["code"]]
+        end = "DE" if g["end"] == "Drive_End" else "FE"
+        size = int(g["size"]) / 1000.0
+        clock = int(g["clock"]) if g["clock"] else None
+        if fault == "outer" and clock is None:
+            raise ValueError(f"{base!r}: an outer-race record names its position (@3, @6 or @12)")
+        if fault != "outer" and clock is not None:
+            raise ValueError(f"{base!r}: only an outer-race fault has a clock position")
+        if size <= 0:
+            raise ValueError(f"{base!r}: fault size 0")
+    return {"file": base, "fault": fault, "end": end, "size_in": size, "clock": clock,
+            "hp": int(g["hp"]), "id": int(g["id"]),
+            "fs": 48000.0 if g["rate"] == "48" else 12000.0}
+
+
+def mat_vars(rec_id) -> tuple:
+    """The data centre's variable names of record ``rec_id``: (DE, FE, RPM)."""
+    p = f"X{int(rec_id):03d}"
+    return f"{p}_DE_time", f"{p}_FE_time", f"{p}RPM"
+
+
+def write_mat(path, rec_id, de, fe, rpm):
+    """Write a record in the data centre's .mat layout: ``X<id>_DE_time``, ``X<id>_FE_time``
+    (n x 1 columns, g) and ``X<id>RPM``; written whole or not at all."""
+    from scipy.io import savemat
+
+    from ..plumbing.output import atomic_path
+    k_de, k_fe, k_rpm = mat_vars(rec_id)
+    path = os.fspath(path)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            savemat(fh, {k_de: np.asarray(de, float)[:, None],
+                         k_fe: np.asarray(fe, float)[:, None],
+                         k_rpm: np.array([[float(rpm)]])}, do_compression=True)
+    return path
+
+
+def read_mat(path) -> dict:
+    """A data-centre record: ``DE``, ``FE`` (g, 1-D), ``rpm`` (None if absent), ``vars``."""
+    from scipy.io import loadmat
+    m = loadmat(os.fspath(path))
+    ks = [k for k in m if not k.startswith("__")]
+    de = [k for k in ks if k.endswith("_DE_time")]
+    fe = [k for k in ks if k.endswith("_FE_time")]
+    stem = os.path.splitext(os.path.basename(os.fspath(path)))[0].split("_")[-1]
+    if len(de) > 1:        # a file holding a neighbour's record too: the one numbered like it
+        de = [k for k in de if k[1:].split("_")[0].lstrip("0") == stem.lstrip("0")] or de
+        fe = [k for k in fe if k[1:].split("_")[0].lstrip("0") == stem.lstrip("0")] or fe
+    if not de:
+        raise ValueError(f"{path!r}: no variable ending with '_DE_time' ({sorted(ks)})")
+    prefix = de[0].split("_")[0]
+    rpm = m.get(prefix + "RPM")
+    return {"DE": np.asarray(m[de[0]], float).ravel(),
+            "FE": np.asarray(m[fe[0]], float).ravel() if fe else None,
+            "rpm": float(np.ravel(rpm)[0]) if rpm is not None and np.size(rpm) else None,
+            "vars": (de[0], fe[0] if fe else None)}

@@ -1,0 +1,189 @@
+"""The path from a bearing to an accelerometer on the machine's frame (MODEL.md D15).
+
+A real accelerometer sits on the frame, not on the outer ring: between them lie the structure's
+modes. Here the measured acceleration is
+
+    a(t) = sum over sources j of  H_j * F_j (t)  +  background(t)
+
+where F_j is the dynamic force bearing j puts on its housing (N, mean removed) and H_j a sum of
+structural modes, each a single degree of freedom (f_k, zeta_k, modal mass m_k) seen at the
+sensor as the acceleration of that mode:
+
+    H(s) = sum_k  s^2 / (m_k (s^2 + 2 zeta_k w_k s + w_k^2)),   w_k = 2 pi f_k.
+
+It is a linear step after the integration (no ODE states): each mode is discretised exactly for
+a sample-and-hold force (zero-order hold, :func:`scipy.signal.cont2discrete`), so its poles,
+frequency and decay, are those of the continuous mode at any sampling rate, and applied with
+:func:`scipy.signal.lfilter`. The background is Gaussian noise with a band-wise spectrum (the
+machine's other vibration and the sensor's noise), drawn from a seed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..plumbing.validate import check_real
+
+G0 = 9.80665        # m/s^2 per g: the records are in g
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One structural mode between a bearing and a sensor.
+
+    Parameters
+    ----------
+    f : float
+        Natural frequency, Hz (1 ... 1e5).
+    zeta : float
+        Damping ratio (0 < zeta < 1).
+    mass : float
+        Modal mass seen from the bearing force at the sensor, kg (> 0): the smaller, the more
+        of the force reaches the sensor.
+
+    Examples
+    --------
+    >>> m = Mode(3300.0, 0.026, 0.42)
+    >>> round(m.decay, 1)          # zeta w_n, 1/s
+    539.1
+    """
+
+    f: float
+    zeta: float
+    mass: float
+
+    def __post_init__(self):
+        check_real("mode.f", self.f, "Hz", 1.0, 1e5)
+        check_real("mode.zeta", self.zeta, "", 0.0, 1.0, lo_open=True, hi_open=True)
+        check_real("mode.mass", self.mass, "kg", 0.0, 1e6, lo_open=True)
+
+    @property
+    def omega(self) -> float:
+        """Undamped natural angular frequency, rad/s."""
+        return 2.0 * math.pi * self.f
+
+    @property
+    def decay(self) -> float:
+        """Decay rate of the free response, zeta w_n, 1/s."""
+        return self.zeta * self.omega
+
+    @property
+    def f_damped(self) -> float:
+        """Damped natural frequency f sqrt(1 - zeta^2), Hz."""
+        return self.f * math.sqrt(1.0 - self.zeta ** 2)
+
+    def discrete(self, fs: float):
+        """(b, a) of the mode's force-to-acceleration filter at ``fs`` Hz (zero-order hold)."""
+        from scipy import signal
+        check_real("fs", fs, "Hz", 2.0 * self.f, 1e8, lo_open=True)
+        w, z, m = self.omega, self.zeta, self.mass
+        A = np.array([[0.0, 1.0], [-w * w, -2.0 * z * w]])
+        B = np.array([[0.0], [1.0 / m]])
+        C = np.array([[-w * w, -2.0 * z * w]])
+        D = np.array([[1.0 / m]])
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), 1.0 / fs, method="zoh")
+        b, a = signal.ss2tf(Ad, Bd, Cd, Dd)
+        return np.asarray(b[0], float), np.asarray(a, float)
+
+    def response(self, force, fs: float) -> np.ndarray:
+        """Acceleration (m/s^2) of the mode driven by ``force`` (N) sampled at ``fs`` Hz."""
+        from scipy import signal
+        b, a = self.discrete(fs)
+        return signal.lfilter(b, a, np.asarray(force, float))
+
+
+@dataclass(frozen=True)
+class Background:
+    """Gaussian background vibration of a sensor: RMS levels (g) in contiguous frequency bands.
+
+    Parameters
+    ----------
+    edges : tuple of float
+        Band edges, Hz, increasing, from 0.
+    rms : tuple of float
+        RMS in each band, g (one fewer than ``edges``).
+    """
+
+    edges: tuple
+    rms: tuple
+
+    def __post_init__(self):
+        if len(self.edges) != len(self.rms) + 1 or any(
+                b <= a for a, b in zip(self.edges, self.edges[1:])):
+            raise ValueError("background: edges (Hz) must increase and be one more than rms (g)")
+        for r in self.rms:
+            check_real("background.rms", r, "g", 0.0, 1e3)
+
+    @property
+    def total_rms(self) -> float:
+        """RMS over every band, g."""
+        return float(math.sqrt(sum(r * r for r in self.rms)))
+
+    def draw(self, n: int, fs: float, seed=0, scale: float = 1.0) -> np.ndarray:
+        """``n`` samples (g) at ``fs`` Hz; the same seed gives the same record."""
+        rng = np.random.default_rng(seed)
+        X = np.fft.rfft(rng.normal(size=n))
+        f = np.fft.rfftfreq(n, 1.0 / fs)
+        gain = np.zeros_like(f)
+        for lo, hi, r in zip(self.edges, self.edges[1:], self.rms):
+            sel = (f >= lo) & (f < hi)
+            k = int(sel.sum())
+            if k:
+                # white noise of unit variance has |X|^2 ~ n per bin; one-sided power 2/n^2 |X|^2
+                gain[sel] = r / math.sqrt(2.0 * k / n)
+        return scale * np.fft.irfft(X * gain, n)
+
+
+@dataclass(frozen=True)
+class SensorPath:
+    """One accelerometer: the modes from each bearing to it, and its background.
+
+    Parameters
+    ----------
+    name : str
+        Channel name (``DE``, ``FE``).
+    modes : dict
+        {source name: tuple of :class:`Mode`}: the source is the bearing whose force drives them
+        (``DE``, ``FE``).
+    background : Background
+    source : str
+        Where the numbers come from.
+    """
+
+    name: str
+    modes: dict
+    background: Background
+    source: str = ""
+
+    def response(self, forces: dict, fs: float) -> np.ndarray:
+        """Acceleration in g of the structure alone (no background), from the dynamic bearing
+        forces ``{source: force (N)}`` sampled at ``fs`` Hz (mean removed here)."""
+        out = None
+        for src, F in forces.items():
+            F = np.asarray(F, float)
+            F = F - F.mean()
+            for m in self.modes.get(src, ()):
+                y = m.response(F, fs)
+                out = y if out is None else out + y
+        if out is None:
+            raise ValueError(f"sensor {self.name}: no mode is driven by {sorted(forces)}")
+        return out / G0
+
+    def record(self, forces: dict, fs: float, fs_out: float, seed=0,
+               background_scale: float = 1.0) -> np.ndarray:
+        """The record in g at ``fs_out`` Hz: the structure's response at ``fs`` brought down
+        through an anti-alias filter, plus the background."""
+        from ..signals.spectra import decimate_to
+        y = self.response(forces, fs)
+        y = decimate_to(y, fs, fs_out) if fs != fs_out else y
+        return y + self.background.draw(y.size, fs_out, seed, background_scale)
+
+
+def impulse_response(mode: Mode, fs: float, n: int) -> np.ndarray:
+    """Acceleration (m/s^2) of ``mode`` after a unit impulse (1 N s) at t = 0, ``n`` samples at
+    ``fs`` Hz, from the discrete filter (a force of 1/dt over the first sample)."""
+    x = np.zeros(n)
+    x[0] = fs
+    return mode.response(x, fs)

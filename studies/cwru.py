@@ -1,0 +1,616 @@
+"""The CWRU rig: simulated records in the data centre's layout, their validation against the
+measured records, and a sim-to-real classifier (issue 20; docs/validation_cwru.md).
+
+* :func:`simulate_record`: the faulty bearing and the healthy one at the other end, each
+  simulated (reduced model), their forces on the housing taken through the two accelerometers'
+  paths (:data:`bearing_cy.rigs.cwru.SENSORS`) with the background, at 12 or 48 kHz.
+* :func:`record_metrics`: RMS, kurtosis, crest factor, band energies, the kurtogram's band, the
+  first lines of the squared envelope spectrum, the impact spacing jitter and
+  :func:`~bearing_cy.signals.diagnosis.diagnose`'s verdict of one channel.
+* :func:`validate`: every placeable record of a folder against its simulation.
+* :func:`build_dataset`, :func:`train_classifier`: the labelled simulated set (through the sweep
+  engine) and a scikit-learn classifier trained on it alone.
+"""
+from __future__ import annotations
+
+import glob
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+from bearing_cy.rigs import cwru
+from bearing_cy.units import RPM
+
+BANDS_HZ = ((0.0, 1000.0), (1000.0, 2000.0), (2000.0, 4000.0), (4000.0, 6000.0))
+BAND_NAMES = ("0-1k", "1-2k", "2-4k", "4-6k")
+FAMILY_OF = {"outer": "bpfo", "inner": "bpfi", "ball": "bsf2"}
+CLASSES = ("outer", "inner", "ball", "none")
+
+
+# ----------------------------------------------------------------------------- simulation
+def output_rate_for(s, fs):
+    """An output rate that is an integer multiple of the record rate ``fs`` and above the
+    scenario's alias-free floor, Hz."""
+    from bearing_cy.rates import output_rate_floor
+    floor = output_rate_floor(s, fs).floor
+    return fs * max(2, math.ceil(floor / fs))
+
+
+def bearing_force(s, duration, settle, rate):
+    """Simulate scenario ``s`` at the output ``rate`` (Hz) and return the force the bearing puts
+    on its housing, N, dynamic part: M_h a_h (MODEL.md §9: M_h X_h'' = sum F_out cos - F_r)."""
+    from solvers import simulate
+    r = simulate(s, duration=duration, settle=settle, output_rate=rate, progress=False)
+    F = s.housing_mass * np.asarray(r.a_h, float)
+    return F - F.mean()
+
+
+def case_scenarios(case, **extra):
+    """The two bearings of a case: {end: Scenario}, the faulty one and the healthy other one
+    (a healthy record: both healthy)."""
+    end = case.get("end") or "DE"
+    other = "FE" if end == "DE" else "DE"
+    rpm = case.get("rpm")
+    kw = dict(hp=case.get("hp", 1), rpm=rpm, **extra)
+    load = case.get("load")
+    return {end: cwru.scenario(end, case["fault"], case.get("size_in", 0.007),
+                               clock=case.get("clock") or 6, load=load, **kw),
+            other: cwru.scenario(other, "none", **kw)}
+
+
+def simulate_record(case, duration=1.0, fs=12000.0, settle=0.2, seed=0, sensors=None,
+                    background_scale=1.0, **extra):
+    """A simulated record of the rig.
+
+    Parameters
+    ----------
+    case : dict
+        ``fault`` (outer, inner, ball, none), ``end`` (DE, FE: the faulty bearing), ``size_in``,
+        ``hp``, ``clock``, optionally ``rpm`` and ``load`` (N) (:func:`bearing_cy.rigs.cwru.
+        parse_name` gives these from a file name).
+    duration, settle : float
+        Record length and discarded start, s.
+    fs : float
+        Record rate, Hz (12000 or 48000 as the data centre's).
+    seed : int
+        Seed of the background (and of the slip, where the model has it).
+    sensors : dict, optional
+        Sensor paths replacing :data:`bearing_cy.rigs.cwru.SENSORS`.
+    background_scale : float
+        Factor on the background's level.
+    **extra
+        Further Options of both bearings' scenarios.
+
+    Returns
+    -------
+    dict
+        ``DE``, ``FE`` (g at ``fs``), ``rpm``, ``fs``, ``scenarios``.
+    """
+    scen = case_scenarios(case, **extra)
+    rate = max(output_rate_for(s, fs) for s in scen.values())     # one rate for both forces
+    forces = {end: bearing_force(s, duration, settle, rate) for end, s in scen.items()}
+    sens = cwru.sensors(sensors)
+    out = {e: sens[e].record(forces, rate, fs, seed=(seed, i), background_scale=background_scale)
+           for i, e in enumerate(cwru.ENDS)}
+    s0 = next(iter(scen.values()))
+    out.update(rpm=s0.speed / RPM, fs=fs, scenarios=scen)
+    return out
+
+
+def write_record(path, rec, rec_id):
+    """Write :func:`simulate_record`'s output in the data centre's .mat layout."""
+    return cwru.write_mat(path, rec_id, rec["DE"], rec["FE"], rec["rpm"])
+
+
+# ----------------------------------------------------------------------------- metrics
+def kurtosis(x):
+    x = np.asarray(x, float) - np.mean(x)
+    m2 = np.mean(x * x)
+    return float(np.mean(x ** 4) / m2 ** 2) if m2 > 0 else float("nan")
+
+
+def band_energy(x, fs):
+    """Share of the power in :data:`BANDS_HZ` (Welch PSD, 1024 samples, mean removed)."""
+    from scipy.signal import welch
+    f, P = welch(np.asarray(x, float) - np.mean(x), fs, nperseg=min(1024, len(x)))
+    E = float(P.sum())
+    return {nm: float(P[(f >= lo) & (f < hi)].sum() / E) if E > 0 else 0.0
+            for nm, (lo, hi) in zip(BAND_NAMES, BANDS_HZ)}
+
+
+def fault_frequency(freqs, fault):
+    """The impact rate of a fault, Hz: BPFO, BPFI, or 2 x BSF for a ball (it meets both races
+    once per spin)."""
+    if fault == "outer":
+        return freqs["bpfo"]
+    if fault == "inner":
+        return freqs["bpfi"]
+    if fault == "ball":
+        return 2.0 * freqs["bsf"]
+    return None
+
+
+def impact_jitter(x, fs, f_fault, band):
+    """Impact spacing jitter: std / mean of the spacing of successive impacts.
+
+    The impacts are the peaks of the squared envelope in the demodulation ``band`` (Hz), found
+    at least 0.6 periods apart and above the median by a quarter of the 99.5th percentile's
+    excess, placed to a fraction of a sample by a parabola through the peak's neighbours; only
+    spacings within 25 % of the nominal period 1 / ``f_fault`` count (a missing impact, or a
+    weak one out of the load zone, does not). None with fewer than 20 such spacings.
+    """
+    from scipy.signal import butter, find_peaks, hilbert, sosfiltfilt
+    if not f_fault:
+        return None
+    lo, hi = band
+    lo, hi = max(lo, 1.0), min(hi, 0.499 * fs)
+    if not hi > lo:
+        return None
+    sos = butter(4, (lo, hi), btype="bandpass", fs=fs, output="sos")
+    e = np.abs(hilbert(sosfiltfilt(sos, np.asarray(x, float) - np.mean(x)))) ** 2
+    T = fs / f_fault
+    med = float(np.median(e))
+    thr = med + 0.25 * (float(np.percentile(e, 99.5)) - med)
+    pk, _ = find_peaks(e, distance=max(1, int(0.6 * T)), height=thr)
+    pk = pk[(pk > 0) & (pk < e.size - 1)]
+    if pk.size < 3:
+        return None
+    y0, y1, y2 = e[pk - 1], e[pk], e[pk + 1]
+    den = y0 - 2 * y1 + y2
+    off = np.where(den != 0, 0.5 * (y0 - y2) / np.where(den != 0, den, 1.0), 0.0)
+    t = pk + np.clip(off, -0.5, 0.5)
+    d = np.diff(t)
+    d = d[np.abs(d / T - 1.0) < 0.25]
+    if d.size < 20:
+        return None
+    return float(np.std(d) / np.mean(d))
+
+
+def record_metrics(x, fs, freqs, fault=None):
+    """The metrics of one channel (module docstring); ``fault`` (the true one) picks the
+    impact rate of the jitter."""
+    from bearing_cy.signals.diagnosis import diagnose
+    x = np.asarray(x, float)
+    xc = x - x.mean()
+    rms = float(np.sqrt(np.mean(xc * xc)))
+    d = diagnose(x, fs, freqs)
+    lines = [{"label": r["label"], "family": r["family"], "order": int(r["harmonic"]),
+              "sideband": int(r["sideband"]), "freq_hz": float(r["freq_hz"]),
+              "snr_db": float(r["snr_db"])} for r in d.lines[:5]]
+    ff = fault_frequency(freqs, fault) if fault and fault != "none" else None
+    return {"rms": rms, "kurtosis": kurtosis(x), "crest": float(np.max(np.abs(xc)) / rms),
+            "band_energy": band_energy(x, fs), "band": [float(d.band[0]), float(d.band[1])],
+            "ses_lines": lines, "jitter": impact_jitter(x, fs, ff, d.band),
+            "verdict": {"fault": d.fault, "confidence": d.confidence, "reason": d.reason}}
+
+
+def _ratio(a, b):
+    if a is None or b is None or not b:
+        return None
+    return float(a / b)
+
+
+# ----------------------------------------------------------------------------- validation
+#: the race-fault records whose fault is plain in the measured signal (issue 20)
+CLEAR_RECORDS = ("12k_Drive_End_IR007_1_106.mat", "12k_Drive_End_IR007_2_107.mat",
+                 "12k_Drive_End_IR014_1_170.mat", "12k_Drive_End_IR021_1_210.mat",
+                 "12k_Drive_End_OR007@6_1_131.mat", "12k_Drive_End_OR007@6_2_132.mat",
+                 "12k_Drive_End_OR007@3_1_145.mat", "12k_Drive_End_OR021@6_1_235.mat",
+                 "12k_Fan_End_OR007@6_1_295.mat")
+
+
+def find_records(folder):
+    """(placed, refused): the .mat files of ``folder`` that :func:`bearing_cy.rigs.cwru.
+    parse_name` places, and {file: why} for the others."""
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(f"{folder!r} is not a folder")
+    placed, refused = [], {}
+    for p in sorted(glob.glob(os.path.join(folder, "*.mat"))):
+        try:
+            placed.append((p, cwru.parse_name(p)))
+        except ValueError as e:
+            refused[os.path.basename(p)] = str(e)
+    return placed, refused
+
+
+def validate(folder, *, duration=1.0, settle=0.2, seed=0, out=None, progress=None,
+             classifier=None, limit=None):
+    """Every placeable record of ``folder`` against its simulation (issue 20's JSON layout).
+
+    Parameters
+    ----------
+    folder : str
+        Records named as the data centre names them.
+    duration, settle : float
+        Length of each simulated record and its discarded start, s.
+    seed : int
+        Background seed.
+    out : str, optional
+        Folder for the figures of each pair (``<file>.png``) and ``validate.json``.
+    progress : bool or None
+        Progress bar on stderr (None: when stderr is a terminal).
+    classifier : callable, optional
+        ``f(x, fs, freqs) -> class``: its predictions on the measured records go to
+        ``classifier``; None: no classifier section (only the records).
+    limit : int, optional
+        At most this many records (the first in name order).
+
+    Returns
+    -------
+    dict
+        ``records``, ``refused``, ``summary``, ``classifier``.
+    """
+    from bearing_cy.geometry import preset
+    from solvers.progress import Progress, wanted
+    placed, refused = find_records(folder)
+    if limit is not None:
+        placed = placed[:int(limit)]
+    records = []
+    show = wanted(progress)
+    with Progress(max(1, len(placed)), "validate cwru", enabled=show) as bar:
+        for k, (path, case) in enumerate(placed):
+            bar.stage(case["file"])
+            rec = records_pair(path, case, duration, settle, seed)
+            if out:
+                os.makedirs(out, exist_ok=True)
+                try:
+                    from viz.cwru import pair_png
+                    pair_png(rec, os.path.join(out, os.path.splitext(case["file"])[0] + ".png"))
+                except Exception as e:      # a figure is not worth the run
+                    rec["figure_error"] = str(e)
+            if classifier is not None:
+                m = cwru.read_mat(path)
+                end = case["end"] or "DE"
+                fs = case["fs"]
+                rpm = m["rpm"] or cwru.HP_RPM[case["hp"]]
+                freqs = preset(cwru.BEARINGS[end]).frequencies(rpm * RPM)
+                rec["classifier"] = classifier(m[end], fs, freqs)
+            rec.pop("_arrays", None)
+            records.append(rec)
+            bar.step()
+    doc = {"records": records, "refused": refused, "summary": summarise(records)}
+    doc["classifier"] = classifier_section(records) if classifier is not None else None
+    for r in records:
+        r.pop("classifier", None)
+    if out:
+        with open(os.path.join(out, "validate.json"), "w") as fh:
+            json.dump(doc, fh, indent=2, default=float)
+    return doc
+
+
+def records_pair(path, case, duration=1.0, settle=0.2, seed=0):
+    """The measured and simulated metrics of one record (the faulty bearing's channel)."""
+    from bearing_cy.geometry import preset
+    m = cwru.read_mat(path)
+    end = case["end"] or "DE"
+    fs = case["fs"]
+    rpm = m["rpm"] if m["rpm"] else cwru.HP_RPM[case["hp"]]
+    c = dict(case, rpm=rpm)
+    freqs = preset(cwru.BEARINGS[end]).frequencies(rpm * RPM)
+    meas = record_metrics(m[end], fs, freqs, case["fault"])
+    rec = {"file": case["file"], "fault": case["fault"], "end": end, "size_in": case["size_in"],
+           "clock": case["clock"], "hp": case["hp"], "rpm": rpm, "channel": m["vars"][0 if end == "DE" else 1],
+           "measured": meas}
+    try:
+        sim = simulate_record(c, duration=duration, fs=fs, settle=settle, seed=seed)
+    except ValueError as e:        # e.g. a ball fault without the model's ball defect
+        rec.update(simulated=None, ratio=None, error=str(e))
+        rec["_arrays"] = {"measured": m[end], "simulated": None, "fs": fs, "freqs": freqs}
+        return rec
+    simm = record_metrics(sim[end], fs, freqs, case["fault"])
+    rec["simulated"] = simm
+    rec["ratio"] = {k: _ratio(simm[k], meas[k]) for k in ("rms", "kurtosis", "crest", "jitter")}
+    rec["_arrays"] = {"measured": m[end], "simulated": sim[end], "fs": fs, "freqs": freqs}
+    return rec
+
+
+def _dominant(be):
+    return max(be, key=be.get)
+
+
+def summarise(records):
+    """The done-when checks of issue 20 over the clear race-fault records, and counts."""
+    clear = [r for r in records if r["file"] in CLEAR_RECORDS and r.get("simulated")]
+    def within(r, k, f):
+        q = r["ratio"].get(k)
+        return q is not None and 1.0 / f <= q <= f
+    checks = {
+        "verdict_true": sum(r["simulated"]["verdict"]["fault"] == r["fault"] for r in clear),
+        "measured_verdict_true": sum(r["measured"]["verdict"]["fault"] == r["fault"]
+                                     for r in clear),
+        "rms_within_1.5": sum(within(r, "rms", 1.5) for r in clear),
+        "kurtosis_within_1.5": sum(within(r, "kurtosis", 1.5) for r in clear),
+        "same_band": sum(_dominant(r["simulated"]["band_energy"]) ==
+                         _dominant(r["measured"]["band_energy"]) for r in clear),
+        "jitter_within_2": sum(within(r, "jitter", 2.0) for r in clear),
+    }
+    return {"n_records": len(records), "n_simulated": sum(bool(r.get("simulated")) for r in records),
+            "clear_records": len(clear), "clear_checks": checks,
+            "ambiguous": [r["file"] for r in records if r["file"] not in CLEAR_RECORDS]}
+
+
+def classifier_section(records):
+    """accuracy / confusion / predictions of the classifier over the records (true: from the
+    name), and the count right among the clear records."""
+    preds = {r["file"]: r["classifier"] for r in records}
+    truth = {r["file"]: r["fault"] for r in records}
+    conf = {t: {p: 0 for p in CLASSES} for t in CLASSES}
+    for f, p in preds.items():
+        conf[truth[f]][p] += 1
+    n = len(preds)
+    right = sum(preds[f] == truth[f] for f in preds)
+    clear = [f for f in preds if f in CLEAR_RECORDS]
+    return {"accuracy": right / n if n else None, "n": n, "confusion": conf,
+            "labels": list(CLASSES), "predictions": preds,
+            "clear_right": sum(preds[f] == truth[f] for f in clear), "clear_n": len(clear)}
+
+
+def print_table(doc, file=sys.stdout):
+    """The console table of :func:`validate`."""
+    hdr = (f"{'record':<32} {'fault':<6} {'rms m/s':>13} {'kurt m/s':>12} {'crest m/s':>11} "
+           f"{'band m/s':>11} {'jit% m/s':>11}  verdict m / s")
+    print(hdr, file=file)
+    def f(v, p=3):
+        return "-" if v is None else f"{v:.{p}g}"
+    for r in doc["records"]:
+        m, s = r["measured"], r.get("simulated")
+        if s is None:
+            print(f"{r['file']:<32} {r['fault']:<6} {f(m['rms']):>6}/{'-':<6} "
+                  f"not simulated: {r.get('error', '')[:60]}", file=file)
+            continue
+        jm = None if m["jitter"] is None else 100 * m["jitter"]
+        js = None if s["jitter"] is None else 100 * s["jitter"]
+        print(f"{r['file']:<32} {r['fault']:<6} {f(m['rms']):>6}/{f(s['rms']):<6} "
+              f"{f(m['kurtosis']):>5}/{f(s['kurtosis']):<6} {f(m['crest']):>5}/{f(s['crest']):<5} "
+              f"{_dominant(m['band_energy']):>5}/{_dominant(s['band_energy']):<5} "
+              f"{f(jm, 2):>5}/{f(js, 2):<5}  {m['verdict']['fault']} / {s['verdict']['fault']}",
+              file=file)
+    for name, why in doc["refused"].items():
+        print(f"{name:<32} not placed: {why}", file=file)
+    sm = doc["summary"]
+    print(f"summary over the {sm['clear_records']} clear race-fault records: "
+          + ", ".join(f"{k} {v}" for k, v in sm["clear_checks"].items()), file=file)
+    c = doc.get("classifier")
+    if c:
+        print(f"classifier (trained on simulation only): accuracy {c['accuracy']:.2f} on "
+              f"{c['n']}, {c['clear_right']} of {c['clear_n']} clear records right", file=file)
+
+
+# ----------------------------------------------------------------------------- features
+def _ses_amp(f, A, F, tol):
+    """Largest SES bin within ``tol`` (relative) of ``F``."""
+    sel = (f >= F * (1 - tol)) & (f <= F * (1 + tol))
+    return float(A[sel].max()) if sel.any() else 0.0
+
+
+FEATURE_NAMES = tuple(
+    [f"{fam}_{k}x_db" for fam in ("bpfo", "bpfi", "bsf2") for k in (1, 2, 3)]
+    + ["bpfi_sb_db", "bsf2_sb_db", "log_kurtosis", "crest"] + [f"share_{b}" for b in BAND_NAMES])
+
+
+def features(x, fs, freqs):
+    """Physical features of one record: the squared envelope spectrum (in the kurtogram's band)
+    at 1-3 x BPFO, BPFI and 2 x BSF and at the sidebands BPFI +- fr and 2 BSF +- FTF, each in dB
+    over the spectrum's median (within +-1.5 % of the line: slip); log kurtosis; crest factor;
+    the band energy shares."""
+    from bearing_cy.signals.diagnosis import kurtogram
+    from bearing_cy.signals.spectra import envelope_spectrum
+    x = np.asarray(x, float) - np.mean(x)
+    fq = dict(freqs)
+    mb = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
+    band = kurtogram(x, fs, min_bandwidth=mb).band
+    f, A = envelope_spectrum(x, fs, band=band, squared=True)
+    keep = (f > 0) & (f <= 5.5 * fq["bpfi"])
+    f, A = f[keep], A[keep]
+    floor = float(np.median(A)) or 1e-30
+    db = lambda a: 10.0 * math.log10(max(a, 1e-30) / floor)     # noqa: E731 (power ratio)
+    out = []
+    for F in (fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"]):
+        out += [db(_ses_amp(f, A, k * F, 0.015)) for k in (1, 2, 3)]
+    out.append(db(0.5 * (_ses_amp(f, A, fq["bpfi"] - fq["fr"], 0.015)
+                         + _ses_amp(f, A, fq["bpfi"] + fq["fr"], 0.015))))
+    out.append(db(0.5 * (_ses_amp(f, A, 2 * fq["bsf"] - fq["ftf"], 0.01)
+                         + _ses_amp(f, A, 2 * fq["bsf"] + fq["ftf"], 0.01))))
+    xc = x
+    rms = float(np.sqrt(np.mean(xc * xc))) or 1e-30
+    out += [math.log(kurtosis(x)), float(np.max(np.abs(xc)) / rms)]
+    be = band_energy(x, fs)
+    out += [be[b] for b in BAND_NAMES]
+    return np.array(out, float)
+
+
+# ----------------------------------------------------------------------------- the data set
+DATASET_FS = 12000.0         # the records' rate
+FINE_FS = 48000.0            # the housing acceleration kept by the sweep (sensor path applied)
+
+
+def draw_cases(n, seed=0, classes=CLASSES):
+    """``n`` cases drawn over the rig's range and beyond: class (cycled), end, load 0-3 hp,
+    fault size 0.004-0.028 in (the measured are 0.007-0.021), outer-race position anywhere
+    (3, 6, 12 o'clock and between), background level x0.5-2 and its seed."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(int(n)):
+        fault = classes[i % len(classes)]
+        end = ("DE", "FE")[int(rng.integers(2))]
+        hp = float(rng.choice([0, 1, 2, 3]))
+        size = float(rng.uniform(0.004, 0.028))
+        clock = float(rng.choice([3.0, 6.0, 12.0, float(rng.uniform(1, 12))]))
+        out.append({"fault": fault, "end": end, "hp": hp, "size_in": round(size, 4),
+                    "clock": round(clock, 2), "seed": int(rng.integers(1 << 30)),
+                    "background_scale": float(np.exp(rng.uniform(np.log(0.5), np.log(2.0))))})
+    return out
+
+
+def sweep_params(case, duration, settle=0.1):
+    """The sweep engine's flat parameters of a drawn case's faulty bearing."""
+    s = cwru.scenario(case["end"], case["fault"], case["size_in"], hp=case["hp"],
+                      clock=case["clock"])
+    p = {"bearing": s.bearing.name, "speed": s.speed, "load": s.load, "duration": duration,
+         "settle": settle, "output_rate": output_rate_for(s, FINE_FS)}
+    for k in ("M_s", "M_h", "m_hanger", "K_s"):
+        p[f"rig.{k}"] = getattr(s.rig, k)
+    for k in ("weights", "centrifugal", "rig_damping", "zeta", "balls"):
+        p[k] = getattr(s.options, k)
+    if s.defects:
+        d = s.defects[0]
+        p.update(race=d.race, width=d.width, depth=d.depth, angle=d.angle)
+    else:
+        p["race"] = "none"
+    return p
+
+
+def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, scheduler=None,
+                  progress=None):
+    """The labelled simulated set under ``out`` (cached: a second call resumes), through the
+    sweep engine (:func:`studies.sweep.run_sweep`, local processes or Dask, progress bar): each
+    case's housing acceleration at 48 kHz, then the faulty bearing's sensor path and background
+    at 12 kHz, then :func:`features`. Classes the model cannot simulate (a ball fault without
+    the ball defect) are left out and named in ``skipped``.
+
+    Returns
+    -------
+    dict
+        ``X`` (n, features), ``y`` (class names), ``cases``, ``skipped``, ``feature_names``.
+    """
+    from bearing_cy.geometry import preset
+
+    from . import cases as C
+    from .dataset import DatasetSpec
+    from .sweep import run_sweep
+    os.makedirs(out, exist_ok=True)
+    cache = os.path.join(out, "features.npz")
+    drawn = draw_cases(n_cases, seed)
+    classes, skipped = [], {}
+    for c in CLASSES:
+        try:
+            cwru.defect(c)
+            classes.append(c)
+        except ValueError as e:
+            skipped[c] = str(e)
+    drawn = [c for c in drawn if c["fault"] in classes]
+    key = json.dumps({"cases": drawn, "duration": duration, "features": FEATURE_NAMES,
+                      "sensors": repr(cwru.SENSORS)}, sort_keys=True)
+    if os.path.exists(cache):
+        with np.load(cache, allow_pickle=False) as z:
+            if str(z["key"]) == key:
+                return {"X": z["X"], "y": [str(v) for v in z["y"]], "cases": drawn,
+                        "skipped": skipped, "feature_names": FEATURE_NAMES}
+    n = int(round(duration * FINE_FS))
+    spec = DatasetSpec(os.path.join(out, "signals"), rate=FINE_FS, window=n, hop=n,
+                       channels=("acceleration",))
+    params = [sweep_params(c, duration) for c in drawn]
+    metrics = {"fs": 1000.0, "n_harmonics": 3}
+    ids = []
+    for p in params:
+        s, run = C.build_case(dict(p))
+        ids.append(C.case_id(s, run, metrics))
+    run_sweep(params, os.path.join(out, "sweep.parquet"), workers=workers, scheduler=scheduler,
+              dataset=spec, progress=progress, fs=metrics["fs"], n_harmonics=3)
+    X, y, kept = [], [], []
+    for cid, c, p in zip(ids, drawn, params):
+        f = os.path.join(spec.path, f"{cid}.npz")
+        if not os.path.exists(f):
+            continue                       # a failed case: its row in sweep.parquet says why
+        with np.load(f, allow_pickle=False) as z:
+            a = np.asarray(z["x"][0, 0], float)
+        F = p["rig.M_h"] * a
+        sens = cwru.SENSORS[c["end"]]
+        rec = sens.record({c["end"]: F}, FINE_FS, DATASET_FS, seed=c["seed"],
+                          background_scale=c["background_scale"])
+        freqs = preset(p["bearing"]).frequencies(p["speed"])
+        X.append(features(rec, DATASET_FS, freqs))
+        y.append(c["fault"])
+        kept.append(c)
+    X = np.array(X)
+    np.savez(cache, X=X, y=np.array(y), key=np.array(key))
+    return {"X": X, "y": y, "cases": kept, "skipped": skipped, "feature_names": FEATURE_NAMES}
+
+
+def train_classifier(data, seed=0):
+    """A random forest (scikit-learn) on the simulated features alone; returns
+    ``predict(x, fs, freqs) -> class``."""
+    from sklearn.ensemble import RandomForestClassifier
+    clf = RandomForestClassifier(n_estimators=300, min_samples_leaf=2, random_state=seed)
+    clf.fit(data["X"], data["y"])
+
+    def predict(x, fs, freqs):
+        return str(clf.predict(features(x, fs, freqs)[None, :])[0])
+    predict.model = clf
+    return predict
+
+
+# ----------------------------------------------------------------------------- the CLI
+def simulate_cli(a):
+    """``simulate --rig cwru``: a rig record in the data centre's .mat layout."""
+    from bearing_cy.plumbing.validate import check_real
+    fs = check_real("--record-fs", a.record_fs, "Hz", 1000.0, 1e6)
+    if fs not in (12000.0, 48000.0):
+        raise ValueError(f"--record-fs (Hz) = {fs:g}: the CWRU rig records at 12000 or 48000")
+    dur = check_real("--duration", a.duration, "s", 0.0, 60.0, lo_open=True)
+    check_real("--settle", a.settle, "s", 0.0, 10.0)
+    case = {"fault": a.fault, "end": a.end, "size_in": a.size_in, "hp": a.hp, "clock": a.clock,
+            "rpm": a.rpm if "--rpm" in getattr(a, "given", ()) else None}
+    cwru.scenario(a.end, a.fault, a.size_in, hp=a.hp, clock=a.clock, rpm=case["rpm"])  # checks
+    path = a.record or f"cwru_{a.end}_{a.fault}_X{a.record_id:03d}.mat"
+    if not path.lower().endswith(".mat"):
+        raise ValueError(f"--record {path!r}: with --rig cwru the record is a .mat file")
+    if os.path.exists(path) and not a.overwrite:
+        raise ValueError(f"--record {path!r} exists; give --overwrite to replace it")
+    rec = simulate_record(case, duration=dur, fs=fs, settle=a.settle, seed=a.seed,
+                          balls=a.balls if "--balls" in getattr(a, "given", ()) else "quasistatic")
+    write_record(path, rec, a.record_id)
+    doc = {"record": path, "fs": fs, "rpm": rec["rpm"],
+           "DE_rms_g": float(np.std(rec["DE"])), "FE_rms_g": float(np.std(rec["FE"])),
+           "vars": list(cwru.mat_vars(a.record_id))}
+    if a.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(f"wrote {path}: {doc['vars'][0]}, {doc['vars'][1]} (g), {doc['vars'][2]} at "
+              f"{fs:g} Hz, {rec['rpm']:.0f} rpm; RMS DE {doc['DE_rms_g']:.3g} g, "
+              f"FE {doc['FE_rms_g']:.3g} g")
+    return 0
+
+
+def validate_cli(a):
+    """``validate cwru DIR [--json] [--out DIR]``."""
+    from bearing_cy.plumbing.validate import check_real
+    check_real("--duration", a.duration, "s", 0.1, 60.0)
+    if not os.path.isdir(a.dir):
+        raise FileNotFoundError(f"{a.dir!r}: no such folder of records")
+    show = False if a.no_progress else None
+    clf = None
+    if not a.no_classifier:
+        ddir = a.dataset or (os.path.join(a.out, "dataset") if a.out else "cwru_dataset")
+        data = build_dataset(ddir, progress=show)
+        clf = train_classifier(data)
+    doc = validate(a.dir, duration=a.duration, seed=a.seed, out=a.out, progress=show,
+                   classifier=clf, limit=a.limit)
+    if clf is not None:
+        doc["classifier"]["trained_on"] = {"n": len(data["y"]), "skipped_classes": data["skipped"],
+                                           "features": list(FEATURE_NAMES)}
+        if a.out:
+            with open(os.path.join(a.out, "validate.json"), "w") as fh:
+                json.dump(doc, fh, indent=2, default=float)
+    if a.json:
+        print(json.dumps(doc, indent=2, default=float))
+    else:
+        print_table(doc)
+    return 0
+
+
+def dataset_cli(a):
+    """``dataset cwru [--out DIR] [--cases N]``."""
+    from bearing_cy.plumbing.validate import check_int, check_real
+    check_int("--cases", a.cases, "", 4, 2000)
+    check_real("--duration", a.duration, "s", 0.1, 10.0)
+    data = build_dataset(a.out, a.cases, a.duration, a.seed, workers=a.workers,
+                         scheduler=a.scheduler, progress=False if a.no_progress else None)
+    counts = {c: data["y"].count(c) for c in CLASSES}
+    print(f"{a.out}: {len(data['y'])} simulated records ({counts}); features.npz "
+          f"({len(FEATURE_NAMES)} features), sweep.parquet, signals/"
+          + (f"; not simulated: {', '.join(data['skipped'])}" if data["skipped"] else ""))
+    return 0
