@@ -449,12 +449,9 @@ def sweep_params(case, duration, settle=0.1):
     """The sweep engine's flat parameters of a drawn case's faulty bearing."""
     s = cwru.scenario(case["end"], case["fault"], case["size_in"], hp=case["hp"],
                       clock=case["clock"])
-    p = {"bearing": s.bearing.name, "speed": s.speed, "load": s.load, "duration": duration,
-         "settle": settle, "output_rate": output_rate_for(s, FINE_FS)}
-    for k in ("M_s", "M_h", "m_hanger", "K_s"):
-        p[f"rig.{k}"] = getattr(s.rig, k)
-    for k in ("weights", "centrifugal", "rig_damping", "zeta", "balls"):
-        p[k] = getattr(s.options, k)
+    # laid over cwru.scenario(end, "none"), which carries the bearing, rig and options
+    p = {"speed": s.speed, "load": s.load, "duration": duration, "settle": settle,
+         "output_rate": output_rate_for(s, FINE_FS)}
     if s.defects:
         d = s.defects[0]
         p.update(race=d.race, width=d.width, depth=d.depth, angle=d.angle)
@@ -502,14 +499,19 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
     n = int(round(duration * FINE_FS))
     spec = DatasetSpec(os.path.join(out, "signals"), rate=FINE_FS, window=n, hop=n,
                        channels=("acceleration",))
-    params = [sweep_params(c, duration) for c in drawn]
     metrics = {"fs": 1000.0, "n_harmonics": 3}
-    ids = []
-    for p in params:
-        s, run = C.build_case(dict(p))
-        ids.append(C.case_id(s, run, metrics))
-    run_sweep(params, os.path.join(out, "sweep.parquet"), workers=workers, scheduler=scheduler,
-              dataset=spec, progress=progress, fs=metrics["fs"], n_harmonics=3)
+    params, ids = [None] * len(drawn), [None] * len(drawn)
+    for end in cwru.ENDS:          # one sweep per end: its base carries the bearing and the rig
+        base = cwru.scenario(end, "none")
+        sel = [i for i, c in enumerate(drawn) if c["end"] == end]
+        for i in sel:
+            params[i] = sweep_params(drawn[i], duration)
+            s, run = C.build_case(dict(params[i]), base)
+            ids[i] = C.case_id(s, run, metrics)
+        if sel:
+            run_sweep([params[i] for i in sel], os.path.join(out, f"sweep_{end}.parquet"),
+                      base=base, workers=workers, scheduler=scheduler, dataset=spec,
+                      progress=progress, fs=metrics["fs"], n_harmonics=3)
     X, y, kept = [], [], []
     for cid, c, p in zip(ids, drawn, params):
         f = os.path.join(spec.path, f"{cid}.npz")
@@ -517,11 +519,11 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
             continue                       # a failed case: its row in sweep.parquet says why
         with np.load(f, allow_pickle=False) as z:
             a = np.asarray(z["x"][0, 0], float)
-        F = p["rig.M_h"] * a
+        F = cwru.RIGS[c["end"]].M_h * a
         sens = cwru.SENSORS[c["end"]]
         rec = sens.record({c["end"]: F}, FINE_FS, DATASET_FS, seed=c["seed"],
                           background_scale=c["background_scale"])
-        freqs = preset(p["bearing"]).frequencies(p["speed"])
+        freqs = preset(cwru.BEARINGS[c["end"]]).frequencies(p["speed"])
         X.append(features(rec, DATASET_FS, freqs))
         y.append(c["fault"])
         kept.append(c)

@@ -10,8 +10,9 @@ Sources and assumptions (docs/validation_cwru.md gives the calibration and the v
   centre); a record's own speed is in ``X<id>RPM``.
 * Radial load: not stated by the data centre. Assumed: each bearing carries half the rotor's
   weight (rotor assembly :data:`ROTOR_MASS` = 7 kg, an assumption for a 2 hp motor), and the drive
-  end also the coupling's reaction, taken proportional to the torque (:data:`COUPLING_N_PER_NM`
-  N per N m: 20 N at 1 hp). docs/validation_cwru.md shows the sensitivity to it.
+  end also the coupling's misalignment reaction (:data:`COUPLING_FORCE`, horizontal), which
+  turns its load zone toward 3 o'clock. Operating clearance :data:`CLEARANCE`.
+  docs/validation_cwru.md shows the sensitivity to both.
 * Motor topology on the model (MODEL.md §9): the body on the outer ring (the model's
   "housing", :data:`RIG_DE` / :data:`RIG_FE` ``M_h``) is the end shield's share that moves with the
   outer ring; the model's "shaft" is the rotor's share on the rotor's own support (K_s); the load
@@ -19,8 +20,9 @@ Sources and assumptions (docs/validation_cwru.md gives the calibration and the v
 * Faults: electro-discharge machined points of 0.007 / 0.014 / 0.021 in diameter (the defect's
   width along the rolling direction) and 0.011 in (0.279 mm) deep, on the inner race, the outer
   race (fixed at 3, 6 or 12 o'clock) or a ball. The data centre describes 6 o'clock as centred in
-  the load zone: o'clock ``c`` is at angle (c - 6) x 30 deg from the load-zone centre
-  (:func:`clock_angle`; 3 o'clock at -90 deg, 12 at 180 deg).
+  the load zone; here the load zone's centre is the load's direction (:func:`load_angle`), and
+  o'clock ``c`` is at (6 - c) x 30 deg from 6 o'clock, less that direction
+  (:func:`clock_angle`).
 * The measured signal (MODEL.md D15): :data:`SENSORS`, one :class:`~bearing_cy.rigs.sensor.
   SensorPath` per accelerometer, fitted once per sensor position (docs/validation_cwru.md).
 """
@@ -49,8 +51,14 @@ CLOCKS = (3, 6, 12)
 FAULTS = ("outer", "inner", "ball", "none")
 #: assumed rotor assembly mass, kg (half on each bearing)
 ROTOR_MASS = 7.0
-#: assumed coupling reaction at the drive end, N per N m of torque
-COUPLING_N_PER_NM = 5.0
+#: assumed reaction of the coupling's misalignment at each bearing, N, horizontal, toward 3
+#: o'clock (a flexible coupling's reaction to an offset is its stiffness times the offset,
+#: whatever the torque); fitted: it turns the drive end's load zone toward 3 o'clock, where the
+#: outer-race fault at 3 o'clock rings strongest (docs/validation_cwru.md)
+COUPLING_FORCE = {"DE": 38.0, "FE": 0.0}
+#: operating diametral clearance, m (assumed: the catalogue's CN group less the interference
+#: fit of a motor bearing; fitted on the outer-race records at 3 and 6 o'clock)
+CLEARANCE = {"DE": 2e-6, "FE": 2e-6}
 #: the model's bodies (SI): rotor share (M_s) on its support (K_s), the end shield's share
 #: that moves with the outer ring (M_h); modal damping of those slow rig modes
 RIG_DE = Rig(M_s=3.5, M_h=1.0, m_hanger=0.0, K_s=2.0e7)
@@ -70,6 +78,12 @@ def _end(end):
     return e
 
 
+def bearing(end):
+    """The bearing at ``end``: the preset with the operating clearance :data:`CLEARANCE`."""
+    e = _end(end)
+    return preset(BEARINGS[e]).with_(clearance=CLEARANCE[e])
+
+
 def speed_rpm(hp) -> float:
     """Shaft speed at a dynamometer load of ``hp`` (0-3, interpolated between the data centre's
     four points), rpm."""
@@ -79,26 +93,32 @@ def speed_rpm(hp) -> float:
     return float(np.interp(hp, list(HP_RPM), list(HP_RPM.values())))
 
 
-def radial_load(end, hp, rpm=None) -> float:
-    """Assumed radial load on the bearing at ``end`` at ``hp``, N: half the rotor's weight,
-    plus (drive end) the coupling's reaction :data:`COUPLING_N_PER_NM` x torque."""
+def radial_load(end, hp=1, rpm=None) -> float:
+    """Assumed radial load on the bearing at ``end``, N: half the rotor's weight and the
+    coupling's reaction :data:`COUPLING_FORCE` (at right angles), whatever the motor load."""
     e = _end(end)
-    rpm = speed_rpm(hp) if rpm is None else float(rpm)
-    torque = float(hp) * 745.7 / (rpm * RPM)
-    return 0.5 * ROTOR_MASS * G + (COUPLING_N_PER_NM * torque if e == "DE" else 0.0)
+    speed_rpm(hp)                        # the range check
+    return math.hypot(0.5 * ROTOR_MASS * G, COUPLING_FORCE[e])
 
 
-def clock_angle(clock) -> float:
-    """Angle of an outer-race fault at ``clock`` o'clock from the load-zone centre (6 o'clock),
-    rad."""
+def load_angle(end) -> float:
+    """Direction of the radial load from 6 o'clock toward 3 o'clock, rad: the load-zone centre."""
+    e = _end(end)
+    return math.atan2(COUPLING_FORCE[e], 0.5 * ROTOR_MASS * G)
+
+
+def clock_angle(clock, end="DE") -> float:
+    """Angle of an outer-race fault at ``clock`` o'clock from the load-zone centre, rad: the
+    clock's angle from 6 o'clock (toward 3 o'clock positive: 3 o'clock is +90 deg, 12 is 180)
+    less :func:`load_angle`."""
     c = float(clock)
     if not 0.0 < c <= 12.0:
         raise ValueError(f"clock (o'clock) = {clock!r} outside (0, 12]")
-    a = math.radians((c - 6.0) * 30.0)
-    return a
+    a = math.radians((6.0 - c) * 30.0) - load_angle(end)
+    return math.atan2(math.sin(a), math.cos(a))
 
 
-def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN):
+def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN, end="DE"):
     """The :class:`~bearing_cy.defects.Defect` of a CWRU fault (``outer``, ``inner``, ``ball``),
     or None for ``none``. A ball fault needs the ball defect of the model (MODEL.md D14)."""
     if fault not in FAULTS:
@@ -109,7 +129,7 @@ def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN):
     if not 0.0 < size < 0.3:
         raise ValueError(f"size_in (fault diameter, in) = {size_in!r} outside (0, 0.3)")
     w, h = size * INCH, float(depth_in) * INCH
-    angle = clock_angle(clock) if fault == "outer" else 0.0
+    angle = clock_angle(clock, end) if fault == "outer" else 0.0
     try:
         return Defect(fault, width=w, depth=h, angle=angle)
     except ValueError as e:
@@ -157,29 +177,36 @@ def scenario(end="DE", fault="outer", size_in=0.007, hp=1, clock=6, rpm=None, lo
     e = _end(end)
     rpm = speed_rpm(hp) if rpm is None else float(rpm)
     F = radial_load(e, hp, rpm) if load is None else float(load)
-    d = defect(fault, size_in, clock)
+    d = defect(fault, size_in, clock, end=e)
     opt = Options(**{**{f: getattr(OPTIONS, f) for f in OPTIONS.__dataclass_fields__},
                      "balls": balls, **options})
-    return Scenario(bearing=BEARINGS[e], rig=RIGS[e], speed=rpm * RPM, load=F,
+    return Scenario(bearing=bearing(e), rig=RIGS[e], speed=rpm * RPM, load=F,
                     defects=() if d is None else (d,), options=opt)
 
 
 # ----- the accelerometers (fitted: docs/validation_cwru.md) --------------------------------------
 BAND_EDGES = (0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 5000.0,
               5500.0, 6000.0)
-#: background of each sensor, RMS g in 500 Hz bands from 0 to 6 kHz (fitted)
+#: background of each sensor, RMS g in 500 Hz bands from 0 to 6 kHz (fitted by
+#: scripts/calibrate_cwru.py: the median over the records where that sensor's bearing is healthy
+#: and the faulty one far or quiet: DE on the three fan-end records, FE on the four drive-end
+#: ball-fault records)
 BACKGROUND = {
-    "DE": Background(BAND_EDGES, (0.030, 0.020, 0.020, 0.015, 0.020, 0.030, 0.035, 0.020, 0.010,
-                                  0.008, 0.006, 0.004)),
-    "FE": Background(BAND_EDGES, (0.030, 0.020, 0.020, 0.015, 0.015, 0.015, 0.015, 0.015, 0.025,
-                                  0.025, 0.020, 0.015)),
+    "DE": Background(BAND_EDGES, (0.0319, 0.0252, 0.0377, 0.0145, 0.0238, 0.0624, 0.0701, 0.0121,
+                                  0.0186, 0.0111, 0.0059, 0.0058)),
+    "FE": Background(BAND_EDGES, (0.0312, 0.0189, 0.0285, 0.0087, 0.0105, 0.0142, 0.0208, 0.0230,
+                                  0.0406, 0.0104, 0.0236, 0.0005)),
 }
+#: the accelerometers: mode frequencies and damping from the measured spectra (the drive end's
+#: 3.3-3.4 kHz and 2.8-2.9 kHz peaks, zeta 2.6 % from the half-power width of the first; the fan
+#: end's 3.3-3.6 kHz and 1.4 kHz), modal masses fitted by scripts/calibrate_cwru.py (one factor
+#: per path, docs/validation_cwru.md)
 SENSORS = {
-    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.42), Mode(2850.0, 0.03, 1.5)),
-                            "FE": (Mode(3400.0, 0.026, 3.0),)},
+    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.3168), Mode(2850.0, 0.03, 1.1315)),
+                            "FE": (Mode(3400.0, 0.026, 4.7127),)},
                      BACKGROUND["DE"], "fitted on the drive-end records (docs/validation_cwru.md)"),
-    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.42), Mode(1400.0, 0.04, 2.0)),
-                            "DE": (Mode(3300.0, 0.03, 2.0), Mode(1450.0, 0.04, 3.0))},
+    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.9648), Mode(1400.0, 0.04, 4.5945)),
+                            "DE": (Mode(3300.0, 0.03, 0.9347), Mode(1450.0, 0.04, 1.4021))},
                      BACKGROUND["FE"], "fitted on the fan-end records (docs/validation_cwru.md)"),
 }
 
