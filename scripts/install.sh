@@ -25,7 +25,7 @@ need=0
 $PY - <<'PYEOF' || need=1
 import importlib.util, sys
 mods = ["numpy", "scipy", "matplotlib", "pandas", "pyarrow", "tqdm", "Cython", "sksundae", "rerun",
-        "pytest", "hypothesis", "datafusion", "dask", "distributed", "xarray"]
+        "pytest", "hypothesis", "datafusion", "dask", "distributed", "xarray", "sklearn"]
 missing = [m for m in mods if importlib.util.find_spec(m) is None]
 sys.exit(1 if missing else 0)
 PYEOF
@@ -34,7 +34,7 @@ if [ "$need" = "1" ]; then
   $PY -m pip install -q --disable-pip-version-check $PIPX "setuptools>=61" wheel "cython>=3.0" \
       "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.6" "pandas>=2.0" "pyarrow>=14" "tqdm>=4.60" \
       "scikit-sundae>=1.2" "rerun-sdk[catalog]==0.41.*" "pytest>=7" "hypothesis>=6" \
-      "dask>=2024" "distributed>=2024" "xarray>=2023.1"
+      "dask>=2024" "distributed>=2024" "xarray>=2023.1" "scikit-learn>=1.3"
 fi
 echo "[install] building the Cython extensions (setup.py build_ext --inplace)"
 $PY setup.py -q build_ext --inplace >/dev/null

@@ -20,7 +20,8 @@ THIRD_PARTY = {
     "bearing_cy": {"numpy", "scipy", "cython"},
     "solvers": {"numpy", "scipy", "cython", "sksundae", "pandas", "xarray", "tqdm"},
     "viz": {"numpy", "scipy", "matplotlib", "rerun"},
-    "studies": {"numpy", "scipy", "matplotlib", "pyarrow", "pandas", "dask", "distributed"},
+    "studies": {"numpy", "scipy", "matplotlib", "pyarrow", "pandas", "dask", "distributed",
+                "sklearn"},
 }
 CYTHON_BUILTIN = {"libc", "cpython", "posix", "libcpp"}     # Cython's own declarations
 _CY_IMPORT = re.compile(r"^\s*(?:from\s+(\.*[\w.]*)\s+c?import\s+([\w., ()*]+)|c?import\s+([\w.]+))",

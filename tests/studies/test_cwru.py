@@ -1,0 +1,111 @@
+"""The CWRU rig in the CLI: a simulated record in the data centre's layout read back by
+``analyze``, ``validate cwru`` on two measured records, ``dataset cwru`` on a few cases."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bearing_cy.rigs import cwru
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DATA = next((p for p in (os.path.join(ROOT, "..", "shared", "data", "cwru"),
+                         os.path.join(ROOT, "..", "..", "shared", "data", "cwru"))
+             if os.path.isdir(p)), os.path.join(ROOT, "..", "shared", "data", "cwru"))
+needs_data = pytest.mark.skipif(not os.path.isdir(DATA),
+                                reason=f"no CWRU records at {DATA} (<repo>/../shared/data/cwru)")
+
+
+def cli(*args, timeout=600):
+    p = subprocess.run([sys.executable, "-m", "studies.cli", *args], capture_output=True,
+                       text=True, timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
+    return p
+
+
+def test_simulated_record_read_back_by_analyze():
+    p = cli("simulate", "--rig", "cwru", "--end", "DE", "--fault", "inner", "--hp", "2",
+            "--duration", "0.3", "--settle", "0.05", "--record", "sim.mat", "--record-id", "42")
+    assert p.returncode == 0, p.stderr
+    from scipy.io import loadmat
+    m = loadmat("sim.mat")
+    assert {"X042_DE_time", "X042_FE_time", "X042RPM"} <= set(m)
+    assert m["X042_DE_time"].shape == (3600, 1) and float(m["X042RPM"].ravel()[0]) == 1750.0
+    a = cli("analyze", "sim.mat", "--fs", "12000", "--json")
+    assert a.returncode == 0, a.stderr
+    doc = json.loads(a.stdout)
+    assert doc["var"] == "X042_DE_time" and doc["rpm"] == 1750.0
+    assert doc["frequencies"]["bpfi"] / doc["frequencies"]["fr"] == pytest.approx(5.4152,
+                                                                                  rel=2e-4)
+    b = cli("analyze", "sim.mat", "--fs", "12000", "--var", "X042_FE_time", "--bearing",
+            "skf6203", "--json")
+    assert b.returncode == 0, b.stderr
+    assert json.loads(b.stdout)["var"] == "X042_FE_time"
+
+
+def test_simulate_rig_refuses_bad_input():
+    p = cli("simulate", "--rig", "cwru", "--hp", "5", "--record", "x.mat")
+    assert p.returncode == 2 and "hp" in p.stderr
+    p = cli("simulate", "--rig", "cwru", "--record-fs", "20000", "--record", "x.mat")
+    assert p.returncode == 2 and "12000 or 48000" in p.stderr
+    assert not os.path.exists("x.mat")
+
+
+@needs_data
+def test_validate_two_records(tmp_path):
+    d = tmp_path / "recs"
+    d.mkdir()
+    names = ["12k_Drive_End_OR007@6_1_131.mat", "12k_Fan_End_IR007_1_279.mat"]
+    for n in names:
+        shutil.copy(os.path.join(DATA, n), d / n)
+    shutil.copy(os.path.join(DATA, names[0]), d / "my_copy.mat")      # cannot be placed
+    p = cli("validate", "cwru", str(d), "--json", "--no-classifier", "--duration", "0.5",
+            "--out", str(tmp_path / "out"), "--no-progress")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert [r["file"] for r in doc["records"]] == names
+    assert "my_copy.mat" in doc["refused"]
+    for r in doc["records"]:
+        for side in ("measured", "simulated"):
+            m = r[side]
+            assert set(m) >= {"rms", "kurtosis", "crest", "band_energy", "band", "ses_lines",
+                              "jitter", "verdict"}
+            assert sum(m["band_energy"].values()) == pytest.approx(1.0, abs=0.02)
+            assert m["verdict"]["fault"] in ("outer", "inner", "ball", "cage", "none")
+        assert set(r["ratio"]) == {"rms", "kurtosis", "crest", "jitter"}
+        assert r["ratio"]["rms"] == pytest.approx(r["simulated"]["rms"] / r["measured"]["rms"])
+        # the measured metrics are the file's, independently recomputed
+        x = cwru.read_mat(d / r["file"])[r["end"]]
+        x = x - x.mean()
+        assert r["measured"]["rms"] == pytest.approx(np.sqrt(np.mean(x * x)), rel=1e-9)
+        assert r["measured"]["kurtosis"] == pytest.approx(np.mean(x ** 4) / np.mean(x * x) ** 2,
+                                                          rel=1e-9)
+    assert doc["records"][0]["fault"] == "outer" and doc["records"][1]["end"] == "FE"
+    assert doc["summary"]["n_records"] == 2
+    assert os.path.isfile(tmp_path / "out" / "validate.json")
+    assert os.path.isfile(tmp_path / "out" / "12k_Drive_End_OR007@6_1_131.png")
+
+
+def test_validate_refuses_a_missing_folder():
+    p = cli("validate", "cwru", "no_such_folder", "--no-classifier")
+    assert p.returncode == 2 and "no_such_folder" in p.stderr
+
+
+def test_dataset_and_classifier_on_a_few_cases():
+    from studies import cwru as W
+    data = W.build_dataset("ds", n_cases=8, duration=0.25, workers=1, progress=False)
+    n = len(data["y"])
+    assert n == sum(c["fault"] in ("outer", "inner", "none") for c in W.draw_cases(8)) \
+        or "ball" not in data["skipped"]
+    assert data["X"].shape == (n, len(W.FEATURE_NAMES))
+    assert np.all(np.isfinite(data["X"]))
+    assert os.path.isfile(os.path.join("ds", "features.npz"))
+    again = W.build_dataset("ds", n_cases=8, duration=0.25, workers=1, progress=False)
+    assert np.array_equal(again["X"], data["X"])                     # the cache
+    predict = W.train_classifier(data)
+    rng = np.random.default_rng(0)
+    from bearing_cy.geometry import preset
+    fq = preset("skf6205").frequencies(1772 * np.pi / 30)
+    assert predict(rng.normal(size=6000), 12000.0, fq) in W.CLASSES
