@@ -927,7 +927,6 @@ def build_parser():
     rg.add_argument("--size-in", type=float, default=0.007, help="fault diameter, in")
     rg.add_argument("--clock", type=float, default=6.0,
                     help="outer-race fault position, o'clock (6: load-zone centre)")
-    rg.add_argument("--seed", type=int, default=0, help="background seed")
     rg.add_argument("--record-id", type=int, default=900, help="X<id> of the .mat variables")
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")

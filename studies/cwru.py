@@ -13,6 +13,7 @@ measured records, and a sim-to-real classifier (issue 20; docs/validation_cwru.m
 """
 from __future__ import annotations
 
+import dataclasses
 import glob
 import json
 import math
@@ -31,6 +32,12 @@ CLASSES = ("outer", "inner", "ball", "none")
 
 
 # ----------------------------------------------------------------------------- simulation
+def _has_slip():
+    """Whether the model has slip (MODEL.md D13: ``Options.slip`` and ``seed``)."""
+    from bearing_cy.scenario import Options
+    return "seed" in Options.__dataclass_fields__
+
+
 def output_rate_for(s, fs):
     """An output rate that is an integer multiple of the record rate ``fs`` and above the
     scenario's alias-free floor, Hz."""
@@ -89,7 +96,12 @@ def simulate_record(case, duration=1.0, fs=12000.0, settle=0.2, seed=0, sensors=
     dict
         ``DE``, ``FE`` (g at ``fs``), ``rpm``, ``fs``, ``scenarios``.
     """
-    scen = case_scenarios(case, **extra)
+    if _has_slip() and "seed" not in extra:
+        # the slip's seed (MODEL.md D13) follows the record's: each bearing its own
+        scen = {e: s.with_(options=dataclasses.replace(s.options, seed=(int(seed) * 2 + i) % 2 ** 32))
+                for i, (e, s) in enumerate(case_scenarios(case, **extra).items())}
+    else:
+        scen = case_scenarios(case, **extra)
     rate = max(output_rate_for(s, fs) for s in scen.values())     # one rate for both forces
     forces = {end: bearing_force(s, duration, settle, rate) for end, s in scen.items()}
     sens = cwru.sensors(sensors)
@@ -386,16 +398,18 @@ def _ses_amp(f, A, F, tol):
     return float(A[sel].max()) if sel.any() else 0.0
 
 
-FEATURE_NAMES = tuple(
-    [f"{fam}_{k}x_db" for fam in ("bpfo", "bpfi", "bsf2") for k in (1, 2, 3)]
-    + ["bpfi_sb_db", "bsf2_sb_db", "log_kurtosis", "crest"] + [f"share_{b}" for b in BAND_NAMES])
+FEATURE_NAMES = ("bpfo_1x_db", "bpfo_2x_db", "bpfi_1x_db", "bpfi_2x_db", "bpfi_sb_db",
+                 "bsf2_1x_db", "bsf2_2x_db", "bsf2_sb_db", "log_kurtosis")
+#: half-width of the window a line is read in, relative: the slip moves lines by a few tenths
+#: of a per cent; 3 x BPFO and 2 x BPFI of the 6205 are 0.7 % apart, hence harmonics 1-2 only
+LINE_TOL = 0.005
 
 
 def features(x, fs, freqs):
     """Physical features of one record: the squared envelope spectrum (in the kurtogram's band)
-    at 1-3 x BPFO, BPFI and 2 x BSF and at the sidebands BPFI +- fr and 2 BSF +- FTF, each in dB
-    over the spectrum's median (within +-1.5 % of the line: slip); log kurtosis; crest factor;
-    the band energy shares."""
+    at 1-2 x BPFO, 1-2 x BPFI and 1-2 x (2 BSF), and at the sidebands BPFI +- fr and
+    2 BSF +- FTF, each in dB over the spectrum's median (the largest bin within
+    :data:`LINE_TOL` of the line), and the log kurtosis of the record."""
     from bearing_cy.signals.diagnosis import kurtogram
     from bearing_cy.signals.spectra import envelope_spectrum
     x = np.asarray(x, float) - np.mean(x)
@@ -406,19 +420,14 @@ def features(x, fs, freqs):
     keep = (f > 0) & (f <= 5.5 * fq["bpfi"])
     f, A = f[keep], A[keep]
     floor = float(np.median(A)) or 1e-30
-    db = lambda a: 10.0 * math.log10(max(a, 1e-30) / floor)     # noqa: E731 (power ratio)
-    out = []
-    for F in (fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"]):
-        out += [db(_ses_amp(f, A, k * F, 0.015)) for k in (1, 2, 3)]
-    out.append(db(0.5 * (_ses_amp(f, A, fq["bpfi"] - fq["fr"], 0.015)
-                         + _ses_amp(f, A, fq["bpfi"] + fq["fr"], 0.015))))
-    out.append(db(0.5 * (_ses_amp(f, A, 2 * fq["bsf"] - fq["ftf"], 0.01)
-                         + _ses_amp(f, A, 2 * fq["bsf"] + fq["ftf"], 0.01))))
-    xc = x
-    rms = float(np.sqrt(np.mean(xc * xc))) or 1e-30
-    out += [math.log(kurtosis(x)), float(np.max(np.abs(xc)) / rms)]
-    be = band_energy(x, fs)
-    out += [be[b] for b in BAND_NAMES]
+
+    def db(*lines):
+        a = np.mean([_ses_amp(f, A, F, LINE_TOL) for F in lines])
+        return 10.0 * math.log10(max(a, 1e-30) / floor)
+    F2b = 2.0 * fq["bsf"]
+    out = [db(fq["bpfo"]), db(2 * fq["bpfo"]), db(fq["bpfi"]), db(2 * fq["bpfi"]),
+           db(fq["bpfi"] - fq["fr"], fq["bpfi"] + fq["fr"]), db(F2b), db(2 * F2b),
+           db(F2b - fq["ftf"], F2b + fq["ftf"]), math.log(kurtosis(x))]
     return np.array(out, float)
 
 
@@ -452,6 +461,8 @@ def sweep_params(case, duration, settle=0.1):
     # laid over cwru.scenario(end, "none"), which carries the bearing, rig and options
     p = {"speed": s.speed, "load": s.load, "duration": duration, "settle": settle,
          "output_rate": output_rate_for(s, FINE_FS)}
+    if _has_slip():
+        p["options.seed"] = int(case["seed"]) % 2 ** 32
     if s.defects:
         d = s.defects[0]
         p.update(race=d.race, width=d.width, depth=d.depth, angle=d.angle)
@@ -562,8 +573,12 @@ def simulate_cli(a):
         raise ValueError(f"--record {path!r}: with --rig cwru the record is a .mat file")
     if os.path.exists(path) and not a.overwrite:
         raise ValueError(f"--record {path!r} exists; give --overwrite to replace it")
-    rec = simulate_record(case, duration=dur, fs=fs, settle=a.settle, seed=a.seed,
-                          balls=a.balls if "--balls" in getattr(a, "given", ()) else "quasistatic")
+    given = getattr(a, "given", ())
+    extra = {"balls": a.balls if "--balls" in given else "quasistatic"}
+    if "--slip" in given:
+        extra["slip"] = a.slip
+    # --seed: the record's seed, of the background and (each bearing its own) of the slip
+    rec = simulate_record(case, duration=dur, fs=fs, settle=a.settle, seed=a.seed, **extra)
     write_record(path, rec, a.record_id)
     doc = {"record": path, "fs": fs, "rpm": rec["rpm"],
            "DE_rms_g": float(np.std(rec["DE"])), "FE_rms_g": float(np.std(rec["FE"])),

@@ -171,7 +171,8 @@ def scenario(end="DE", fault="outer", size_in=0.007, hp=1, clock=6, rpm=None, lo
     Examples
     --------
     >>> s = scenario("DE", "outer", 0.007, hp=1)
-    >>> round(s.frequencies()["bpfo"] / s.frequencies()["fr"], 4)
+    >>> f = s.bearing.frequencies(s.speed)
+    >>> round(f["bpfo"] / f["fr"], 4)
     3.5848
     """
     e = _end(end)

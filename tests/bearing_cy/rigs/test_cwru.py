@@ -24,7 +24,7 @@ TABLE = {"DE": {"bpfo": 3.5848, "bpfi": 5.4152, "ftf": 0.39828, "ball": 4.7135},
 @pytest.mark.parametrize("end", ["DE", "FE"])
 def test_preset_frequencies_match_the_data_centre_table(end):
     s = cwru.scenario(end, "none", hp=1)
-    f = s.frequencies()
+    f = s.bearing.frequencies(s.speed)          # kinematic, as the table (no slip)
     got = {"bpfo": f["bpfo"], "bpfi": f["bpfi"], "ftf": f["ftf"], "ball": 2 * f["bsf"]}
     for k, ref in TABLE[end].items():
         # the table has 4-5 digits and the presets the catalogue's mm (6.746 for 0.2656 in):
