@@ -150,9 +150,10 @@ def impact_jitter(x, fs, f_fault, band):
 
     The impacts are the peaks of the squared envelope in the demodulation ``band`` (Hz), found
     at least 0.6 periods apart and above the median by a quarter of the 99.5th percentile's
-    excess, placed to a fraction of a sample by a parabola through the peak's neighbours; only
-    spacings within 25 % of the nominal period 1 / ``f_fault`` count (a missing impact, or a
-    weak one out of the load zone, does not). None with fewer than 20 such spacings.
+    excess, placed to a fraction of a sample by a parabola through the peak's neighbours. A
+    spacing counts when it is within 20 % of k = 1 ... 4 nominal periods 1 / ``f_fault`` (a
+    weak impact out of the load zone may be missed); its deviation from k mean periods is scaled
+    by 1 / sqrt(k). None with fewer than 20 such spacings.
     """
     from scipy.signal import butter, find_peaks, hilbert, sosfiltfilt
     if not f_fault:
@@ -175,10 +176,15 @@ def impact_jitter(x, fs, f_fault, band):
     off = np.where(den != 0, 0.5 * (y0 - y2) / np.where(den != 0, den, 1.0), 0.0)
     t = pk + np.clip(off, -0.5, 0.5)
     d = np.diff(t)
-    d = d[np.abs(d / T - 1.0) < 0.25]
+    k = np.round(d / T)
+    ok = (k >= 1) & (k <= 4) & (np.abs(d / np.maximum(k, 1) / T - 1.0) < 0.2)
+    d, k = d[ok], k[ok]
     if d.size < 20:
         return None
-    return float(np.std(d) / np.mean(d))
+    That = d.sum() / k.sum()
+    # a spacing of k periods (a weak impact missed between) holds k periods' jitter: scaled
+    # to one period by 1 / sqrt(k)
+    return float(np.sqrt(np.mean(((d - k * That) / np.sqrt(k)) ** 2)) / That)
 
 
 def record_metrics(x, fs, freqs, fault=None):
@@ -393,23 +399,43 @@ def print_table(doc, file=sys.stdout):
 
 # ----------------------------------------------------------------------------- features
 def _ses_amp(f, A, F, tol):
-    """Largest SES bin within ``tol`` (relative) of ``F``."""
-    sel = (f >= F * (1 - tol)) & (f <= F * (1 + tol))
+    """Largest SES bin within ``tol`` (relative) of ``F``, and at least within one bin."""
+    h = max(F * tol, float(f[1] - f[0]))
+    sel = (f >= F - h) & (f <= F + h)
     return float(A[sel].max()) if sel.any() else 0.0
 
 
 FEATURE_NAMES = ("bpfo_1x_db", "bpfo_2x_db", "bpfi_1x_db", "bpfi_2x_db", "bpfi_sb_db",
-                 "bsf2_1x_db", "bsf2_2x_db", "bsf2_sb_db", "log_kurtosis")
+                 "bsf2_1x_db", "bsf2_2x_db", "bsf2_sb_db")
+# No kurtosis, RMS or band shares: the validation of item 3 (docs/validation_cwru.md) shows the
+# rig's kurtosis off by x3-6 on inner-race faults and its RMS by up to x13, so a feature built on
+# them would teach the classifier the simulator's errors; the envelope lines are the physics of
+# the diagnosis and what transfers.
 #: half-width of the window a line is read in, relative: the slip moves lines by a few tenths
 #: of a per cent; 3 x BPFO and 2 x BPFI of the 6205 are 0.7 % apart, hence harmonics 1-2 only
 LINE_TOL = 0.005
 
 
-def features(x, fs, freqs):
+#: length of the pieces a record's features are read on, s: the training records' length, so
+#: that a line's height over the floor (which grows with the record's length) means the same
+FEATURE_SEGMENT = 0.5
+
+
+def features(x, fs, freqs, segment=FEATURE_SEGMENT):
     """Physical features of one record: the squared envelope spectrum (in the kurtogram's band)
     at 1-2 x BPFO, 1-2 x BPFI and 1-2 x (2 BSF), and at the sidebands BPFI +- fr and
     2 BSF +- FTF, each in dB over the spectrum's median (the largest bin within
-    :data:`LINE_TOL` of the line), and the log kurtosis of the record."""
+    :data:`LINE_TOL` of the line), and the log kurtosis; each the median over the record's
+    pieces of ``segment`` s (a record as long as a piece: itself)."""
+    x = np.asarray(x, float)
+    n = int(round(segment * fs))
+    k = max(1, x.size // n)
+    if k == 1:
+        return _features(x, fs, freqs)
+    return np.median([_features(x[i * n:(i + 1) * n], fs, freqs) for i in range(k)], axis=0)
+
+
+def _features(x, fs, freqs):
     from bearing_cy.signals.diagnosis import kurtogram
     from bearing_cy.signals.spectra import envelope_spectrum
     x = np.asarray(x, float) - np.mean(x)
@@ -427,7 +453,7 @@ def features(x, fs, freqs):
     F2b = 2.0 * fq["bsf"]
     out = [db(fq["bpfo"]), db(2 * fq["bpfo"]), db(fq["bpfi"]), db(2 * fq["bpfi"]),
            db(fq["bpfi"] - fq["fr"], fq["bpfi"] + fq["fr"]), db(F2b), db(2 * F2b),
-           db(F2b - fq["ftf"], F2b + fq["ftf"]), math.log(kurtosis(x))]
+           db(F2b - fq["ftf"], F2b + fq["ftf"])]
     return np.array(out, float)
 
 
@@ -543,16 +569,50 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
     return {"X": X, "y": y, "cases": kept, "skipped": skipped, "feature_names": FEATURE_NAMES}
 
 
-def train_classifier(data, seed=0):
-    """A random forest (scikit-learn) on the simulated features alone; returns
-    ``predict(x, fs, freqs) -> class``."""
+def _candidates(seed):
     from sklearn.ensemble import RandomForestClassifier
-    clf = RandomForestClassifier(n_estimators=300, min_samples_leaf=2, random_state=seed)
-    clf.fit(data["X"], data["y"])
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    return {"random_forest": lambda: RandomForestClassifier(n_estimators=300, min_samples_leaf=2,
+                                                            random_state=seed),
+            "logistic_regression": lambda: make_pipeline(StandardScaler(),
+                                                         LogisticRegression(max_iter=2000))}
+
+
+def transfer_splits(cases):
+    """Simulation-only splits that shift the domain as the measured records do: train on one
+    sensor position, test on the other (both ways); train on the quieter backgrounds, test on
+    the louder; train on the smaller faults, test on the larger."""
+    end = np.array([c["end"] for c in cases])
+    bg = np.array([c["background_scale"] for c in cases])
+    size = np.array([c["size_in"] for c in cases])
+    return {"DE->FE": (end == "DE", end == "FE"), "FE->DE": (end == "FE", end == "DE"),
+            "quiet->loud": (bg < 1.0, bg >= 1.0), "small->large": (size < 0.014, size >= 0.014)}
+
+
+def train_classifier(data, seed=0):
+    """A scikit-learn classifier on the simulated features alone: a random forest or a
+    logistic regression, whichever transfers better across :func:`transfer_splits` (mean
+    accuracy; simulated records only), fitted on the whole simulated set. Returns
+    ``predict(x, fs, freqs) -> class`` with ``predict.info`` (the model and the scores)."""
+    X, y = np.asarray(data["X"]), np.asarray(data["y"])
+    cands = _candidates(seed)
+    scores = {}
+    for name, make in cands.items():
+        sc = {}
+        for split, (a, b) in transfer_splits(data["cases"]).items():
+            if a.sum() >= 8 and b.sum() and len(set(y[a])) > 1:
+                sc[split] = float(make().fit(X[a], y[a]).score(X[b], y[b]))
+        scores[name] = sc
+    means = {n: (float(np.mean(list(v.values()))) if v else 0.0) for n, v in scores.items()}
+    best = max(cands, key=lambda n: (means[n], n == "random_forest"))
+    clf = cands[best]().fit(X, y)
 
     def predict(x, fs, freqs):
         return str(clf.predict(features(x, fs, freqs)[None, :])[0])
     predict.model = clf
+    predict.info = {"model": best, "transfer_scores": scores, "mean_transfer": means}
     return predict
 
 
@@ -607,8 +667,10 @@ def validate_cli(a):
     doc = validate(a.dir, duration=a.duration, seed=a.seed, out=a.out, progress=show,
                    classifier=clf, limit=a.limit)
     if clf is not None:
-        doc["classifier"]["trained_on"] = {"n": len(data["y"]), "skipped_classes": data["skipped"],
-                                           "features": list(FEATURE_NAMES)}
+        doc["classifier"]["trained_on"] = {
+            "n": len(data["y"]), "counts": {c: data["y"].count(c) for c in CLASSES},
+            "skipped_classes": data["skipped"], "features": list(FEATURE_NAMES),
+            "selection": clf.info}
         if a.out:
             with open(os.path.join(a.out, "validate.json"), "w") as fh:
                 json.dump(doc, fh, indent=2, default=float)
