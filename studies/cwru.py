@@ -150,7 +150,8 @@ def impact_jitter(x, fs, f_fault, band):
 
     The impacts are the peaks of the squared envelope in the demodulation ``band`` (Hz), found
     at least 0.6 periods apart and above the median by a quarter of the 99.5th percentile's
-    excess, placed to a fraction of a sample by a parabola through the peak's neighbours. A
+    excess, each placed by the centroid of its envelope (0.2 periods before the peak to 0.45
+    after), to a fraction of a sample. A
     spacing counts when it is within 20 % of k = 1 ... 4 nominal periods 1 / ``f_fault`` (a
     weak impact out of the load zone may be missed); its deviation from k mean periods is scaled
     by 1 / sqrt(k). None with fewer than 20 such spacings.
@@ -168,13 +169,17 @@ def impact_jitter(x, fs, f_fault, band):
     med = float(np.median(e))
     thr = med + 0.25 * (float(np.percentile(e, 99.5)) - med)
     pk, _ = find_peaks(e, distance=max(1, int(0.6 * T)), height=thr)
-    pk = pk[(pk > 0) & (pk < e.size - 1)]
     if pk.size < 3:
         return None
-    y0, y1, y2 = e[pk - 1], e[pk], e[pk + 1]
-    den = y0 - 2 * y1 + y2
-    off = np.where(den != 0, 0.5 * (y0 - y2) / np.where(den != 0, den, 1.0), 0.0)
-    t = pk + np.clip(off, -0.5, 0.5)
+    # each impact's time: the centroid of its envelope above the floor from 0.2 periods before
+    # the peak to 0.45 after (smooth in a sub-sample shift, unlike the peak sample)
+    w1, w2 = max(1, int(0.2 * T)), max(2, int(0.45 * T))
+    t = []
+    for k in pk:
+        lo, hi = max(0, k - w1), min(e.size, k + w2 + 1)
+        seg = np.maximum(e[lo:hi] - med, 0.0)
+        t.append(lo + float(np.sum(np.arange(seg.size) * seg) / np.sum(seg)))
+    t = np.array(t)
     d = np.diff(t)
     k = np.round(d / T)
     ok = (k >= 1) & (k <= 4) & (np.abs(d / np.maximum(k, 1) / T - 1.0) < 0.2)

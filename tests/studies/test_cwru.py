@@ -97,8 +97,9 @@ def test_dataset_and_classifier_on_a_few_cases():
     from studies import cwru as W
     data = W.build_dataset("ds", n_cases=8, duration=0.25, workers=1, progress=False)
     n = len(data["y"])
-    assert n == sum(c["fault"] in ("outer", "inner", "none") for c in W.draw_cases(8)) \
-        or "ball" not in data["skipped"]
+    drawn = W.draw_cases(8)
+    assert n == sum(c["fault"] not in data["skipped"] for c in drawn)
+    assert sorted(set(data["y"])) == sorted(set(W.CLASSES) - set(data["skipped"]))
     assert data["X"].shape == (n, len(W.FEATURE_NAMES))
     assert np.all(np.isfinite(data["X"]))
     assert os.path.isfile(os.path.join("ds", "features.npz"))
@@ -109,3 +110,26 @@ def test_dataset_and_classifier_on_a_few_cases():
     from bearing_cy.geometry import preset
     fq = preset("skf6205").frequencies(1772 * np.pi / 30)
     assert predict(rng.normal(size=6000), 12000.0, fq) in W.CLASSES
+
+
+@pytest.mark.parametrize("jit", [0.0, 0.01, 0.03])
+def test_impact_jitter_on_a_synthetic_train(jit):
+    """Impacts ringing a 3 kHz mode at 105 Hz whose spacings jitter by ``jit`` (std / mean),
+    in noise, recorded at 12 kHz: the estimate is within 0.3 % absolute (its floor, the impact
+    times read to about 1/40 of a sample in this noise, is 0.2 %)."""
+    from bearing_cy.signals.spectra import decimate_to
+    from studies import cwru as W
+    fs, hi, F = 12000.0, 96000.0, 105.0
+    rng = np.random.default_rng(2)
+    tk = np.cumsum(rng.normal(1.0 / F, jit / F, 1100))
+    t = np.arange(int(10 * hi)) / hi
+    tk = tk[tk < t[-1] - 0.01]
+    x = np.zeros(t.size)
+    for t0 in tk:                    # made at 96 kHz, recorded through an anti-alias filter
+        i = int(np.ceil(t0 * hi))
+        s = t[i:i + 960] - t0
+        x[i:i + 960] += np.exp(-600 * s) * np.sin(2 * np.pi * 3000 * s)
+    x = decimate_to(x, hi, fs)
+    x += 0.02 * rng.normal(size=x.size)
+    got = W.impact_jitter(x, fs, F, (2000.0, 4000.0))
+    assert got == pytest.approx(jit, abs=0.003)
