@@ -11,6 +11,7 @@ from .defects import Defect
 from .geometry import Bearing, preset, preset_names
 from .scenario import Lubricant, Options, Rig, Scenario
 from .units import G
+from . import rigs  # noqa: E402  (registers the rig presets of Scenario.from_units(rig=...))
 
 __version__ = "0.1.0"
 __all__ = ["Bearing", "Defect", "Lubricant", "Options", "Rig", "Scenario", "preset",

@@ -17,6 +17,10 @@ from .geometry import Bearing, preset
 from .units import ALIASES, G, rpm_of, to_si
 
 SPEED_MAX = 1e4     # rad/s: the fastest shaft accepted (95,493 rpm)
+#: rig presets of ``Scenario.from_units(rig=NAME, ...)``: NAME -> (builder, its parameter
+#: names); filled by :mod:`bearing_cy.rigs` (imported with the package), so that this module
+#: does not import the rigs, which import it
+RIG_PRESETS = {}
 
 
 @reject_unknown_fields
@@ -772,12 +776,15 @@ class Scenario:
         ('skf6203', 1772, 'inner')
         """
         if isinstance(params.get("rig"), str):
-            # a rig preset (bearing_cy.rigs): its own names build the base, the rest lay over it
-            from .rigs import RIG_PARAMS, rig_scenario
+            # a rig preset (bearing_cy.rigs registers them): its own names build the base, the
+            # rest lay over it
             params = dict(params)
             name = params.pop("rig")
-            base = rig_scenario(name, **{k: params.pop(k) for k in list(params)
-                                         if k in RIG_PARAMS})
+            if name not in RIG_PRESETS:
+                raise ValueError(f"rig = {name!r}: unknown rig preset; accepted: "
+                                 f"{', '.join(sorted(RIG_PRESETS)) or 'none'}")
+            build, own = RIG_PRESETS[name]
+            base = build(**{k: params.pop(k) for k in list(params) if k in own})
         names = _flat_names()
         si, given = {}, {}
         for k, v in params.items():

@@ -8,7 +8,8 @@ import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # distribution name -> the module install.sh's check imports
-MODULE_OF = {"scikit-sundae": "sksundae", "rerun-sdk": "rerun", "cython": "Cython"}
+MODULE_OF = {"scikit-sundae": "sksundae", "rerun-sdk": "rerun", "cython": "Cython",
+             "scikit-learn": "sklearn"}
 
 
 def _name(req):
