@@ -7,7 +7,7 @@ import pytest
 MODULES = ["bearing_cy", "bearing_cy.geometry", "bearing_cy.hertz", "bearing_cy.defects",
            "bearing_cy.scenario", "bearing_cy.static", "bearing_cy.signals.spectra",
            "bearing_cy.signals.readers", "bearing_cy._model", "bearing_cy.plumbing.output", "bearing_cy.plumbing.validate",
-           "bearing_cy.units",
+           "bearing_cy.units", "bearing_cy.rigs.cwru", "bearing_cy.rigs.sensor",
            "solvers", "solvers.api", "solvers.result", "solvers.events", "solvers.options",
            "solvers.integrators", "solvers.crosscheck", "solvers.stream", "solvers._rk4",
            "solvers._cvode",
