@@ -1,4 +1,4 @@
-"""Command line: ``bearing-cy describe | simulate | analyze | sweep | reproduce | view``.
+"""Command line: ``bearing-cy describe | simulate | analyze | sweep | reproduce | validate | dataset | view``.
 
 The CLI speaks the units people use and says so in every option: mm, kg or N, rpm, degrees.
 Everything it hands to the library is converted to SI.
