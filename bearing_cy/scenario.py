@@ -17,6 +17,10 @@ from .geometry import Bearing, preset
 from .units import ALIASES, G, rpm_of, to_si
 
 SPEED_MAX = 1e4     # rad/s: the fastest shaft accepted (95,493 rpm)
+#: rig presets of ``Scenario.from_units(rig=NAME, ...)``: NAME -> (builder, its parameter
+#: names); filled by :mod:`bearing_cy.rigs` (imported with the package), so that this module
+#: does not import the rigs, which import it
+RIG_PRESETS = {}
 
 
 @reject_unknown_fields
@@ -810,6 +814,10 @@ class Scenario:
         ``lubricant.X`` / ``options.X`` (``**{"rig.K_s": 1e7}``). Speed and load only by a
         name that carries the unit: ``speed`` and ``load`` are refused (``Scenario(speed=...,
         load=...)`` takes them in SI).
+        ``rig="cwru"`` starts from the CWRU rig preset (:func:`bearing_cy.rigs.cwru.scenario`)
+        and takes its names ``end`` ("DE" or "FE"), ``hp`` (0-3), ``fault`` ("outer", "inner",
+        "ball", "none"), ``size_in`` (fault diameter, in) and ``clock`` (o'clock of an
+        outer-race fault); the other names lay over it.
 
         Parameters
         ----------
@@ -840,7 +848,20 @@ class Scenario:
         (157.0796, 215.7463, 'inner', 0.001)
         >>> Scenario.from_units(rpm=1000, race="none").defects
         ()
+        >>> c = Scenario.from_units(rig="cwru", end="FE", hp=1, fault="inner", size_in=0.007)
+        >>> c.bearing.name, round(c.speed * 30 / 3.141592653589793), c.defects[0].race
+        ('skf6203', 1772, 'inner')
         """
+        if isinstance(params.get("rig"), str):
+            # a rig preset (bearing_cy.rigs registers them): its own names build the base, the
+            # rest lay over it
+            params = dict(params)
+            name = params.pop("rig")
+            if name not in RIG_PRESETS:
+                raise ValueError(f"rig = {name!r}: unknown rig preset; accepted: "
+                                 f"{', '.join(sorted(RIG_PRESETS)) or 'none'}")
+            build, own = RIG_PRESETS[name]
+            base = build(**{k: params.pop(k) for k in list(params) if k in own})
         from .units import UNIT_NAMES
         names = _flat_names() - set(UNIT_NAMES)
         si, given = {}, {}
