@@ -404,6 +404,9 @@ def _simulate(a, s):
         if im:
             print(f"  peak contact force {im['peak_force_n']:.1f} N ({im['race']} race), Hertz "
                   f"pressure {im['peak_stress_pa'] / 1e9:.3g} GPa")
+            if im.get("jitter") is not None:
+                print(f"  impact spacing jitter {100 * im['jitter']:.2f} % (std / mean of the "
+                      f"intervals between {im['strikes']} strikes)")
         dg = doc.get("diagnosis") or {}
         if dg.get("fault"):
             print(f"  diagnosis of the housing acceleration at {dg['fs_hz']:g} Hz: {dg['fault']} "
