@@ -4,8 +4,10 @@ The model is Shah & Patel, Measurement 137 (2019), as cleaned up in docs/model.m
 
 >>> from bearing_cy import Scenario, Defect
 >>> s = Scenario(defects=(Defect("inner", width=1.0e-3),))
->>> round(s.frequencies()["bpfi"], 2)
+>>> round(s.bearing.frequencies(s.speed)["bpfi"], 2)     # kinematic
 122.72
+>>> round(s.frequencies()["bpfi"], 2)     # the model's, with the cage's mean slip (D13)
+122.95
 """
 from .defects import Defect
 from .geometry import Bearing, preset, preset_names

@@ -161,8 +161,8 @@ class Defect:
         if not self.on_ball:
             return [dict(base, race=self.race, angle=self.angle, psi=self.psi(bearing),
                          R=self.race_radius(bearing))]
-        from .kinematics import spin_ratio
-        rho = spin_ratio(bearing)
+        dc = bearing.d * math.cos(bearing.contact_angle)
+        rho = (bearing.D + dc) / dc        # kinematics.spin_ratio (no import: no circle)
         # Delta = rho (theta_k - theta_k(0)) - angle_kernel = phi_spin - facing
         return [dict(base, race=race, kind="ball", ball=self.ball, rho=rho,
                      angle=facing - self.angle, psi=self.psi(bearing, race),

@@ -25,8 +25,8 @@ Examples
 >>> s = Scenario()
 >>> integ = SksundaeIntegrator(s.kernel(), 0.0, equilibrium(s), rtol=1e-6, atol=1e-9)
 >>> Y = integ.advance(np.linspace(1e-4, 1e-3, 10))
->>> Y.shape, integ.status, len(integ.events)
-((10, 20), 0, 1)
+>>> Y.shape, integ.status, len(integ.events)      # ball 0's strike and exit
+((10, 20), 0, 2)
 """
 from __future__ import annotations
 

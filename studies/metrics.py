@@ -25,8 +25,8 @@ def fault_frequency(scenario):
     --------
     >>> from bearing_cy import Scenario
     >>> name, f = fault_frequency(Scenario())
-    >>> name, round(f, 2)
-    ('BPFO', 77.28)
+    >>> name, round(f, 2)          # 77.28 Hz less the cage's mean slip, 0.3 % (MODEL.md D13)
+    ('BPFO', 77.05)
     """
     fr = scenario.frequencies()
     if not scenario.defects:

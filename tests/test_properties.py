@@ -100,7 +100,7 @@ def _check_static_equilibrium(s):
     fi, fo = k.forces(t, y0)
     assert np.all(fi >= 0) and np.all(fo >= 0)
     if s.options.housing == "hanging":
-        th = s.theta0 + s.omega_c * t + 2 * np.pi * np.arange(nb) / nb
+        th = k.ball_angles(t)[0]                  # with slip (MODEL.md D13)
         assert abs(np.sum(fo * np.cos(th)) - s.radial_load) < 1e-6 * scale
 
 

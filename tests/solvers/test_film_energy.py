@@ -23,7 +23,7 @@ def _film_energy_table(fc, q, P_max=2000.0, n=4000):
 @pytest.mark.parametrize("law", ["tangent", "none"])
 def test_energy_leaves_only_through_the_dampers_at_zero_cage_speed(law):
     s = Scenario(lubricated=True, defects=(), rig=Rig(loss_factor=0.0),
-                 options=Options(dry_damping=law, weights=False))
+                 options=Options(dry_damping=law, weights=False, slip=0.0))   # balls at rest
     p = s.kernel_params()
     p["omega_c"] = 0.0
     k = Kernel(p)

@@ -32,6 +32,8 @@ response to the perturbation alone.
 """
 import math
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq, curve_fit, least_squares
@@ -299,6 +301,8 @@ def test_static_radial_stiffness_against_hand_linearisation(case):
     s = {"22kg": Scenario(defects=()), "12kg": Scenario(defects=(), load=12 * G),
          "no_weights": Scenario(defects=(), options=Options(weights=False)),
          "skf6205": Scenario(defects=(), bearing="skf6205")}[case]
+    # the paper's ball positions (slip 0), where Scenario.bearing_damping linearises
+    s = s.with_(options=replace(s.options, slip=0.0))
     dF = 0.5
     yp, ym = equilibrium(s.with_(load=s.load + dF)), equilibrium(s.with_(load=s.load - dF))
     k_measured = 2 * dF / ((yp[0] - yp[1]) - (ym[0] - ym[1]))

@@ -5,8 +5,12 @@ import numpy as np
 import pytest
 
 from bearing_cy.defects import Defect
-from bearing_cy.scenario import Scenario
+from bearing_cy.scenario import Options, Scenario
 from solvers import simulate
+
+
+# the paper's rigid kinematics: these tests read exact lines (slip smears them: MODEL.md D13)
+NO_SLIP = Options(slip=0.0)
 
 
 def _run(s, duration=1.0):
@@ -15,19 +19,19 @@ def _run(s, duration=1.0):
 
 @pytest.fixture(scope="module")
 def outer():
-    s = Scenario()
+    s = Scenario(options=NO_SLIP)
     return s, _run(s)
 
 
 @pytest.fixture(scope="module")
 def inner():
-    s = Scenario(defects=(Defect("inner", 0.5e-3),))
+    s = Scenario(defects=(Defect("inner", 0.5e-3),), options=NO_SLIP)
     return s, _run(s)
 
 
 @pytest.fixture(scope="module")
 def healthy():
-    s = Scenario(defects=())
+    s = Scenario(defects=(), options=NO_SLIP)
     return s, _run(s)
 
 

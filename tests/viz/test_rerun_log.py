@@ -247,10 +247,12 @@ def test_inner_defect_rotates_and_simultaneous_events_stay_apart(rr, tmp_path):
     """Two outer defects half a turn apart (8 balls: balls i and i+4 cross them at the same
     instant) and an inner-race defect, which turns with the shaft."""
     import viz
-    from bearing_cy import Defect, Scenario
+    from bearing_cy import Defect, Options, Scenario
     from solvers import simulate
+    # slip 0: balls i and i + 4 reach the two outer defects at the same instant only on the
+    # paper's rigid kinematics
     s = Scenario(defects=(Defect("outer", angle=0.0), Defect("outer", angle=math.pi),
-                          Defect("inner", width=0.5e-3, angle=0.3)))
+                          Defect("inner", width=0.5e-3, angle=0.3)), options=Options(slip=0.0))
     r = simulate(s, solver="rk4", duration=0.04, settle=0.01, output_rate=20000.0)
     path = viz.write_rrd(r, tmp_path / "three.rrd", ring_every=4)
     st = rr.chunk.RrdReader(path).stream().collect()
