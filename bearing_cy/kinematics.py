@@ -18,7 +18,8 @@ are scaled to (std / mean of the intervals between strikes; Randall & Antoni 200
 record: 1.04 %), and the cage's mean slip is s_m = :data:`MEAN_SHARE` s: on the CWRU records
 the lines sit a few tenths of a per cent below their nominal frequencies (Smith & Randall 2015)
 while the spacing jitters by about 1 %, so a mean slip equal to the jitter would put every
-line 1 % low, three times what is measured. The budget, for the interval between two balls passing a fixed point,
+line 1 % low, three times what is measured. The budget, for the interval between two balls
+passing a fixed point,
 T = (2 pi / N_b + phi_{i+1} - phi_i) / theta_c':
 
 - the cage speed wanders slowly (W_j in [0.05, 0.3] omega_c) by an rms fraction eps = s / 4;
@@ -186,7 +187,8 @@ class Kinematics:
                 "omega_cage": self.omega_mean,
                 "cage_speed_rms": eps, "pocket_rms_rad": sig,
                 "pocket_bound_rad": float(np.max(np.sum(np.abs(a), axis=-1))) if self.on else 0.0,
-                "design_jitter": float(math.sqrt(eps ** 2 + 2 * sig ** 2 / (2 * math.pi / self.nb) ** 2)),
+                "design_jitter": float(math.sqrt(eps ** 2 + 2 * sig ** 2
+                                                 / (2 * math.pi / self.nb) ** 2)),
                 "clipped": self.clipped}
 
 

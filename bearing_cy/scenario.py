@@ -275,7 +275,8 @@ class Options:
         check_real("options.zeta", self.zeta, "", 0.0, 0.5)
         check_choice("options.balls", self.balls, BALLS)
         check_real("options.slip", self.slip, "fraction of the cage speed", 0.0, 0.05)
-        if (isinstance(self.seed, bool) or not isinstance(self.seed, (int, __import__("numpy").integer))
+        import numpy as np
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer))
                 or not 0 <= self.seed < 2 ** 32):
             raise ValueError(f"options.seed (slip's random seed) = {self.seed!r}: an integer, "
                              f"accepted range [0, 4294967295]")
