@@ -108,7 +108,7 @@ def test_lubricated_static_q_max_is_below_dry():
     contact (the first implementation's sign) it would rise."""
     from bearing_cy.static import equilibrium
     for cf in (True, False):
-        o = Options(centrifugal=cf)
+        o = Options(centrifugal=cf, slip=0.0)     # the balls at 2 pi i / 8 (no wander)
         dry = Scenario(defects=(), options=o)
         lub = Scenario(defects=(), lubricated=True, options=o)
         q_dry, q_lub = dry.static_q_max(), lub.static_q_max()
