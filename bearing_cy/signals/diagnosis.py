@@ -894,10 +894,15 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
         if fam == "fr":
             c.accepted = bool(got)
         elif fam == "FTF" and any(
-                combs[o].accepted and any("FTF" in combs[o].slots[i][2] for i, _ in combs[o].lines)
+                (combs[o].accepted or (o == "BSF" and combs[o].raw_significant
+                                       and _n_harmonics(combs[o]) >= 2))
+                and any("FTF" in combs[o].slots[i][2] for i, _ in combs[o].lines)
                 for o in _FAMS[:3]):
             # a comb found above carries the cage's modulation (+- FTF): the FTF lines are
-            # that modulation, demodulated, not a cage fault
+            # that modulation, demodulated, not a cage fault. A ball comb does so even when it
+            # ranks below the cage's: a pitted ball is carried round by the cage, so its
+            # impacts are always modulated at FTF, while a cage fault makes no 2 x BSF comb
+            # (two of its harmonics at least: one line and its sidebands can be FTF multiples)
             c.pattern, *_ = _pattern(fam, c, pf, psnr)
             c.alias, c.accepted = True, False
         else:
@@ -926,6 +931,13 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
                 rivals[k].append(r)
     peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
     return peaks, combs, claim, rivals, rank
+
+
+def _n_harmonics(c):
+    """The ball comb's harmonics among its fitted lines: the even BSF multiples (2 x BSF and
+    its multiples), neither the odd ones, nor FTF, nor sidebands."""
+    return sum(1 for i, _ in c.lines
+               if c.slots[i][4] == 0 and c.slots[i][3] > 0 and c.slots[i][3] % 2 == 0)
 
 
 def _line_rows(peaks, combs, claim, faults):

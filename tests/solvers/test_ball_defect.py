@@ -130,6 +130,18 @@ def test_two_bsf_with_ftf_sidebands_in_the_spectrum():
     assert A[i - 1:i + 2].max() < 0.2 * lines["2xBSF"]
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_pitted_ball_is_diagnosed_ball_with_slip(seed):
+    """The record of a pitted ball at the default slip, as a 12 kHz accelerometer gives it, is
+    called "ball": its 2 x BSF comb with the cage's +- FTF modulation, not a cage fault (the
+    FTF lines are that modulation, demodulated)."""
+    r = simulate(Scenario(defects=(Defect("ball", 0.5e-3),), options=Options(seed=seed)),
+                 duration=1.0)
+    d = r.diagnose(fs=12000.0)
+    assert d.fault == "ball", d.reason
+    assert "cage" not in [f["fault"] for f in d.to_dict()["faults"]]
+
+
 def test_cli_ball_defect():
     from studies.cli import build_parser, scenario_from_args
     a = build_parser().parse_args(["simulate", "--defect", "ball", "--ball", "5",
