@@ -416,7 +416,8 @@ class Result:
         if not as_frame:
             return rows
         import pandas as pd
-        df = pd.DataFrame(rows)
+        df = pd.DataFrame(rows, columns=["label", "family", "harmonic", "sideband", "freq_hz",
+                                         "amplitude", "snr_db"])
         unit = "mm/s" if kind == "velocity" else "m/s^2"
         df.attrs["units"] = {"freq_hz": "Hz", "amplitude": f"{unit} 0-pk", "snr_db": "dB"}
         return df

@@ -1334,13 +1334,17 @@ def build_parser():
                          "(its other files are kept)")
     va = sub.add_parser("validate", help="hold every measured record of a rig against its "
                                          "simulation (JSON, console table, figures)")
-    va.add_argument("rig", choices=("cwru",))
-    va.add_argument("dir", help="folder of records named as the data centre names them")
+    va.add_argument("rig", choices=("cwru",), help="the rig preset (required): cwru")
+    va.add_argument("dir", help="folder of records named as the data centre names them "
+                                "(required)")
     va.add_argument("--json", action="store_true", help="print the JSON to stdout")
-    va.add_argument("--out", default=None, help="folder for validate.json and the figures")
-    va.add_argument("--duration", type=float, default=1.0, help="simulated record, s")
-    va.add_argument("--seed", type=int, default=0, help="background seed")
-    va.add_argument("--limit", type=int, default=None, help="at most this many records")
+    va.add_argument("--out", default=None,
+                    help="folder for validate.json and the figures (default: none written)")
+    va.add_argument("--duration", type=float, default=1.0,
+                    help="simulated record, s (default %(default)g)")
+    va.add_argument("--seed", type=int, default=0, help="background seed (default %(default)s)")
+    va.add_argument("--limit", type=int, default=None,
+                    help="at most this many records (default: all)")
     va.add_argument("--dataset", default=None, metavar="DIR",
                     help="the simulated training set (made by `dataset cwru` there if absent; "
                          "default: <out>/dataset, or ./cwru_dataset)")
@@ -1348,13 +1352,19 @@ def build_parser():
                     help="skip the sim-to-real classifier")
     va.add_argument("--no-progress", action="store_true", help="no progress bar")
     ds = sub.add_parser("dataset", help="a labelled simulated data set of a rig (sweep engine)")
-    ds.add_argument("rig", choices=("cwru",))
-    ds.add_argument("--out", default="cwru_dataset", help="output folder (cached: resumes)")
-    ds.add_argument("--cases", type=int, default=240, help="number of cases (default 240)")
-    ds.add_argument("--duration", type=float, default=0.5, help="record length, s")
-    ds.add_argument("--seed", type=int, default=0, help="seed of the case draw")
-    ds.add_argument("--workers", type=int, default=None, help="local processes")
-    ds.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler")
+    ds.add_argument("rig", choices=("cwru",), help="the rig preset (required): cwru")
+    ds.add_argument("--out", default="cwru_dataset",
+                    help="output folder (cached: resumes; default %(default)s)")
+    ds.add_argument("--cases", type=int, default=240,
+                    help="number of cases (default %(default)s)")
+    ds.add_argument("--duration", type=float, default=0.5,
+                    help="record length, s (default %(default)g)")
+    ds.add_argument("--seed", type=int, default=0,
+                    help="seed of the case draw (default %(default)s)")
+    ds.add_argument("--workers", type=int, default=None,
+                    help="local processes (default: CPUs)")
+    ds.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a Dask scheduler (default: none, local processes)")
     ds.add_argument("--no-progress", action="store_true", help="no progress bar")
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path", help="the .rrd recording to open (required)")

@@ -28,7 +28,7 @@ def test_paper_case_shows_the_outer_race_fault_lines(capsys):
         assert p["label"].endswith("xBPFO"), top
         k = int(p["label"].split("x")[0])
         assert abs(p["freq_hz"] - k * bpfo) <= df
-    assert "BPFO = 77.28 Hz" in capsys.readouterr().out
+    assert f"BPFO = {bpfo:.2f} Hz" in capsys.readouterr().out
 
 
 def test_impact_study_events_and_peak_force():
@@ -71,7 +71,9 @@ def test_notebook_executes(tmp_path, monkeypatch):
     client.execute()
     text = "\n".join(o.get("text", "") or str(o.get("data", {}).get("text/plain", ""))
                      for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
-    assert "BPFO = 77.28 Hz" in text
+    from bearing_cy import Scenario
+    # the paper's case: the model's BPFO (the kinematic 77.28 Hz less the cage's mean slip)
+    assert f"BPFO = {Scenario().frequencies()['bpfo']:.2f} Hz" in text
     assert not any(o.get("output_type") == "error" for c in nb.cells
                    for o in c.get("outputs", []))
     if os.path.isdir(CWRU):

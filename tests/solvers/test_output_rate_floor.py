@@ -45,10 +45,10 @@ def test_1khz_spectrum_unchanged_from_the_floor_up_to_20khz(scenario):
           f"from 20 kHz")
     assert err <= 0.01
     assert float(np.max(np.abs(at_floor - ref))) <= 0.01 * ref.max()
-    # and the floor is not far above what is needed: at 0.4 x the floor aliasing already moves
-    # the spectrum by more than 1 % (measured: 5.6 % default, 2.4 % skf6205; at 0.5 x the
-    # smooth ball path leaves the 6205 at 0.99 %, so half the floor is too close to call)
-    below = _spectrum_1k(scenario, _rate_at_least(0.4 * fl.floor))
+    # and the floor is not far above what is needed: at 0.3 x the floor aliasing already moves
+    # the spectrum by more than 1 % (at 0.4 x, with the centrifugal force and slip on, the
+    # smoother 6205 signal is at 0.89 %: too close to call)
+    below = _spectrum_1k(scenario, _rate_at_least(0.3 * fl.floor))
     assert _rel(below, ref) > 0.01
 
 

@@ -15,16 +15,17 @@ import pytest
 
 from bearing_cy.defects import Defect
 from bearing_cy.signals.diagnosis import IMPACT_RATIO_MIN, diagnose
-from bearing_cy.scenario import Scenario
+from bearing_cy.scenario import Options, Scenario
 from bearing_cy.signals.readers import load_signal
 from solvers import simulate
 
 RPM = 1797.0
 
 
-def _run(defects, load_kg=22.0, lubricated=False, **options):
+def _run(defects, load_kg=22.0, lubricated=False, slip=None, **options):
+    o = Options() if slip is None else Options(slip=slip)
     s = Scenario(bearing="skf6205", speed=RPM * 2 * math.pi / 60, defects=defects,
-                 load=load_kg * 9.80665, lubricated=lubricated)
+                 load=load_kg * 9.80665, lubricated=lubricated, options=o)
     return simulate(s, duration=1.0, settle=0.2, **options)
 
 
@@ -108,7 +109,11 @@ def test_write_signal_formats_and_rejects(records, tmp_path):
 ROBUST = {
     "healthy, rtol 1e-6": ((), dict(rtol=1e-6), "none"),
     "healthy, 12 kg, lubricated": ((), dict(load_kg=12.0, lubricated=True), "none"),
-    "outer 0.1 mm": ((Defect("outer", 0.10e-3),), {}, "outer"),
+    # the weakest outer fault: clear on periodic impacts (slip 0); at the default slip its
+    # smeared comb is only "partial" in a 1 s record (2 of the first 5 BPFO harmonics), so
+    # the slipping case is the 0.18 mm one
+    "outer 0.1 mm, slip 0": ((Defect("outer", 0.10e-3),), dict(slip=0.0), "outer"),
+    "outer 0.18 mm": ((Defect("outer", 0.18e-3),), {}, "outer"),
     "outer 0.18 mm, lubricated": ((Defect("outer", 0.18e-3),), dict(lubricated=True), "outer"),
     "inner 0.18 mm, 12 kg, lubricated": ((Defect("inner", 0.18e-3),),
                                          dict(load_kg=12.0, lubricated=True), "inner"),
@@ -127,7 +132,8 @@ def robust():
 @pytest.mark.parametrize("name", list(ROBUST))
 def test_verdicts_are_robust(robust, name, records):
     fault = ROBUST[name][2]
-    freqs = records["healthy"][0].scenario.bearing.frequencies(RPM * 2 * math.pi / 60)
+    # the model's own lines (its cage's mean slip included), as Result.diagnose gives them
+    freqs = records["healthy"][0].scenario.frequencies()
     x = robust[name]
     for noise in (0.0, 0.25, 0.5):
         y = x + np.random.default_rng(7).normal(0.0, noise * x.std(), x.size)

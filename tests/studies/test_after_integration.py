@@ -25,11 +25,13 @@ QS = Options(balls="quasistatic")
 
 
 def _bpfi_bpfo_by_hand(s):
-    """(BPFI, BPFO) Hz from the bearing's geometry (MODEL.md §2, contact angle 0)."""
+    """(BPFI, BPFO) Hz from the bearing's geometry (MODEL.md §2, contact angle 0), with the
+    cage's mean slip: the cage turns at f_c (1 - 0.3 slip) (MODEL.md D13 as built)."""
     b = s.bearing
     fr = s.speed / (2 * math.pi)
     g = b.d / b.D
-    return 0.5 * b.n_balls * fr * (1 + g), 0.5 * b.n_balls * fr * (1 - g)
+    fc = 0.5 * fr * (1 - g) * (1 - 0.3 * s.options.slip)
+    return b.n_balls * (fr - fc), b.n_balls * fc
 
 
 # ----------------------------------------------------------------------------------------------
@@ -190,7 +192,8 @@ def test_rk4_takes_fresh_contact_modes_at_the_midpoint_stage():
     stage takes the modes of its own time (the midpoint's after the entry), as a Python RK4
     on the kernel's right-hand side does."""
     from solvers._rk4 import Rk4Integrator
-    s = Scenario(options=Options(defect_profile="step"))
+    # slip 0: the Python step below places the balls by the paper's closed-form angles
+    s = Scenario(options=Options(defect_profile="step", slip=0.0))
     k = s.kernel()
     y0 = equilibrium(s)
     ct = crossing_times(s.defects, s.bearing, s.speed, s.omega_c, 1e-4, 0.02, s.theta0,
@@ -228,7 +231,8 @@ def test_the_fine_grid_tail_holds_the_impact_peak(width_mm):
     (every 2 us from each entry to TAIL after its exit) must hold the time of the peak, which
     a run whose every output is 2 us apart finds; and the tracked peak is that run's."""
     from solvers.impacts import fine_times
-    s = Scenario(defects=(Defect("outer", width_mm * 1e-3),))
+    # slip 0: the exits are the closed-form crossings (crossing_times) of the paper's angles
+    s = Scenario(defects=(Defect("outer", width_mm * 1e-3),), options=Options(slip=0.0))
     kw = dict(duration=0.03, settle=0.02, progress=False)
     r = simulate(s, **kw)
     dense = simulate(s, output_rate=500e3, **kw)

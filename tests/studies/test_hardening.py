@@ -219,7 +219,8 @@ def test_planted_links_in_an_output_folder_are_never_followed(tmp_path, capsys):
     assert _run(["simulate", "--out", "o"] + QUICK, capsys)[0] == 0
     os.unlink("o/summary.json")
     os.symlink("../victim", "o/summary.json")
-    rc, _, err = _run(["simulate", "--out", "o"] + QUICK, capsys)
+    # (a rerun into the folder, --overwrite: the link is refused all the same)
+    rc, _, err = _run(["simulate", "--out", "o", "--overwrite"] + QUICK, capsys)
     assert rc == 2 and "symbolic link" in err and "summary.json" in err
     assert victim.read_text() == "precious"
     # the sweep's table, csv and lock file
@@ -244,14 +245,13 @@ def test_an_interrupted_rerun_says_incomplete_and_is_refused(tmp_path, capsys, m
     doc = json.load(open("o/run.json"))
     assert doc["complete"] is True and {"summary.json", "signal.npz", "result.npz"} <= \
         set(doc["files"])
-    assert _run(["analyze", "o/signal.npz", "--allow-large"], capsys)[0] != 2 or True
     real_save = result_mod.Result.save
 
     def stopped(self, path, *a, **k):           # Ctrl-C while result.npz is written
         raise KeyboardInterrupt
     monkeypatch.setattr(result_mod.Result, "save", stopped)
-    rc, _, _ = _run(["simulate", "--out", "o", "--rpm", "1000", "--rrd", "o/run.rrd"] + QUICK,
-                    capsys)
+    rc, _, _ = _run(["simulate", "--out", "o", "--rpm", "1000", "--rrd", "o/run.rrd",
+                     "--overwrite"] + QUICK, capsys)
     assert rc == 130
     monkeypatch.setattr(result_mod.Result, "save", real_save)
     assert json.load(open("o/run.json"))["complete"] is False
@@ -262,7 +262,8 @@ def test_an_interrupted_rerun_says_incomplete_and_is_refused(tmp_path, capsys, m
         rc, _, err = _run(argv, capsys)
         assert rc == 2 and "incomplete set" in err, err
     # a complete rerun makes it whole again
-    assert _run(["simulate", "--out", "o", "--rpm", "1000"] + QUICK, capsys)[0] == 0
+    assert _run(["simulate", "--out", "o", "--rpm", "1000", "--overwrite"] + QUICK,
+                capsys)[0] == 0
     assert json.load(open("o/run.json"))["complete"] is True
     assert abs(Result.load("o/result.npz").scenario.speed * 60 / (2 * np.pi) - 1000) < 1e-9
 
@@ -290,7 +291,8 @@ def test_a_rerun_removes_the_temporaries_a_killed_run_left(tmp_path, capsys):
     for d, n in left.items():
         with open(os.path.join(d, n), "wb") as fh:
             fh.write(b"\0" * 4096)
-    assert _run(["simulate", "--out", "o", "--stream-to", "s"] + QUICK, capsys)[0] == 0
+    assert _run(["simulate", "--out", "o", "--stream-to", "s", "--overwrite"] + QUICK,
+                capsys)[0] == 0
     for d, n in left.items():
         assert not os.path.exists(os.path.join(d, n))
         assert not [x for x in os.listdir(d) if ".tmp" in x]
@@ -298,8 +300,9 @@ def test_a_rerun_removes_the_temporaries_a_killed_run_left(tmp_path, capsys):
 
 def test_out_and_stream_to_may_be_one_folder(tmp_path, capsys):
     from solvers import Result
-    for _ in range(2):                                    # a rerun into it too
-        rc, _, err = _run(["simulate", "--out", "D", "--stream-to", "D"] + QUICK, capsys)
+    for again in ([], ["--overwrite"]):                   # a rerun into it too
+        rc, _, err = _run(["simulate", "--out", "D", "--stream-to", "D"] + again + QUICK,
+                          capsys)
         assert rc == 0, err
     doc = json.load(open("D/run.json"))
     assert doc["complete"] is True and {"t.npy", "meta.json", "summary.json"} <= set(doc["files"])

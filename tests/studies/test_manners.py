@@ -21,7 +21,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 @pytest.fixture(scope="module")
 def run():
-    return simulate(Scenario.from_units(race="inner", width_mm=1.0), duration=0.1, settle=0.05)
+    return simulate(Scenario.from_units(race="inner", width_mm=1.0), duration=0.3, settle=0.05)
 
 
 def test_reprs_are_short(run):
@@ -48,6 +48,7 @@ def test_event_table_names_race_and_kind(run):
 
 def test_peaks_as_frame_and_spectrum_unit(run):
     rows = run.peaks()
+    assert rows                                   # an inner-race defect has its lines
     df = run.peaks(as_frame=True)
     assert list(df["label"]) == [r["label"] for r in rows]
     np.testing.assert_array_equal(df["freq_hz"].to_numpy(), [r["freq_hz"] for r in rows])
@@ -58,7 +59,9 @@ def test_peaks_as_frame_and_spectrum_unit(run):
     # mm/s: 1e3 times the spectrum of the SI velocity (m/s) through the same instrument
     from bearing_cy.signals.spectra import amplitude_spectrum
     _, v = run.sensor("velocity", fs=1000.0)
-    np.testing.assert_allclose(A, amplitude_spectrum(v, 1000.0)[1] * 1e3, rtol=1e-12)
+    # (to rounding: the same FFT of a signal scaled before or after)
+    np.testing.assert_allclose(A, amplitude_spectrum(v, 1000.0)[1] * 1e3, rtol=1e-9,
+                               atol=1e-12 * A.max())
     back = pickle.loads(pickle.dumps(sp))
     assert back.unit == "mm/s" and np.array_equal(back[1], A)
 

@@ -1,6 +1,7 @@
 """Records written by `simulate --record` keep their bearing, speed, scenario and sensor, and
 `analyze` reads them back, saying which inputs came from the file (issue 21, item 4)."""
 import json
+import math
 
 import pytest
 
@@ -40,10 +41,18 @@ def test_low_speed_and_high_rate_end_in_a_verdict(tmp_path, capsys):
     assert main(["simulate", "--duration", "0.3", "--record", str(rec), "--no-progress",
                  "--json"]) == 0
     capsys.readouterr()
-    for extra in (["--rpm", "2"], ["--fs", "1e7"]):
-        assert main(["analyze", str(rec), "--json"] + extra) == 0
-        d = json.loads(capsys.readouterr().out)["diagnosis"]
-        assert d["fault"] == "none" and d["confidence"] == "not diagnosable"
-        assert "cannot resolve" in d["reason"]
+    # the command line refuses them up front, with the reason (exit 2)
+    for extra, why in ((["--rpm", "2"], "too short for --rpm = 2 rpm"),
+                       (["--fs", "1e7"], "contradicts")):
+        assert main(["analyze", str(rec), "--json"] + extra) == 2
+        assert why in capsys.readouterr().err
+    # the diagnosis itself, called past those checks, answers with its reason
+    from bearing_cy.geometry import preset
+    from bearing_cy.signals import diagnose, load_signal
+    sig = load_signal(rec)
+    for rpm, fs in ((2.0, sig.fs), (1500.0, 1e7)):
+        d = diagnose(sig.x, fs, preset("shah2019").frequencies(rpm * 2 * math.pi / 60))
+        assert d.fault == "none" and d.confidence == "not diagnosable"
+        assert "cannot resolve" in d.reason
     assert main(["simulate", "--rpm", "2", "--duration", "0.3", "--no-progress", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)
