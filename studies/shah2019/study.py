@@ -117,20 +117,8 @@ MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "
                   ("Hunt-Crossley contact damping", {"dry_damping": "hunt_crossley"}),
                   ("centrifugal force off (the paper's choice)", {"centrifugal": False}),
                   ("contact damping beta = 5e-6 s (Mitsuya's measured damping)",
-                   {"beta": 5e-6}))
-# slip (MODEL.md D13) is an option of a later branch: its row runs only where Options has it
-SLIP_VARIANT = ("slip off (the paper's kinematics)", {"slip": 0.0})
-
-
-def _has_option(name):
-    from dataclasses import fields
-    from bearing_cy.scenario import Options
-    return name in {f.name for f in fields(Options)}
-
-
-def model_variants():
-    """The model variants of the sensitivity study, the slip row where the model has slip."""
-    return MODEL_VARIANTS + ((SLIP_VARIANT,) if _has_option("slip") else ())
+                   {"beta": 5e-6}),
+                  ("slip off (the paper's kinematics)", {"slip": 0.0}))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -142,7 +130,7 @@ def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=
     """One case of the study as plain data (CLI units: mm, kg, rpm). ``race`` "none": healthy.
     ``balls``: the ball model (``Options.balls``); ``centrifugal``, ``film_stiffness``: the
     options of those names; ``beta``: the D4 law's coefficient (``dry_damping_value``, s for
-    the tangent law; None its default); ``slip``: the slip option where the model has one
+    the tangent law; None its default); ``slip``: the slip option (MODEL.md D13)
     (None: its default)."""
     return {"group": group, "race": race, "width_mm": float(width_mm) if race != "none" else 0.0,
             "load_kg": float(load_kg), "lubricated": bool(lubricated), "rpm": float(rpm),
@@ -328,7 +316,7 @@ def study_cases(reduced=False, balls="dynamic", slip=None, seed=None):
                     for lub in (False, True):
                         sens.append(case("sensitivity", race, w, m, lub,
                                          variant=f"loss factor {eta:g}", loss_factor=eta))
-                for name, ch in model_variants():
+                for name, ch in MODEL_VARIANTS:
                     for lub in (False, True):
                         sens.append(case("sensitivity", race, w, m, lub, variant=name, **ch))
     speed = [case("speed", race, SPEED_CASE["width_mm"], SPEED_CASE["load_kg"], lub, rpm)
