@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .study import CLAIMS, RULES, TREND_SHARE, _pct, _select, _share, _steps, _verdict_share
+from .study import (CLAIMS, PEAK_WINDOW, RULES, TREND_SHARE, _pct, _select, _share, _steps,
+                    _verdict_share)
 
 
 @dataclass
@@ -42,16 +43,20 @@ def _healthy_shows_shaft_lines(doc, g):
     why = ""
     if v == "disagrees":
         why = (f"A healthy bearing in the paper's equations (MODEL.md §9) changes in time only "
-               f"through the ball angles θ_i(t) = 2πi/N_b + ω_c t: its stiffness varies at the "
+               f"through the ball angles θ_i(t) = 2πi/N_b + ω_c t (with the slip's wander): its stiffness varies at the "
                f"ball pass N_b·FTF = {doc['kinematics']['bpfo']:.2f} Hz and harmonics. Nothing "
                f"in it turns at f_s: the shaft's rotation enters only through an inner-race "
                f"defect's position, or through an unbalance, which the paper leaves out and this "
                f"run keeps at zero. Our healthy spectra read {ratio:.3g} × the floor at f_s "
                f"(median); the strongest line of each healthy case lies at "
                f"{', '.join(f'{x:.2f}' for x in tops)} Hz (N_b·FTF harmonics, and the lines "
-               f"near the shaft-housing mode). The paper's f_s lines need a source its equations "
-               f"do not contain (unbalance, misalignment, runout; it names the first two in "
-               f"§5.2.1.1).")
+               f"near the shaft-housing mode). A reading above the floor at f_s is not the "
+               f"rotation: with slip on (MODEL.md D13) each ball's pocket wander is a sum of "
+               f"seeded sinusoids at 0.5-2 ω_c, and their combinations with the ball pass are "
+               f"lines of their own, at frequencies that move with the seed; one may fall within "
+               f"±{100 * PEAK_WINDOW:g} % of f_s (with slip 0 the healthy bearing has no line "
+               f"there). The paper's f_s lines need a source its equations do not contain "
+               f"(unbalance, misalignment, runout; it names the first two in §5.2.1.1).")
     return {"number": f"1×f_s present in {k1}/{n1} healthy cases, 2× or 3× f_s in "
                       f"{k1h}/{n1}; A(f_s) = {ratio:.3g} × floor (median)",
             "values": {"share_fs": s1, "share_harmonics": s1h, "fs_over_floor": ratio,

@@ -205,7 +205,7 @@ def _spectra(doc, c, w):
 def _frequencies(doc, c, w):
     P, kin = c.P, c.kin
     w("## Frequency table\n")
-    w(f"Kinematic frequencies at {P['speed_rpm']:g} rpm (`Scenario.frequencies()`): f_s = "
+    w(f"Kinematic frequencies at {P['speed_rpm']:g} rpm (`Bearing.frequencies()`): f_s = "
       f"{_hz(kin['fr'])} Hz, FTF = {_hz(kin['ftf'])} Hz, BPFO = {_hz(kin['bpfo'])} Hz, BPFI = "
       f"{_hz(kin['bpfi'])} Hz, f_s − FTF = {_hz(kin['fr_minus_ftf'])} Hz. Our peak: the "
       f"largest bin within ±{100 * PEAK_WINDOW:g} % of the kinematic frequency, interpolated "
@@ -231,8 +231,9 @@ def _frequencies(doc, c, w):
       f"({P['sources']['max_error']}): {me['dry']:g} % dry, {me['lubricated']:g} % lubricated; "
       f"for f_s in the healthy spectra ({P['sources']['fs']}): {P['fs_error_pct']['dry']:g} % "
       f"dry, {P['fs_error_pct']['lubricated']:g} % lubricated. Our simulated lines sit at the "
-      f"kinematic frequencies (the balls roll without slip in the model), so our differences "
-      f"from the paper's measured values are those of the kinematics.\n")
+      f"model's frequencies (`Scenario.frequencies()`): the kinematic ones with the cage's mean "
+      f"slip, 0.3 of the slip option (MODEL.md D13), so our differences from the paper's "
+      f"measured values are those of the kinematics and that slip.\n")
 
 
 def _amplitudes(doc, c, w):
