@@ -43,8 +43,8 @@ def _healthy_shows_shaft_lines(doc, g):
     why = ""
     if v == "disagrees":
         why = (f"A healthy bearing in the paper's equations (MODEL.md §9) changes in time only "
-               f"through the ball angles θ_i(t) = 2πi/N_b + ω_c t (with the slip's wander): its stiffness varies at the "
-               f"ball pass N_b·FTF = {doc['kinematics']['bpfo']:.2f} Hz and harmonics. Nothing "
+               f"through the ball angles θ_i(t) = 2πi/N_b + ω_c t (with the slip's wander): its "
+               f"stiffness varies at the ball pass N_b·FTF = {doc['kinematics']['bpfo']:.2f} Hz and harmonics. Nothing "
                f"in it turns at f_s: the shaft's rotation enters only through an inner-race "
                f"defect's position, or through an unbalance, which the paper leaves out and this "
                f"run keeps at zero. Our healthy spectra read {ratio:.3g} × the floor at f_s "
