@@ -307,7 +307,9 @@ def test_out_and_stream_to_may_be_one_folder(tmp_path, capsys):
     doc = json.load(open("D/run.json"))
     assert doc["complete"] is True and {"t.npy", "meta.json", "summary.json"} <= set(doc["files"])
     r = Result.load("D")
-    assert r.t.shape[0] == 1000 or r.t.shape[0] > 0
+    # the streamed run's whole record: 0.05 s kept at the output rate
+    assert r.t.shape[0] == round(0.05 * r.fs)
+    assert r.t[0] >= 0.02 and r.t[-1] == pytest.approx(0.07, abs=2.0 / r.fs)
 
 
 # ---------------------------------------------------------------------------------- H3 H4
