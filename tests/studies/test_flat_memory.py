@@ -2,8 +2,9 @@
 summary, the signal files and the figures read the streamed files block by block (the
 instrument's decimation too), and the diagnoses and the envelope figure read a bounded tail.
 Peak RSS of the whole ``bearing-cy simulate --out --stream-to`` process (ru_maxrss of a
-child), 1 s against 60 s simulated: the reduced model at 12 kHz keeps the 60 s run quick (issue
-24 measured 237 MB at 1 s and 378 MB at 60 s before, about 120 bytes a sample)."""
+child), 1 s against 30 s simulated: the reduced model at 12 kHz keeps the long run quick (issue
+24 measured 237 MB at 1 s and 378 MB at 60 s before, about 120 bytes a sample: a run that
+kept its samples would grow about 70 MB by 30 s, three times the 10 % allowed)."""
 import os
 import resource
 import subprocess
@@ -35,11 +36,11 @@ def _peak_rss_mb(tmp_path, duration, stream):
 
 def test_streamed_cli_run_peak_memory_is_flat(tmp_path):
     short = _peak_rss_mb(tmp_path, 1.0, True)
-    long_ = _peak_rss_mb(tmp_path, 60.0, True)
-    print(f"peak RSS through the CLI, streamed: 1 s {short:.1f} MB, 60 s {long_:.1f} MB "
+    long_ = _peak_rss_mb(tmp_path, 30.0, True)
+    print(f"peak RSS through the CLI, streamed: 1 s {short:.1f} MB, 30 s {long_:.1f} MB "
           f"({100 * (long_ / short - 1):+.1f} %)")
     assert long_ <= 1.10 * short
-    files = sorted(os.listdir(tmp_path / "out60s"))
+    files = sorted(os.listdir(tmp_path / "out30s"))
     assert "result.npz" not in files and "summary.json" in files      # the run folder is it
     # the control: 10 s kept in memory is visibly larger (the measurement sees it)
     kept = _peak_rss_mb(tmp_path, 10.0, False)

@@ -22,6 +22,14 @@ def _mtimes(folder):
     return {f: os.stat(os.path.join(folder, f)).st_mtime_ns for f in sorted(os.listdir(folder))}
 
 
+@pytest.fixture
+def no_figures(monkeypatch):
+    """The path tests check where the report goes, not its figures (test_shah2019 and the first
+    test here render those): skipping the 7 figures saves ~25 s a test."""
+    import studies.shah2019.report as R
+    monkeypatch.setattr(R, "report_figures", lambda *a, **k: [])
+
+
 needs_committed = pytest.mark.skipif(not os.path.isfile(os.path.join(COMMITTED, "results.json")),
                                      reason="no committed report in this checkout")
 
@@ -40,7 +48,7 @@ def test_report_only_finds_the_committed_run_from_anywhere(tmp_path, capsys):
 
 
 @needs_committed
-def test_report_only_prefers_the_run_in_out(tmp_path, capsys):
+def test_report_only_prefers_the_run_in_out(tmp_path, capsys, no_figures):
     mine = tmp_path / "mine"
     mine.mkdir()
     with open(os.path.join(COMMITTED, "results.json")) as fh:
@@ -61,7 +69,8 @@ def test_report_only_without_any_stored_run_is_a_clear_error(tmp_path, capsys, m
 
 
 @needs_committed
-def test_a_default_run_writes_next_to_the_user_not_over_the_docs(tmp_path, capsys, monkeypatch):
+def test_a_default_run_writes_next_to_the_user_not_over_the_docs(tmp_path, capsys, monkeypatch,
+                                                                no_figures):
     import studies.shah2019 as S
     with open(os.path.join(COMMITTED, "results.json")) as fh:
         doc = json.load(fh)
