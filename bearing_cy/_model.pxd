@@ -41,7 +41,6 @@ cdef enum Coupling:
     DRY = 0          # Hertz only (+ dry contact damping law)
     SERIES = 1       # Hertz spring in series with the film element k_EHL || c_EHL (state z)
     PAPER = 2        # paper's eq. 17: (K_H + k_EHL) delta^1.5, N-mm units
-    LEGACY = 3       # first implementation: series springs, c_EHL across the whole approach
 
 cdef enum DefectKind:
     ON_RACE = 0      # a race defect: ball i's angle against the defect centre

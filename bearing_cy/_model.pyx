@@ -22,8 +22,7 @@ Contact laws (``F >= 0`` always, every force continuous at contact onset):
   ``F = F_H + D delta'`` with ``D = beta dF/d(delta)``, the quasi-static series tangent
   ``K_H' k / (K_H' + k)``. Film coefficients are taken at ``F + q_reg`` so that an unloaded
   film relaxes to ``z = 0`` with a bounded time constant.
-- ``legacy``: the first implementation, series springs ``delta = (S/K)^(2/3) + S/k_EHL`` and
-  ``c_EHL`` across the whole approach (kept only for comparison); ``paper``: eq. 17 as printed.
+- ``paper``: eq. 17 as printed, ``F = (K_H + k_EHL) delta^1.5 + c_EHL delta'``.
 
 ``psi`` is the defect's extra deflection: the rectangle (``step``) or the ball's path over the
 gap (``path``, MODEL.md D11), whose rate ``psi'`` enters ``delta'``.
@@ -175,11 +174,9 @@ cdef inline void film_damping(const Film* f, double P, double* c, double* dc) no
 
 cdef inline double contact_law(const Params* p, int r, double d, double dd,
                                double* dFd, double* dFv) noexcept nogil:
-    """Force of one contact without a film state (dry, legacy, paper), race r, at approach d (m)
+    """Force of one contact without a film state (dry, paper), race r, at approach d (m)
     and approach rate dd (m/s). Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
-    cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, a, s, g, gp, ds, x, sx, dadd, dxdd
-    cdef double c, dc, F, kk, e
-    cdef int it
+    cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, c, dc, F, kk
     dFd[0] = 0.0
     dFv[0] = 0.0
     if d <= 0.0:
@@ -202,45 +199,14 @@ cdef inline double contact_law(const Params* p, int r, double d, double dd,
             Dc = 0.0
             Dp = 0.0
     else:
-        # film coefficients follow the dry Hertz load of the same approach (the first
-        # implementation's rule, which keeps its series law well-posed; docs/model.md)
+        # PAPER: (K_H + k_EHL) delta^1.5 with k_EHL in N/mm and delta in mm, the film
+        # coefficients taken at the dry Hertz load of the same approach
         FH = K * d * sd
         dFH = 1.5 * K * sd
         film_k(&p.film[r], FH, &k, &dk)
-        if p.coupling == LEGACY:
-            if k <= 0.0:
-                return 0.0
-            # solve x + a x^1.5 = d for the Hertz part x, in s = sqrt(x): g(s) = s^2 + a s^3 - d
-            # is convex, so Newton from an upper bound converges monotonically
-            a = K / k
-            e = a * sd                      # film compliance against Hertz's, at this approach
-            if e < 0.25:
-                # Hertz-dominated (the usual case): s = sqrt(d) (1 - e/2 + 5 e^2/8 + O(e^3)),
-                # a start within ~1e-3 (Newton: three or four steps, no cbrt)
-                s = sd * (1.0 - 0.5 * e + 0.625 * e * e)
-            else:
-                s = sd
-                g = cbrt(d / a)
-                if g < s:
-                    s = g
-            for it in range(100):
-                g = s * s + a * s * s * s - d
-                gp = 2.0 * s + 3.0 * a * s * s
-                ds = g / gp
-                s -= ds
-                if fabs(ds) <= 1e-15 * s:
-                    break
-            x = s * s
-            sx = s
-            S = K * x * sx
-            dadd = -K / (k * k) * dk * dFH
-            dxdd = (1.0 - x * sx * dadd) / (1.0 + 1.5 * a * sx)
-            Sp = 1.5 * K * sx * dxdd
-        else:
-            # PAPER: (K_H + k_EHL) delta^1.5 with k_EHL in N/mm and delta in mm
-            kk = K + k * p.inv_sqrt_mm
-            S = kk * d * sd
-            Sp = 1.5 * kk * sd + dk * dFH * p.inv_sqrt_mm * d * sd
+        kk = K + k * p.inv_sqrt_mm
+        S = kk * d * sd
+        Sp = 1.5 * kk * sd + dk * dFH * p.inv_sqrt_mm * d * sd
         film_c(&p.film[r], S, &c, &dc)
         Dc = c
         Dp = dc * Sp
@@ -1237,7 +1203,7 @@ cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noe
 
 # ---------------------------------------------------------------------------------------------
 _RACES = {"inner": INNER, "outer": OUTER}
-_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER, "legacy": LEGACY}
+_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
 _PROFILES = {"step": STEP, "path": PATH}
 
 

@@ -24,13 +24,11 @@ import numpy as np
 from libc.stdlib cimport malloc, realloc, free
 from libc.string cimport memcpy, strncpy, strlen
 from libc.math cimport isfinite, fabs, fmax
-from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 from cpython.exc cimport PyErr_CheckSignals
-from cpython.ref cimport PyObject
 
 from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
                                 bearing_forces, set_modes_from_geometry, geometric_side, MAXB,
-                                MAXD, MAXR)
+                                MAXD)
 from solvers.c_sundials cimport *
 from solvers._common cimport now as _now, all_finite as _all_finite, poll_signals, \
     raise_pending, signal_pending

@@ -281,7 +281,7 @@ cdef class Rk4Integrator:
                 self.status = -1
                 self.message = (f"RK4_NONFINITE: the state became NaN or inf near t = {self.t:.9g}"
                                 f" s; dt = {h:g} s is beyond RK4's stability limit for this model "
-                                f"(the legacy and paper film laws: stable below 5e-7 s, accurate at "
+                                f"(the paper's film law: stable below 5e-7 s, accurate at "
                                 f"2.5e-7 s; dry and the film element: 1e-6 s)")
                 return Y[:j].copy()
             wall = _now()
