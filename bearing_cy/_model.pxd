@@ -137,7 +137,15 @@ ctypedef struct Params:
     int inside[MAXR]
     int side[MAXR]
 
+ctypedef struct EventRec:
+    # one defect crossing, the fields of solvers.events.EVENT_FIELDS in their order
+    double t
+    int ball, defect, race, kind
+    double f_in_before, f_in_after, f_out_before, f_out_after
+
 cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil
+cdef void root_event(double t, const double* y, int r, int sign, bint flipped, Params* p,
+                     EventRec* e) noexcept nogil
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil
 cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noexcept nogil
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil

@@ -543,6 +543,50 @@ cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil:
             p.side[i * p.nd + k] = geometric_side(t, i, k, p)
 
 
+cdef void root_event(double t, const double* y, int r, int sign, bint flipped, Params* p,
+                     EventRec* e) noexcept nogil:
+    """Root r of :func:`bearing_roots` crossed at t (state y), rising (sign > 0) or falling:
+    flip its mode and record the event in e, with the ball's contact forces just before and
+    just after the flip. The one place that decodes a root, for every integrator.
+
+    r < nb nd is a window root: ``inside`` flips (sign > 0: an entry, whose side is the edge
+    entered); r >= nb nd a centre root of the ball path: ``side`` flips (kind 0). The modes in
+    p are those before the crossing, or with ``flipped`` those after it (RK4 takes them from
+    the geometry at the step's end): they are stepped back for the forces before, and this
+    root's side is left as it was."""
+    cdef int nw = p.nb * p.nd
+    cdef bint centre = r >= nw
+    cdef int rr = r - nw if centre else r
+    cdef int i = rr // p.nd, k = rr % p.nd, side0 = p.side[rr]
+    cdef int kind = 0 if centre else (1 if sign > 0 else -1)
+    cdef double f_in[MAXB]
+    cdef double f_out[MAXB]
+    e.t = t
+    e.ball = i
+    e.defect = p.d_src[k]
+    e.race = p.d_race[k]
+    e.kind = kind
+    if flipped:
+        if centre:
+            p.side[rr] = -side0
+        else:
+            p.inside[rr] = 0 if kind > 0 else 1
+    bearing_forces(t, y, f_in, f_out, p)
+    e.f_in_before = f_in[i]
+    e.f_out_before = f_out[i]
+    if centre:
+        p.side[rr] = -p.side[rr]
+    else:
+        p.inside[rr] = 1 if kind > 0 else 0
+        if kind > 0:
+            p.side[rr] = geometric_side(t, i, k, p)
+    bearing_forces(t, y, f_in, f_out, p)
+    e.f_in_after = f_in[i]
+    e.f_out_after = f_out[i]
+    if flipped:
+        p.side[rr] = side0
+
+
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil:
     # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
     # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
@@ -1562,6 +1606,19 @@ cdef class Kernel:
         inside = np.array([q.inside[i] for i in range(q.nb * q.nd)], dtype=np.int32)
         side = np.array([q.side[i] for i in range(q.nb * q.nd)], dtype=np.int32)
         return inside.reshape(q.nb, q.nd), side.reshape(q.nb, q.nd)
+
+    def root_event(self, double t, y, int r, int sign):
+        """Root r crossed at t (state y) rising (sign > 0) or falling: flip this kernel's mode
+        of r as the compiled integrators do (:func:`root_event`) and return the event's row
+        ``(t, ball, defect, race, kind, f_in_before, f_in_after, f_out_before, f_out_after)``
+        (solvers.events.EVENT_FIELDS)."""
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] a = self._state(y)
+        cdef EventRec e
+        if not 0 <= r < self.p.nroots:
+            raise ValueError(f"r = {r}: accepted range [0, {self.p.nroots - 1}]")
+        root_event(t, &a[0], r, sign, False, &self.p, &e)
+        return (e.t, e.ball, e.defect, e.race, e.kind, e.f_in_before, e.f_in_after,
+                e.f_out_before, e.f_out_after)
 
     def rhs(self, double t, y):
         """dy/dt at (t, y) with the current modes."""

@@ -27,13 +27,16 @@ non-finite pivot makes setup return SUNLS_LUFACT_FAIL (recoverable: CVODE retrie
 step, like the dense LU).
 """
 import numpy as np
+cimport numpy as cnp
 
 from libc.stdlib cimport malloc, free
 from libc.string cimport memcpy
 from libc.math cimport isfinite, fabs, fmax
 
 from solvers.c_sundials cimport *
-from solvers._common cimport all_finite
+from solvers._common cimport all_finite, copy_doubles
+
+cnp.import_array()
 
 
 ctypedef struct ArrowLS:
@@ -503,15 +506,6 @@ cdef dict arrow_stats(SUNLinearSolver S):
             "shadow_rel_diff_z": L.sh_err_z}
 
 
-cdef object _copy_doubles(const double* x, Py_ssize_t m):
-    out = np.empty(m, dtype=np.float64)
-    cdef double[::1] o = out
-    cdef Py_ssize_t i
-    for i in range(m):
-        o[i] = x[i]
-    return out
-
-
 def _arrowhead_solve(M, r, bint check=True, nb=None):
     """Test hook: solve M z = r with the arrowhead solver's own setup and solve.
 
@@ -572,7 +566,7 @@ def _arrowhead_solve(M, r, bint check=True, nb=None):
         if fs == 0:
             fv = S.ops.solve(S, A, x, b, 0.0)
             if fv == 0:
-                z = _copy_doubles(NV_DATA_S(x), n)
+                z = copy_doubles(NV_DATA_S(x), n)
         stats = arrow_stats(S)
     finally:
         if S != NULL:

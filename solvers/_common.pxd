@@ -1,10 +1,12 @@
 # cython: language_level=3
-"""Helpers shared by the compiled integrators (tier 2): the wall clock, finite checks and
-Ctrl-C polling from inside nogil loops. Everything is inline: each integrator module gets its
-own copy (and its own thread-local polling state)."""
+"""Helpers shared by the compiled integrators (tier 2): the wall clock, finite checks, a C
+array's copy as a NumPy array and Ctrl-C polling from inside nogil loops. Everything is inline:
+each integrator module gets its own copy (and its own thread-local polling state)."""
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 from libc.math cimport isfinite
+from libc.string cimport memcpy
 from cpython.ref cimport PyObject
+cimport numpy as cnp
 
 
 cdef inline double now() noexcept nogil:
@@ -20,6 +22,15 @@ cdef inline bint all_finite(const double* x, Py_ssize_t m) noexcept nogil:
         if not isfinite(x[i]):
             return False
     return True
+
+
+cdef inline object copy_doubles(const double* x, Py_ssize_t m):
+    """A new float64 array (m,) holding x[0 .. m-1] (the module must call cnp.import_array)."""
+    cdef cnp.npy_intp dim = m
+    out = cnp.PyArray_SimpleNew(1, &dim, cnp.NPY_FLOAT64)
+    if m > 0:
+        memcpy(cnp.PyArray_DATA(out), x, m * sizeof(double))
+    return out
 
 
 # Ctrl-C inside one long C loop (a CVode call): poll_signals() looks at the clock every

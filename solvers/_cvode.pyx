@@ -20,21 +20,22 @@ integration are reported through ``status`` (the SUNDIALS return flag) and ``mes
 import math
 
 import numpy as np
+cimport numpy as cnp
 
 from libc.stdlib cimport malloc, realloc, free
 from libc.string cimport memcpy, strncpy, strlen
 from libc.math cimport isfinite, fabs, fmax
-from cpython.exc cimport PyErr_CheckSignals
 
-from bearing_cy._model cimport (Params, Kernel, bearing_rhs, bearing_jac, bearing_roots,
-                                bearing_forces, set_modes_from_geometry, geometric_side, MAXB,
-                                MAXD)
+from bearing_cy._model cimport (Params, Kernel, EventRec, bearing_rhs, bearing_jac,
+                                bearing_roots, set_modes_from_geometry, root_event, MAXB, MAXD)
 from solvers.c_sundials cimport *
-from solvers._common cimport now as _now, all_finite as _all_finite, poll_signals, \
+from solvers._common cimport all_finite as _all_finite, copy_doubles, poll_signals, \
     raise_pending, signal_pending
 from solvers._arrowhead cimport (arrow_new, arrow_stats, arrow_shadow_on, arrow_shadow_off,
                                  arrow_set_check)
 from solvers._arrowhead import _arrowhead_solve  # noqa: F401  (test hook, kept here too)
+
+cnp.import_array()
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,15 +143,6 @@ cdef enum:
 # --------------------------------------------------------------------------------------------
 # nogil trampolines (user_data is a Params*; the integrator owns the struct)
 
-cdef object _copy_doubles(const double* x, Py_ssize_t m):
-    out = np.empty(m, dtype=np.float64)
-    cdef double[::1] o = out
-    cdef Py_ssize_t i
-    for i in range(m):
-        o[i] = x[i]
-    return out
-
-
 cdef str _cstr(const char* s):
     return s[:strlen(s)].decode("utf-8", "replace")
 
@@ -203,26 +195,18 @@ cdef void _err_tramp(int error_code, const char* module, const char* function, c
 
 # --------------------------------------------------------------------------------------------
 
-ctypedef struct EventRec:
-    double t
-    int ball, defect, race, kind
-    double f_in_before, f_in_after, f_out_before, f_out_after
-
 cdef enum:
-    CHECK_EVERY = 200              # outputs between Ctrl-C checks
-
-cdef double CHECK_WALL = 0.01      # s of wall time between Ctrl-C checks (checked per CVode return)
+    CHECK_EVERY = 200              # outputs per nogil stretch of advance
 
 _METHODS = ("bdf", "adams")
 _JACOBIANS = ("analytic", "dq")
 _LINEAR_SOLVERS = ("arrowhead", "dense")
 _NONLINEAR_SOLVERS = ("newton", "fixedpoint")
-_EVENT_FIELDS = ("t", "ball", "defect", "race", "kind",
-                 "f_in_before", "f_in_after", "f_out_before", "f_out_after")
 
 
 from bearing_cy.plumbing.validate import check_choice, check_int, check_real
 from solvers.options import check_atol
+from solvers.events import EVENT_FIELDS
 
 
 # the shared option checks (bearing_cy.plumbing.validate, solvers.options) in this class's call shapes:
@@ -322,10 +306,10 @@ cdef class CvodeIntegrator:
       about 100 ulp of t. At a crossing the driver records the event, flips the flag and calls
       ``CVodeReInit`` (the multistep history is invalid across the jump); ``stats()`` keeps
       running totals across these restarts.
-    - Ctrl-C is checked, with the GIL, after every 200 outputs and whenever 0.01 s of wall time
-      has passed, at the next return of ``CVode`` (an output time or a crossing), and inside a
-      long ``CVode`` call by the right-hand side (every 32 calls, at most every 0.01 s), which
-      then stops CVODE; the run restarts cleanly from CVODE's last step (``t``).
+    - Ctrl-C is polled (``solvers._common.poll_signals``: every 32 calls, at most every
+      0.01 s of wall time) at every return of ``CVode`` (an output time or a crossing) and
+      inside a long ``CVode`` call by the right-hand side, which then stops CVODE; the run
+      restarts cleanly from CVODE's last step (``t``).
     - After a failure ``advance`` may be called again (from ``t``); ``status`` and ``message``
       always describe the last call.
     - The right-hand side trampoline returns -1 (unrecoverable) when the state holds NaN/inf and
@@ -775,7 +759,7 @@ cdef class CvodeIntegrator:
         """Copy of the current state (at ``t``), or None after ``_free``."""
         if self._yv == NULL:
             return None
-        return _copy_doubles(NV_DATA_S(self._yv), self._n)
+        return copy_doubles(NV_DATA_S(self._yv), self._n)
 
     @property
     def modes(self):
@@ -810,9 +794,8 @@ cdef class CvodeIntegrator:
             vfia[j] = self.ev[j].f_in_after
             vfob[j] = self.ev[j].f_out_before
             vfoa[j] = self.ev[j].f_out_after
-        return {"t": t, "ball": ball, "defect": defect, "race": race, "kind": kind,
-                "f_in_before": fib, "f_in_after": fia, "f_out_before": fob,
-                "f_out_after": foa}
+        # the columns in the order of EventRec, which is that of EVENT_FIELDS
+        return dict(zip(EVENT_FIELDS, (t, ball, defect, race, kind, fib, fia, fob, foa)))
 
     @property
     def events(self):
@@ -830,21 +813,8 @@ cdef class CvodeIntegrator:
     # ---- integration ------------------------------------------------------------------------
 
     cdef int _push_event(self, double t, int r) noexcept nogil:
-        """Flip mode r at time t (state in self._yv) and record the event. 0, or -1 on no memory.
-
-        r < nb nd: a window root (entry or exit: ``inside`` flips; at an entry the side is the
-        edge entered). r >= nb nd: a centre root of the ball path (``side`` flips, kind 0)."""
-        cdef int nd = self.p.nd
-        cdef int nw = self.p.nb * nd
-        cdef int centre = r >= nw
-        cdef int rr = r - nw if centre else r
-        cdef int i = rr // nd
-        cdef int k = rr % nd
-        cdef int kind = 0 if centre else (1 if self.rootsfound[r] > 0 else -1)
-        cdef double f_in[MAXB]
-        cdef double f_out[MAXB]
-        cdef double* yd = NV_DATA_S(self._yv)
-        cdef EventRec* e
+        """Flip mode r at time t (state in self._yv) and record the event (the kernel's
+        :func:`root_event`). 0, or -1 on no memory."""
         cdef EventRec* grown
         cdef Py_ssize_t cap
         if self.n_ev == self.cap_ev:
@@ -854,30 +824,14 @@ cdef class CvodeIntegrator:
                 return -1
             self.ev = grown
             self.cap_ev = cap
-        e = &self.ev[self.n_ev]
-        e.t = t
-        e.ball = i
-        e.defect = self.p.d_src[k]
-        e.race = self.p.d_race[k]
-        e.kind = kind
-        bearing_forces(t, yd, f_in, f_out, &self.p)
-        e.f_in_before = f_in[i]
-        e.f_out_before = f_out[i]
-        if centre:
-            self.p.side[rr] = -self.p.side[rr]
-        else:
-            self.p.inside[rr] = 1 if kind > 0 else 0
-            if kind > 0:
-                self.p.side[rr] = geometric_side(t, i, k, &self.p)
-        bearing_forces(t, yd, f_in, f_out, &self.p)
-        e.f_in_after = f_in[i]
-        e.f_out_after = f_out[i]
+        root_event(t, NV_DATA_S(self._yv), r, self.rootsfound[r], False, &self.p,
+                   &self.ev[self.n_ev])
         self.n_ev += 1
         return 0
 
     cdef int _run(self, const double* tout, Py_ssize_t m, Py_ssize_t* kp, double* out,
                   double* tfail) noexcept nogil:
-        """Integrate from output kp[0] on; return after CHECK_EVERY outputs or CHECK_WALL s.
+        """Integrate from output kp[0] on; return after CHECK_EVERY outputs or on Ctrl-C.
 
         Returns 0 (kp[0] advanced) or a negative CVODE flag (kp[0] = rows done, *tfail = the
         time CVODE reached).
@@ -885,7 +839,6 @@ cdef class CvodeIntegrator:
         cdef Py_ssize_t k = kp[0]
         cdef Py_ssize_t k_stop = k + CHECK_EVERY
         cdef Py_ssize_t n = self._n
-        cdef double start = _now()
         cdef double t = self._t
         cdef double tk
         cdef int flag, r
@@ -939,8 +892,8 @@ cdef class CvodeIntegrator:
                     self.n_reinit += 1
                     return 0
                 return flag
-            if _now() - start > CHECK_WALL:
-                break
+            if poll_signals():
+                break              # Ctrl-C: advance raises it
         kp[0] = k
         return 0
 
@@ -1007,7 +960,6 @@ cdef class CvodeIntegrator:
                     break
                 try:
                     raise_pending()
-                    PyErr_CheckSignals()
                 except BaseException:
                     self.partial = (tt[:k].copy(), out[:k].copy())
                     raise

@@ -10,20 +10,14 @@ import time
 
 import numpy as np
 cimport numpy as cnp
-from cpython.exc cimport PyErr_CheckSignals
 from libc.string cimport memcpy
 
 from bearing_cy.c_math cimport fabs, isfinite
-from bearing_cy._model cimport (Kernel, Params, MAXB, MAXG, MAXN, bearing_rhs, bearing_roots,
-                                bearing_forces, set_modes_from_geometry)
-from solvers._common cimport now as _now
+from bearing_cy._model cimport (Kernel, Params, EventRec, MAXG, MAXN, bearing_rhs,
+                                bearing_roots, root_event, set_modes_from_geometry)
+from solvers._common cimport poll_signals, raise_pending
 
 cnp.import_array()
-
-
-cdef enum:
-    SIG_STEPS = 256                # steps between two looks at the clock
-cdef double SIG_WALL = 0.01        # s of wall time between two Ctrl-C checks
 
 
 cdef inline void hermite(double th, double h, const double* y0, const double* f0,
@@ -182,15 +176,10 @@ cdef class Rk4Integrator:
         cdef double k4[MAXN]
         cdef double tmp[MAXN]
         cdef double g1[MAXG]
-        cdef double fi[MAXB]
-        cdef double fo[MAXB]
-        cdef double fi2[MAXB]
-        cdef double fo2[MAXB]
-        cdef long long chk = 0
-        cdef double wall = _now()
+        cdef EventRec e
         cdef Params* p = &self.p
         cdef list newev = []
-        cdef int ball, dfc, kind, cross, nw = p.nb * p.nd, rr
+        cdef int cross
         while j < m:
             with nogil:
                 while j < m:
@@ -244,35 +233,19 @@ cdef class Rk4Integrator:
                             if _crossed(self.g[r], g1[r]):
                                 te = refine_root(p, r, tn, t1, self.g[r], g1[r])
                                 hermite((te - tn) / h, h, y0, f0, self.y, self.f, tmp, n)
-                                # modes are those of t1 here (geometry): forces just before the
-                                # flip, then just after it
-                                rr = r - nw if r >= nw else r
-                                ball = rr // p.nd
-                                dfc = rr % p.nd
-                                if r >= nw:
-                                    kind = 0
-                                    p.side[rr] = -p.side[rr]
-                                    bearing_forces(te, tmp, fi, fo, p)
-                                    p.side[rr] = -p.side[rr]
-                                else:
-                                    kind = 1 if self.g[r] < 0 else -1
-                                    p.inside[rr] = 0 if kind > 0 else 1
-                                    bearing_forces(te, tmp, fi, fo, p)
-                                    p.inside[rr] = 1 if kind > 0 else 0
-                                bearing_forces(te, tmp, fi2, fo2, p)
+                                # the modes are the geometry's at t1: flipped already
+                                root_event(te, tmp, r, 1 if self.g[r] < 0 else -1, True, p, &e)
                                 with gil:
-                                    newev.append((te, ball, p.d_src[dfc], p.d_race[dfc], kind, fi[ball],
-                                                  fi2[ball], fo[ball], fo2[ball]))
+                                    newev.append((e.t, e.ball, e.defect, e.race, e.kind,
+                                                  e.f_in_before, e.f_in_after, e.f_out_before,
+                                                  e.f_out_after))
                             self.g[r] = g1[r]
                         set_modes_from_geometry(t1, p)
                     elif nr:
                         for r in range(nr):
                             self.g[r] = g1[r]
-                    chk += 1
-                    if chk >= SIG_STEPS:
-                        chk = 0
-                        if _now() - wall >= SIG_WALL:
-                            break          # take the GIL: events, Ctrl-C
+                    if poll_signals():
+                        break              # Ctrl-C: raised below, with the GIL
 
             if newev:
                 self._events.extend(newev)
@@ -284,6 +257,5 @@ cdef class Rk4Integrator:
                                 f"(the paper's film law: stable below 5e-7 s, accurate at "
                                 f"2.5e-7 s; dry and the film element: 1e-6 s)")
                 return Y[:j].copy()
-            wall = _now()
-            PyErr_CheckSignals()
+            raise_pending()
         return Y

@@ -104,9 +104,6 @@ class _EventIntegrator:
         self._nd = kernel.nd
         self._nw = kernel.nb * kernel.nd          # window roots; then the centre roots
         self._nr = kernel.nroots
-        races = [d["race"] for d in kernel.info.get("defects", ())]
-        self._race = [0 if r == "inner" else 1 for r in races]
-        self._src = [int(s) for s in kernel.defect_source]   # the scenario's defect of each
         self._rows = []
         self._status = 0
         self._message = self._ok_message
@@ -328,17 +325,6 @@ class _EventIntegrator:
             bad += [self._nw + int(r) for r in np.flatnonzero((gi > 0) & (ki > 0) & (gs != ks))]
         return [int(r) for r in bad]
 
-    def _flip(self, r, s):
-        """Flip mode r as its root crosses to sign s (window: enter / leave; centre: side)."""
-        if r < self._nw:
-            modes = self._k.modes.reshape(-1)
-            modes[r] = 1 if s > 0 else 0
-            self._k.modes = modes
-        else:
-            sides = self._k.sides.reshape(-1)
-            sides[r - self._nw] = -sides[r - self._nw]
-            self._k.sides = sides
-
     def _handle_event(self, t_ev, y_ev, roots, directions):
         """Refine, flip the modes, log, and set the restart point. False on inconsistency."""
         modes = self._k.modes.reshape(-1)
@@ -383,19 +369,8 @@ class _EventIntegrator:
         else:
             y_new = y_new.copy()
         for r, (te, s) in sorted(batch.items(), key=lambda kv: (kv[1][0], kv[0])):
-            rr = r if r < self._nw else r - self._nw
-            ball, dfc = divmod(rr, self._nd)
-            fi0, fo0 = self._k.forces(te, y_new)
-            self._flip(r, s)
-            if r < self._nw and s > 0:
-                # entering: the ball path uses the edge it entered over
-                sides = self._k.sides.reshape(-1)
-                sides[r] = self._k.geometry_modes(t_new)[1].reshape(-1)[r]
-                self._k.sides = sides
-            fi1, fo1 = self._k.forces(te, y_new)
-            kind = 0 if r >= self._nw else s
-            self._rows.append((te, ball, self._src[dfc], self._race[dfc], kind, fi0[ball], fi1[ball],
-                               fo0[ball], fo1[ball]))
+            # the compiled integrators' own flip and record (bearing_cy._model.root_event)
+            self._rows.append(self._k.root_event(te, y_new, r, s))
         # the geometry must now agree with every mode
         if len(self._disagreeing(t_new)):
             self._fail_event(-1, t_new, "modes disagree with the geometry after the flip")
