@@ -94,6 +94,79 @@ cdef inline double _dry_root(const Params* p, double Dh, double af, double al, d
     return t
 
 
+ctypedef struct QSide:
+    # one contact of a ball in the split: elastic force S (N), Hertz compression x (m), Hertz
+    # tangent KH (N/m), film compression z (m) and its slopes zp = dz/dP (m/N), zpp (0 dry)
+    double S, x, KH, z, zp, zpp
+
+
+cdef inline bint _qs_closed(const Params* p, double Delta, double af, int light, bint rest,
+                            double* cb, double* xh0, QSide* h) noexcept nogil:
+    """Whether both contacts of the split carry load: Delta above the heavier contact's
+    compression under |f| alone. With films (when Delta may close the gap, or ``rest``)
+    that contact's film under |f| goes into h, cb = |f|^(1/3) and xh0 its Hertz part."""
+    cdef int heavy = 1 - light
+    cdef double ah = p.qa[heavy]
+    if p.coupling == SERIES:
+        if Delta > p.film[0].zmin + p.film[1].zmin or rest:
+            if af > 0.0:
+                cb[0] = cbrt(af)
+                xh0[0] = ah * cb[0] * cb[0]
+            h.z = film_compression(&p.film[heavy], af, &h.zp, &h.zpp)
+            return Delta > xh0[0] + h.z + p.film[light].zmin
+        return False
+    # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
+    return Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
+
+
+cdef inline double _film_split_root(const Params* p, double Delta, double af, int light,
+                                    double zh0, double* cb, QSide* l, QSide* h) noexcept nogil:
+    """The lighter contact's t = S_l^(1/3) of a closed split with films (their z and slopes
+    into l and h; zh0 = z_h(|f|)).
+
+    Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
+    increasing (h' = 1 + k_H (z_l' + z_h') >= 1), safeguarded in the bracket [the lighter
+    contact's onset, Delta - z_l(0) - z_h(|f|)] (z rises with the load, so h >= 0 at the upper
+    end), from its upper end. A loaded ball needs three or four steps (h' ~ 1.02: the films are
+    stiff against the Hertz contacts)."""
+    cdef int heavy = 1 - light, it
+    cdef double al = p.qa[light], ah = p.qa[heavy], t, lo, hi, G, Gp, Dh, Dhn, dt
+    hi = Delta - p.film[light].zmin - zh0
+    Dh = hi
+    lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
+    t = _dry_root(p, Dh, af, al, ah, 0.0, cb)
+    for it in range(100):
+        l.S = t * t * t
+        h.S = l.S + af
+        l.z = film_compression(&p.film[light], l.S, &l.zp, &l.zpp)
+        h.z = film_compression(&p.film[heavy], h.S, &h.zp, &h.zpp)
+        G = Dh + l.z + h.z - Delta
+        if G > 0.0:
+            hi = Dh
+        else:
+            lo = Dh
+        l.KH = 1.5 * t * p.qa_inv[light]
+        h.KH = 1.5 * cb[0] * p.qa_inv[heavy]
+        Gp = 1.0 + (l.zp + h.zp) * l.KH * h.KH / (l.KH + h.KH)
+        Dhn = Dh - G / Gp
+        if not (Dhn > lo and Dhn < hi):
+            Dhn = 0.5 * (lo + hi)
+        dt = Dhn - Dh
+        if fabs(dt) <= 1e-15 * hi or G == 0.0:
+            break
+        t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), cb)
+        Dh = Dhn
+    return t
+
+
+cdef inline void _qs_store(QSplit* s, int light, const QSide* l, const QSide* h) noexcept nogil:
+    # the lighter and the heavier contact into the inner and outer slots
+    cdef const QSide* a = l if light == INNER else h
+    cdef const QSide* o = h if light == INNER else l
+    s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = a.S, o.S, a.x, o.x, a.KH, o.KH
+    s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = a.z, o.z, a.zp, o.zp, a.zpp, o.zpp
+
+
 cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
                           bint rest) noexcept nogil:
     """Split the approach Delta (m) of one ball between its contacts, with the ball's own
@@ -104,93 +177,46 @@ cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
     is below the heavier contact's compression under |f| alone, the lighter contact is open:
     the ball rests on the other race and passes |f| to it (its compression there is computed
     only when ``rest`` asks: the forces do not need it). Dry, t comes from :func:`_dry_root`;
-    with films, a safeguarded Newton iteration on the Hertz approach (the films' z < 0 take
-    clearance: the Hertz approach is above Delta, below Delta - z_l(0) - z_h(|f|))."""
-    cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light, it
+    with films, from :func:`_film_split_root` (the films' z < 0 take clearance: the Hertz
+    approach is above Delta, below Delta - z_l(0) - z_h(|f|))."""
+    cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light
     cdef double af = fabs(f), al = p.qa[light], ah = p.qa[heavy]
     cdef bint film = p.coupling == SERIES
-    cdef double cb = 0.0, xh0 = 0.0, zh0 = 0.0, zph0 = 0.0, zpph0 = 0.0, t, lo, hi, tn
-    cdef double Sl, Sh, xl, xh, KHl, KHh, zl = 0.0, zh = 0.0, zpl = 0.0, zph = 0.0
-    cdef double zppl = 0.0, zpph = 0.0, G, Gp, e, Dh, Dhn, dt
+    cdef double cb = 0.0, xh0 = 0.0, t
     cdef bint closed
-    if film:
-        closed = False
-        if Delta > p.film[0].zmin + p.film[1].zmin or rest:
-            if af > 0.0:
-                cb = cbrt(af)
-                xh0 = ah * cb * cb
-            zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
-            closed = Delta > xh0 + zh0 + p.film[light].zmin
-    else:
-        # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
-        closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
-    if not closed:
+    cdef QSide l, h
+    l.z = l.zp = l.zpp = 0.0
+    h.z = h.zp = h.zpp = 0.0
+    if not _qs_closed(p, Delta, af, light, rest, &cb, &xh0, &h):
         if af > 0.0 and rest and not film:
             cb = cbrt(af)
             xh0 = ah * cb * cb
-        Sl = 0.0
-        Sh = af
-        xl = 0.0
-        xh = xh0
-        KHl = 0.0
-        KHh = 1.5 * cb * p.qa_inv[heavy] if af > 0.0 else 0.0
-        zh = zh0
-        zph = zph0
-        zpph = zpph0
+        l.S = 0.0
+        h.S = af
+        l.x = 0.0
+        h.x = xh0
+        l.KH = 0.0
+        h.KH = 1.5 * cb * p.qa_inv[heavy] if af > 0.0 else 0.0
         if film:
-            zl = film_compression(&p.film[light], 0.0, &zpl, &zppl)
+            l.z = film_compression(&p.film[light], 0.0, &l.zp, &l.zpp)
         s.kch = 0.0
         s.closed = 0
     else:
         if film:
-            # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
-            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), safeguarded in the bracket [the
-            # lighter contact's onset, Delta - z_l(0) - z_h(|f|)] (z rises with the load, so h
-            # >= 0 at the upper end), from its upper end. A loaded ball needs three or four
-            # steps (h' ~ 1.02: the films are stiff against the Hertz contacts)
-            hi = Delta - p.film[light].zmin - zh0
-            Dh = hi
-            lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
-            t = _dry_root(p, Dh, af, al, ah, 0.0, &cb)
-            for it in range(100):
-                Sl = t * t * t
-                Sh = Sl + af
-                zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
-                zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
-                G = Dh + zl + zh - Delta
-                if G > 0.0:
-                    hi = Dh
-                else:
-                    lo = Dh
-                KHl = 1.5 * t * p.qa_inv[light]
-                KHh = 1.5 * cb * p.qa_inv[heavy]
-                Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
-                Dhn = Dh - G / Gp
-                if not (Dhn > lo and Dhn < hi):
-                    Dhn = 0.5 * (lo + hi)
-                dt = Dhn - Dh
-                if fabs(dt) <= 1e-15 * hi or G == 0.0:
-                    break
-                t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
-                Dh = Dhn
+            t = _film_split_root(p, Delta, af, light, h.z, &cb, &l, &h)
         else:
             t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
-        Sl = t * t * t
-        Sh = Sl + af
-        xl = al * t * t
-        xh = ah * cb * cb
-        KHl = 1.5 * t * p.qa_inv[light]
-        KHh = 1.5 * cb * p.qa_inv[heavy]
+        l.S = t * t * t
+        h.S = l.S + af
+        l.x = al * t * t
+        h.x = ah * cb * cb
+        l.KH = 1.5 * t * p.qa_inv[light]
+        h.KH = 1.5 * cb * p.qa_inv[heavy]
         # (t = 0 only at the onset itself, to rounding: the lighter contact carries nothing)
         closed = t > 0.0
         s.closed = closed
-        s.kch = 1.0 / (1.0 / KHl + 1.0 / KHh + zpl + zph) if closed else 0.0
-    if light == INNER:
-        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sl, Sh, xl, xh, KHl, KHh
-        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zl, zh, zpl, zph, zppl, zpph
-    else:
-        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sh, Sl, xh, xl, KHh, KHl
-        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zh, zl, zph, zpl, zpph, zppl
+        s.kch = 1.0 / (1.0 / l.KH + 1.0 / h.KH + l.zp + h.zp) if closed else 0.0
+    _qs_store(s, light, &l, &h)
 
 
 ctypedef struct QBall:
@@ -262,6 +288,49 @@ cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, b
         b.aD = k + Ddot * dD
 
 
+cdef inline void _qs_place(const Params* p, int i, const QBall* b, double f, double A,
+                           double B, double dA, double dB, double Ddot,
+                           double* yf) noexcept nogil:
+    # ball i in the full layout yf: on both races; on the one its own force presses it to; or,
+    # with no force either way, in its gap at the share r; its rate moves with the shares. The
+    # inner contact opens at q = A, the outer at q = B (rates dA, dB)
+    cdef int nb = p.nb, m = 2 + nb
+    cdef double r = b.r, ddi
+    if b.s.closed:
+        ddi = Ddot * b.s.kch * (1.0 / b.s.KHi + b.s.zpi)
+        yf[2 + i] = A - b.s.xi - b.s.zi
+        yf[m + 2 + i] = dA - ddi
+    elif f > 0.0:
+        yf[2 + i] = B + b.s.xo + b.s.zo
+        yf[m + 2 + i] = dB
+    elif f < 0.0:
+        yf[2 + i] = A - b.s.xi - b.s.zi
+        yf[m + 2 + i] = dA
+    else:
+        yf[2 + i] = (1.0 - r) * A + r * B
+        yf[m + 2 + i] = (1.0 - r) * dA + r * dB
+    if p.coupling == SERIES:
+        yf[2 * m + i] = b.s.Sin
+        yf[2 * m + nb + i] = b.s.Sout
+
+
+cdef inline void _qs_accel(double t, const double* y, const Params* p, double sum_s,
+                           double sum_h, double mss, double msh, double mhh, double* a_s,
+                           double* a_h) noexcept nogil:
+    # the shaft's and housing's accelerations: M a = b with the balls' masses in M (their
+    # shares mss, msh, mhh) and the contact forces' sums along X in b
+    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3], bs, bh, a11, a12, a22, det
+    bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
+          + p.unb_force * cos(p.omega_s * t + p.unb_phase))
+    bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
+    a11 = p.Ms + mss
+    a12 = msh
+    a22 = p.Mh + mhh
+    det = a11 * a22 - a12 * a12
+    a_s[0] = (a22 * bs - a12 * bh) / det
+    a_h[0] = (a11 * bh - a12 * bs) / det
+
+
 cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, double* f_out,
                            double* yf, const Params* p) noexcept nogil:
     """The reduced model's right-hand side (dy), forces (f_in, f_out) and full-layout state
@@ -276,10 +345,8 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
     cdef BallFrame fr
     cdef double c, Cr
     cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
-    cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0
-    cdef double bs, bh, a11, a12, a22, det, a_s, a_h, qdd
-    cdef bint film = p.coupling == SERIES
+    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, r, w
+    cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0, a_s, a_h, qdd
     cdef double cc[MAXB]
     cdef double rr[MAXB]
     cdef QBall b
@@ -308,24 +375,7 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
             f_in[i] = b.Fi
             f_out[i] = b.Fo
         if yf != NULL:
-            # where the ball is: on both races; on the one its own force presses it to; or, with
-            # no force either way, in its gap at the share r; its rate moves with the shares
-            if b.s.closed:
-                ddi = Ddot * b.s.kch * (1.0 / b.s.KHi + b.s.zpi)
-                yf[2 + i] = A - b.s.xi - b.s.zi
-                yf[m + 2 + i] = dA - ddi
-            elif f > 0.0:
-                yf[2 + i] = B + b.s.xo + b.s.zo
-                yf[m + 2 + i] = dB
-            elif f < 0.0:
-                yf[2 + i] = A - b.s.xi - b.s.zi
-                yf[m + 2 + i] = dA
-            else:
-                yf[2 + i] = (1.0 - r) * A + r * B
-                yf[m + 2 + i] = (1.0 - r) * dA + r * dB
-            if film:
-                yf[2 * m + i] = b.s.Sin
-                yf[2 * m + nb + i] = b.s.Sout
+            _qs_place(p, i, &b, f, A, B, dA, dB, Ddot, yf)
         sum_s += b.Fi * c
         sum_h += b.Fo * c
         frame_next(p, &fr)
@@ -336,15 +386,7 @@ cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, 
         yf[m + 1] = Vh
     if dy == NULL and f_in == NULL:
         return
-    bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
-          + p.unb_force * cos(p.omega_s * t + p.unb_phase))
-    bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
-    a11 = p.Ms + mss
-    a12 = msh
-    a22 = p.Mh + mhh
-    det = a11 * a22 - a12 * a12
-    a_s = (a22 * bs - a12 * bh) / det
-    a_h = (a11 * bh - a12 * bs) / det
+    _qs_accel(t, y, p, sum_s, sum_h, mss, msh, mhh, &a_s, &a_h)
     if dy != NULL:
         dy[0] = Vs
         dy[1] = Vh

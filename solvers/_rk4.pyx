@@ -147,6 +147,69 @@ cdef class Rk4Integrator:
                 "root_evals": int(self.nstep), "events": len(self._events),
                 "err_test_fails": 0, "newton_fails": 0}
 
+    cdef int _step(self, double tn, double t1, const double* y0, const double* f0, double* g1,
+                   int* bad) noexcept nogil:
+        """One classical RK4 step from (tn, y0, f0) to t1 into self.y, self.f; the roots at t1
+        into g1. Returns 1 when a root changes sign over the step; *bad = 1 on a non-finite
+        state. The modes come from the geometry at each stage time; the roots are kinematic:
+        if none changes sign, the modes are those of t_n throughout and need no recomputation."""
+        cdef int n = self.n, nr = self.nroots, i, r, cross = 0
+        cdef double h = self.dt
+        cdef double k2[MAXN]
+        cdef double k3[MAXN]
+        cdef double k4[MAXN]
+        cdef double tmp[MAXN]
+        cdef Params* p = &self.p
+        if nr:
+            bearing_roots(t1, NULL, g1, p)
+            for r in range(nr):
+                if _crossed(self.g[r], g1[r]):
+                    cross = 1
+        for i in range(n):
+            tmp[i] = y0[i] + 0.5 * h * f0[i]
+        if cross:
+            set_modes_from_geometry(tn + 0.5 * h, p)
+        bearing_rhs(tn + 0.5 * h, tmp, k2, p)
+        for i in range(n):
+            tmp[i] = y0[i] + 0.5 * h * k2[i]
+        bearing_rhs(tn + 0.5 * h, tmp, k3, p)
+        for i in range(n):
+            tmp[i] = y0[i] + h * k3[i]
+        if cross:
+            set_modes_from_geometry(t1, p)
+        bearing_rhs(t1, tmp, k4, p)
+        for i in range(n):
+            self.y[i] = y0[i] + h / 6.0 * (f0[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+            if not isfinite(self.y[i]):
+                bad[0] = 1
+        self.nstep += 1
+        bearing_rhs(t1, self.y, self.f, p)
+        self.rhs_evals += 4
+        return cross
+
+    cdef void _step_events(self, double tn, double t1, const double* y0, const double* f0,
+                           const double* g1) noexcept nogil:
+        """The crossings of the step just taken: each root that changed sign, refined inside
+        the step, the state there from the step's Hermite interpolant, recorded by the
+        kernel's root_event; then the roots and the modes of t1."""
+        cdef int r
+        cdef double te, h = self.dt
+        cdef double tmp[MAXN]
+        cdef EventRec e
+        cdef Params* p = &self.p
+        for r in range(self.nroots):
+            if _crossed(self.g[r], g1[r]):
+                te = refine_root(p, r, tn, t1, self.g[r], g1[r])
+                hermite((te - tn) / h, h, y0, f0, self.y, self.f, tmp, self.n)
+                # the modes are the geometry's at t1: flipped already
+                root_event(te, tmp, r, 1 if self.g[r] < 0 else -1, True, p, &e)
+                with gil:
+                    self._events.append((e.t, e.ball, e.defect, e.race, e.kind,
+                                         e.f_in_before, e.f_in_after, e.f_out_before,
+                                         e.f_out_after))
+            self.g[r] = g1[r]
+        set_modes_from_geometry(t1, p)
+
     def advance(self, t_out):
         """Integrate through the increasing times ``t_out`` (s); return the states there.
 
@@ -167,19 +230,11 @@ cdef class Rk4Integrator:
             raise ValueError(f"t_out[0] = {tt[0]:g} s is before the current time {self.t:g} s")
         if self.status != 0:
             return Y[:0]
-        cdef int n = self.n, nr = self.nroots, i, j = 0, r, bad = 0
-        cdef double h = self.dt, tn, t1, te, th
+        cdef int n = self.n, nr = self.nroots, j = 0, r, bad = 0, cross
+        cdef double h = self.dt, tn, t1
         cdef double y0[MAXN]
         cdef double f0[MAXN]
-        cdef double k2[MAXN]
-        cdef double k3[MAXN]
-        cdef double k4[MAXN]
-        cdef double tmp[MAXN]
         cdef double g1[MAXG]
-        cdef EventRec e
-        cdef Params* p = &self.p
-        cdef list newev = []
-        cdef int cross
         while j < m:
             with nogil:
                 while j < m:
@@ -193,35 +248,7 @@ cdef class Rk4Integrator:
                     t1 = self.t0 + (self.nstep + 1) * h
                     memcpy(y0, self.y, n * sizeof(double))
                     memcpy(f0, self.f, n * sizeof(double))
-                    # classical RK4; modes from the geometry at each stage time. The roots are
-                    # kinematic: if none changes sign over the step, the modes are those of t_n
-                    # throughout and need no recomputation.
-                    cross = 0
-                    if nr:
-                        bearing_roots(t1, NULL, g1, p)
-                        for r in range(nr):
-                            if _crossed(self.g[r], g1[r]):
-                                cross = 1
-                    for i in range(n):
-                        tmp[i] = y0[i] + 0.5 * h * f0[i]
-                    if cross:
-                        set_modes_from_geometry(tn + 0.5 * h, p)
-                    bearing_rhs(tn + 0.5 * h, tmp, k2, p)
-                    for i in range(n):
-                        tmp[i] = y0[i] + 0.5 * h * k2[i]
-                    bearing_rhs(tn + 0.5 * h, tmp, k3, p)
-                    for i in range(n):
-                        tmp[i] = y0[i] + h * k3[i]
-                    if cross:
-                        set_modes_from_geometry(t1, p)
-                    bearing_rhs(t1, tmp, k4, p)
-                    for i in range(n):
-                        self.y[i] = y0[i] + h / 6.0 * (f0[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
-                        if not isfinite(self.y[i]):
-                            bad = 1
-                    self.nstep += 1
-                    bearing_rhs(t1, self.y, self.f, p)
-                    self.rhs_evals += 4
+                    cross = self._step(tn, t1, y0, f0, g1, &bad)
                     if bad:
                         break
                     # outputs inside this step
@@ -229,27 +256,12 @@ cdef class Rk4Integrator:
                         hermite((tt[j] - tn) / h, h, y0, f0, self.y, self.f, &Y[j, 0], n)
                         j += 1
                     if cross:
-                        for r in range(nr):
-                            if _crossed(self.g[r], g1[r]):
-                                te = refine_root(p, r, tn, t1, self.g[r], g1[r])
-                                hermite((te - tn) / h, h, y0, f0, self.y, self.f, tmp, n)
-                                # the modes are the geometry's at t1: flipped already
-                                root_event(te, tmp, r, 1 if self.g[r] < 0 else -1, True, p, &e)
-                                with gil:
-                                    newev.append((e.t, e.ball, e.defect, e.race, e.kind,
-                                                  e.f_in_before, e.f_in_after, e.f_out_before,
-                                                  e.f_out_after))
-                            self.g[r] = g1[r]
-                        set_modes_from_geometry(t1, p)
+                        self._step_events(tn, t1, y0, f0, g1)
                     elif nr:
                         for r in range(nr):
                             self.g[r] = g1[r]
                     if poll_signals():
                         break              # Ctrl-C: raised below, with the GIL
-
-            if newev:
-                self._events.extend(newev)
-                newev = []
             if bad:
                 self.status = -1
                 self.message = (f"RK4_NONFINITE: the state became NaN or inf near t = {self.t:.9g}"
