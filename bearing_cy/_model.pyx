@@ -1,6 +1,11 @@
 # cython: language_level=3, embedsignature=True
 """Compiled kernels of the bearing model (tier 2) and the thin :class:`Kernel` wrapper.
 
+The kernel families have their own files: the contact laws (inline functions) in
+``_contact.pxd``, the full ball model in ``_full.pxi`` and the reduced one in ``_reduced.pxi``,
+included here so that the contact laws and the kinematics inline into their per-ball loops (one C
+unit); this file keeps the kinematics, the defects, the root functions and the :class:`Kernel`.
+
 Equations of motion (MODEL.md §9, docs/model.md §5), SI units, state
 ``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}, (z_in_0..z_in_{nb-1},
 z_out_0..z_out_{nb-1})]``::
@@ -22,8 +27,7 @@ Contact laws (``F >= 0`` always, every force continuous at contact onset):
   ``F = F_H + D delta'`` with ``D = beta dF/d(delta)``, the quasi-static series tangent
   ``K_H' k / (K_H' + k)``. Film coefficients are taken at ``F + q_reg`` so that an unloaded
   film relaxes to ``z = 0`` with a bounded time constant.
-- ``legacy``: the first implementation, series springs ``delta = (S/K)^(2/3) + S/k_EHL`` and
-  ``c_EHL`` across the whole approach (kept only for comparison); ``paper``: eq. 17 as printed.
+- ``paper``: eq. 17 as printed, ``F = (K_H + k_EHL) delta^1.5 + c_EHL delta'``.
 
 ``psi`` is the defect's extra deflection: the rectangle (``step``) or the ball's path over the
 gap (``path``, MODEL.md D11), whose rate ``psi'`` enters ``delta'``.
@@ -34,351 +38,17 @@ All kernels are ``noexcept nogil`` and trust their inputs: validation happens on
 import numpy as np
 cimport numpy as cnp
 
-from bearing_cy.c_math cimport (sqrt, sin, cos, exp, log, log1p, expm1, pow, cbrt, fabs,
-                                frexp, nearbyint, isfinite, M_PI)
+from bearing_cy.c_math cimport (sqrt, sin, cos, log1p, expm1, cbrt, fabs, nearbyint, M_PI)
+from bearing_cy._contact cimport (film_k, film_compression, film_damping, contact_law,
+                                  damp_coef, film_contact, static_film)
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
 cnp.import_array()
-
-# exponents of the reconstructed film regressions (bearing_cy.lubrication)
-DEF W_H = -0.073
-DEF KL_W = 1.1678
-DEF KL_LE = -0.928
-DEF KL_LP = 0.3368
-DEF KC_W = 0.7239
-DEF KC_LP = 0.5396
-DEF KC_LE = 1.6221
-DEF CC_W = 1.1963
-DEF CC_LE = -0.8472
-DEF CC_LP = 0.3521
 
 # film tables: nodes per decade of the film force, and the range they cover (N)
 DEF TABLE_PPD = 32
 DEF TABLE_PLO = 1e-4          # x q_reg
 DEF TABLE_PHI = 1e6
-
-
-# ---------------------------------------------------------------------------------------------
-# film coefficients as functions of the contact load Q (N)
-cdef inline void film_k(const Film* f, double Q, double* k, double* dk) noexcept nogil:
-    cdef double lq, ll, lam_e, kl, lk, kc
-    if f.frozen:
-        k[0] = f.k_const
-        dk[0] = 0.0
-        return
-    if Q <= 1e-300:
-        k[0] = 0.0
-        dk[0] = 0.0
-        return
-    lq = log(Q)
-    ll = f.log_lam1 + W_H * lq           # ln lambda
-    lam_e = exp(KL_LE * ll)               # lambda^-0.928
-    kl = f.kl1 * exp(KL_W * lq - lam_e + KL_LP * ll)
-    lk = exp(KC_LE * ll)                  # lambda^1.6221
-    kc = f.kc1 * exp(KC_W * lq + KC_LP * ll - lk)
-    k[0] = kl + kc
-    # d ln lambda / d ln Q = W_H
-    dk[0] = (kl * (KL_W + W_H * (-KL_LE * lam_e + KL_LP))
-             + kc * (KC_W + W_H * (KC_LP - KC_LE * lk))) / Q
-
-
-cdef inline void film_c(const Film* f, double Q, double* c, double* dc) noexcept nogil:
-    cdef double lq, ll, lam_e
-    if f.frozen:
-        c[0] = f.c_const
-        dc[0] = 0.0
-        return
-    if Q <= 1e-300:
-        c[0] = 0.0
-        dc[0] = 0.0
-        return
-    lq = log(Q)
-    ll = f.log_lam1 + W_H * lq
-    lam_e = exp(CC_LE * ll)
-    c[0] = f.c1 * exp(CC_W * lq - lam_e + CC_LP * ll)
-    dc[0] = c[0] * (CC_W + W_H * (-CC_LE * lam_e + CC_LP)) / Q
-
-
-# ---------------------------------------------------------------------------------------------
-# the film element's elastic law: compression z (m) as a function of the film force P (N)
-
-cdef inline double film_compression(const Film* f, double P, double* zp,
-                                    double* zpp) noexcept nogil:
-    """Film compression z(P) (m) at film force P (N), dz/dP = 1 / k (m/N) and d2z/dP2.
-
-    z(P) = -h_c(P + q_reg) (central film) or z0 + int_0^P dF / k_EHL(F + q_reg) (regression):
-    cubic Hermite on the table's nodes (log-spaced in P, so the index is found in O(1)) with
-    the exact slopes; linear beyond the last node and below 0 (a negative P comes only from an
-    integrator's overshoot). z < 0: the film's thickness takes clearance."""
-    cdef int j, nt = f.nt, ex
-    cdef double h, ih, u, z0, z1, s0, s1
-    if f.frozen:
-        zp[0] = 1.0 / f.k_const
-        zpp[0] = 0.0
-        return f.z0 + P / f.k_const
-    if P <= 0.0:
-        zp[0] = f.tzp[0]
-        zpp[0] = 0.0
-        return f.tz[0] + P * f.tzp[0]
-    if P >= f.tp[nt - 1]:
-        zp[0] = f.tzp[nt - 1]
-        zpp[0] = 0.0
-        return f.tz[nt - 1] + (P - f.tp[nt - 1]) * f.tzp[nt - 1]
-    if P < f.tp[1]:
-        j = 0
-    else:
-        # the node from ln(P / P_1) estimated from the binary exponent (frexp) and a quadratic
-        # for ln(x) on [1, 2) (within 0.007, a tenth of a node: the loops below settle it)
-        u = 2.0 * frexp(P * f.itp1, &ex) - 1.0
-        j = 1 + <int>(((ex - 1) * 0.6931471805599453 + u * (0.94075924 - 0.25433892 * u))
-                      * f.idl)
-        if j < 1:
-            j = 1
-        if j > nt - 2:
-            j = nt - 2
-        while j > 1 and f.tp[j] > P:
-            j -= 1
-        while j < nt - 2 and f.tp[j + 1] <= P:
-            j += 1
-    h = f.tp[j + 1] - f.tp[j]
-    ih = 1.0 / h
-    u = (P - f.tp[j]) / h
-    z0 = f.tz[j]
-    z1 = f.tz[j + 1]
-    s0 = f.tzp[j] * h
-    s1 = f.tzp[j + 1] * h
-    zp[0] = ((6 * u * u - 6 * u) * (z0 - z1) + (3 * u * u - 4 * u + 1) * s0
-             + (3 * u * u - 2 * u) * s1) / h
-    zpp[0] = ((12 * u - 6) * (z0 - z1) + (6 * u - 4) * s0 + (6 * u - 2) * s1) / (h * h)
-    return ((1 + 2 * u) * (1 - u) * (1 - u) * z0 + u * (1 - u) * (1 - u) * s0
-            + u * u * (3 - 2 * u) * z1 + u * u * (u - 1) * s1)
-
-
-cdef inline void film_damping(const Film* f, double P, double* c, double* dc) noexcept nogil:
-    """Film damping c_EHL (N s/m) and dc/dP of a film carrying the elastic force P: taken at
-    P+ + q_reg, like its stiffness (the film's coefficients follow its own load).
-
-    Taking c_EHL at the contact force F_H = P + c z' instead makes the damper ill-posed,
-    because c_EHL grows faster than the force (c ~ Q^1.2): a film being loaded would then
-    compress the slower, the harder it is pushed (docs/model.md §5)."""
-    cdef double dcq
-    if P > 0.0:
-        film_c(f, P + f.q_reg, c, &dcq)
-        dc[0] = dcq
-    else:
-        film_c(f, f.q_reg, c, &dcq)
-        dc[0] = 0.0
-
-
-# ---------------------------------------------------------------------------------------------
-# contact laws
-
-cdef inline double contact_law(const Params* p, int r, double d, double dd,
-                               double* dFd, double* dFv) noexcept nogil:
-    """Force of one contact without a film state (dry, legacy, paper), race r, at approach d (m)
-    and approach rate dd (m/s). Also returns dF/d(delta) and dF/d(delta') for the Jacobian."""
-    cdef double K, sd, S, Sp, Dc, Dp, FH, dFH, k, dk, a, s, g, gp, ds, x, sx, dadd, dxdd
-    cdef double c, dc, F, kk, e
-    cdef int it
-    dFd[0] = 0.0
-    dFv[0] = 0.0
-    if d <= 0.0:
-        return 0.0
-    K = p.K[r]
-    sd = sqrt(d)
-    if p.coupling == DRY:
-        S = K * d * sd
-        Sp = 1.5 * K * sd
-        if p.cdry[r] > 0.0:
-            # the default laws have exponent 1/2 or 3/2: avoid pow()
-            if p.pdry == 0.5:
-                Dc = p.cdry[r] * sd
-            elif p.pdry == 1.5:
-                Dc = p.cdry[r] * d * sd
-            else:
-                Dc = p.cdry[r] * pow(d, p.pdry)
-            Dp = p.pdry * Dc / d
-        else:
-            Dc = 0.0
-            Dp = 0.0
-    else:
-        # film coefficients follow the dry Hertz load of the same approach (the first
-        # implementation's rule, which keeps its series law well-posed; docs/model.md)
-        FH = K * d * sd
-        dFH = 1.5 * K * sd
-        film_k(&p.film[r], FH, &k, &dk)
-        if p.coupling == LEGACY:
-            if k <= 0.0:
-                return 0.0
-            # solve x + a x^1.5 = d for the Hertz part x, in s = sqrt(x): g(s) = s^2 + a s^3 - d
-            # is convex, so Newton from an upper bound converges monotonically
-            a = K / k
-            e = a * sd                      # film compliance against Hertz's, at this approach
-            if e < 0.25:
-                # Hertz-dominated (the usual case): s = sqrt(d) (1 - e/2 + 5 e^2/8 + O(e^3)),
-                # a start within ~1e-3 (Newton: three or four steps, no cbrt)
-                s = sd * (1.0 - 0.5 * e + 0.625 * e * e)
-            else:
-                s = sd
-                g = cbrt(d / a)
-                if g < s:
-                    s = g
-            for it in range(100):
-                g = s * s + a * s * s * s - d
-                gp = 2.0 * s + 3.0 * a * s * s
-                ds = g / gp
-                s -= ds
-                if fabs(ds) <= 1e-15 * s:
-                    break
-            x = s * s
-            sx = s
-            S = K * x * sx
-            dadd = -K / (k * k) * dk * dFH
-            dxdd = (1.0 - x * sx * dadd) / (1.0 + 1.5 * a * sx)
-            Sp = 1.5 * K * sx * dxdd
-        else:
-            # PAPER: (K_H + k_EHL) delta^1.5 with k_EHL in N/mm and delta in mm
-            kk = K + k * p.inv_sqrt_mm
-            S = kk * d * sd
-            Sp = 1.5 * kk * sd + dk * dFH * p.inv_sqrt_mm * d * sd
-        film_c(&p.film[r], S, &c, &dc)
-        Dc = c
-        Dp = dc * Sp
-    F = S + Dc * dd
-    if F <= 0.0:
-        # the contact cannot pull: the damper is not allowed to make the force negative
-        return 0.0
-    dFd[0] = Sp + Dp * dd
-    dFv[0] = Dc
-    return F
-
-
-cdef inline double _damp_coef(const Params* p, int r, double x, double KH, double kf,
-                              double kf2, double* Dx, double* Dz) noexcept nogil:
-    """The D4 damper across a film contact: D (N s/m) at Hertz compression x > 0, with
-    dD/dx and dD/dz at fixed delta. "tangent": D = beta K_H' kf / (K_H' + kf)."""
-    cdef double Dl, Dlx, s, sx, w
-    if p.cdry[r] <= 0.0:
-        Dx[0] = 0.0
-        Dz[0] = 0.0
-        return 0.0
-    sx = sqrt(x)
-    if p.pdry == 0.5:
-        Dl = p.cdry[r] * sx
-    elif p.pdry == 1.5:
-        Dl = p.cdry[r] * x * sx
-    else:
-        Dl = p.cdry[r] * pow(x, p.pdry)
-    Dlx = p.pdry * Dl / x
-    if not p.dtangent:
-        Dx[0] = Dlx
-        Dz[0] = -Dlx
-        return Dl
-    w = 1.0 / (KH + kf)
-    s = kf * w
-    # ds/dx = -kf (dK_H'/dx) / (K_H' + kf)^2 with dK_H'/dx = 0.75 K / sqrt(x); Dl/sqrt(x) is
-    # finite as x -> 0, so the product is formed from it
-    Dx[0] = Dlx * s - kf * w * w * 0.75 * p.K[r] * (Dl / sx)
-    Dz[0] = -Dx[0] + Dl * KH * w * w * kf2
-    return Dl * s
-
-
-cdef inline double film_contact(const Params* p, int r, double d, double dd, double P,
-                                double* Pd, double* dFd, double* dFv, double* dFP,
-                                double* dPd, double* dPP) noexcept nogil:
-    """Film-element contact (SERIES) of race r: force F (N) at approach d (m), rate dd (m/s)
-    and film force P (N, the state), and the state's rate Pd = P' (N/s). With dFd != NULL also
-    the derivatives dF/d(delta), dF/d(delta'), dF/dP, dP'/d(delta), dP'/dP.
-
-    The film carries the Hertz force through its spring and damper: F_H = P + c_EHL z', with
-    z = z(P) the film compression (negative: minus the film's thickness), so P' = z' / z'(P) =
-    (F_H - P) / (c_EHL dz/dP), and the Hertz compression is x = delta - z."""
-    cdef const Film* f = &p.film[r]
-    cdef double K = p.K[r]
-    cdef double z, zp, zpp, zq, x, sx, FH, KH, c, dc, Pdot, kf, D, Dx, Dz, F, w, Dl, Dk
-    cdef double pos
-    z = film_compression(f, P, &zp, &zpp)
-    pos = 1.0
-    x = d - z
-    if x > 0.0:
-        sx = sqrt(x)
-        FH = K * x * sx
-        KH = 1.5 * K * sx
-    else:
-        FH = 0.0
-        KH = 0.0
-    film_damping(f, P, &c, &dc)
-    Pdot = (FH - P) / (c * zp)
-    Pd[0] = Pdot
-    if dFd != NULL:
-        dPd[0] = KH / (c * zp)
-        dPP[0] = -pos * KH / c - 1.0 / (c * zp) - Pdot * (dc / c + zpp / zp)
-        dFd[0] = 0.0
-        dFv[0] = 0.0
-        dFP[0] = 0.0
-    if x <= 0.0:
-        return 0.0
-    kf = 1.0 / zp
-    D = _damp_coef(p, r, x, KH, kf, 0.0, &Dx, &Dz)
-    F = FH + D * dd
-    if F <= 0.0:
-        return 0.0
-    if dFd != NULL:
-        dFd[0] = KH + Dx * dd
-        # through x (dz/dP = zp while z > 0) and through kf = 1 / zp (dkf/dP = -zpp / zp^2)
-        Dk = 0.0
-        if p.dtangent and p.cdry[r] > 0.0:
-            w = 1.0 / (KH + kf)
-            Dl = D / (kf * w)
-            Dk = Dl * KH * w * w
-        dFP[0] = -pos * zp * (KH + Dx * dd) - Dk * zpp / (zp * zp) * dd
-        dFv[0] = D
-    return F
-
-
-cdef inline double static_film(const Params* p, int r, double d, double* kt) noexcept nogil:
-    """Quasi-static film contact (z' = 0): the force F = P (N) at approach d when the film
-    carries it, F_H(d - z(P)) = P, and the series tangent stiffness kt = K_H' k / (K_H' + k)
-    (N/m). g(P) = P - F_H(d - z(P)) rises with P (z(P) rises): safeguarded Newton on
-    [0, F_H(d - z(0))]; no force while d <= z(0), the unloaded film's thickness (negated)."""
-    cdef const Film* f = &p.film[r]
-    cdef double K = p.K[r], lo, hi, P, Pn, z, zp, zpp, x, sx, g, KH
-    cdef int it
-    kt[0] = 0.0
-    x = d - f.zmin
-    if x <= 0.0:
-        return 0.0
-    lo = 0.0
-    hi = K * x * sqrt(x)
-    P = hi
-    for it in range(200):
-        z = film_compression(f, P, &zp, &zpp)
-        x = d - z
-        if x > 0.0:
-            sx = sqrt(x)
-            g = P - K * x * sx
-            KH = 1.5 * K * sx
-        else:
-            g = P
-            KH = 0.0
-        if g > 0.0:
-            hi = P
-        else:
-            lo = P
-        Pn = P - g / (1.0 + KH * zp)
-        if not (Pn > lo and Pn < hi):
-            Pn = 0.5 * (lo + hi)
-        if fabs(Pn - P) <= 1e-15 * (fabs(P) + 1e-300) or hi - lo <= 1e-15 * hi:
-            P = Pn
-            break
-        P = Pn
-    z = film_compression(f, P, &zp, &zpp)
-    x = d - z
-    if x <= 0.0:
-        return 0.0
-    KH = 1.5 * K * sqrt(x)
-    kt[0] = KH / (1.0 + KH * zp)
-    return P
 
 
 # ---------------------------------------------------------------------------------------------
@@ -468,6 +138,42 @@ cdef void ball_angles(double t, const Params* p, double* th, double* w) noexcept
     if w != NULL:
         for i in range(p.nb):
             w[i] = wv[i]
+
+
+ctypedef struct BallFrame:
+    # the balls at one time, for a loop over them: each ball's angle th (rad, unwrapped), its
+    # pocket wander phi (rad, with slip) and its rate w (rad/s); (cb, sb) the cos and sin of the
+    # current ball's place in the cage, rotated ball by ball (one sin/cos per call, not per ball)
+    double th[MAXB]
+    double phi[MAXB]
+    double w[MAXB]
+    double cb, sb
+
+
+cdef inline void ball_frame(double t, const Params* p, BallFrame* fr) noexcept nogil:
+    """The balls' angles and rates at t, and (cb, sb) for ball 0."""
+    cdef double th
+    if p.slip_on:
+        th = slip_angles(t, p, fr.th, fr.phi, fr.w)
+    else:
+        th = p.theta0 + p.omega_c * t
+        ball_angles(t, p, fr.th, fr.w)
+    fr.cb = cos(th)
+    fr.sb = sin(th)
+
+
+cdef inline double frame_cos(const Params* p, const BallFrame* fr, int i) noexcept nogil:
+    """cos theta_i of the current ball i: its place in the cage and, with slip, its wander."""
+    if p.slip_on:
+        return fr.cb * cos_small(fr.phi[i]) - fr.sb * sin_small(fr.phi[i])
+    return fr.cb
+
+
+cdef inline void frame_next(const Params* p, BallFrame* fr) noexcept nogil:
+    # rotate (cb, sb) by the ball spacing, to the next ball
+    cdef double ct = fr.cb * p.cstep - fr.sb * p.sstep
+    fr.sb = fr.sb * p.cstep + fr.cb * p.sstep
+    fr.cb = ct
 
 
 cdef inline double _delta_th(double t, double th, int i, int k, const Params* p) noexcept nogil:
@@ -577,6 +283,50 @@ cdef void set_modes_from_geometry(double t, Params* p) noexcept nogil:
             p.side[i * p.nd + k] = geometric_side(t, i, k, p)
 
 
+cdef void root_event(double t, const double* y, int r, int sign, bint flipped, Params* p,
+                     EventRec* e) noexcept nogil:
+    """Root r of :func:`bearing_roots` crossed at t (state y), rising (sign > 0) or falling:
+    flip its mode and record the event in e, with the ball's contact forces just before and
+    just after the flip. The one place that decodes a root, for every integrator.
+
+    r < nb nd is a window root: ``inside`` flips (sign > 0: an entry, whose side is the edge
+    entered); r >= nb nd a centre root of the ball path: ``side`` flips (kind 0). The modes in
+    p are those before the crossing, or with ``flipped`` those after it (RK4 takes them from
+    the geometry at the step's end): they are stepped back for the forces before, and this
+    root's side is left as it was."""
+    cdef int nw = p.nb * p.nd
+    cdef bint centre = r >= nw
+    cdef int rr = r - nw if centre else r
+    cdef int i = rr // p.nd, k = rr % p.nd, side0 = p.side[rr]
+    cdef int kind = 0 if centre else (1 if sign > 0 else -1)
+    cdef double f_in[MAXB]
+    cdef double f_out[MAXB]
+    e.t = t
+    e.ball = i
+    e.defect = p.d_src[k]
+    e.race = p.d_race[k]
+    e.kind = kind
+    if flipped:
+        if centre:
+            p.side[rr] = -side0
+        else:
+            p.inside[rr] = 0 if kind > 0 else 1
+    bearing_forces(t, y, f_in, f_out, p)
+    e.f_in_before = f_in[i]
+    e.f_out_before = f_out[i]
+    if centre:
+        p.side[rr] = -p.side[rr]
+    else:
+        p.inside[rr] = 1 if kind > 0 else 0
+        if kind > 0:
+            p.side[rr] = geometric_side(t, i, k, p)
+    bearing_forces(t, y, f_in, f_out, p)
+    e.f_in_after = f_in[i]
+    e.f_out_after = f_out[i]
+    if flipped:
+        p.side[rr] = side0
+
+
 cdef void bearing_roots(double t, const double* y, double* g, const Params* p) noexcept nogil:
     # window: g = sin^2(h/2) - sin^2(Delta/2): smooth, no wrap-around jump, > 0 inside.
     # centre (path): sin(Delta/2) of the unwrapped angle changes sign at every pass of the
@@ -599,534 +349,8 @@ cdef void bearing_roots(double t, const double* y, double* g, const Params* p) n
                 g[nw + i * p.nd + k] = s
 
 
-cdef inline void _balls(double t, const double* y, double* dy, double* f_in, double* f_out,
-                        const Params* p) noexcept nogil:
-    cdef int nb = p.nb, m = 2 + nb
-    cdef int i
-    cdef double Xs = y[0], Xh = y[1], Vs = y[2 + nb], Vh = y[3 + nb]
-    cdef double th = p.theta0 + p.omega_c * t
-    cdef double thv[MAXB]
-    cdef double phv[MAXB]
-    cdef double wv[MAXB]
-    cdef double cb, sb
-    cdef double c = cos(th), s = sin(th), ct
-    cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out, Fi, Fo, a, b
-    cdef double zdi, zdo
-    cdef double sum_s = 0.0, sum_h = 0.0
-    cdef bint film = p.coupling == SERIES
-    if p.slip_on:
-        th = slip_angles(t, p, thv, phv, wv)
-        cb = cos(th)
-        sb = sin(th)
-    else:
-        ball_angles(t, p, thv, wv)
-        cb = c
-        sb = s
-    for i in range(nb):
-        if p.slip_on:
-            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
-        else:
-            c = cb
-        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
-        d_in = Xs * c - y[2 + i] - half_pd * (1.0 - c) - psi_in
-        d_out = y[2 + i] - Xh * c - psi_out
-        # approach rates along the contact normal, with the race surface's own motion
-        dd_in = Vs * c - y[m + 2 + i] - dpsi_in
-        dd_out = y[m + 2 + i] - Vh * c - dpsi_out
-        if film:
-            Fi = film_contact(p, INNER, d_in, dd_in, y[2 * m + i], &zdi, NULL, NULL, NULL,
-                              NULL, NULL)
-            Fo = film_contact(p, OUTER, d_out, dd_out, y[2 * m + nb + i], &zdo, NULL, NULL,
-                              NULL, NULL, NULL)
-            if dy != NULL:
-                dy[2 * m + i] = zdi
-                dy[2 * m + nb + i] = zdo
-        else:
-            Fi = contact_law(p, INNER, d_in, dd_in, &a, &b)
-            Fo = contact_law(p, OUTER, d_out, dd_out, &a, &b)
-        if f_in != NULL:
-            f_in[i] = Fi
-            f_out[i] = Fo
-        if dy != NULL:
-            dy[m + 2 + i] = (Fi - Fo + p.f_centrifugal - p.g_ball * c) / p.Mb
-        sum_s += Fi * c
-        sum_h += Fo * c
-        # rotate (c, s) to the next ball: one sin/cos per call instead of one per ball
-        ct = cb * p.cstep - sb * p.sstep
-        sb = sb * p.cstep + cb * p.sstep
-        cb = ct
-    if dy != NULL:
-        for i in range(m):
-            dy[i] = y[m + i]
-        dy[m] = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
-                 + p.unb_force * cos(p.omega_s * t + p.unb_phase)) / p.Ms
-        dy[m + 1] = (sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh) / p.Mh
-
-
-# ---------------------------------------------------------------------------------------------
-# the reduced model: balls without their own dynamics (Options.balls = "quasistatic",
-# docs/model.md §5b)
-#
-# A ball whose own inertia is left out of its balance transmits what it receives: F_in + f =
-# F_out, f = F_c - W_b cos(theta) its own radial force. Its two contacts then share the rings'
-# approach Delta = delta_in + delta_out with S_in + f = S_out for the elastic forces (Hertz, and
-# in series each contact's film at rest, z(S)): one monotone scalar equation per ball. The
-# D4 dampers (D = beta dF/d delta on both contacts, the same beta) of the two contacts in series
-# are beta times the chain's tangent, and the films' own dampers add their low-frequency share
-# k^2 sum c_EHL / k_EHL^2. The balls' mass moves with the rings in each ball's static share
-# (a Guyan condensation), so the rings' modes keep it.
-
-ctypedef struct QSplit:
-    double Sin, Sout      # elastic forces of the inner and outer contact, N (films at rest)
-    double xi, xo         # Hertz compressions, m
-    double KHi, KHo       # Hertz tangents 1.5 K x^0.5, N/m
-    double zi, zo         # film compressions, m (0 when dry)
-    double zpi, zpo       # dz/dP, m/N (0 when dry): 1 / k_EHL
-    double zppi, zppo     # d2z/dP2
-    double kch            # the chain's tangent dS/dDelta, N/m (0 while one contact is open)
-    int closed            # both contacts carry load
-
-
-cdef inline double _dry_root(const Params* p, double Dh, double af, double al, double ah,
-                             double tg, double* cbo) noexcept nogil:
-    """The lighter contact's t = S_l^(1/3) for a dry split of the Hertz approach Dh with both
-    contacts closed (Dh^3 > a_h^3 |f|^2): G(t) = a_l t^2 + a_h (t^3 + |f|)^(2/3) - Dh = 0,
-    a = K^(-2/3). G is convex and increasing for t >= 0, so from any t > 0 a Newton step lands
-    on or above the root and from there Newton falls monotonically onto it. The start: ``tg``
-    when > 0 (a close guess), else the first-order correction for |f| of t0 = K_c^(1/3)
-    Dh^(1/2), the root for f = 0. *cbo = (t^3 + |f|)^(1/3)."""
-    cdef double t = p.qk13 * sqrt(Dh), tn, w, e, cb, c1, c2, d, u, G, Gp, dt
-    cdef int it
-    if af <= 0.0:
-        cbo[0] = t
-        return t
-    if tg > 0.0:
-        t = tg
-    e = af / (t * t * t)
-    if e < 0.1:
-        # |f| well below the lighter contact's load: G(t0 + e) ~ 2 (a_l + a_h) t0 e +
-        # (2/3) a_h |f| / t0
-        if not tg > 0.0:
-            tn = t - ah * af / (3.0 * (al + ah) * t * t)
-            if tn > 0.0:
-                t = tn
-            e = af / (t * t * t)
-        w = t * t * t + af
-        # w^(1/3) = t (1 + e)^(1/3): the series to e^2, then Newton steps (no cbrt)
-        cb = t * (1.0 + e * (1.0 / 3.0 - e / 9.0))
-        cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
-        if e > 1e-3:
-            cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
-        for it in range(60):
-            G = al * t * t + ah * cb * cb - Dh
-            Gp = 2.0 * al * t + 2.0 * ah * t * t / cb
-            dt = G / Gp
-            t -= dt
-            # d(w^(1/3)) = t^2 dt / w^(2/3): cb follows t (its error is second order in dt);
-            # over the larger steps of a lighter ball, settled by a Newton step for the root
-            cb -= t * t * dt / (cb * cb)
-            if e > 1e-3:
-                w = t * t * t + af
-                cb -= (cb * cb * cb - w) / (3.0 * cb * cb)
-            # quadratic convergence: the error after this step is ~ (dt / t)^2 / 2
-            if fabs(dt) <= 1e-8 * t:
-                break
-        cbo[0] = cb
-        return t
-    # a lightly loaded ball, near the lighter contact's onset: G without the cancellation of
-    # a_h (t^3 + |f|)^(2/3) against a_h |f|^(2/3): g(t) = a_l t^2 + a_h |f|^(2/3)
-    # expm1((2/3) log1p(t^3 / |f|)) - d, d = Dh - a_h |f|^(2/3) > 0; sqrt(d / a_l) is above
-    # the root (g is convex)
-    c1 = cbrt(af)
-    c2 = ah * c1 * c1
-    d = Dh - c2
-    t = sqrt(d / al) if d > 0.0 else 0.0
-    for it in range(100):
-        if not t > 0.0:
-            break
-        u = t * t * t / af
-        G = al * t * t + c2 * expm1((2.0 / 3.0) * log1p(u)) - d
-        Gp = 2.0 * al * t + 2.0 * ah * t * t / (c1 * cbrt(1.0 + u))
-        dt = G / Gp
-        t -= dt
-        if fabs(dt) <= 1e-12 * t:
-            break
-    if not t > 0.0:
-        t = 0.0
-    cbo[0] = cbrt(t * t * t + af)
-    return t
-
-
-cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
-                          bint rest) noexcept nogil:
-    """Split the approach Delta (m) of one ball between its contacts, with the ball's own
-    radial force f (N, outward +): S_in + f = S_out, delta_in + delta_out = Delta, each
-    delta = x + z(S) (Hertz x = (S / K)^(2/3), the film at rest carrying S; z = 0 when dry).
-
-    The lighter contact (inner when f >= 0) carries t^3 and the heavier t^3 + |f|. When Delta
-    is below the heavier contact's compression under |f| alone, the lighter contact is open:
-    the ball rests on the other race and passes |f| to it (its compression there is computed
-    only when ``rest`` asks: the forces do not need it). Dry, t comes from :func:`_dry_root`;
-    with films, a safeguarded Newton iteration on the Hertz approach (the films' z < 0 take
-    clearance: the Hertz approach is above Delta, below Delta - z_l(0) - z_h(|f|))."""
-    cdef int light = INNER if f >= 0.0 else OUTER, heavy = 1 - light, it
-    cdef double af = fabs(f), al = p.qa[light], ah = p.qa[heavy]
-    cdef bint film = p.coupling == SERIES
-    cdef double cb = 0.0, xh0 = 0.0, zh0 = 0.0, zph0 = 0.0, zpph0 = 0.0, t, lo, hi, tn
-    cdef double Sl, Sh, xl, xh, KHl, KHh, zl = 0.0, zh = 0.0, zpl = 0.0, zph = 0.0
-    cdef double zppl = 0.0, zpph = 0.0, G, Gp, e, Dh, Dhn, dt
-    cdef bint closed
-    if film:
-        closed = False
-        if Delta > p.film[0].zmin + p.film[1].zmin or rest:
-            if af > 0.0:
-                cb = cbrt(af)
-                xh0 = ah * cb * cb
-            zh0 = film_compression(&p.film[heavy], af, &zph0, &zpph0)
-            closed = Delta > xh0 + zh0 + p.film[light].zmin
-    else:
-        # Dh <= a_h |f|^(2/3) is Dh^3 <= a_h^3 f^2 (no cbrt)
-        closed = Delta > 0.0 and Delta * Delta * Delta > ah * ah * ah * af * af
-    if not closed:
-        if af > 0.0 and rest and not film:
-            cb = cbrt(af)
-            xh0 = ah * cb * cb
-        Sl = 0.0
-        Sh = af
-        xl = 0.0
-        xh = xh0
-        KHl = 0.0
-        KHh = 1.5 * cb * p.qa_inv[heavy] if af > 0.0 else 0.0
-        zh = zh0
-        zph = zph0
-        zpph = zpph0
-        if film:
-            zl = film_compression(&p.film[light], 0.0, &zpl, &zppl)
-        s.kch = 0.0
-        s.closed = 0
-    else:
-        if film:
-            # Newton on the Hertz approach Dh: h(Dh) = Dh + z_l(S_l(Dh)) + z_h(S_h(Dh)) - Delta,
-            # increasing (h' = 1 + k_H (z_l' + z_h') >= 1), safeguarded in the bracket [the
-            # lighter contact's onset, Delta - z_l(0) - z_h(|f|)] (z rises with the load, so h
-            # >= 0 at the upper end), from its upper end. A loaded ball needs three or four
-            # steps (h' ~ 1.02: the films are stiff against the Hertz contacts)
-            hi = Delta - p.film[light].zmin - zh0
-            Dh = hi
-            lo = ah * cbrt(af) ** 2 if af > 0.0 else 0.0
-            t = _dry_root(p, Dh, af, al, ah, 0.0, &cb)
-            for it in range(100):
-                Sl = t * t * t
-                Sh = Sl + af
-                zl = film_compression(&p.film[light], Sl, &zpl, &zppl)
-                zh = film_compression(&p.film[heavy], Sh, &zph, &zpph)
-                G = Dh + zl + zh - Delta
-                if G > 0.0:
-                    hi = Dh
-                else:
-                    lo = Dh
-                KHl = 1.5 * t * p.qa_inv[light]
-                KHh = 1.5 * cb * p.qa_inv[heavy]
-                Gp = 1.0 + (zpl + zph) * KHl * KHh / (KHl + KHh)
-                Dhn = Dh - G / Gp
-                if not (Dhn > lo and Dhn < hi):
-                    Dhn = 0.5 * (lo + hi)
-                dt = Dhn - Dh
-                if fabs(dt) <= 1e-15 * hi or G == 0.0:
-                    break
-                t = _dry_root(p, Dhn, af, al, ah, t * sqrt(Dhn / Dh), &cb)
-                Dh = Dhn
-        else:
-            t = _dry_root(p, Delta, af, al, ah, 0.0, &cb)
-        Sl = t * t * t
-        Sh = Sl + af
-        xl = al * t * t
-        xh = ah * cb * cb
-        KHl = 1.5 * t * p.qa_inv[light]
-        KHh = 1.5 * cb * p.qa_inv[heavy]
-        # (t = 0 only at the onset itself, to rounding: the lighter contact carries nothing)
-        closed = t > 0.0
-        s.closed = closed
-        s.kch = 1.0 / (1.0 / KHl + 1.0 / KHh + zpl + zph) if closed else 0.0
-    if light == INNER:
-        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sl, Sh, xl, xh, KHl, KHh
-        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zl, zh, zpl, zph, zppl, zpph
-    else:
-        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = Sh, Sl, xh, xl, KHh, KHl
-        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = zh, zl, zph, zpl, zpph, zppl
-
-
-ctypedef struct QBall:
-    QSplit s
-    double Fi, Fo              # total contact forces, N (F_o = F_i + f)
-    double D                   # the chain's damping coefficient, N s/m
-    int clipped                # the force is held at its floor max(0, -f)
-    double aD                  # dF/dDelta (N/m); dF/dDdot is D
-    double r                   # the share of the housing in the ball's motion (qs_share)
-    double dr                  # dr/dDelta
-
-
-cdef inline void qs_ball(const Params* p, double Delta, double Ddot, double f, bint jac,
-                         QBall* b, bint rest) noexcept nogil:
-    """One ball between the rings: approach Delta (m) and its rate Ddot (m/s) along the
-    ball's radius (the defect's drops and their rates included), the ball's radial force f
-    (N). Forces, damping, the ball's share r of the housing's motion and with ``jac`` the
-    derivatives."""
-    cdef bint film = p.coupling == SERIES
-    cdef double lower, F, cl, dcl, ch, dch, Cf = 0.0, k, Ci, Co, dCi, dCo, dk, dCf, dD, w
-    cdef QSplit* s = &b.s
-    qs_split(p, Delta, f, s, rest)
-    k = s.kch
-    b.D = 0.0
-    if s.closed:
-        b.D = p.beta * k
-        if film:
-            # the films' dampers at low frequency: k^2 sum c_EHL z'^2 (c_EHL at S + q_reg)
-            film_damping(&p.film[0], s.Sin, &cl, &dcl)
-            film_damping(&p.film[1], s.Sout, &ch, &dch)
-            Cf = cl * s.zpi * s.zpi + ch * s.zpo * s.zpo
-            b.D += k * k * Cf
-    lower = -f if f < 0.0 else 0.0
-    F = s.Sin + b.D * Ddot
-    b.clipped = F < lower
-    if b.clipped:
-        F = lower
-    b.Fi = F
-    b.Fo = F + f
-    # the share of each ring in the ball's motion: the contacts' compliances C = 1/K_H + z'
-    b.dr = 0.0
-    b.aD = 0.0
-    if s.closed:
-        Ci = 1.0 / s.KHi + s.zpi
-        Co = 1.0 / s.KHo + s.zpo
-        b.r = Ci / (Ci + Co)
-    elif f > 0.0:
-        b.r = 1.0                    # on the outer race: it moves with the housing
-    elif f < 0.0:
-        b.r = 0.0                    # on the inner race: with the shaft
-    else:
-        # free in its gap (no weight, no centrifugal force): with the two rings in the dry
-        # contacts' ratio, the limit of the closed branch at the onset
-        b.r = p.qa[0] / (p.qa[0] + p.qa[1])
-    if not jac or not s.closed:
-        return
-    # dC/dDelta on each contact: dK_H/dDelta = 0.5 k / x, dz'/dDelta = z'' k
-    dCi = -0.5 * k / (s.xi * s.KHi * s.KHi) + s.zppi * k
-    dCo = -0.5 * k / (s.xo * s.KHo * s.KHo) + s.zppo * k
-    w = 1.0 / (Ci + Co)
-    b.dr = (dCi * Co - Ci * dCo) * w * w
-    dk = -k * k * (dCi + dCo)
-    dD = p.beta * dk
-    if film:
-        dCf = k * (dcl * s.zpi * s.zpi + 2.0 * cl * s.zpi * s.zppi
-                   + dch * s.zpo * s.zpo + 2.0 * ch * s.zpo * s.zppo)
-        dD += 2.0 * k * dk * Cf + k * k * dCf
-    if not b.clipped:
-        b.aD = k + Ddot * dD
-
-
-cdef inline void _qs_balls(double t, const double* y, double* dy, double* f_in, double* f_out,
-                           double* yf, const Params* p) noexcept nogil:
-    """The reduced model's right-hand side (dy), forces (f_in, f_out) and full-layout state
-    (yf: the algebraic ball positions and rates, the films at rest), each when not NULL.
-
-    The balls' mass moves with the rings: the shaft and housing accelerations solve the 2 x 2
-    system M a = b, M = diag(M_s, M_h) + sum_i M_b c_i^2 [[(1 - r)^2, r (1 - r)], [r (1 - r),
-    r^2]], and each ball's inertial force M_b q'' is shared by its contacts like any force on
-    the ball (the share 1 - r to the inner one)."""
-    cdef int nb = p.nb, m = 2 + nb, i
-    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
-    cdef double th = p.theta0 + p.omega_c * t
-    cdef double thv[MAXB]
-    cdef double phv[MAXB]
-    cdef double wv[MAXB]
-    cdef double cb, sb
-    cdef double c = cos(th), s = sin(th), ct, Cr
-    cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, A, B, dA, dB, ddi, r, w
-    cdef double sum_s = 0.0, sum_h = 0.0, mss = 0.0, msh = 0.0, mhh = 0.0
-    cdef double bs, bh, a11, a12, a22, det, a_s, a_h, qdd
-    cdef bint film = p.coupling == SERIES
-    cdef double cc[MAXB]
-    cdef double rr[MAXB]
-    cdef QBall b
-    if p.slip_on:
-        th = slip_angles(t, p, thv, phv, wv)
-        cb = cos(th)
-        sb = sin(th)
-    else:
-        ball_angles(t, p, thv, wv)
-        cb = c
-        sb = s
-    for i in range(nb):
-        if p.slip_on:
-            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
-        else:
-            c = cb
-        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
-        Cr = half_pd * (1.0 - c)
-        # the inner contact opens at q = A, the outer at q = B: Delta = A - B
-        A = Xs * c - Cr - psi_in
-        B = Xh * c + psi_out
-        dA = Vs * c - dpsi_in
-        dB = Vh * c + dpsi_out
-        Delta = A - B
-        Ddot = dA - dB
-        f = p.f_centrifugal - p.g_ball * c
-        qs_ball(p, Delta, Ddot, f, False, &b, yf != NULL)
-        r = b.r
-        cc[i] = c
-        rr[i] = r
-        w = p.qs_mb * c * c
-        mss += w * (1.0 - r) * (1.0 - r)
-        msh += w * r * (1.0 - r)
-        mhh += w * r * r
-        if f_in != NULL:
-            f_in[i] = b.Fi
-            f_out[i] = b.Fo
-        if yf != NULL:
-            # where the ball is: on both races; on the one its own force presses it to; or, with
-            # no force either way, in its gap at the share r; its rate moves with the shares
-            if b.s.closed:
-                ddi = Ddot * b.s.kch * (1.0 / b.s.KHi + b.s.zpi)
-                yf[2 + i] = A - b.s.xi - b.s.zi
-                yf[m + 2 + i] = dA - ddi
-            elif f > 0.0:
-                yf[2 + i] = B + b.s.xo + b.s.zo
-                yf[m + 2 + i] = dB
-            elif f < 0.0:
-                yf[2 + i] = A - b.s.xi - b.s.zi
-                yf[m + 2 + i] = dA
-            else:
-                yf[2 + i] = (1.0 - r) * A + r * B
-                yf[m + 2 + i] = (1.0 - r) * dA + r * dB
-            if film:
-                yf[2 * m + i] = b.s.Sin
-                yf[2 * m + nb + i] = b.s.Sout
-        sum_s += b.Fi * c
-        sum_h += b.Fo * c
-        ct = cb * p.cstep - sb * p.sstep
-        sb = sb * p.cstep + cb * p.sstep
-        cb = ct
-    if yf != NULL:
-        yf[0] = Xs
-        yf[1] = Xh
-        yf[m] = Vs
-        yf[m + 1] = Vh
-    if dy == NULL and f_in == NULL:
-        return
-    bs = (-p.Cs * Vs - p.Ks * Xs - sum_s - p.g_shaft
-          + p.unb_force * cos(p.omega_s * t + p.unb_phase))
-    bh = sum_h - p.Fr - p.Kh * Xh - p.Ch * Vh
-    a11 = p.Ms + mss
-    a12 = msh
-    a22 = p.Mh + mhh
-    det = a11 * a22 - a12 * a12
-    a_s = (a22 * bs - a12 * bh) / det
-    a_h = (a11 * bh - a12 * bs) / det
-    if dy != NULL:
-        dy[0] = Vs
-        dy[1] = Vh
-        dy[2] = a_s
-        dy[3] = a_h
-    if f_in != NULL and p.qs_mb > 0.0:
-        # each ball's inertial force, shared by its contacts
-        for i in range(nb):
-            r = rr[i]
-            qdd = cc[i] * ((1.0 - r) * a_s + r * a_h)
-            f_in[i] += (1.0 - r) * p.qs_mb * qdd
-            f_out[i] -= r * p.qs_mb * qdd
-
-
-cdef void qs_full_state(double t, const double* y, double* yf, const Params* p) noexcept nogil:
-    """The reduced state y (n = 4) in the full model's layout (2 (2 + nb) + nz), with each
-    ball's algebraic position and its rate and the films' forces at rest (the current modes)."""
-    _qs_balls(t, y, NULL, NULL, NULL, yf, p)
-
-
-cdef void _qs_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
-    # column-major, J[j * n + i] = d f_i / d y_j; y = [X_s, X_h, V_s, V_h]. Rows 2, 3 are
-    # a = M^-1 b: first d b / dy and - (dM/dy) a into them, then M^-1 per column.
-    cdef int nb = p.nb, n = p.n, i, j
-    cdef double Xs = y[0], Xh = y[1], Vs = y[2], Vh = y[3]
-    cdef double th = p.theta0 + p.omega_c * t
-    cdef double thv[MAXB]
-    cdef double phv[MAXB]
-    cdef double wv[MAXB]
-    cdef double cb, sb
-    cdef double c = cos(th), s = sin(th), ct
-    cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, Delta, Ddot, f, r, w, gs, gh, c2
-    cdef double mss = 0.0, msh = 0.0, mhh = 0.0, a11, a12, a22, det, u, v
-    cdef double dy[4]
-    cdef QBall b
-    # the accelerations, for the dM/dy a terms
-    _qs_balls(t, y, dy, NULL, NULL, NULL, p)
-    for j in range(n * n):
-        J[j] = 0.0
-    J[2 * n + 0] = 1.0
-    J[3 * n + 1] = 1.0
-    J[0 * n + 2] = -p.Ks
-    J[2 * n + 2] = -p.Cs
-    J[1 * n + 3] = -p.Kh
-    J[3 * n + 3] = -p.Ch
-    if p.slip_on:
-        th = slip_angles(t, p, thv, phv, wv)
-        cb = cos(th)
-        sb = sin(th)
-    else:
-        ball_angles(t, p, thv, wv)
-        cb = c
-        sb = s
-    for i in range(nb):
-        if p.slip_on:
-            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
-        else:
-            c = cb
-        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
-        Delta = (Xs - Xh) * c - half_pd * (1.0 - c) - psi_in - psi_out
-        Ddot = (Vs - Vh) * c - dpsi_in - dpsi_out
-        f = p.f_centrifugal - p.g_ball * c
-        qs_ball(p, Delta, Ddot, f, True, &b, False)
-        r = b.r
-        c2 = c * c
-        w = p.qs_mb * c2
-        mss += w * (1.0 - r) * (1.0 - r)
-        msh += w * r * (1.0 - r)
-        mhh += w * r * r
-        # b_s = ... - F_in c; b_h = ... + F_out c (F_out - F_in = f: the same derivatives);
-        # dDelta/dX_s = c, dDelta/dX_h = -c, dDdot/dV_s = c, dDdot/dV_h = -c
-        J[0 * n + 2] -= b.aD * c2
-        J[1 * n + 2] += b.aD * c2
-        J[2 * n + 2] -= b.D * c2
-        J[3 * n + 2] += b.D * c2
-        J[0 * n + 3] += b.aD * c2
-        J[1 * n + 3] -= b.aD * c2
-        J[2 * n + 3] += b.D * c2
-        J[3 * n + 3] -= b.D * c2
-        # - (dM/dDelta) a
-        if b.dr != 0.0:
-            w = p.qs_mb * c2 * b.dr
-            gs = -w * (-2.0 * (1.0 - r) * dy[2] + (1.0 - 2.0 * r) * dy[3])
-            gh = -w * ((1.0 - 2.0 * r) * dy[2] + 2.0 * r * dy[3])
-            J[0 * n + 2] += gs * c
-            J[1 * n + 2] -= gs * c
-            J[0 * n + 3] += gh * c
-            J[1 * n + 3] -= gh * c
-        ct = cb * p.cstep - sb * p.sstep
-        sb = sb * p.cstep + cb * p.sstep
-        cb = ct
-    # rows 2, 3: apply M^-1 to every column
-    a11 = p.Ms + mss
-    a12 = msh
-    a22 = p.Mh + mhh
-    det = a11 * a22 - a12 * a12
-    for j in range(n):
-        u = J[j * n + 2]
-        v = J[j * n + 3]
-        J[j * n + 2] = (a22 * u - a12 * v) / det
-        J[j * n + 3] = (a11 * v - a12 * u) / det
+include "_full.pxi"
+include "_reduced.pxi"
 
 
 cdef void bearing_rhs(double t, const double* y, double* dy, const Params* p) noexcept nogil:
@@ -1146,98 +370,15 @@ cdef void bearing_forces(double t, const double* y, double* f_in, double* f_out,
 
 cdef void bearing_jac(double t, const double* y, double* J, const Params* p) noexcept nogil:
     # column-major, J[j * n + i] = d f_i / d y_j (the SUNDIALS dense layout)
-    cdef int nb = p.nb, n = p.n, m = 2 + nb
-    cdef int i, j, iq, iv, ia, izi, izo
-    cdef int iXs = 0, iXh = 1, iVs = m, iVh = m + 1, aS = m, aH = m + 1
-    cdef double Xs = y[0], Xh = y[1], Vs = y[m], Vh = y[m + 1]
-    cdef double th = p.theta0 + p.omega_c * t
-    cdef double thv[MAXB]
-    cdef double phv[MAXB]
-    cdef double wv[MAXB]
-    cdef double cb, sb
-    cdef double c = cos(th), s = sin(th), ct
-    cdef double half_pd = 0.5 * p.Pd
-    cdef double psi_in, psi_out, dpsi_in, dpsi_out, d_in, d_out, dd_in, dd_out
-    cdef double ai, bi, ei, ao, bo, eo, zd, gdi, gzi, gdo, gzo
-    cdef bint film = p.coupling == SERIES
     if p.quasi:
         _qs_jac(t, y, J, p)
-        return
-    for j in range(n * n):
-        J[j] = 0.0
-    for i in range(m):
-        J[(m + i) * n + i] = 1.0
-    J[iXs * n + aS] = -p.Ks / p.Ms
-    J[iVs * n + aS] = -p.Cs / p.Ms
-    J[iXh * n + aH] = -p.Kh / p.Mh
-    J[iVh * n + aH] = -p.Ch / p.Mh
-    ei = eo = 0.0
-    if p.slip_on:
-        th = slip_angles(t, p, thv, phv, wv)
-        cb = cos(th)
-        sb = sin(th)
     else:
-        ball_angles(t, p, thv, wv)
-        cb = c
-        sb = s
-    for i in range(nb):
-        iq = 2 + i
-        iv = m + 2 + i
-        ia = m + 2 + i
-        if p.slip_on:
-            c = cb * cos_small(phv[i]) - sb * sin_small(phv[i])
-        else:
-            c = cb
-        ball_psi(t, p, i, thv[i], wv[i], &psi_in, &psi_out, &dpsi_in, &dpsi_out)
-        d_in = Xs * c - y[iq] - half_pd * (1.0 - c) - psi_in
-        d_out = y[iq] - Xh * c - psi_out
-        dd_in = Vs * c - y[iv] - dpsi_in
-        dd_out = y[iv] - Vh * c - dpsi_out
-        if film:
-            izi = 2 * m + i
-            izo = 2 * m + nb + i
-            film_contact(p, INNER, d_in, dd_in, y[izi], &zd, &ai, &bi, &ei, &gdi, &gzi)
-            film_contact(p, OUTER, d_out, dd_out, y[izo], &zd, &ao, &bo, &eo, &gdo, &gzo)
-            # film rows: P_in' depends on delta_in (X_s, q_i) and P_in; P_out' likewise
-            J[iXs * n + izi] = gdi * c
-            J[iq * n + izi] = -gdi
-            J[izi * n + izi] = gzi
-            J[iq * n + izo] = gdo
-            J[iXh * n + izo] = -gdo * c
-            J[izo * n + izo] = gzo
-            # the contact forces' dependence on the film states
-            J[izi * n + ia] += ei / p.Mb
-            J[izo * n + ia] -= eo / p.Mb
-            J[izi * n + aS] -= ei * c / p.Ms
-            J[izo * n + aH] += eo * c / p.Mh
-        else:
-            contact_law(p, INNER, d_in, dd_in, &ai, &bi)
-            contact_law(p, OUTER, d_out, dd_out, &ao, &bo)
-        # ball row: (F_in - F_out) / M_b
-        J[iXs * n + ia] += ai * c / p.Mb
-        J[iq * n + ia] += (-ai - ao) / p.Mb
-        J[iXh * n + ia] += ao * c / p.Mb
-        J[iVs * n + ia] += bi * c / p.Mb
-        J[iv * n + ia] += (-bi - bo) / p.Mb
-        J[iVh * n + ia] += bo * c / p.Mb
-        # shaft row: -sum F_in c / M_s
-        J[iXs * n + aS] -= ai * c * c / p.Ms
-        J[iq * n + aS] += ai * c / p.Ms
-        J[iVs * n + aS] -= bi * c * c / p.Ms
-        J[iv * n + aS] += bi * c / p.Ms
-        # housing row: +sum F_out c / M_h
-        J[iq * n + aH] += ao * c / p.Mh
-        J[iXh * n + aH] -= ao * c * c / p.Mh
-        J[iv * n + aH] += bo * c / p.Mh
-        J[iVh * n + aH] -= bo * c * c / p.Mh
-        ct = cb * p.cstep - sb * p.sstep
-        sb = sb * p.cstep + cb * p.sstep
-        cb = ct
+        _balls_jac(t, y, J, p)
 
 
 # ---------------------------------------------------------------------------------------------
 _RACES = {"inner": INNER, "outer": OUTER}
-_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER, "legacy": LEGACY}
+_COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
 _PROFILES = {"step": STEP, "path": PATH}
 
 
@@ -1597,6 +738,19 @@ cdef class Kernel:
         side = np.array([q.side[i] for i in range(q.nb * q.nd)], dtype=np.int32)
         return inside.reshape(q.nb, q.nd), side.reshape(q.nb, q.nd)
 
+    def root_event(self, double t, y, int r, int sign):
+        """Root r crossed at t (state y) rising (sign > 0) or falling: flip this kernel's mode
+        of r as the compiled integrators do (:func:`root_event`) and return the event's row
+        ``(t, ball, defect, race, kind, f_in_before, f_in_after, f_out_before, f_out_after)``
+        (solvers.events.EVENT_FIELDS)."""
+        cdef cnp.ndarray[cnp.float64_t, ndim=1] a = self._state(y)
+        cdef EventRec e
+        if not 0 <= r < self.p.nroots:
+            raise ValueError(f"r = {r}: accepted range [0, {self.p.nroots - 1}]")
+        root_event(t, &a[0], r, sign, False, &self.p, &e)
+        return (e.t, e.ball, e.defect, e.race, e.kind, e.f_in_before, e.f_in_after,
+                e.f_out_before, e.f_out_after)
+
     def rhs(self, double t, y):
         """dy/dt at (t, y) with the current modes."""
         cdef cnp.ndarray[cnp.float64_t, ndim=1] a = self._state(y)
@@ -1679,7 +833,7 @@ cdef class Kernel:
         z = film_compression(&self.p.film[r], F, &zp, &zpp)
         x = delta - z
         KH = 1.5 * self.p.K[r] * sqrt(x)
-        D = _damp_coef(&self.p, r, x, KH, 1.0 / zp, 0.0, &Dx, &Dz)
+        D = damp_coef(&self.p, r, x, KH, 1.0 / zp, 0.0, &Dx, &Dz)
         if F + D * ddelta <= 0.0:
             return 0.0, 0.0, 0.0
         return F + D * ddelta, kt, D
