@@ -122,11 +122,6 @@ class Defect:
             return max(self.psi(bearing, "inner"), self.psi(bearing, "outer"))
         return min(self.psi_geometric(bearing, race=race), self.depth)
 
-    def psi_flat(self, bearing) -> float:
-        """The flat-race value (d/2)(1 - cos(b/d)), m, of the first implementation (for
-        comparison only: +-30 % off on the curved races)."""
-        return 0.5 * bearing.d * (1.0 - math.cos(self.width / bearing.d))
-
     def psi_path(self, bearing, delta) -> np.ndarray:
         """Extra deflection on the ball path (m) at angles ``delta`` (rad) of the ball from the
         defect centre: min(psi(h - |delta|), depth) inside the window |delta| <= h, else 0."""

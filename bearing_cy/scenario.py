@@ -153,7 +153,7 @@ class Lubricant:
 
 HOUSINGS = ("hanging", "grounded")
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
-FILM_COUPLINGS = ("series", "legacy", "paper")
+FILM_COUPLINGS = ("series", "paper")
 FILM_STIFFNESS = ("central_film", "regression")
 EHL_MODES = ("instantaneous", "frozen")
 DEFECT_PROFILES = ("path", "step")
@@ -189,13 +189,11 @@ class Options:
         On lubricated contacts with the film element the same law acts across the whole
         approach ("tangent": beta times the series tangent K_H' k_EHL / (K_H' + k_EHL)): it
         stands for the measured bearing damping, which lubrication hardly changes (MODEL.md D4).
-    film_coupling : {"series", "legacy", "paper"}
+    film_coupling : {"series", "paper"}
         D5. "series" (default): the film element, the Hertz spring in series with k_EHL in
         parallel with c_EHL, one film-compression state z per contact (MODEL.md §6): c_EHL damps
-        the film compression only. "legacy": the first implementation, series springs with
-        c_EHL across the whole approach, which damps the balls about 1000x too much; kept only
-        for comparison. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm units, with
-        c_EHL across the approach.
+        the film compression only. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm
+        units, with c_EHL across the approach.
     film_stiffness : {"central_film", "regression"}
         The film element's elastic law (MODEL.md §6, "the film's zero"; film element only).
         "central_film" (default): the film separates the surfaces by Hamrock and Dowson's

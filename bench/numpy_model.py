@@ -6,9 +6,7 @@ rotation recurrence), defect windows from the wrapped angle (not the sin^2 root 
 deepest of overlapping defects by ``np.maximum``, the ball's drop into a curved gap from the
 quadratic of the ball-circle/edge-point distance (the kernel has a closed form in half-angles)
 and its rate by implicit differentiation, the film element's compression z(P) = int dF/k_EHL by
-an adaptive ODE solve in ln P (the kernel tabulates it with Gauss-Legendre and cubic Hermite),
-the legacy series film law solved for the force F in F-space by bisection-safeguarded Newton
-(the kernel solves for the Hertz approach in sqrt space).
+an adaptive ODE solve in ln P (the kernel tabulates it with Gauss-Legendre and cubic Hermite).
 
 Its parameters come from the scenario's inputs and docs/model.md, not from
 :meth:`Scenario.kernel_params` (:func:`model_params`): so a wrong factor there (the damping law's
@@ -271,39 +269,11 @@ class NumpyModel:
         else:
             # film stiffness at the dry Hertz load of the same approach (MODEL.md D5)
             k = self._k_film(r, K * dp ** 1.5)
-            if self.coupling == "legacy":
-                S = self._series(K, k, dp)
-            else:   # "paper": (K_H + k_EHL) delta^1.5, k_EHL taken in N/mm over mm^1.5
-                S = (K + k / np.sqrt(1e-3)) * dp ** 1.5
+            # "paper": (K_H + k_EHL) delta^1.5, k_EHL taken in N/mm over mm^1.5
+            S = (K + k / np.sqrt(1e-3)) * dp ** 1.5
             D = self._c_film(r, S)
         F = S + D * dd
         return np.where(pos & (F > 0), F, 0.0)
-
-    @staticmethod
-    def _series(K, k, d):
-        """F with (F/K)^(2/3) + F/k = d (Hertz and film in series), per element."""
-        F = np.zeros_like(d)
-        ok = (d > 0) & (k > 0)
-        if not np.any(ok):
-            return F
-        dd, kk = d[ok], k[ok]
-        lo = np.zeros_like(dd)
-        hi = np.minimum(K * dd ** 1.5, kk * dd)      # each spring alone carries more
-        x = 0.5 * (lo + hi)
-        for _ in range(200):
-            h = (x / K) ** (2.0 / 3.0) + x / kk - dd
-            lo = np.where(h < 0, x, lo)
-            hi = np.where(h >= 0, x, hi)
-            dh = (2.0 / 3.0) * (x / K) ** (-1.0 / 3.0) / K + 1.0 / kk
-            xn = x - h / dh
-            bad = ~((xn > lo) & (xn < hi))
-            xn = np.where(bad, 0.5 * (lo + hi), xn)
-            if np.all(np.abs(xn - x) <= 1e-15 * np.abs(xn)):
-                x = xn
-                break
-            x = xn
-        F[ok] = x
-        return F
 
     # ---- equations of motion ------------------------------------------------------------------
     def _contacts(self, t, y):

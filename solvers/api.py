@@ -383,7 +383,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     solver : {"cvode", "rk4", "sksundae", "scipy"}
         ``cvode``: SUNDIALS CVODE from Cython (adaptive BDF, events at every defect entry,
         centre and exit). ``rk4``: fixed-step RK4, the paper's method (option ``dt``, default
-        1e-6 s, dry and with the film element; 2.5e-7 s with the legacy and paper film laws,
+        1e-6 s, dry and with the film element; 2.5e-7 s with the paper's film law,
         the steps their spectra need).
         ``sksundae`` and ``scipy``: independent cross-checks (slower).
     duration : float

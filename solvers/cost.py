@@ -15,7 +15,7 @@ import os
 import shutil
 from dataclasses import dataclass
 
-from bearing_cy.plumbing.limits import LIMITS, TooLargeError, check_limit, format_bytes
+from bearing_cy.plumbing.limits import TooLargeError, check_limit, format_bytes
 
 __all__ = ["RunCost", "estimate_run", "check_run", "ADAPTIVE_STEPS_PER_S"]
 
@@ -156,8 +156,3 @@ def check_run(cost, *, allow_large=False, stream_to=None, names=None):
                 nm["stream_to"])
     return cost
 
-
-def limits_summary():
-    """The limits in force, for messages and docs."""
-    return {k: (format_bytes(v) if k in ("memory", "signal_bytes") else v)
-            for k, v in LIMITS.items()}

@@ -10,7 +10,7 @@ The project's defaults that differ from an integrator's own are applied by
 or REDUCED_RTOL for the reduced model), ``atol =
 default_atol(nb, nz)`` and ``max_step`` = half the shortest defect passage
 (:func:`shortest_passage`) for the adaptive solvers, and RK4's ``dt`` (1e-6 s, the paper's, dry
-and with the film element; :data:`LUBRICATED_RK4_DT` with the legacy and paper film laws). The
+and with the film element; :data:`LUBRICATED_RK4_DT` with the paper's film law). The
 other defaults are the integrators' own, stated here too (tests/solvers/test_reliability.py
 checks them against the signatures).
 
@@ -37,7 +37,7 @@ from bearing_cy.plumbing.validate import (check_bool, check_choice, check_int, c
 DEFAULT_RTOL = 1e-4     # cheapest within 1 % on 1x-3x BPFO: bench/run.py, docs/performance.md
 REDUCED_RTOL = 3e-5     # the reduced model's (balls="quasistatic"): see default_rtol
 DRY_RK4_DT = 1e-6       # s: the paper's step (also right for the film element)
-LUBRICATED_RK4_DT = 2.5e-7   # s: the legacy and paper film laws, c_EHL across the whole approach
+LUBRICATED_RK4_DT = 2.5e-7   # s: the paper's film law, c_EHL across the whole approach
 #                              (1e-6 s chatters, 5e-7 s ~10 % off)
 INT_MAX = 2**31 - 1
 
@@ -232,8 +232,8 @@ OPTIONS = {
         # dry and the film element: the integrator's own 1e-6 s (None: not passed)
         "dt": Option(lambda k: LUBRICATED_RK4_DT
                      if k.info.get("coupling", "dry") in ("legacy", "paper") else None, check_dt,
-                     "step, s (1e-6 dry and film element, the paper's; 2.5e-7 with the legacy "
-                     "and paper film laws)", applied=True),
+                     "step, s (1e-6 dry and film element, the paper's; 2.5e-7 with the paper's "
+                     "film law)", applied=True),
     },
     "sksundae": {
         "rtol": _RTOL, "atol": _ATOL,

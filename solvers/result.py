@@ -19,14 +19,6 @@ def _column(a, j):
     return a[:, j]
 
 
-def _whole(a):
-    """A 1-D array; a streamed file's memory map read block by block (see :func:`_column`)."""
-    if isinstance(a, np.memmap) and getattr(a, "filename", None) and a.ndim == 1:
-        from .npyfile import read_column
-        return read_column(a.filename)
-    return a
-
-
 #: the most samples a figure or summary diagnoses or envelope-analyses (the last ones): 2^16
 #: at 12 kHz is 5.46 s (0.18 Hz resolution); the memory of those analyses is then bounded
 #: however long the run, and a streamed run's stays flat

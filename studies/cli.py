@@ -102,9 +102,8 @@ def _scenario_args(ap):
                         "tangent 1e-5 s; bearing_cy.Options)")
     g.add_argument("--film-coupling", choices=FILM_COUPLINGS,
                    default=D["film_coupling"],
-                   help="series: the film element, Hertz in series with k_EHL || c_EHL; legacy: "
-                        "c_EHL across the whole approach (the first implementation, for "
-                        "comparison); paper: eq. 17 as printed (default %(default)s)")
+                   help="series: the film element, Hertz in series with k_EHL || c_EHL; paper: "
+                        "eq. 17 as printed (default %(default)s)")
     g.add_argument("--film-stiffness", choices=FILM_STIFFNESS, default=D["film_stiffness"],
                    help="the film element's law: central_film, the film separates the surfaces "
                         "by Hamrock-Dowson's central film and its tangent is -dh_c/dP; "

@@ -338,12 +338,8 @@ def _c_note(doc):
         txt += (f" Frozen at Q_max (no load-following film), lubricated/dry becomes "
                 f"{fz['lub_over_dry_outer']:.3g} / {fz['lub_over_dry_inner']:.3g}; claim 7 "
                 f"{fz['claim7']} on that subset.")
-    lg = next((r for k, r in rows.items() if k.startswith("legacy film damper")), None)
-    if lg:
-        txt += (f" With the first implementation's damper across the whole approach (about 1000× "
-                f"the film element's damping) lubricated/dry is {lg['lub_over_dry_outer']:.3g} / "
-                f"{lg['lub_over_dry_inner']:.3g} and the RMS {lg['rms_ratio_outer']:.3g} / "
-                f"{lg['rms_ratio_inner']:.3g} × the default's: claim 7 {lg['claim7']}.")
+    txt += (" The first implementation put c_EHL across the whole approach (on the Hertz "
+            "spring, not on the film's compression): its damper was about 1000× over-damped.")
     pc = rows.get("paper's coupling (eq. 17)")
     if pc:
         txt += (f" With the paper's own eq. 17 (K_H + k_EHL in N-mm units: a much stiffer "

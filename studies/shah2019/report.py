@@ -170,7 +170,7 @@ def _run(doc, c, w):
         w(f"- Ball model: `{S['balls']}` (the reduced model of docs/model.md §5b, its error "
           f"against the full model in docs/performance.md) for {n_red} of the "
           f"{len(doc['cases'])} cases; the others (variants it does not take: Hunt-Crossley, "
-          f"the legacy and paper film couplings, the rectangular defect) on the full model.")
+          f"the paper's film coupling, the rectangular defect) on the full model.")
     wl = doc["wall_s"]
     w(f"- Wall time: grid {_f(wl.get('grid', float('nan')))} s, sensitivity "
       f"{_f(wl.get('sensitivity', float('nan')))} s, speed sweep "
@@ -295,7 +295,7 @@ def _sensitivity(doc, c, w):
           f"widths {', '.join(_f(x) for x in sw)} mm, both races, rerun with each change "
           f"(`Lubricant(k_ehl_scale=…, c_ehl_scale=…)`, `Options(ehl=\"frozen\")`, "
           f"`Options(film_stiffness=\"regression\")`, "
-          f"`Options(film_coupling=\"paper\")`, `Options(film_coupling=\"legacy\")`, "
+          f"`Options(film_coupling=\"paper\")`, "
           f"`Rig(loss_factor=…)`); the loss-factor rows and the model's decisions "
           f"(`Options(defect_profile=\"step\")`, `Options(hanger=\"rigid\")`, "
           f"`Options(rig_damping=\"modal\", zeta=…)`, "

@@ -4,7 +4,7 @@
 :func:`studies.shah2019.reproduce` runs the paper's grid (4 loads x 4 defect widths x 2 races x dry/lubricated,
 with the healthy bearing, at 1500 rpm), a sensitivity study of the results to the reconstructed
 film regressions, the structural loss factor and the model's decisions (the defect profile, the
-hanger, modal rig damping, the contact damping law, the legacy film damper), and an
+hanger, modal rig damping, the contact damping law), and an
 amplitude-against-speed sweep; :func:`studies.shah2019.write_report` turns the run into ``README.md``, figures (PNG) and ``results.json``
 (every case's numbers) plus ``spectra.npz`` (every case's velocity spectrum). The command line is
 ``bearing-cy reproduce shah2019``.
@@ -107,8 +107,7 @@ EHL_VARIANTS = (("k_EHL x 0.5", {"k_scale": 0.5}), ("k_EHL x 2", {"k_scale": 2.0
                 ("EHL frozen at Q_max", {"ehl": "frozen"}),
                 ("the regressions' k_EHL as the film's tangent",
                  {"film_stiffness": "regression"}),
-                ("paper's coupling (eq. 17)", {"coupling": "paper"}),
-                ("legacy film damper (c_EHL across the approach)", {"coupling": "legacy"}))
+                ("paper's coupling (eq. 17)", {"coupling": "paper"}))
 LOSS_FACTORS = (2e-4, 1e-3)                               # MODEL.md §7: range of steel
 MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "step"}),
                   ("hanger rigidly fixed to the housing", {"hanger": "rigid"}),
@@ -143,8 +142,8 @@ def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=
 
 def takes_reduced(c):
     """Whether a case may run on the reduced model (``balls="quasistatic"``, docs/model.md
-    §5b): not with a contact law it does not take (Hunt-Crossley, the legacy and paper film
-    couplings), nor with the paper's rectangular defect, whose impacts at the edges are ball
+    §5b): not with a contact law it does not take (Hunt-Crossley, the paper's film
+    coupling), nor with the paper's rectangular defect, whose impacts at the edges are ball
     inertia (the reduced model has none of its own)."""
     return (c.get("dry_damping", "tangent") in ("tangent", "none")
             and (not c["lubricated"] or c.get("coupling", "series") == "series")

@@ -40,8 +40,8 @@ def test_psi_on_curved_races_matches_model_md_and_a_geometric_construction(b_mm,
         built = drop_by_construction(race, d.width, R, 0.5 * B.d)
         assert d.psi(B) == pytest.approx(built, rel=2e-4)        # sampling error of the test
         assert d.psi(B) * 1e6 == pytest.approx(ref_um, abs=0.006)  # MODEL.md's 4 digits
-    # the flat-race value is +-30 % off (MODEL.md): outer below, inner above
-    flat = Defect("outer", b_mm * 1e-3).psi_flat(B)
+    # the flat-race value (d/2)(1 - cos(b/d)) is +-30 % off (MODEL.md): outer below, inner above
+    flat = 0.5 * B.d * (1.0 - math.cos(b_mm * 1e-3 / B.d))
     assert Defect("outer", b_mm * 1e-3).psi(B) < 0.85 * flat < Defect("inner", b_mm * 1e-3).psi(B)
 
 

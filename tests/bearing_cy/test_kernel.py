@@ -1,4 +1,4 @@
-"""The compiled kernel: Jacobian, contact laws (dry, film element, legacy, paper), root
+"""The compiled kernel: Jacobian, contact laws (dry, film element, paper), root
 functions, the ball path, per-ball forces."""
 
 import math
@@ -24,7 +24,6 @@ CASES = {
     "lub_series_inner_sqrt": Scenario(lubricated=True, defects=(Defect("inner", 1.0e-3),),
                                       options=Options(dry_damping="sqrt")),
     "lub_frozen": Scenario(lubricated=True, options=Options(ehl="frozen")),
-    "lub_legacy": Scenario(lubricated=True, options=Options(film_coupling="legacy")),
     "lub_paper": Scenario(lubricated=True, options=Options(film_coupling="paper")),
     "grounded_centrifugal_unbalance": Scenario(options=Options(housing="grounded",
                                                                centrifugal=True),
@@ -258,23 +257,6 @@ def test_film_element_dissipates_and_never_injects_energy():
     assert work == pytest.approx(diss, rel=2e-3)
 
 
-def test_legacy_film_law_against_independent_solve():
-    s = Scenario(lubricated=True, defects=(), options=Options(film_coupling="legacy"))
-    k = s.kernel()
-    fc_in = s.films()[0]
-    K = s.stiffness()["k_in"]
-    for delta in (1e-8, 1e-7, 1e-6, 3e-6):
-        F, _, _ = k.contact_force("inner", delta, 0.0)
-        kf = float(lubrication.k_ehl(fc_in, K * delta ** 1.5))   # film at the dry Hertz load
-        ref = brentq(lambda f: (f / K) ** (2 / 3) + f / kf - delta, 0.0, K * delta ** 1.5,
-                     xtol=1e-300, rtol=1e-14)
-        assert F == pytest.approx(ref, rel=1e-10)
-        assert F < K * delta ** 1.5          # the film only adds compliance
-    # legacy: c_EHL across the whole approach, ~1000x the film element's effective damping
-    F0, _, D = k.contact_force("inner", 3e-6, 0.0)
-    assert D == pytest.approx(float(lubrication.c_ehl(fc_in, F0)), rel=1e-9)
-
-
 def test_dry_tangent_damping_law():
     s = Scenario(defects=(), options=Options(dry_damping="tangent", dry_damping_value=2e-5))
     k = s.kernel()
@@ -320,9 +302,9 @@ def test_the_film_element_needs_a_damper_and_a_spring():
         Scenario(lubricated=True, lubricant=Lubricant(c_ehl_scale=0.0))
     with pytest.raises(ValueError, match=r"lubricant.k_ehl \(N/m\)"):
         Scenario(lubricated=True, lubricant=Lubricant(k_ehl=0.0, c_ehl=1e3))
-    # the legacy law accepts them, as before
+    # the paper's law (no film element) accepts them
     Scenario(lubricated=True, lubricant=Lubricant(c_ehl_scale=0.0),
-             options=Options(film_coupling="legacy"))
+             options=Options(film_coupling="paper"))
 
 
 # ---- roots and the ball path ------------------------------------------------------------------

@@ -49,10 +49,9 @@ CASES = {
     "skf6203": Scenario(bearing="skf6203", defects=(Defect("outer", 0.5e-3, angle=0.2),),
                         lubricated=True),
     # issue 11: the film element, the ball path (default everywhere above) and the rectangle,
-    # a shallow path capped at its depth, the legacy film law, the rigid hanger, modal damping
+    # a shallow path capped at its depth, the rigid hanger, modal damping
     "lub_inner_path": Scenario(lubricated=True, defects=(Defect("inner", 1.0e-3, angle=0.3),)),
     "lub_sqrt": Scenario(lubricated=True, options=Options(dry_damping="sqrt")),
-    "lub_legacy": Scenario(lubricated=True, options=Options(film_coupling="legacy")),
     "step_outer": Scenario(defects=(Defect("outer", 1.0e-3),), options=Options(
         defect_profile="step")),
     "path_capped": Scenario(defects=(Defect("outer", 1.5e-3, depth=10e-6),)),

@@ -271,6 +271,6 @@ def test_refused_where_it_does_not_apply():
     with pytest.raises(ValueError, match="options.dry_damping"):
         Options(balls="quasistatic", dry_damping="hunt_crossley")
     with pytest.raises(ValueError, match="film_coupling"):
-        Scenario(lubricated=True, options=Options(balls="quasistatic", film_coupling="legacy"))
+        Scenario(lubricated=True, options=Options(balls="quasistatic", film_coupling="paper"))
     with pytest.raises(ValueError, match="options.balls"):
         Options(balls="massless")

@@ -79,21 +79,16 @@ def test_fourth_order_convergence():
     assert np.all(np.abs(ratios - 16) < 2), ratios
 
 
-def test_film_element_is_stable_at_1e_6_s_and_the_legacy_law_is_not():
+def test_film_element_is_stable_at_1e_6_s():
     """The film element's fastest time constant c/(k + K_H') stays above 0.8 us (film
-    coefficients at P + q_reg), so RK4 at the paper's 1e-6 s is stable and accurate on it.
-    The legacy law (c_EHL across the whole approach) damps a 4.49 g ball far beyond critical:
-    sum(c) dt / M_b > 2.785 at 1e-6 s, a spurious limit cycle (the no-pull clamp bounds it)."""
+    coefficients at P + q_reg), so RK4 at the paper's 1e-6 s is stable and accurate on it."""
     from bearing_cy.scenario import Options
-    v = {}
-    for law in ("series", "legacy"):
-        # slip 0: the stability of the laws, whatever the kinematics
-        s = Scenario(lubricated=True, defects=(), options=Options(film_coupling=law, slip=0.0))
-        v[law] = {dt: simulate(s, solver="rk4", duration=0.05, settle=0.05, output_rate=1e4,
-                               dt=dt).v_h for dt in (1e-6, 2.5e-7)}
-    conv = np.ptp(v["series"][2.5e-7])
-    assert np.max(np.abs(v["series"][1e-6] - v["series"][2.5e-7])) < 0.01 * conv
-    assert np.ptp(v["legacy"][1e-6]) > 5 * np.ptp(v["legacy"][2.5e-7])
+    # slip 0: the stability of the law, whatever the kinematics
+    s = Scenario(lubricated=True, defects=(), options=Options(slip=0.0))
+    v = {dt: simulate(s, solver="rk4", duration=0.05, settle=0.05, output_rate=1e4,
+                      dt=dt).v_h for dt in (1e-6, 2.5e-7)}
+    conv = np.ptp(v[2.5e-7])
+    assert np.max(np.abs(v[1e-6] - v[2.5e-7])) < 0.01 * conv
 
 
 def test_outputs_interpolate_inside_steps():

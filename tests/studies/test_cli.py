@@ -86,12 +86,12 @@ def test_describe_json_psi_damping_and_film(capsys):
 
 def test_describe_new_options(capsys):
     d = _json(capsys, "--hanger", "rigid", "--load-kg", "12", "--rig-damping", "modal",
-              "--zeta", "0.03", "--defect-profile", "step", "--film-coupling", "legacy",
+              "--zeta", "0.03", "--defect-profile", "step", "--film-coupling", "paper",
               "--lubricated")
     op = d["operating"]
     assert op["housing_mass"] == pytest.approx(1.82 + 0.5 + 12, rel=1e-12)
     assert (op["hanger"], op["rig_damping"], op["defect_profile"], op["film_coupling"]) == (
-        "rigid", "modal", "step", "legacy")
+        "rigid", "modal", "step", "paper")
     assert d["stiffness"]["C_s"] == pytest.approx(2 * 0.03 * (2.638e7 * (1.79 + 14.32)) ** 0.5,
                                                   rel=1e-9)
     assert main(["describe", "--zeta", "0.03"]) == 2
