@@ -163,6 +163,18 @@ BALLS = ("dynamic", "quasistatic")
 QUASISTATIC_DAMPING = ("tangent", "none")   # the D4 laws the reduced model takes exactly
 
 
+def option(default, kind, *, help, choices=None, unit="", flags=None, cli_default=...,
+           metavar=None):
+    """A field of :class:`Options` with its metadata: ``kind`` (str, bool, int or float: the
+    sweep table's column type), ``choices``, ``unit``, ``help`` (the command line's text),
+    ``flags`` (default ``--name-with-dashes``) and ``cli_default`` (the command line's default
+    when it is not the field's: None where a flag given must be told from one not given)."""
+    meta = {"kind": kind, "choices": tuple(choices) if choices else None, "unit": unit,
+            "help": help, "flags": flags, "metavar": metavar,
+            "cli_default": default if cli_default is ... else cli_default}
+    return field(default=default, metadata=meta)
+
+
 @reject_unknown_fields
 @dataclass(frozen=True)
 class Options:
@@ -262,39 +274,63 @@ class Options:
     215.75
     """
 
-    housing: str = "hanging"
-    weights: bool = True
-    dry_damping: str = "tangent"
-    dry_damping_value: object = None
-    film_coupling: str = "series"
-    film_stiffness: str = "central_film"
-    ehl: str = "instantaneous"
-    centrifugal: bool = True
-    defect_profile: str = "path"
-    hanger: str = "force"
-    rig_damping: str = "paper"
-    zeta: float = 0.02
-    balls: str = "dynamic"
-    slip: float = 0.01
-    seed: int = 0
+    # each field's metadata (:func:`option`) is what the command line, the sweep table and
+    # the study read: one definition of each option
+    housing: str = option("hanging", str, choices=HOUSINGS,
+                          help="hanging: carried by the bearing; grounded: the printed model")
+    weights: bool = option(True, bool, help="the housing and hanger weights and gravity")
+    dry_damping: str = option("tangent", str, choices=DRY_LAWS,
+                              help="dry contact damping law")
+    dry_damping_value: object = option(
+        None, float, unit="the law's SI unit", flags=("--dry-damping-value", "--damping-value"),
+        help="dry damping coefficient in the law's SI unit (default: the law's, tangent 1e-5 s; "
+             "bearing_cy.Options)")
+    film_coupling: str = option("series", str, choices=FILM_COUPLINGS,
+                                help="series: the film element, Hertz in series with k_EHL || "
+                                     "c_EHL; paper: eq. 17 as printed")
+    film_stiffness: str = option(
+        "central_film", str, choices=FILM_STIFFNESS,
+        help="the film element's law: central_film, the film separates the surfaces by "
+             "Hamrock-Dowson's central film and its tangent is -dh_c/dP; regression: the "
+             "reconstructed k_EHL regression as its tangent")
+    ehl: str = option("instantaneous", str, choices=EHL_MODES,
+                      help="film coefficients follow each contact's load, or frozen at the "
+                           "static Q_max")
+    centrifugal: bool = option(True, bool, help="centrifugal force on the balls (off: the "
+                                                "paper's choice)")
+    defect_profile: str = option("path", str, choices=DEFECT_PROFILES,
+                                 help="path: the ball's path over the gap, with the strike on "
+                                      "the trailing edge; step: the paper's rectangle")
+    hanger: str = option("force", str, choices=HANGERS,
+                         help="force: the load is a pure force; rigid: hanger and weights move "
+                              "with the housing (their mass is added to it)")
+    rig_damping: str = option("paper", str, choices=RIG_DAMPING,
+                              help="paper: C = eta K / omega; modal: a damping ratio --zeta for "
+                                   "the shaft-and-housing mode, whatever the speed")
+    zeta: float = option(0.02, float, cli_default=None,
+                         help="modal damping ratio with --rig-damping modal (default 0.02)")
+    balls: str = option("dynamic", str, choices=BALLS,
+                        help="dynamic: every ball with its mass and state (impact studies); "
+                             "quasistatic: the reduced model, balls placed by their contacts' "
+                             "balance, several times faster, for spectra and sweeps "
+                             "(docs/model.md §5b)")
+    slip: float = option(0.01, float, unit="fraction", metavar="FRACTION",
+                         help="cage slip and ball wander, a fraction: the impacts' spacing "
+                              "jitters by about this much (std / mean; 0: the paper's rigid "
+                              "kinematics; range [0, 0.05], the measured level; MODEL.md D13)")
+    seed: int = option(0, int, help="seed of the slip's random wander, [0, 2^32 - 1]")
 
     def __post_init__(self):
-        check_choice("options.housing", self.housing, HOUSINGS)
-        check_bool("options.weights", self.weights)
-        check_choice("options.dry_damping", self.dry_damping, DRY_LAWS)
+        for f in fields(self):          # the choices and the flags, from the fields' metadata
+            if f.metadata["choices"]:
+                check_choice(f"options.{f.name}", getattr(self, f.name), f.metadata["choices"])
+            elif f.metadata["kind"] is bool:
+                check_bool(f"options.{f.name}", getattr(self, f.name))
         if self.dry_damping_value is not None:
             check_real("options.dry_damping_value", self.dry_damping_value,
                        {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
                         "none": ""}[self.dry_damping], 0.0, 1e12)
-        check_choice("options.film_coupling", self.film_coupling, FILM_COUPLINGS)
-        check_choice("options.film_stiffness", self.film_stiffness, FILM_STIFFNESS)
-        check_choice("options.ehl", self.ehl, EHL_MODES)
-        check_bool("options.centrifugal", self.centrifugal)
-        check_choice("options.defect_profile", self.defect_profile, DEFECT_PROFILES)
-        check_choice("options.hanger", self.hanger, HANGERS)
-        check_choice("options.rig_damping", self.rig_damping, RIG_DAMPING)
         check_real("options.zeta", self.zeta, "", 0.0, 0.5)
-        check_choice("options.balls", self.balls, BALLS)
         check_real("options.slip", self.slip, "fraction of the cage speed", 0.0, 0.05)
         import numpy as np
         if (isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer))
@@ -562,11 +598,26 @@ class Scenario:
         >>> bool(lub.static_q_max() < dry.static_q_max())     # the film takes clearance
         True
         """
-        from .static import equilibrium
-        k = self.with_(defects=()).kernel()
-        y0 = equilibrium(self.with_(defects=()), t=t, kernel=k)
-        fi, fo = k.forces(t, y0)
+        _, fi, fo = self.with_(defects=()).static_state(t)
         return float(max(fo.max(), fi.max()))
+
+    def static_state(self, t=0.0):
+        """``(y0, f_in, f_out)``: this scenario's static equilibrium at time ``t``
+        (:func:`bearing_cy.static.equilibrium`, its defects included) and the contact forces
+        of every ball there, N.
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> y0, fi, fo = Scenario(defects=()).static_state()
+        >>> round(float(fo.max()), 1) == round(Scenario(defects=()).static_q_max(), 1)
+        True
+        """
+        from .static import equilibrium
+        k = self.kernel()
+        y0 = equilibrium(self, t=t, kernel=k)
+        fi, fo = k.forces(t, y0)
+        return y0, fi, fo
 
     def bearing_damping(self, t=0.0) -> dict:
         """Radial stiffness and damping of the healthy bearing at its static equilibrium.
@@ -861,29 +912,7 @@ class Scenario:
                                  f"{', '.join(sorted(RIG_PRESETS)) or 'none'}")
             build, own = RIG_PRESETS[name]
             base = build(**{k: params.pop(k) for k in list(params) if k in own})
-        from .units import UNIT_NAMES
-        names = _flat_names() - set(UNIT_NAMES)
-        si, given = {}, {}
-        if "defect" in params:                  # the command line's name of the race
-            if "race" in params:
-                raise ValueError("Scenario.from_units: 'race' given twice (as 'race' and its "
-                                 "alias 'defect')")
-            params = {("race" if k == "defect" else k): v for k, v in params.items()}
-        for k, v in params.items():
-            if k in UNIT_NAMES:
-                a, b = UNIT_NAMES[k]
-                raise TypeError(f"Scenario.from_units: {k!r} does not say its unit; give {a!r} "
-                                f"or {b!r} (e.g. load_kg=22 is 215.7 N, load_n=22 is 22 N), or "
-                                f"Scenario({k}=...) in SI")
-            if k not in names:
-                raise TypeError("Scenario.from_units: "
-                                + unknown_name_message("parameter", k, sorted(names)))
-            name = k[len("options."):] if k.startswith("options.") else k
-            name, value = to_si(name, v)
-            if name in si:
-                raise ValueError(f"Scenario.from_units: {name!r} given twice (as {given[name]!r} "
-                                 f"and {k!r}: an alias and its SI name?)")
-            si[name], given[name] = value, k
+        si, given = flat_si(params)
         try:
             return _laid_over(cls() if base is None else base, si)
         except ValueError as e:
@@ -960,6 +989,58 @@ def _flat_names():
                                                  ("options", Options)) for f in fields(cls)]
     return ({f.name for f in fields(Scenario)} | {f.name for f in fields(Options)}
             | set(DEFECT_FIELDS) | set(ALIASES) | set(nested))
+
+
+def _unknown_parameter(name, accepted):
+    return "Scenario.from_units: " + unknown_name_message("parameter", name, accepted)
+
+
+def flat_si(params, extra=(), unknown=_unknown_parameter):
+    """The flat names of :meth:`Scenario.from_units` in SI, checked: the one parser of the
+    command line's, the sweep files' and the study's parameters.
+
+    CLI-unit aliases are converted (:data:`bearing_cy.units.ALIASES`), ``defect`` is
+    ``race``, ``options.X`` is ``X``. ``extra`` names (a sweep's run and solver options) pass
+    through unchanged. Returns ``(si, given)``: the SI parameters and, for each, the name it
+    was given by.
+
+    Raises
+    ------
+    TypeError
+        An unknown name (``unknown(name, accepted)`` is the message), ``speed`` or ``load``
+        (the names that carry the unit), or a non-number for a unit alias.
+    ValueError
+        A name given twice (an alias and its SI name).
+
+    Examples
+    --------
+    >>> si, _ = flat_si({"rpm": 1500, "options.balls": "quasistatic", "defect": "inner"})
+    >>> round(si["speed"], 4), si["balls"], si["race"]
+    (157.0796, 'quasistatic', 'inner')
+    """
+    from .units import UNIT_NAMES
+    names = (_flat_names() - set(UNIT_NAMES)) | set(extra)
+    si, given = {}, {}
+    if "defect" in params:                  # the command line's name of the race
+        if "race" in params:
+            raise ValueError("Scenario.from_units: 'race' given twice (as 'race' and its "
+                             "alias 'defect')")
+        params = {("race" if k == "defect" else k): v for k, v in params.items()}
+    for k, v in params.items():
+        if k in UNIT_NAMES and k not in names:
+            a, b = UNIT_NAMES[k]
+            raise TypeError(f"Scenario.from_units: {k!r} does not say its unit; give {a!r} "
+                            f"or {b!r} (e.g. load_kg=22 is 215.7 N, load_n=22 is 22 N), or "
+                            f"Scenario({k}=...) in SI")
+        if k not in names:
+            raise TypeError(unknown(k, sorted(names)))
+        name = k[len("options."):] if k.startswith("options.") else k
+        name, value = to_si(name, v)
+        if name in si:
+            raise ValueError(f"Scenario.from_units: {name!r} given twice (as {given[name]!r} "
+                             f"and {k!r}: an alias and its SI name?)")
+        si[name], given[name] = value, k
+    return si, given
 
 
 def _laid_over(base, p):

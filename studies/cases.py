@@ -11,9 +11,8 @@ scenario                      ``bearing`` (preset name), ``speed`` (rad/s), ``lo
 first defect                  ``race`` ("outer", "inner" or "none": healthy; alias
                               ``defect``, the command line's ``--defect``), ``width`` (m),
                               ``depth`` (m), ``angle`` (rad)
-modelling options             ``housing``, ``weights``, ``dry_damping``, ``dry_damping_value``,
-                              ``film_coupling``, ``ehl``, ``centrifugal``, ``defect_profile``,
-                              ``hanger``, ``rig_damping``, ``zeta``, ``balls`` (also as
+modelling options             every field of :class:`~bearing_cy.scenario.Options` by its name
+                              (``housing``, ``weights``, ``dry_damping``, ...; also as
                               ``options.X``)
 rig, lubricant                ``rig.K_s``, ``rig.M_h``, ... ``lubricant.eta0``, ... (SI)
 run                           ``solver``, ``duration`` (s), ``settle`` (s), ``output_rate`` (Hz)
@@ -32,28 +31,30 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import inspect
 import json
 import math
 
 import numpy as np
 
 from bearing_cy.plumbing.validate import close_matches_hint
-from bearing_cy.scenario import DEFECT_FIELDS
-from bearing_cy.units import ALIASES, G, rpm_of, to_si
+from bearing_cy.scenario import DEFECT_FIELDS, Lubricant, Options, Rig, Scenario, flat_si
+from bearing_cy.units import ALIASES, G, rpm_of
+from solvers import resolve_output_rate
+from solvers.api import simulate
 from solvers.options import option_names
 
 SCENARIO_FIELDS = ("bearing", "speed", "load", "lubricated", "unbalance", "unbalance_phase",
                    "theta0")
-OPTION_FIELDS = ("housing", "weights", "dry_damping", "dry_damping_value", "film_coupling",
-                 "film_stiffness", "ehl", "centrifugal", "defect_profile", "hanger", "rig_damping",
-                 "zeta", "balls", "slip", "seed")
+OPTION_FIELDS = tuple(f.name for f in dataclasses.fields(Options))   # the one definition
 RUN_FIELDS = ("solver", "duration", "settle", "output_rate")
 SOLVER_OPTION_FIELDS = option_names()        # every solver's, from the one options table
+#: a case's SI speed and load go to Scenario.from_units by their unit-carrying names
+SI_NAMED = {"speed": "speed_rad_s", "load": "load_n"}
+
+
 def _run_defaults():
     """The run fields' defaults: those of :func:`solvers.simulate` (stated once there)."""
-    import inspect
-
-    from solvers.api import simulate
     sig = inspect.signature(simulate).parameters
     return {k: sig[k].default for k in RUN_FIELDS}
 
@@ -62,7 +63,6 @@ RUN_DEFAULTS = _run_defaults()
 
 
 def _sub_fields(prefix):
-    from bearing_cy.scenario import Lubricant, Options, Rig
     cls = {"rig": Rig, "lubricant": Lubricant, "options": Options}[prefix]
     return tuple(f.name for f in dataclasses.fields(cls))
 
@@ -75,8 +75,17 @@ def accepted_names():
             + tuple(f"options.{n}" for n in _sub_fields("options")))
 
 
+def _unknown(name, _accepted):
+    names = accepted_names()
+    # an unknown name is TypeError, as everywhere in the API (README, Errors)
+    return (f"sweep parameter {name!r} is not known{close_matches_hint(name, names)} "
+            f"Accepted: {', '.join(names)}")
+
+
 def canonical_params(params):
-    """A case's parameters with CLI-unit aliases converted to their SI names, checked.
+    """A case's parameters with CLI-unit aliases converted to their SI names, checked: the
+    scenario's by :func:`bearing_cy.scenario.flat_si` (the parser of
+    :meth:`~bearing_cy.scenario.Scenario.from_units`), the run and solver options passed on.
 
     Examples
     --------
@@ -86,26 +95,16 @@ def canonical_params(params):
     >>> canonical_params({"lsetup_frequency": 10})
     {'lsetup_frequency': 10}
     """
-    out = {}
-    names = accepted_names()
-    ok = set(names)
-    for k, v in dict(params).items():
-        if k not in ok:
-            # an unknown name is TypeError, as everywhere in the API (README, Errors)
-            raise TypeError(f"sweep parameter {k!r} is not known{close_matches_hint(k, names)} "
-                            f"Accepted: {', '.join(names)}")
-        if k.startswith("options."):
-            k = k[len("options."):]
-        if k == "defect":                   # the command line's name of the race (--defect)
-            k = "race"
-        try:
-            k, v = to_si(k, v)
-        except TypeError as e:
-            raise TypeError(f"sweep parameter {e}") from None
-        if k in out:
-            raise ValueError(f"sweep parameter {k!r} given twice (an alias and its SI name?)")
-        out[k] = v
-    return out
+    try:
+        si, _ = flat_si(dict(params), extra=RUN_FIELDS + SOLVER_OPTION_FIELDS + tuple(SI_NAMED),
+                        unknown=_unknown)
+    except ValueError as e:
+        raise ValueError(f"sweep parameter {str(e).split(': ', 1)[-1]}") from None
+    except TypeError as e:
+        msg = str(e)
+        raise TypeError(msg if msg.startswith("sweep parameter") else f"sweep parameter {msg}") \
+            from None
+    return si
 
 
 def scenario_of(params, base=None):
@@ -120,30 +119,36 @@ def scenario_of(params, base=None):
     >>> s.defects[0].race, round(s.defects[0].width, 6), round(s.load / 9.80665, 6)
     ('inner', 0.0003, 12.0)
     """
-    from bearing_cy.scenario import Scenario
-    p = canonical_params(params)
+    return _scenario(canonical_params(params), base)
+
+
+def _scenario(p, base):
+    """The Scenario of the canonical parameters ``p``."""
     run = set(RUN_FIELDS) | set(SOLVER_OPTION_FIELDS)
-    # a case's SI speed and load go to from_units by their unit-carrying names
-    si_named = {"speed": "speed_rad_s", "load": "load_n"}
-    return Scenario.from_units(base, **{si_named.get(k, k): v for k, v in p.items()
+    return Scenario.from_units(base, **{SI_NAMED.get(k, k): v for k, v in p.items()
                                         if k not in run})
 
 
 def run_of(params):
     """The run and solver options of a case (``RUN_DEFAULTS`` where not given)."""
-    p = canonical_params(params)
+    return _run(canonical_params(params))
+
+
+def _run(p):
+    """The run and solver options of the canonical parameters ``p``."""
     run = dict(RUN_DEFAULTS)
     run.update({k: p[k] for k in RUN_FIELDS if k in p})
     run.update({k: p[k] for k in SOLVER_OPTION_FIELDS if k in p})
     return run
 
 
-def build_case(params, base=None):
-    """(Scenario, run options) of one case: ``params`` laid over ``base``. An ``output_rate``
-    of "auto" (the default) is made the scenario's number here, so the case's id and its row
-    hold the rate it runs at (:func:`solvers.resolve_output_rate`)."""
-    from solvers import resolve_output_rate
-    s, run = scenario_of(params, base), run_of(params)
+def build_case(params, base=None, canonical=None):
+    """(Scenario, run options) of one case: ``params`` laid over ``base`` (``canonical``: the
+    case's :func:`canonical_params`, when the caller has them already: a case is parsed once).
+    An ``output_rate`` of "auto" (the default) is made the scenario's number here, so the
+    case's id and its row hold the rate it runs at (:func:`solvers.resolve_output_rate`)."""
+    p = canonical_params(params) if canonical is None else canonical
+    s, run = _scenario(p, base), _run(p)
     run["output_rate"] = resolve_output_rate(s, run["output_rate"])
     return s, run
 
@@ -185,21 +190,24 @@ def scenario_columns(s):
             "depth": float(d.depth) if d else nan, "depth_mm": float(d.depth) * 1e3 if d else nan,
             "angle": float(d.angle) if d else nan,
             "angle_deg": math.degrees(d.angle) if d else nan,
-            "unbalance": float(s.unbalance), "housing": o.housing, "weights": bool(o.weights),
-            "dry_damping": o.dry_damping,
-            "dry_damping_value": nan if o.dry_damping_value is None else float(o.dry_damping_value),
-            "film_coupling": o.film_coupling, "film_stiffness": o.film_stiffness, "ehl": o.ehl,
-            "centrifugal": bool(o.centrifugal),
-            "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "zeta": float(o.zeta), "balls": o.balls,
-            "slip": float(o.slip), "seed": int(o.seed),
+            "unbalance": float(s.unbalance),
+            **{f.name: option_value(f, getattr(o, f.name)) for f in dataclasses.fields(o)},
             "ball": int(d.ball) if d is not None and d.race == "ball" else -1}
 
 
-def param_columns(params, scenario, run):
-    """A table row's parameter columns: the scenario's, the rig/lubricant fields given, the run."""
+def option_value(f, v):
+    """The table value of an Options field ``f`` (its metadata's kind; None is NaN)."""
+    kind = f.metadata["kind"]
+    if v is None:
+        return float("nan") if kind is float else None
+    return kind(v)
+
+
+def param_columns(params, scenario, run, canonical=None):
+    """A table row's parameter columns: the scenario's, the rig/lubricant fields given, the run
+    (``canonical``: the case's :func:`canonical_params`, when the caller has them)."""
     row = scenario_columns(scenario)
-    for k, v in canonical_params(params).items():
+    for k, v in (canonical_params(params) if canonical is None else canonical).items():
         if k.startswith(("rig.", "lubricant.")):
             row[k] = float(v)
     for k, v in run.items():

@@ -7,19 +7,24 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import math
 import os
+import re
 import sys
 
 from bearing_cy.plumbing.output import atomic_write
 from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
 from bearing_cy.plumbing.validate import close_matches
-from bearing_cy.units import G, rpm_of
+from bearing_cy.geometry import preset_names
+from bearing_cy.scenario import Options, Scenario
+from bearing_cy.static import load_distribution
+from bearing_cy.units import ALIASES, G, rpm_of
 from solvers.options import (DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, REDUCED_RTOL,
                              SOLVERS)
 
-from .cases import RUN_DEFAULTS
+from .cases import RUN_DEFAULTS, scenario_of
 from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
 
 RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 samples at 1 kHz
@@ -28,12 +33,10 @@ RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 sam
 # ----------------------------------------------------------------------------------------------
 def scenario_defaults():
     """The scenario flags' defaults in CLI units, read from ``Scenario()`` (the paper's default
-    case, stated once there) through the aliases of :mod:`bearing_cy.units`."""
-    from bearing_cy.scenario import Scenario
-    from bearing_cy.units import ALIASES
+    case, stated once there) through the aliases of :mod:`bearing_cy.units`; the options' from
+    the fields of :class:`~bearing_cy.scenario.Options`."""
     s = Scenario()
     d = s.defects[0]
-    o = s.options
 
     def cli(name, si_value):
         return float(f"{si_value / ALIASES[name][1]:.12g}")   # 1500, not 1499.9999999999998
@@ -43,16 +46,31 @@ def scenario_defaults():
             "width_mm": cli("width_mm", d.width), "depth_mm": cli("depth_mm", d.depth),
             "angle_deg": cli("angle_deg", d.angle), "unbalance_gmm": cli("unbalance_gmm",
                                                                          s.unbalance),
-            "housing": o.housing, "dry_damping": o.dry_damping,
-            "film_coupling": o.film_coupling, "film_stiffness": o.film_stiffness, "ehl": o.ehl,
-            "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "balls": o.balls, "slip": o.slip, "seed": o.seed}
+            **{f.name: getattr(s.options, f.name) for f in dataclasses.fields(Options)}}
+
+
+def _option_args(g):
+    """One flag for every :class:`~bearing_cy.scenario.Options` field, from its metadata
+    (bools as ``--name`` / ``--no-name``)."""
+    for f in dataclasses.fields(Options):
+        m = f.metadata
+        flags = m["flags"] or ("--" + f.name.replace("_", "-"),)
+        if m["kind"] is bool:
+            g.add_argument(*flags, dest=f.name, action=argparse.BooleanOptionalAction,
+                           default=m["cli_default"],
+                           help=f"{m['help']} (default {'on' if m['cli_default'] else 'off'})")
+            continue
+        kw = {"choices": m["choices"]} if m["choices"] else {"type": m["kind"]}
+        if m["metavar"]:
+            kw["metavar"] = m["metavar"]
+        default = m["cli_default"]
+        g.add_argument(*flags, dest=f.name, default=default, **kw,
+                       help=m["help"] if default is None or "default" in m["help"]
+                       else m["help"] + f" (default {default:g})" if isinstance(default, float)
+                       else m["help"] + f" (default {default})")
 
 
 def _scenario_args(ap):
-    from bearing_cy.geometry import preset_names
-    from bearing_cy.scenario import (BALLS, DEFECT_PROFILES, DRY_LAWS, EHL_MODES, FILM_COUPLINGS,
-                                     FILM_STIFFNESS, HANGERS, HOUSINGS, RIG_DAMPING)
     D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
     g.add_argument("--bearing", default=D["bearing"],
@@ -83,57 +101,9 @@ def _scenario_args(ap):
     lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
                      help="EHL film on the contacts (grease defaults of docs/model.md)")
     lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
-    g.add_argument("--housing", choices=HOUSINGS, default=D["housing"],
-                   help="hanging: carried by the bearing; grounded: the printed model (default "
-                        "%(default)s)")
-    g.add_argument("--no-weights", action="store_true",
-                   help="leave out the housing and hanger weights and gravity")
-    cf = g.add_mutually_exclusive_group()
-    cf.add_argument("--centrifugal", dest="centrifugal", action="store_true", default=True,
-                    help="centrifugal force on the balls (default)")
-    cf.add_argument("--no-centrifugal", dest="centrifugal", action="store_false",
-                    help="no centrifugal force on the balls (the paper's choice)")
     g.add_argument("--unbalance-gmm", type=float, default=D["unbalance_gmm"],
                    help="shaft unbalance m*e, g*mm (default %(default)g)")
-    g.add_argument("--dry-damping", choices=DRY_LAWS, default=D["dry_damping"],
-                   help="dry contact damping law (default %(default)s)")
-    g.add_argument("--damping-value", type=float, default=None,
-                   help="dry damping coefficient in the law's SI unit (default: the law's, "
-                        "tangent 1e-5 s; bearing_cy.Options)")
-    g.add_argument("--film-coupling", choices=FILM_COUPLINGS,
-                   default=D["film_coupling"],
-                   help="series: the film element, Hertz in series with k_EHL || c_EHL; paper: "
-                        "eq. 17 as printed (default %(default)s)")
-    g.add_argument("--film-stiffness", choices=FILM_STIFFNESS, default=D["film_stiffness"],
-                   help="the film element's law: central_film, the film separates the surfaces "
-                        "by Hamrock-Dowson's central film and its tangent is -dh_c/dP; "
-                        "regression: the reconstructed k_EHL regression as its tangent "
-                        "(default %(default)s)")
-    g.add_argument("--ehl", choices=EHL_MODES, default=D["ehl"],
-                   help="film coefficients follow each contact's load, or frozen at the static "
-                        "Q_max (default %(default)s)")
-    g.add_argument("--defect-profile", choices=DEFECT_PROFILES, default=D["defect_profile"],
-                   help="path: the ball's path over the gap, with the strike on the trailing "
-                        "edge; step: the paper's rectangle (default %(default)s)")
-    g.add_argument("--hanger", choices=HANGERS, default=D["hanger"],
-                   help="force: the load is a pure force; rigid: hanger and weights move with "
-                        "the housing (their mass is added to it) (default %(default)s)")
-    g.add_argument("--rig-damping", choices=RIG_DAMPING, default=D["rig_damping"],
-                   help="paper: C = eta K / omega; modal: a damping ratio --zeta for the "
-                        "shaft-and-housing mode, whatever the speed (default %(default)s)")
-    g.add_argument("--zeta", type=float, default=None,
-                   help="modal damping ratio with --rig-damping modal (default 0.02)")
-    g.add_argument("--slip", type=float, default=D["slip"], metavar="FRACTION",
-                   help="cage slip and ball wander, a fraction: the impacts' spacing jitters "
-                        "by about this much (std / mean; 0: the paper's rigid kinematics; "
-                        "range [0, 0.05], default %(default)g, the measured level; MODEL.md D13)")
-    g.add_argument("--seed", type=int, default=D["seed"],
-                   help="seed of the slip's random wander, [0, 2^32 - 1] (default %(default)s)")
-    g.add_argument("--balls", choices=BALLS, default=D["balls"],
-                   help="dynamic: every ball with its mass and state (impact studies); "
-                        "quasistatic: the reduced model, balls placed by their contacts' "
-                        "balance, several times faster, for spectra and sweeps "
-                        "(docs/model.md §5b; default %(default)s)")
+    _option_args(g)
 
 
 def _listarg(vals, i, default):
@@ -145,16 +115,23 @@ def _listarg(vals, i, default):
 def scenario_from_args(a):
     """Build a validated Scenario (SI) from parsed CLI arguments (through the case vocabulary of
     :mod:`studies.cases`: the flags are its CLI-unit names)."""
-    from .cases import scenario_of
-    for flag, vals, lo in (("--width-mm", a.width_mm, 0.0), ("--depth-mm", a.depth_mm, 0.0)):
-        for v in vals or ():
-            if not (math.isfinite(v) and v > lo):
-                raise ValueError(f"{flag} (mm) = {v:g} is out of range; accepted range (0, 50)")
-    for flag, unit, v, hi in (("--load-kg", "kg", a.load_kg, 1e6 / G),
-                              ("--load-n", "N", a.load_n, 1e6)):
-        if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
-            raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
-                             f"[0, {hi:.6g}]")
+    try:
+        return _scenario_from_args(a)
+    except ValueError as e:
+        # the Scenario checks the values (it says "(from width_mm = 0)"): name the flag
+        m = re.search(r"\(from (\w+) = (.+)\)$", str(e))
+        if m and m.group(1) in ALIASES:
+            flag, unit = m.group(1), _FLAG_UNITS[m.group(1).rsplit("_", 1)[-1]]
+            raise ValueError(f"--{flag.replace('_', '-')} ({unit}) = {m.group(2)}: "
+                             f"{str(e)[:m.start()].rstrip()}") from None
+        raise
+
+
+_FLAG_UNITS = {"mm": "mm", "kg": "kg", "n": "N", "deg": "degrees", "gmm": "g mm", "s": "rad/s",
+               "rpm": "rpm"}
+
+
+def _scenario_from_args(a):
     rpm_max = _rpm_max()
     if not (math.isfinite(a.rpm) and RPM_MIN <= a.rpm <= rpm_max):
         raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range "
@@ -177,33 +154,25 @@ def scenario_from_args(a):
     if a.zeta is not None and a.rig_damping != "modal":
         raise ValueError(f"--zeta = {a.zeta:g} is used only with --rig-damping modal")
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
-              "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
-              "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
-              "film_coupling": a.film_coupling, "film_stiffness": a.film_stiffness,
-              "ehl": a.ehl, "centrifugal": a.centrifugal,
-              "defect_profile": a.defect_profile, "hanger": a.hanger,
-              "rig_damping": a.rig_damping, "balls": a.balls, "slip": a.slip, "seed": a.seed}
-    if a.zeta is not None:
-        params["zeta"] = a.zeta
+              "unbalance_gmm": a.unbalance_gmm,
+              **{f.name: getattr(a, f.name) for f in dataclasses.fields(Options)
+                 if getattr(a, f.name) is not None}}
     if a.load_n is not None:
         params["load_n"] = a.load_n
     else:
         params["load_kg"] = D["load_kg"] if a.load_kg is None else a.load_kg
     if not defects:
-        return scenario_of({**params, "race": "none"})
-    s = scenario_of({**params, **defects[0]})
+        return Scenario.from_units(**params, race="none")
+    s = Scenario.from_units(**params, **defects[0])
     # the second and later defects: each built as the first one of a case, then appended
-    more = tuple(scenario_of(d).defects[0] for d in defects[1:])
+    more = tuple(Scenario.from_units(**d).defects[0] for d in defects[1:])
     return s.with_(defects=s.defects + more) if more else s
 
 
 def describe(s) -> dict:
     """Every derived quantity of a scenario, SI units (the ``describe --json`` document)."""
-    from bearing_cy.static import equilibrium, load_distribution
-    from dataclasses import asdict
     dist = load_distribution(s)
-    y0 = equilibrium(s)
-    fi, fo = s.kernel().forces(0.0, y0)
+    y0, fi, fo = s.static_state()
     healthy = s.with_(defects=()) if s.defects else s
     st = s.stiffness()
     Cs, Ch = s.structural_damping()
@@ -219,7 +188,7 @@ def describe(s) -> dict:
                       "housing_mass": s.housing_mass, "rig_damping": s.options.rig_damping,
                       "film_coupling": s.options.film_coupling if s.lubricated else None,
                       "balls": s.options.balls},
-        "options": asdict(s.options),
+        "options": dataclasses.asdict(s.options),
         "frequencies": s.frequencies(),
         "frequencies_kinematic": s.bearing.frequencies(s.speed),
         "kinematics": s.kinematics().summary(),

@@ -12,11 +12,15 @@ int64; anything else float64 for a number, string for text (a future column).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
+
+from bearing_cy.scenario import Options
 
 __all__ = ["TYPES", "column_type", "arrow_table", "check_table_schema", "check_row"]
 
 _STR, _BOOL, _INT, _FLOAT = "string", "bool", "int64", "float64"
+_KINDS = {str: _STR, bool: _BOOL, int: _INT, float: _FLOAT}     # an Options field's kind
 
 TYPES = {
     # status
@@ -26,9 +30,9 @@ TYPES = {
     "bearing": _STR, "speed": _FLOAT, "rpm": _FLOAT, "load": _FLOAT, "load_kg": _FLOAT,
     "lubricated": _BOOL, "n_defects": _INT, "race": _STR, "width": _FLOAT, "width_mm": _FLOAT,
     "depth": _FLOAT, "depth_mm": _FLOAT, "angle": _FLOAT, "angle_deg": _FLOAT,
-    "unbalance": _FLOAT, "housing": _STR, "weights": _BOOL, "dry_damping": _STR,
-    "dry_damping_value": _FLOAT, "film_coupling": _STR, "film_stiffness": _STR, "ehl": _STR,
-    "centrifugal": _BOOL, "balls": _STR, "slip": _FLOAT, "seed": _INT, "ball": _INT,
+    "unbalance": _FLOAT, "ball": _INT,
+    # every Options field, typed by its metadata (bearing_cy.scenario.option)
+    **{f.name: _KINDS[f.metadata["kind"]] for f in dataclasses.fields(Options)},
     # run and solver options (solvers.options.OPTIONS); atol: JSON text (a scalar or an array)
     "solver": _STR, "duration": _FLOAT, "settle": _FLOAT, "output_rate": _FLOAT,
     "rtol": _FLOAT, "atol": _STR, "dt": _FLOAT, "method": _STR, "max_step": _FLOAT,

@@ -536,12 +536,14 @@ def resolve_cases(cases, base, metrics, dataset, results_dir, allow_large=False)
     order, seen, jobs, early = [], set(), {}, {}
     for params in cases:
         params = dict(params)
-        C.canonical_params(params)       # an unknown name is a mistake in the spec: stop here
+        # parsed once; an unknown name is a mistake in the spec: stop here
+        canonical = C.canonical_params(params)
         try:
-            s, run = C.build_case(params, base)
+            s, run = C.build_case(params, base, canonical)
             _check_case(s, run, metrics, dataset, allow_large)
             cid = C.case_id(s, run, metrics)
-            row = {"case_id": cid, **C.param_columns(params, s, run), "scenario_json": s.to_json()}
+            row = {"case_id": cid, **C.param_columns(params, s, run, canonical),
+                   "scenario_json": s.to_json()}
             job = {"scenario": s, "run": run, "row": row, "fs": metrics["fs"],
                    "n_harmonics": metrics["n_harmonics"], "keep_result": results_dir is not None,
                    "dataset": dataset}

@@ -120,6 +120,13 @@ MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "
                   ("slip off (the paper's kinematics)", {"slip": 0.0}))
 
 
+#: a study case's names that are not an Options field's (the study's short names) -> the
+#: Scenario.from_units name
+CASE_NAMES = {"coupling": "film_coupling", "profile": "defect_profile",
+              "beta": "dry_damping_value", "k_scale": "lubricant.k_ehl_scale",
+              "c_scale": "lubricant.c_ehl_scale", "loss_factor": "rig.loss_factor"}
+
+
 # ----------------------------------------------------------------------------------------------
 def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=1500.0,
          variant="baseline", k_scale=1.0, c_scale=1.0, ehl="instantaneous", coupling="series",
@@ -154,24 +161,15 @@ def scenario_of(c):
     """The :class:`~bearing_cy.scenario.Scenario` (SI) of a :func:`case`, built from the case
     vocabulary of :mod:`studies.cases`."""
     p = {"race": c["race"], "load_kg": c["load_kg"], "lubricated": c["lubricated"],
-         "rpm": c["rpm"], "lubricant.k_ehl_scale": c["k_scale"],
-         "lubricant.c_ehl_scale": c["c_scale"], "ehl": c["ehl"], "film_coupling": c["coupling"],
-         "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
-         "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
-         "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
-    if "centrifugal" in c:
-        p["centrifugal"] = bool(c["centrifugal"])
-    if c.get("film_stiffness") and c.get("coupling", "series") == "series":
-        p["film_stiffness"] = c["film_stiffness"]
-    if c.get("beta") is not None:
-        p["dry_damping_value"] = c["beta"]
-    for k in ("slip", "seed"):            # MODEL.md D13; absent: the Options default
-        if c.get(k) is not None:
-            p[k] = c[k]
+         "rpm": c["rpm"]}
+    # the case's names: an Options field by its own name, the others by CASE_NAMES; absent or
+    # None, the Scenario's default (stated once, in Options)
+    for k, v in c.items():
+        name = CASE_NAMES.get(k, k)
+        if v is not None and (name in C.OPTION_FIELDS or k in CASE_NAMES):
+            p[name] = v
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
-    if c["loss_factor"] is not None:
-        p["rig.loss_factor"] = c["loss_factor"]
     return C.scenario_of(p)
 
 
