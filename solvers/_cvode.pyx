@@ -393,7 +393,7 @@ cdef class CvodeIntegrator:
         self._status = 0
         self._message = "CV_SUCCESS"
 
-    def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-6, atol=1e-9,
+    def __init__(self, Kernel kernel not None, double t0, y0, rtol=1e-4, atol=1e-9,
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
                  lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,

@@ -19,7 +19,7 @@ from bearing_cy.plumbing.validate import check_choice, check_real
 from bearing_cy.rates import AUTO_RATES
 from .impacts import PeakTracker, fine_times as impact_times, merge as impact_merge
 from .integrators import make_integrator
-from .options import SOLVERS, check_option_names, solver_options, validate_options
+from .options import SOLVERS, check_option_names, check_option_values, solver_options
 from .progress import Progress
 from .result import Result
 
@@ -130,7 +130,7 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
     if stream_to is not None and not isinstance(stream_to, (str, os.PathLike)):
         raise TypeError(f"stream_to must be a path (str or os.PathLike), got "
                         f"{type(stream_to).__name__}")
-    validate_options(solver, options, scenario.n_integrated)
+    check_option_values(solver, options, scenario.n_integrated)   # the names: above
     for meth in ("start", "chunk", "finish"):
         if observer is not None and not callable(getattr(observer, meth, None)):
             raise TypeError(f"observer must have start, chunk and finish methods (see "
@@ -464,7 +464,7 @@ def simulate(scenario=None, solver="cvode", duration=1.0, settle=0.2, output_rat
     kernel, y0, options = _start(run, y0)
     _warn_if_aliased(run, kernel, y0)
     wall0 = time.perf_counter()
-    integ = make_integrator(run.solver, kernel, 0.0, y0, **options)
+    integ = make_integrator(run.solver, kernel, 0.0, y0, trusted=True, **options)
     if hasattr(progress, "start") and hasattr(progress, "update"):
         bar, own_bar = progress, False          # a job's bar: fill our share, the job closes it
     else:

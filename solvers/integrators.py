@@ -22,7 +22,7 @@ import importlib
 from typing import Protocol, runtime_checkable
 
 from .events import EventLog
-from .options import SOLVERS, solver_options
+from .options import SOLVERS, solver_options, validate_options
 
 # name -> "module:class"; imported on first use (the compiled drivers, scikit-sundae and
 # scipy.integrate stay unloaded until a run asks for them)
@@ -78,9 +78,15 @@ def integrator_class(solver):
     return getattr(importlib.import_module(module), name)
 
 
-def make_integrator(solver, kernel, t0, y0, **options):
+def make_integrator(solver, kernel, t0, y0, trusted=False, **options):
     """Build the integrator of ``solver`` (see :data:`METHODS`) with the project's defaults
-    (:func:`solvers.options.solver_options`); its ``events`` is always an EventLog."""
-    options = solver_options(solver, kernel, **options)
+    (:func:`solvers.options.solver_options`); its ``events`` is always an EventLog.
+
+    The options are checked here (names and values, :func:`solvers.options.validate_options`)
+    and the defaults added, unless ``trusted``: :func:`solvers.simulate` has done both at its
+    boundary, once."""
+    if not trusted:
+        validate_options(solver, options, len(y0))
+        options = solver_options(solver, kernel, **options)
     integ = integrator_class(solver)(kernel, t0, y0, **options)
     return integ if isinstance(integ.events, EventLog) else _EventLogView(integ)

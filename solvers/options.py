@@ -279,16 +279,22 @@ def check_option_names(solver, options):
 
 def validate_options(solver, options, n):
     """Check the names and values of ``solver``'s options in Python, before any compiled code
-    runs (the integrators check them again); ``n`` is the state size."""
+    runs; ``n`` is the state size."""
     check_option_names(solver, options)
+    check_option_values(solver, options, n)
+
+
+def check_option_values(solver, options, n):
+    """Check the values of ``solver``'s options, their names checked already
+    (:func:`check_option_names`); ``n`` is the state size."""
     table = OPTIONS[solver]
     for k, v in options.items():
         table[k].check(k, v, options, n)
 
 
 def solver_options(solver, kernel, **options):
-    """``options`` with the project's defaults (``Option.applied``) added where not given."""
-    check_option_names(solver, options)
+    """``options`` (checked already: :func:`validate_options`) with the project's defaults
+    (``Option.applied``) added where not given."""
     for k, opt in OPTIONS[solver].items():
         if opt.applied and k not in options:
             d = opt.default_for(kernel)

@@ -27,7 +27,7 @@ DIAGNOSIS_MAX_SAMPLES = 1 << 16
 ENVELOPE_MAX_SAMPLES = 1 << 17
 
 
-def _rows(a, j, start, stop):
+def rows_of(a, j, start, stop):
     """Rows ``start:stop`` of column ``j`` (None: a 1-D array), read from a streamed run's
     file without touching the map (see :func:`_column`)."""
     f = _streamed_file(a)
@@ -364,7 +364,7 @@ class Result:
             else:
                 src, col = self._source(quantity)
                 m = src.shape[0]
-                x = _rows(src, col, max(0, m - int(n)), m)
+                x = rows_of(src, col, max(0, m - int(n)), m)
             rate = self.fs
         else:
             m = None

@@ -189,6 +189,40 @@ def test_every_project_module_named_exists_in_this_checkout(top):
     assert not bad, "imports of modules that are not in this checkout:\n" + "\n".join(bad)
 
 
+def _private_imports(path):
+    """``from M import _x`` of a project module M (relative or absolute) in one file: the
+    private names it takes from another module, with their lines."""
+    tree = ast.parse(open(path, encoding="utf-8").read())
+    out = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        if not (node.level or (node.module or "").split(".")[0] in LAYERS):
+            continue
+        out += [(a.name, node.lineno) for a in node.names
+                if a.name.startswith("_") and not a.name.startswith("__")]
+    return out
+
+
+def test_no_private_name_is_imported_across_modules():
+    """A name shared by two modules is public: ``from .study import _select`` says the name is
+    the module's own while another module depends on it."""
+    bad = []
+    for top in list(LAYERS) + ["bench", "scripts"]:
+        for path in _files(top):
+            if path.endswith(".py"):
+                bad += [f"{os.path.relpath(path, ROOT)}:{line}: {name}"
+                        for name, line in _private_imports(path)]
+    assert not bad, "private names imported from another module:\n" + "\n".join(bad)
+
+
+def test_the_private_name_check_sees_one(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("from .study import _select\nfrom viz.figures import new_figure, _save\n"
+                 "from os import _exit\n")
+    assert [n for n, _ in _private_imports(str(f))] == ["_select", "_save"]
+
+
 def test_the_checker_sees_an_upward_import_and_a_circle(tmp_path):
     """The checks above can fail: a function-level upward import and a circle through a
     relative import, in a package written here, are found."""

@@ -34,7 +34,7 @@ FAMILY_NAMES = {"fr": "shaft harmonics", "FTF": "FTF (cage)", "BSF": "BSF (ball 
                 "BPFO": "BPFO (outer race)", "BPFI": "BPFI (inner race)"}
 
 
-def _figure(figsize, polar=False):
+def new_figure(figsize, polar=False):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -62,7 +62,7 @@ def save_options(dpi=None):
         _SAVE.update(old)
 
 
-def _save(fig, path):
+def save_figure(fig, path):
     """Write ``fig`` to ``path`` in the format its suffix names (png, svg or pdf; another
     suffix: PNG), labels decluttered first (:func:`declutter`)."""
     from bearing_cy.plumbing.output import atomic_path
@@ -265,7 +265,7 @@ def plot_velocity_spectrum(result, ax=None, *, fs=1000.0, fmax=None, n=None, n_l
 def velocity_spectrum_png(result, path, **kw):
     """:func:`plot_velocity_spectrum` written to ``path`` (png, svg or pdf by its suffix);
     returns the path."""
-    return _save(plot_velocity_spectrum(result, **kw), path)
+    return save_figure(plot_velocity_spectrum(result, **kw), path)
 
 
 def plot_envelope_spectrum(result, ax=None, *, quantity="acceleration", band=None,
@@ -292,7 +292,7 @@ def plot_envelope_spectrum(result, ax=None, *, quantity="acceleration", band=Non
 
 def envelope_spectrum_png(result, path, **kw):
     """:func:`plot_envelope_spectrum` written to ``path``; returns the path."""
-    return _save(plot_envelope_spectrum(result, **kw), path)
+    return save_figure(plot_envelope_spectrum(result, **kw), path)
 
 
 def _default_window(result):
@@ -310,7 +310,7 @@ def _default_window(result):
 
 def housing_velocity_png(result, path, **kw):
     """:func:`plot_housing_velocity` written to ``path``; returns the path."""
-    return _save(plot_housing_velocity(result, **kw), path)
+    return save_figure(plot_housing_velocity(result, **kw), path)
 
 
 def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
@@ -321,7 +321,7 @@ def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
     contact forces, each race in its own panel, one colour a ball (the key beside them).
     ``axes``: three matplotlib Axes (velocity, outer, inner) or None (a new figure); returns
     the Figure."""
-    from solvers.result import _rows
+    from solvers.result import rows_of
     t0, t1 = _default_window(result) if window is None else map(float, window)
     # the window's rows only (t is sorted): a long streamed run is not read whole
     i0 = int(np.searchsorted(result.t, t0, side="left"))
@@ -330,17 +330,17 @@ def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
     if i1 - i0 < 2:
         raise ValueError(f"window ({t0:g}, {t1:g}) s holds fewer than 2 samples of the record "
                          f"{result.t[0]:g} .. {result.t[-1]:g} s")
-    t_ms = _rows(result.t, None, i0, i1) * 1e3
+    t_ms = rows_of(result.t, None, i0, i1) * 1e3
     ev = result.events
     in_win = (ev.t >= t0) & (ev.t <= t1)
 
     if axes is None:
-        fig = _figure((10, 7.4))
+        fig = new_figure((10, 7.4))
         ax, axo, axi = fig.subplots(3, 1, sharex=True, height_ratios=[3, 2, 2])
     else:
         ax, axo, axi = axes
         fig = ax.figure
-    ax.plot(t_ms, _rows(result.y, 3 + result.nb, i0, i1) * 1e3, color="#1f3b73", lw=0.9, zorder=3)
+    ax.plot(t_ms, rows_of(result.y, 3 + result.nb, i0, i1) * 1e3, color="#1f3b73", lw=0.9, zorder=3)
     ax.set_ylabel("Housing velocity (mm/s)")
     ax.grid(alpha=0.25)
     # one panel a race (an inner force drawn under an outer one was hidden by it); the
@@ -348,7 +348,7 @@ def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
     from matplotlib.lines import Line2D
     for axr, F, race in ((axo, result.f_out, "outer"), (axi, result.f_in, "inner")):
         for i in range(result.nb):
-            axr.plot(t_ms, _rows(F, i, i0, i1), color=_ball_rgb(i), lw=0.8)
+            axr.plot(t_ms, rows_of(F, i, i0, i1), color=_ball_rgb(i), lw=0.8)
         axr.set_ylabel(f"{race}-race\ncontact force (N)")
         axr.grid(alpha=0.25)
     axi.set_xlabel("Time (ms)")
@@ -424,7 +424,7 @@ def _load_bins(result, bins, offset=0.0, rows=8192):
 
 def ball_load_polar_png(result, path, **kw):
     """:func:`plot_ball_load_polar` written to ``path``; returns the path."""
-    return _save(plot_ball_load_polar(result, **kw), path)
+    return save_figure(plot_ball_load_polar(result, **kw), path)
 
 
 def plot_ball_load_polar(result, ax=None, *, bins=72, load_unit="N"):
@@ -466,7 +466,7 @@ def plot_ball_load_polar(result, ax=None, *, bins=72, load_unit="N"):
     full = half >= 160.0
 
     if ax is None:
-        fig = _figure((7.2, 7.2) if full else (9.6, 4.4 + 3.0 * max(0.0, half - 90) / 70))
+        fig = new_figure((7.2, 7.2) if full else (9.6, 4.4 + 3.0 * max(0.0, half - 90) / 70))
         ax = fig.add_subplot(projection="polar")
     fig = ax.figure
     ax.set_theta_zero_location("N")
@@ -562,7 +562,7 @@ def write_figures(result, outdir, *, prefix="", load_unit="N", progress=None):
 
 def sweep_png(rows, path):
     """:func:`plot_sweep` written to ``path``; returns the path."""
-    return _save(plot_sweep(rows), path)
+    return save_figure(plot_sweep(rows), path)
 
 
 def plot_sweep(rows, axes=None):
@@ -575,7 +575,7 @@ def plot_sweep(rows, axes=None):
     name = rows[0].get("fault", "BPFO")
     key = f"1x{name}_mm_s"
     if axes is None:
-        fig = _figure((12, 4.8))
+        fig = new_figure((12, 4.8))
         axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
     fig = axes[0].figure
     loads = sorted({r["load_kg"] for r in rows})
@@ -606,7 +606,7 @@ def plot_sweep(rows, axes=None):
 
 def measured_envelope_png(f, A, bands, peaks, path, **kw):
     """:func:`plot_measured_envelope` written to ``path``; returns the path."""
-    return _save(plot_measured_envelope(f, A, bands, peaks, **kw), path)
+    return save_figure(plot_measured_envelope(f, A, bands, peaks, **kw), path)
 
 
 def plot_measured_envelope(f, A, bands, peaks, ax=None, *, title="", fmax=None,
@@ -632,7 +632,7 @@ def _labelled_spectrum(f, A, bands, peaks, *, title, fmax, ylabel, unit, n_label
     ``ax`` or a new figure; returns the Figure (labels decluttered)."""
     f, A = np.asarray(f), np.asarray(A)
     if ax is None:
-        fig = _figure((11, 4.8))
+        fig = new_figure((11, 4.8))
         ax = fig.add_subplot()
     fig = ax.figure
     _spectrum_axes(ax, f, A, bands, peaks, fmax=fmax, ylabel=ylabel, unit=unit,
@@ -658,7 +658,7 @@ def _spectrum_axes(ax, f, A, bands, peaks, *, fmax, ylabel, unit, n_labels, colo
 
 def diagnosis_png(diag, path, **kw):
     """:func:`plot_diagnosis` written to ``path``; returns the path."""
-    return _save(plot_diagnosis(diag, **kw), path)
+    return save_figure(plot_diagnosis(diag, **kw), path)
 
 
 def plot_diagnosis(diag, axes=None, *, title="", unit="m/s²", n_labels=8):
@@ -670,7 +670,7 @@ def plot_diagnosis(diag, axes=None, *, title="", unit="m/s²", n_labels=8):
     from bearing_cy.signals.diagnosis import FAMILY_OF
 
     if axes is None:
-        fig = _figure((13, 4.9))
+        fig = new_figure((13, 4.9))
         gs = fig.add_gridspec(1, 2, width_ratios=[1, 2.1])
         axk = fig.add_subplot(gs[0])
         axs = fig.add_subplot(gs[1])

@@ -38,7 +38,7 @@ from scipy import signal as _sig
 from ..plumbing.validate import positive_freq as _positive_freq
 from ..plumbing.validate import positive_rate as _positive_rate
 from ..plumbing.validate import signal_1d as _signal_1d
-from .spectra import (_check_band, _check_prominence, amplitude_spectrum, band_analytic,
+from .spectra import (check_band, check_prominence, amplitude_spectrum, band_analytic,
                        envelope_spectrum, line_amplitude, line_floor, significant_lines,
                        spectrum_bands)
 
@@ -167,7 +167,7 @@ def band_kurtosis(x, fs, band, order=4):
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 64)
-    K, m, _ = _band_stats(x, fs, _check_band(band, fs), order)
+    K, m, _ = _band_stats(x, fs, check_band(band, fs), order)
     return K, m
 
 
@@ -1137,7 +1137,7 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
         i, _ = kg.index
         kurt, thr = kg.kurtosis, kg.threshold
     else:
-        band, source = _check_band(band, fs), "given"
+        band, source = check_band(band, fs), "given"
         kurt, m = band_kurtosis(y, fs, band)
         thr = sk_threshold(m)
     impulsive = bool(kurt > thr)
@@ -1145,7 +1145,7 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     keep = f <= fmax
     f, A = f[keep], A[keep]
     bands = spectrum_bands(fq, fmax)
-    prom = _check_prominence(prominence_db)
+    prom = check_prominence(prominence_db)
     # the envelope of a band of width B holds modulations up to B only
     f_use = min(fmax, band[1] - band[0])
     df = float(f[1] - f[0]) if f.size > 1 else math.inf

@@ -388,7 +388,7 @@ def default_envelope_band(fs):
     return (min(fs / 8.0, ENVELOPE_LO_CAP_HZ), 3.0 * fs / 8.0)
 
 
-def _check_band(band, fs: float) -> tuple:
+def check_band(band, fs: float) -> tuple:
     try:
         lo, hi = (float(b) for b in band)
     except (TypeError, ValueError):
@@ -457,7 +457,7 @@ def envelope_spectrum(x, fs, band=None, order=4, window="hann", *, squared=False
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x")
-    band = default_envelope_band(fs) if band is None else _check_band(band, fs)
+    band = default_envelope_band(fs) if band is None else check_band(band, fs)
     env = np.abs(band_analytic(x, fs, band, order))
     if squared:
         env = env * env
@@ -499,7 +499,7 @@ def band_analytic(x, fs, band, order=4):
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x")
-    lo, hi = _check_band(band, fs)
+    lo, hi = check_band(band, fs)
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
         raise ValueError(f"order must be an integer >= 1; got {order!r}")
     nyq = fs / 2.0
@@ -880,7 +880,7 @@ def line_amplitude(f, A, lo, hi, floor=None, *, window="hann"):
     return math.sqrt(p) if p > 0.0 else 0.0
 
 
-def _check_prominence(prominence_db) -> float:
+def check_prominence(prominence_db) -> float:
     p = DEFAULT_PROMINENCE_DB if prominence_db is None else prominence_db
     try:
         p = float(p)
@@ -957,7 +957,7 @@ def significant_lines(f, A, prominence_db=None, *, floor_bins=None, window="hann
     """
     f = np.asarray(f, dtype=np.float64)
     A = np.asarray(A, dtype=np.float64)
-    prom = _check_prominence(prominence_db)
+    prom = check_prominence(prominence_db)
     if f.size < 3:
         kept, fint, A_db, floor_db = [], [], np.zeros(f.size), np.zeros(f.size)
     else:
@@ -1040,7 +1040,7 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         raise ValueError("f must be strictly increasing")
     if not np.all(np.isfinite(A)):
         raise ValueError("A contains NaN or infinite values")
-    prom = _check_prominence(prominence_db)
+    prom = check_prominence(prominence_db)
     min_rel = float(min_rel)
     if not 0.0 <= min_rel <= 1.0:
         raise ValueError(f"min_rel must be in [0, 1]; got {min_rel}")
@@ -1183,7 +1183,7 @@ def analyze_signal(x, fs, fr, freqs, band=None, n_harmonics=3, *, n_sidebands=1,
     include = tuple(n for n in FAULT_NAMES if lower.get(keys[n]) is not None)
     if not include:
         raise ValueError("freqs must give at least one of 'ftf', 'bsf', 'bpfo', 'bpfi' (Hz)")
-    band = default_envelope_band(fs) if band is None else _check_band(band, fs)
+    band = default_envelope_band(fs) if band is None else check_band(band, fs)
     f, A = envelope_spectrum(x, fs, band=band, order=order, window=window)
     bands = fault_bands(
         fr,

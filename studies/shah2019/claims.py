@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .study import (CLAIMS, PEAK_WINDOW, RULES, TREND_SHARE, _pct, _select, _share, _steps,
-                    _verdict_share)
+from .study import (CLAIMS, PEAK_WINDOW, RULES, TREND_SHARE, pct, select_cases, share_of, trend_steps,
+                    verdict_of_share)
 
 
 @dataclass
@@ -34,8 +34,8 @@ class _Grid:
 def _healthy_shows_shaft_lines(doc, g):
     """Claim 1 healthy: f_s and harmonics."""
     healthy, P, A = g.healthy, g.P, g.A
-    s1, k1, n1 = _share(P(r, "1xfr") for r in healthy)
-    s1h, k1h, _ = _share(P(r, "2xfr") or P(r, "3xfr") for r in healthy)
+    s1, k1, n1 = share_of(P(r, "1xfr") for r in healthy)
+    s1h, k1h, _ = share_of(P(r, "2xfr") or P(r, "3xfr") for r in healthy)
     ratio = float(np.median([A(r, "1xfr") / r["floor_mm_s"] for r in healthy])) if healthy \
         else float("nan")
     tops = sorted({round(r["top_peaks"][0][0], 2) for r in healthy if r["top_peaks"]})
@@ -68,9 +68,9 @@ def _healthy_shows_shaft_lines(doc, g):
 def _outer_shows_bpfo(doc, g):
     """Claim 2 outer: BPFO and harmonics."""
     outer, P = g.outer, g.P
-    s2, k2, n2 = _share(all(P(r, f"{h}xBPFO") for h in (1, 2, 3)) for r in outer)
+    s2, k2, n2 = share_of(all(P(r, f"{h}xBPFO") for h in (1, 2, 3)) for r in outer)
     miss = {h: sum(not P(r, f"{h}xBPFO") for r in outer) for h in (1, 2, 3)}
-    v = _verdict_share(s2)
+    v = verdict_of_share(s2)
     why = "" if v != "disagrees" else (
         "Missing lines, cases: " + ", ".join(f"{h}×BPFO {n}" for h, n in miss.items() if n)
         + ". An outer-race defect is fixed, so every ball pass loses the same contact force "
@@ -87,9 +87,9 @@ def _inner_shows_bpfi_and_sidebands(doc, g):
     """Claim 3 inner: BPFI, harmonics and BPFI -+ f_s."""
     inner, P = g.inner, g.P
     names3 = ("1xBPFI", "2xBPFI", "1xBPFI-1xfr", "1xBPFI+1xfr")
-    s3, k3, n3 = _share(all(P(r, n) for n in names3) for r in inner)
+    s3, k3, n3 = share_of(all(P(r, n) for n in names3) for r in inner)
     miss3 = {n: sum(not P(r, n) for r in inner) for n in names3}
-    v = _verdict_share(s3)
+    v = verdict_of_share(s3)
     why = "" if v != "disagrees" else (
         "Missing lines, cases: " + ", ".join(f"{n} {k}" for n, k in miss3.items() if k)
         + ". The inner-race defect turns with the shaft through the load zone once per "
@@ -119,23 +119,23 @@ def _bpfo_falls_with_load(doc, g):
     total line."""
     healthy, outer, P, A = g.healthy, g.outer, g.P, g.A
     hmap = {(r["load_kg"], r["lubricated"]): r for r in healthy}
-    st = _steps(outer, "load_kg", lambda r: A(r, "1xBPFO"), ("width_mm", "lubricated"))
-    s_tot, k_tot, n_tot = _share(b < a for _, _, _, a, b in st)
-    st_d = [x for x in _steps(outer, "load_kg", lambda r: defect_share(r, hmap),
+    st = trend_steps(outer, "load_kg", lambda r: A(r, "1xBPFO"), ("width_mm", "lubricated"))
+    s_tot, k_tot, n_tot = share_of(b < a for _, _, _, a, b in st)
+    st_d = [x for x in trend_steps(outer, "load_kg", lambda r: defect_share(r, hmap),
                               ("width_mm", "lubricated")) if x[3] == x[3] and x[4] == x[4]]
-    s4, k4, n4 = _share(b < a for _, _, _, a, b in st_d)
+    s4, k4, n4 = share_of(b < a for _, _, _, a, b in st_d)
     # the share per load step (0 -> 12 kg, ...), of the defect's share and of the total
     loads = sorted({r["load_kg"] for r in outer})
     by_step = {}
     for lo, hi in zip(loads, loads[1:]):
-        fd = _share(b < a for _, x0, x1, a, b in st_d if (x0, x1) == (lo, hi))
-        ft = _share(b < a for _, x0, x1, a, b in st if (x0, x1) == (lo, hi))
+        fd = share_of(b < a for _, x0, x1, a, b in st_d if (x0, x1) == (lo, hi))
+        ft = share_of(b < a for _, x0, x1, a, b in st if (x0, x1) == (lo, hi))
         by_step[f"{lo:g}-{hi:g} kg"] = {"defect_share_falls": fd[0], "total_falls": ft[0],
                                        "n": fd[2]}
     # f_s "rises" only where there is an f_s line to rise (present at the higher load)
-    st_f = _steps(outer, "load_kg", lambda r: (A(r, "1xfr"), P(r, "1xfr")),
+    st_f = trend_steps(outer, "load_kg", lambda r: (A(r, "1xfr"), P(r, "1xfr")),
                   ("width_mm", "lubricated"))
-    s4f, k4f, n4f = _share(b[0] > a[0] and b[1] for _, _, _, a, b in st_f)
+    s4f, k4f, n4f = share_of(b[0] > a[0] and b[1] for _, _, _, a, b in st_f)
     fs_floor = float(np.median([A(r, "1xfr") / r["floor_mm_s"] for r in outer])) if outer \
         else float("nan")
     v = "undecided" if s4 != s4 else ("agrees" if min(s4, s4f) >= TREND_SHARE else "disagrees")
@@ -156,11 +156,11 @@ def _bpfo_falls_with_load(doc, g):
             f"its total line {', '.join(f'{tv[m]:.3g}' for m in tv)} mm/s: for small defects "
             f"the total follows the healthy line, so the claim is judged on the share.")
     parts.append(
-        f"The defect's share falls in {k4}/{n4} load steps ({_pct(s4)}), the total line in "
-        f"{k_tot}/{n_tot} ({_pct(s_tot)}); by step, the share falls in "
-        + ", ".join(f"{_pct(d['defect_share_falls'])} of the {k} steps" for k, d in
+        f"The defect's share falls in {k4}/{n4} load steps ({pct(s4)}), the total line in "
+        f"{k_tot}/{n_tot} ({pct(s_tot)}); by step, the share falls in "
+        + ", ".join(f"{pct(d['defect_share_falls'])} of the {k} steps" for k, d in
                     by_step.items())
-        + " (the total: " + ", ".join(f"{_pct(d['total_falls'])}" for d in by_step.values())
+        + " (the total: " + ", ".join(f"{pct(d['total_falls'])}" for d in by_step.values())
         + ").")
     if s4f < TREND_SHARE:
         parts.append(
@@ -169,14 +169,14 @@ def _bpfo_falls_with_load(doc, g):
             f"(median), so its steps follow the floor, not the load.")
     why = " ".join(parts) if v == "disagrees" else ""
     return {"number": f"the defect's share of 1×BPFO falls in {k4}/{n4} load steps "
-                      f"({_pct(s4)}; the total line in {k_tot}/{n_tot}, {_pct(s_tot)}); 1×f_s "
-                      f"rises in {k4f}/{n4f} ({_pct(s4f)})",
+                      f"({pct(s4)}; the total line in {k_tot}/{n_tot}, {pct(s_tot)}); 1×f_s "
+                      f"rises in {k4f}/{n4f} ({pct(s4f)})",
             "values": {"share_bpfo_falls": s4, "share_bpfo_total_falls": s_tot,
                        "share_fs_rises": s4f, "fs_over_floor": fs_floor, "by_step": by_step,
                        "healthy_bpfo_dry_mm_s": hv, "defect_share_dry_mm_s": dv,
                        "total_dry_mm_s": tv, "width_mm": w_min},
             "rule": "the defect's share (the complex 1×BPFO line minus the healthy case's at "
-                    "the same load and contact) and f_s both ≥ " + _pct(TREND_SHARE)
+                    "the same load and contact) and f_s both ≥ " + pct(TREND_SHARE)
                     + " of the steps (an f_s step counts as rising only if the line is present "
                     "at the higher load); " + RULES["trend"],
             "verdict": v, "why": why, "explanation": " ".join(parts)}
@@ -185,8 +185,8 @@ def _bpfo_falls_with_load(doc, g):
 def _no_clear_bpfi_trend_with_load(doc, g):
     """Claim 5 no clear BPFI trend with load."""
     ph, inner, A = g.ph, g.inner, g.A
-    st5 = _steps(inner, "load_kg", lambda r: A(r, "1xBPFI"), ("width_mm", "lubricated"))
-    s5, k5, n5 = _share(b > a for _, _, _, a, b in st5)
+    st5 = trend_steps(inner, "load_kg", lambda r: A(r, "1xBPFI"), ("width_mm", "lubricated"))
+    s5, k5, n5 = share_of(b > a for _, _, _, a, b in st5)
     v = "undecided" if s5 != s5 else (
         "agrees" if (1 - TREND_SHARE) < s5 < TREND_SHARE else "disagrees")
     why = ""
@@ -194,13 +194,13 @@ def _no_clear_bpfi_trend_with_load(doc, g):
         lo, hi = ph["loads"][0], ph["loads"][-1]
         w0 = min(lo["force_lost_N"], key=float)
         why = (f"The 1×BPFI line {'rises' if s5 >= TREND_SHARE else 'falls'} with the load in "
-               f"{_pct(s5 if s5 >= TREND_SHARE else 1 - s5)} of the steps. The inner-race "
+               f"{pct(s5 if s5 >= TREND_SHARE else 1 - s5)} of the steps. The inner-race "
                f"defect meets the balls at every angle, but its impacts count where the load "
                f"zone is, and there the force lost in the defect grows with the load as for the "
                f"outer race ({lo['force_lost_N'][w0]:.1f} N to {hi['force_lost_N'][w0]:.1f} N "
                f"at the most loaded ball, {w0} mm): the model has a systematic load effect where "
                f"the measurements (and the paper's simulations) scattered.")
-    return {"number": f"1×BPFI rises in {k5}/{n5} load steps ({_pct(s5)})",
+    return {"number": f"1×BPFI rises in {k5}/{n5} load steps ({pct(s5)})",
             "values": {"share_rises": s5},
             "rule": RULES["trend"], "verdict": v, "why": why}
 
@@ -212,11 +212,11 @@ def _amplitude_rises_with_size(doc, g):
     for race, rows_ in (("outer", outer), ("inner", inner)):
         for lub in (False, True):
             rs = [r for r in rows_ if r["lubricated"] == lub]
-            st6 = _steps(rs, "width_mm", lambda r: r["fault_mm_s"], ("load_kg",))
-            groups[f"{race}, {'lubricated' if lub else 'dry'}"] = _share(b > a for *_, a, b in st6)
+            st6 = trend_steps(rs, "width_mm", lambda r: r["fault_mm_s"], ("load_kg",))
+            groups[f"{race}, {'lubricated' if lub else 'dry'}"] = share_of(b > a for *_, a, b in st6)
     shares = [x[0] for x in groups.values()]
     allst = [x for x in groups.values()]
-    tot = _share([True] * sum(x[1] for x in allst) + [False] * sum(x[2] - x[1] for x in allst))
+    tot = share_of([True] * sum(x[1] for x in allst) + [False] * sum(x[2] - x[1] for x in allst))
     v = "undecided" if any(s != s for s in shares) or not shares else (
         "agrees" if min(shares) >= TREND_SHARE else "disagrees")
     why = ""
@@ -228,10 +228,10 @@ def _amplitude_rises_with_size(doc, g):
                  "line of an impulse train: as ψ exceeds the ball's deflection the ball leaves "
                  "contact and the impulse's length, not its height, grows, moving energy between "
                  "harmonics.")
-    return {"number": f"rises in {tot[1]}/{tot[2]} size steps ({_pct(tot[0])}); "
-                      + "; ".join(f"{k} {_pct(x[0])}" for k, x in groups.items()),
+    return {"number": f"rises in {tot[1]}/{tot[2]} size steps ({pct(tot[0])}); "
+                      + "; ".join(f"{k} {pct(x[0])}" for k, x in groups.items()),
             "values": {"share": tot[0], "groups": {k: x[0] for k, x in groups.items()}},
-            "rule": "each race and contact ≥ " + _pct(TREND_SHARE) + "; " + RULES["trend"],
+            "rule": "each race and contact ≥ " + pct(TREND_SHARE) + "; " + RULES["trend"],
             "verdict": v, "why": why}
 
 
@@ -242,10 +242,10 @@ def _lubricated_below_dry(doc, g):
            if not r["lubricated"]}
     pairs = [(dry[k], r) for r in outer + inner if r["lubricated"]
              for k in [(r["race"], r["load_kg"], r["width_mm"])] if k in dry]
-    s7, k7, n7 = _share(l_["fault_mm_s"] < d["fault_mm_s"] for d, l_ in pairs)
+    s7, k7, n7 = share_of(l_["fault_mm_s"] < d["fault_mm_s"] for d, l_ in pairs)
     rat7 = float(np.median([l_["fault_mm_s"] / d["fault_mm_s"] for d, l_ in pairs])) if pairs \
         else float("nan")
-    v = _verdict_share(s7)
+    v = verdict_of_share(s7)
     why = ""
     if v == "disagrees":
         fl = ph["film_22kg"]
@@ -267,10 +267,10 @@ def _lubricated_below_dry(doc, g):
                f"dry). That moves the lines by some per cent either way, not down: the paper's "
                f"lower lubricated amplitudes need damping this film does not have."
                + _c_note(doc))
-    return {"number": f"lubricated below dry in {k7}/{n7} cases ({_pct(s7)}); median "
+    return {"number": f"lubricated below dry in {k7}/{n7} cases ({pct(s7)}); median "
                       f"lubricated/dry {rat7:.3g}",
             "values": {"share": s7, "median_ratio": rat7},
-            "rule": "share ≥ " + _pct(TREND_SHARE) + " (same race, load, size)",
+            "rule": "share ≥ " + pct(TREND_SHARE) + " (same race, load, size)",
             "verdict": v, "why": why}
 
 
@@ -280,23 +280,23 @@ def _outer_above_inner(doc, g):
     inn = {(r["load_kg"], r["width_mm"], r["lubricated"]): r for r in inner}
     pairs8 = [(r, inn[k]) for r in outer for k in [(r["load_kg"], r["width_mm"],
                                                     r["lubricated"])] if k in inn]
-    s8, k8, n8 = _share(o["fault_mm_s"] > i_["fault_mm_s"] for o, i_ in pairs8)
+    s8, k8, n8 = share_of(o["fault_mm_s"] > i_["fault_mm_s"] for o, i_ in pairs8)
     rat8 = float(np.median([o["fault_mm_s"] / i_["fault_mm_s"] for o, i_ in pairs8])) \
         if pairs8 else float("nan")
-    v = _verdict_share(s8)
+    v = verdict_of_share(s8)
     why = "" if v != "disagrees" else (
         "The inner-race defect carries load only while it passes the load zone (once per "
         "revolution), the outer-race one at every ball pass; where the inner line is larger "
         "the inner contact's higher curvature and stiffness make each impact sharper.")
     angles = sorted({round(r.get("angle_deg", 0.0), 6) for r in outer})
     where = ", ".join(f"{x:g}°" for x in angles) or "0°"
-    return {"number": f"1×BPFO(outer) > 1×BPFI(inner) in {k8}/{n8} cases ({_pct(s8)}); "
+    return {"number": f"1×BPFO(outer) > 1×BPFI(inner) in {k8}/{n8} cases ({pct(s8)}); "
                       f"median ratio {rat8:.3g}, the outer defect at θ = {where} from the "
                       f"load-zone centre (its most favourable angle: every ball pass there is "
                       f"the most loaded ball's); the inner defect turns with the shaft",
             "defect_angle_deg": angles,
             "values": {"share": s8, "median_ratio": rat8},
-            "rule": "share ≥ " + _pct(TREND_SHARE) + " (same load, size, contact)",
+            "rule": "share ≥ " + pct(TREND_SHARE) + " (same load, size, contact)",
             "verdict": v, "why": why}
 
 
@@ -307,7 +307,7 @@ JUDGES = (_healthy_shows_shaft_lines, _outer_shows_bpfo, _inner_shows_bpfi_and_s
 
 def claims(doc):
     """The paper's eight claims, each with our number, a verdict and, where we disagree, why."""
-    grid = _select(doc, group="grid")
+    grid = select_cases(doc, group="grid")
     g = _Grid(ph=doc["physics"], healthy=[r for r in grid if r["race"] == "none"],
               outer=[r for r in grid if r["race"] == "outer"],
               inner=[r for r in grid if r["race"] == "inner"])

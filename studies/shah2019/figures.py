@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from viz.figures import FAMILY_COLOURS, _figure, _save
+from viz.figures import FAMILY_COLOURS, new_figure, save_figure
 
-from .study import SPEED_CASE, _select
+from .study import SPEED_CASE, select_cases
 from .tables import figure_cases
 
 _MARK = {"1xfr": ("f_s", "fr"), "2xfr": ("2f_s", "fr"), "3xfr": ("3f_s", "fr"),
@@ -36,7 +36,7 @@ def _spectrum(spectra, row):
 
 def spectra_png(rows, spectra, path, title):
     """One paper figure: rows = {"dry": case row, "lubricated": case row}."""
-    fig = _figure((12, 3.2 * max(1, len(rows))))
+    fig = new_figure((12, 3.2 * max(1, len(rows))))
     n = len(rows)
     for k, (contact, r) in enumerate(rows.items()):
         f, A = _spectrum(spectra, r)
@@ -70,12 +70,12 @@ def spectra_png(rows, spectra, path, title):
                          f" (RMS {r['velocity_rms_mm_s']:.3g} mm/s)", fontsize=9)
             ax.grid(True, alpha=0.3)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _amp_grid(doc, path, x_key, line_key, x_label, line_fmt, title):
-    fig = _figure((12, 7.5))
-    grid = _select(doc, group="grid")
+    fig = new_figure((12, 7.5))
+    grid = select_cases(doc, group="grid")
     for i, (race, name) in enumerate((("outer", "BPFO"), ("inner", "BPFI"))):
         rows = [r for r in grid if r["race"] == race]
         vals = sorted({r[line_key] for r in rows})
@@ -98,11 +98,11 @@ def _amp_grid(doc, path, x_key, line_key, x_label, line_fmt, title):
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def sensitivity_png(doc, path):
-    fig = _figure((14, 5.5))
+    fig = new_figure((14, 5.5))
     rows = doc["sensitivity"]
     names = [r["variant"] for r in rows]
     x = np.arange(len(rows))
@@ -121,11 +121,11 @@ def sensitivity_png(doc, path):
         ax.legend(fontsize=8)
     fig.suptitle("Sensitivity of the lubricated results to the film coefficients, the loss "
                  "factor and the model's decisions")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def speed_png(doc, path):
-    fig = _figure((12, 4.5))
+    fig = new_figure((12, 4.5))
     rows = doc["speed"]
     for j, (key, lab) in enumerate((("fault_mm_s", "amplitude at 1x the defect frequency"),
                                     ("velocity_rms_mm_s", "velocity RMS, 1 kHz instrument"))):
@@ -143,7 +143,7 @@ def speed_png(doc, path):
         ax.legend(fontsize=8)
     fig.suptitle(f"Amplitude against speed: {SPEED_CASE['width_mm']:g} mm defect, "
                  f"{SPEED_CASE['load_kg']:g} kg")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def report_figures(doc, spectra, out, progress=None):

@@ -20,7 +20,7 @@ from bearing_cy.plumbing.output import atomic_path, atomic_write
 from bearing_cy.plumbing.validate import check_real
 
 from .figures import report_figures
-from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _share, _steps,
+from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, case_ok, pct, select_cases, share_of, trend_steps,
                     run_cases, study_cases)
 from .tables import analyse, figure_cases
 
@@ -158,7 +158,7 @@ def _run(doc, c, w):
       f"lubricated, and the healthy bearing, at {P['speed_rpm']:g} rpm: {len(grid)} cases.")
     w(f"- Each case: CVODE (the project's default), {S['settle_s']:g} s settling discarded, "
       f"{S['duration_s']:g} s kept; the housing velocity through the 1 kHz instrument "
-      f"(anti-aliased); a record of {_select(doc, group='grid')[0]['samples'] if grid else 0} "
+      f"(anti-aliased); a record of {select_cases(doc, group='grid')[0]['samples'] if grid else 0} "
       f"samples (the paper's: {P['instrument']['samples']}), Hann window, resolution "
       f"{_f(grid[0]['df_hz'] if grid else float('nan'))} Hz. Model defaults of docs/model.md "
       f"(reconstructed EHL film as a film element in series with the Hertz spring, "
@@ -253,7 +253,7 @@ def _amplitudes(doc, c, w):
             cells = []
             for lub in (False, True):
                 for x in widths:
-                    rs = _select(doc, group="grid", race=race, load_kg=m, width_mm=x,
+                    rs = select_cases(doc, group="grid", race=race, load_kg=m, width_mm=x,
                                  lubricated=lub)
                     cells.append(_f(rs[0]["fault_mm_s"]) if rs else "–")
             w(f"| {_f(m)} | " + " | ".join(cells) + " |")
@@ -286,7 +286,7 @@ def _sensitivity(doc, c, w):
     w("## Sensitivity: the reconstructed film, the loss factor and the model's decisions\n")
     if doc["sensitivity"]:
         sk = sorted({(r["race"], r["load_kg"], r["width_mm"]) for r in
-                     _select(doc, group="sensitivity")})
+                     select_cases(doc, group="sensitivity")})
         sl = sorted({k[1] for k in sk})
         sw = sorted({k[2] for k in sk})
         w(f"The film regressions (MODEL.md §6) are our reconstruction (confidence [L]); the loss "
@@ -316,7 +316,7 @@ def _sensitivity(doc, c, w):
               f"{_f(r.get('dry_ratio_to_baseline_inner', float('nan')))} | "
               f"{_f(r['lub_over_dry_outer'])} | "
               f"{_f(r['lub_over_dry_inner'])} | {_f(r['rms_ratio_outer'])} | "
-              f"{_f(r['rms_ratio_inner'])} | {_pct(r['share_lub_below_dry'])} | "
+              f"{_f(r['rms_ratio_inner'])} | {pct(r['share_lub_below_dry'])} | "
               f"{r['claim7']} |")
         w("\n![sensitivity](sensitivity.png)\n")
     else:
@@ -332,9 +332,9 @@ def _speed(doc, c, w):
           f"{rp[0]:g}-{rp[-1]:g} rpm. The structural damping C = ηK/ω falls as the speed "
           f"rises (Genta's law, MODEL.md §7), and a harmonic of the defect frequency crossing "
           f"the {ph['mode_hz']:.0f} Hz mode raises the RMS.\n")
-        st = _steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
-        sh = _share(b > a for *_, a, b in st)
-        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({_pct(sh[0])}). "
+        st = trend_steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
+        sh = share_of(b > a for *_, a, b in st)
+        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({pct(sh[0])}). "
           f"The RMS follows the harmonic of the defect frequency nearest the mode (the last "
           f"columns) and how much of it the 1 kHz instrument passes (its anti-alias filter "
           f"cuts above 400 Hz). For the inner race the sidebands n·BPFI ± m·f_s fill the "
@@ -379,11 +379,11 @@ class _Context:
 
     @classmethod
     def of(cls, doc):
-        grid = _select(doc, group="grid")
+        grid = select_cases(doc, group="grid")
         return cls(P=doc["paper"], S=doc["settings"], kin=doc["kinematics"], ph=doc["physics"],
                    grid=grid, loads=sorted({r["load_kg"] for r in grid}),
                    widths=sorted({r["width_mm"] for r in grid if r["race"] != "none"}),
-                   nfail=sum(1 for r in doc["cases"] if not _ok(r)))
+                   nfail=sum(1 for r in doc["cases"] if not case_ok(r)))
 
 
 SECTIONS = (_title, _run, _spectra, _frequencies, _amplitudes, _claims, _sensitivity, _speed)

@@ -330,20 +330,20 @@ def study_cases(reduced=False, balls="dynamic", slip=None, seed=None):
 
 
 # ----------------------------------------------------------------------------------------------
-def _ok(r):
+def case_ok(r):
     return r.get("status", -1) >= 0 and "lines" in r
 
 
-def _select(doc, **kw):
-    return [r for r in doc["cases"] if all(r.get(k) == v for k, v in kw.items()) and _ok(r)]
+def select_cases(doc, **kw):
+    return [r for r in doc["cases"] if all(r.get(k) == v for k, v in kw.items()) and case_ok(r)]
 
 
-def _share(flags):
+def share_of(flags):
     flags = list(flags)
     return (sum(flags) / len(flags)) if flags else float("nan"), sum(flags), len(flags)
 
 
-def _steps(rows, axis, value, group_keys):
+def trend_steps(rows, axis, value, group_keys):
     """Consecutive-step comparisons of ``value(row)`` along ``axis`` within groups: list of
     (group, from, to, v_from, v_to)."""
     groups = {}
@@ -357,11 +357,11 @@ def _steps(rows, axis, value, group_keys):
     return out
 
 
-def _pct(x):
+def pct(x):
     return "n/a" if x != x else f"{100 * x:.0f} %"
 
 
-def _verdict_share(x):
+def verdict_of_share(x):
     if x != x:
         return "undecided"
     return "agrees" if x >= TREND_SHARE else "disagrees"

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .claims import claims
-from .study import PAPER, _select, _share, _verdict_share
+from .study import PAPER, select_cases, share_of, verdict_of_share
 
 
 def physics(doc):
@@ -72,7 +72,7 @@ def analyse(doc):
     doc["claims"] = claims(doc)
     mode = doc["physics"]["mode_hz"]
     doc["speed"] = []
-    for r in _select(doc, group="speed"):
+    for r in select_cases(doc, group="speed"):
         n = max(1, int(round(mode / r["fault_hz"])))
         doc["speed"].append({**{k: r[k] for k in ("race", "lubricated", "rpm", "fault",
                                                  "fault_hz", "fault_mm_s",
@@ -88,7 +88,7 @@ def figure_cases(doc):
     for fig, (race, w, m) in spec.items():
         d = {}
         for lub in (False, True):
-            rs = _select(doc, group="grid", race=race, width_mm=w, load_kg=m, lubricated=lub)
+            rs = select_cases(doc, group="grid", race=race, width_mm=w, load_kg=m, lubricated=lub)
             if rs:
                 d["lubricated" if lub else "dry"] = rs[0]
         out[fig] = d
@@ -129,8 +129,8 @@ def sensitivity(doc):
     decisions (each variant's lubricated line against the default's, its dry line against the
     default's when it reran the dry cases, and its lubricated/dry)."""
     base = {(r["race"], r["load_kg"], r["width_mm"], r["lubricated"]): r
-            for r in _select(doc, group="grid")}
-    sens = _select(doc, group="sensitivity")
+            for r in select_cases(doc, group="grid")}
+    sens = select_cases(doc, group="sensitivity")
     if not sens:
         return []
     variants = []
@@ -171,6 +171,6 @@ def _sens_row(triples):
         out[f"rms_ratio_{race}"] = float(np.median(
             [x[0]["velocity_rms_mm_s"] / x[1]["velocity_rms_mm_s"] for x in tr])) if tr \
             else float("nan")
-    out["share_lub_below_dry"] = _share(x[0]["fault_mm_s"] < x[2]["fault_mm_s"] for x in t)[0]
-    out["claim7"] = _verdict_share(out["share_lub_below_dry"])
+    out["share_lub_below_dry"] = share_of(x[0]["fault_mm_s"] < x[2]["fault_mm_s"] for x in t)[0]
+    out["claim7"] = verdict_of_share(out["share_lub_below_dry"])
     return out

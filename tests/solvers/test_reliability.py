@@ -439,3 +439,7 @@ def test_options_table_matches_the_integrators(solver):
     for name, opt in OPTIONS[solver].items():
         if not opt.applied:
             assert kw[name] == opt.default, (solver, name, kw[name], opt.default)
+    # the default tolerance is the table's, for a caller who builds the integrator directly
+    from solvers.options import DEFAULT_RTOL
+    if "rtol" in kw:
+        assert kw["rtol"] == DEFAULT_RTOL, (solver, kw["rtol"])
