@@ -203,8 +203,8 @@ class Options:
         stands for the measured bearing damping, which lubrication hardly changes (MODEL.md D4).
     film_coupling : {"series", "paper"}
         D5. "series" (default): the film element, the Hertz spring in series with k_EHL in
-        parallel with c_EHL, one film-compression state z per contact (MODEL.md §6): c_EHL damps
-        the film compression only. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm
+        parallel with c_EHL, one film-force state P per contact (its compression z(P), MODEL.md
+        §6): c_EHL damps the film compression only. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm
         units, with c_EHL across the approach.
     film_stiffness : {"central_film", "regression"}
         The film element's elastic law (MODEL.md §6, "the film's zero"; film element only).
@@ -441,11 +441,12 @@ class Scenario:
         check_real("unbalance_phase", self.unbalance_phase, "rad", -2 * math.pi, 2 * math.pi)
         check_real("theta0", self.theta0, "rad", -2 * math.pi, 2 * math.pi)
         if self.film_element:
-            # the film element's rate is (F - P(z)) / c_EHL: it needs a damper and a spring
+            # the film element's rate is P' = (F - P) / (c_EHL dz/dP): it needs a damper and a
+            # spring
             lub = self.lubricant
             if lub.c_ehl_scale <= 0.0:
                 raise ValueError("lubricant.c_ehl_scale = 0 leaves the film element without "
-                                 "damping (z' = (F - P) / c_EHL); accepted range (0, 1000] with "
+                                 "damping (P' = (F - P) / (c_EHL dz/dP)); accepted range (0, 1000] with "
                                  "options.film_coupling = 'series'")
             for nm, unit in (("k_ehl", "N/m"), ("c_ehl", "N s/m")):
                 v = getattr(lub, nm)
@@ -479,7 +480,8 @@ class Scenario:
     @property
     def film_element(self) -> bool:
         """True when the contacts carry the film element (lubricated, ``film_coupling="series"``):
-        the state then holds the film compressions z_in, z_out of every ball."""
+        the state then holds the film forces P_in, P_out of every ball (N; the compression is
+        z = z(P), ``Result.film_compression``: docs/architecture.md)."""
         return self.lubricated and self.options.film_coupling == "series"
 
     @property

@@ -16,7 +16,7 @@ EVENT_FIELDS = ("t", "ball", "defect", "race", "kind", "f_in_before", "f_in_afte
                 "f_out_before", "f_out_after")
 _INT_FIELDS = ("ball", "defect", "race", "kind")
 EVENT_UNITS = {"t": "s", "ball": "", "defect": "", "race": "0 inner, 1 outer",
-               "kind": "+1 entry, -1 exit", "f_in_before": "N", "f_in_after": "N",
+               "kind": "+1 entry, 0 centre pass (the strike on the trailing edge), -1 exit", "f_in_before": "N", "f_in_after": "N",
                "f_out_before": "N", "f_out_after": "N", "settling": "t < settle"}
 #: the names of the race codes (0, 1) and of the kind codes (-1, 0, +1) in ``to_pandas``
 RACE_NAMES = ("inner", "outer")
