@@ -86,7 +86,7 @@ def test_no_two_labels_overlap_after_declutter():
         A[k] = amp
         peaks.append({"label": f"{h}xBPFO", "family": "BPFO", "freq_hz": f[k],
                       "amplitude": amp, "snr_db": 40.0, "harmonic": h, "sideband": 0})
-    fig = F._figure((3.0, 3.0))                  # narrow: the labels cannot all fit
+    fig = F.new_figure((3.0, 3.0))                  # narrow: the labels cannot all fit
     ax = fig.add_subplot()
     F._spectrum_axes(ax, f, A, bands, peaks, fmax=500.0, ylabel="a", unit="u", n_labels=6,
                      color="k", lw=1, floor=1e-9, families=("BPFO",))
@@ -105,14 +105,14 @@ def test_no_two_labels_overlap_after_declutter():
 @pytest.mark.parametrize("name", [n for n, _ in F.FIGURES])
 def test_saved_figures_have_no_overlapping_labels(result, tmp_path, monkeypatch, name):
     got = []
-    save = F._save
+    save = F.save_figure
 
     def capture(fig, path):
         out = save(fig, path)
         got.append(fig)
         return out
 
-    monkeypatch.setattr(F, "_save", capture)
+    monkeypatch.setattr(F, "save_figure", capture)
     fn = dict(F.FIGURES)[name]
     fn(result, tmp_path / name)
     _assert_no_overlap(got[0])

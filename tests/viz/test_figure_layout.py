@@ -16,13 +16,13 @@ def figures(monkeypatch):
     """The Figures the viz functions draw, captured as they are saved."""
     import viz.figures as F
     got = []
-    save = F._save
+    save = F.save_figure
 
     def capture(fig, path):
         got.append(fig)
         return save(fig, path)
 
-    monkeypatch.setattr(F, "_save", capture)
+    monkeypatch.setattr(F, "save_figure", capture)
     return got
 
 

@@ -58,8 +58,8 @@ def test_fault_lines_cover_defect_harmonics_up_to_fmax(result):
 
 
 def _axes():
-    from viz.figures import _figure
-    fig = _figure((11, 4.8))
+    from viz.figures import new_figure
+    fig = new_figure((11, 4.8))
     return fig, fig.add_subplot()
 
 
