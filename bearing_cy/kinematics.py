@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from .defects import crossing_times
 
 N_CAGE = 2            # sinusoids of the cage wander
 N_POCKET = 3          # sinusoids of each ball's pocket wander (frequencies shared)
@@ -276,7 +277,6 @@ def crossings(scenario, t0, t1, profile=None, method="bisect"):
     (+1 entry, 0 centre, -1 exit; the centre only on the ball path). At slip 0 a race
     defect's crossings are the closed form of :func:`bearing_cy.defects.crossing_times`
     (unless ``method="brentq"``)."""
-    from .defects import crossing_times
     b = scenario.bearing
     prof = scenario.options.defect_profile if profile is None else profile
     kin = Kinematics.from_scenario(scenario)

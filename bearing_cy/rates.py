@@ -48,6 +48,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from .static import equilibrium
 
 __all__ = ["FLOOR_LEVEL", "AUTO_RATES", "OutputRateFloor", "output_rate_floor", "auto_output_rate",
            "carried_frequency"]
@@ -139,7 +140,6 @@ def output_rate_floor(scenario, fs_instrument=1000.0, *, kernel=None, y0=None):
     >>> 10e3 < fl.floor < 20e3, fl.reason
     (True, 'carried')
     """
-    from .static import equilibrium
     f = scenario.frequencies()
     f_fault = 3.0 * max(f["bpfo"], f["bpfi"], 2.0 * f["bsf"]) + f["fr"]
     if kernel is None:

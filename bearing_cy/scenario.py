@@ -10,11 +10,13 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from . import hertz, lubrication
-from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
-                        unknown_name_message)
 from .defects import Defect
 from .geometry import Bearing, preset
-from .units import ALIASES, G, rpm_of, to_si
+from .kinematics import MEAN_SHARE, Kinematics
+from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
+                                unknown_name_message)
+from .static import equilibrium, load_distribution
+from .units import ALIASES, G, UNIT_NAMES, rpm_of, to_si
 
 SPEED_MAX = 1e4     # rad/s: the fastest shaft accepted (95,493 rpm)
 #: rig presets of ``Scenario.from_units(rig=NAME, ...)``: NAME -> (builder, its parameter
@@ -516,7 +518,6 @@ class Scenario:
 
         A ball's spin is tied to its orbit (it rolls on the outer race), so BSF, FTF and BPFO
         all scale by (1 - s_m) and BPFI = N_b (f_s - FTF)."""
-        from .kinematics import MEAN_SHARE
         f = self.bearing.frequencies(self.speed)
         s = MEAN_SHARE * self.options.slip
         if s > 0.0:
@@ -615,7 +616,6 @@ class Scenario:
         >>> round(float(fo.max()), 1) == round(Scenario(defects=()).static_q_max(), 1)
         True
         """
-        from .static import equilibrium
         k = self.kernel()
         y0 = equilibrium(self, t=t, kernel=k)
         fi, fo = k.forces(t, y0)
@@ -652,7 +652,6 @@ class Scenario:
         1.0
         """
         import numpy as np
-        from .static import equilibrium
         check_real("t", t, "s", 0.0, 1e4)
         # the linearisation of the full model (the reduced one has the same low-frequency
         # stiffness and damping by construction, docs/model.md §5b)
@@ -805,12 +804,11 @@ class Scenario:
     def kinematics(self):
         """The ball angles of this scenario, with its slip (:class:`bearing_cy.kinematics.
         Kinematics`, MODEL.md D13)."""
-        from .kinematics import Kinematics
         return Kinematics.from_scenario(self)
 
     def kernel(self):
         """The compiled :class:`bearing_cy._model.Kernel` of this scenario."""
-        from ._model import Kernel
+        from ._model import Kernel      # the compiled extension: only when a kernel is built
         return Kernel(self.kernel_params())
 
     # ----- (de)serialisation ------------------------------------------------------------------
@@ -977,7 +975,6 @@ def _check_finite(p, where="kernel parameter"):
 
 
 def _qmax(s: Scenario) -> float:
-    from .static import load_distribution
     return load_distribution(s)["q_max"]
 
 
@@ -1020,7 +1017,6 @@ def flat_si(params, extra=(), unknown=_unknown_parameter):
     >>> round(si["speed"], 4), si["balls"], si["race"]
     (157.0796, 'quasistatic', 'inner')
     """
-    from .units import UNIT_NAMES
     names = (_flat_names() - set(UNIT_NAMES)) | set(extra)
     si, given = {}, {}
     if "defect" in params:                  # the command line's name of the race

@@ -16,12 +16,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bearing_cy.plumbing.validate import check_choice, check_real
-from bearing_cy.rates import AUTO_RATES
-from .impacts import PeakTracker, fine_times as impact_times, merge as impact_merge
+from bearing_cy.rates import AUTO_RATES, output_rate_floor
+from bearing_cy.scenario import Scenario
+from bearing_cy.signals.spectra import decimation_factors
+from bearing_cy.static import equilibrium
+
+from .cost import check_run, estimate_run
+from .impacts import fine_times as impact_times, merge as impact_merge, PeakTracker
 from .integrators import make_integrator
 from .options import SOLVERS, check_option_names, check_option_values, solver_options
 from .progress import Progress
 from .result import Result
+from .stream import ChunkWriter, Tee
 
 __all__ = ["simulate", "SolverError", "AliasingWarning", "MIN_SETTLE", "highest_fault_frequency",
            "check_output_rate", "resolve_output_rate", "validate_run"]
@@ -91,7 +97,6 @@ class _Outputs:
 def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, stream_to,
                  observer, options):
     """Every input checked in Python, before any compiled code runs."""
-    from bearing_cy.scenario import Scenario
 
     if scenario is None:
         scenario = Scenario()
@@ -145,7 +150,6 @@ def _checked_run(scenario, solver, duration, settle, output_rate, chunk, keep, s
 def _check_cost(run, allow_large):
     """Refuse a run too large to finish (samples, steps, memory kept, disk), before the kernel
     is even built (:mod:`solvers.cost`)."""
-    from .cost import check_run, estimate_run
     cost = estimate_run(run.scenario, run.solver, run.duration, run.settle, run.output_rate,
                         "all" if run.keep_all else "none", **run.options)
     check_run(cost, allow_large=allow_large, stream_to=run.stream_to)
@@ -193,8 +197,6 @@ def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=Non
     """ValueError if ``output_rate`` (Hz) is below the scenario's alias-free floor for an
     instrument at ``fs_instrument`` (Hz), or if the instrument cannot be decimated to from it;
     returns the :class:`bearing_cy.rates.OutputRateFloor`."""
-    from bearing_cy.signals.spectra import decimation_factors
-    from bearing_cy.rates import output_rate_floor
     fl = output_rate_floor(scenario, fs_instrument, kernel=kernel, y0=y0)
     if output_rate < fl.floor:
         why = {"carried": f"the outputs carry the model's response up to {fl.f_carried:.6g} Hz "
@@ -213,7 +215,6 @@ def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=Non
 
 
 def _warn_if_aliased(run, kernel, y0):
-    from bearing_cy.rates import output_rate_floor
     fl = output_rate_floor(run.scenario, kernel=kernel, y0=y0)
     if run.output_rate < fl.floor:
         import warnings
@@ -225,7 +226,6 @@ def _warn_if_aliased(run, kernel, y0):
 def _start(run, y0):
     """The kernel, the initial state (default: the static equilibrium) and the options the
     integrator gets (the project's defaults added: recorded in the Result)."""
-    from bearing_cy.static import equilibrium
 
     kernel = run.scenario.kernel()
     if y0 is None:
@@ -237,7 +237,6 @@ def _observers(run, observer):
     """The observer to call (the stream writer teed in front of the user's) and the writer."""
     if run.stream_to is None:
         return observer, None
-    from .stream import ChunkWriter, Tee
     writer = ChunkWriter(run.stream_to, overwrite=run.overwrite, rows=run.n_out)
     return Tee(writer, observer), writer
 

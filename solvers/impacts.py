@@ -14,6 +14,9 @@ peak of the fine samples is refined by the parabola through the three samples ar
 from __future__ import annotations
 
 import numpy as np
+from bearing_cy.defects import crossing_times
+from bearing_cy.kinematics import crossings, spin_ratio
+from bearing_cy import hertz
 
 FINE_DT = 2e-6     # s: 17 samples per period of the balls' ~30 kHz contact modes
 TAIL = 1e-3        # s after each exit: the strike's response peaks up to ~0.6 ms after the
@@ -27,8 +30,6 @@ def fine_times(scenario, t0, t1, dt=FINE_DT, tail=TAIL):
     after its exit (sorted, unique). With slip or a ball defect the crossings come from the
     root solve on the ball angles (:func:`bearing_cy.kinematics.crossings`), else in closed
     form."""
-    from bearing_cy.defects import crossing_times
-    from bearing_cy.kinematics import crossings, spin_ratio
     if not scenario.defects or t1 <= t0:
         return np.zeros(0)
     b = scenario.bearing
@@ -156,7 +157,6 @@ def impacts(result):
     (Pa), its Hertz maximum pressure 3 Q / (2 pi a b) on the contact ellipse of its race
     (:func:`bearing_cy.hertz.max_pressure`), and where: ``t`` (s), ``ball``, ``race``
     ("inner" / "outer")."""
-    from bearing_cy import hertz
     pk = result.peak if result.peak else None
     if pk is None:
         tr = PeakTracker(result.options.get("settle", 0.0) if result.options else 0.0)

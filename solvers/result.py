@@ -7,6 +7,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .events import EventLog
+from bearing_cy.signals.spectra import (decimation_factors, decimate_to, amplitude_spectrum,
+                                        envelope_spectrum, fault_bands, spectrum_bands, peak_table)
+from bearing_cy.signals import spectra as sp
+from .npyfile import read_column
+from .impacts import impacts
+from bearing_cy.signals.diagnosis import diagnose
+from bearing_cy.plumbing.output import atomic_path, check_set
+from bearing_cy.plumbing.provenance import provenance
+from bearing_cy.scenario import Scenario
 
 
 def _column(a, j):
@@ -41,7 +50,6 @@ def decimation_ratio(fs_in, fs_out):
     """``(up, down)`` of the instrument's rate change (1, 1 when no change)."""
     if fs_out >= fs_in:
         return 1, 1
-    from bearing_cy.signals.spectra import decimation_factors
     return decimation_factors(fs_in, fs_out)
 
 
@@ -66,8 +74,6 @@ def _decimate_file(path, j, fs_in, fs_out, n_in, tail=None):
     rounding)."""
     from scipy import signal as sig
 
-    from bearing_cy.signals import spectra as sp
-    from .npyfile import read_column
     up, down = sp.decimation_factors(fs_in, fs_out)
     fs_up = float(fs_in) * up
     f_stop = float(fs_out) / 2.0
@@ -194,7 +200,6 @@ class Result:
         fine grid (2 us) around every defect passage as well as on the outputs and the event
         log (:mod:`solvers.impacts`); a Result without that record (built by hand) uses its
         outputs and events only."""
-        from .impacts import impacts
         return impacts(self)
 
     def __post_init__(self):
@@ -316,7 +321,6 @@ class Result:
         -------
         t, x : ndarrays
         """
-        from bearing_cy.signals.spectra import decimate_to
         src, col = self._source(quantity, body)
         fs_in = self.fs
         if _streamed_file(src) is not None and fs < fs_in:
@@ -345,7 +349,6 @@ class Result:
         """Velocity amplitude spectrum of the housing, mm/s 0-pk (f in Hz). ``fs`` None: at the
         output rate; else through the instrument at ``fs``. Returns a :class:`Spectrum`: it
         unpacks as ``f, A`` and says its unit (``.unit == "mm/s"``)."""
-        from bearing_cy.signals.spectra import amplitude_spectrum
         if fs is None:
             x, rate = self.v_h, self.fs
         else:
@@ -357,7 +360,6 @@ class Result:
     def envelope_spectrum(self, quantity="acceleration", fs=None, band=None, n=None):
         """Envelope spectrum of the housing signal (default: acceleration, as an accelerometer
         gives) in the signal's unit; ``n``: of its last ``n`` samples (None: all)."""
-        from bearing_cy.signals.spectra import envelope_spectrum
         if fs is None:
             if n is None:
                 x = self.signal(quantity)
@@ -377,14 +379,12 @@ class Result:
 
     def fault_bands(self, **kw):
         """:func:`bearing_cy.signals.spectra.fault_bands` for this scenario's frequencies."""
-        from bearing_cy.signals.spectra import fault_bands
         fr = self.scenario.frequencies()
         return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
 
     def spectrum_bands(self, fmax=500.0, n_harmonics=None, n_sidebands=None):
         """:func:`bearing_cy.signals.spectra.spectrum_bands` for this scenario: fault bands up to
         ``fmax`` Hz, every family's harmonics as far as fmax, BPFI +- 2 fr, BSF +- FTF."""
-        from bearing_cy.signals.spectra import spectrum_bands
         return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
 
     def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, *, as_frame=False,
@@ -396,7 +396,6 @@ class Result:
         to ``fmax`` Hz (:meth:`spectrum_bands`; ``n_harmonics``, ``n_sidebands`` in ``kw``).
         A list of dicts, or with ``as_frame=True`` a :class:`pandas.DataFrame` (units in
         ``df.attrs["units"]``)."""
-        from bearing_cy.signals.spectra import peak_table
         if kind == "velocity":
             f, A = self.spectrum(fs=fs)
         elif kind == "envelope":
@@ -419,7 +418,6 @@ class Result:
         (:meth:`sensor`, anti-aliased): :func:`bearing_cy.signals.diagnosis.diagnose` (``kw``:
         ``band``, ``prewhiten``, ``prominence_db``, ...). ``fs=None``: the output rate. ``n``:
         the last ``n`` samples only (None: the whole record)."""
-        from bearing_cy.signals.diagnosis import diagnose
         if fs is None:
             x, rate = self.signal(quantity), self.fs
             if n is not None:
@@ -480,7 +478,6 @@ class Result:
         """
         import os
         import math
-        from bearing_cy.plumbing.output import atomic_path
         units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
         if quantity not in units:
             raise ValueError(f"quantity = {quantity!r}; choose acceleration, velocity or "
@@ -604,7 +601,6 @@ class Result:
             # '<_io.BytesIO object at 0x...>.npz' into the working folder
             raise TypeError(f"Result.save: path must be a str, an os.PathLike or an open binary "
                             f"file, got {type(path).__name__}")
-        from bearing_cy.plumbing.output import atomic_path
         path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"              # what np.savez_compressed would write
@@ -621,7 +617,6 @@ class Result:
         """What made this result: scenario, options, solver and tolerances, seed, package
         version (and git commit), command line and UTC time
         (:func:`bearing_cy.plumbing.provenance.provenance`; saved with it by :meth:`save`)."""
-        from bearing_cy.plumbing.provenance import provenance
         return provenance(self.scenario, solver=self.solver, run=self.options, **extra)
 
     @classmethod
@@ -634,8 +629,6 @@ class Result:
         its scenario (a row count that differs between arrays, force arrays of another ball
         count, a state of another width): a damaged file is refused, never read from the wrong
         columns."""
-        from bearing_cy.plumbing.output import check_set
-        from bearing_cy.scenario import Scenario
         import os
         import zipfile
         # a file or run folder of a set the manifest says is incomplete (a run stopped while

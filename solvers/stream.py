@@ -30,13 +30,15 @@ from pathlib import Path
 import numpy as np
 
 from .npyfile import NpyAppender, npy_info
+from bearing_cy.plumbing.output import (tmp_prefix_name, claim_output_dir, atomic_path,
+                                        atomic_write, remove_if_unused)
+from .events import EventLog
 
 ARRAYS = ("t", "y", "f_in", "f_out", "acc")
 RUN_FILES = tuple(f"{k}.npy" for k in ARRAYS) + ("events.npz", "meta.json")
 
 
 def _tmp_in(folder, name):
-    from bearing_cy.plumbing.output import tmp_prefix_name
     fd, p = tempfile.mkstemp(prefix=f".{tmp_prefix_name(name)}.", suffix=".tmp", dir=folder)
     os.close(fd)
     return Path(p)
@@ -80,7 +82,6 @@ class ChunkWriter:
 
     # ----- observer protocol -----------------------------------------------------------------
     def start(self, scenario, nb):
-        from bearing_cy.plumbing.output import claim_output_dir
         self.abort()
         self._created = not os.path.lexists(self.path)
         claim_output_dir(self.path, "run", overwrite=self.overwrite, flag="stream_to")
@@ -120,8 +121,6 @@ class ChunkWriter:
     def finish(self, result):
         if self._files is None:
             return
-        from bearing_cy.plumbing.output import atomic_path, atomic_write
-        from .events import EventLog
         try:
             tails = {"t": (), "y": tuple(np.shape(result.y)[1:]), "f_in": (self._nb,),
                      "f_out": (self._nb,), "acc": (2,)}
@@ -148,7 +147,6 @@ class ChunkWriter:
     def abort(self, exc=None):
         """Drop the partial run (called by :func:`solvers.simulate` on an exception): the
         temporaries, and the folder if this run created it and nothing else is in it."""
-        from bearing_cy.plumbing.output import remove_if_unused
         if self._files is not None:
             for f in self._files.values():
                 f.discard()
@@ -194,7 +192,6 @@ def load_run(path):
     """
     from numpy.lib.format import open_memmap
 
-    from .events import EventLog
     p = Path(path)
     missing = [n for n in RUN_FILES if not (p / n).is_file()]
     if missing:

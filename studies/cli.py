@@ -14,18 +14,35 @@ import os
 import re
 import sys
 
-from bearing_cy.plumbing.output import atomic_write
+import bearing_cy
+
+from bearing_cy.geometry import Bearing, preset, preset_names
+from bearing_cy.plumbing.limits import check_limit, grid_size
+from bearing_cy.plumbing.output import (MANIFEST, atomic_write, AtomicTarget, begin_set,
+                                        check_output_dir, check_set, claim_output_dir,
+                                        OutputExistsError, OutputLock, remove_if_unused)
+from bearing_cy.plumbing.proc import sigterm_as_interrupt, Terminated
+from bearing_cy.plumbing.provenance import set_command
+from bearing_cy.plumbing.validate import check_int, check_real, close_matches
+from bearing_cy.scenario import BALLS, SPEED_MAX, Options, Scenario
+from bearing_cy.signals.diagnosis import diagnose
+from bearing_cy.signals.readers import check_declared_size, fs_in_name, write_context
 from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
-from bearing_cy.plumbing.validate import close_matches
-from bearing_cy.geometry import preset_names
-from bearing_cy.scenario import Options, Scenario
 from bearing_cy.static import load_distribution
-from bearing_cy.units import ALIASES, G, rpm_of
+from bearing_cy.units import ALIASES, G, RPM, rpm_of
+from solvers import check_output_rate, resolve_output_rate, simulate, SolverError
+from solvers.cost import check_run, estimate_run
 from solvers.options import (DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, REDUCED_RTOL,
                              SOLVERS)
+from viz.viewer import check_port_free, check_recording, view
 
-from .cases import RUN_DEFAULTS, scenario_of
-from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
+from .cases import RUN_DEFAULTS, RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
+from .dataset import DatasetSpec
+from .metrics import INSTRUMENT_FS, RECORD_SAMPLES, summary
+from .runconfig import read_run_config, write_run_toml
+from .runfiles import write_signal_csv, write_signal_npz
+from .shah2019.report import REPORT_FILES
+from .sweep import check_metric_settings, console_table, expand, load_config, run_sweep
 
 RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 samples at 1 kHz
 
@@ -334,8 +351,6 @@ def _outputs(a):
 
     # the signal files are written block by block from a streamed run's files: memory stays
     # flat however long the run (studies.runfiles)
-    from .metrics import INSTRUMENT_FS
-    from .runfiles import write_signal_csv, write_signal_npz
 
     def signal_npz(r, doc):
         write_signal_npz(r, os.path.join(out, "signal.npz"), INSTRUMENT_FS)
@@ -347,7 +362,6 @@ def _outputs(a):
         r.save(os.path.join(out, "result.npz"))
 
     def run_toml(r, doc):
-        from .runconfig import write_run_toml
         write_run_toml(os.path.join(out, "run.toml"), r.scenario,
                        {"solver": r.solver, **r.options}, doc)
 
@@ -374,10 +388,8 @@ def _outputs(a):
 
 
 def _simulate(a, s):
-    from solvers import SolverError, simulate
     from solvers.progress import Progress, wanted
 
-    from .metrics import summary
     opts = solver_options_from_args(a)
     check_simulate_inputs(a, s, opts)              # everything refused before anything runs
     # one bar for the whole job: the run, then every file and figure written
@@ -488,15 +500,10 @@ def check_simulate_inputs(a, s, opts):
     """``simulate``'s inputs that only fail after the solve, checked before it: the record
     length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
     the instrument reachable from it) and the cost (samples, steps, memory, disk)."""
-    from bearing_cy.plumbing.validate import check_real
-    from solvers import check_output_rate
-    from solvers.cost import check_run, estimate_run
 
-    from .metrics import INSTRUMENT_FS
     dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
     check_real("--settle", a.settle, "s", 0.0, 1e4)
     check_real("--dpi", getattr(a, "dpi", 120.0), "dots per inch", 20.0, 1200.0)
-    from solvers import resolve_output_rate
     # "auto" becomes the scenario's number here, so every later step sees the rate that runs
     a.rate_was_auto = isinstance(a.output_rate, str)
     rate = a.output_rate = resolve_output_rate(s, a.output_rate, "--output-rate", INSTRUMENT_FS)
@@ -540,10 +547,8 @@ def claimed_outputs(a):
     ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
     ever deleted); an ``--rrd`` target that is a folder is refused here too. A folder made here
     is removed again if the command fails before writing anything into it."""
-    from bearing_cy.plumbing.output import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
     if a.rrd and os.path.isdir(a.rrd):
         AtomicTarget(a.rrd)                         # IsADirectoryError naming it
-    from bearing_cy.plumbing.output import begin_set
     made, locks, held = [], [], set()
     same = bool(a.out and a.stream_to and _same_path(a.out, a.stream_to))
     try:
@@ -591,7 +596,6 @@ def _same_path(p, q):
 def check_output_collisions(a, names):
     """``--rrd`` and ``--record`` must not be a file that ``--out`` also writes (or its
     manifest), nor the same file as each other: one of them would overwrite the other."""
-    from bearing_cy.plumbing.output import MANIFEST
     for flag in ("--rrd", "--record"):
         v = getattr(a, flag[2:])
         if v is not None and not str(v).strip():
@@ -617,7 +621,6 @@ def check_output_collisions(a, names):
 def _write_record_context(a, r):
     """What the record is of, in the record (.npz, .mat): the bearing (preset name and
     geometry), the speed, the scenario and the sensor, for ``analyze`` to read back."""
-    from bearing_cy.signals.readers import write_context
     sc = r.scenario
     units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
     write_context(a.record, {
@@ -633,7 +636,6 @@ def _write_record_context(a, r):
 def _analyze_bearing(a, sig):
     """(Bearing, source): the command line's preset, else the record's own bearing, else the
     CWRU drive end's skf6205."""
-    from bearing_cy.geometry import Bearing, preset
     if a.bearing is not None:
         return preset(a.bearing), "command line"
     ctx = (sig.context or {}).get("bearing") or {}
@@ -649,9 +651,7 @@ def _analyze_bearing(a, sig):
 
 
 def _analyze(a):
-    from bearing_cy.signals.diagnosis import diagnose
     from bearing_cy.signals.readers import load_signal
-    from bearing_cy.units import RPM
     check_analyze_args(a)
     check_signal_cost(a)
     # the file's own rate (an fs variable, a time column), then the stated one checked against
@@ -740,7 +740,6 @@ FS_AGREEMENT = 1e-3
 
 
 def _rpm_max():
-    from bearing_cy.scenario import SPEED_MAX
     return rpm_of(SPEED_MAX)
 
 
@@ -750,7 +749,6 @@ def check_stated_fs(a, sig):
     :data:`FS_AGREEMENT`. Returns the Signal with the rate to use."""
     import dataclasses
 
-    from bearing_cy.signals.readers import fs_in_name
     own, where = sig.fs, "the file's own rate"
     if own is None:
         own, where = fs_in_name(a.file), "its name"
@@ -785,7 +783,6 @@ def check_record_for_speed(a, sig, rpm, freqs):
 
 def check_analyze_args(a):
     """``analyze``'s flags that do not need the file."""
-    from bearing_cy.plumbing.validate import check_int, check_real
     if a.fs is not None:
         check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.rpm is not None:
@@ -797,8 +794,6 @@ def check_signal_cost(a):
     """The file's declared size (headers, counted CSV rows: never its size on disk) against the
     limits (:func:`bearing_cy.signals.readers.check_declared_size`), and its set: a file of an
     incomplete run is refused (:func:`bearing_cy.plumbing.output.check_set`)."""
-    from bearing_cy.plumbing.output import check_set
-    from bearing_cy.signals.readers import check_declared_size
     if not os.path.isfile(a.file):
         return                               # load_signal says what it is
     check_set(a.file, what="the signal file")
@@ -807,7 +802,6 @@ def check_signal_cost(a):
 
 def check_signal_rates(a, sig):
     """The sample rate (given or the file's) and the envelope band, against the record."""
-    from bearing_cy.plumbing.validate import check_real
     fs = check_real("--fs" if a.fs is not None else f"the sample rate in {a.file!r}", sig.fs,
                     "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.band_hz:
@@ -838,9 +832,7 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
-    from bearing_cy.plumbing.limits import check_limit, grid_size
 
-    from .sweep import expand, load_config
     cases = load_config(a.config, allow_large=a.allow_large) if a.config else [{}]
     axes = {}
     for spec in a.vary or ():
@@ -885,9 +877,7 @@ def sweep_cases_from_args(a):
 
 def check_sweep_args(a):
     """The sweep's own flags, checked before any case is built or any file written."""
-    from bearing_cy.plumbing.validate import check_int
 
-    from .sweep import check_metric_settings
     check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
     if a.workers is not None:
         check_int("--workers", a.workers, "processes", 1, 4096)
@@ -904,18 +894,13 @@ def check_sweep_args(a):
 def claim_sweep_outputs(a):
     """``--out`` (and ``--dataset``) must be new, empty or a sweep folder of ours unless
     ``--overwrite``; the table's lock is taken by :func:`studies.sweep.run_sweep`."""
-    from bearing_cy.plumbing.output import claim_output_dir
     claim_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     if a.dataset:
         claim_output_dir(a.dataset, "dataset", overwrite=a.overwrite, flag="--dataset")
 
 
 def _sweep(a):
-    from bearing_cy.plumbing.output import check_output_dir
 
-    from .cases import canonical_params
-    from .dataset import DatasetSpec
-    from .sweep import run_sweep
     check_sweep_args(a)
     check_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     base = scenario_from_args(a)
@@ -944,7 +929,6 @@ def _sweep(a):
     except ImportError as e:          # --scheduler without dask.distributed installed
         print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
         return 2
-    from .sweep import console_table
     given = {k for c in cases for k in c}
     for line in console_table(rep.rows, given):
         print(line)
@@ -1072,11 +1056,9 @@ def _reproduce(a):
 
     from .shah2019 import (DEFAULT_OUT, committed_report_dir, has_run, report_from, reproduce,
                            write_report)
-    from .shah2019.report import REPORT_FILES
     show = wanted(False if a.no_progress else None)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
-    from bearing_cy.plumbing.output import check_output_dir, claim_output_dir
     out = a.out if a.out is not None else DEFAULT_OUT
     where = os.path.abspath(out)
     # the report folder: new, empty, a report of ours or a folder holding a stored run (what
@@ -1121,7 +1103,6 @@ def _version():
     which checkout or install answered (several can be on one machine)."""
     import platform
 
-    import bearing_cy
     return (f"bearing-cy {bearing_cy.__version__} (Python {platform.python_version()}, "
             f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
 
@@ -1259,7 +1240,6 @@ def build_parser():
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
-    from bearing_cy.scenario import BALLS
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
     from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
@@ -1348,9 +1328,6 @@ def build_parser():
 
 
 def main(argv=None):
-    from bearing_cy.plumbing.output import OutputExistsError
-    from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
-    from bearing_cy.plumbing.provenance import set_command
     ap = build_parser()
     set_command(["bearing-cy"] + list(sys.argv[1:] if argv is None else argv))
     a, extra = ap.parse_known_args(argv)
@@ -1408,8 +1385,6 @@ def main(argv=None):
 def _view(a):
     """``bearing-cy view``: the viewer as our child (it ends with us: Ctrl-C, SIGTERM, or our
     death); a port in use is an input error (exit 2), before the viewer starts."""
-    from viz.viewer import check_port_free, check_recording, view
-    from bearing_cy.plumbing.validate import check_int
     check_recording(a.path)
     check_int("--grpc-port", a.grpc_port, "", 1, 65535)
     if a.web:
@@ -1473,8 +1448,6 @@ def scenario_from_config(a):
     """``simulate --config FILE``: the scenario of the file (a sweep case, studies.runconfig)
     and its run settings put into ``a`` (a run flag given on the command line wins; a scenario
     flag given with --config is an error naming it)."""
-    from .cases import RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
-    from .runconfig import read_run_config
     params = read_run_config(a.config)
     scen_flags = sorted(d for d in getattr(a, "given", ()) if d in _scenario_dests())
     if scen_flags:

@@ -24,6 +24,16 @@ import numpy as np
 
 from bearing_cy.rigs import cwru
 from bearing_cy.units import RPM
+from bearing_cy.scenario import Options
+from bearing_cy.rates import output_rate_floor
+from solvers import simulate
+from bearing_cy.signals.diagnosis import diagnose, kurtogram
+from bearing_cy.geometry import preset
+from bearing_cy.signals.spectra import envelope_spectrum
+from . import cases as C
+from .dataset import DatasetSpec
+from .sweep import run_sweep
+from bearing_cy.plumbing.validate import check_real, check_int
 
 BANDS_HZ = ((0.0, 1000.0), (1000.0, 2000.0), (2000.0, 4000.0), (4000.0, 6000.0))
 BAND_NAMES = ("0-1k", "1-2k", "2-4k", "4-6k")
@@ -34,14 +44,12 @@ CLASSES = ("outer", "inner", "ball", "none")
 # ----------------------------------------------------------------------------- simulation
 def _has_slip():
     """Whether the model has slip (MODEL.md D13: ``Options.slip`` and ``seed``)."""
-    from bearing_cy.scenario import Options
     return "seed" in Options.__dataclass_fields__
 
 
 def output_rate_for(s, fs):
     """An output rate that is an integer multiple of the record rate ``fs`` and above the
     scenario's alias-free floor, Hz."""
-    from bearing_cy.rates import output_rate_floor
     floor = output_rate_floor(s, fs).floor
     return fs * max(2, math.ceil(floor / fs))
 
@@ -49,7 +57,6 @@ def output_rate_for(s, fs):
 def bearing_force(s, duration, settle, rate):
     """Simulate scenario ``s`` at the output ``rate`` (Hz) and return the force the bearing puts
     on its housing, N, dynamic part: M_h a_h (MODEL.md §9: M_h X_h'' = sum F_out cos - F_r)."""
-    from solvers import simulate
     r = simulate(s, duration=duration, settle=settle, output_rate=rate, progress=False)
     F = s.housing_mass * np.asarray(r.a_h, float)
     return F - F.mean()
@@ -195,7 +202,6 @@ def impact_jitter(x, fs, f_fault, band):
 def record_metrics(x, fs, freqs, fault=None):
     """The metrics of one channel (module docstring); ``fault`` (the true one) picks the
     impact rate of the jitter."""
-    from bearing_cy.signals.diagnosis import diagnose
     x = np.asarray(x, float)
     xc = x - x.mean()
     rms = float(np.sqrt(np.mean(xc * xc)))
@@ -266,7 +272,6 @@ def validate(folder, *, duration=1.0, settle=0.2, seed=0, out=None, progress=Non
     dict
         ``records``, ``refused``, ``summary``, ``classifier``.
     """
-    from bearing_cy.geometry import preset
     from solvers.progress import Progress, wanted
     placed, refused = find_records(folder)
     if limit is not None:
@@ -306,7 +311,6 @@ def validate(folder, *, duration=1.0, settle=0.2, seed=0, out=None, progress=Non
 
 def records_pair(path, case, duration=1.0, settle=0.2, seed=0):
     """The measured and simulated metrics of one record (the faulty bearing's channel)."""
-    from bearing_cy.geometry import preset
     m = cwru.read_mat(path)
     end = case["end"] or "DE"
     fs = case["fs"]
@@ -441,8 +445,6 @@ def features(x, fs, freqs, segment=FEATURE_SEGMENT):
 
 
 def _features(x, fs, freqs):
-    from bearing_cy.signals.diagnosis import kurtogram
-    from bearing_cy.signals.spectra import envelope_spectrum
     x = np.asarray(x, float) - np.mean(x)
     fq = dict(freqs)
     mb = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
@@ -515,11 +517,7 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
     dict
         ``X`` (n, features), ``y`` (class names), ``cases``, ``skipped``, ``feature_names``.
     """
-    from bearing_cy.geometry import preset
 
-    from . import cases as C
-    from .dataset import DatasetSpec
-    from .sweep import run_sweep
     os.makedirs(out, exist_ok=True)
     cache = os.path.join(out, "features.npz")
     drawn = draw_cases(n_cases, seed)
@@ -624,7 +622,6 @@ def train_classifier(data, seed=0):
 # ----------------------------------------------------------------------------- the CLI
 def simulate_cli(a):
     """``simulate --rig cwru``: a rig record in the data centre's .mat layout."""
-    from bearing_cy.plumbing.validate import check_real
     fs = check_real("--record-fs", a.record_fs, "Hz", 1000.0, 1e6)
     if fs not in (12000.0, 48000.0):
         raise ValueError(f"--record-fs (Hz) = {fs:g}: the CWRU rig records at 12000 or 48000")
@@ -659,7 +656,6 @@ def simulate_cli(a):
 
 def validate_cli(a):
     """``validate cwru DIR [--json] [--out DIR]``."""
-    from bearing_cy.plumbing.validate import check_real
     check_real("--duration", a.duration, "s", 0.1, 60.0)
     if not os.path.isdir(a.dir):
         raise FileNotFoundError(f"{a.dir!r}: no such folder of records")
@@ -688,7 +684,6 @@ def validate_cli(a):
 
 def dataset_cli(a):
     """``dataset cwru [--out DIR] [--cases N]``."""
-    from bearing_cy.plumbing.validate import check_int, check_real
     check_int("--cases", a.cases, "", 4, 2000)
     check_real("--duration", a.duration, "s", 0.1, 10.0)
     data = build_dataset(a.out, a.cases, a.duration, a.seed, workers=a.workers,

@@ -17,6 +17,7 @@ import os
 import sys
 
 from solvers.progress import Progress
+from bearing_cy.plumbing.proc import worker_init
 
 
 class _LazyFuture:
@@ -49,7 +50,6 @@ class LocalExecutor:
     leaves no orphans."""
 
     def __init__(self, workers):
-        from bearing_cy.plumbing.proc import worker_init
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else None
         self.pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=worker_init)
 

@@ -117,6 +117,8 @@ DIAGNOSIS_FS = 12000.0
 #: a resolution of 0.18 Hz): its memory is then bounded however long the run (a streamed run's
 #: stays flat); the diagnosis figure reads the same samples
 from solvers.result import DIAGNOSIS_MAX_SAMPLES  # noqa: E402
+from bearing_cy.signals.spectra import peak_table
+from solvers.impacts import strike_jitter
 
 
 def diagnosis_of(result, fs=DIAGNOSIS_FS, n=DIAGNOSIS_MAX_SAMPLES, **kw):
@@ -139,7 +141,6 @@ def summary(result, fs=INSTRUMENT_FS, n=RECORD_SAMPLES, n_peaks=20, diagnosis=Tr
     after settling and its Hertz pressure, and the impact-spacing ``jitter``, std / mean of
     the intervals between strikes, :func:`solvers.impacts.strike_jitter`) and (``diagnosis``) the verdict on the housing
     acceleration at 12 kHz (:func:`diagnosis_of`)."""
-    from bearing_cy.signals.spectra import peak_table
     v = velocity_record(result, fs)          # at the instrument's rate: small
     n = min(n, len(v))
     f, A = result.spectrum(fs=fs, n=n)
@@ -198,7 +199,6 @@ def case_metrics(result, fs=INSTRUMENT_FS, n_harmonics=3):
     a = signal_stats(result.a_h)
     out.update({"accel_rms_m_s2": a["rms"], "accel_peak_m_s2": a["peak"],
                 "accel_kurtosis": a["kurtosis"], "accel_crest": a["crest"]})
-    from solvers.impacts import strike_jitter
     settle = result.options.get("settle", 0.0) if result.options else 0.0
     jit = strike_jitter(result.events, settle, len(s.defects))["jitter"]
     out["jitter"] = float("nan") if jit is None else float(jit)

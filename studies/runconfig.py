@@ -25,6 +25,11 @@ import math
 import os
 
 from bearing_cy.units import GMM, MM, DEG
+from .sweep import load_config
+from bearing_cy.geometry import preset
+from bearing_cy.scenario import Scenario
+from .cases import OPTION_FIELDS, RUN_FIELDS, SOLVER_OPTION_FIELDS
+from bearing_cy.plumbing.output import atomic_write, OutputExistsError
 
 #: the files of a ``simulate --out`` folder (besides the figures, viz.figures.FIGURES)
 RUN_OUTPUTS = ("summary.json", "signal.npz", "signal.csv", "result.npz", "run.toml")
@@ -49,7 +54,6 @@ def read_run_config(path):
                              f"names quoted (\"rig.K_s\" = 1e7) or a sweep file's [base] and "
                              f"one [[case]]")
         return dict(doc)
-    from .sweep import load_config
     cases = load_config(path)
     if len(cases) != 1:
         raise ValueError(f"--config {path}: makes {len(cases)} cases; simulate runs one (give "
@@ -70,10 +74,7 @@ def case_of_run(scenario, run):
     """The complete case (flat parameters, :mod:`studies.cases` names, unit-carrying names for
     speed and load) of a scenario and its run settings. Returns (params, notes): notes are
     what a case cannot hold (a second defect, a bearing that is not a preset)."""
-    from bearing_cy.geometry import preset
-    from bearing_cy.scenario import Scenario
 
-    from .cases import OPTION_FIELDS, RUN_FIELDS, SOLVER_OPTION_FIELDS
     s, notes = scenario, []
     try:
         bearing_ok = preset(s.bearing.name) == s.bearing
@@ -147,7 +148,6 @@ def run_toml_text(params, notes=(), header=()):
 
 def write_run_toml(path, scenario, run, provenance=None):
     """Write ``run.toml``: the case that ran, with a header saying what made it."""
-    from bearing_cy.plumbing.output import atomic_write
     params, notes = case_of_run(scenario, run)
     pv = provenance or {}
     header = ["the run of these outputs, as a sweep case: repeat it with",
@@ -165,7 +165,6 @@ def check_out_free(path, overwrite=False, flag="--out"):
     """Refuse an output folder that holds another run's files (``simulate --out``) unless
     ``overwrite``: OutputExistsError (exit 2) naming them; they would otherwise be replaced
     one by one, and a folder would mix two runs."""
-    from bearing_cy.plumbing.output import OutputExistsError
     if overwrite or not path or not os.path.isdir(path):
         return
     try:

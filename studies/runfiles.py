@@ -15,6 +15,7 @@ import numpy as np
 from numpy.lib import format as npf
 
 from bearing_cy.plumbing.output import atomic_path
+from solvers.npyfile import npy_info, read_rows
 
 __all__ = ["signal_blocks", "write_signal_npz", "write_signal_csv", "BLOCK_ROWS"]
 
@@ -29,7 +30,6 @@ def _file_of(a):
 
 def signal_blocks(result, rows=BLOCK_ROWS):
     """Yield ``(t, x_h, v_h, a_h)`` blocks of about ``rows`` output rows (s, m, m/s, m/s^2)."""
-    from solvers.npyfile import npy_info, read_rows
     m = len(result.t)
     nb = result.nb
     files = {k: _file_of(getattr(result, k)) for k in ("t", "y", "acc")}

@@ -79,14 +79,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bearing_cy.plumbing.output import atomic_path
-from solvers import SolverError, check_output_rate, simulate
+from bearing_cy.plumbing.limits import check_limit, grid_size
+from bearing_cy.plumbing.output import atomic_path, check_no_link, LinkRefusedError, OutputLock
+from bearing_cy.plumbing.provenance import parquet_metadata, provenance
+from bearing_cy.plumbing.validate import check_int, check_real
+from bearing_cy.scenario import Scenario
+from bearing_cy.signals.spectra import MAX_HARMONICS, decimation_factors
+from solvers import check_output_rate, simulate, SolverError
+from solvers.api import validate_run
 from solvers.progress import Progress
 
 from . import cases as C
 from .dataset import dataset_arrays, write_case, write_index
 from .jobs import make_executor
 from .metrics import case_metrics, nan_metrics
+from .schema import arrow_table, check_row, check_table_schema
 
 
 def run_case(job):
@@ -148,7 +155,6 @@ class ResultsTable:
         """Read the rows already there: Parquet, then the journal (newer). A table of other
         column types, a file that is not a sweep table and a journal line that is not a row
         are refused with ValueError naming the file (nothing is written then)."""
-        from .schema import check_row, check_table_schema
         self.rows = {}
         if os.path.exists(self.path):
             import pyarrow as pa
@@ -210,7 +216,6 @@ class ResultsTable:
 
     def arrow(self, rows=None):
         """The rows as a pyarrow Table, every column in its fixed type (:mod:`studies.schema`)."""
-        from .schema import arrow_table
         rows = list(self.rows.values()) if rows is None else rows
         return arrow_table(rows, _column_order(rows))
 
@@ -218,7 +223,6 @@ class ResultsTable:
         """Rewrite the Parquet file atomically, then empty the journal."""
         import pyarrow.parquet as pq
         os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        from bearing_cy.plumbing.provenance import parquet_metadata, provenance
         tab = self.arrow()
         # the sweep's own record (its rows hold each case's scenario, run and solver options)
         tab = tab.replace_schema_metadata(parquet_metadata(provenance(cases=len(self.rows)),
@@ -266,7 +270,6 @@ def _open_journal(path):
     or hard link is refused, never written through)."""
     import errno
     import stat as st_
-    from bearing_cy.plumbing.output import LinkRefusedError
     flags = os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0) | \
         getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
@@ -288,7 +291,6 @@ def _open_journal(path):
 def _column_order(rows):
     """Union of the rows' keys in the documented order: status, parameters, run and solver
     options, JSON, stats, metrics, then anything else."""
-    from bearing_cy.scenario import Scenario
     scen = list(C.scenario_columns(Scenario()))
     metrics = list(nan_metrics(3))
     first = {}
@@ -380,7 +382,6 @@ def load_config(path, *, allow_large=False):
     """
     import tomllib
 
-    from bearing_cy.plumbing.limits import check_limit, grid_size
     try:
         with open(path, "rb") as fh:
             doc = tomllib.load(fh)
@@ -468,12 +469,10 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     >>> len(run_sweep(cases, out, workers=1, progress=False).computed)   # resumed: nothing to do
     0
     """
-    from bearing_cy.plumbing.output import OutputLock
     wall0 = time.perf_counter()
     fs, n_harmonics = check_metric_settings(fs, n_harmonics)
     metrics = {"fs": fs, "n_harmonics": n_harmonics}
     cases = list(cases)
-    from bearing_cy.plumbing.limits import check_limit
     check_limit("cases", len(cases), "the sweep", allow_large=allow_large)
     order, jobs, early = resolve_cases(cases, base, metrics, dataset, results_dir, allow_large)
 
@@ -500,8 +499,6 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
 
 def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
     """The instrument rate (Hz) and the harmonic count of the amplitude columns, checked."""
-    from bearing_cy.plumbing.validate import check_int, check_real
-    from bearing_cy.signals.spectra import MAX_HARMONICS
     fs = check_real(names[0], fs, "Hz", 0.0, 1e7, lo_open=True)
     n = check_int(names[1], n_harmonics, "", 1, MAX_HARMONICS)
     return fs, n
@@ -510,8 +507,6 @@ def check_metric_settings(fs, n_harmonics, names=("fs", "n_harmonics")):
 def _check_case(s, run, metrics, dataset, allow_large):
     """Everything that can be said of a case without building its kernel: what simulate would
     refuse, the instrument reachable from its output rate, the dataset's rate and window."""
-    from bearing_cy.signals.spectra import decimation_factors
-    from solvers.api import validate_run
     validate_run(s, allow_large=allow_large, **run)
     rate = float(run["output_rate"])
     try:
@@ -586,7 +581,6 @@ def _run_locked(order, jobs, early, out, workers, scheduler, results_dir, datase
     skipped = [c for c in order if c not in todo]
     if max_cases is not None:
         todo = todo[:max(0, int(max_cases))]
-    from bearing_cy.plumbing.output import check_no_link
     for d in (results_dir, dataset.path if dataset is not None else None):
         if d:
             check_no_link(d, "the results folder")      # a planted link is never followed

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import numpy as np
+from bearing_cy.plumbing.output import atomic_path
+from bearing_cy.signals.spectra import envelope_spectrum
 
 
 def pair_png(rec, path, dpi=72):
@@ -13,8 +15,6 @@ def pair_png(rec, path, dpi=72):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from bearing_cy.plumbing.output import atomic_path
-    from bearing_cy.signals.spectra import envelope_spectrum
     arr = rec["_arrays"]
     fs, fq = arr["fs"], arr["freqs"]
     fam = {"outer": fq["bpfo"], "inner": fq["bpfi"], "ball": 2 * fq["bsf"]}.get(rec["fault"])

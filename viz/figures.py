@@ -27,6 +27,16 @@ import math
 from pathlib import Path
 
 import numpy as np
+from bearing_cy.plumbing.output import atomic_path
+from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB, peak_table, default_envelope_band
+from .rerun_log import spectrum_bands, ball_colour
+from bearing_cy.plumbing.validate import check_choice
+from bearing_cy.units import G
+from solvers.result import ENVELOPE_MAX_SAMPLES, rows_of, DIAGNOSIS_MAX_SAMPLES
+from solvers.npyfile import read_rows
+from bearing_cy import hertz
+from bearing_cy.static import load_distribution
+from bearing_cy.signals.diagnosis import FAMILY_OF
 
 FAMILY_COLOURS = {"fr": "#7f7f7f", "FTF": "#9467bd", "BSF": "#2ca02c", "BPFO": "#d62728",
                   "BPFI": "#1f77b4"}
@@ -65,7 +75,6 @@ def save_options(dpi=None):
 def save_figure(fig, path):
     """Write ``fig`` to ``path`` in the format its suffix names (png, svg or pdf; another
     suffix: PNG), labels decluttered first (:func:`declutter`)."""
-    from bearing_cy.plumbing.output import atomic_path
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     fmt = fmt if fmt in FORMATS else "png"
@@ -148,7 +157,6 @@ def _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families=(), prominence
     three rows, each label placed where it does not overlap its neighbours (a label that
     finds no room is left out: its marker stays)."""
     from matplotlib.lines import Line2D
-    from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
 
     for b in bands:
         if b.centre > fmax or b.family not in families:
@@ -203,7 +211,6 @@ def _fault_lines(ax, bands, fmax, peaks, n_labels, unit, families=(), prominence
 
 def fault_lines_bands(result, fmax, fs=None, n_harmonics=None, n_sidebands=None):
     """The fault bands searched (see :func:`viz.rerun_log.spectrum_bands`)."""
-    from .rerun_log import spectrum_bands
     return spectrum_bands(result, fmax, fs, n_harmonics, n_sidebands)
 
 
@@ -221,8 +228,6 @@ def load_text(scenario, load_unit="N"):
     >>> load_text(s, "kg"), load_text(s, "N")
     ('22 kg load', '215.7 N load')
     """
-    from bearing_cy.plumbing.validate import check_choice
-    from bearing_cy.units import G
     check_choice("load_unit", load_unit, LOAD_UNITS)
     if load_unit == "kg":
         return f"{scenario.load / G:.4g} kg load"
@@ -250,7 +255,6 @@ def plot_velocity_spectrum(result, ax=None, *, fs=1000.0, fmax=None, n=None, n_l
     fmax = fs / 2 if fmax is None else fmax
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, fs, n_harmonics, n_sidebands)
-    from bearing_cy.signals.spectra import peak_table
     peaks = peak_table(f[keep], A[keep], bands, prominence_db)
 
     title = _title(result, f"Housing velocity spectrum at {fs:g} Hz (Δf = {f[1] - f[0]:.3g} Hz)",
@@ -274,12 +278,10 @@ def plot_envelope_spectrum(result, ax=None, *, quantity="acceleration", band=Non
     """Envelope spectrum of the housing ``quantity`` (default acceleration, at the output rate;
     band-pass ``band`` or analysis' default) up to ``fmax`` Hz, with the lines of the defect's
     family and the significant lines labelled; into ``ax`` or a new figure (returned)."""
-    from solvers.result import ENVELOPE_MAX_SAMPLES
     # the last ENVELOPE_MAX_SAMPLES output samples (6.55 s at 20 kHz): bounded memory
     f, A = result.envelope_spectrum(quantity=quantity, band=band, n=ENVELOPE_MAX_SAMPLES)
     keep = f <= fmax
     bands = fault_lines_bands(result, fmax, result.fs, n_harmonics, n_sidebands)
-    from bearing_cy.signals.spectra import default_envelope_band, peak_table
     peaks = peak_table(f[keep], A[keep], bands, prominence_db)
     lo, hi = band if band is not None else default_envelope_band(result.fs)
     unit = {"acceleration": "m/s²", "velocity": "m/s", "displacement": "m"}[quantity]
@@ -321,7 +323,6 @@ def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
     contact forces, each race in its own panel, one colour a ball (the key beside them).
     ``axes``: three matplotlib Axes (velocity, outer, inner) or None (a new figure); returns
     the Figure."""
-    from solvers.result import rows_of
     t0, t1 = _default_window(result) if window is None else map(float, window)
     # the window's rows only (t is sorted): a long streamed run is not read whole
     i0 = int(np.searchsorted(result.t, t0, side="left"))
@@ -392,7 +393,6 @@ def plot_housing_velocity(result, axes=None, *, window=None, load_unit="N"):
 
 
 def _ball_rgb(i):
-    from .rerun_log import ball_colour
     return tuple(c / 255 for c in ball_colour(i))
 
 
@@ -408,7 +408,6 @@ def _load_bins(result, bins, offset=0.0, rows=8192):
     f_out_file = getattr(result.f_out, "filename", None) \
         if isinstance(result.f_out, np.memmap) else None
     t_file = getattr(result.t, "filename", None) if isinstance(result.t, np.memmap) else None
-    from solvers.npyfile import read_rows
     for a in range(0, m, rows):
         b = min(m, a + rows)
         t = read_rows(t_file, a, b) if t_file else np.asarray(result.t[a:b])
@@ -438,8 +437,6 @@ def plot_ball_load_polar(result, ax=None, *, bins=72, load_unit="N"):
     ``ax``: a polar Axes (``projection="polar"``) or None; returns the Figure."""
     from matplotlib.lines import Line2D
 
-    from bearing_cy import hertz
-    from bearing_cy.static import load_distribution
 
     s = result.scenario
     ld = load_distribution(s)
@@ -514,7 +511,6 @@ def result_diagnosis_png(result, path, *, fs=12000.0, load_unit="N", **kw):
     """:func:`diagnosis_png` of the housing acceleration as an accelerometer at ``fs`` Hz
     records it (:meth:`solvers.result.Result.diagnose`; ``fs`` falls back to the output rate
     when that is lower). ``kw``: ``band``, ``prewhiten``, ``prominence_db``."""
-    from solvers.result import DIAGNOSIS_MAX_SAMPLES
     fs = fs if result.fs >= fs * (1 - 1e-9) else None
     kw.setdefault("n", DIAGNOSIS_MAX_SAMPLES)      # the summary's samples: bounded memory
     d = result.diagnose(fs=fs, **kw)
@@ -667,7 +663,6 @@ def plot_diagnosis(diag, axes=None, *, title="", unit="m/s²", n_labels=8):
     significant lines labelled (``diag``: a :class:`bearing_cy.signals.diagnosis.Diagnosis`).
     ``axes``: two Axes (kurtogram, spectrum) or None; returns the Figure."""
     from matplotlib.patches import Rectangle
-    from bearing_cy.signals.diagnosis import FAMILY_OF
 
     if axes is None:
         fig = new_figure((13, 4.9))

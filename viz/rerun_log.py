@@ -79,6 +79,8 @@ import uuid
 from pathlib import Path
 
 import numpy as np
+from bearing_cy.plumbing.output import AtomicTarget
+from bearing_cy.signals.spectra import peak_table, DEFAULT_PROMINENCE_DB
 
 DEFAULT_EXAGGERATION = 200.0
 """Default magnification of the ball radial displacement q_i in the ring view."""
@@ -335,7 +337,6 @@ class RerunObserver:
         self._n_events = 0
         self._t_first = None
 
-        from bearing_cy.plumbing.output import AtomicTarget
         rec = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
         # the recording goes to a temporary file next to the target, renamed onto it by
         # close(); abort() (an interrupted or failed run) removes it: no half-written .rrd. A
@@ -614,10 +615,8 @@ class RerunObserver:
 
     def _log_spectra(self, result):
         import rerun as rr
-        from bearing_cy.signals.spectra import peak_table
 
         rec = self._rec
-        from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
         md = ["### Fault peaks", "",
               f"Significant lines only (bearing_cy.signals.spectra.peak_table: at least "
               f"{DEFAULT_PROMINENCE_DB:g} dB over the local median floor, not the leakage of a "

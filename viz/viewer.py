@@ -16,6 +16,8 @@ import sys
 import time
 import webbrowser
 from pathlib import Path
+from bearing_cy.plumbing.proc import die_with_parent
+from bearing_cy.plumbing.output import check_set
 
 
 def rerun_executable():
@@ -61,7 +63,6 @@ def check_port_free(port, flag="port"):
 
 def _child_setup():
     """In the viewer child, before exec: end with us, however we end."""
-    from bearing_cy.plumbing.proc import die_with_parent
     die_with_parent(signal.SIGTERM)
 
 
@@ -156,7 +157,6 @@ def check_recording(path):
     """Refuse what is not a Rerun recording before a viewer starts: a missing file
     (FileNotFoundError), a file without the ``.rrd`` magic bytes, or a recording of a set whose
     manifest says it is incomplete (ValueError naming it)."""
-    from bearing_cy.plumbing.output import check_set
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no recording at {path}")

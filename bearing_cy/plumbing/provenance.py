@@ -21,6 +21,7 @@ import os
 import shlex
 import subprocess
 import sys
+from bearing_cy import __version__
 
 #: schema metadata key of the record in the Parquet files we write
 PARQUET_KEY = b"bearing_cy.provenance"
@@ -112,7 +113,6 @@ def provenance(scenario=None, *, solver=None, run=None, seed=None, **extra) -> d
     """
     import numpy as np
 
-    from bearing_cy import __version__
     run = _plain(dict(run or {}))
     opts = None
     if scenario is not None:

@@ -39,6 +39,7 @@ from ..geometry import preset
 from ..scenario import Options, Rig, Scenario
 from ..units import G, RPM
 from .sensor import Background, Mode, SensorPath
+from ..plumbing.output import atomic_path
 
 INCH = 0.0254
 ENDS = ("DE", "FE")
@@ -280,7 +281,6 @@ def write_mat(path, rec_id, de, fe, rpm):
     (n x 1 columns, g) and ``X<id>RPM``; written whole or not at all."""
     from scipy.io import savemat
 
-    from ..plumbing.output import atomic_path
     k_de, k_fe, k_rpm = mat_vars(rec_id)
     path = os.fspath(path)
     with atomic_path(path) as tmp:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..plumbing.validate import check_real
+from ..signals.spectra import decimate_to
 
 G0 = 9.80665        # m/s^2 per g: the records are in g
 
@@ -175,7 +176,6 @@ class SensorPath:
                background_scale: float = 1.0) -> np.ndarray:
         """The record in g at ``fs_out`` Hz: the structure's response at ``fs`` brought down
         through an anti-alias filter, plus the background."""
-        from ..signals.spectra import decimate_to
         y = self.response(forces, fs)
         y = decimate_to(y, fs, fs_out) if fs != fs_out else y
         return y + self.background.draw(y.size, fs_out, seed, background_scale)

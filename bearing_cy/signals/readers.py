@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from ._csv import load_csv
+from bearing_cy.plumbing.limits import LIMITS, check_limit
 
 __all__ = ["Signal", "SignalFileNotFoundError", "load_signal", "estimated_samples",
            "declared_size", "Declared", "fs_in_name", "check_declared_size",
@@ -269,7 +271,6 @@ def _load_mat(path: str, var, fs):
 
 
 def _load_csv_bounded(path: str, var, fs):
-    from ._csv import load_csv
     return load_csv(path, var, fs)
 
 
@@ -289,7 +290,6 @@ def check_declared_size(path, var=None, *, allow_large=False):
     ------
     bearing_cy.plumbing.limits.TooLargeError
     """
-    from bearing_cy.plumbing.limits import LIMITS, check_limit
     # counting CSV rows stops at twice what the limit allows: enough to refuse, in bounded time
     cap = None if allow_large else 2 * int(LIMITS["memory"] // ANALYSIS_BYTES_PER_SAMPLE) + 1
     d = declared_size(path, var, max_rows=cap)

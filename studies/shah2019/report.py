@@ -17,11 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from bearing_cy.plumbing.output import atomic_path, atomic_write
-from bearing_cy.plumbing.validate import check_real
+from bearing_cy.plumbing.validate import check_choice, check_real
+from bearing_cy.scenario import BALLS, Options
 
 from .figures import report_figures
-from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, case_ok, pct, select_cases, share_of, trend_steps,
-                    run_cases, study_cases)
+from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, case_ok, pct, run_cases, select_cases,
+                    share_of, study_cases, trend_steps)
 from .tables import analyse, figure_cases
 
 
@@ -73,10 +74,7 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
-    from bearing_cy.plumbing.validate import check_choice
-    from bearing_cy.scenario import BALLS
     balls = check_choice("balls", balls, BALLS)
-    from bearing_cy.scenario import Options
     Options(slip=0.0 if slip is None else slip, seed=0 if seed is None else seed)   # checks
     grid, sens, speed = study_cases(reduced, balls, slip, seed)
     if not sensitivity:

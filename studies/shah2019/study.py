@@ -28,6 +28,7 @@ from solvers import SolverError, simulate
 from .. import cases as C
 from ..jobs import map_jobs
 from ..metrics import fault_frequency, line_bin, velocity_record, velocity_rms_mm_s
+from bearing_cy.signals.spectra import amplitude_spectrum
 
 # ----------------------------------------------------------------------------------------------
 # The paper's published numbers (data, cited). Section numbers are those of the paper.
@@ -238,7 +239,6 @@ def top_peaks(f, A, k=5, fmin=2.0, fmax=FLOOR_BAND[1]):
 def case_summary(result, fs=1000.0, n=4096):
     """What the report needs from one simulation (small; no Result crosses processes): the line
     amplitudes, the floor, the top peaks, the RMS and the spectrum up to fs/2 (float32)."""
-    from bearing_cy.signals.spectra import amplitude_spectrum
     v = record(result, fs, n)
     f, A = amplitude_spectrum(v * 1e3, fs, window="hann")
     freqs = line_frequencies(result.scenario)

@@ -10,12 +10,12 @@ import numpy as np
 
 from .claims import claims
 from .study import PAPER, select_cases, share_of, verdict_of_share
+from bearing_cy import Defect, G, Scenario
+from bearing_cy.static import load_distribution, equilibrium
 
 
 def physics(doc):
     """Numbers the explanations quote, computed from the model (static and film), per load."""
-    from bearing_cy import Defect, G, Scenario
-    from bearing_cy.static import load_distribution
     widths = sorted({r["width_mm"] for r in doc["cases"] if r["race"] != "none"
                      and r["group"] == "grid"})
     loads = sorted({r["load_kg"] for r in doc["cases"] if r["group"] == "grid"})
@@ -42,7 +42,6 @@ def physics(doc):
     kh_in = 1.5 * ci.K ** (2 / 3) * q22 ** (1 / 3)
     kh_out = 1.5 * co.K ** (2 / 3) * q22 ** (1 / 3)
     # the film element's static compression at Q_max, and the most loaded ball dry / lubricated
-    from bearing_cy.static import equilibrium
     kl = sl.with_(defects=()).kernel()
     q_lub = float(kl.forces(0.0, equilibrium(sl.with_(defects=()), 0.0, kl))[1].max())
     kd = s0.with_(defects=()).kernel()
@@ -62,7 +61,6 @@ def physics(doc):
 
 def analyse(doc):
     """Add the frequency table, the claims, the sensitivity and the speed tables to ``doc``."""
-    from bearing_cy import Scenario
     s = Scenario()
     fr = s.bearing.frequencies(s.speed)         # the kinematic values (no slip)
     doc["kinematics"] = {**fr, "fr_minus_ftf": fr["fr"] - fr["ftf"]}
