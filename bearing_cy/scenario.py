@@ -10,11 +10,13 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from . import hertz, lubrication
-from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
-                        unknown_name_message)
 from .defects import Defect
 from .geometry import Bearing, preset
-from .units import ALIASES, G, rpm_of, to_si
+from .kinematics import MEAN_SHARE, Kinematics
+from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
+                                unknown_name_message)
+from .static import equilibrium, load_distribution
+from .units import ALIASES, G, UNIT_NAMES, rpm_of, to_si
 
 SPEED_MAX = 1e4     # rad/s: the fastest shaft accepted (95,493 rpm)
 #: rig presets of ``Scenario.from_units(rig=NAME, ...)``: NAME -> (builder, its parameter
@@ -153,7 +155,7 @@ class Lubricant:
 
 HOUSINGS = ("hanging", "grounded")
 DRY_LAWS = ("tangent", "sqrt", "hunt_crossley", "none")
-FILM_COUPLINGS = ("series", "legacy", "paper")
+FILM_COUPLINGS = ("series", "paper")
 FILM_STIFFNESS = ("central_film", "regression")
 EHL_MODES = ("instantaneous", "frozen")
 DEFECT_PROFILES = ("path", "step")
@@ -161,6 +163,18 @@ HANGERS = ("force", "rigid")
 RIG_DAMPING = ("paper", "modal")
 BALLS = ("dynamic", "quasistatic")
 QUASISTATIC_DAMPING = ("tangent", "none")   # the D4 laws the reduced model takes exactly
+
+
+def option(default, kind, *, help, choices=None, unit="", flags=None, cli_default=...,
+           metavar=None):
+    """A field of :class:`Options` with its metadata: ``kind`` (str, bool, int or float: the
+    sweep table's column type), ``choices``, ``unit``, ``help`` (the command line's text),
+    ``flags`` (default ``--name-with-dashes``) and ``cli_default`` (the command line's default
+    when it is not the field's: None where a flag given must be told from one not given)."""
+    meta = {"kind": kind, "choices": tuple(choices) if choices else None, "unit": unit,
+            "help": help, "flags": flags, "metavar": metavar,
+            "cli_default": default if cli_default is ... else cli_default}
+    return field(default=default, metadata=meta)
 
 
 @reject_unknown_fields
@@ -189,13 +203,11 @@ class Options:
         On lubricated contacts with the film element the same law acts across the whole
         approach ("tangent": beta times the series tangent K_H' k_EHL / (K_H' + k_EHL)): it
         stands for the measured bearing damping, which lubrication hardly changes (MODEL.md D4).
-    film_coupling : {"series", "legacy", "paper"}
+    film_coupling : {"series", "paper"}
         D5. "series" (default): the film element, the Hertz spring in series with k_EHL in
-        parallel with c_EHL, one film-compression state z per contact (MODEL.md §6): c_EHL damps
-        the film compression only. "legacy": the first implementation, series springs with
-        c_EHL across the whole approach, which damps the balls about 1000x too much; kept only
-        for comparison. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm units, with
-        c_EHL across the approach.
+        parallel with c_EHL, one film-force state P per contact (its compression z(P), MODEL.md
+        §6): c_EHL damps the film compression only. "paper": the printed sum (K_H + k_EHL) delta^1.5 in N-mm
+        units, with c_EHL across the approach.
     film_stiffness : {"central_film", "regression"}
         The film element's elastic law (MODEL.md §6, "the film's zero"; film element only).
         "central_film" (default): the film separates the surfaces by Hamrock and Dowson's
@@ -264,39 +276,63 @@ class Options:
     215.75
     """
 
-    housing: str = "hanging"
-    weights: bool = True
-    dry_damping: str = "tangent"
-    dry_damping_value: object = None
-    film_coupling: str = "series"
-    film_stiffness: str = "central_film"
-    ehl: str = "instantaneous"
-    centrifugal: bool = True
-    defect_profile: str = "path"
-    hanger: str = "force"
-    rig_damping: str = "paper"
-    zeta: float = 0.02
-    balls: str = "dynamic"
-    slip: float = 0.01
-    seed: int = 0
+    # each field's metadata (:func:`option`) is what the command line, the sweep table and
+    # the study read: one definition of each option
+    housing: str = option("hanging", str, choices=HOUSINGS,
+                          help="hanging: carried by the bearing; grounded: the printed model")
+    weights: bool = option(True, bool, help="the housing and hanger weights and gravity")
+    dry_damping: str = option("tangent", str, choices=DRY_LAWS,
+                              help="dry contact damping law")
+    dry_damping_value: object = option(
+        None, float, unit="the law's SI unit", flags=("--dry-damping-value", "--damping-value"),
+        help="dry damping coefficient in the law's SI unit (default: the law's, tangent 1e-5 s; "
+             "bearing_cy.Options)")
+    film_coupling: str = option("series", str, choices=FILM_COUPLINGS,
+                                help="series: the film element, Hertz in series with k_EHL || "
+                                     "c_EHL; paper: eq. 17 as printed")
+    film_stiffness: str = option(
+        "central_film", str, choices=FILM_STIFFNESS,
+        help="the film element's law: central_film, the film separates the surfaces by "
+             "Hamrock-Dowson's central film and its tangent is -dh_c/dP; regression: the "
+             "reconstructed k_EHL regression as its tangent")
+    ehl: str = option("instantaneous", str, choices=EHL_MODES,
+                      help="film coefficients follow each contact's load, or frozen at the "
+                           "static Q_max")
+    centrifugal: bool = option(True, bool, help="centrifugal force on the balls (off: the "
+                                                "paper's choice)")
+    defect_profile: str = option("path", str, choices=DEFECT_PROFILES,
+                                 help="path: the ball's path over the gap, with the strike on "
+                                      "the trailing edge; step: the paper's rectangle")
+    hanger: str = option("force", str, choices=HANGERS,
+                         help="force: the load is a pure force; rigid: hanger and weights move "
+                              "with the housing (their mass is added to it)")
+    rig_damping: str = option("paper", str, choices=RIG_DAMPING,
+                              help="paper: C = eta K / omega; modal: a damping ratio --zeta for "
+                                   "the shaft-and-housing mode, whatever the speed")
+    zeta: float = option(0.02, float, cli_default=None,
+                         help="modal damping ratio with --rig-damping modal (default 0.02)")
+    balls: str = option("dynamic", str, choices=BALLS,
+                        help="dynamic: every ball with its mass and state (impact studies); "
+                             "quasistatic: the reduced model, balls placed by their contacts' "
+                             "balance, several times faster, for spectra and sweeps "
+                             "(docs/model.md §5b)")
+    slip: float = option(0.01, float, unit="fraction", metavar="FRACTION",
+                         help="cage slip and ball wander, a fraction: the impacts' spacing "
+                              "jitters by about this much (std / mean; 0: the paper's rigid "
+                              "kinematics; range [0, 0.05], the measured level; MODEL.md D13)")
+    seed: int = option(0, int, help="seed of the slip's random wander, [0, 2^32 - 1]")
 
     def __post_init__(self):
-        check_choice("options.housing", self.housing, HOUSINGS)
-        check_bool("options.weights", self.weights)
-        check_choice("options.dry_damping", self.dry_damping, DRY_LAWS)
+        for f in fields(self):          # the choices and the flags, from the fields' metadata
+            if f.metadata["choices"]:
+                check_choice(f"options.{f.name}", getattr(self, f.name), f.metadata["choices"])
+            elif f.metadata["kind"] is bool:
+                check_bool(f"options.{f.name}", getattr(self, f.name))
         if self.dry_damping_value is not None:
             check_real("options.dry_damping_value", self.dry_damping_value,
                        {"tangent": "s", "sqrt": "N s/m^1.5", "hunt_crossley": "s/m",
                         "none": ""}[self.dry_damping], 0.0, 1e12)
-        check_choice("options.film_coupling", self.film_coupling, FILM_COUPLINGS)
-        check_choice("options.film_stiffness", self.film_stiffness, FILM_STIFFNESS)
-        check_choice("options.ehl", self.ehl, EHL_MODES)
-        check_bool("options.centrifugal", self.centrifugal)
-        check_choice("options.defect_profile", self.defect_profile, DEFECT_PROFILES)
-        check_choice("options.hanger", self.hanger, HANGERS)
-        check_choice("options.rig_damping", self.rig_damping, RIG_DAMPING)
         check_real("options.zeta", self.zeta, "", 0.0, 0.5)
-        check_choice("options.balls", self.balls, BALLS)
         check_real("options.slip", self.slip, "fraction of the cage speed", 0.0, 0.05)
         import numpy as np
         if (isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer))
@@ -407,11 +443,12 @@ class Scenario:
         check_real("unbalance_phase", self.unbalance_phase, "rad", -2 * math.pi, 2 * math.pi)
         check_real("theta0", self.theta0, "rad", -2 * math.pi, 2 * math.pi)
         if self.film_element:
-            # the film element's rate is (F - P(z)) / c_EHL: it needs a damper and a spring
+            # the film element's rate is P' = (F - P) / (c_EHL dz/dP): it needs a damper and a
+            # spring
             lub = self.lubricant
             if lub.c_ehl_scale <= 0.0:
                 raise ValueError("lubricant.c_ehl_scale = 0 leaves the film element without "
-                                 "damping (z' = (F - P) / c_EHL); accepted range (0, 1000] with "
+                                 "damping (P' = (F - P) / (c_EHL dz/dP)); accepted range (0, 1000] with "
                                  "options.film_coupling = 'series'")
             for nm, unit in (("k_ehl", "N/m"), ("c_ehl", "N s/m")):
                 v = getattr(lub, nm)
@@ -445,7 +482,8 @@ class Scenario:
     @property
     def film_element(self) -> bool:
         """True when the contacts carry the film element (lubricated, ``film_coupling="series"``):
-        the state then holds the film compressions z_in, z_out of every ball."""
+        the state then holds the film forces P_in, P_out of every ball (N; the compression is
+        z = z(P), ``Result.film_compression``: docs/architecture.md)."""
         return self.lubricated and self.options.film_coupling == "series"
 
     @property
@@ -480,7 +518,6 @@ class Scenario:
 
         A ball's spin is tied to its orbit (it rolls on the outer race), so BSF, FTF and BPFO
         all scale by (1 - s_m) and BPFI = N_b (f_s - FTF)."""
-        from .kinematics import MEAN_SHARE
         f = self.bearing.frequencies(self.speed)
         s = MEAN_SHARE * self.options.slip
         if s > 0.0:
@@ -564,11 +601,25 @@ class Scenario:
         >>> bool(lub.static_q_max() < dry.static_q_max())     # the film takes clearance
         True
         """
-        from .static import equilibrium
-        k = self.with_(defects=()).kernel()
-        y0 = equilibrium(self.with_(defects=()), t=t, kernel=k)
-        fi, fo = k.forces(t, y0)
+        _, fi, fo = self.with_(defects=()).static_state(t)
         return float(max(fo.max(), fi.max()))
+
+    def static_state(self, t=0.0):
+        """``(y0, f_in, f_out)``: this scenario's static equilibrium at time ``t``
+        (:func:`bearing_cy.static.equilibrium`, its defects included) and the contact forces
+        of every ball there, N.
+
+        Examples
+        --------
+        >>> from bearing_cy import Scenario
+        >>> y0, fi, fo = Scenario(defects=()).static_state()
+        >>> round(float(fo.max()), 1) == round(Scenario(defects=()).static_q_max(), 1)
+        True
+        """
+        k = self.kernel()
+        y0 = equilibrium(self, t=t, kernel=k)
+        fi, fo = k.forces(t, y0)
+        return y0, fi, fo
 
     def bearing_damping(self, t=0.0) -> dict:
         """Radial stiffness and damping of the healthy bearing at its static equilibrium.
@@ -601,7 +652,6 @@ class Scenario:
         1.0
         """
         import numpy as np
-        from .static import equilibrium
         check_real("t", t, "s", 0.0, 1e4)
         # the linearisation of the full model (the reduced one has the same low-frequency
         # stiffness and damping by construction, docs/model.md §5b)
@@ -754,12 +804,11 @@ class Scenario:
     def kinematics(self):
         """The ball angles of this scenario, with its slip (:class:`bearing_cy.kinematics.
         Kinematics`, MODEL.md D13)."""
-        from .kinematics import Kinematics
         return Kinematics.from_scenario(self)
 
     def kernel(self):
         """The compiled :class:`bearing_cy._model.Kernel` of this scenario."""
-        from ._model import Kernel
+        from ._model import Kernel      # the compiled extension: only when a kernel is built
         return Kernel(self.kernel_params())
 
     # ----- (de)serialisation ------------------------------------------------------------------
@@ -863,29 +912,7 @@ class Scenario:
                                  f"{', '.join(sorted(RIG_PRESETS)) or 'none'}")
             build, own = RIG_PRESETS[name]
             base = build(**{k: params.pop(k) for k in list(params) if k in own})
-        from .units import UNIT_NAMES
-        names = _flat_names() - set(UNIT_NAMES)
-        si, given = {}, {}
-        if "defect" in params:                  # the command line's name of the race
-            if "race" in params:
-                raise ValueError("Scenario.from_units: 'race' given twice (as 'race' and its "
-                                 "alias 'defect')")
-            params = {("race" if k == "defect" else k): v for k, v in params.items()}
-        for k, v in params.items():
-            if k in UNIT_NAMES:
-                a, b = UNIT_NAMES[k]
-                raise TypeError(f"Scenario.from_units: {k!r} does not say its unit; give {a!r} "
-                                f"or {b!r} (e.g. load_kg=22 is 215.7 N, load_n=22 is 22 N), or "
-                                f"Scenario({k}=...) in SI")
-            if k not in names:
-                raise TypeError("Scenario.from_units: "
-                                + unknown_name_message("parameter", k, sorted(names)))
-            name = k[len("options."):] if k.startswith("options.") else k
-            name, value = to_si(name, v)
-            if name in si:
-                raise ValueError(f"Scenario.from_units: {name!r} given twice (as {given[name]!r} "
-                                 f"and {k!r}: an alias and its SI name?)")
-            si[name], given[name] = value, k
+        si, given = flat_si(params)
         try:
             return _laid_over(cls() if base is None else base, si)
         except ValueError as e:
@@ -948,7 +975,6 @@ def _check_finite(p, where="kernel parameter"):
 
 
 def _qmax(s: Scenario) -> float:
-    from .static import load_distribution
     return load_distribution(s)["q_max"]
 
 
@@ -962,6 +988,57 @@ def _flat_names():
                                                  ("options", Options)) for f in fields(cls)]
     return ({f.name for f in fields(Scenario)} | {f.name for f in fields(Options)}
             | set(DEFECT_FIELDS) | set(ALIASES) | set(nested))
+
+
+def _unknown_parameter(name, accepted):
+    return "Scenario.from_units: " + unknown_name_message("parameter", name, accepted)
+
+
+def flat_si(params, extra=(), unknown=_unknown_parameter):
+    """The flat names of :meth:`Scenario.from_units` in SI, checked: the one parser of the
+    command line's, the sweep files' and the study's parameters.
+
+    CLI-unit aliases are converted (:data:`bearing_cy.units.ALIASES`), ``defect`` is
+    ``race``, ``options.X`` is ``X``. ``extra`` names (a sweep's run and solver options) pass
+    through unchanged. Returns ``(si, given)``: the SI parameters and, for each, the name it
+    was given by.
+
+    Raises
+    ------
+    TypeError
+        An unknown name (``unknown(name, accepted)`` is the message), ``speed`` or ``load``
+        (the names that carry the unit), or a non-number for a unit alias.
+    ValueError
+        A name given twice (an alias and its SI name).
+
+    Examples
+    --------
+    >>> si, _ = flat_si({"rpm": 1500, "options.balls": "quasistatic", "defect": "inner"})
+    >>> round(si["speed"], 4), si["balls"], si["race"]
+    (157.0796, 'quasistatic', 'inner')
+    """
+    names = (_flat_names() - set(UNIT_NAMES)) | set(extra)
+    si, given = {}, {}
+    if "defect" in params:                  # the command line's name of the race
+        if "race" in params:
+            raise ValueError("Scenario.from_units: 'race' given twice (as 'race' and its "
+                             "alias 'defect')")
+        params = {("race" if k == "defect" else k): v for k, v in params.items()}
+    for k, v in params.items():
+        if k in UNIT_NAMES and k not in names:
+            a, b = UNIT_NAMES[k]
+            raise TypeError(f"Scenario.from_units: {k!r} does not say its unit; give {a!r} "
+                            f"or {b!r} (e.g. load_kg=22 is 215.7 N, load_n=22 is 22 N), or "
+                            f"Scenario({k}=...) in SI")
+        if k not in names:
+            raise TypeError(unknown(k, sorted(names)))
+        name = k[len("options."):] if k.startswith("options.") else k
+        name, value = to_si(name, v)
+        if name in si:
+            raise ValueError(f"Scenario.from_units: {name!r} given twice (as {given[name]!r} "
+                             f"and {k!r}: an alias and its SI name?)")
+        si[name], given[name] = value, k
+    return si, given
 
 
 def _laid_over(base, p):

@@ -7,20 +7,42 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import math
 import os
+import re
 import sys
 
-from bearing_cy.plumbing.output import atomic_write
+import bearing_cy
+
+from bearing_cy.geometry import Bearing, preset, preset_names
+from bearing_cy.plumbing.limits import check_limit, grid_size
+from bearing_cy.plumbing.output import (MANIFEST, atomic_write, AtomicTarget, begin_set,
+                                        check_output_dir, check_set, claim_output_dir,
+                                        OutputExistsError, OutputLock, remove_if_unused)
+from bearing_cy.plumbing.proc import sigterm_as_interrupt, Terminated
+from bearing_cy.plumbing.provenance import set_command
+from bearing_cy.plumbing.validate import check_int, check_real, close_matches
+from bearing_cy.scenario import BALLS, SPEED_MAX, Options, Scenario
+from bearing_cy.signals.diagnosis import diagnose
+from bearing_cy.signals.readers import check_declared_size, fs_in_name, write_context
 from bearing_cy.signals.spectra import DEFAULT_PROMINENCE_DB
-from bearing_cy.plumbing.validate import close_matches
-from bearing_cy.units import G, rpm_of
+from bearing_cy.static import load_distribution
+from bearing_cy.units import ALIASES, G, RPM, rpm_of
+from solvers import check_output_rate, resolve_output_rate, simulate, SolverError
+from solvers.cost import check_run, estimate_run
 from solvers.options import (DEFAULT_RTOL, DRY_RK4_DT, LUBRICATED_RK4_DT, OPTIONS, REDUCED_RTOL,
                              SOLVERS)
+from viz.viewer import check_port_free, check_recording, view
 
-from .cases import RUN_DEFAULTS
-from .metrics import INSTRUMENT_FS, RECORD_SAMPLES
+from .cases import RUN_DEFAULTS, RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
+from .dataset import DatasetSpec
+from .metrics import INSTRUMENT_FS, RECORD_SAMPLES, summary
+from .runconfig import read_run_config, write_run_toml
+from .runfiles import write_signal_csv, write_signal_npz
+from .shah2019.report import REPORT_FILES
+from .sweep import check_metric_settings, console_table, expand, load_config, run_sweep
 
 RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 samples at 1 kHz
 
@@ -28,12 +50,10 @@ RECORD_S = RECORD_SAMPLES / INSTRUMENT_FS      # s: the paper's record, 4096 sam
 # ----------------------------------------------------------------------------------------------
 def scenario_defaults():
     """The scenario flags' defaults in CLI units, read from ``Scenario()`` (the paper's default
-    case, stated once there) through the aliases of :mod:`bearing_cy.units`."""
-    from bearing_cy.scenario import Scenario
-    from bearing_cy.units import ALIASES
+    case, stated once there) through the aliases of :mod:`bearing_cy.units`; the options' from
+    the fields of :class:`~bearing_cy.scenario.Options`."""
     s = Scenario()
     d = s.defects[0]
-    o = s.options
 
     def cli(name, si_value):
         return float(f"{si_value / ALIASES[name][1]:.12g}")   # 1500, not 1499.9999999999998
@@ -43,16 +63,31 @@ def scenario_defaults():
             "width_mm": cli("width_mm", d.width), "depth_mm": cli("depth_mm", d.depth),
             "angle_deg": cli("angle_deg", d.angle), "unbalance_gmm": cli("unbalance_gmm",
                                                                          s.unbalance),
-            "housing": o.housing, "dry_damping": o.dry_damping,
-            "film_coupling": o.film_coupling, "film_stiffness": o.film_stiffness, "ehl": o.ehl,
-            "defect_profile": o.defect_profile, "hanger": o.hanger,
-            "rig_damping": o.rig_damping, "balls": o.balls, "slip": o.slip, "seed": o.seed}
+            **{f.name: getattr(s.options, f.name) for f in dataclasses.fields(Options)}}
+
+
+def _option_args(g):
+    """One flag for every :class:`~bearing_cy.scenario.Options` field, from its metadata
+    (bools as ``--name`` / ``--no-name``)."""
+    for f in dataclasses.fields(Options):
+        m = f.metadata
+        flags = m["flags"] or ("--" + f.name.replace("_", "-"),)
+        if m["kind"] is bool:
+            g.add_argument(*flags, dest=f.name, action=argparse.BooleanOptionalAction,
+                           default=m["cli_default"],
+                           help=f"{m['help']} (default {'on' if m['cli_default'] else 'off'})")
+            continue
+        kw = {"choices": m["choices"]} if m["choices"] else {"type": m["kind"]}
+        if m["metavar"]:
+            kw["metavar"] = m["metavar"]
+        default = m["cli_default"]
+        g.add_argument(*flags, dest=f.name, default=default, **kw,
+                       help=m["help"] if default is None or "default" in m["help"]
+                       else m["help"] + f" (default {default:g})" if isinstance(default, float)
+                       else m["help"] + f" (default {default})")
 
 
 def _scenario_args(ap):
-    from bearing_cy.geometry import preset_names
-    from bearing_cy.scenario import (BALLS, DEFECT_PROFILES, DRY_LAWS, EHL_MODES, FILM_COUPLINGS,
-                                     FILM_STIFFNESS, HANGERS, HOUSINGS, RIG_DAMPING)
     D = scenario_defaults()
     g = ap.add_argument_group("scenario (CLI units: mm, kg or N, rpm, degrees)")
     g.add_argument("--bearing", default=D["bearing"],
@@ -83,58 +118,9 @@ def _scenario_args(ap):
     lub.add_argument("--lubricated", dest="lubricated", action="store_true", default=False,
                      help="EHL film on the contacts (grease defaults of docs/model.md)")
     lub.add_argument("--dry", dest="lubricated", action="store_false", help="dry contacts (default)")
-    g.add_argument("--housing", choices=HOUSINGS, default=D["housing"],
-                   help="hanging: carried by the bearing; grounded: the printed model (default "
-                        "%(default)s)")
-    g.add_argument("--no-weights", action="store_true",
-                   help="leave out the housing and hanger weights and gravity")
-    cf = g.add_mutually_exclusive_group()
-    cf.add_argument("--centrifugal", dest="centrifugal", action="store_true", default=True,
-                    help="centrifugal force on the balls (default)")
-    cf.add_argument("--no-centrifugal", dest="centrifugal", action="store_false",
-                    help="no centrifugal force on the balls (the paper's choice)")
     g.add_argument("--unbalance-gmm", type=float, default=D["unbalance_gmm"],
                    help="shaft unbalance m*e, g*mm (default %(default)g)")
-    g.add_argument("--dry-damping", choices=DRY_LAWS, default=D["dry_damping"],
-                   help="dry contact damping law (default %(default)s)")
-    g.add_argument("--damping-value", type=float, default=None,
-                   help="dry damping coefficient in the law's SI unit (default: the law's, "
-                        "tangent 1e-5 s; bearing_cy.Options)")
-    g.add_argument("--film-coupling", choices=FILM_COUPLINGS,
-                   default=D["film_coupling"],
-                   help="series: the film element, Hertz in series with k_EHL || c_EHL; legacy: "
-                        "c_EHL across the whole approach (the first implementation, for "
-                        "comparison); paper: eq. 17 as printed (default %(default)s)")
-    g.add_argument("--film-stiffness", choices=FILM_STIFFNESS, default=D["film_stiffness"],
-                   help="the film element's law: central_film, the film separates the surfaces "
-                        "by Hamrock-Dowson's central film and its tangent is -dh_c/dP; "
-                        "regression: the reconstructed k_EHL regression as its tangent "
-                        "(default %(default)s)")
-    g.add_argument("--ehl", choices=EHL_MODES, default=D["ehl"],
-                   help="film coefficients follow each contact's load, or frozen at the static "
-                        "Q_max (default %(default)s)")
-    g.add_argument("--defect-profile", choices=DEFECT_PROFILES, default=D["defect_profile"],
-                   help="path: the ball's path over the gap, with the strike on the trailing "
-                        "edge; step: the paper's rectangle (default %(default)s)")
-    g.add_argument("--hanger", choices=HANGERS, default=D["hanger"],
-                   help="force: the load is a pure force; rigid: hanger and weights move with "
-                        "the housing (their mass is added to it) (default %(default)s)")
-    g.add_argument("--rig-damping", choices=RIG_DAMPING, default=D["rig_damping"],
-                   help="paper: C = eta K / omega; modal: a damping ratio --zeta for the "
-                        "shaft-and-housing mode, whatever the speed (default %(default)s)")
-    g.add_argument("--zeta", type=float, default=None,
-                   help="modal damping ratio with --rig-damping modal (default 0.02)")
-    g.add_argument("--slip", type=float, default=D["slip"], metavar="FRACTION",
-                   help="cage slip and ball wander, a fraction: the impacts' spacing jitters "
-                        "by about this much (std / mean; 0: the paper's rigid kinematics; "
-                        "range [0, 0.05], default %(default)g, the measured level; MODEL.md D13)")
-    g.add_argument("--seed", type=int, default=D["seed"],
-                   help="seed of the slip's random wander, [0, 2^32 - 1] (default %(default)s)")
-    g.add_argument("--balls", choices=BALLS, default=D["balls"],
-                   help="dynamic: every ball with its mass and state (impact studies); "
-                        "quasistatic: the reduced model, balls placed by their contacts' "
-                        "balance, several times faster, for spectra and sweeps "
-                        "(docs/model.md §5b; default %(default)s)")
+    _option_args(g)
 
 
 def _listarg(vals, i, default):
@@ -146,16 +132,23 @@ def _listarg(vals, i, default):
 def scenario_from_args(a):
     """Build a validated Scenario (SI) from parsed CLI arguments (through the case vocabulary of
     :mod:`studies.cases`: the flags are its CLI-unit names)."""
-    from .cases import scenario_of
-    for flag, vals, lo in (("--width-mm", a.width_mm, 0.0), ("--depth-mm", a.depth_mm, 0.0)):
-        for v in vals or ():
-            if not (math.isfinite(v) and v > lo):
-                raise ValueError(f"{flag} (mm) = {v:g} is out of range; accepted range (0, 50)")
-    for flag, unit, v, hi in (("--load-kg", "kg", a.load_kg, 1e6 / G),
-                              ("--load-n", "N", a.load_n, 1e6)):
-        if v is not None and not (math.isfinite(v) and 0 <= v <= hi):
-            raise ValueError(f"{flag} ({unit}) = {v:g} is out of range; accepted range "
-                             f"[0, {hi:.6g}]")
+    try:
+        return _scenario_from_args(a)
+    except ValueError as e:
+        # the Scenario checks the values (it says "(from width_mm = 0)"): name the flag
+        m = re.search(r"\(from (\w+) = (.+)\)$", str(e))
+        if m and m.group(1) in ALIASES:
+            flag, unit = m.group(1), _FLAG_UNITS[m.group(1).rsplit("_", 1)[-1]]
+            raise ValueError(f"--{flag.replace('_', '-')} ({unit}) = {m.group(2)}: "
+                             f"{str(e)[:m.start()].rstrip()}") from None
+        raise
+
+
+_FLAG_UNITS = {"mm": "mm", "kg": "kg", "n": "N", "deg": "degrees", "gmm": "g mm", "s": "rad/s",
+               "rpm": "rpm"}
+
+
+def _scenario_from_args(a):
     rpm_max = _rpm_max()
     if not (math.isfinite(a.rpm) and RPM_MIN <= a.rpm <= rpm_max):
         raise ValueError(f"--rpm (rpm) = {a.rpm:g} is out of range; accepted range "
@@ -178,33 +171,25 @@ def scenario_from_args(a):
     if a.zeta is not None and a.rig_damping != "modal":
         raise ValueError(f"--zeta = {a.zeta:g} is used only with --rig-damping modal")
     params = {"bearing": a.bearing, "rpm": a.rpm, "lubricated": a.lubricated,
-              "unbalance_gmm": a.unbalance_gmm, "housing": a.housing, "weights": not a.no_weights,
-              "dry_damping": a.dry_damping, "dry_damping_value": a.damping_value,
-              "film_coupling": a.film_coupling, "film_stiffness": a.film_stiffness,
-              "ehl": a.ehl, "centrifugal": a.centrifugal,
-              "defect_profile": a.defect_profile, "hanger": a.hanger,
-              "rig_damping": a.rig_damping, "balls": a.balls, "slip": a.slip, "seed": a.seed}
-    if a.zeta is not None:
-        params["zeta"] = a.zeta
+              "unbalance_gmm": a.unbalance_gmm,
+              **{f.name: getattr(a, f.name) for f in dataclasses.fields(Options)
+                 if getattr(a, f.name) is not None}}
     if a.load_n is not None:
         params["load_n"] = a.load_n
     else:
         params["load_kg"] = D["load_kg"] if a.load_kg is None else a.load_kg
     if not defects:
-        return scenario_of({**params, "race": "none"})
-    s = scenario_of({**params, **defects[0]})
+        return Scenario.from_units(**params, race="none")
+    s = Scenario.from_units(**params, **defects[0])
     # the second and later defects: each built as the first one of a case, then appended
-    more = tuple(scenario_of(d).defects[0] for d in defects[1:])
+    more = tuple(Scenario.from_units(**d).defects[0] for d in defects[1:])
     return s.with_(defects=s.defects + more) if more else s
 
 
 def describe(s) -> dict:
     """Every derived quantity of a scenario, SI units (the ``describe --json`` document)."""
-    from bearing_cy.static import equilibrium, load_distribution
-    from dataclasses import asdict
     dist = load_distribution(s)
-    y0 = equilibrium(s)
-    fi, fo = s.kernel().forces(0.0, y0)
+    y0, fi, fo = s.static_state()
     healthy = s.with_(defects=()) if s.defects else s
     st = s.stiffness()
     Cs, Ch = s.structural_damping()
@@ -220,7 +205,7 @@ def describe(s) -> dict:
                       "housing_mass": s.housing_mass, "rig_damping": s.options.rig_damping,
                       "film_coupling": s.options.film_coupling if s.lubricated else None,
                       "balls": s.options.balls},
-        "options": asdict(s.options),
+        "options": dataclasses.asdict(s.options),
         "frequencies": s.frequencies(),
         "frequencies_kinematic": s.bearing.frequencies(s.speed),
         "kinematics": s.kinematics().summary(),
@@ -366,8 +351,6 @@ def _outputs(a):
 
     # the signal files are written block by block from a streamed run's files: memory stays
     # flat however long the run (studies.runfiles)
-    from .metrics import INSTRUMENT_FS
-    from .runfiles import write_signal_csv, write_signal_npz
 
     def signal_npz(r, doc):
         write_signal_npz(r, os.path.join(out, "signal.npz"), INSTRUMENT_FS)
@@ -379,7 +362,6 @@ def _outputs(a):
         r.save(os.path.join(out, "result.npz"))
 
     def run_toml(r, doc):
-        from .runconfig import write_run_toml
         write_run_toml(os.path.join(out, "run.toml"), r.scenario,
                        {"solver": r.solver, **r.options}, doc)
 
@@ -406,10 +388,8 @@ def _outputs(a):
 
 
 def _simulate(a, s):
-    from solvers import SolverError, simulate
     from solvers.progress import Progress, wanted
 
-    from .metrics import summary
     opts = solver_options_from_args(a)
     check_simulate_inputs(a, s, opts)              # everything refused before anything runs
     # one bar for the whole job: the run, then every file and figure written
@@ -520,15 +500,10 @@ def check_simulate_inputs(a, s, opts):
     """``simulate``'s inputs that only fail after the solve, checked before it: the record
     length, the output rate (finite, alias-free: :func:`bearing_cy.rates.output_rate_floor`,
     the instrument reachable from it) and the cost (samples, steps, memory, disk)."""
-    from bearing_cy.plumbing.validate import check_real
-    from solvers import check_output_rate
-    from solvers.cost import check_run, estimate_run
 
-    from .metrics import INSTRUMENT_FS
     dur = check_real("--duration", a.duration, "s", 0.0, 1e4, lo_open=True)
     check_real("--settle", a.settle, "s", 0.0, 1e4)
     check_real("--dpi", getattr(a, "dpi", 120.0), "dots per inch", 20.0, 1200.0)
-    from solvers import resolve_output_rate
     # "auto" becomes the scenario's number here, so every later step sees the rate that runs
     a.rate_was_auto = isinstance(a.output_rate, str)
     rate = a.output_rate = resolve_output_rate(s, a.output_rate, "--output-rate", INSTRUMENT_FS)
@@ -572,10 +547,8 @@ def claimed_outputs(a):
     ``--stream-to`` must be new, empty or ours unless ``--overwrite`` (nothing of the user's is
     ever deleted); an ``--rrd`` target that is a folder is refused here too. A folder made here
     is removed again if the command fails before writing anything into it."""
-    from bearing_cy.plumbing.output import AtomicTarget, OutputLock, claim_output_dir, remove_if_unused
     if a.rrd and os.path.isdir(a.rrd):
         AtomicTarget(a.rrd)                         # IsADirectoryError naming it
-    from bearing_cy.plumbing.output import begin_set
     made, locks, held = [], [], set()
     same = bool(a.out and a.stream_to and _same_path(a.out, a.stream_to))
     try:
@@ -623,7 +596,6 @@ def _same_path(p, q):
 def check_output_collisions(a, names):
     """``--rrd`` and ``--record`` must not be a file that ``--out`` also writes (or its
     manifest), nor the same file as each other: one of them would overwrite the other."""
-    from bearing_cy.plumbing.output import MANIFEST
     for flag in ("--rrd", "--record"):
         v = getattr(a, flag[2:])
         if v is not None and not str(v).strip():
@@ -649,7 +621,6 @@ def check_output_collisions(a, names):
 def _write_record_context(a, r):
     """What the record is of, in the record (.npz, .mat): the bearing (preset name and
     geometry), the speed, the scenario and the sensor, for ``analyze`` to read back."""
-    from bearing_cy.signals.readers import write_context
     sc = r.scenario
     units = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}
     write_context(a.record, {
@@ -665,7 +636,6 @@ def _write_record_context(a, r):
 def _analyze_bearing(a, sig):
     """(Bearing, source): the command line's preset, else the record's own bearing, else the
     CWRU drive end's skf6205."""
-    from bearing_cy.geometry import Bearing, preset
     if a.bearing is not None:
         return preset(a.bearing), "command line"
     ctx = (sig.context or {}).get("bearing") or {}
@@ -681,9 +651,7 @@ def _analyze_bearing(a, sig):
 
 
 def _analyze(a):
-    from bearing_cy.signals.diagnosis import diagnose
     from bearing_cy.signals.readers import load_signal
-    from bearing_cy.units import RPM
     check_analyze_args(a)
     check_signal_cost(a)
     # the file's own rate (an fs variable, a time column), then the stated one checked against
@@ -772,7 +740,6 @@ FS_AGREEMENT = 1e-3
 
 
 def _rpm_max():
-    from bearing_cy.scenario import SPEED_MAX
     return rpm_of(SPEED_MAX)
 
 
@@ -782,7 +749,6 @@ def check_stated_fs(a, sig):
     :data:`FS_AGREEMENT`. Returns the Signal with the rate to use."""
     import dataclasses
 
-    from bearing_cy.signals.readers import fs_in_name
     own, where = sig.fs, "the file's own rate"
     if own is None:
         own, where = fs_in_name(a.file), "its name"
@@ -817,7 +783,6 @@ def check_record_for_speed(a, sig, rpm, freqs):
 
 def check_analyze_args(a):
     """``analyze``'s flags that do not need the file."""
-    from bearing_cy.plumbing.validate import check_int, check_real
     if a.fs is not None:
         check_real("--fs", a.fs, "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.rpm is not None:
@@ -829,8 +794,6 @@ def check_signal_cost(a):
     """The file's declared size (headers, counted CSV rows: never its size on disk) against the
     limits (:func:`bearing_cy.signals.readers.check_declared_size`), and its set: a file of an
     incomplete run is refused (:func:`bearing_cy.plumbing.output.check_set`)."""
-    from bearing_cy.plumbing.output import check_set
-    from bearing_cy.signals.readers import check_declared_size
     if not os.path.isfile(a.file):
         return                               # load_signal says what it is
     check_set(a.file, what="the signal file")
@@ -839,7 +802,6 @@ def check_signal_cost(a):
 
 def check_signal_rates(a, sig):
     """The sample rate (given or the file's) and the envelope band, against the record."""
-    from bearing_cy.plumbing.validate import check_real
     fs = check_real("--fs" if a.fs is not None else f"the sample rate in {a.file!r}", sig.fs,
                     "Hz", 0.0, MAX_SIGNAL_FS, lo_open=True)
     if a.band_hz:
@@ -870,9 +832,7 @@ def sweep_cases_from_args(a):
     """The case parameter dicts of ``bearing-cy sweep``: the TOML file's cases (or one empty
     case) times the grid of ``--vary`` and the legacy axes, with the run options given on the
     command line laid over all."""
-    from bearing_cy.plumbing.limits import check_limit, grid_size
 
-    from .sweep import expand, load_config
     cases = load_config(a.config, allow_large=a.allow_large) if a.config else [{}]
     axes = {}
     for spec in a.vary or ():
@@ -917,9 +877,7 @@ def sweep_cases_from_args(a):
 
 def check_sweep_args(a):
     """The sweep's own flags, checked before any case is built or any file written."""
-    from bearing_cy.plumbing.validate import check_int
 
-    from .sweep import check_metric_settings
     check_metric_settings(a.fs_instrument, a.harmonics, names=("--fs-instrument", "--harmonics"))
     if a.workers is not None:
         check_int("--workers", a.workers, "processes", 1, 4096)
@@ -936,18 +894,13 @@ def check_sweep_args(a):
 def claim_sweep_outputs(a):
     """``--out`` (and ``--dataset``) must be new, empty or a sweep folder of ours unless
     ``--overwrite``; the table's lock is taken by :func:`studies.sweep.run_sweep`."""
-    from bearing_cy.plumbing.output import claim_output_dir
     claim_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     if a.dataset:
         claim_output_dir(a.dataset, "dataset", overwrite=a.overwrite, flag="--dataset")
 
 
 def _sweep(a):
-    from bearing_cy.plumbing.output import check_output_dir
 
-    from .cases import canonical_params
-    from .dataset import DatasetSpec
-    from .sweep import run_sweep
     check_sweep_args(a)
     check_output_dir(a.out, "sweep", overwrite=a.overwrite, flag="--out")
     base = scenario_from_args(a)
@@ -976,7 +929,6 @@ def _sweep(a):
     except ImportError as e:          # --scheduler without dask.distributed installed
         print(f"bearing-cy sweep: error: {e}", file=sys.stderr)
         return 2
-    from .sweep import console_table
     given = {k for c in cases for k in c}
     for line in console_table(rep.rows, given):
         print(line)
@@ -1104,11 +1056,9 @@ def _reproduce(a):
 
     from .shah2019 import (DEFAULT_OUT, committed_report_dir, has_run, report_from, reproduce,
                            write_report)
-    from .shah2019.report import REPORT_FILES
     show = wanted(False if a.no_progress else None)
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers = {a.workers} is out of range; accepted: 1 or more")
-    from bearing_cy.plumbing.output import check_output_dir, claim_output_dir
     out = a.out if a.out is not None else DEFAULT_OUT
     where = os.path.abspath(out)
     # the report folder: new, empty, a report of ours or a folder holding a stored run (what
@@ -1153,7 +1103,6 @@ def _version():
     which checkout or install answered (several can be on one machine)."""
     import platform
 
-    import bearing_cy
     return (f"bearing-cy {bearing_cy.__version__} (Python {platform.python_version()}, "
             f"{os.path.dirname(os.path.abspath(bearing_cy.__file__))})")
 
@@ -1291,7 +1240,6 @@ def build_parser():
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
-    from bearing_cy.scenario import BALLS
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
     from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
@@ -1380,9 +1328,6 @@ def build_parser():
 
 
 def main(argv=None):
-    from bearing_cy.plumbing.output import OutputExistsError
-    from bearing_cy.plumbing.proc import Terminated, sigterm_as_interrupt
-    from bearing_cy.plumbing.provenance import set_command
     ap = build_parser()
     set_command(["bearing-cy"] + list(sys.argv[1:] if argv is None else argv))
     a, extra = ap.parse_known_args(argv)
@@ -1440,8 +1385,6 @@ def main(argv=None):
 def _view(a):
     """``bearing-cy view``: the viewer as our child (it ends with us: Ctrl-C, SIGTERM, or our
     death); a port in use is an input error (exit 2), before the viewer starts."""
-    from viz.viewer import check_port_free, check_recording, view
-    from bearing_cy.plumbing.validate import check_int
     check_recording(a.path)
     check_int("--grpc-port", a.grpc_port, "", 1, 65535)
     if a.web:
@@ -1505,8 +1448,6 @@ def scenario_from_config(a):
     """``simulate --config FILE``: the scenario of the file (a sweep case, studies.runconfig)
     and its run settings put into ``a`` (a run flag given on the command line wins; a scenario
     flag given with --config is an error naming it)."""
-    from .cases import RUN_FIELDS, SOLVER_OPTION_FIELDS, canonical_params, scenario_of
-    from .runconfig import read_run_config
     params = read_run_config(a.config)
     scen_flags = sorted(d for d in getattr(a, "given", ()) if d in _scenario_dests())
     if scen_flags:

@@ -17,11 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from bearing_cy.plumbing.output import atomic_path, atomic_write
-from bearing_cy.plumbing.validate import check_real
+from bearing_cy.plumbing.validate import check_choice, check_real
+from bearing_cy.scenario import BALLS, Options
 
 from .figures import report_figures
-from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, _ok, _pct, _select, _share, _steps,
-                    run_cases, study_cases)
+from .study import (PAPER, PEAK_WINDOW, RULES, SPEED_CASE, case_ok, pct, run_cases, select_cases,
+                    share_of, study_cases, trend_steps)
 from .tables import analyse, figure_cases
 
 
@@ -73,10 +74,7 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers = {workers!r}: give a positive integer")
-    from bearing_cy.plumbing.validate import check_choice
-    from bearing_cy.scenario import BALLS
     balls = check_choice("balls", balls, BALLS)
-    from bearing_cy.scenario import Options
     Options(slip=0.0 if slip is None else slip, seed=0 if seed is None else seed)   # checks
     grid, sens, speed = study_cases(reduced, balls, slip, seed)
     if not sensitivity:
@@ -158,7 +156,7 @@ def _run(doc, c, w):
       f"lubricated, and the healthy bearing, at {P['speed_rpm']:g} rpm: {len(grid)} cases.")
     w(f"- Each case: CVODE (the project's default), {S['settle_s']:g} s settling discarded, "
       f"{S['duration_s']:g} s kept; the housing velocity through the 1 kHz instrument "
-      f"(anti-aliased); a record of {_select(doc, group='grid')[0]['samples'] if grid else 0} "
+      f"(anti-aliased); a record of {select_cases(doc, group='grid')[0]['samples'] if grid else 0} "
       f"samples (the paper's: {P['instrument']['samples']}), Hann window, resolution "
       f"{_f(grid[0]['df_hz'] if grid else float('nan'))} Hz. Model defaults of docs/model.md "
       f"(reconstructed EHL film as a film element in series with the Hertz spring, "
@@ -170,7 +168,7 @@ def _run(doc, c, w):
         w(f"- Ball model: `{S['balls']}` (the reduced model of docs/model.md §5b, its error "
           f"against the full model in docs/performance.md) for {n_red} of the "
           f"{len(doc['cases'])} cases; the others (variants it does not take: Hunt-Crossley, "
-          f"the legacy and paper film couplings, the rectangular defect) on the full model.")
+          f"the paper's film coupling, the rectangular defect) on the full model.")
     wl = doc["wall_s"]
     w(f"- Wall time: grid {_f(wl.get('grid', float('nan')))} s, sensitivity "
       f"{_f(wl.get('sensitivity', float('nan')))} s, speed sweep "
@@ -253,7 +251,7 @@ def _amplitudes(doc, c, w):
             cells = []
             for lub in (False, True):
                 for x in widths:
-                    rs = _select(doc, group="grid", race=race, load_kg=m, width_mm=x,
+                    rs = select_cases(doc, group="grid", race=race, load_kg=m, width_mm=x,
                                  lubricated=lub)
                     cells.append(_f(rs[0]["fault_mm_s"]) if rs else "–")
             w(f"| {_f(m)} | " + " | ".join(cells) + " |")
@@ -286,7 +284,7 @@ def _sensitivity(doc, c, w):
     w("## Sensitivity: the reconstructed film, the loss factor and the model's decisions\n")
     if doc["sensitivity"]:
         sk = sorted({(r["race"], r["load_kg"], r["width_mm"]) for r in
-                     _select(doc, group="sensitivity")})
+                     select_cases(doc, group="sensitivity")})
         sl = sorted({k[1] for k in sk})
         sw = sorted({k[2] for k in sk})
         w(f"The film regressions (MODEL.md §6) are our reconstruction (confidence [L]); the loss "
@@ -295,7 +293,7 @@ def _sensitivity(doc, c, w):
           f"widths {', '.join(_f(x) for x in sw)} mm, both races, rerun with each change "
           f"(`Lubricant(k_ehl_scale=…, c_ehl_scale=…)`, `Options(ehl=\"frozen\")`, "
           f"`Options(film_stiffness=\"regression\")`, "
-          f"`Options(film_coupling=\"paper\")`, `Options(film_coupling=\"legacy\")`, "
+          f"`Options(film_coupling=\"paper\")`, "
           f"`Rig(loss_factor=…)`); the loss-factor rows and the model's decisions "
           f"(`Options(defect_profile=\"step\")`, `Options(hanger=\"rigid\")`, "
           f"`Options(rig_damping=\"modal\", zeta=…)`, "
@@ -316,7 +314,7 @@ def _sensitivity(doc, c, w):
               f"{_f(r.get('dry_ratio_to_baseline_inner', float('nan')))} | "
               f"{_f(r['lub_over_dry_outer'])} | "
               f"{_f(r['lub_over_dry_inner'])} | {_f(r['rms_ratio_outer'])} | "
-              f"{_f(r['rms_ratio_inner'])} | {_pct(r['share_lub_below_dry'])} | "
+              f"{_f(r['rms_ratio_inner'])} | {pct(r['share_lub_below_dry'])} | "
               f"{r['claim7']} |")
         w("\n![sensitivity](sensitivity.png)\n")
     else:
@@ -332,9 +330,9 @@ def _speed(doc, c, w):
           f"{rp[0]:g}-{rp[-1]:g} rpm. The structural damping C = ηK/ω falls as the speed "
           f"rises (Genta's law, MODEL.md §7), and a harmonic of the defect frequency crossing "
           f"the {ph['mode_hz']:.0f} Hz mode raises the RMS.\n")
-        st = _steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
-        sh = _share(b > a for *_, a, b in st)
-        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({_pct(sh[0])}). "
+        st = trend_steps(doc["speed"], "rpm", lambda r: r["fault_mm_s"], ("race", "lubricated"))
+        sh = share_of(b > a for *_, a, b in st)
+        w(f"The 1× line rises with the speed in {sh[1]}/{sh[2]} speed steps ({pct(sh[0])}). "
           f"The RMS follows the harmonic of the defect frequency nearest the mode (the last "
           f"columns) and how much of it the 1 kHz instrument passes (its anti-alias filter "
           f"cuts above 400 Hz). For the inner race the sidebands n·BPFI ± m·f_s fill the "
@@ -379,11 +377,11 @@ class _Context:
 
     @classmethod
     def of(cls, doc):
-        grid = _select(doc, group="grid")
+        grid = select_cases(doc, group="grid")
         return cls(P=doc["paper"], S=doc["settings"], kin=doc["kinematics"], ph=doc["physics"],
                    grid=grid, loads=sorted({r["load_kg"] for r in grid}),
                    widths=sorted({r["width_mm"] for r in grid if r["race"] != "none"}),
-                   nfail=sum(1 for r in doc["cases"] if not _ok(r)))
+                   nfail=sum(1 for r in doc["cases"] if not case_ok(r)))
 
 
 SECTIONS = (_title, _run, _spectra, _frequencies, _amplitudes, _claims, _sensitivity, _speed)

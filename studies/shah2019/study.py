@@ -4,7 +4,7 @@
 :func:`studies.shah2019.reproduce` runs the paper's grid (4 loads x 4 defect widths x 2 races x dry/lubricated,
 with the healthy bearing, at 1500 rpm), a sensitivity study of the results to the reconstructed
 film regressions, the structural loss factor and the model's decisions (the defect profile, the
-hanger, modal rig damping, the contact damping law, the legacy film damper), and an
+hanger, modal rig damping, the contact damping law), and an
 amplitude-against-speed sweep; :func:`studies.shah2019.write_report` turns the run into ``README.md``, figures (PNG) and ``results.json``
 (every case's numbers) plus ``spectra.npz`` (every case's velocity spectrum). The command line is
 ``bearing-cy reproduce shah2019``.
@@ -28,6 +28,7 @@ from solvers import SolverError, simulate
 from .. import cases as C
 from ..jobs import map_jobs
 from ..metrics import fault_frequency, line_bin, velocity_record, velocity_rms_mm_s
+from bearing_cy.signals.spectra import amplitude_spectrum
 
 # ----------------------------------------------------------------------------------------------
 # The paper's published numbers (data, cited). Section numbers are those of the paper.
@@ -107,8 +108,7 @@ EHL_VARIANTS = (("k_EHL x 0.5", {"k_scale": 0.5}), ("k_EHL x 2", {"k_scale": 2.0
                 ("EHL frozen at Q_max", {"ehl": "frozen"}),
                 ("the regressions' k_EHL as the film's tangent",
                  {"film_stiffness": "regression"}),
-                ("paper's coupling (eq. 17)", {"coupling": "paper"}),
-                ("legacy film damper (c_EHL across the approach)", {"coupling": "legacy"}))
+                ("paper's coupling (eq. 17)", {"coupling": "paper"}))
 LOSS_FACTORS = (2e-4, 1e-3)                               # MODEL.md §7: range of steel
 MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "step"}),
                   ("hanger rigidly fixed to the housing", {"hanger": "rigid"}),
@@ -119,6 +119,13 @@ MODEL_VARIANTS = (("defect profile: the paper's rectangle (step)", {"profile": "
                   ("contact damping beta = 5e-6 s (Mitsuya's measured damping)",
                    {"beta": 5e-6}),
                   ("slip off (the paper's kinematics)", {"slip": 0.0}))
+
+
+#: a study case's names that are not an Options field's (the study's short names) -> the
+#: Scenario.from_units name
+CASE_NAMES = {"coupling": "film_coupling", "profile": "defect_profile",
+              "beta": "dry_damping_value", "k_scale": "lubricant.k_ehl_scale",
+              "c_scale": "lubricant.c_ehl_scale", "loss_factor": "rig.loss_factor"}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -143,8 +150,8 @@ def case(group, race="outer", width_mm=0.3, load_kg=22.0, lubricated=False, rpm=
 
 def takes_reduced(c):
     """Whether a case may run on the reduced model (``balls="quasistatic"``, docs/model.md
-    §5b): not with a contact law it does not take (Hunt-Crossley, the legacy and paper film
-    couplings), nor with the paper's rectangular defect, whose impacts at the edges are ball
+    §5b): not with a contact law it does not take (Hunt-Crossley, the paper's film
+    coupling), nor with the paper's rectangular defect, whose impacts at the edges are ball
     inertia (the reduced model has none of its own)."""
     return (c.get("dry_damping", "tangent") in ("tangent", "none")
             and (not c["lubricated"] or c.get("coupling", "series") == "series")
@@ -155,24 +162,15 @@ def scenario_of(c):
     """The :class:`~bearing_cy.scenario.Scenario` (SI) of a :func:`case`, built from the case
     vocabulary of :mod:`studies.cases`."""
     p = {"race": c["race"], "load_kg": c["load_kg"], "lubricated": c["lubricated"],
-         "rpm": c["rpm"], "lubricant.k_ehl_scale": c["k_scale"],
-         "lubricant.c_ehl_scale": c["c_scale"], "ehl": c["ehl"], "film_coupling": c["coupling"],
-         "defect_profile": c.get("profile", "path"), "hanger": c.get("hanger", "force"),
-         "rig_damping": c.get("rig_damping", "paper"), "zeta": c.get("zeta", 0.02),
-         "dry_damping": c.get("dry_damping", "tangent"), "balls": c.get("balls", "dynamic")}
-    if "centrifugal" in c:
-        p["centrifugal"] = bool(c["centrifugal"])
-    if c.get("film_stiffness") and c.get("coupling", "series") == "series":
-        p["film_stiffness"] = c["film_stiffness"]
-    if c.get("beta") is not None:
-        p["dry_damping_value"] = c["beta"]
-    for k in ("slip", "seed"):            # MODEL.md D13; absent: the Options default
-        if c.get(k) is not None:
-            p[k] = c[k]
+         "rpm": c["rpm"]}
+    # the case's names: an Options field by its own name, the others by CASE_NAMES; absent or
+    # None, the Scenario's default (stated once, in Options)
+    for k, v in c.items():
+        name = CASE_NAMES.get(k, k)
+        if v is not None and (name in C.OPTION_FIELDS or k in CASE_NAMES):
+            p[name] = v
     if c["race"] != "none":
         p.update(width_mm=c["width_mm"], depth_mm=PAPER["depth_mm"])
-    if c["loss_factor"] is not None:
-        p["rig.loss_factor"] = c["loss_factor"]
     return C.scenario_of(p)
 
 
@@ -241,7 +239,6 @@ def top_peaks(f, A, k=5, fmin=2.0, fmax=FLOOR_BAND[1]):
 def case_summary(result, fs=1000.0, n=4096):
     """What the report needs from one simulation (small; no Result crosses processes): the line
     amplitudes, the floor, the top peaks, the RMS and the spectrum up to fs/2 (float32)."""
-    from bearing_cy.signals.spectra import amplitude_spectrum
     v = record(result, fs, n)
     f, A = amplitude_spectrum(v * 1e3, fs, window="hann")
     freqs = line_frequencies(result.scenario)
@@ -333,20 +330,20 @@ def study_cases(reduced=False, balls="dynamic", slip=None, seed=None):
 
 
 # ----------------------------------------------------------------------------------------------
-def _ok(r):
+def case_ok(r):
     return r.get("status", -1) >= 0 and "lines" in r
 
 
-def _select(doc, **kw):
-    return [r for r in doc["cases"] if all(r.get(k) == v for k, v in kw.items()) and _ok(r)]
+def select_cases(doc, **kw):
+    return [r for r in doc["cases"] if all(r.get(k) == v for k, v in kw.items()) and case_ok(r)]
 
 
-def _share(flags):
+def share_of(flags):
     flags = list(flags)
     return (sum(flags) / len(flags)) if flags else float("nan"), sum(flags), len(flags)
 
 
-def _steps(rows, axis, value, group_keys):
+def trend_steps(rows, axis, value, group_keys):
     """Consecutive-step comparisons of ``value(row)`` along ``axis`` within groups: list of
     (group, from, to, v_from, v_to)."""
     groups = {}
@@ -360,11 +357,11 @@ def _steps(rows, axis, value, group_keys):
     return out
 
 
-def _pct(x):
+def pct(x):
     return "n/a" if x != x else f"{100 * x:.0f} %"
 
 
-def _verdict_share(x):
+def verdict_of_share(x):
     if x != x:
         return "undecided"
     return "agrees" if x >= TREND_SHARE else "disagrees"
