@@ -7,7 +7,7 @@ z(P) and damper, and the force laws: dry Hertz with the D4 damper and the paper'
 (:func:`static_film`). See the contact-law summary in bearing_cy/_model.pyx.
 """
 from bearing_cy.c_math cimport sqrt, exp, log, pow, fabs, frexp
-from bearing_cy._model cimport Film, Params, DRY
+from bearing_cy._params cimport Film, Params, DRY
 
 # exponents of the reconstructed film regressions (bearing_cy.lubrication)
 DEF W_H = -0.073

@@ -43,6 +43,8 @@ from bearing_cy._contact cimport (film_k, film_compression, film_damping, contac
                                   damp_coef, film_contact, static_film)
 from posix.time cimport clock_gettime, timespec, CLOCK_MONOTONIC
 
+from bearing_cy.kernel_spec import KernelSpec
+
 cnp.import_array()
 
 # film tables: nodes per decade of the film force, and the range they cover (N)
@@ -382,21 +384,17 @@ _COUPLINGS = {"dry": DRY, "series": SERIES, "paper": PAPER}
 _PROFILES = {"step": STEP, "path": PATH}
 
 
-cdef void _fill_film(Film* f, dict d, bint table):
+cdef void _fill_film(Film* f, d, bint table):
+    # d: a FilmSpec, or None (no film: the coefficients unused)
     cdef int j, nt, npts
     cdef double kq, dkq
-    f.lam1 = d.get("lam1", 1.0)
+    f.lam1, f.kl1, f.kc1, f.c1 = (1.0, 0.0, 0.0, 0.0) if d is None else (d.lam1, d.kl1, d.kc1, d.c1)
     f.log_lam1 = np.log(f.lam1) if f.lam1 > 0 else -np.inf
-    f.kl1 = d.get("kl1", 0.0)
-    f.kc1 = d.get("kc1", 0.0)
-    f.c1 = d.get("c1", 0.0)
-    f.frozen = 1 if d.get("frozen", False) else 0
-    f.k_const = d.get("k_const", 0.0)
-    f.c_const = d.get("c_const", 0.0)
-    f.q_reg = d.get("q_reg", 0.0)
-    f.law = 1 if d.get("law", "central_film") == "regression" else 0
-    f.hc1 = d.get("hc1", 0.0)
-    f.z0 = d.get("z0", 0.0)
+    f.frozen = 0 if d is None or not d.frozen else 1
+    f.k_const, f.c_const, f.q_reg = (0.0, 0.0, 0.0) if d is None else (d.k_const, d.c_const,
+                                                                          d.q_reg)
+    f.law = 1 if d is not None and d.law == "regression" else 0
+    f.hc1, f.z0 = (0.0, 0.0) if d is None else (d.hc1, d.z0)
     f.zmin = f.z0
     f.nt = 0
     f.idl = 0.0
@@ -442,17 +440,115 @@ cdef void _fill_film(Film* f, dict d, bint table):
     f.itp1 = 1.0 / P[1]
 
 
+cdef void _fill_mechanics(Params* p, spec):
+    # masses, supports, contact constants and damping, loads, speeds (SI, as the spec)
+    p.Ms, p.Mh, p.Mb = spec.Ms, spec.Mh, spec.Mb
+    p.Ks, p.Cs = spec.Ks, spec.Cs
+    p.Kh, p.Ch = spec.Kh, spec.Ch
+    p.K[0], p.K[1] = spec.K_in, spec.K_out
+    p.cdry[0], p.cdry[1] = spec.cdry_in, spec.cdry_out
+    p.pdry = spec.pdry
+    p.dtangent = 1 if spec.dtangent else 0
+    p.Pd = spec.Pd
+    p.Fr = spec.Fr
+    p.g_shaft = spec.g_shaft
+    p.g_ball = spec.g_ball
+    p.f_centrifugal = spec.f_centrifugal
+    p.unb_force = spec.unb_force
+    p.unb_phase = spec.unb_phase
+    p.omega_s = spec.omega_s
+    p.omega_c = spec.omega_c
+    p.theta0 = spec.theta0
+
+
+cdef void _fill_slip(Params* p, slip) except *:
+    # the cage's and the pockets' wander (a SlipSpec); off: the paper's rigid kinematics
+    cdef int k, nb = p.nb
+    p.slip_on = 1 if slip.on else 0
+    p.omega_k = float(slip.omega)
+    p.nwc = p.nwb = 0
+    if not p.slip_on:
+        return
+    cage = np.asarray(slip.cage, dtype=float).reshape(3, -1)
+    pw = np.asarray(slip.pocket_w, dtype=float).ravel()
+    nwb = pw.shape[0]
+    pA = np.asarray(slip.pocket_A, dtype=float).reshape(nb * nwb)
+    pB = np.asarray(slip.pocket_B, dtype=float).reshape(nb * nwb)
+    if cage.shape[1] > MAXW or nwb > MAXW:
+        raise ValueError(f"slip: at most {MAXW} sinusoids in the cage and pocket wander")
+    p.nwc = cage.shape[1]
+    p.nwb = nwb
+    for k in range(p.nwc):
+        p.wc_a[k], p.wc_w[k], p.wc_p[k] = cage[0, k], cage[1, k], cage[2, k]
+    for k in range(nwb):
+        p.wb_w[k] = pw[k]
+    for k in range(nb * nwb):
+        p.wb_A[k], p.wb_B[k] = pA[k], pB[k]
+
+
+cdef void _fill_reduced(Params* p) noexcept:
+    # the reduced model's constants (docs/model.md §5b). Its contact laws (dry or the film
+    # element, the tangent law or none) are the Scenario's to check: here beta = D / (dF/d
+    # delta), the same on both contacts, and the balls' mass carried with the rings
+    p.qa[0] = p.K[0] ** (-2.0 / 3.0)
+    p.qa[1] = p.K[1] ** (-2.0 / 3.0)
+    p.qk13 = (p.qa[0] + p.qa[1]) ** -0.5
+    p.qa_inv[0] = 1.0 / p.qa[0]
+    p.qa_inv[1] = 1.0 / p.qa[1]
+    p.beta = 0.0
+    p.qs_mb = p.Mb
+    if p.quasi and (p.cdry[0] > 0.0 or p.cdry[1] > 0.0):
+        p.beta = p.cdry[0] / (1.5 * p.K[0])
+
+
+cdef void _fill_defects(Params* p, tuple defects) except *:
+    # the defect windows (DefectWindow), then each ball defect's ball angle at t = 0
+    cdef int k, nb = p.nb
+    cdef double th0[MAXB]
+    for k, d in enumerate(defects):
+        p.d_race[k] = _RACES[d.race]
+        p.d_angle[k] = d.angle
+        p.d_half[k] = d.half_angle
+        p.d_s2[k] = np.sin(0.5 * d.half_angle) ** 2
+        p.d_psi[k] = d.psi
+        p.d_depth[k] = d.depth
+        p.d_R[k] = d.R
+        p.d_src[k] = int(d.source)
+        if d.kind == "ball":
+            p.d_kind[k] = ON_BALL
+            p.d_ball[k] = int(d.ball)
+            if not 0 <= p.d_ball[k] < nb:
+                raise ValueError(f"defect ball = {p.d_ball[k]}: accepted range [0, {nb - 1}]")
+            p.d_rho[k] = d.rho
+            p.d_th0[k] = p.theta0 + 2.0 * M_PI * p.d_ball[k] / nb
+            p.d_w[k] = p.d_rho[k] * p.omega_c
+        else:
+            p.d_kind[k] = ON_RACE
+            p.d_ball[k] = -1
+            p.d_rho[k] = 0.0
+            p.d_th0[k] = 0.0
+            p.d_w[k] = p.omega_c - (p.omega_s if p.d_race[k] == INNER else 0.0)
+        if p.profile == PATH and not (p.d_R[k] > 0.0 and p.rb > 0.0):
+            raise ValueError("the ball path needs the race radius 'R' of every defect "
+                             "and the ball radius 'rb' (m)")
+    ball_angles(0.0, p, th0, NULL)
+    for k in range(p.nd):
+        if p.d_kind[k] == ON_BALL:
+            p.d_th0[k] = th0[p.d_ball[k]]
+
+
 cdef class Kernel:
     """The compiled model for one scenario: right-hand side, Jacobian, roots and contact forces.
 
-    Built from the plain dict of :meth:`bearing_cy.scenario.Scenario.kernel_params` (SI units),
-    which has validated everything; the methods here are thin, checked wrappers for Python use
-    (tests, cross-check backends). Integrators cimport the C functions instead.
+    Built from the :class:`~bearing_cy.kernel_spec.KernelSpec` of
+    :meth:`bearing_cy.scenario.Scenario.kernel_params` (SI units), which has validated
+    everything; the methods here are thin, checked wrappers for Python use (tests, cross-check
+    backends). Integrators cimport the C functions instead.
 
     Parameters
     ----------
-    params : dict
-        Model parameters; see :meth:`bearing_cy.scenario.Scenario.kernel_params`.
+    spec : KernelSpec
+        Model parameters, kept as the attribute ``spec``.
 
     Examples
     --------
@@ -469,126 +565,40 @@ cdef class Kernel:
     >>> dy = k.rhs(0.0, np.zeros(k.n))
     """
 
-    def __init__(self, dict params):
+    def __init__(self, spec):
+        cdef Params* p = &self.p
         cdef int k
-        cdef double th0[MAXB]
-        nb = int(params["nb"])
-        defects = list(params.get("defects", ()))
+        if not isinstance(spec, KernelSpec):
+            raise TypeError(f"spec must be a bearing_cy.kernel_spec.KernelSpec (Scenario."
+                            f"kernel_params()), got {type(spec).__name__}")
+        nb, defects = int(spec.nb), tuple(spec.defects)
         if not 1 <= nb <= MAXB:
             raise ValueError(f"nb = {nb}: accepted range [1, {MAXB}]")
         if len(defects) > MAXD:
             raise ValueError(f"defects: at most {MAXD} defects per bearing, got {len(defects)}")
-        self.info = dict(params)
-        p = &self.p
+        if spec.balls not in ("dynamic", "quasistatic"):
+            raise ValueError(f"balls = {spec.balls!r}: accepted 'dynamic' or 'quasistatic'")
+        self.spec = spec
         p.nb = nb
         p.nd = len(defects)
-        p.coupling = _COUPLINGS[params.get("coupling", "dry")]
-        p.profile = _PROFILES[params.get("profile", "step")]
+        p.coupling = _COUPLINGS[spec.coupling]
+        p.profile = _PROFILES[spec.profile]
         p.nz = 2 * nb if p.coupling == SERIES else 0
-        balls = params.get("balls", "dynamic")
-        if balls not in ("dynamic", "quasistatic"):
-            raise ValueError(f"balls = {balls!r}: accepted 'dynamic' or 'quasistatic'")
-        p.quasi = 1 if balls == "quasistatic" else 0
+        p.quasi = 1 if spec.balls == "quasistatic" else 0
         p.n = 4 if p.quasi else 2 * (2 + nb) + p.nz
         p.nroots = nb * p.nd * (2 if p.profile == PATH else 1)
-        p.Ms, p.Mh, p.Mb = params["Ms"], params["Mh"], params["Mb"]
-        p.Ks, p.Cs = params["Ks"], params["Cs"]
-        p.Kh, p.Ch = params.get("Kh", 0.0), params.get("Ch", 0.0)
-        p.K[0], p.K[1] = params["K_in"], params["K_out"]
-        p.cdry[0], p.cdry[1] = params.get("cdry_in", 0.0), params.get("cdry_out", 0.0)
-        p.pdry = params.get("pdry", 0.5)
-        p.dtangent = 1 if params.get("dtangent", False) else 0
-        p.Pd = params["Pd"]
-        p.Fr = params["Fr"]
-        p.g_shaft = params.get("g_shaft", 0.0)
-        p.g_ball = params.get("g_ball", 0.0)
-        p.f_centrifugal = params.get("f_centrifugal", 0.0)
-        p.unb_force = params.get("unb_force", 0.0)
-        p.unb_phase = params.get("unb_phase", 0.0)
-        p.omega_s = params["omega_s"]
-        p.omega_c = params["omega_c"]
-        p.theta0 = params.get("theta0", 0.0)
-        slip = dict(params.get("slip") or {})
-        p.slip_on = 1 if slip.get("on", False) else 0
-        p.omega_k = float(slip.get("omega", p.omega_c))
-        p.nwc = p.nwb = 0
-        if p.slip_on:
-            cage = np.asarray(slip["cage"], dtype=float).reshape(3, -1)
-            pw = np.asarray(slip["pocket_w"], dtype=float).ravel()
-            nwb = pw.shape[0]
-            pA = np.asarray(slip["pocket_A"], dtype=float).reshape(nb * nwb)
-            pB = np.asarray(slip["pocket_B"], dtype=float).reshape(nb * nwb)
-            if cage.shape[1] > MAXW or nwb > MAXW:
-                raise ValueError(f"slip: at most {MAXW} sinusoids in the cage and pocket wander")
-            p.nwc = cage.shape[1]
-            p.nwb = nwb
-            for k in range(p.nwc):
-                p.wc_a[k], p.wc_w[k], p.wc_p[k] = cage[0, k], cage[1, k], cage[2, k]
-            for k in range(nwb):
-                p.wb_w[k] = pw[k]
-            for k in range(nb * nwb):
-                p.wb_A[k], p.wb_B[k] = pA[k], pB[k]
+        _fill_mechanics(p, spec)
+        _fill_slip(p, spec.slip)
         p.cstep = np.cos(2 * np.pi / nb)
         p.sstep = np.sin(2 * np.pi / nb)
         p.chstep = np.cos(np.pi / nb)
         p.shstep = np.sin(np.pi / nb)
-        p.rb = params.get("rb", 0.0)
-        table = p.coupling == SERIES
-        _fill_film(&p.film[0], dict(params.get("film_in", {})), table)
-        _fill_film(&p.film[1], dict(params.get("film_out", {})), table)
+        p.rb = spec.rb
+        _fill_film(&p.film[0], spec.film_in, p.coupling == SERIES)
+        _fill_film(&p.film[1], spec.film_out, p.coupling == SERIES)
         p.inv_sqrt_mm = 1.0 / np.sqrt(1e-3)
-        p.qa[0] = p.K[0] ** (-2.0 / 3.0)
-        p.qa[1] = p.K[1] ** (-2.0 / 3.0)
-        p.qk13 = (p.qa[0] + p.qa[1]) ** -0.5
-        p.qa_inv[0] = 1.0 / p.qa[0]
-        p.qa_inv[1] = 1.0 / p.qa[1]
-        p.beta = 0.0
-        # the balls' mass carried with the rings in the reduced model (False: strictly
-        # massless, a diagnostic: docs/model.md §5b)
-        p.qs_mb = p.Mb if params.get("qs_ball_mass", True) else 0.0
-        if p.quasi:
-            # the reduced model needs the same ratio beta = D / (dF/d delta) on both contacts
-            # (docs/model.md §5b): the tangent law, or no contact damping
-            if p.coupling not in (DRY, SERIES):
-                raise ValueError("balls = 'quasistatic' needs dry contacts or the film element "
-                                 "(film_coupling = 'series')")
-            if p.cdry[0] > 0.0 or p.cdry[1] > 0.0:
-                if not (p.dtangent and p.pdry == 0.5):
-                    raise ValueError("balls = 'quasistatic' needs the 'tangent' contact damping "
-                                     "law (or 'none')")
-                p.beta = p.cdry[0] / (1.5 * p.K[0])
-        for k, d in enumerate(defects):
-            p.d_race[k] = _RACES[d["race"]]
-            p.d_angle[k] = d["angle"]
-            p.d_half[k] = d["half_angle"]
-            p.d_s2[k] = np.sin(0.5 * d["half_angle"]) ** 2
-            p.d_psi[k] = d["psi"]
-            p.d_depth[k] = d.get("depth", d["psi"])
-            p.d_R[k] = d.get("R", 0.0)
-            p.d_src[k] = int(d.get("source", k))
-            if d.get("kind", "race") == "ball":
-                p.d_kind[k] = ON_BALL
-                p.d_ball[k] = int(d["ball"])
-                if not 0 <= p.d_ball[k] < nb:
-                    raise ValueError(f"defect ball = {p.d_ball[k]}: accepted range [0, {nb - 1}]")
-                p.d_rho[k] = d["rho"]
-                p.d_th0[k] = p.theta0 + 2.0 * M_PI * p.d_ball[k] / nb
-                p.d_w[k] = p.d_rho[k] * p.omega_c
-            else:
-                p.d_kind[k] = ON_RACE
-                p.d_ball[k] = -1
-                p.d_rho[k] = 0.0
-                p.d_th0[k] = 0.0
-                p.d_w[k] = p.omega_c - (p.omega_s if p.d_race[k] == INNER else 0.0)
-        if p.profile == PATH:
-            for k, d in enumerate(defects):
-                if not (p.d_R[k] > 0.0 and p.rb > 0.0):
-                    raise ValueError("the ball path needs the race radius 'R' of every defect "
-                                     "and the ball radius 'rb' (m)")
-        ball_angles(0.0, p, th0, NULL)
-        for k in range(p.nd):
-            if p.d_kind[k] == ON_BALL:
-                p.d_th0[k] = th0[p.d_ball[k]]
+        _fill_reduced(p)
+        _fill_defects(p, defects)
         for k in range(MAXR):
             p.inside[k] = 0
             p.side[k] = 1
@@ -683,7 +693,7 @@ cdef class Kernel:
 
     def copy(self):
         """An independent kernel with the same parameters and modes."""
-        cdef Kernel k = Kernel(self.info)
+        cdef Kernel k = Kernel(self.spec)
         k.p = self.p
         return k
 

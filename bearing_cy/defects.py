@@ -160,7 +160,7 @@ class Defect:
         base = {"half_angle": self.half_angle(bearing), "depth": self.depth, "source": source}
         if not self.on_ball:
             return [dict(base, race=self.race, angle=self.angle, psi=self.psi(bearing),
-                         R=self.race_radius(bearing))]
+                         R=self.race_radius(bearing), kind="race", ball=-1, rho=0.0)]
         dc = bearing.d * math.cos(bearing.contact_angle)
         rho = (bearing.D + dc) / dc        # kinematics.spin_ratio (no import: no circle)
         # Delta = rho (theta_k - theta_k(0)) - angle_kernel = phi_spin - facing

@@ -95,8 +95,8 @@ def carried_frequency(kernel, y0, t=0.0, level=FLOOR_LEVEL):
         # the reduced model (no ball states): a force on a ball reaches the rings through its
         # contacts; the inputs are forces on the shaft and on the housing
         B = np.zeros((n, 2))
-        B[2, 0] = 1.0 / kernel.info["Ms"]
-        B[3, 1] = 1.0 / kernel.info["Mh"]
+        B[2, 0] = 1.0 / kernel.spec.Ms
+        B[3, 1] = 1.0 / kernel.spec.Mh
         outs = (3, 2)
     else:
         B = np.zeros((n, nb))

@@ -13,6 +13,7 @@ from . import hertz, lubrication
 from .plumbing.validate import (check_bool, check_choice, check_real, reject_unknown_fields,
                         unknown_name_message)
 from .defects import Defect
+from .kernel_spec import DefectWindow, FilmSpec, KernelSpec, SlipSpec
 from .geometry import Bearing, preset
 from .units import ALIASES, G, rpm_of, to_si
 
@@ -616,9 +617,9 @@ class Scenario:
         n, nb = kk.n, kk.nb
         m = 2 + nb
         aH, iXh, iVh = m + 1, 1, m + 1
-        Mh = k.info["Mh"]
+        Mh = k.spec.Mh
         # bearing force on the housing, linearised: M_h (housing row of J) minus its own K_h, C_h
-        own = {iXh: -k.info.get("Kh", 0.0) / Mh, iVh: -k.info.get("Ch", 0.0) / Mh}
+        own = {iXh: -k.spec.Kh / Mh, iVh: -k.spec.Ch / Mh}
         u = [j for j in range(n) if j not in (0, 1, m, m + 1)]     # balls and films
         w = 1.0
         A = 1j * w * np.eye(len(u)) - J[np.ix_(u, u)]
@@ -631,7 +632,7 @@ class Scenario:
         k_rad, c_rad = float(-H.real), float(-H.imag / w)
         lam, vec = np.linalg.eig(J)
         best, zeta, f = -1.0, float("nan"), float("nan")
-        Ms, Mb = k.info["Ms"], k.info["Mb"]
+        Ms, Mb = k.spec.Ms, k.spec.Mb
         for i in np.flatnonzero(lam.imag > 0):
             v = vec[:, i]
             ke = (Ms * abs(v[m]) ** 2 + Mh * abs(v[m + 1]) ** 2
@@ -676,8 +677,9 @@ class Scenario:
             return 2 * z * math.sqrt(rig.K_s * rig.M_s), 2 * z * math.sqrt(rig.K_h * Mh)
         return 2 * z * math.sqrt(rig.K_s * (rig.M_s + Mh)), 0.0
 
-    def kernel_params(self) -> dict:
-        """Plain dict of SI parameters for :class:`bearing_cy._model.Kernel`."""
+    def kernel_params(self) -> KernelSpec:
+        """The SI parameters of :class:`bearing_cy._model.Kernel`, a frozen
+        :class:`~bearing_cy.kernel_spec.KernelSpec` (every field set here, validated)."""
         b, rig, opt = self.bearing, self.rig, self.options
         ci, co = self.contacts()
         Cs, Ch = self.structural_damping()
@@ -697,6 +699,9 @@ class Scenario:
                         for w in d.kernel_windows(b, source=j)],
             "slip": self.kinematics().kernel_params(),
         }
+        # the paper's coupling: c_EHL is its damper, no D4 law
+        p["cdry_in"], p["cdry_out"], p["pdry"], p["dtangent"] = 0.0, 0.0, 0.5, False
+        p["film_in"] = p["film_out"] = None
         if not self.lubricated or opt.film_coupling == "series":
             # the D4 law: on dry contacts, and across the whole approach of film elements
             law, val = opt.dry_damping, opt.dry_damping_value
@@ -735,7 +740,8 @@ class Scenario:
             for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
                                                (k_in, k_out), (c_in, c_out)):
                 f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
-                     "q_reg": q_reg, "law": law, "hc1": fc.hc1, "z0": 0.0}
+                     "q_reg": q_reg, "law": law, "hc1": fc.hc1, "z0": 0.0, "k_const": 0.0,
+                     "c_const": 0.0}
                 if frozen:
                     q0 = max(qmax, 0.0)
                     f["k_const"] = k_over if k_over is not None else float(
@@ -747,9 +753,11 @@ class Scenario:
                     f["z0"] = float(-lubrication.h_c(fc, q0 + q_reg) - q0 / f["k_const"])
                 elif law == "regression" and opt.film_coupling == "series":
                     f["z0"] = lubrication.regression_zero(fc, qa, q_reg)
-                p[tag] = f
+                _check_finite(f, f"kernel parameter {tag}.")
+                p[tag] = FilmSpec(**f)
         _check_finite(p)
-        return p
+        return KernelSpec(**dict(p, defects=tuple(DefectWindow(**w) for w in p["defects"]),
+                                 slip=SlipSpec(**p["slip"])))
 
     def kinematics(self):
         """The ball angles of this scenario, with its slip (:class:`bearing_cy.kinematics.

@@ -101,14 +101,14 @@ def equilibrium(scenario, t=0.0, kernel=None):
     """
     k = (kernel if kernel is not None else scenario.kernel()).copy()
     k.set_modes_from_geometry(t)
-    p = k.info
-    nb = p["nb"]
+    p = k.spec
+    nb = p.nb
     th = k.ball_angles(t)[0]          # with slip (MODEL.md D13) as the kernel evaluates them
     c = np.cos(th)
     # the defects' extra deflections at t (the path's rate plays no part at rest)
     psi_in, psi_out, _, _ = k.psi(t)
-    f_ext = p.get("f_centrifugal", 0.0) - p.get("g_ball", 0.0) * c
-    Cr = 0.5 * p["Pd"] * (1 - c)
+    f_ext = p.f_centrifugal - p.g_ball * c
+    Cr = 0.5 * p.Pd * (1 - c)
 
     zeros = _film_zeros(k)
 
@@ -120,13 +120,13 @@ def equilibrium(scenario, t=0.0, kernel=None):
         fo = np.array([k.contact_force("outer", q[i] - B[i])[0] for i in range(nb)])
         return q, fi, fo
 
-    Fr, Ks, Kh, gs = p["Fr"], p["Ks"], p.get("Kh", 0.0), p.get("g_shaft", 0.0)
+    Fr, Ks, Kh, gs = p.Fr, p.Ks, p.Kh, p.g_shaft
     if Kh == 0.0:
         # hanging housing: the shaft carries everything the balls pass on, so X_s is explicit
         # (sum F_in c = sum F_out c - sum f_ext c = F_r - sum f_ext c)
         Xs = -(Fr - np.sum(f_ext * c) + gs) / Ks
         dist = load_distribution_from(k, Fr)
-        guess = Xs - (dist - 0.5 * p["Pd"])
+        guess = Xs - (dist - 0.5 * p.Pd)
 
         def res(Xh):
             return np.sum(balls(Xs, Xh)[2] * c) - Fr
@@ -181,10 +181,10 @@ def _harris_approach(K, half, c, Fr):
 def load_distribution_from(kernel, Fr):
     """Radial approach delta_r (m) of Harris' distribution for the kernel's stiffnesses (a
     starting guess for the full equilibrium)."""
-    p = kernel.info
-    K = hertz.combined_stiffness(p["K_in"], p["K_out"])
-    c = np.cos(p.get("theta0", 0.0) + 2 * np.pi * np.arange(p["nb"]) / p["nb"])
-    return _harris_approach(K, 0.5 * p["Pd"], c, Fr)
+    p = kernel.spec
+    K = hertz.combined_stiffness(p.K_in, p.K_out)
+    c = np.cos(p.theta0 + 2 * np.pi * np.arange(p.nb) / p.nb)
+    return _harris_approach(K, 0.5 * p.Pd, c, Fr)
 
 
 def _bracketed_root(f, x0, step, decreasing):

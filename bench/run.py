@@ -199,7 +199,7 @@ def solver_table(lub, a, log):
         reduced = len(item) > 4
         kk, ss, yy = (kr, sr, yr) if reduced else (k, s, y0)
         if solver in ("sksundae", "scipy", "cvode"):
-            opt = {"rtol": default_rtol(kk), "atol": default_atol(nb, kk.nz, kk.info["balls"]),
+            opt = {"rtol": default_rtol(kk), "atol": default_atol(nb, kk.nz, kk.spec.balls),
                    **opt}
         log(f"  {label} over {span:g} s")
         rec, _, Y = run_span(ss, kk, solver, t0, yy, span, **opt)
@@ -233,7 +233,7 @@ def rtol_curve(ctx, a, log, rtols, reduced=False):
         # the reduced model around its own default (3e-5, atol / 10)
         rtols = [r * default_rtol(k) / DEFAULT_RTOL for r in rtols]
     for rt in rtols:
-        opt = {"rtol": rt, "atol": default_atol(k.nb, k.nz, k.info["balls"])
+        opt = {"rtol": rt, "atol": default_atol(k.nb, k.nz, k.spec.balls)
                * (rt / default_rtol(k))}
         log(f"  cvode{' reduced' if reduced else ''} rtol={rt:g}")
         rec, _, Y = run_span(s, k, "cvode", t0, y0, a.duration, **opt)
@@ -383,7 +383,7 @@ def step_profile(ctx, a):
              "ball velocity": int(np.sum(kind == 3))}
     ball = np.where(kind == 1, idx - 2, np.where(kind == 3, idx - 4 - nb, -1))
     tt = t0 + np.cumsum(h)
-    th = (k.info.get("theta0", 0.0) + k.info["omega_c"] * tt + 2 * np.pi * ball / nb)
+    th = (k.spec.theta0 + k.spec.omega_c * tt + 2 * np.pi * ball / nb)
     ang = np.abs(np.degrees(np.angle(np.exp(1j * th))))[ball >= 0]
     zones = {"load zone |theta| < 45 deg": int(np.sum(ang < 45)),
              "zone edge 45-90 deg": int(np.sum((ang >= 45) & (ang < 90))),

@@ -5,6 +5,7 @@ difference-quotient Jacobians, the arrowhead's dense shadow), RK4 with events, a
 paths: too much work, a non-finite right-hand side, options refused, Ctrl-C inside a CVode call,
 freeing twice, constructing and dropping many integrators.
 """
+from dataclasses import replace
 import _thread
 import os
 import signal
@@ -56,8 +57,7 @@ try:
     simulate(s, "cvode", duration=0.005, settle=0.0, max_num_steps=5)
 except SolverError as e:
     say("too much work:", e.flag, e.t)
-p = s.kernel_params()
-p["Mb"] = 0.0
+p = replace(s.kernel_params(), Mb=0.0)
 bad = CvodeIntegrator(Kernel(p), 0.0, y0)
 bad.advance([1e-4, 2e-4])
 say("non-finite rhs:", bad.message.split(":")[0])

@@ -13,8 +13,9 @@ cimport numpy as cnp
 from libc.string cimport memcpy
 
 from bearing_cy.c_math cimport fabs, isfinite
-from bearing_cy._model cimport (Kernel, Params, EventRec, MAXG, MAXN, bearing_rhs,
-                                bearing_roots, root_event, set_modes_from_geometry)
+from bearing_cy._params cimport Params, EventRec, MAXG, MAXN
+from bearing_cy._model cimport (Kernel, bearing_rhs, bearing_roots, root_event,
+                                set_modes_from_geometry)
 from solvers._common cimport poll_signals, raise_pending
 
 cnp.import_array()

@@ -437,7 +437,7 @@ class SksundaeIntegrator(_EventIntegrator):
         super().__init__(kernel, t0, y0)
         n = self._n
         self.rtol = _checked("sksundae", "rtol", rtol, n)
-        atol_v = _checked("sksundae", "atol", default_atol(self._nb, kernel.nz, kernel.info.get("balls", "dynamic")) if atol is None else atol, n)
+        atol_v = _checked("sksundae", "atol", default_atol(self._nb, kernel.nz, kernel.spec.balls) if atol is None else atol, n)
         self.method = _checked("sksundae", "method", method, n)
         self.max_num_steps = _checked("sksundae", "max_num_steps", max_num_steps, n)
         self.max_step = _checked("sksundae", "max_step", max_step, n)
@@ -606,7 +606,7 @@ class ScipyIntegrator(_EventIntegrator):
         if self.rtol < 100 * np.finfo(float).eps:
             raise ValueError(f"rtol = {rtol!r} is out of range; accepted range [2.2e-14, 1) "
                              f"(scipy raises smaller values to 100 eps)")
-        self.atol = _checked("scipy", "atol", default_atol(self._nb, kernel.nz, kernel.info.get("balls", "dynamic")) if atol is None else atol, n)
+        self.atol = _checked("scipy", "atol", default_atol(self._nb, kernel.nz, kernel.spec.balls) if atol is None else atol, n)
         self.max_step = _checked("scipy", "max_step", max_step, n)
         self.first_step = _checked("scipy", "first_step", first_step, n)
         if self.first_step is not None:

@@ -89,18 +89,17 @@ def default_method(kernel):
 def shortest_passage(kernel):
     """The shortest time a ball takes to cross a defect window, 2 h / |omega_rel| (s), or
     None without defects."""
-    p = kernel.info
+    p = kernel.spec
     out = None
-    slip = p.get("slip") or {}
-    for d in p.get("defects", ()):
-        if d.get("kind", "race") == "ball":
-            w = d["rho"] * p["omega_c"]
+    for d in p.defects:
+        if d.kind == "ball":
+            w = d.rho * p.omega_c
         else:
-            w = abs(p["omega_c"] - (p["omega_s"] if d["race"] == "inner" else 0.0))
-        if slip.get("on"):
+            w = abs(p.omega_c - (p.omega_s if d.race == "inner" else 0.0))
+        if p.slip.on:
             w *= 1.1          # the wander's fastest passages are at most a few % faster
         if w > 0:
-            tp = 2.0 * d["half_angle"] / w
+            tp = 2.0 * d.half_angle / w
             out = tp if out is None else min(out, tp)
     return out
 
@@ -195,7 +194,7 @@ class Option:
 
 _RTOL = Option(default_rtol, check_rtol, "relative tolerance (default 1e-4; 3e-5 for the "
                "reduced model)", applied=True)
-_ATOL = Option(lambda k: default_atol(k.nb, k.nz, k.info.get("balls", "dynamic")), check_atol,
+_ATOL = Option(lambda k: default_atol(k.nb, k.nz, k.spec.balls), check_atol,
                "absolute tolerance(s), SI per state (default: solvers.options.default_atol)",
                applied=True)
 _JACOBIAN = Option("analytic", choice("analytic", "dq"),
@@ -231,7 +230,7 @@ OPTIONS = {
     "rk4": {
         # dry and the film element: the integrator's own 1e-6 s (None: not passed)
         "dt": Option(lambda k: LUBRICATED_RK4_DT
-                     if k.info.get("coupling", "dry") in ("legacy", "paper") else None, check_dt,
+                     if k.spec.coupling == "paper" else None, check_dt,
                      "step, s (1e-6 dry and film element, the paper's; 2.5e-7 with the legacy "
                      "and paper film laws)", applied=True),
     },

@@ -94,9 +94,9 @@ def _check_static_equilibrium(s):
     n, nb = k.n, k.nb
     a = k.rhs(t, y0)[n // 2:]
     p = s.kernel_params()
-    scale = s.radial_load + p["g_shaft"] + 1.0
-    assert abs(p["Ms"] * a[0]) < 1e-6 * scale and abs(p["Mh"] * a[1]) < 1e-6 * scale
-    assert np.all(np.abs(p["Mb"] * a[2:]) < 1e-6 * scale)
+    scale = s.radial_load + p.g_shaft + 1.0
+    assert abs(p.Ms * a[0]) < 1e-6 * scale and abs(p.Mh * a[1]) < 1e-6 * scale
+    assert np.all(np.abs(p.Mb * a[2:]) < 1e-6 * scale)
     fi, fo = k.forces(t, y0)
     assert np.all(fi >= 0) and np.all(fo >= 0)
     if s.options.housing == "hanging":

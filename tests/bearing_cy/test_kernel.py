@@ -309,9 +309,9 @@ def test_paper_coupling_mixes_units_as_printed():
     s = Scenario(lubricated=True, defects=(), options=Options(film_coupling="paper",
                                                               ehl="frozen"))
     k = s.kernel()
-    p = k.info["film_in"]
+    p = k.spec.film_in
     d_mm = 2e-3
-    F_mm = (s.stiffness()["k_in"] / 1e3 ** 1.5 + p["k_const"] / 1e3) * d_mm ** 1.5
+    F_mm = (s.stiffness()["k_in"] / 1e3 ** 1.5 + p.k_const / 1e3) * d_mm ** 1.5
     assert k.contact_force("inner", d_mm * 1e-3, 0.0)[0] == pytest.approx(F_mm, rel=1e-12)
 
 

@@ -70,10 +70,10 @@ def test_regression_scales_multiply_film_stiffness_and_damping_only():
         assert lubrication.h_min(f, Q) == lubrication.h_min(f0, Q)
     # the kernel gets the scaled factors, also when the coefficients are frozen
     fz = Scenario(lubricated=True, lubricant=Lubricant(c_ehl_scale=2.0),
-                  options=Options(ehl="frozen")).kernel_params()["film_out"]
+                  options=Options(ehl="frozen")).kernel_params().film_out
     from bearing_cy.static import load_distribution
     qm = load_distribution(b0)["q_max"]              # frozen at Harris' dry Q_max
-    assert fz["c_const"] == pytest.approx(2.0 * float(lubrication.c_ehl(b0.films()[1], qm)),
+    assert fz.c_const == pytest.approx(2.0 * float(lubrication.c_ehl(b0.films()[1], qm)),
                                           rel=1e-9)
     assert base["c_ehl_out"] > 0
     assert Scenario.from_json(s.to_json()) == s

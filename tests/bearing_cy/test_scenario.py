@@ -52,8 +52,8 @@ def test_several_defects_reach_the_kernel():
 def test_overrides_become_constants():
     s = Scenario(lubricated=True, lubricant=Lubricant(k_ehl=1.0e9, c_ehl=500.0))
     p = s.kernel_params()
-    assert p["film_in"]["frozen"] and p["film_in"]["k_const"] == 1.0e9
-    assert p["film_out"]["c_const"] == 500.0
+    assert p.film_in.frozen and p.film_in.k_const == 1.0e9
+    assert p.film_out.c_const == 500.0
     assert s.film_summary()["k_ehl_out"] == 1.0e9
 
 
@@ -67,10 +67,10 @@ def test_centrifugal_force_is_on_by_default_and_is_m_omega_c_squared_dm_over_2()
     b = s.bearing
     w_c = 0.5 * (2 * math.pi * 1500 / 60) * (1 - b.d / b.D)
     ref = b.m_ball * w_c ** 2 * b.D / 2
-    assert s.kernel_params()["f_centrifugal"] == pytest.approx(ref, rel=1e-12)
+    assert s.kernel_params().f_centrifugal == pytest.approx(ref, rel=1e-12)
     assert ref == pytest.approx(0.377, abs=0.001)
     assert 8.4 < ref / (b.m_ball * G) < 8.8
-    assert Scenario(options=Options(centrifugal=False)).kernel_params()["f_centrifugal"] == 0.0
+    assert Scenario(options=Options(centrifugal=False)).kernel_params().f_centrifugal == 0.0
 
 
 def test_cli_no_centrifugal_is_the_paper_s_choice():

@@ -4,6 +4,7 @@ The NumPy model derives its parameters from the scenario's inputs (bench/numpy_m
 ``model_params``), not from ``Scenario.kernel_params``: each case below exercises one term of
 the equations of motion, so a wrong factor on it, in the parameters or in the kernel, fails here.
 """
+from dataclasses import asdict
 import math
 import os
 import sys
@@ -97,7 +98,7 @@ def test_parameters_are_derived_independently():
     """The keys the kernel gets and the NumPy model's own values agree on the default case
     (a sanity check of model_params; the rhs comparison below is the real test)."""
     s = Scenario(unbalance=1e-4, options=Options(centrifugal=True))
-    p, q = model_params(s), s.kernel_params()
+    p, q = model_params(s), asdict(s.kernel_params())
     for key in ("Ms", "Mh", "Mb", "Ks", "Cs", "K_in", "K_out", "Pd", "Fr", "g_shaft", "g_ball",
                 "f_centrifugal", "unb_force", "omega_c", "cdry_in", "cdry_out", "rb"):
         assert p[key] == pytest.approx(q[key], rel=1e-12), key

@@ -12,6 +12,7 @@ References that do not come from the driver itself:
 - for the arrowhead linear solver: numpy.linalg.solve, exact rational Gaussian elimination
   (fractions.Fraction) and SUNDIALS' own dense LU run as a shadow on every Newton system.
 """
+from dataclasses import replace
 import _thread
 import doctest
 import math
@@ -52,16 +53,16 @@ def case():
     return sc, k, equilibrium(sc)
 
 
-def exact_crossings(info, t0, t1):
+def exact_crossings(spec, t0, t1):
     """(t, ball, defect, kind) of every outer-defect crossing in (t0, t1], from kinematics."""
-    nb = info["nb"]
-    wc = info["omega_c"]
-    th0 = info.get("theta0", 0.0)
+    nb = spec.nb
+    wc = spec.omega_c
+    th0 = spec.theta0
     assert wc > 0
     rows = []
-    for k, d in enumerate(info["defects"]):
-        assert d["race"] == "outer"          # a fixed defect: the formula below
-        a, h = d["angle"], d["half_angle"]
+    for k, d in enumerate(spec.defects):
+        assert d.race == "outer"          # a fixed defect: the formula below
+        a, h = d.angle, d.half_angle
         for i in range(nb):
             base = 2 * math.pi * i / nb + th0
             for kind, edge in ((+1, -h), (-1, +h)):
@@ -94,7 +95,7 @@ def test_event_times_match_kinematics(case, run_0p2):
     integ, t_out, Y, _ = run_0p2
     assert integ.status == 0 and integ.message == "CV_SUCCESS"
     assert Y.shape == (len(t_out), k.n)
-    ref = exact_crossings(k.info, 0.0, 0.2)
+    ref = exact_crossings(k.spec, 0.0, 0.2)
     ev = integ.events
     assert set(ev) == set(EVENT_KEYS)
     assert len(ref) >= 20                          # ~2 revolutions of the cage, 8 balls
@@ -171,7 +172,7 @@ def test_trajectory_matches_piecewise_radau(case):
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-8, atol=1e-12)
     Y = integ.advance(t_out)
     assert integ.status == 0
-    cross = [r[0] for r in exact_crossings(k.info, 0.0, T)]
+    cross = [r[0] for r in exact_crossings(k.spec, 0.0, T)]
     assert len(cross) == 3
     Yr = _piecewise_radau(k, y0, t_out, cross, T, rtol=1e-8, atol=1e-12)
     for j in (0, 1, 2 + nb, 3 + nb):              # X_s, X_h, V_s, V_h
@@ -276,8 +277,7 @@ def test_non_finite_derivative_reports_rhs_failure(case):
     """A kernel whose right-hand side is not finite (ball mass 0): the trampoline refuses it,
     CVODE stops with an RHS failure flag instead of integrating NaN."""
     sc, _, y0 = case
-    p = sc.kernel_params()
-    p["Mb"] = 0.0
+    p = replace(sc.kernel_params(), Mb=0.0)
     integ = CvodeIntegrator(Kernel(p), 0.0, y0)
     Y = integ.advance([1e-4, 2e-4])
     assert integ.status in RHS_FAILURES
@@ -347,7 +347,7 @@ def test_steps_survive_a_restart(case):
     """Right before and right after a crossing: CVodeReInit zeroes SUNDIALS' counters, the
     driver's totals must not drop (the post-crossing piece is ~1e-5 s, a few dozen steps)."""
     sc, k, y0 = case
-    t_entry = [r[0] for r in exact_crossings(k.info, 0.0, 0.02) if r[3] == 1][0]
+    t_entry = [r[0] for r in exact_crossings(k.spec, 0.0, 0.02) if r[3] == 1][0]
     integ = CvodeIntegrator(k, 0.0, y0)
     integ.advance([t_entry - 1e-4])
     before = integ.stats()

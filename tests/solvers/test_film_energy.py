@@ -1,5 +1,6 @@
 """Energy of the lubricated model (MODEL.md §9): at zero cage speed the film element and the D4
 damper only ever remove energy, and the energy that leaves is what they dissipate."""
+from dataclasses import asdict, replace
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid, quad
@@ -32,14 +33,11 @@ def _film_energy_table(s, race, P_max=2000.0, n=4000):
 def test_energy_leaves_only_through_the_dampers_at_zero_cage_speed(law):
     s = Scenario(lubricated=True, defects=(), rig=Rig(loss_factor=0.0),
                  options=Options(dry_damping=law, weights=False, slip=0.0))   # balls at rest
-    p = s.kernel_params()
-    p["omega_c"] = 0.0
-    p["f_centrifugal"] = 0.0          # no cage speed, no centrifugal force
+    p = replace(s.kernel_params(), omega_c=0.0, f_centrifugal=0.0)  # no cage speed, no F_c
     k = Kernel(p)
+    p = asdict(p)
     # released from the static equilibrium of a 30 % larger load: the housing rings
-    p2 = s.with_(load=1.3 * s.load).kernel_params()
-    p2["omega_c"] = 0.0
-    p2["f_centrifugal"] = 0.0
+    p2 = replace(s.with_(load=1.3 * s.load).kernel_params(), omega_c=0.0, f_centrifugal=0.0)
     y0 = equilibrium(s.with_(load=1.3 * s.load), kernel=Kernel(p2))
     nb, m = k.nb, 2 * (2 + k.nb)
     # a grid that resolves the unloaded films' relaxation (c_EHL (-dh_c/dP) ~ 1 us at q_reg)

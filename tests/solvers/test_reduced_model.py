@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from dataclasses import replace
+from dataclasses import asdict, replace
 from scipy.optimize import brentq
 
 from bearing_cy import hertz
@@ -184,21 +184,18 @@ def test_event_times_are_the_kinematic_crossings(solver, race):
 def _energy_run(law, lub):
     s = Scenario(lubricated=lub, defects=(), rig=Rig(loss_factor=0.0),
                  options=Options(balls="quasistatic", dry_damping=law, weights=False, slip=0.0))
-    p = s.kernel_params()
-    p["omega_c"] = 0.0          # the balls at rest (slip 0: no wander either)
-    p["f_centrifugal"] = 0.0    # no cage speed, no centrifugal force
+    # the balls at rest (slip 0: no wander either): no cage speed, no centrifugal force
+    p = replace(s.kernel_params(), omega_c=0.0, f_centrifugal=0.0)
     k = Kernel(p)
     s2 = s.with_(load=1.3 * s.load)
-    p2 = s2.kernel_params()
-    p2["omega_c"] = 0.0
-    p2["f_centrifugal"] = 0.0
+    p2 = replace(s2.kernel_params(), omega_c=0.0, f_centrifugal=0.0)
     y0 = equilibrium(s2, kernel=Kernel(p2))        # released from a 30 % larger load
     t = np.arange(1, 3001) * 4e-6
     integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-10, atol=np.array([1e-15, 1e-15, 1e-11, 1e-11]),
                             method="adams")
     Y = np.vstack([y0, integ.advance(t)])
     assert integ.status == 0
-    return s, p, k, np.concatenate([[0.0], t]), Y
+    return s, asdict(p), k, np.concatenate([[0.0], t]), Y
 
 
 @pytest.mark.parametrize("law,lub", [("none", False), ("tangent", False), ("tangent", True)])

@@ -1,4 +1,5 @@
 """The fixed-step RK4 reference (the paper's method)."""
+from dataclasses import asdict, replace
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson
@@ -22,15 +23,14 @@ def _undamped(omega_c=None, weights=True, slip=0.0):
                  options=Options(dry_damping="none", weights=weights, slip=slip))
     p = s.kernel_params()
     if omega_c is not None:
-        p["omega_c"] = omega_c
+        p = replace(p, omega_c=omega_c)
     # released from the static equilibrium of a 30 % larger load: the housing rings, the balls
     # follow it (exciting the balls' own 29 kHz modes directly would show RK4's h^5 numerical
     # dissipation of them instead, ~6e-4 over 0.1 s at 1e-6 s)
     s2 = s.with_(load=1.3 * s.load)
-    p2 = s2.kernel_params()
-    p2["omega_c"] = p["omega_c"]
+    p2 = replace(s2.kernel_params(), omega_c=p.omega_c)
     y0 = equilibrium(s2, kernel=Kernel(p2))
-    return Kernel(p), p, y0
+    return Kernel(p), asdict(p), y0
 
 
 def test_energy_is_conserved_at_zero_cage_speed():

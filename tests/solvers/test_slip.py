@@ -37,11 +37,13 @@ def test_slip_zero_trajectory_equals_the_general_path_with_no_wander():
     from bearing_cy._model import Kernel
     from bearing_cy.static import equilibrium
     from solvers._cvode import CvodeIntegrator
+    from dataclasses import replace
+    from bearing_cy.kernel_spec import SlipSpec
     p = S0.kernel_params()
-    nb = p["nb"]
-    q = dict(p, slip={"on": True, "omega": p["omega_c"], "cage": [[0.0] * 2] * 3,
-                      "pocket_w": [50.0, 70.0, 90.0], "pocket_A": [0.0] * (3 * nb),
-                      "pocket_B": [0.0] * (3 * nb)})
+    nb = p.nb
+    q = replace(p, slip=SlipSpec(on=True, omega=p.omega_c, cage=[[0.0] * 2] * 3,
+                                 pocket_w=[50.0, 70.0, 90.0], pocket_A=[0.0] * (3 * nb),
+                                 pocket_B=[0.0] * (3 * nb)))
     t = np.linspace(1e-4, 0.03, 300)
     out = []
     for params in (p, q):
