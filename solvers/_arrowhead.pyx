@@ -198,42 +198,16 @@ cdef int _als_setup(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
     return flag
 
 
-cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
-    cdef ArrowLS* L = <ArrowLS*>S.content
-    cdef sunrealtype** col
-    cdef int m, nb, i, j, r, k, zk, b
-    cdef double* d
-    cdef double b00, b01, b10, b11, piv, pi, u0, u1, l0, l1, t, g, cs, ch, cb, r0, r1, rq
-    if L == NULL or A == NULL:
-        return SUNLS_MEM_NULL
-    m = L.m
-    nb = L.nb
-    d = L.d
-    L.ready = False
-    L.n_setups += 1
-    if SM_ROWS_D(A) != L.n or SM_COLUMNS_D(A) != L.n:
-        L.last_flag = SUNLS_ILL_INPUT
-        return SUNLS_ILL_INPUT
-    col = SM_COLS_D(A)                       # col[j][i] = A(i, j)
-    if L.check:
-        _als_check_pattern(L, col)
-    for j in range(m):
-        d[j] = col[m + j][j]
-    for r in range(2):
-        for j in range(m):
-            L.a21t[r * m + j] = col[j][m + r]
-    for i in range(nb):
-        j = 2 + i
-        L.a21b[3 * i] = col[0][m + j]
-        L.a21b[3 * i + 1] = col[1][m + j]
-        L.a21b[3 * i + 2] = col[j][m + j]
-    # eliminate the films: A21' = A21 - A23 A33^-1 A31, inside the pattern
+cdef int _als_films(ArrowLS* L, sunrealtype** col) noexcept nogil:
+    """Eliminate the films: A21' = A21 - A23 A33^-1 A31, inside the pattern (0, or
+    SUNLS_LUFACT_FAIL on a bad pivot)."""
+    cdef int m = L.m, k, zk, b
+    cdef double piv, g, cs, ch, cb, r0, r1, rq
     for k in range(L.nz):
         zk = 2 * m + k
         b = _zball(L, k)
         piv = col[zk][zk]
         if not _pivot_ok(piv):
-            L.last_flag = SUNLS_LUFACT_FAIL
             return SUNLS_LUFACT_FAIL
         g = 1.0 / piv
         L.zinv[k] = g
@@ -258,7 +232,15 @@ cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
         L.a21b[3 * b] -= cb * r0 * g
         L.a21b[3 * b + 1] -= cb * r1 * g
         L.a21b[3 * b + 2] -= cb * rq * g
-    # B = A22 - A21' diag(d): the 2x2 corner, then eliminate every ball
+    return 0
+
+
+cdef int _als_balls(ArrowLS* L, sunrealtype** col, double* B) noexcept nogil:
+    """B = A22 - A21' diag(d): the 2x2 corner B (row-major) less every ball's elimination (0,
+    or SUNLS_LUFACT_FAIL on a bad pivot)."""
+    cdef int m = L.m, nb = L.nb, i, j
+    cdef double* d = L.d
+    cdef double b00, b01, b10, b11, piv, pi, u0, u1, l0, l1
     b00 = col[m][m] - L.a21t[0] * d[0]
     b01 = col[m + 1][m] - L.a21t[1] * d[1]
     b10 = col[m][m + 1] - L.a21t[m] * d[0]
@@ -267,7 +249,6 @@ cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
         j = 2 + i
         piv = col[m + j][m + j] - L.a21b[3 * i + 2] * d[j]
         if not _pivot_ok(piv):
-            L.last_flag = SUNLS_LUFACT_FAIL
             return SUNLS_LUFACT_FAIL
         pi = 1.0 / piv
         u0 = col[m + j][m] - L.a21t[j] * d[j]            # B(0, j)
@@ -285,19 +266,63 @@ cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
         b01 -= u0 * l1
         b10 -= u1 * l0
         b11 -= u1 * l1
-    # LU of the Schur complement with partial pivoting
+    B[0] = b00
+    B[1] = b01
+    B[2] = b10
+    B[3] = b11
+    return 0
+
+
+cdef int _als_corner(ArrowLS* L, double b00, double b01, double b10,
+                     double b11) noexcept nogil:
+    """LU of the 2x2 Schur complement with partial pivoting (0, or SUNLS_LUFACT_FAIL)."""
+    cdef double t
     L.swap = fabs(b10) > fabs(b00)
     if L.swap:
         t = b00; b00 = b10; b10 = t
         t = b01; b01 = b11; b11 = t
     if not _pivot_ok(b00):
-        L.last_flag = SUNLS_LUFACT_FAIL
         return SUNLS_LUFACT_FAIL
     L.u00 = b00
     L.u01 = b01
     L.l10 = b10 / b00
     L.u11 = b11 - L.l10 * b01
     if not _pivot_ok(L.u11):
+        return SUNLS_LUFACT_FAIL
+    return 0
+
+
+cdef int _als_factor(SUNLinearSolver S, SUNMatrix A) noexcept nogil:
+    cdef ArrowLS* L = <ArrowLS*>S.content
+    cdef sunrealtype** col
+    cdef int m, nb, i, j, r
+    cdef double* d
+    cdef double B[4]
+    if L == NULL or A == NULL:
+        return SUNLS_MEM_NULL
+    m = L.m
+    nb = L.nb
+    d = L.d
+    L.ready = False
+    L.n_setups += 1
+    if SM_ROWS_D(A) != L.n or SM_COLUMNS_D(A) != L.n:
+        L.last_flag = SUNLS_ILL_INPUT
+        return SUNLS_ILL_INPUT
+    col = SM_COLS_D(A)                       # col[j][i] = A(i, j)
+    if L.check:
+        _als_check_pattern(L, col)
+    for j in range(m):
+        d[j] = col[m + j][j]
+    for r in range(2):
+        for j in range(m):
+            L.a21t[r * m + j] = col[j][m + r]
+    for i in range(nb):
+        j = 2 + i
+        L.a21b[3 * i] = col[0][m + j]
+        L.a21b[3 * i + 1] = col[1][m + j]
+        L.a21b[3 * i + 2] = col[j][m + j]
+    if (_als_films(L, col) != 0 or _als_balls(L, col, B) != 0
+            or _als_corner(L, B[0], B[1], B[2], B[3]) != 0):
         L.last_flag = SUNLS_LUFACT_FAIL
         return SUNLS_LUFACT_FAIL
     L.ready = True
