@@ -752,7 +752,22 @@ cdef class Kernel:
         """Root r crossed at t (state y) rising (sign > 0) or falling: flip this kernel's mode
         of r as the compiled integrators do (:func:`root_event`) and return the event's row
         ``(t, ball, defect, race, kind, f_in_before, f_in_after, f_out_before, f_out_after)``
-        (solvers.events.EVENT_FIELDS)."""
+        (solvers.events.EVENT_FIELDS).
+
+        Examples
+        --------
+        >>> from bearing_cy.scenario import Scenario
+        >>> from bearing_cy.static import equilibrium
+        >>> s = Scenario()
+        >>> k = s.kernel()
+        >>> int(k.modes[0, 0])          # ball 0 starts inside the outer-race defect
+        1
+        >>> row = k.root_event(0.0, equilibrium(s), 0, -1)   # ... and leaves it
+        >>> row[1:5], int(k.modes[0, 0])   # ball, defect, race (outer), kind (exit)
+        ((0, 0, 1, -1), 0)
+        >>> row[8] > row[7]             # the outer contact carries more out of the gap
+        True
+        """
         cdef cnp.ndarray[cnp.float64_t, ndim=1] a = self._state(y)
         cdef EventRec e
         if not 0 <= r < self.p.nroots:
