@@ -154,6 +154,54 @@ def targets(res):
     return out
 
 
+def _why_other_models(res, dry, c8):
+    """The sentences of :func:`why` on the lubricated case, the reduced model and the NumPy RHS
+    (``dry``: the dry case, ``c8``: the 8-ball kernel costs)."""
+    out = []
+    lub = res["cases"][1] if len(res["cases"]) > 1 else None
+    cvl = _row(lub, "cvode") if lub else None
+    st = _row(lub, "rk4 1e-6") if lub else None
+    if cvl and st:
+        bound = st["rhs_per_sim_s"] / cvl["rhs_per_sim_s"]
+        x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
+        r_ns = 1e9 * st["wall_per_sim_s"] / st["rhs_per_sim_s"]
+        o_us = (1e6 * cvl["wall_per_sim_s"] - 1e-3 * r_ns * cvl["rhs_per_sim_s"]) \
+            / cvl["steps_per_sim_s"]
+        out.append(f"- **Lubricated, against RK4 at 1e-6 s.** RK4 makes "
+                   f"{_f(st['rhs_per_sim_s'])} RHS calls per simulated second (about "
+                   f"{_f(r_ns)} ns each inside RK4: the film law), CVODE "
+                   f"{_f(cvl['rhs_per_sim_s'])} in {_f(cvl['steps_per_sim_s'])} steps. Even "
+                   f"with no per-step overhead CVODE could be at most {_f(bound)}x faster; it "
+                   f"is {_f(x)}x because each step also costs about {_f(o_us)} us of SUNDIALS' "
+                   f"own work. The ratio grows with the RHS cost: making the film law cheaper "
+                   f"speeds up both solvers, and RK4 more.")
+    for tab in res["cases"]:
+        rd, full = _red(tab), _row(tab, "cvode")
+        rk = tab["rows"][0]
+        if not (rd and full):
+            continue
+        name = "lubricated" if tab["lubricated"] else "dry"
+        ps = 1e6 * rd["wall_per_sim_s"] / rd["steps_per_sim_s"]
+        out.append(f"- **The reduced model, {name}.** {_f(rd['steps_per_sim_s'])} CVODE steps "
+                   f"per simulated second (the full model: {_f(full['steps_per_sim_s'])}), "
+                   f"{_f(ps)} us each with the 20 kHz outputs (the full model: "
+                   f"{_f(1e6 * full['wall_per_sim_s'] / full['steps_per_sim_s'])} us): "
+                   f"{_f(rd['wall_per_sim_s'])} s per simulated second, {_f(rd['x_vs_rk4'])}x "
+                   f"the full model's {rk['label']} ({_f(rk['wall_per_sim_s'])} s) and "
+                   f"{_f(full['wall_per_sim_s'] / rd['wall_per_sim_s'])}x its CVODE; error "
+                   f"{_f(rd['harmonic_err_max_pct'])} % on 1x-3x BPFO against the full model's "
+                   f"RK4 1e-7 s (the full model's CVODE: {_f(full['harmonic_err_max_pct'])} %).")
+    npy = _row(dry, "solve_ivp LSODA (NumPy")
+    if npy and c8:
+        out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
+                   f"{_f(npy['rhs_per_sim_s'])} RHS calls per simulated second at about "
+                   f"{_f(1e6 * npy['wall_per_sim_s'] / npy['rhs_per_sim_s'])} us each (the "
+                   f"compiled RHS: {c8['rhs_ns']:.0f} ns); CVODE's wall time is dominated by "
+                   f"its per-step overhead, so the ratio is the NumPy call's cost over "
+                   f"SUNDIALS' per-step cost, not over the compiled RHS.")
+    return out
+
+
 def why(res):
     """Sentences computed from the measurements: where CVODE's time goes."""
     out = []
@@ -214,47 +262,7 @@ def why(res):
                    f"CVODE still takes {_f(lo['steps_per_sim_s'])} steps/s "
                    f"({_f(lo['wall_per_sim_s'])} s per simulated second) and the 1x-3x error "
                    f"is already {_f(lo['harmonic_err_max_pct'])} %.")
-    lub = res["cases"][1] if len(res["cases"]) > 1 else None
-    cvl = _row(lub, "cvode") if lub else None
-    st = _row(lub, "rk4 1e-6") if lub else None
-    if cvl and st:
-        bound = st["rhs_per_sim_s"] / cvl["rhs_per_sim_s"]
-        x = st["wall_per_sim_s"] / cvl["wall_per_sim_s"]
-        r_ns = 1e9 * st["wall_per_sim_s"] / st["rhs_per_sim_s"]
-        o_us = (1e6 * cvl["wall_per_sim_s"] - 1e-3 * r_ns * cvl["rhs_per_sim_s"]) \
-            / cvl["steps_per_sim_s"]
-        out.append(f"- **Lubricated, against RK4 at 1e-6 s.** RK4 makes "
-                   f"{_f(st['rhs_per_sim_s'])} RHS calls per simulated second (about "
-                   f"{_f(r_ns)} ns each inside RK4: the film law), CVODE "
-                   f"{_f(cvl['rhs_per_sim_s'])} in {_f(cvl['steps_per_sim_s'])} steps. Even "
-                   f"with no per-step overhead CVODE could be at most {_f(bound)}x faster; it "
-                   f"is {_f(x)}x because each step also costs about {_f(o_us)} us of SUNDIALS' "
-                   f"own work. The ratio grows with the RHS cost: making the film law cheaper "
-                   f"speeds up both solvers, and RK4 more.")
-    for tab in res["cases"]:
-        rd, full = _red(tab), _row(tab, "cvode")
-        rk = tab["rows"][0]
-        if not (rd and full):
-            continue
-        name = "lubricated" if tab["lubricated"] else "dry"
-        ps = 1e6 * rd["wall_per_sim_s"] / rd["steps_per_sim_s"]
-        out.append(f"- **The reduced model, {name}.** {_f(rd['steps_per_sim_s'])} CVODE steps "
-                   f"per simulated second (the full model: {_f(full['steps_per_sim_s'])}), "
-                   f"{_f(ps)} us each with the 20 kHz outputs (the full model: "
-                   f"{_f(1e6 * full['wall_per_sim_s'] / full['steps_per_sim_s'])} us): "
-                   f"{_f(rd['wall_per_sim_s'])} s per simulated second, {_f(rd['x_vs_rk4'])}x "
-                   f"the full model's {rk['label']} ({_f(rk['wall_per_sim_s'])} s) and "
-                   f"{_f(full['wall_per_sim_s'] / rd['wall_per_sim_s'])}x its CVODE; error "
-                   f"{_f(rd['harmonic_err_max_pct'])} % on 1x-3x BPFO against the full model's "
-                   f"RK4 1e-7 s (the full model's CVODE: {_f(full['harmonic_err_max_pct'])} %).")
-    npy = _row(dry, "solve_ivp LSODA (NumPy")
-    if npy and c8:
-        out.append(f"- **NumPy RHS.** solve_ivp (LSODA) with the NumPy RHS makes "
-                   f"{_f(npy['rhs_per_sim_s'])} RHS calls per simulated second at about "
-                   f"{_f(1e6 * npy['wall_per_sim_s'] / npy['rhs_per_sim_s'])} us each (the "
-                   f"compiled RHS: {c8['rhs_ns']:.0f} ns); CVODE's wall time is dominated by "
-                   f"its per-step overhead, so the ratio is the NumPy call's cost over "
-                   f"SUNDIALS' per-step cost, not over the compiled RHS.")
+    out.extend(_why_other_models(res, dry, c8))
     out.append("")
     return out
 
@@ -459,33 +467,10 @@ def tolerance_section(res):
     return L
 
 
-def render(res, history, png_rel):
+def _solver_tables(res):
+    """The solvers' tables, one per case."""
     m = res["meta"]
     L = []
-    L.append("# Performance\n")
-    L.append(f"Generated by `python bench/report.py` from `{os.path.relpath(res['_path'], ROOT)}`"
-             f" (run `python bench/run.py`, commit `{m.get('commit')}`, {m.get('date_utc')}, "
-             f"{m.get('cpus')} CPUs, load average {m['load_avg_start'][0]:.2f} at start, "
-             f"{m.get('load_avg_end', [float('nan')])[0]:.2f} at end; the machine is shared, "
-             f"so timings are noisy: compare ratios within the run). Nothing here is typed by "
-             f"hand.\n")
-    L.append(f"Case: the paper's default (outer race, 0.5 mm, 22 kg, 1500 rpm), every solver from "
-             f"the same state after {m['settle_s']:g} s of settling, {m['duration_s']:g} s timed, "
-             f"outputs at {m['output_rate_hz']:g} Hz. Error: against RK4 at "
-             f"{m['reference_dt_s']:g} s from the same state; *1-3x %* is the largest relative "
-             f"error of the 1x, 2x, 3x BPFO amplitudes in the {m['sensor_fs_hz']:g} Hz "
-             f"instrument's velocity spectrum, *RMS %* the RMS of the difference of the "
-             f"decimated 1 kHz housing velocities over the reference's RMS. Python-callback "
-             f"solvers run {m['py_span_s']:g} s, the NumPy RHS {m['np_span_s']:g} s (errors on "
-             f"those spans; cost per simulated second).\n")
-    L.append(f"![benchmark]({png_rel})\n")
-    L.extend(tolerance_section(res))
-    L.append("## Targets\n")
-    L.append("| target | measured | met |\n|---|---|---|")
-    for t, v, ok in targets(res):
-        L.append(f"| {t} | {v} | {'yes' if ok else '**no**'} |")
-    L.append("")
-    L.extend(why(res))
     L.append("## Solvers side by side\n")
     for tab in res["cases"]:
         name = "lubricated" if tab["lubricated"] else "dry"
@@ -505,6 +490,13 @@ def render(res, history, png_rel):
         L.append(f"\nReference RK4 {m['reference_dt_s']:g} s: {_f(ref['wall_per_sim_s'])} s per "
                  f"simulated second. *x RK4* is relative to the first row (RK4 at the step its "
                  f"spectrum needs).\n")
+    return L
+
+
+def _rtol_section(res):
+    """CVODE's accuracy against its cost, with the run-to-run spread."""
+    m = res["meta"]
+    L = []
     if res.get("rtol_curve"):
         L.append("## CVODE accuracy against cost (rtol, atol scaled with it)\n")
         L.append("`atol = default_atol(nb) * rtol / DEFAULT_RTOL` "
@@ -544,6 +536,12 @@ def render(res, history, png_rel):
                      f"sensitive; see the RMS column, where even RK4 differs from the "
                      f"reference in the time domain), hence the margin.")
         L.append("\n")
+    return L
+
+
+def _step_sections(res):
+    """CVODE's levers and where its steps go."""
+    L = []
     if res.get("levers"):
         L.append("## CVODE levers, one at a time (same run, same start)\n")
         for name, rows in res["levers"].items():
@@ -578,6 +576,12 @@ def render(res, history, png_rel):
                                  p["step_hist"]))
                  + ". BDF orders 1-5: " + ", ".join(f"{c:,}" for c in p["order_counts"][1:])
                  + ".\n")
+    return L
+
+
+def _cost_sections(res):
+    """The physics variants, the kernel calls' cost and the scaling."""
+    L = []
     if res.get("diagnostics"):
         L.append("### What limits the step: CVODE on variants of the physics (diagnostics only)\n")
         L.append("These variants change the model and are never defaults; they show where the "
@@ -615,7 +619,12 @@ def render(res, history, png_rel):
                      f"{_f(1e6 * p['wall_per_sim_s'] / p['steps_per_sim_s'])} | "
                      f"{p['peak_rss_mb']:.0f} |")
         L.append("")
-    L.extend(reduced_sections(res))
+    return L
+
+
+def _history_sections(res, history):
+    """Sweep throughput, the history of changes and the A/B measurements."""
+    L = []
     sw = res.get("sweep")
     if sw:
         L.append("## Sweep throughput\n")
@@ -657,6 +666,43 @@ def render(res, history, png_rel):
                      f"{len(ab['before_ns'])}) | {a_:.0f} ({100 * (a_ / b - 1):+.0f} %) | "
                      f"{ab['method']} |")
         L.append("")
+    return L
+
+
+def render(res, history, png_rel):
+    """The docs/performance.md text of a run: the header, the targets, then each section."""
+    m = res["meta"]
+    L = []
+    L.append("# Performance\n")
+    L.append(f"Generated by `python bench/report.py` from `{os.path.relpath(res['_path'], ROOT)}`"
+             f" (run `python bench/run.py`, commit `{m.get('commit')}`, {m.get('date_utc')}, "
+             f"{m.get('cpus')} CPUs, load average {m['load_avg_start'][0]:.2f} at start, "
+             f"{m.get('load_avg_end', [float('nan')])[0]:.2f} at end; the machine is shared, "
+             f"so timings are noisy: compare ratios within the run). Nothing here is typed by "
+             f"hand.\n")
+    L.append(f"Case: the paper's default (outer race, 0.5 mm, 22 kg, 1500 rpm), every solver from "
+             f"the same state after {m['settle_s']:g} s of settling, {m['duration_s']:g} s timed, "
+             f"outputs at {m['output_rate_hz']:g} Hz. Error: against RK4 at "
+             f"{m['reference_dt_s']:g} s from the same state; *1-3x %* is the largest relative "
+             f"error of the 1x, 2x, 3x BPFO amplitudes in the {m['sensor_fs_hz']:g} Hz "
+             f"instrument's velocity spectrum, *RMS %* the RMS of the difference of the "
+             f"decimated 1 kHz housing velocities over the reference's RMS. Python-callback "
+             f"solvers run {m['py_span_s']:g} s, the NumPy RHS {m['np_span_s']:g} s (errors on "
+             f"those spans; cost per simulated second).\n")
+    L.append(f"![benchmark]({png_rel})\n")
+    L.extend(tolerance_section(res))
+    L.append("## Targets\n")
+    L.append("| target | measured | met |\n|---|---|---|")
+    for t, v, ok in targets(res):
+        L.append(f"| {t} | {v} | {'yes' if ok else '**no**'} |")
+    L.append("")
+    L.extend(why(res))
+    L.extend(_solver_tables(res))
+    L.extend(_rtol_section(res))
+    L.extend(_step_sections(res))
+    L.extend(_cost_sections(res))
+    L.extend(reduced_sections(res))
+    L.extend(_history_sections(res, history))
     return "\n".join(L)
 
 

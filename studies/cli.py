@@ -445,35 +445,41 @@ def _simulate(a, s):
     if a.json:
         print(json.dumps(doc, indent=2, default=float))
     else:
-        st = doc["stats"]
-        n_set = int(r.events.settling.sum())
-        print(f"{r.solver}: {r.message}")
-        print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
-              f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
-        print(f"  {rate_note(a)}")
-        print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
-        im = doc.get("impacts") or {}
-        if im:
-            print(f"  peak contact force {im['peak_force_n']:.1f} N ({im['race']} race), Hertz "
-                  f"pressure {im['peak_stress_pa'] / 1e9:.3g} GPa")
-            if im.get("jitter") is not None:
-                print(f"  impact spacing jitter {100 * im['jitter']:.2f} % (std / mean of the "
-                      f"intervals between {im['strikes']} strikes)")
-        dg = doc.get("diagnosis") or {}
-        if dg.get("fault"):
-            print(f"  diagnosis of the housing acceleration at {dg['fs_hz']:g} Hz: {dg['fault']} "
-                  f"({dg['confidence']}): {dg['reason']}")
-        print("  significant velocity lines (mm/s 0-pk at the instrument):")
-        if not doc["peaks"]:
-            print("  (none)")
-        for p in doc["peaks"][:8]:
-            print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s  "
-                  f"{p['snr_db']:.0f} dB")
-        if a.rrd:
-            print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
-        if a.stream_to:
-            print(f"  run folder: {a.stream_to} (reopen with solvers.Result.load)")
+        _print_summary(a, r, doc)
     return 0 if r.success else 3
+
+
+
+def _print_summary(a, r, doc):
+    """``simulate``'s console summary of a run: counters, rate, RMS, impacts, diagnosis, lines."""
+    st = doc["stats"]
+    n_set = int(r.events.settling.sum())
+    print(f"{r.solver}: {r.message}")
+    print(f"  {st['steps']} steps, {st['rhs_evals']} RHS, {st['jac_evals']} Jacobians, "
+          f"{st['events']} events ({n_set} during settling), {st['wall_s']:.2f} s wall")
+    print(f"  {rate_note(a)}")
+    print(f"  velocity RMS {doc['velocity_rms_mm_s']:.4g} mm/s at the 1 kHz instrument")
+    im = doc.get("impacts") or {}
+    if im:
+        print(f"  peak contact force {im['peak_force_n']:.1f} N ({im['race']} race), Hertz "
+              f"pressure {im['peak_stress_pa'] / 1e9:.3g} GPa")
+        if im.get("jitter") is not None:
+            print(f"  impact spacing jitter {100 * im['jitter']:.2f} % (std / mean of the "
+                  f"intervals between {im['strikes']} strikes)")
+    dg = doc.get("diagnosis") or {}
+    if dg.get("fault"):
+        print(f"  diagnosis of the housing acceleration at {dg['fs_hz']:g} Hz: {dg['fault']} "
+              f"({dg['confidence']}): {dg['reason']}")
+    print("  significant velocity lines (mm/s 0-pk at the instrument):")
+    if not doc["peaks"]:
+        print("  (none)")
+    for p in doc["peaks"][:8]:
+        print(f"  {p['label']:<16} {p['freq_hz']:8.2f} Hz  {p['amplitude_mm_s']:.4g} mm/s  "
+              f"{p['snr_db']:.0f} dB")
+    if a.rrd:
+        print(f"  recording: {a.rrd} (open with: bearing-cy view {a.rrd})")
+    if a.stream_to:
+        print(f"  run folder: {a.stream_to} (reopen with solvers.Result.load)")
 
 
 # the CLI's names of simulate's inputs, for the cost messages
@@ -1130,13 +1136,13 @@ def _state_defaults(ap):
             act.help = f"{act.help} ({note})" if act.help else f"({note})"
 
 
-def build_parser():
-    ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
-    ap.add_argument("--version", action="version", version=_version())
-    sub = ap.add_subparsers(dest="cmd", required=True)
+def _describe_parser(sub):
     d = sub.add_parser("describe", help="print every derived quantity of a scenario")
     _scenario_args(d)
     d.add_argument("--json", action="store_true", help="print JSON in SI units")
+
+
+def _simulate_parser(sub):
     s = sub.add_parser("simulate", help="simulate a scenario and write its outputs")
     _scenario_args(s)
     R = RUN_DEFAULTS
@@ -1209,6 +1215,9 @@ def build_parser():
     rg.add_argument("--clock", type=float, default=6.0,
                     help="outer-race fault position, o'clock (6: load-zone centre)")
     rg.add_argument("--record-id", type=int, default=900, help="X<id> of the .mat variables")
+
+
+def _analyze_parser(sub):
     z = sub.add_parser("analyze", help="diagnose a measured signal (csv, npy, npz, mat): "
                                        "kurtogram band, squared envelope, verdict")
     z.add_argument("file", help="the record: .csv, .npy, .npz or .mat (CWRU layout) (required)")
@@ -1237,9 +1246,15 @@ def build_parser():
                    help="print JSON: diagnosis (fault, confidence, evidence), lines")
     z.add_argument("--allow-large", action="store_true",
                    help="analyse a record whose memory estimate is above the limit")
+
+
+def _sweep_parser(sub):
     w = sub.add_parser("sweep", help="a grid or list of cases -> a resumable results table "
                                      "(Parquet), locally or on a Dask cluster")
     _sweep_args(w)
+
+
+def _reproduce_parser(sub):
     rp = sub.add_parser("reproduce", help="run a paper's study and write its report")
     rp.add_argument("paper", choices=("shah2019",), help="the study (Shah & Patel 2019)")
     from .shah2019.report import DEFAULT_OUT, DURATION_S, SETTLE_S
@@ -1280,6 +1295,9 @@ def build_parser():
     rp.add_argument("--overwrite", action="store_true",
                     help="write the report into an existing folder bearing-cy did not make "
                          "(its other files are kept)")
+
+
+def _validate_parser(sub):
     va = sub.add_parser("validate", help="hold every measured record of a rig against its "
                                          "simulation (JSON, console table, figures)")
     va.add_argument("rig", choices=("cwru",), help="the rig preset (required): cwru")
@@ -1299,6 +1317,9 @@ def build_parser():
     va.add_argument("--no-classifier", action="store_true",
                     help="skip the sim-to-real classifier")
     va.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _dataset_parser(sub):
     ds = sub.add_parser("dataset", help="a labelled simulated data set of a rig (sweep engine)")
     ds.add_argument("rig", choices=("cwru",), help="the rig preset (required): cwru")
     ds.add_argument("--out", default="cwru_dataset",
@@ -1314,6 +1335,9 @@ def build_parser():
     ds.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="a Dask scheduler (default: none, local processes)")
     ds.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _view_parser(sub):
     v = sub.add_parser("view", help="open a .rrd recording in the Rerun viewer")
     v.add_argument("path", help="the .rrd recording to open (required)")
     v.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
@@ -1323,6 +1347,20 @@ def build_parser():
                    help="the viewer's gRPC port on 127.0.0.1 (default 9876)")
     v.add_argument("--no-browser", action="store_true",
                    help="only print the URL to open (web viewer)")
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="bearing-cy", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=_version())
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    _describe_parser(sub)
+    _simulate_parser(sub)
+    _analyze_parser(sub)
+    _sweep_parser(sub)
+    _reproduce_parser(sub)
+    _validate_parser(sub)
+    _dataset_parser(sub)
+    _view_parser(sub)
     _state_defaults(ap)
     return ap
 

@@ -10,14 +10,14 @@ MAX_LINES = 80
 #: 2026-12-25: each may only shrink; split along its named steps, then delete its line here
 NOT_YET_SPLIT = {
     "bearing_cy/static.py equilibrium": 90, "bearing_cy/signals/spectra.py fault_bands": 131,
-    "bearing_cy/signals/spectra.py peak_table": 125, "bearing_cy/signals/diagnosis.py kurtogram": 120,
-    "bearing_cy/signals/diagnosis.py _hypotheses": 91, "bearing_cy/signals/diagnosis.py diagnose": 121,
+    "bearing_cy/signals/spectra.py peak_table": 125,
+    "bearing_cy/signals/diagnosis.py kurtogram": 120,
+    "bearing_cy/signals/diagnosis.py _hypotheses": 91,
+    "bearing_cy/signals/diagnosis.py diagnose": 121,
     "bearing_cy/signals/readers.py load_signal": 82, "solvers/crosscheck.py advance": 85,
-    "solvers/api.py simulate": 126, "viz/figures.py plot_ball_load_polar": 81,
-    "viz/viewer.py view": 87, "studies/cli.py _simulate": 89, "studies/cli.py build_parser": 196,
-    "studies/sweep.py run_sweep": 91, "studies/shah2019/report.py reproduce": 93,
-    "bench/numpy_model.py model_params": 109, "bench/report.py why": 103,
-    "bench/report.py render": 199, "bench/run.py plot": 96, "bench/run.py main": 100,
+    "solvers/api.py simulate": 126, "viz/viewer.py view": 87, "studies/sweep.py run_sweep": 89,
+    "studies/shah2019/report.py reproduce": 90, "bench/numpy_model.py model_params": 109,
+    "bench/run.py plot": 96, "bench/run.py main": 100,
 }
 
 
@@ -51,6 +51,9 @@ def test_no_function_over_80_lines():
         if n > NOT_YET_SPLIT.get(key, MAX_LINES):
             bad.append(f"{where}: {n}")
     assert not bad, "functions over 80 lines:\n" + "\n".join(bad)
+    # a function split is struck from the list
+    gone = set(NOT_YET_SPLIT) - {f"{w.split(':')[0]} {w.split()[1]}" for w, _ in found}
+    assert not gone, f"split already, delete from NOT_YET_SPLIT: {sorted(gone)}"
 
 
 def test_the_check_sees_a_long_function():
