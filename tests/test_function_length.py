@@ -9,8 +9,7 @@ MAX_LINES = 80
 #: the functions still over the limit (issue 22, item 7, not done yet), at their length on
 #: 2026-12-25: each may only shrink; split along its named steps, then delete its line here
 NOT_YET_SPLIT = {
-    "bearing_cy/static.py equilibrium": 90, "bearing_cy/signals/spectra.py fault_bands": 131,
-    "bearing_cy/signals/spectra.py peak_table": 125,
+    "bearing_cy/static.py equilibrium": 90,
     "bearing_cy/signals/diagnosis.py kurtogram": 120,
     "bearing_cy/signals/diagnosis.py _hypotheses": 91,
     "bearing_cy/signals/diagnosis.py diagnose": 121,

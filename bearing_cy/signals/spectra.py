@@ -548,21 +548,8 @@ def _per_family(val, name: str, lo: int, families) -> dict:
     return {k: v for k in families}
 
 
-def fault_bands(
-    fr,
-    ftf,
-    bsf,
-    bpfo,
-    bpfi,
-    n_harmonics=3,
-    n_sidebands=1,
-    width=None,
-    include=FAULT_NAMES,
-    fs=None,
-    *,
-    shaft=True,
-    sidebands="matlab",
-):
+def fault_bands(fr, ftf, bsf, bpfo, bpfi, n_harmonics=3, n_sidebands=1, width=None,
+                include=FAULT_NAMES, fs=None, *, shaft=True, sidebands="matlab"):
     """Labelled bands around fault frequencies, harmonics and sidebands.
 
     In the style of MATLAB ``bearingFaultBands``: for every included fault
@@ -630,6 +617,12 @@ def fault_bands(
     n_s = _per_family(n_sidebands, "n_sidebands", 0, all_fams)
     width = 0.1 * fr if width is None else _positive_freq(width, "width")
     nyq = None if fs is None else _positive_rate(fs, "fs") / 2.0
+    values = {"FTF": ftf, "BSF": bsf, "BPFO": bpfo, "BPFI": bpfi}
+    return _bands(fr, values, _families(include), n_h, n_s, width / 2.0, nyq, shaft, sidebands)
+
+
+def _families(include):
+    """The fault families of ``include``, upper case, each once, in the order given."""
     if isinstance(include, str):
         include = (include,)
     wanted = []
@@ -639,9 +632,12 @@ def fault_bands(
             raise ValueError(f"include: unknown family {name!r}; choose from {FAULT_NAMES}")
         if key not in wanted:
             wanted.append(key)
-    values = {"FTF": ftf, "BSF": bsf, "BPFO": bpfo, "BPFI": bpfi}
-    half = width / 2.0
+    return wanted
 
+
+def _bands(fr, values, wanted, n_h, n_s, half, nyq, shaft, sidebands):
+    """The bands of :func:`fault_bands`, its inputs checked: the shaft harmonics, then each
+    family's harmonics and their sidebands (``values``: each family's frequency, Hz)."""
     # (centre, family rank, order of creation) keeps ties deterministic.
     rank = {"fr": 0, **{n: i + 1 for i, n in enumerate(FAULT_NAMES)}}
     out = []
@@ -664,7 +660,7 @@ def fault_bands(
         F = _positive_freq(values[key], key.lower())
         m_name = mod.get(key)
         if m_name == "FTF":
-            m_freq = _positive_freq(ftf, "ftf")
+            m_freq = _positive_freq(values["FTF"], "ftf")
         else:
             m_freq = fr
         for h in range(1, n_h[key] + 1):
@@ -1029,12 +1025,33 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     >>> [(r["label"], r["freq_hz"], round(r["snr_db"], 1)) for r in peak_table(f, A, bands)]
     [('a', 100.0, 49.5)]
     """
+    checked = _line_inputs(f, A, prominence_db, min_rel)
+    if checked is None:
+        return []
+    f, A, prom, min_rel, step = checked
+    kept, fint_all, A_db, floor_db = _significant(f, A, prom, floor_bins, window)
+    if not kept:
+        return []
+    parsed = _parsed_bands(bands, step)        # 3. labels
+    if not parsed:
+        return []
+    rows = _labelled(dict(zip(kept, fint_all)), kept, parsed, A, A_db, floor_db, step)
+    rows = _with_carriers(rows, parsed)         # 4. sidebands need their carrier
+    if rows and min_rel > 0.0:
+        thr = min_rel * rows[0]["amplitude"]
+        rows = [r for r in rows if r["amplitude"] >= thr]
+    return rows
+
+
+def _line_inputs(f, A, prominence_db, min_rel):
+    """:func:`peak_table`'s spectrum and settings checked: ``(f, A, prominence, min_rel, bin
+    step)``, or None for a spectrum of fewer than 3 bins (no line)."""
     f = np.asarray(f, dtype=np.float64)
     A = np.asarray(A, dtype=np.float64)
     if f.ndim != 1 or A.shape != f.shape:
         raise ValueError(f"f and A must be 1-D of equal length; got shapes {f.shape} and {A.shape}")
     if f.size < 3:
-        return []
+        return None
     df = np.diff(f)
     if np.any(df <= 0):
         raise ValueError("f must be strictly increasing")
@@ -1044,12 +1061,12 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
     min_rel = float(min_rel)
     if not 0.0 <= min_rel <= 1.0:
         raise ValueError(f"min_rel must be in [0, 1]; got {min_rel}")
-    step = float(np.median(df))
-    kept, fint_all, A_db, floor_db = _significant(f, A, prom, floor_bins, window)
-    if not kept:
-        return []
+    return f, A, prom, min_rel, float(np.median(df))
 
-    # 3. labels
+
+def _parsed_bands(bands, step):
+    """``(label, centre, lo, hi, family, harmonic, sideband)`` of each band, widened by a tenth
+    of a bin on each side."""
     parsed = []
     for b in bands:
         label, c, lo, hi = str(b[0]), float(b[1]), float(b[2]), float(b[3])
@@ -1058,9 +1075,12 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         fam = str(b[4]) if len(b) > 4 else None
         h, s = _label_order(label)
         parsed.append((label, c, lo - 0.1 * step, hi + 0.1 * step, fam, h, s))
-    if not parsed:
-        return []
-    fint = dict(zip(kept, fint_all))
+    return parsed
+
+
+def _labelled(fint, kept, parsed, A, A_db, floor_db, step):
+    """The rows of the significant lines ``kept`` (strongest first, at their interpolated
+    frequencies ``fint``) that fall in a band, each band taken by one line."""
     centres = np.array([p[1] for p in parsed])
     los = np.array([p[2] for p in parsed])
     his = np.array([p[3] for p in parsed])
@@ -1083,17 +1103,16 @@ def peak_table(f, A, bands, prominence_db=None, *, floor_bins=None, window="hann
         rows.append({"label": label, "family": fam, "harmonic": h, "sideband": s,
                      "freq_hz": fk, "amplitude": float(A[k]),
                      "snr_db": float(A_db[k] - floor_db[k])})
-    # 4. a sideband is a modulation of its carrier: without the carrier line (when its band is
-    # searched) it is another line that happens to fall there, not that family's evidence
-    carriers = {(p[4], p[5]) for p in parsed if p[6] == 0}
-    present = {(r["family"], r["harmonic"]) for r in rows if r["sideband"] == 0}
-    rows = [r for r in rows if r["sideband"] == 0 or (r["family"], r["harmonic"]) in present
-            or (r["family"], r["harmonic"]) not in carriers]
-    if rows and min_rel > 0.0:
-        thr = min_rel * rows[0]["amplitude"]
-        rows = [r for r in rows if r["amplitude"] >= thr]
     return rows
 
+
+def _with_carriers(rows, parsed):
+    """A sideband is a modulation of its carrier: without the carrier line (when its band is
+    searched) it is another line that happens to fall there, not that family's evidence."""
+    carriers = {(p[4], p[5]) for p in parsed if p[6] == 0}
+    present = {(r["family"], r["harmonic"]) for r in rows if r["sideband"] == 0}
+    return [r for r in rows if r["sideband"] == 0 or (r["family"], r["harmonic"]) in present
+            or (r["family"], r["harmonic"]) not in carriers]
 
 def top_peak(table):
     """The entry of a :func:`peak_table` with the largest amplitude (``None`` if empty).
