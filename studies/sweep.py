@@ -69,6 +69,7 @@ and ``<dir>/index.parquet``: one row per case file (``case_id``, ``file``, ``n_w
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -480,6 +481,14 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
     if dataset is not None and os.path.realpath(dataset.path) == os.path.realpath(folder):
         raise ValueError(f"the dataset folder {dataset.path!r} is the sweep's own folder; give "
                          f"the dataset a folder of its own (--dataset DIR)")
+    with _sweep_locks(folder, dataset):
+        return _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
+                           retry_failed, max_cases, progress, on_row, csv, wall0)
+
+
+@contextlib.contextmanager
+def _sweep_locks(folder, dataset):
+    """The locks of a sweep: its table's folder and its dataset's (one sweep at a time each)."""
     lock = OutputLock(folder, "bearing-cy sweep").acquire()       # one sweep per table
     locks = [lock]
     try:
@@ -490,8 +499,7 @@ def run_sweep(cases, out, *, base=None, workers=None, scheduler=None, results_di
             if lk.stale:
                 print(f"note: {lk.folder}: took over the lock of pid {lk.stale.get('pid')} on "
                       f"{lk.stale.get('host')}, which is no longer running", file=sys.stderr)
-        return _run_locked(order, jobs, early, out, workers, scheduler, results_dir, dataset,
-                           retry_failed, max_cases, progress, on_row, csv, wall0)
+        yield locks
     finally:
         for lk in reversed(locks):
             lk.release()

@@ -12,9 +12,8 @@ NOT_YET_SPLIT = {
     "bearing_cy/static.py equilibrium": 90,
     "bearing_cy/signals/diagnosis.py kurtogram": 120,
     "bearing_cy/signals/diagnosis.py _hypotheses": 91,
-    "bearing_cy/signals/diagnosis.py diagnose": 121,
-    "bearing_cy/signals/readers.py load_signal": 82, "solvers/crosscheck.py advance": 85,
-    "solvers/api.py simulate": 126, "viz/viewer.py view": 87, "studies/sweep.py run_sweep": 89,
+    "solvers/crosscheck.py advance": 85,
+    "solvers/api.py simulate": 126, "viz/viewer.py view": 87,
     "studies/shah2019/report.py reproduce": 90, "bench/numpy_model.py model_params": 109,
     "bench/run.py plot": 96, "bench/run.py main": 100,
 }

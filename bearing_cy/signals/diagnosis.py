@@ -1068,6 +1068,50 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
         f"impulsive ({ks}); {top['family']}: {top['reason']}{more}"), found
 
 
+def _checked_freqs(freqs):
+    """The fault frequencies ``fr, ftf, bsf, bpfo, bpfi`` of ``freqs``, lower-case keys, each
+    a positive number (Hz)."""
+    fq = {str(k).lower(): v for k, v in dict(freqs).items()}
+    for k in ("fr", "ftf", "bsf", "bpfo", "bpfi"):
+        if k not in fq:
+            raise ValueError(f"freqs must give {k!r} (Hz)")
+        fq[k] = _positive_freq(fq[k], f"freqs[{k!r}]")
+    return fq
+
+
+def _demodulation_band(y, fs, fq, band, nlevel, min_bandwidth):
+    """``(band, source, kurtogram, kurtosis, threshold)``: the band given, or the fast
+    kurtogram's (no narrower than three times the highest fault rate)."""
+    if band is not None:
+        band = check_band(band, fs)
+        kurt, m = band_kurtosis(y, fs, band)
+        return band, "given", None, kurt, sk_threshold(m)
+    if min_bandwidth is None:
+        min_bandwidth = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
+    kg = kurtogram(y, fs, nlevel, min_bandwidth=min_bandwidth)
+    return kg.band, "kurtogram", kg, kg.kurtosis, kg.threshold
+
+
+def _family_evidence(x, y, fs, band, f, A, fq, combs, peaks, f_use):
+    """Each family's evidence: its comb's lines against the band's energy and kurtosis."""
+    K_e, _, E0 = _band_stats(y, fs, band)
+    fl = line_floor(A)
+    ev = {}
+    for fam in _FAMS:
+        c = combs[fam]
+        amp = _comb_amplitudes(f, A, fl, c.slots, f_use)
+        I = sum(0.5 * (a / E0) ** 2 for a in amp.values()) if E0 > 0 else 0.0
+        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
+        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
+        rho = I / K_e if K_e > 0 else (0.0 if I == 0.0 else math.inf)
+        # the healthy expectation is read on the record as recorded (pre-whitening levels
+        # the ball-pass lines with everything else)
+        bp = (_ball_pass_ratio(x, fs, fq, c.F, amp.get("1xBPFO", 0.0))
+              if fam == "BPFO" else 0.0)
+        ev[fam] = _evidence(fam, c, peaks, (float(m1), float(I), float(rho)), bp, fq)
+    return ev
+
+
 def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fmax=None,
              nlevel=None, min_bandwidth=None, floor_bins=None):
     """Is there a bearing fault in ``x``, and which one: the verdict with its evidence.
@@ -1120,26 +1164,11 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 256)
-    fq = {str(k).lower(): v for k, v in dict(freqs).items()}
-    for k in ("fr", "ftf", "bsf", "bpfo", "bpfi"):
-        if k not in fq:
-            raise ValueError(f"freqs must give {k!r} (Hz)")
-        fq[k] = _positive_freq(fq[k], f"freqs[{k!r}]")
+    fq = _checked_freqs(freqs)
     fmax = min(fs / 2.0, 5.0 * fq["bpfi"]) if fmax is None else min(_positive_freq(fmax, "fmax"),
                                                                      fs / 2.0)
     y = cepstral_prewhiten(x) if prewhiten else x
-    kg = None
-    if band is None:
-        if min_bandwidth is None:
-            min_bandwidth = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
-        kg = kurtogram(y, fs, nlevel, min_bandwidth=min_bandwidth)
-        band, source = kg.band, "kurtogram"
-        i, _ = kg.index
-        kurt, thr = kg.kurtosis, kg.threshold
-    else:
-        band, source = check_band(band, fs), "given"
-        kurt, m = band_kurtosis(y, fs, band)
-        thr = sk_threshold(m)
+    band, source, kg, kurt, thr = _demodulation_band(y, fs, fq, band, nlevel, min_bandwidth)
     impulsive = bool(kurt > thr)
     f, A = envelope_spectrum(y, fs, band=band, squared=True)
     keep = f <= fmax
@@ -1148,44 +1177,32 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     prom = check_prominence(prominence_db)
     # the envelope of a band of width B holds modulations up to B only
     f_use = min(fmax, band[1] - band[0])
-    df = float(f[1] - f[0]) if f.size > 1 else math.inf
-    lowest = min(fq["ftf"], fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"])
-    if f.size < 16 or lowest < 2.0 * df or f_use < 2.0 * lowest:
-        # the record cannot resolve the fault frequencies (too short, too slow, or sampled
-        # far faster than the fault rates need): no comb can be fitted
-        ev = {fam: _empty_evidence(fam, fq) for fam in _FAMS}
-        return Diagnosis(
-            fault="none", confidence="not diagnosable",
-            reason=(f"the squared envelope spectrum cannot resolve the fault frequencies: "
-                    f"{f.size} bin(s) of {fs / x.size:.3g} Hz up to {fmax:.3g} Hz, the lowest "
-                    f"fault frequency {lowest:.3g} Hz, the band {band[1] - band[0]:.3g} Hz "
-                    f"wide (a longer record, or a rate nearer the fault's, is needed)"),
-            evidence=ev, impulsive=impulsive, kurtosis=float(kurt),
-            kurtosis_threshold=float(thr), band=(float(band[0]), float(band[1])),
-            band_source=source, prewhitened=bool(prewhiten), lines=[], f=f, A=A,
-            kurtogram=kg, freqs=fq, prominence_db=prom, bands=bands)
+    common = dict(impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
+                  band=(float(band[0]), float(band[1])), band_source=source,
+                  prewhitened=bool(prewhiten), f=f, A=A, kurtogram=kg, freqs=fq,
+                  prominence_db=prom, bands=bands)
+    unresolved = _unresolved(f, fq, fs / x.size, fmax, band, f_use)
+    if unresolved:
+        return Diagnosis(fault="none", confidence="not diagnosable", reason=unresolved,
+                         evidence={fam: _empty_evidence(fam, fq) for fam in _FAMS}, lines=[],
+                         **common)
     peaks, combs, claim, rivals, _ = _hypotheses(f, A, fq, f_use, prom, floor_bins)
-    K_e, _, E0 = _band_stats(y, fs, band)
-    fl = line_floor(A)
-    ev = {}
-    for fam in _FAMS:
-        c = combs[fam]
-        amp = _comb_amplitudes(f, A, fl, c.slots, f_use)
-        I = sum(0.5 * (a / E0) ** 2 for a in amp.values()) if E0 > 0 else 0.0
-        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
-        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
-        rho = I / K_e if K_e > 0 else (0.0 if I == 0.0 else math.inf)
-        # the healthy expectation is read on the record as recorded (pre-whitening levels
-        # the ball-pass lines with everything else)
-        bp = (_ball_pass_ratio(x, fs, fq, c.F, amp.get("1xBPFO", 0.0))
-              if fam == "BPFO" else 0.0)
-        ev[fam] = _evidence(fam, c, peaks, (float(m1), float(I), float(rho)), bp, fq)
+    ev = _family_evidence(x, y, fs, band, f, A, fq, combs, peaks, f_use)
     fault, conf, reason, faults = _verdict(ev, rivals, impulsive, kurt, thr)
     lines = _line_rows(peaks, combs, claim, {x["family"] for x in faults})
-    metrics = band_metrics(f, A, fq, combs, f_use)
-    return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev,
-                     impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
-                     band=(float(band[0]), float(band[1])), band_source=source,
-                     prewhitened=bool(prewhiten), lines=lines, f=f, A=A, kurtogram=kg,
-                     faults=faults, band_metrics=metrics,
-                     freqs=fq, prominence_db=prom, bands=bands)
+    return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev, lines=lines,
+                     faults=faults, band_metrics=band_metrics(f, A, fq, combs, f_use), **common)
+
+
+def _unresolved(f, fq, resolution, fmax, band, f_use):
+    """Why the squared envelope spectrum ``f`` cannot resolve the fault frequencies (too
+    short, too slow, or sampled far faster than the fault rates need: no comb can be fitted),
+    or None when it can."""
+    df = float(f[1] - f[0]) if f.size > 1 else math.inf
+    lowest = min(fq["ftf"], fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"])
+    if not (f.size < 16 or lowest < 2.0 * df or f_use < 2.0 * lowest):
+        return None
+    return (f"the squared envelope spectrum cannot resolve the fault frequencies: "
+            f"{f.size} bin(s) of {resolution:.3g} Hz up to {fmax:.3g} Hz, the lowest "
+            f"fault frequency {lowest:.3g} Hz, the band {band[1] - band[0]:.3g} Hz "
+            f"wide (a longer record, or a rate nearer the fault's, is needed)")

@@ -503,14 +503,7 @@ def load_signal(path, var=None, fs=None, *, allow_large=False) -> Signal:
     ('X097_DE_time', (12000,), 12000.0, 1797.0)
     >>> import shutil; shutil.rmtree(d)
     """
-    p = os.fspath(path)
-    if not os.path.exists(p):
-        raise SignalFileNotFoundError(2, "signal file not found", p)
-    if not os.path.isfile(p):
-        real = os.path.realpath(p)
-        what = "a folder" if os.path.isdir(p) else "not a regular file (a device, FIFO or socket)"
-        raise ValueError(f"{p!r}{' -> ' + repr(real) if real != os.path.abspath(p) else ''} "
-                         f"is {what}; give a signal file")
+    p = _signal_file(path)
     ext = os.path.splitext(p)[1].lower()
     reader = _READERS.get(ext)
     if reader is None:
@@ -533,6 +526,19 @@ def load_signal(path, var=None, fs=None, *, allow_large=False) -> Signal:
         sig = replace(sig, context=ctx)
     return sig
 
+
+
+def _signal_file(path):
+    """``path`` as a string, refused unless it is an existing regular file."""
+    p = os.fspath(path)
+    if not os.path.exists(p):
+        raise SignalFileNotFoundError(2, "signal file not found", p)
+    if not os.path.isfile(p):
+        real = os.path.realpath(p)
+        what = "a folder" if os.path.isdir(p) else "not a regular file (a device, FIFO or socket)"
+        raise ValueError(f"{p!r}{' -> ' + repr(real) if real != os.path.abspath(p) else ''} "
+                         f"is {what}; give a signal file")
+    return p
 
 def _read_context(path: str, ext: str):
     """The record's context dict, or None (absent, or not a JSON object)."""
