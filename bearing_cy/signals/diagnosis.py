@@ -328,7 +328,19 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 256)
-    n = x.size
+    nlevel, min_bandwidth = _kurtogram_depth(x.size, fs, nlevel, min_bandwidth)
+    levels, K, m = _filter_bank_kurtosis(x, nlevel)
+    bw_min = fs / 2.0 ** (nlevel + 1) if min_bandwidth is None else min_bandwidth
+    best, (i, j) = _best_band(levels, K, fs, bw_min)
+    bw = fs / 2.0 / K[i].size
+    return Kurtogram(levels=levels, K=K, m=m, fs=fs, level=float(levels[i]),
+                     band=(j * bw, (j + 1) * bw), kurtosis=best, min_bandwidth=float(bw_min),
+                     index=(i, j))
+
+
+def _kurtogram_depth(n, fs, nlevel, min_bandwidth):
+    """``(nlevel, min_bandwidth)`` of a kurtogram of ``n`` samples, checked: the deepest level
+    the record (and the narrowest band asked for) allows by default."""
     top = int(math.floor(math.log2(n))) - 7
     if top < 1:
         raise ValueError(f"x has {n} samples; the kurtogram needs at least 256")
@@ -347,6 +359,14 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
                              + (f" and min_bandwidth = {min_bandwidth:g} Hz" if min_bandwidth
                                 else "") + f"; at most {top}")
         nlevel = int(nlevel)
+    return nlevel, min_bandwidth
+
+
+def _filter_bank_kurtosis(x, nlevel):
+    """``(levels, K, m)``: the kurtosis of every band of the fast kurtogram's binary and
+    ternary filter bank down to ``nlevel`` (Antoni 2007), levels sorted, ``m`` the samples
+    each band's kurtosis is read on."""
+    n = x.size
     h, g, (h1, h2, h3) = _filters()
     lh, l3 = h.size, h1.size
     x = x - x.mean()
@@ -378,8 +398,12 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
     levels = levels[order]
     K = [K[i] for i in order]
     m = np.array([m[i] for i in order])
+    return levels, K, m
 
-    bw_min = fs / 2.0 ** (nlevel + 1) if min_bandwidth is None else min_bandwidth
+
+def _best_band(levels, K, fs, bw_min):
+    """``(kurtosis, (level index, band index))`` of the most impulsive band no narrower than
+    ``bw_min``."""
     best, where = -np.inf, (0, 0)
     for i, (lev, k) in enumerate(zip(levels, K)):
         bw = fs / 2.0 / k.size
@@ -394,11 +418,7 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
         j = int(np.argmax(cand)) + (0 if k.size == 1 else 1)
         if k[j] > best + 1e-12:                   # ties: the wider band (lower level)
             best, where = float(k[j]), (i, j)
-    i, j = where
-    bw = fs / 2.0 / K[i].size
-    return Kurtogram(levels=levels, K=K, m=m, fs=fs, level=float(levels[i]),
-                     band=(j * bw, (j + 1) * bw), kurtosis=best, min_bandwidth=float(bw_min),
-                     index=(i, j))
+    return best, where
 
 
 def cepstral_prewhiten(x):
