@@ -10,7 +10,6 @@ MAX_LINES = 80
 #: 2026-12-25: each may only shrink; split along its named steps, then delete its line here
 NOT_YET_SPLIT = {
     "bearing_cy/static.py equilibrium": 90,
-    "bearing_cy/signals/diagnosis.py _hypotheses": 91,
     "solvers/crosscheck.py advance": 85,
     "solvers/api.py simulate": 126, "viz/viewer.py view": 87,
     "studies/shah2019/report.py reproduce": 90, "bench/numpy_model.py model_params": 109,

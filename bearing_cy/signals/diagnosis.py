@@ -871,29 +871,8 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
     df = float(f[1] - f[0])
     nominal = {"BPFO": fq["bpfo"], "BPFI": fq["bpfi"], "BSF": 2.0 * fq["bsf"], "FTF": fq["ftf"],
                "fr": fq["fr"]}
-    combs, raw_sets = {}, {}
     free = np.ones(pf.size, bool)
-    for fam in _FAMS + ("fr",):
-        n_max = _N_EVAL_CAGE if fam == "FTF" else (MAX_HARMONICS_FR if fam == "fr" else _N_EVAL)
-        n_eval = max(1, min(n_max, int(math.floor(f_use / nominal[fam]))))
-        c = _Comb(family=fam, nominal=nominal[fam], n_eval=n_eval)
-        e, F, slots, got, sc = _fit(fam, nominal[fam], fq, f_use, df, pf, psnr, free, n_eval)
-        if fam != "fr":
-            # the chance score of this comb on this spectrum: the same comb, with the same
-            # freedom, at fundamentals off every nominal value (NULL_RATIOS)
-            nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
-                          coarse=3.0)[4] for r in NULL_RATIOS]
-            c.null = float(np.median(nulls)) if nulls else 0.0
-            c.null0 = c.null
-            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
-            c.raw_significant = bool(got) and sc > c.bar
-        c.raw_score = max(0.0, sc - c.null) if got else 0.0
-        if fam != "fr":
-            c.lines, c.slots = got, slots
-            c.raw_pattern = _pattern(fam, c, pf, psnr)[0]
-        c.F, c.slip, c.slots, c.lines = F, e, slots, got
-        raw_sets[fam] = {j for _, j in got}
-        combs[fam] = c
+    combs, raw_sets = _first_fits(nominal, fq, f_use, df, pf, psnr, free)
     # the fault combs by their score, then the shaft's lines (a tachometer's comb explains
     # what no fault comb took; first, it would take 5 x BPFO = 17.9 fr on a 6205)
     # the cage's lines are also those of every modulation a ball carries: it claims last
@@ -934,8 +913,42 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             for i, j in got:
                 free[j] = False
                 claim[j] = (fam, i)
-    # rivals: the combs whose lines this one needs: refitted without a comb's lines (as it
-    # first fitted them), it keeps less than ALIAS_KEEP of its score
+    rivals = _rivals(combs, raw_sets, fq, f_use, df, pf, psnr)
+    peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
+    return peaks, combs, claim, rivals, rank
+
+
+def _first_fits(nominal, fq, f_use, df, pf, psnr, free):
+    """Every comb fitted on all the significant lines (``pf``, ``psnr``), with its chance
+    score: ``(combs, the line indices each took)``."""
+    combs, raw_sets = {}, {}
+    for fam in _FAMS + ("fr",):
+        n_max = _N_EVAL_CAGE if fam == "FTF" else (MAX_HARMONICS_FR if fam == "fr" else _N_EVAL)
+        n_eval = max(1, min(n_max, int(math.floor(f_use / nominal[fam]))))
+        c = _Comb(family=fam, nominal=nominal[fam], n_eval=n_eval)
+        e, F, slots, got, sc = _fit(fam, nominal[fam], fq, f_use, df, pf, psnr, free, n_eval)
+        if fam != "fr":
+            # the chance score of this comb on this spectrum: the same comb, with the same
+            # freedom, at fundamentals off every nominal value (NULL_RATIOS)
+            nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
+                          coarse=3.0)[4] for r in NULL_RATIOS]
+            c.null = float(np.median(nulls)) if nulls else 0.0
+            c.null0 = c.null
+            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+            c.raw_significant = bool(got) and sc > c.bar
+        c.raw_score = max(0.0, sc - c.null) if got else 0.0
+        if fam != "fr":
+            c.lines, c.slots = got, slots
+            c.raw_pattern = _pattern(fam, c, pf, psnr)[0]
+        c.F, c.slip, c.slots, c.lines = F, e, slots, got
+        raw_sets[fam] = {j for _, j in got}
+        combs[fam] = c
+    return combs, raw_sets
+
+
+def _rivals(combs, raw_sets, fq, f_use, df, pf, psnr):
+    """Each fault comb's rivals: refitted without a comb's lines (as it first fitted them),
+    it keeps less than ALIAS_KEEP of its score."""
     rivals = {k: [] for k in _FAMS}
     for k in _FAMS:
         ck = combs[k]
@@ -949,8 +962,7 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             sc = _fit(k, ck.nominal, fq, f_use, df, pf, psnr, fr_, ck.n_eval)[4]
             if sc - ck.null0 < ALIAS_KEEP * ck.raw_score:
                 rivals[k].append(r)
-    peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
-    return peaks, combs, claim, rivals, rank
+    return rivals
 
 
 def _n_harmonics(c):
