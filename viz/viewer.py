@@ -210,35 +210,14 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
     check_port_free(grpc_port, "grpc_port")
     if web:
         check_port_free(port, "port")
-    cmd = [rerun_binary(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
-    env = dict(os.environ)
-    url = None
-    if web:
-        cmd += ["--web-viewer", "--web-viewer-port", str(port)]
-        if renderer:
-            cmd += ["--renderer", renderer]
-        # rerun would open a browser itself; we open it (or not) ourselves, with a known URL
-        env["BROWSER"] = shutil.which("true") or "true"
-        from urllib.parse import quote
-        url = (f"http://127.0.0.1:{port}/?url="
-               + quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe=""))
-        if renderer:
-            url += f"&renderer={renderer}"
+    cmd, env, url = _viewer_command(path, web, port, grpc_port, renderer)
     proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
                             start_new_session=(os.name == "posix"),
                             preexec_fn=_child_setup if sys.platform.startswith("linux") else None)
     vp = ViewerProcess(proc, web, port, grpc_port, url)
     try:
         if web:
-            deadline = time.monotonic() + startup_timeout
-            while not (_port_open(port) and _port_open(grpc_port)):
-                if proc.poll() is not None:
-                    raise RuntimeError(f"the rerun viewer exited with code {proc.returncode} "
-                                       f"before serving (ports {port}, {grpc_port} in use?)")
-                if time.monotonic() > deadline:
-                    raise TimeoutError(f"the web viewer did not serve on 127.0.0.1:{port} "
-                                       f"within {startup_timeout:g} s")
-                time.sleep(0.1)
+            _wait_serving(proc, port, grpc_port, startup_timeout)
             print(f"Rerun web viewer: {url}", file=sys.stderr, flush=True)
             if open_browser:
                 webbrowser.open(url)
@@ -257,3 +236,36 @@ def view(path, web=False, port=9090, open_browser=True, *, grpc_port=9876, block
     finally:
         if block:
             vp.close()
+
+
+def _viewer_command(path, web, port, grpc_port, renderer):
+    """``(command, environment, URL)`` of the rerun viewer on ``path`` (the URL: the web
+    viewer's page, None for the native viewer)."""
+    cmd = [rerun_binary(), str(path), "--bind", "127.0.0.1", "--port", str(grpc_port)]
+    env = dict(os.environ)
+    url = None
+    if web:
+        cmd += ["--web-viewer", "--web-viewer-port", str(port)]
+        if renderer:
+            cmd += ["--renderer", renderer]
+        # rerun would open a browser itself; we open it (or not) ourselves, with a known URL
+        env["BROWSER"] = shutil.which("true") or "true"
+        from urllib.parse import quote
+        url = (f"http://127.0.0.1:{port}/?url="
+               + quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe=""))
+        if renderer:
+            url += f"&renderer={renderer}"
+    return cmd, env, url
+
+
+def _wait_serving(proc, port, grpc_port, startup_timeout):
+    """Wait until the web viewer serves both ports (an error if it exits or times out)."""
+    deadline = time.monotonic() + startup_timeout
+    while not (_port_open(port) and _port_open(grpc_port)):
+        if proc.poll() is not None:
+            raise RuntimeError(f"the rerun viewer exited with code {proc.returncode} "
+                               f"before serving (ports {port}, {grpc_port} in use?)")
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the web viewer did not serve on 127.0.0.1:{port} "
+                               f"within {startup_timeout:g} s")
+        time.sleep(0.1)
