@@ -92,21 +92,10 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
         rows += run_cases(cs, duration=duration, settle=settle, workers=workers,
                           scheduler=scheduler, progress=progress, label=part)
         wall[part] = time.perf_counter() - t0
-    spectra = {}
-    out = []
-    for i, (c, r) in enumerate(zip(cases, rows)):
-        r = dict(r)
-        A, f = r.pop("_spectrum", None), r.pop("_f", None)
-        if A is not None:
-            spectra[f"A_{i}"] = A
-            spectra.setdefault(f"f_{len(A)}", f.astype(np.float64))
-        out.append({"id": i, **c, **r})
+    out, spectra = _case_rows(cases, rows)
     load1 = os.getloadavg() if hasattr(os, "getloadavg") else None
     doc = {
-        "command": ("bearing-cy reproduce shah2019" + (" --reduced" if reduced else "")
-                    + (f" --balls {balls}" if balls != "dynamic" else "")
-                    + (f" --slip {slip:g}" if slip is not None else "")
-                    + (f" --seed {seed}" if seed is not None else "")),
+        "command": _command(reduced, balls, slip, seed),
         "settings": {"reduced": reduced, "duration_s": duration, "settle_s": settle,
                      "balls": balls, "slip": slip, "seed": seed,
                      "solver": "cvode", "instrument_fs_hz": 1000.0, "record_samples": 4096,
@@ -122,6 +111,29 @@ def reproduce(reduced=False, duration=None, settle=None, workers=None, progress=
     }
     analyse(doc)
     return doc, spectra
+
+
+def _case_rows(cases, rows):
+    """``(rows, spectra)``: each case's row (its id, its fields, its results) and the
+    spectra taken out of them, ``A_<id>`` and one ``f_<n>`` per length."""
+    spectra = {}
+    out = []
+    for i, (c, r) in enumerate(zip(cases, rows)):
+        r = dict(r)
+        A, f = r.pop("_spectrum", None), r.pop("_f", None)
+        if A is not None:
+            spectra[f"A_{i}"] = A
+            spectra.setdefault(f"f_{len(A)}", f.astype(np.float64))
+        out.append({"id": i, **c, **r})
+    return out, spectra
+
+
+def _command(reduced, balls, slip, seed):
+    """The command line that runs this study."""
+    return ("bearing-cy reproduce shah2019" + (" --reduced" if reduced else "")
+            + (f" --balls {balls}" if balls != "dynamic" else "")
+            + (f" --slip {slip:g}" if slip is not None else "")
+            + (f" --seed {seed}" if seed is not None else ""))
 
 
 # ----------------------------------------------------------------------------------------------
