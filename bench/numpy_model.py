@@ -481,6 +481,21 @@ def model_params(s):
         # docs/model.md: the cage's mean slip is 0.3 x the slip (the jitter level)
         p["slip"] = {"s_m": 0.3 * opt.slip, "cage": kin.cage,
                      "pocket": (kin.pocket[0], kin.pocket[1], kin.pocket[2])}
+    p["defects"] = _defect_windows(s, omega_c)
+    if not s.lubricated or opt.film_coupling == "series":
+        p.update(_dry_law(opt, K_in, K_out))
+    if not s.lubricated:
+        p["coupling"] = "dry"
+        return p
+    p.update(_film_params(s))
+    return p
+
+
+def _defect_windows(s, omega_c):
+    """The defect windows of ``s`` (a ball defect: two, one at each race), from the
+    geometry of MODEL.md §8 and D14."""
+    b = s.bearing
+    windows = []
     for d in s.defects:
         if d.race == "ball":
             # D14: two windows, the pit facing the outer race (spin 0) and the inner (pi); a
@@ -489,39 +504,47 @@ def model_params(s):
             for race, face in (("outer", 0.0), ("inner", np.pi)):
                 R = 0.5 * (b.D + b.d) if race == "outer" else 0.5 * (b.D - b.d)
                 peak = float(pit_drop(race, R, 0.5 * b.d, h)[0])
-                p["defects"].append({"race": race, "kind": "ball", "ball": d.ball,
-                                     "phi0": d.angle, "face": face, "half_angle": h, "R": R,
-                                     "depth": d.depth, "psi": min(peak, d.depth),
-                                     "rho": (b.D + b.d) / b.d})
+                windows.append({"race": race, "kind": "ball", "ball": d.ball,
+                                "phi0": d.angle, "face": face, "half_angle": h, "R": R,
+                                "depth": d.depth, "psi": min(peak, d.depth),
+                                "rho": (b.D + b.d) / b.d})
             continue
         # the window's half-angle b / (2 R) with R = (D + d) / 2 outer, (D - d) / 2 inner; the
         # peak drop is the ball between both edges (MODEL.md §8), capped at the depth
         R = 0.5 * (b.D + b.d) if d.race == "outer" else 0.5 * (b.D - b.d)
         h = d.width / (2 * R)
         peak = float(ball_drop(d.race, R, 0.5 * b.d, h)[0])
-        p["defects"].append({"race": d.race, "angle": d.angle, "half_angle": h, "R": R,
-                             "depth": d.depth, "psi": min(peak, d.depth),
-                             "w": relative_speed(d.race, s.speed, omega_c)})
-    if not s.lubricated or opt.film_coupling == "series":
-        # the D4 law: on dry contacts, and across the whole approach of film elements
-        law, val = opt.dry_damping, opt.dry_damping_value
-        p["dtangent"] = law == "tangent"
-        # D(delta) = cdry delta^pdry in F = K delta^1.5 + D(delta) delta'
-        if law == "tangent":             # beta dF/d(delta) = beta 1.5 K delta^(1/2)
-            beta = BETA_TANGENT if val is None else val
-            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * K_in, 1.5 * beta * K_out, 0.5
-        elif law == "sqrt":              # one c for both contacts, default the tangent's inner
-            c = 1.5 * BETA_TANGENT * K_in if val is None else val
-            p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
-        elif law == "hunt_crossley":     # K delta^1.5 (1 + 1.5 alpha delta')
-            a = ALPHA_HC if val is None else val
-            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * a * K_in, 1.5 * a * K_out, 1.5
-        else:
-            p["cdry_in"], p["cdry_out"], p["pdry"] = 0.0, 0.0, 0.5
-    if not s.lubricated:
-        p["coupling"] = "dry"
-        return p
-    p["coupling"] = opt.film_coupling
+        windows.append({"race": d.race, "angle": d.angle, "half_angle": h, "R": R,
+                        "depth": d.depth, "psi": min(peak, d.depth),
+                        "w": relative_speed(d.race, s.speed, omega_c)})
+    return windows
+
+
+def _dry_law(opt, K_in, K_out):
+    """The D4 law's coefficients ``cdry_in, cdry_out, pdry`` and ``dtangent``."""
+    p = {}
+    # the D4 law: on dry contacts, and across the whole approach of film elements
+    law, val = opt.dry_damping, opt.dry_damping_value
+    p["dtangent"] = law == "tangent"
+    # D(delta) = cdry delta^pdry in F = K delta^1.5 + D(delta) delta'
+    if law == "tangent":             # beta dF/d(delta) = beta 1.5 K delta^(1/2)
+        beta = BETA_TANGENT if val is None else val
+        p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * K_in, 1.5 * beta * K_out, 0.5
+    elif law == "sqrt":              # one c for both contacts, default the tangent's inner
+        c = 1.5 * BETA_TANGENT * K_in if val is None else val
+        p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
+    elif law == "hunt_crossley":     # K delta^1.5 (1 + 1.5 alpha delta')
+        a = ALPHA_HC if val is None else val
+        p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * a * K_in, 1.5 * a * K_out, 1.5
+    else:
+        p["cdry_in"], p["cdry_out"], p["pdry"] = 0.0, 0.0, 0.5
+    return p
+
+
+def _film_params(s):
+    """The film element's (or the paper's film law's) parameters of a lubricated ``s``."""
+    opt = s.options
+    p = {"coupling": opt.film_coupling}
     lub = s.lubricant
     k_over = lub.k_ehl if lub.k_ehl is not None else (None, None)
     c_over = lub.c_ehl if lub.c_ehl is not None else (None, None)
