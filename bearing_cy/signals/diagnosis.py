@@ -328,7 +328,19 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 256)
-    n = x.size
+    nlevel, min_bandwidth = _kurtogram_depth(x.size, fs, nlevel, min_bandwidth)
+    levels, K, m = _filter_bank_kurtosis(x, nlevel)
+    bw_min = fs / 2.0 ** (nlevel + 1) if min_bandwidth is None else min_bandwidth
+    best, (i, j) = _best_band(levels, K, fs, bw_min)
+    bw = fs / 2.0 / K[i].size
+    return Kurtogram(levels=levels, K=K, m=m, fs=fs, level=float(levels[i]),
+                     band=(j * bw, (j + 1) * bw), kurtosis=best, min_bandwidth=float(bw_min),
+                     index=(i, j))
+
+
+def _kurtogram_depth(n, fs, nlevel, min_bandwidth):
+    """``(nlevel, min_bandwidth)`` of a kurtogram of ``n`` samples, checked: the deepest level
+    the record (and the narrowest band asked for) allows by default."""
     top = int(math.floor(math.log2(n))) - 7
     if top < 1:
         raise ValueError(f"x has {n} samples; the kurtogram needs at least 256")
@@ -347,6 +359,14 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
                              + (f" and min_bandwidth = {min_bandwidth:g} Hz" if min_bandwidth
                                 else "") + f"; at most {top}")
         nlevel = int(nlevel)
+    return nlevel, min_bandwidth
+
+
+def _filter_bank_kurtosis(x, nlevel):
+    """``(levels, K, m)``: the kurtosis of every band of the fast kurtogram's binary and
+    ternary filter bank down to ``nlevel`` (Antoni 2007), levels sorted, ``m`` the samples
+    each band's kurtosis is read on."""
+    n = x.size
     h, g, (h1, h2, h3) = _filters()
     lh, l3 = h.size, h1.size
     x = x - x.mean()
@@ -378,8 +398,12 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
     levels = levels[order]
     K = [K[i] for i in order]
     m = np.array([m[i] for i in order])
+    return levels, K, m
 
-    bw_min = fs / 2.0 ** (nlevel + 1) if min_bandwidth is None else min_bandwidth
+
+def _best_band(levels, K, fs, bw_min):
+    """``(kurtosis, (level index, band index))`` of the most impulsive band no narrower than
+    ``bw_min``."""
     best, where = -np.inf, (0, 0)
     for i, (lev, k) in enumerate(zip(levels, K)):
         bw = fs / 2.0 / k.size
@@ -394,11 +418,7 @@ def kurtogram(x, fs, nlevel=None, *, min_bandwidth=None):
         j = int(np.argmax(cand)) + (0 if k.size == 1 else 1)
         if k[j] > best + 1e-12:                   # ties: the wider band (lower level)
             best, where = float(k[j]), (i, j)
-    i, j = where
-    bw = fs / 2.0 / K[i].size
-    return Kurtogram(levels=levels, K=K, m=m, fs=fs, level=float(levels[i]),
-                     band=(j * bw, (j + 1) * bw), kurtosis=best, min_bandwidth=float(bw_min),
-                     index=(i, j))
+    return best, where
 
 
 def cepstral_prewhiten(x):
@@ -851,29 +871,8 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
     df = float(f[1] - f[0])
     nominal = {"BPFO": fq["bpfo"], "BPFI": fq["bpfi"], "BSF": 2.0 * fq["bsf"], "FTF": fq["ftf"],
                "fr": fq["fr"]}
-    combs, raw_sets = {}, {}
     free = np.ones(pf.size, bool)
-    for fam in _FAMS + ("fr",):
-        n_max = _N_EVAL_CAGE if fam == "FTF" else (MAX_HARMONICS_FR if fam == "fr" else _N_EVAL)
-        n_eval = max(1, min(n_max, int(math.floor(f_use / nominal[fam]))))
-        c = _Comb(family=fam, nominal=nominal[fam], n_eval=n_eval)
-        e, F, slots, got, sc = _fit(fam, nominal[fam], fq, f_use, df, pf, psnr, free, n_eval)
-        if fam != "fr":
-            # the chance score of this comb on this spectrum: the same comb, with the same
-            # freedom, at fundamentals off every nominal value (NULL_RATIOS)
-            nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
-                          coarse=3.0)[4] for r in NULL_RATIOS]
-            c.null = float(np.median(nulls)) if nulls else 0.0
-            c.null0 = c.null
-            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
-            c.raw_significant = bool(got) and sc > c.bar
-        c.raw_score = max(0.0, sc - c.null) if got else 0.0
-        if fam != "fr":
-            c.lines, c.slots = got, slots
-            c.raw_pattern = _pattern(fam, c, pf, psnr)[0]
-        c.F, c.slip, c.slots, c.lines = F, e, slots, got
-        raw_sets[fam] = {j for _, j in got}
-        combs[fam] = c
+    combs, raw_sets = _first_fits(nominal, fq, f_use, df, pf, psnr, free)
     # the fault combs by their score, then the shaft's lines (a tachometer's comb explains
     # what no fault comb took; first, it would take 5 x BPFO = 17.9 fr on a 6205)
     # the cage's lines are also those of every modulation a ball carries: it claims last
@@ -914,8 +913,42 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             for i, j in got:
                 free[j] = False
                 claim[j] = (fam, i)
-    # rivals: the combs whose lines this one needs: refitted without a comb's lines (as it
-    # first fitted them), it keeps less than ALIAS_KEEP of its score
+    rivals = _rivals(combs, raw_sets, fq, f_use, df, pf, psnr)
+    peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
+    return peaks, combs, claim, rivals, rank
+
+
+def _first_fits(nominal, fq, f_use, df, pf, psnr, free):
+    """Every comb fitted on all the significant lines (``pf``, ``psnr``), with its chance
+    score: ``(combs, the line indices each took)``."""
+    combs, raw_sets = {}, {}
+    for fam in _FAMS + ("fr",):
+        n_max = _N_EVAL_CAGE if fam == "FTF" else (MAX_HARMONICS_FR if fam == "fr" else _N_EVAL)
+        n_eval = max(1, min(n_max, int(math.floor(f_use / nominal[fam]))))
+        c = _Comb(family=fam, nominal=nominal[fam], n_eval=n_eval)
+        e, F, slots, got, sc = _fit(fam, nominal[fam], fq, f_use, df, pf, psnr, free, n_eval)
+        if fam != "fr":
+            # the chance score of this comb on this spectrum: the same comb, with the same
+            # freedom, at fundamentals off every nominal value (NULL_RATIOS)
+            nulls = [_fit(fam, nominal[fam] * r, fq, f_use, df, pf, psnr, free, n_eval,
+                          coarse=3.0)[4] for r in NULL_RATIOS]
+            c.null = float(np.median(nulls)) if nulls else 0.0
+            c.null0 = c.null
+            c.bar = float(np.quantile(nulls, NULL_QUANTILE)) if nulls else 0.0
+            c.raw_significant = bool(got) and sc > c.bar
+        c.raw_score = max(0.0, sc - c.null) if got else 0.0
+        if fam != "fr":
+            c.lines, c.slots = got, slots
+            c.raw_pattern = _pattern(fam, c, pf, psnr)[0]
+        c.F, c.slip, c.slots, c.lines = F, e, slots, got
+        raw_sets[fam] = {j for _, j in got}
+        combs[fam] = c
+    return combs, raw_sets
+
+
+def _rivals(combs, raw_sets, fq, f_use, df, pf, psnr):
+    """Each fault comb's rivals: refitted without a comb's lines (as it first fitted them),
+    it keeps less than ALIAS_KEEP of its score."""
     rivals = {k: [] for k in _FAMS}
     for k in _FAMS:
         ck = combs[k]
@@ -929,8 +962,7 @@ def _hypotheses(f, A, fq, f_use, prom, floor_bins):
             sc = _fit(k, ck.nominal, fq, f_use, df, pf, psnr, fr_, ck.n_eval)[4]
             if sc - ck.null0 < ALIAS_KEEP * ck.raw_score:
                 rivals[k].append(r)
-    peaks = {"freq_hz": pf, "snr_db": psnr, "bin": pbin, "amplitude": pamp}
-    return peaks, combs, claim, rivals, rank
+    return rivals
 
 
 def _n_harmonics(c):
@@ -1068,6 +1100,50 @@ def _verdict(ev, rivals, impulsive, kurt, thr):
         f"impulsive ({ks}); {top['family']}: {top['reason']}{more}"), found
 
 
+def _checked_freqs(freqs):
+    """The fault frequencies ``fr, ftf, bsf, bpfo, bpfi`` of ``freqs``, lower-case keys, each
+    a positive number (Hz)."""
+    fq = {str(k).lower(): v for k, v in dict(freqs).items()}
+    for k in ("fr", "ftf", "bsf", "bpfo", "bpfi"):
+        if k not in fq:
+            raise ValueError(f"freqs must give {k!r} (Hz)")
+        fq[k] = _positive_freq(fq[k], f"freqs[{k!r}]")
+    return fq
+
+
+def _demodulation_band(y, fs, fq, band, nlevel, min_bandwidth):
+    """``(band, source, kurtogram, kurtosis, threshold)``: the band given, or the fast
+    kurtogram's (no narrower than three times the highest fault rate)."""
+    if band is not None:
+        band = check_band(band, fs)
+        kurt, m = band_kurtosis(y, fs, band)
+        return band, "given", None, kurt, sk_threshold(m)
+    if min_bandwidth is None:
+        min_bandwidth = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
+    kg = kurtogram(y, fs, nlevel, min_bandwidth=min_bandwidth)
+    return kg.band, "kurtogram", kg, kg.kurtosis, kg.threshold
+
+
+def _family_evidence(x, y, fs, band, f, A, fq, combs, peaks, f_use):
+    """Each family's evidence: its comb's lines against the band's energy and kurtosis."""
+    K_e, _, E0 = _band_stats(y, fs, band)
+    fl = line_floor(A)
+    ev = {}
+    for fam in _FAMS:
+        c = combs[fam]
+        amp = _comb_amplitudes(f, A, fl, c.slots, f_use)
+        I = sum(0.5 * (a / E0) ** 2 for a in amp.values()) if E0 > 0 else 0.0
+        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
+        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
+        rho = I / K_e if K_e > 0 else (0.0 if I == 0.0 else math.inf)
+        # the healthy expectation is read on the record as recorded (pre-whitening levels
+        # the ball-pass lines with everything else)
+        bp = (_ball_pass_ratio(x, fs, fq, c.F, amp.get("1xBPFO", 0.0))
+              if fam == "BPFO" else 0.0)
+        ev[fam] = _evidence(fam, c, peaks, (float(m1), float(I), float(rho)), bp, fq)
+    return ev
+
+
 def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fmax=None,
              nlevel=None, min_bandwidth=None, floor_bins=None):
     """Is there a bearing fault in ``x``, and which one: the verdict with its evidence.
@@ -1120,26 +1196,11 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     """
     fs = _positive_rate(fs, "fs")
     x = _signal_1d(x, "x", 256)
-    fq = {str(k).lower(): v for k, v in dict(freqs).items()}
-    for k in ("fr", "ftf", "bsf", "bpfo", "bpfi"):
-        if k not in fq:
-            raise ValueError(f"freqs must give {k!r} (Hz)")
-        fq[k] = _positive_freq(fq[k], f"freqs[{k!r}]")
+    fq = _checked_freqs(freqs)
     fmax = min(fs / 2.0, 5.0 * fq["bpfi"]) if fmax is None else min(_positive_freq(fmax, "fmax"),
                                                                      fs / 2.0)
     y = cepstral_prewhiten(x) if prewhiten else x
-    kg = None
-    if band is None:
-        if min_bandwidth is None:
-            min_bandwidth = min(3.0 * max(fq["bpfi"], fq["bpfo"], 2.0 * fq["bsf"]), fs / 4.0)
-        kg = kurtogram(y, fs, nlevel, min_bandwidth=min_bandwidth)
-        band, source = kg.band, "kurtogram"
-        i, _ = kg.index
-        kurt, thr = kg.kurtosis, kg.threshold
-    else:
-        band, source = check_band(band, fs), "given"
-        kurt, m = band_kurtosis(y, fs, band)
-        thr = sk_threshold(m)
+    band, source, kg, kurt, thr = _demodulation_band(y, fs, fq, band, nlevel, min_bandwidth)
     impulsive = bool(kurt > thr)
     f, A = envelope_spectrum(y, fs, band=band, squared=True)
     keep = f <= fmax
@@ -1148,44 +1209,32 @@ def diagnose(x, fs, freqs, band=None, *, prewhiten=False, prominence_db=None, fm
     prom = check_prominence(prominence_db)
     # the envelope of a band of width B holds modulations up to B only
     f_use = min(fmax, band[1] - band[0])
-    df = float(f[1] - f[0]) if f.size > 1 else math.inf
-    lowest = min(fq["ftf"], fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"])
-    if f.size < 16 or lowest < 2.0 * df or f_use < 2.0 * lowest:
-        # the record cannot resolve the fault frequencies (too short, too slow, or sampled
-        # far faster than the fault rates need): no comb can be fitted
-        ev = {fam: _empty_evidence(fam, fq) for fam in _FAMS}
-        return Diagnosis(
-            fault="none", confidence="not diagnosable",
-            reason=(f"the squared envelope spectrum cannot resolve the fault frequencies: "
-                    f"{f.size} bin(s) of {fs / x.size:.3g} Hz up to {fmax:.3g} Hz, the lowest "
-                    f"fault frequency {lowest:.3g} Hz, the band {band[1] - band[0]:.3g} Hz "
-                    f"wide (a longer record, or a rate nearer the fault's, is needed)"),
-            evidence=ev, impulsive=impulsive, kurtosis=float(kurt),
-            kurtosis_threshold=float(thr), band=(float(band[0]), float(band[1])),
-            band_source=source, prewhitened=bool(prewhiten), lines=[], f=f, A=A,
-            kurtogram=kg, freqs=fq, prominence_db=prom, bands=bands)
+    common = dict(impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
+                  band=(float(band[0]), float(band[1])), band_source=source,
+                  prewhitened=bool(prewhiten), f=f, A=A, kurtogram=kg, freqs=fq,
+                  prominence_db=prom, bands=bands)
+    unresolved = _unresolved(f, fq, fs / x.size, fmax, band, f_use)
+    if unresolved:
+        return Diagnosis(fault="none", confidence="not diagnosable", reason=unresolved,
+                         evidence={fam: _empty_evidence(fam, fq) for fam in _FAMS}, lines=[],
+                         **common)
     peaks, combs, claim, rivals, _ = _hypotheses(f, A, fq, f_use, prom, floor_bins)
-    K_e, _, E0 = _band_stats(y, fs, band)
-    fl = line_floor(A)
-    ev = {}
-    for fam in _FAMS:
-        c = combs[fam]
-        amp = _comb_amplitudes(f, A, fl, c.slots, f_use)
-        I = sum(0.5 * (a / E0) ** 2 for a in amp.values()) if E0 > 0 else 0.0
-        first = ("1xBSF", "2xBSF") if fam == "BSF" else (f"1x{fam}",)
-        m1 = max((amp.get(lb, 0.0) for lb in first), default=0.0) / E0 if E0 > 0 else 0.0
-        rho = I / K_e if K_e > 0 else (0.0 if I == 0.0 else math.inf)
-        # the healthy expectation is read on the record as recorded (pre-whitening levels
-        # the ball-pass lines with everything else)
-        bp = (_ball_pass_ratio(x, fs, fq, c.F, amp.get("1xBPFO", 0.0))
-              if fam == "BPFO" else 0.0)
-        ev[fam] = _evidence(fam, c, peaks, (float(m1), float(I), float(rho)), bp, fq)
+    ev = _family_evidence(x, y, fs, band, f, A, fq, combs, peaks, f_use)
     fault, conf, reason, faults = _verdict(ev, rivals, impulsive, kurt, thr)
     lines = _line_rows(peaks, combs, claim, {x["family"] for x in faults})
-    metrics = band_metrics(f, A, fq, combs, f_use)
-    return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev,
-                     impulsive=impulsive, kurtosis=float(kurt), kurtosis_threshold=float(thr),
-                     band=(float(band[0]), float(band[1])), band_source=source,
-                     prewhitened=bool(prewhiten), lines=lines, f=f, A=A, kurtogram=kg,
-                     faults=faults, band_metrics=metrics,
-                     freqs=fq, prominence_db=prom, bands=bands)
+    return Diagnosis(fault=fault, confidence=conf, reason=reason, evidence=ev, lines=lines,
+                     faults=faults, band_metrics=band_metrics(f, A, fq, combs, f_use), **common)
+
+
+def _unresolved(f, fq, resolution, fmax, band, f_use):
+    """Why the squared envelope spectrum ``f`` cannot resolve the fault frequencies (too
+    short, too slow, or sampled far faster than the fault rates need: no comb can be fitted),
+    or None when it can."""
+    df = float(f[1] - f[0]) if f.size > 1 else math.inf
+    lowest = min(fq["ftf"], fq["bpfo"], fq["bpfi"], 2.0 * fq["bsf"])
+    if not (f.size < 16 or lowest < 2.0 * df or f_use < 2.0 * lowest):
+        return None
+    return (f"the squared envelope spectrum cannot resolve the fault frequencies: "
+            f"{f.size} bin(s) of {resolution:.3g} Hz up to {fmax:.3g} Hz, the lowest "
+            f"fault frequency {lowest:.3g} Hz, the band {band[1] - band[0]:.3g} Hz "
+            f"wide (a longer record, or a rate nearer the fault's, is needed)")
