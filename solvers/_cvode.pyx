@@ -368,6 +368,10 @@ cdef class CvodeIntegrator:
     cdef long _tot[N_COUNTERS]
     cdef long n_reinit
     cdef bint _fresh               # ReInit done, CVode not yet called: SUNDIALS counters stale
+    cdef double restart_factor     # > 0: first step after a restart = this x the last step
+    cdef bint out_steps            # outputs by CVodeGetDky after each internal step (ONE_STEP)
+    cdef double _tn                # CVODE's internal time (out_steps: may be ahead of _t)
+    cdef N_Vector _dv              # out_steps: the interpolated output
     cdef bint _mem_fail
     cdef char _errbuf[_ERRBUF]
     cdef object _frozen_events
@@ -397,7 +401,7 @@ cdef class CvodeIntegrator:
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
                  lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,
-                 nonlinear_solver="newton"):
+                 nonlinear_solver="newton", restart_step=0.0, output="normal"):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -439,6 +443,9 @@ cdef class CvodeIntegrator:
         msbp = _integer("lsetup_frequency", lsetup_frequency, 0, 2**31 - 1)
         msbj = _integer("jac_eval_frequency", jac_eval_frequency, 0, 2**31 - 1)
         dgmax = _real("dgmax_lsetup", dgmax_lsetup, "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
+        restart_v = _real("restart_step", restart_step, "[0, 1], 0 = CVODE's estimate", 0.0,
+                          1.0)
+        output = _choice("output", output, ("normal", "steps"))
 
         # ---- C setup (a second __init__ starts from scratch) ------------------------------
         self._not_busy("__init__")
@@ -454,6 +461,9 @@ cdef class CvodeIntegrator:
         for i in range(N_COUNTERS):
             self._tot[i] = 0
         self.n_reinit = 0
+        self.restart_factor = restart_v
+        self.out_steps = output == "steps"
+        self._tn = t0
         self._fresh = True
         self._mem_fail = False
         self._frozen_events = None
@@ -466,6 +476,10 @@ cdef class CvodeIntegrator:
             self._setup(t0, y0a, rtol_v, atol_s, atol_a, method, jacobian, max_step_v,
                         first_step_v, mxsteps, maxord, linear_solver, bool(fused_ops),
                         nonlinear_solver)
+            if self.out_steps:
+                self._dv = N_VNew_Serial(n, self.ctx)
+                if self._dv == NULL:
+                    raise MemoryError("N_VNew_Serial")
             if msbp > 0:
                 self._check(CVodeSetLSetupFrequency(self.mem, msbp), "CVodeSetLSetupFrequency")
             if msbj > 0:
@@ -476,6 +490,19 @@ cdef class CvodeIntegrator:
         except BaseException:
             self._release()
             raise
+
+    cdef int _restart(self, double t) noexcept nogil:
+        """CVodeReInit at a root (the RHS jumps there). With ``restart_step`` > 0 the first
+        step after it is that fraction of the last step before it, instead of CVODE's own
+        estimate from the tolerances (issue 25's lever, bench/levers.py)."""
+        cdef double h = 0.0
+        cdef int flag
+        if self.restart_factor > 0.0:
+            CVodeGetLastStep(self.mem, &h)
+        flag = CVodeReInit(self.mem, t, self._yv)
+        if flag >= 0 and h > 0.0:
+            flag = CVodeSetInitStep(self.mem, self.restart_factor * h)
+        return flag
 
     cdef _check(self, int flag, str call):
         if flag < 0:
@@ -581,6 +608,9 @@ cdef class CvodeIntegrator:
         if self.atol_v != NULL:
             N_VDestroy(self.atol_v)
             self.atol_v = NULL
+        if self._dv != NULL:
+            N_VDestroy(self._dv)
+            self._dv = NULL
         if self._yv != NULL:
             N_VDestroy(self._yv)
             self._yv = NULL
@@ -596,12 +626,16 @@ cdef class CvodeIntegrator:
         self.n_ev = 0
         self.cap_ev = 0
 
-    def _step_profile(self, double t_end):
+    def _step_profile(self, double t_end, full=False):
         """Diagnostics for bench/run.py: step one internal step at a time up to ``t_end`` (s)
         and return, per step, its size h (s), order q, and the state index with the largest
         weighted local error estimate |ele_i| * ewt_i (the component that limits the step).
         Roots are handled as in ``advance`` (event recorded, mode flipped, restart). It leaves
-        CVODE's stop time at ``t_end``: use the integrator for nothing else afterwards."""
+        CVODE's stop time at ``t_end``: use the integrator for nothing else afterwards.
+        ``full=True`` returns a dict with, besides, each step's end time ``t`` (s) and the
+        running totals of error-test and Newton-convergence failures (``etf``, ``ncf``) and
+        which contacts carry load at its end (``contacts``: bit i the inner, bit nb + i the
+        outer contact of ball i)."""
         self._not_busy("_step_profile")
         if self.mem == NULL:
             raise RuntimeError("this CvodeIntegrator has been freed")
@@ -609,7 +643,10 @@ cdef class CvodeIntegrator:
         cdef N_Vector ewt = N_VNew_Serial(self._n, self.ctx)
         cdef double t = self._t, h, e, best
         cdef int q, flag, i, ib, r
-        hs, qs, idx = [], [], []
+        cdef long netf = 0, nncf = 0, mask
+        cdef double f_in[MAXB]
+        cdef double f_out[MAXB]
+        hs, qs, idx, ts, etf, ncf, cm = [], [], [], [], [], [], []
         try:
             CVodeSetStopTime(self.mem, t_end)
             while t < t_end:
@@ -624,7 +661,7 @@ cdef class CvodeIntegrator:
                         if self.rootsfound[r] != 0:
                             self._push_event(t, r)
                     self._harvest()
-                    CVodeReInit(self.mem, t, self._yv)
+                    self._restart(t)
                     CVodeSetStopTime(self.mem, t_end)
                     self.n_reinit += 1
                     continue
@@ -642,12 +679,31 @@ cdef class CvodeIntegrator:
                 hs.append(h)
                 qs.append(q)
                 idx.append(ib)
+                if full:
+                    ts.append(t)
+                    CVodeGetNumErrTestFails(self.mem, &netf)
+                    CVodeGetNumNonlinSolvConvFails(self.mem, &nncf)
+                    etf.append(self._tot[C_ETF] + netf)
+                    ncf.append(self._tot[C_NCF] + nncf)
+                    # which contacts carry load: bit i inner, bit nb + i outer contact of ball i
+                    bearing_forces(t, NV_DATA_S(self._yv), f_in, f_out, &self.p)
+                    mask = 0
+                    for i in range(self.p.nb):
+                        if f_in[i] > 0.0:
+                            mask |= (<long>1) << i
+                        if f_out[i] > 0.0:
+                            mask |= (<long>1) << (self.p.nb + i)
+                    cm.append(mask)
                 if flag == CV_TSTOP_RETURN:
                     break
             self._t = t
         finally:
             N_VDestroy(ele)
             N_VDestroy(ewt)
+        if full:
+            return {"h": np.array(hs), "q": np.array(qs), "idx": np.array(idx),
+                    "t": np.array(ts), "etf": np.array(etf), "ncf": np.array(ncf),
+                    "contacts": np.array(cm, dtype=np.int64)}
         return np.array(hs), np.array(qs), np.array(idx)
 
     def _linsol_debug(self, check=None, shadow=None):
@@ -777,6 +833,8 @@ cdef class CvodeIntegrator:
         """Copy of the current state (at ``t``), or None after ``_free``."""
         if self._yv == NULL:
             return None
+        if self.out_steps and self._tn > self._t:
+            return _copy_doubles(NV_DATA_S(self._dv), self._n)   # CVODE is ahead of t
         return _copy_doubles(NV_DATA_S(self._yv), self._n)
 
     @property
@@ -920,7 +978,7 @@ cdef class CvodeIntegrator:
                             return CV_MEM_FAIL
                 # the right-hand side jumps here: restart the multistep method
                 self._harvest()
-                flag = CVodeReInit(self.mem, t, self._yv)
+                flag = self._restart(t)
                 self.n_reinit += 1
                 if flag < 0:
                     kp[0] = k
@@ -944,6 +1002,90 @@ cdef class CvodeIntegrator:
             if _now() - start > CHECK_WALL:
                 break
         kp[0] = k
+        return 0
+
+    cdef int _run_steps(self, const double* tout, Py_ssize_t m, Py_ssize_t* kp, double* out,
+                        double* tfail) noexcept nogil:
+        """``_run`` with ``output="steps"`` (issue 25's output lever): CVODE takes one internal
+        step per call (CV_ONE_STEP) and every output within that step is interpolated at once
+        (CVodeGetDky, what CV_NORMAL does per output), so an output costs no CVode call and no
+        root-function evaluation at the output time. The steps are CVODE's own in both modes;
+        the root search runs over whole steps instead of up to each output."""
+        cdef Py_ssize_t k = kp[0]
+        cdef Py_ssize_t k_stop = k + CHECK_EVERY
+        cdef Py_ssize_t n = self._n
+        cdef double start = _now()
+        cdef double t = self._t
+        cdef int flag, r
+        if k_stop > m:
+            k_stop = m
+        while k < k_stop:
+            if tout[k] <= self._tn:
+                # within the last step (or at a restart point): interpolate
+                if self._fresh:
+                    memcpy(out + k * n, NV_DATA_S(self._yv), n * sizeof(double))
+                else:
+                    CVodeGetDky(self.mem, tout[k], 0, self._dv)
+                    memcpy(out + k * n, NV_DATA_S(self._dv), n * sizeof(double))
+                self._t = tout[k]
+                k += 1
+                continue
+            if self._fresh and tout[k] - self._tn <= 4.0 * 2.220446049250313e-16 * fmax(
+                    fabs(tout[k]), fabs(self._tn)):
+                memcpy(out + k * n, NV_DATA_S(self._yv), n * sizeof(double))
+                self._t = tout[k]
+                k += 1
+                continue
+            # tout[k] bounds the first step after a (re)start, as in CV_NORMAL
+            flag = CVode(self.mem, tout[k], self._yv, &t, CV_ONE_STEP)
+            self._fresh = False
+            if flag == CV_ROOT_RETURN:
+                # the outputs up to the root lie in this step: take them before the restart
+                while k < m and tout[k] <= t:
+                    CVodeGetDky(self.mem, tout[k], 0, self._dv)
+                    memcpy(out + k * n, NV_DATA_S(self._dv), n * sizeof(double))
+                    self._t = tout[k]
+                    k += 1
+                if CVodeGetRootInfo(self.mem, self.rootsfound) < 0:
+                    kp[0] = k
+                    tfail[0] = t
+                    return CV_MEM_NULL
+                for r in range(self.nroots):
+                    if self.rootsfound[r] != 0:
+                        if self._push_event(t, r) < 0:
+                            self._mem_fail = True
+                            kp[0] = k
+                            tfail[0] = t
+                            return CV_MEM_FAIL
+                self._harvest()
+                flag = self._restart(t)
+                self.n_reinit += 1
+                self._tn = t
+                self._fresh = True
+                if flag < 0:
+                    kp[0] = k
+                    tfail[0] = t
+                    return flag
+            elif flag >= 0:
+                self._tn = t
+            else:
+                kp[0] = k
+                tfail[0] = t
+                if signal_pending():
+                    self._t = t
+                    self._tn = t
+                    self._harvest()
+                    CVodeReInit(self.mem, t, self._yv)
+                    self.n_reinit += 1
+                    self._fresh = True
+                    return 0
+                return flag
+            if _now() - start > CHECK_WALL:
+                break
+        kp[0] = k
+        # the state at _t (the property y), not at CVODE's internal time
+        if k > 0 and self._tn > self._t:
+            memcpy(NV_DATA_S(self._dv), out + (k - 1) * n, n * sizeof(double))
         return 0
 
     def advance(self, t_out):
@@ -1004,7 +1146,10 @@ cdef class CvodeIntegrator:
         try:
             while k < m:
                 with nogil:
-                    flag = self._run(&tv[0], m, &k, &ov[0, 0], &tfail)
+                    if self.out_steps:
+                        flag = self._run_steps(&tv[0], m, &k, &ov[0, 0], &tfail)
+                    else:
+                        flag = self._run(&tv[0], m, &k, &ov[0, 0], &tfail)
                 if flag < 0:
                     break
                 try:
