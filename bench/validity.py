@@ -36,6 +36,9 @@ import numpy as np  # noqa: E402
 MODELS = {
     "full": {"balls": "dynamic", "options": {"rtol": 1e-5, "atol_scale": 1e-1}},
     "reduced": {"balls": "quasistatic", "options": {}},
+    # a lever measured on the whole grid before it may become a default (issue 25): the shaft
+    # velocity's atol x10 (the step's limiting state in 60 % of the steps, bench/steps.py)
+    "reduced_vs10": {"balls": "quasistatic", "options": {"atol_factors": [1, 1, 10, 1]}},
 }
 KEYS = ("race", "width_mm", "load_kg", "lubricated")
 THRESHOLD_PCT = 1.0
@@ -63,9 +66,11 @@ def run_case(job):
     s = scenario_of({**c, "balls": spec["balls"]})
     opts = dict(spec["options"])
     scale = opts.pop("atol_scale", None)
-    if scale is not None:
+    fac = opts.pop("atol_factors", None)
+    if scale is not None or fac is not None:
         k = s.kernel()
-        opts["atol"] = default_atol(k.nb, k.nz, spec["balls"]) * scale
+        opts["atol"] = default_atol(k.nb, k.nz, spec["balls"]) * (scale or 1.0) * \
+            np.asarray(fac if fac is not None else 1.0, dtype=float)
     rate = 20000.0 * math.ceil(output_rate_floor(s).floor / 20000.0)
     t0 = time.perf_counter()
     r = simulate(s, duration=duration, settle=settle, progress=False, output_rate=rate, **opts)
@@ -119,6 +124,25 @@ def errors(full, red):
     return e
 
 
+def compare(model):
+    """Summary of ``model``'s errors against the full model over the cached grid."""
+    full = {r["key"]: r for r in read_jsonl(os.path.join(HERE, "validity_full.jsonl"))}
+    red = {r["key"]: r for r in read_jsonl(os.path.join(HERE, f"validity_{model}.jsonl"))}
+    keys = [k for k in full if k in red]
+    E = np.array([errors(full[k], red[k]) for k in keys])
+    if not len(keys):
+        return {"model": model, "n_cases": 0}
+    w = np.nanmax(np.abs(E), axis=1)
+    return {"model": model, "n_cases": len(keys),
+            "within_pct": float(100.0 * np.mean(w <= THRESHOLD_PCT)),
+            "lines_median_pct": float(np.nanmedian(np.abs(E[:, :3]))),
+            "lines_worst_pct": float(np.nanmax(np.abs(E[:, :3]))),
+            "rms_median_pct": float(np.nanmedian(np.abs(E[:, 3]))),
+            "rms_worst_pct": float(np.nanmax(np.abs(E[:, 3]))),
+            "steps": int(sum(red[k]["steps"] for k in keys)),
+            "wall_s": float(sum(red[k]["wall_s"] for k in keys))}
+
+
 def build_map():
     """bench/validity.json: per case, the reduced model's errors and the worst of them."""
     full = {r["key"]: r for r in read_jsonl(os.path.join(HERE, "validity_full.jsonl"))}
@@ -148,9 +172,18 @@ def build_map():
            "reference": "full model, CVODE rtol 1e-5, atol = default / 10, alias-free outputs",
            "reduced": "reduced model (balls='quasistatic') at its defaults",
            "span_s": 4.2, "settle_s": 0.2, "defaults": "centrifugal on, slip 0.01",
+           "variants": [compare(m) for m in MODELS if m != "full"
+                        and os.path.exists(os.path.join(HERE, f"validity_{m}.jsonl"))],
            "cases": cases}
     with open(os.path.join(HERE, "validity.json"), "w") as fh:
         json.dump(doc, fh, indent=1)
+    # the compact map the console reads (studies/validity.py)
+    small = {"threshold_pct": THRESHOLD_PCT, "bearing": "shah2019", "rpm": 1500.0,
+             "source": "bench/validity.py --map (bench/validity.json)",
+             "cases": [{q: c[q] for q in KEYS} | {"worst_pct": round(c["worst_pct"], 4)}
+                       for c in cases]}
+    with open(os.path.join(ROOT, "studies", "validity_map.json"), "w") as fh:
+        json.dump(small, fh, indent=0)
     figure(doc)
     return doc
 
