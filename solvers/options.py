@@ -86,6 +86,15 @@ def default_method(kernel):
     return "adams" if getattr(kernel, "quasistatic", False) else "bdf"
 
 
+def default_output(kernel):
+    """How CVODE delivers the outputs: ``"steps"`` for the reduced model (one internal step
+    per call, every output within it interpolated at once: no CVode call and no root
+    evaluation per output; 7-11 % less CPU at 20 kHz outputs for the same steps, issue 25,
+    bench/levers.py), ``"normal"`` (one CV_NORMAL call per output) for the full model, whose
+    results stay as they were."""
+    return "steps" if getattr(kernel, "quasistatic", False) else "normal"
+
+
 def shortest_passage(kernel):
     """The shortest time a ball takes to cross a defect window, 2 h / |omega_rel| (s), or
     None without defects."""
@@ -227,6 +236,9 @@ OPTIONS = {
         "nonlinear_solver": Option("newton", choice("newton", "fixedpoint"),
                                    "newton (with the linear solver); fixedpoint: functional "
                                    "iteration, no Jacobian (non-stiff problems)"),
+        "output": Option(default_output, choice("normal", "steps"),
+                         "normal: a CVode call per output; steps: outputs interpolated after "
+                         "each internal step (default for the reduced model)", applied=True),
     },
     "rk4": {
         # dry and the film element: the integrator's own 1e-6 s (None: not passed)
