@@ -45,21 +45,17 @@ def plan():
     return [
         ("full, RK4 1e-6 s", "full", "rk4", {}),
         ("full, CVODE (defaults)", "full", "cvode", {}),
-        ("reduced, CVODE (defaults)", "reduced", "cvode", {}),
-        ("reduced, outputs by CVodeGetDky per step (output='steps')", "reduced", "cvode",
-         {"output": "steps"}),
-        ("reduced, first step after a restart 0.3 x the last (restart_step=0.3)", "reduced",
-         "cvode", {"restart_step": 0.3}),
-        ("reduced, first step after a restart 1 x the last (restart_step=1)", "reduced",
-         "cvode", {"restart_step": 1.0}),
+        ("reduced, CVODE (defaults: output='steps')", "reduced", "cvode", {}),
+        ("reduced, one CVode call per output (output='normal', the former default)", "reduced",
+         "cvode", {"output": "normal"}),
+        ("full, CVODE, output='steps'", "full", "cvode", {"output": "steps"}),
         ("reduced, Adams max order 5", "reduced", "cvode", {"max_order": 5}),
         ("reduced, BDF", "reduced", "cvode", {"method": "bdf"}),
         ("reduced, shaft velocity atol x10", "reduced", "cvode",
          {"atol": a * np.array([1, 1, 10, 1])}),
         ("reduced, both velocities' atol x10", "reduced", "cvode",
          {"atol": a * np.array([1, 1, 10, 10])}),
-        ("reduced, output='steps' + shaft velocity atol x10", "reduced", "cvode",
-         {"output": "steps", "atol": a * np.array([1, 1, 10, 1])}),
+
     ]
 
 

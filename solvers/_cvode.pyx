@@ -368,7 +368,6 @@ cdef class CvodeIntegrator:
     cdef long _tot[N_COUNTERS]
     cdef long n_reinit
     cdef bint _fresh               # ReInit done, CVode not yet called: SUNDIALS counters stale
-    cdef double restart_factor     # > 0: first step after a restart = this x the last step
     cdef bint out_steps            # outputs by CVodeGetDky after each internal step (ONE_STEP)
     cdef double _tn                # CVODE's internal time (out_steps: may be ahead of _t)
     cdef N_Vector _dv              # out_steps: the interpolated output
@@ -401,7 +400,7 @@ cdef class CvodeIntegrator:
                  method="bdf", max_step=0.0, first_step=0.0, max_num_steps=100000,
                  jacobian="analytic", max_order=0, linear_solver="arrowhead",
                  lsetup_frequency=0, jac_eval_frequency=0, dgmax_lsetup=0.0, fused_ops=False,
-                 nonlinear_solver="newton", restart_step=0.0, output="normal"):
+                 nonlinear_solver="newton", output="normal"):
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
@@ -443,8 +442,6 @@ cdef class CvodeIntegrator:
         msbp = _integer("lsetup_frequency", lsetup_frequency, 0, 2**31 - 1)
         msbj = _integer("jac_eval_frequency", jac_eval_frequency, 0, 2**31 - 1)
         dgmax = _real("dgmax_lsetup", dgmax_lsetup, "[0, inf), 0 = SUNDIALS' 0.3", 0.0)
-        restart_v = _real("restart_step", restart_step, "[0, 1], 0 = CVODE's estimate", 0.0,
-                          1.0)
         output = _choice("output", output, ("normal", "steps"))
 
         # ---- C setup (a second __init__ starts from scratch) ------------------------------
@@ -461,7 +458,6 @@ cdef class CvodeIntegrator:
         for i in range(N_COUNTERS):
             self._tot[i] = 0
         self.n_reinit = 0
-        self.restart_factor = restart_v
         self.out_steps = output == "steps"
         self._tn = t0
         self._fresh = True
@@ -490,19 +486,6 @@ cdef class CvodeIntegrator:
         except BaseException:
             self._release()
             raise
-
-    cdef int _restart(self, double t) noexcept nogil:
-        """CVodeReInit at a root (the RHS jumps there). With ``restart_step`` > 0 the first
-        step after it is that fraction of the last step before it, instead of CVODE's own
-        estimate from the tolerances (issue 25's lever, bench/levers.py)."""
-        cdef double h = 0.0
-        cdef int flag
-        if self.restart_factor > 0.0:
-            CVodeGetLastStep(self.mem, &h)
-        flag = CVodeReInit(self.mem, t, self._yv)
-        if flag >= 0 and h > 0.0:
-            flag = CVodeSetInitStep(self.mem, self.restart_factor * h)
-        return flag
 
     cdef _check(self, int flag, str call):
         if flag < 0:
@@ -661,7 +644,7 @@ cdef class CvodeIntegrator:
                         if self.rootsfound[r] != 0:
                             self._push_event(t, r)
                     self._harvest()
-                    self._restart(t)
+                    CVodeReInit(self.mem, t, self._yv)
                     CVodeSetStopTime(self.mem, t_end)
                     self.n_reinit += 1
                     continue
@@ -978,7 +961,7 @@ cdef class CvodeIntegrator:
                             return CV_MEM_FAIL
                 # the right-hand side jumps here: restart the multistep method
                 self._harvest()
-                flag = self._restart(t)
+                flag = CVodeReInit(self.mem, t, self._yv)
                 self.n_reinit += 1
                 if flag < 0:
                     kp[0] = k
@@ -1058,7 +1041,7 @@ cdef class CvodeIntegrator:
                             tfail[0] = t
                             return CV_MEM_FAIL
                 self._harvest()
-                flag = self._restart(t)
+                flag = CVodeReInit(self.mem, t, self._yv)
                 self.n_reinit += 1
                 self._tn = t
                 self._fresh = True
