@@ -39,6 +39,11 @@ MODELS = {
     # a lever measured on the whole grid before it may become a default (issue 25): the shaft
     # velocity's atol x10 (the step's limiting state in 60 % of the steps, bench/steps.py)
     "reduced_vs10": {"balls": "quasistatic", "options": {"atol_factors": [1, 1, 10, 1]}},
+    # the former output mode (one CVode call per output): the output lever's effect on the grid
+    "reduced_outnormal": {"balls": "quasistatic", "options": {"output": "normal"}},
+    # the reduced model at the reference's tolerance: its difference from "reduced" is the
+    # solver's share of the error, the rest is the model's
+    "reduced_tight": {"balls": "quasistatic", "options": {"rtol": 1e-5, "atol_scale": 1e-1}},
 }
 KEYS = ("race", "width_mm", "load_kg", "lubricated")
 THRESHOLD_PCT = 1.0
