@@ -16,8 +16,8 @@ Newton failures, and which contacts carry load at its end. From these:
   load leaving or reaching zero between two steps), against the rest;
 - the limiting state, the step sizes and the orders;
 - the cost per step split into the model (RHS, Jacobian and root calls, at their cost in a
-  nogil C loop, :func:`bearing_cy._model.time_rhs`) and SUNDIALS (the rest of the wall time of
-  an ordinary ``advance`` run with 20 kHz outputs, measured in the same process).
+  nogil C loop, :func:`bearing_cy._model.time_rhs`) and SUNDIALS (the rest of the CPU time of
+  an ordinary ``advance`` run with 20 kHz outputs, best of 3, in the same process).
 """
 from __future__ import annotations
 
@@ -69,10 +69,14 @@ def settled(s, k, settle):
 def timed_advance(k, t0, y0, span, rate=OUTPUT_RATE, **extra):
     """An ordinary advance over ``span`` with outputs at ``rate``: wall time and counters."""
     grid = t0 + np.arange(1, int(round(span * rate)) + 1) / rate
-    t = time.perf_counter()
-    integ = integrator(k, t0, y0, **extra)
-    Y = np.concatenate([integ.advance(grid[a:a + 4096]) for a in range(0, len(grid), 4096)])
-    wall = time.perf_counter() - t
+    best = None
+    for _ in range(3):          # the process's CPU time, best of 3: the machine is shared
+        t = time.process_time()
+        integ = integrator(k, t0, y0, **extra)
+        Y = np.concatenate([integ.advance(grid[a:a + 4096]) for a in range(0, len(grid), 4096)])
+        c = time.process_time() - t
+        best = c if best is None else min(best, c)
+    wall = best
     return wall, integ.stats(), grid, Y
 
 
@@ -152,7 +156,7 @@ def profile(lubricated, span, settle, log=print):
     wall, st2, _, _ = timed_advance(k, t0, y0, span)
     y = equilibrium(s, 0.0, k)
     y = k.reduce_state(y) if len(y) != k.n else y
-    ns = {w: min(time_rhs(k, y, 200000, w) for _ in range(3)) for w in ("rhs", "jac", "roots")}
+    ns = {w: _cpu_ns(time_rhs, k, y, w) for w in ("rhs", "jac", "roots")}
     model_s = 1e-9 * (ns["rhs"] * (st2["rhs_evals"] + st2.get("lin_rhs_evals", 0))
                       + ns["jac"] * st2["jac_evals"] + ns["roots"] * st2["root_evals"])
     out["cost"] = {"wall_s": wall, "wall_per_sim_s": wall / span, "steps": int(st2["steps"]),
@@ -169,6 +173,17 @@ def profile(lubricated, span, settle, log=print):
     log(f"  {'lubricated' if lubricated else 'dry'}: {n} steps, {len(ev_t)} events, "
         f"{out['cost']['us_per_step']:.2f} us/step (model {out['cost']['model_us_per_step']:.2f})")
     return out
+
+
+def _cpu_ns(time_rhs, k, y, what, n=200000):
+    """One kernel call's CPU time, ns (best of 3 nogil loops of ``n`` calls)."""
+    best = None
+    for _ in range(3):
+        c = time.process_time()
+        time_rhs(k, y, n, what)
+        c = 1e9 * (time.process_time() - c) / n
+        best = c if best is None else min(best, c)
+    return best
 
 
 def _covered(marks, w, lo, hi):

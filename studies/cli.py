@@ -405,6 +405,16 @@ def _outputs(a):
     return files
 
 
+def _validity_note(cases, base=None):
+    """The reduced model's validity note (studies/validity.py) on stderr, once per distinct
+    note: ``cases`` are Scenarios (simulate) or a sweep's params on ``base``."""
+    from .validity import note, notes_for_cases
+    notes = ([n for n in map(note, cases) if n] if base is None
+             else notes_for_cases(cases, base))
+    for n in dict.fromkeys(notes):
+        print(n, file=sys.stderr)
+
+
 def _simulate(a, s):
     from solvers import SolverError, simulate
     from solvers.progress import Progress, wanted
@@ -412,6 +422,7 @@ def _simulate(a, s):
     from .metrics import summary
     opts = solver_options_from_args(a)
     check_simulate_inputs(a, s, opts)              # everything refused before anything runs
+    _validity_note([s])                            # --balls quasistatic off the map's 1 %
     # one bar for the whole job: the run, then every file and figure written
     outputs = _outputs(a) if a.out else []
     check_output_collisions(a, [o[0] for o in outputs])
@@ -954,6 +965,7 @@ def _sweep(a):
     cases = sweep_cases_from_args(a)
     for c in cases:
         canonical_params(c)          # unknown names: an error before anything is written
+    _validity_note(cases, base)                     # --balls quasistatic off the map's 1 %
     if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
             c.get("race", "none") != "none" for c in cases):
         raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
