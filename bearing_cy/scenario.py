@@ -237,11 +237,11 @@ class Options:
         impact-force peaks and the ball modes (27-29 kHz) are resolved; use it for impact
         studies. "quasistatic": the reduced model of docs/model.md §5b, each ball massless,
         placed by the balance of its two contacts, so the state is the shaft and the housing
-        (the films at rest when lubricated), 3-5x cheaper under CVODE. It keeps the rings'
+        (the films at rest when lubricated), about 3x cheaper under CVODE. It keeps the rings'
         modes and the in-band excitation but not the balls' own dynamics (their flights across
         the clearance, their impacts in the defect): on the paper's grid its 1-3x fault lines
-        are a median 1.2 % (worst 19 %, at no load and on 1-1.5 mm defects) from the full
-        model's (docs/performance.md). Use it for trends, screening sweeps and datasets, not
+        are a median 0.42 % (worst 29 %, at no load and on 1-1.5 mm outer defects; within 1 %
+        on 39 of 72 cases) from the full model's (docs/performance.md, bench/validity.py). Use it for trends, screening sweeps and datasets, not
         where a percent matters; it
         needs ``dry_damping`` "tangent" or "none" and, lubricated, the film element.
     slip : float

@@ -708,6 +708,12 @@ def main(argv=None):
         png = a.png
     png_rel = os.path.relpath(png, os.path.dirname(os.path.abspath(a.out)))
     text = render(res, history, png_rel)
+    # issue 25's section (bench/report_speed.py, from its own JSON) stays in the page
+    if os.path.abspath(a.out) == os.path.join(ROOT, "docs", "performance.md") and \
+            "## Default tolerances" in text:
+        from report_speed import build as issue25
+        i = text.index("## Default tolerances")
+        text = text[:i] + issue25() + "\n\n" + text[i:]
     with open(a.out, "w") as fh:
         fh.write(text)
     print(f"wrote {a.out}")

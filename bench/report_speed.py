@@ -64,6 +64,30 @@ def targets(L, V, T):
                    f"| {w:.1f} s wall (load average {la:.1f} before; the cases' own "
                    f"{min(r['case_wall_s_sum'] for r in T['runs']):.1f} s summed) "
                    f"| {'yes' if ok else '**no**'} |")
+    if V:
+        over = [c for c in V["cases"] if c["worst_pct"] > V["threshold_pct"]]
+        light = sum(c["load_kg"] == 0 for c in over)
+        wide = sum(c["load_kg"] > 0 and c["race"] == "outer" and c["width_mm"] >= 1.0
+                   for c in over)
+        tight = next((v for v in V.get("variants", []) if v["model"] == "reduced_tight"), None)
+        out.append(f"| (why not) | of the {len(over)} cases over 1 %, {light} are at no load "
+                   f"(every ball nearly free) and {wide} more are the loaded outer 1-1.5 mm "
+                   f"defects (the ball's fall into the gap and its strike, whose inertia the "
+                   f"reduced model drops)"
+                   + (f"; at the reference's tolerance the reduced model is within 1 % on "
+                      f"{tight['within_pct']:.0f} % of the cases: the error is the model's, "
+                      f"not its solver's" if tight else "") + " | |")
+    if T:
+        rr = {c: _row(L["cases"][c]["rows"], "reduced, CVODE (defaults") for c in
+              ("dry", "lubricated")}
+        lb = 36 * 4.4 * (rr["dry"]["cpu_per_sim_s"] + rr["lubricated"]["cpu_per_sim_s"]) / 2
+        out.append(f"| (why not) | the reduced model's integration alone costs "
+                   f"{rr['dry']['cpu_per_sim_s']:.3g} (dry) and "
+                   f"{rr['lubricated']['cpu_per_sim_s']:.3g} (lubricated) CPU s per simulated "
+                   f"second in this run: 72 cases x 4.4 s need {lb:.0f} s on 2 cores for the "
+                   f"integration alone, before simulate's outputs in the full model's layout "
+                   f"at 20 kHz (the balls' algebraic positions, forces and accelerations at "
+                   f"every output) and the machine's other load | |")
     for case in ("dry", "lubricated"):
         r = _row(L["cases"][case]["rows"], "full, CVODE (defaults)")
         out.append(f"| full CVODE at its converged defaults (rtol 1e-4, atol 1e-12 m / 1e-9 "
@@ -176,11 +200,34 @@ def build():
                f"{L['load_avg_start'][0]:.1f} at start, {L['load_avg_end'][0]:.1f} at end: the "
                f"machine is shared, so the ratios are of each run's CPU time in one process, "
                f"best of {L['repeat']}), bench/steps.json, bench/validity.json and "
-               f"bench/grid_time.json. The current defaults: centrifugal force on, slip 0.01.")
+               f"bench/grid_time.json. The current defaults: centrifugal force on, slip 0.01. The sections "
+               f"after this one come from bench/run.py's bench/results.json and predate those "
+               f"defaults (centrifugal off, no slip there); where they differ, these numbers "
+               f"are the current ones.")
     out.append("")
     out.append("### Targets")
     out.append("")
     out += targets(L, V, T)
+    F = _load("steps_full.json")
+    if F:
+        out.append("")
+        for case, d in F.items():
+            tot = max(sum(d["limiting"].values()), 1)
+            z = d["ball_zone"]
+            zt = max(sum(z.values()), 1)
+            out.append(
+                f"- **What limits the full CVODE, {case}** (bench/steps_full.py): "
+                f"{g(d['steps_per_s'])} steps/s, median step {d['median_step_us']:.3g} us, "
+                f"{g(d['etf_per_s'])} error-test failures/s; the step's limiting state: "
+                + ", ".join(f"{k} {100 * v / tot:.0f} %" for k, v in
+                            sorted(d["limiting"].items(), key=lambda x: -x[1]))
+                + f"; where a limiting ball is: load zone |theta| < 45 deg "
+                f"{100 * z['|theta|<45'] / zt:.0f} %, zone edge 45-90 deg "
+                f"{100 * z['45-90'] / zt:.0f} %, unloaded side {100 * z['>=90'] / zt:.0f} %; "
+                f"{d['share_within_1ms_after_event_pct']:.0f} % of the steps in the 1 ms after "
+                f"a defect event. With the centrifugal force on, the unloaded balls no longer "
+                f"rattle: the balls' contact modes at the load-zone edges (the Hertz law's "
+                f"onset), the films' states and the shaft-and-housing velocities set the step.")
     out.append("")
     out.append(f"### Side by side: the default case, {L['span_s']:g} s after {L['settle_s']:g} s "
                f"of settling (bench/levers.py)")

@@ -1326,8 +1326,9 @@ def build_parser():
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--balls", choices=BALLS, default="dynamic",
                     help="the ball model of every case: dynamic (the full model) or "
-                         "quasistatic (the reduced model, about 4x faster: its fault lines a "
-                         "median 1.2 %%, at worst 19 %%, from the full model's on this grid, "
+                         "quasistatic (the reduced model, about 3x faster than the full "
+                         "model's CVODE: its fault lines a median 0.42 %%, at worst 29 %%, "
+                         "from the full model's on this grid, within 1 %% on 39 of 72 cases, "
                          "docs/performance.md; default %(default)s)")
     rp.add_argument("--slip", type=float, default=None, metavar="FRACTION",
                     help="cage slip and ball wander on every case, a fraction in [0, 0.05] "
