@@ -149,7 +149,18 @@ def steps_section(S):
         out.append(
             f"- Contact onsets and losses ({g(c['contact_onsets_per_s'])} and "
             f"{g(c['contact_losses_per_s'])} per simulated second) cost nothing visible: the "
-            f"step rate in the 1 ms after them is the rate elsewhere.")
+            f"step rate in the 1 ms after them is the rate elsewhere. Making them events "
+            f"would add a restart each: at the {r['median']:.0f} steps a restart costs, about "
+            f"{g(r['median'] * (c['contact_onsets_per_s'] + c['contact_losses_per_s']))} more "
+            f"steps per simulated second, for nothing to gain (not built).")
+        ex = co["root_evals"] - co["steps"]
+        out.append(
+            f"- The strike (and the entry and exit) planned from their closed-form times "
+            f"instead of found as roots: the root functions cost "
+            f"{100 * 1e-9 * co['kernel_ns']['roots'] * co['root_evals'] / co['wall_s']:.1f} % "
+            f"of the run (one per step with output='steps', {g(max(ex, 0))} more for the root "
+            f"search in {co['steps']:,} steps); the restart after each event, which a planned "
+            f"event needs too, is what costs steps (not built).")
         out.append(
             f"- Cost per step with 20 kHz outputs: {co['us_per_step']:.2f} us of CPU, of which "
             f"the model (RHS {g(co['kernel_ns']['rhs'])} ns x {g(co['rhs_evals'])}, Jacobian "
