@@ -293,6 +293,7 @@ def build():
             out.append("|---|---|---|---|---|")
             names = {"reduced": "defaults", "reduced_outnormal": "output='normal' (the former "
                      "default)", "reduced_vs10": "shaft velocity atol x10",
+                     "reduced_v10": "both velocities' atol x10",
                      "reduced_tight": "rtol 1e-5, atol / 10 (the reference's tolerance)"}
             for v in V["variants"]:
                 if not v.get("n_cases"):

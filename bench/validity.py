@@ -39,6 +39,8 @@ MODELS = {
     # a lever measured on the whole grid before it may become a default (issue 25): the shaft
     # velocity's atol x10 (the step's limiting state in 60 % of the steps, bench/steps.py)
     "reduced_vs10": {"balls": "quasistatic", "options": {"atol_factors": [1, 1, 10, 1]}},
+    # both velocities' atol x10 (-20 % steps on the default case, bench/levers.py)
+    "reduced_v10": {"balls": "quasistatic", "options": {"atol_factors": [1, 1, 10, 10]}},
     # the former output mode (one CVode call per output): the output lever's effect on the grid
     "reduced_outnormal": {"balls": "quasistatic", "options": {"output": "normal"}},
     # the reduced model at the reference's tolerance: its difference from "reduced" is the
