@@ -211,8 +211,8 @@ def build():
                f"{L['load_avg_start'][0]:.1f} at start, {L['load_avg_end'][0]:.1f} at end: the "
                f"machine is shared, so the ratios are of each run's CPU time in one process, "
                f"best of {L['repeat']}), bench/steps.json, bench/validity.json and "
-               f"bench/grid_time.json. The current defaults: centrifugal force on, slip 0.01. The sections "
-               f"after this one come from bench/run.py's bench/results.json and predate those "
+               f"bench/grid_time.json. The current defaults: centrifugal force on, slip 0.01. "
+               f"The sections after this one come from bench/run.py's bench/results.json and predate those "
                f"defaults (centrifugal off, no slip there); where they differ, these numbers "
                f"are the current ones.")
     out.append("")

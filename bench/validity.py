@@ -52,7 +52,8 @@ THRESHOLD_PCT = 1.0
 
 
 def case_key(c):
-    return f"{c['race']}|{float(c['width_mm']):g}|{float(c['load_kg']):g}|{int(bool(c['lubricated']))}"
+    lub = int(bool(c["lubricated"]))
+    return f"{c['race']}|{float(c['width_mm']):g}|{float(c['load_kg']):g}|{lub}"
 
 
 def grid():
