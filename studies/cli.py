@@ -387,11 +387,22 @@ def _outputs(a):
     return files
 
 
+def _validity_note(cases, base=None):
+    """The reduced model's validity note (studies/validity.py) on stderr, once per distinct
+    note: ``cases`` are Scenarios (simulate) or a sweep's params on ``base``."""
+    from .validity import note, notes_for_cases
+    notes = ([n for n in map(note, cases) if n] if base is None
+             else notes_for_cases(cases, base))
+    for n in dict.fromkeys(notes):
+        print(n, file=sys.stderr)
+
+
 def _simulate(a, s):
     from solvers.progress import Progress, wanted
 
     opts = solver_options_from_args(a)
     check_simulate_inputs(a, s, opts)              # everything refused before anything runs
+    _validity_note([s])                            # --balls quasistatic off the map's 1 %
     # one bar for the whole job: the run, then every file and figure written
     outputs = _outputs(a) if a.out else []
     check_output_collisions(a, [o[0] for o in outputs])
@@ -913,6 +924,7 @@ def _sweep(a):
     cases = sweep_cases_from_args(a)
     for c in cases:
         canonical_params(c)          # unknown names: an error before anything is written
+    _validity_note(cases, base)                     # --balls quasistatic off the map's 1 %
     if not base.defects and any("width_mm" in c or "width" in c for c in cases) and not any(
             c.get("race", "none") != "none" for c in cases):
         raise ValueError("--widths-mm needs a defect (--defect inner|outer)")
@@ -1277,8 +1289,9 @@ def _reproduce_parser(sub):
                     help="run the cases on this Dask distributed scheduler (tcp://host:8786)")
     rp.add_argument("--balls", choices=BALLS, default="dynamic",
                     help="the ball model of every case: dynamic (the full model) or "
-                         "quasistatic (the reduced model, about 4x faster: its fault lines a "
-                         "median 1.2 %%, at worst 19 %%, from the full model's on this grid, "
+                         "quasistatic (the reduced model, about 3x faster than the full "
+                         "model's CVODE: its fault lines a median 0.42 %%, at worst 29 %%, "
+                         "from the full model's on this grid, within 1 %% on 39 of 72 cases, "
                          "docs/performance.md; default %(default)s)")
     rp.add_argument("--slip", type=float, default=None, metavar="FRACTION",
                     help="cage slip and ball wander on every case, a fraction in [0, 0.05] "
