@@ -30,7 +30,8 @@ class Bearing:
     r_i, r_o : float
         Inner and outer groove radii, m (must exceed d/2).
     clearance : float
-        Diametral clearance P_d, m (>= 0).
+        Diametral clearance P_d, m (>= -50e-6; negative: a preload, every ball compressed by
+        -P_d/2 with no load, as a rig's axial preload puts it in the radial plane).
     contact_angle : float
         Nominal contact angle, rad (0 for a radially loaded deep-groove bearing).
     E : float
@@ -79,7 +80,7 @@ class Bearing:
         for nm in ("r_i", "r_o"):
             r = getattr(self, nm)
             check_real(f"bearing.{nm}", r, "m", self.d / 2, 10 * self.d, lo_open=True)
-        check_real("bearing.clearance", self.clearance, "m", 0.0, 1e-3)
+        check_real("bearing.clearance", self.clearance, "m", -50e-6, 1e-3)
         check_real("bearing.contact_angle", self.contact_angle, "rad", 0.0, math.radians(45))
         check_real("bearing.E", self.E, "Pa", 1e9, 1e13)
         check_real("bearing.nu", self.nu, "", 0.0, 0.5, hi_open=True)

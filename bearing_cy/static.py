@@ -38,7 +38,7 @@ def load_distribution(scenario, theta0=None) -> dict:
     half = 0.5 * b.clearance
     dr = _harris_approach(K, half, c, Fr)
     Q = K * np.clip(dr * c - half, 0.0, None) ** 1.5
-    zone = 2 * math.degrees(math.acos(min(1.0, half / dr))) if dr > 0 else 0.0
+    zone = 2 * math.degrees(math.acos(max(-1.0, min(1.0, half / dr)))) if dr > 0 else 0.0
     return {"radial_load": Fr, "delta_r": dr, "theta": th, "ball_loads": Q,
             "q_max": float(Q.max()), "load_zone_deg": zone}
 
@@ -172,10 +172,12 @@ def _harris_approach(K, half, c, Fr):
 
     def f(dr):
         return np.sum(K * np.clip(dr * c - half, 0.0, None) ** 1.5 * c) - Fr
-    hi = half + 1e-6
+    # a preload (P_d < 0) loads every ball at delta_r = 0, where f = -F_r: bracket from there
+    lo = max(half, 0.0)
+    hi = abs(half) + 1e-6
     while f(hi) < 0:
         hi *= 2
-    return brentq(f, half, hi, xtol=1e-22, rtol=1e-15)
+    return brentq(f, lo, hi, xtol=1e-22, rtol=1e-15)
 
 
 def load_distribution_from(kernel, Fr):

@@ -56,9 +56,18 @@ ROTOR_MASS = 7.0
 #: whatever the torque); fitted: it turns the drive end's load zone toward 3 o'clock, where the
 #: outer-race fault at 3 o'clock rings strongest (docs/validation_cwru.md)
 COUPLING_FORCE = {"DE": 38.0, "FE": 0.0}
-#: operating diametral clearance, m (assumed: the catalogue's CN group less the interference
-#: fit of a motor bearing; fitted on the outer-race records at 3 and 6 o'clock)
+#: operating diametral clearance before the preload, m (assumed: the catalogue's CN group less
+#: the interference fit of a motor bearing)
 CLEARANCE = {"DE": 2e-6, "FE": 2e-6}
+#: axial preload of the motor's bearings, N (assumed: the wave spring of the fan-end housing
+#: pushes the fan-end outer ring; the force runs through both bearings and the shaft; SKF's rule
+#: for a deep-groove bearing's spring preload is F = k d with k = 5-10 N/mm of bore, 85-250 N
+#: here; the value is fitted, docs/validation_cwru.md). It loads every ball all round.
+AXIAL_PRELOAD = {"DE": 100.0, "FE": 100.0}
+#: slip of the rig's bearings (MODEL.md D13), the impact spacing's jitter: fitted on the measured
+#: jitter of the clear outer-race records (docs/validation_cwru.md); the project's default
+#: (0.01) stays for every other case
+SLIP = 0.017
 #: the model's bodies (SI): rotor share (M_s) on its support (K_s), the end shield's share
 #: that moves with the outer ring (M_h); modal damping of those slow rig modes
 RIG_DE = Rig(M_s=3.5, M_h=1.0, m_hanger=0.0, K_s=2.0e7)
@@ -67,7 +76,7 @@ RIGS = {"DE": RIG_DE, "FE": RIG_FE}
 #: reduced model (massless balls, docs/model.md §5b): the in-band bearing force within a few
 #: per cent of the full model on these cases (docs/validation_cwru.md), 2x cheaper
 OPTIONS = Options(weights=False, centrifugal=True, rig_damping="modal", zeta=0.02,
-                  balls="quasistatic")
+                  balls="quasistatic", slip=SLIP)
 
 
 def _end(end):
@@ -78,10 +87,116 @@ def _end(end):
     return e
 
 
-def bearing(end):
-    """The bearing at ``end``: the preset with the operating clearance :data:`CLEARANCE`."""
+def preload_contact(end, axial=None):
+    """The axial preload's contact at ``end``: (contact angle, rad; ball load Q_a, N; approach
+    delta_a, m). The rings shift axially until Z K delta^1.5 sin(alpha) = F_a, with the
+    approach delta = A (cos alpha_0 / cos alpha - 1), A = r_i + r_o - d and the free contact
+    angle cos(alpha_0) = 1 - P_d / (2 A) (Harris, deep-groove bearing under thrust)."""
+    from scipy.optimize import brentq
+
+    from ..hertz import combined_stiffness, contact
     e = _end(end)
-    return preset(BEARINGS[e]).with_(clearance=CLEARANCE[e])
+    Fa = AXIAL_PRELOAD[e] if axial is None else float(axial)
+    if not 0.0 <= Fa <= 5000.0:
+        raise ValueError(f"axial preload (N) = {Fa:g} outside [0, 5000]")
+    b = preset(BEARINGS[e]).with_(clearance=CLEARANCE[e])
+    if Fa == 0.0:
+        return 0.0, 0.0, 0.0
+    K = combined_stiffness(contact(b, "inner").K, contact(b, "outer").K)
+    A = b.r_i + b.r_o - b.d
+    a0 = math.acos(1.0 - b.clearance / (2 * A))
+
+    def f(a):
+        return b.n_balls * K * (A * (math.cos(a0) / math.cos(a) - 1.0)) ** 1.5 * math.sin(a) - Fa
+    a = brentq(f, a0 + 1e-12, 1.4)
+    Q = Fa / (b.n_balls * math.sin(a))
+    return a, Q, (Q / K) ** (2.0 / 3.0)
+
+
+def bearing(end, axial=None):
+    """The bearing at ``end`` in the model's radial plane: the preset whose clearance carries
+    the axial preload (:data:`AXIAL_PRELOAD`) as a negative diametral clearance -2 delta_a, so
+    that with no radial load every ball is compressed by the preload's approach delta_a
+    (:func:`preload_contact`); with no preload, the operating clearance :data:`CLEARANCE`."""
+    e = _end(end)
+    _, _, da = preload_contact(e, axial)
+    return preset(BEARINGS[e]).with_(clearance=CLEARANCE[e] if da == 0.0 else -2.0 * da)
+
+
+def bridged_depth(end, race, width, depth, load, axial=None):
+    """Effective depth of a round pit of diameter ``width`` (m) that the ball's contact
+    ellipse bridges, m: min(depth, the extra approach that lets the rest of the ellipse carry
+    the ball's load).
+
+    The contact ellipse's long axis (across the groove, 2a, about 1 mm here) exceeds the EDM
+    pits' diameters (0.18-0.53 mm): the ball stays on the pit's rims across the groove and
+    drops only by the extra approach that the contact's two remaining lobes need. Slice
+    estimate: the contact's pressure strips across the groove carry (1 - s^2)^(3/2) each, s
+    = y / a; with the strip |y| < w/2 gone the load is J(w / 2a) / J(0) of the intact, J(s_0)
+    = int_{s_0}^1 (1 - s^2)^(3/2) ds, and the approach grows until Q = K delta^1.5 J(w / 2a
+    (delta)) / J(0), a growing as sqrt(delta). Under a pit wider than the ellipse the ball
+    sinks until its grown ellipse reaches the rims across the groove; the drop along the
+    rolling direction (the ball path of MODEL.md §8, :func:`equivalent_width`) and the depth
+    cap it.
+
+    Examples
+    --------
+    >>> w = 0.007 * INCH
+    >>> round(bridged_depth("DE", "inner", w, 0.011 * INCH, ball_load("DE")) * 1e6, 2)  # um
+    0.43
+    """
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    from ..hertz import contact, contact_ellipse
+    e = _end(end)
+    b = bearing(e, axial)
+    c = contact(b, "inner" if race == "ball" else race)
+    Q = float(load)
+    if Q <= 0.0:
+        return float(depth)
+    d0 = (Q / c.K) ** (2.0 / 3.0)
+    a0 = float(contact_ellipse(c, Q, b.e_prime)[0])
+
+    def J(s0):
+        return quad(lambda s: (1.0 - s * s) ** 1.5, min(s0, 1.0), 1.0)[0]
+    J0 = J(0.0)
+
+    def g(d):                      # the load the remaining lobes carry at approach d, over Q
+        return (d / d0) ** 1.5 * J(0.5 * width / (a0 * math.sqrt(d / d0))) / J0 - 1.0
+    hi = d0 * 1.01
+    while g(hi) < 0.0:
+        hi *= 1.5
+        if hi - d0 > depth or hi > 1e3 * d0:
+            return float(depth)
+    return float(min(depth, brentq(g, d0, hi, xtol=1e-12) - d0))
+
+
+def equivalent_width(end, race, width, drop, depth):
+    """Width (m) of the ball-path defect (MODEL.md §8) whose peak drop is ``drop`` (m): the
+    bridged pit as the model's defect. Its profile keeps the path's one slope jump at the
+    centre (the strike); capping the real pit's path at ``drop`` instead would put two kinks
+    at the cap's ends, which ring the 3.4 kHz mode twice in step on the wider pits."""
+    from scipy.optimize import brentq
+    e = _end(end)
+    b = bearing(e)
+
+    def psi(w):
+        return Defect(race, width=w, depth=depth).psi(b)
+    if drop >= psi(width):
+        return float(width)
+    return float(brentq(lambda w: psi(w) - drop, 1e-3 * width, width, xtol=1e-9 * width))
+
+
+def ball_load(end, hp=1, load=None, axial=None):
+    """The load of the most loaded ball, N, for :func:`bridged_depth`: the preload's Q_a plus
+    the radial load's share 2 F_r / Z of a preloaded bearing (every ball springs; Q_max =
+    4.37 F_r / Z with clearance and no preload)."""
+    e = _end(end)
+    F = radial_load(e, hp) if load is None else float(load)
+    _, Qa, _ = preload_contact(e, axial)
+    z = preset(BEARINGS[e]).n_balls
+    return Qa + (2.0 if Qa > 0 else 4.37) * F / z
 
 
 def speed_rpm(hp) -> float:
@@ -118,9 +233,12 @@ def clock_angle(clock, end="DE") -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
-def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN, end="DE"):
+def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN, end="DE", hp=1, load=None,
+           bridged=True):
     """The :class:`~bearing_cy.defects.Defect` of a CWRU fault (``outer``, ``inner``, ``ball``),
-    or None for ``none``. A ball fault needs the ball defect of the model (MODEL.md D14)."""
+    or None for ``none``. A ball fault needs the ball defect of the model (MODEL.md D14).
+    ``bridged``: the pit's depth is its effective depth under the contact ellipse
+    (:func:`bridged_depth` at :func:`ball_load`), not the machined 0.011 in."""
     if fault not in FAULTS:
         raise ValueError(f"fault = {fault!r}; choose one of {FAULTS}")
     if fault == "none":
@@ -130,6 +248,15 @@ def defect(fault, size_in=0.007, clock=6, depth_in=DEPTH_IN, end="DE"):
         raise ValueError(f"size_in (fault diameter, in) = {size_in!r} outside (0, 0.3)")
     w, h = size * INCH, float(depth_in) * INCH
     angle = clock_angle(clock, end) if fault == "outer" else 0.0
+    if bridged and fault in ("inner", "outer"):
+        w = equivalent_width(end, fault, w, bridged_depth(end, fault, w, h,
+                                                          ball_load(end, hp, load)), h)
+    elif bridged:
+        try:
+            w = equivalent_width(end, fault, w, bridged_depth(end, fault, w, h,
+                                                              ball_load(end, hp, load)), h)
+        except ValueError:
+            pass                   # no ball defect in this build: raised below
     try:
         return Defect(fault, width=w, depth=h, angle=angle)
     except ValueError as e:
@@ -178,7 +305,7 @@ def scenario(end="DE", fault="outer", size_in=0.007, hp=1, clock=6, rpm=None, lo
     e = _end(end)
     rpm = speed_rpm(hp) if rpm is None else float(rpm)
     F = radial_load(e, hp, rpm) if load is None else float(load)
-    d = defect(fault, size_in, clock, end=e)
+    d = defect(fault, size_in, clock, end=e, hp=hp, load=F)
     opt = Options(**{**{f: getattr(OPTIONS, f) for f in OPTIONS.__dataclass_fields__},
                      "balls": balls, **options})
     return Scenario(bearing=bearing(e), rig=RIGS[e], speed=rpm * RPM, load=F,
@@ -203,11 +330,11 @@ BACKGROUND = {
 #: end's 3.3-3.6 kHz and 1.4 kHz), modal masses fitted by scripts/calibrate_cwru.py (one factor
 #: per path, docs/validation_cwru.md)
 SENSORS = {
-    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.3168), Mode(2850.0, 0.03, 1.1315)),
-                            "FE": (Mode(3400.0, 0.026, 4.7127),)},
+    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.3959), Mode(2850.0, 0.03, 1.4142)),
+                            "FE": (Mode(3400.0, 0.026, 4.3609),)},
                      BACKGROUND["DE"], "fitted on the drive-end records (docs/validation_cwru.md)"),
-    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.9648), Mode(1400.0, 0.04, 4.5945)),
-                            "DE": (Mode(3300.0, 0.03, 0.9347), Mode(1450.0, 0.04, 1.4021))},
+    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.8955), Mode(1400.0, 0.04, 4.2646)),
+                            "DE": (Mode(3300.0, 0.03, 0.8979), Mode(1450.0, 0.04, 1.3469))},
                      BACKGROUND["FE"], "fitted on the fan-end records (docs/validation_cwru.md)"),
 }
 

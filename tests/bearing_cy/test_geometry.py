@@ -50,7 +50,7 @@ def test_ball_mass_default_is_a_steel_sphere():
     (dict(d=50e-3), "bearing.D"),              # ball larger than the pitch diameter
     (dict(n_balls=20), "bearing.n_balls"),     # 20 balls of 10 mm do not fit on 45.6 mm
     (dict(r_i=4e-3), "bearing.r_i"),           # groove tighter than the ball
-    (dict(clearance=-1e-6), "bearing.clearance"),
+    (dict(clearance=-60e-6), "bearing.clearance"),  # a preload beyond -50 um
     (dict(d=float("nan")), "bearing.d"),
 ])
 def test_bad_geometry_names_field_unit_range(changes, field):

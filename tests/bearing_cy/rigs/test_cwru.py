@@ -40,7 +40,15 @@ def test_operating_points_and_faults():
     assert [cwru.speed_rpm(h) for h in range(4)] == [1797.0, 1772.0, 1750.0, 1730.0]
     s = cwru.scenario("DE", "outer", 0.021, hp=2, clock=3)
     d = s.defects[0]
-    assert d.width == pytest.approx(0.021 * 0.0254) and d.depth == pytest.approx(0.011 * 0.0254)
+    machined = cwru.defect("outer", 0.021, clock=3, end="DE", bridged=False)
+    assert machined.width == pytest.approx(0.021 * 0.0254)
+    assert machined.depth == pytest.approx(0.011 * 0.0254)
+    # the model's defect is the bridged pit: its peak drop is the bridged depth, below the
+    # ball's geometric drop into the machined pit (which is far below the 0.28 mm depth)
+    drop = cwru.bridged_depth("DE", "outer", machined.width, machined.depth,
+                              cwru.ball_load("DE", 2))
+    assert d.psi(s.bearing) == pytest.approx(drop, rel=1e-6)
+    assert drop < machined.psi(s.bearing) < 0.05 * machined.depth
     # 3 o'clock is 90 deg from 6 o'clock, less the load's direction
     assert d.angle == pytest.approx(math.pi / 2 - cwru.load_angle("DE"))
     assert cwru.clock_angle(6, "FE") == 0.0          # fan end: the load straight down
@@ -60,7 +68,7 @@ def test_from_units_rig_preset():
     s = Scenario.from_units(rig="cwru", end="DE", hp=0, fault="outer", size_in=0.014, clock=6,
                             rpm=1790)
     assert s.bearing.name == "skf6205" and s.speed == pytest.approx(1790 * math.pi / 30)
-    assert s.defects[0].width == pytest.approx(0.014 * 0.0254)
+    assert s.defects[0].width < 0.014 * 0.0254          # the bridged pit's equivalent
     assert s.options.balls == "quasistatic"
     with pytest.raises(ValueError, match="unknown rig"):
         Scenario.from_units(rig="nasa")
@@ -196,3 +204,40 @@ def test_mat_layout_round_trip():
     assert m["X007_DE_time"].shape == (1200, 1)
     r = cwru.read_mat(p)
     assert np.array_equal(r["DE"], de) and np.array_equal(r["FE"], fe) and r["rpm"] == 1772.0
+
+
+@pytest.mark.parametrize("end", ["DE", "FE"])
+def test_axial_preload_loads_every_ball(end):
+    """The preload's contact satisfies the thrust balance Z K delta^1.5 sin(alpha) = F_a, and
+    its equivalent negative clearance gives every ball that load with no radial load (Harris'
+    distribution)."""
+    from bearing_cy import hertz
+    from bearing_cy.static import load_distribution
+    a, Q, da = cwru.preload_contact(end)
+    b = cwru.bearing(end)
+    K = hertz.combined_stiffness(hertz.contact(b, "inner").K, hertz.contact(b, "outer").K)
+    assert b.n_balls * K * da ** 1.5 * math.sin(a) == pytest.approx(cwru.AXIAL_PRELOAD[end],
+                                                                    rel=1e-9)
+    assert b.clearance == pytest.approx(-2 * da)
+    s = cwru.scenario(end, "none", load=1e-9)
+    q = load_distribution(s)["ball_loads"]
+    assert q == pytest.approx(np.full(b.n_balls, K * da ** 1.5), rel=1e-6)
+    # with the rotor's load, every ball stays loaded: the load zone is the whole turn
+    assert load_distribution(cwru.scenario(end, "none"))["ball_loads"].min() > 0.5 * Q
+
+
+def test_bridged_pit_small_width_limit():
+    """A pit much narrower than the contact ellipse's long axis 2a takes the strip |y| < w/2
+    out of the contact: to first order the approach grows by (2/3) (w / 2a) / J0 of the
+    intact delta_0, J0 = 3 pi / 16 (the strips' (1 - s^2)^(3/2) over s in [0, 1])."""
+    from bearing_cy import hertz
+    b = cwru.bearing("DE")
+    Q = 80.0
+    c = hertz.contact(b, "inner")
+    d0 = (Q / c.K) ** (2 / 3)
+    a0 = float(hertz.contact_ellipse(c, Q, b.e_prime)[0])
+    w = 1e-3 * a0
+    got = cwru.bridged_depth("DE", "inner", w, 1e-3, Q)
+    assert got == pytest.approx(d0 * (2 / 3) * (w / (2 * a0)) / (3 * math.pi / 16), rel=2e-3)
+    # the machined depth caps it
+    assert cwru.bridged_depth("DE", "inner", 2.5 * a0, 1e-7, Q) == 1e-7
