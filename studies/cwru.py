@@ -531,8 +531,14 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
         except ValueError as e:
             skipped[c] = str(e)
     drawn = [c for c in drawn if c["fault"] in classes]
+    # the key carries the preset's physics too (each case's defect, both ends' bearing, rig
+    # and options): a changed preset is a new set, not the cached one
     key = json.dumps({"cases": drawn, "duration": duration, "features": FEATURE_NAMES,
-                      "sensors": repr(cwru.SENSORS)}, sort_keys=True)
+                      "sensors": repr(cwru.SENSORS),
+                      "defects": [repr(cwru.defect(c["fault"], c["size_in"], c["clock"],
+                                                   end=c["end"], hp=c["hp"])) for c in drawn],
+                      "bases": [repr(cwru.scenario(e, "none")) for e in cwru.ENDS]},
+                     sort_keys=True, default=float)
     if os.path.exists(cache):
         with np.load(cache, allow_pickle=False) as z:
             if str(z["key"]) == key:

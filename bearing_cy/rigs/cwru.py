@@ -28,6 +28,7 @@ Sources and assumptions (docs/validation_cwru.md gives the calibration and the v
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -92,14 +93,19 @@ def preload_contact(end, axial=None):
     delta_a, m). The rings shift axially until Z K delta^1.5 sin(alpha) = F_a, with the
     approach delta = A (cos alpha_0 / cos alpha - 1), A = r_i + r_o - d and the free contact
     angle cos(alpha_0) = 1 - P_d / (2 A) (Harris, deep-groove bearing under thrust)."""
-    from scipy.optimize import brentq
-
-    from ..hertz import combined_stiffness, contact
     e = _end(end)
     Fa = AXIAL_PRELOAD[e] if axial is None else float(axial)
     if not 0.0 <= Fa <= 5000.0:
         raise ValueError(f"axial preload (N) = {Fa:g} outside [0, 5000]")
-    b = preset(BEARINGS[e]).with_(clearance=CLEARANCE[e])
+    return _preload_contact(e, Fa, CLEARANCE[e])
+
+
+@functools.lru_cache(maxsize=64)
+def _preload_contact(e, Fa, clearance):
+    from scipy.optimize import brentq
+
+    from ..hertz import combined_stiffness, contact
+    b = preset(BEARINGS[e]).with_(clearance=clearance)
     if Fa == 0.0:
         return 0.0, 0.0, 0.0
     K = combined_stiffness(contact(b, "inner").K, contact(b, "outer").K)
@@ -145,7 +151,6 @@ def bridged_depth(end, race, width, depth, load, axial=None):
     >>> round(bridged_depth("DE", "inner", w, 0.011 * INCH, ball_load("DE")) * 1e6, 2)  # um
     0.43
     """
-    from scipy.integrate import quad
     from scipy.optimize import brentq
 
     from ..hertz import contact, contact_ellipse
@@ -158,8 +163,10 @@ def bridged_depth(end, race, width, depth, load, axial=None):
     d0 = (Q / c.K) ** (2.0 / 3.0)
     a0 = float(contact_ellipse(c, Q, b.e_prime)[0])
 
-    def J(s0):
-        return quad(lambda s: (1.0 - s * s) ** 1.5, min(s0, 1.0), 1.0)[0]
+    def J(s0):                     # int_{s0}^1 (1 - s^2)^(3/2) ds, in closed form
+        s0 = min(s0, 1.0)
+        r = math.sqrt(1.0 - s0 * s0)
+        return 3 * math.pi / 16 - 0.25 * s0 * r ** 3 - 0.375 * (s0 * r + math.asin(s0))
     J0 = J(0.0)
 
     def g(d):                      # the load the remaining lobes carry at approach d, over Q
