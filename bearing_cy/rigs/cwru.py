@@ -13,6 +13,16 @@ Sources and assumptions (docs/validation_cwru.md gives the calibration and the v
   end also the coupling's misalignment reaction (:data:`COUPLING_FORCE`, horizontal), which
   turns its load zone toward 3 o'clock. Operating clearance :data:`CLEARANCE`.
   docs/validation_cwru.md shows the sensitivity to both.
+* Axial preload :data:`AXIAL_PRELOAD` (assumed: the wave spring of a motor's fan-end housing,
+  through both bearings): it loads every ball all round. The model is radial; the preload
+  enters it as the negative diametral clearance -2 delta_a that gives every ball the preload's
+  approach delta_a with no radial load (:func:`preload_contact`, :func:`bearing`).
+* The EDM pits (0.18-0.53 mm) are narrower than the contact ellipse's long axis (about 1.1 mm
+  across the groove): the ball bridges them and drops only by the extra approach its
+  remaining contact needs (:func:`bridged_depth`), 0.4-2.2 um instead of the ball-path drop
+  of 0.8-11 um into the machined pit. The model's defect is the ball-path defect of that peak
+  drop (:func:`equivalent_width`).
+* Slip :data:`SLIP` (MODEL.md D13), the rig's own: fitted on the measured impact jitter.
 * Motor topology on the model (MODEL.md §9): the body on the outer ring (the model's
   "housing", :data:`RIG_DE` / :data:`RIG_FE` ``M_h``) is the end shield's share that moves with the
   outer ring; the model's "shaft" is the rotor's share on the rotor's own support (K_s); the load
@@ -25,6 +35,8 @@ Sources and assumptions (docs/validation_cwru.md gives the calibration and the v
   (:func:`clock_angle`).
 * The measured signal (MODEL.md D15): :data:`SENSORS`, one :class:`~bearing_cy.rigs.sensor.
   SensorPath` per accelerometer, fitted once per sensor position (docs/validation_cwru.md).
+  The accelerometers sit at 12 o'clock on the housing, away from the load zone: their modes
+  are remote (no direct term: :class:`~bearing_cy.rigs.sensor.Mode` ``path="remote"``).
 """
 from __future__ import annotations
 
@@ -60,10 +72,10 @@ COUPLING_FORCE = {"DE": 38.0, "FE": 0.0}
 #: operating diametral clearance before the preload, m (assumed: the catalogue's CN group less
 #: the interference fit of a motor bearing)
 CLEARANCE = {"DE": 2e-6, "FE": 2e-6}
-#: axial preload of the motor's bearings, N (assumed: the wave spring of the fan-end housing
-#: pushes the fan-end outer ring; the force runs through both bearings and the shaft; SKF's rule
-#: for a deep-groove bearing's spring preload is F = k d with k = 5-10 N/mm of bore, 85-250 N
-#: here; the value is fitted, docs/validation_cwru.md). It loads every ball all round.
+#: axial preload of the motor's bearings, N (assumed, not fitted: the wave spring of the fan-end
+#: housing pushes the fan-end outer ring and the force runs through both bearings and the
+#: shaft; SKF's rule for a deep-groove bearing's spring preload, F = k d with k = 5-10 N per mm
+#: of bore, gives 85-250 N here; 100 N is in that range). It loads every ball all round.
 AXIAL_PRELOAD = {"DE": 100.0, "FE": 100.0}
 #: slip of the rig's bearings (MODEL.md D13), the impact spacing's jitter: fitted on the measured
 #: jitter of the clear outer-race records (docs/validation_cwru.md); the project's default
@@ -335,13 +347,16 @@ BACKGROUND = {
 #: the accelerometers: mode frequencies and damping from the measured spectra (the drive end's
 #: 3.3-3.4 kHz and 2.8-2.9 kHz peaks, zeta 2.6 % from the half-power width of the first; the fan
 #: end's 3.3-3.6 kHz and 1.4 kHz), modal masses fitted by scripts/calibrate_cwru.py (one factor
-#: per path, docs/validation_cwru.md)
+#: per path, docs/validation_cwru.md); all remote (the sensors at 12 o'clock, away from the load
+#: zone); the drive end's 2.85 kHz mode of the opposite sign to its 3.4 kHz mode: fitted on the
+#: mean envelope of an impact in the drive-end calibration records (measured 0.53 / 0.50 / 0.29
+#: of its peak 0.5 / 1 / 2 ms after it; the same sign gives a sharp peak, 0.24 / 0.26 / 0.22)
 SENSORS = {
-    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.3959), Mode(2850.0, 0.03, 1.4142)),
-                            "FE": (Mode(3400.0, 0.026, 4.3609),)},
+    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.4053, "remote"), Mode(2850.0, 0.03, 1.4477, "remote", -1)),
+                            "FE": (Mode(3400.0, 0.026, 4.4896, "remote"),)},
                      BACKGROUND["DE"], "fitted on the drive-end records (docs/validation_cwru.md)"),
-    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.8955), Mode(1400.0, 0.04, 4.2646)),
-                            "DE": (Mode(3300.0, 0.03, 0.8979), Mode(1450.0, 0.04, 1.3469))},
+    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.8975, "remote"), Mode(1400.0, 0.04, 4.2743, "remote")),
+                            "DE": (Mode(3300.0, 0.03, 0.8378, "remote"), Mode(1450.0, 0.04, 1.2568, "remote"))},
                      BACKGROUND["FE"], "fitted on the fan-end records (docs/validation_cwru.md)"),
 }
 

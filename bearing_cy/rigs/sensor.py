@@ -9,7 +9,19 @@ where F_j is the dynamic force bearing j puts on its housing (N, mean removed) a
 structural modes, each a single degree of freedom (f_k, zeta_k, modal mass m_k) seen at the
 sensor as the acceleration of that mode:
 
-    H(s) = sum_k  s^2 / (m_k (s^2 + 2 zeta_k w_k s + w_k^2)),   w_k = 2 pi f_k.
+    H(s) = sum_k  s^2 / (m_k (s^2 + 2 zeta_k w_k s + w_k^2)),   w_k = 2 pi f_k
+
+(``path="collocated"``: the sensor at the force). A sensor away from the force
+(``path="remote"``) sees no part of it at once: the direct terms 1/m_k of a structure's modes
+cancel in a transfer accelerance between distant points, so above its modes it falls. Each
+mode is then the band-pass of the same peak 1/(2 zeta_k m_k) at w_k,
+
+    H_k(s) = w_k s / (m_k (s^2 + 2 zeta_k w_k s + w_k^2)),
+
+zero at rest like an accelerance, 1/f above the mode. A remote mode's residue may be of
+either sign (``sign``: the product of the mode's shape at the force and at the sensor; at the
+force itself it is positive): two modes of opposite signs ring against each other from the
+impact on, instead of adding up to one sharp peak.
 
 It is a linear step after the integration (no ODE states): each mode is discretised exactly for
 a sample-and-hold force (zero-order hold, :func:`scipy.signal.cont2discrete`), so its poles,
@@ -42,6 +54,11 @@ class Mode:
     mass : float
         Modal mass seen from the bearing force at the sensor, kg (> 0): the smaller, the more
         of the force reaches the sensor.
+    path : {"collocated", "remote"}
+        The sensor at the force (the mode's acceleration, s^2 / (m (s^2 + 2 zeta w s + w^2)))
+        or away from it (w s / (m (...)): no direct term, the same peak at w).
+    sign : {1, -1}
+        Sign of a remote mode's residue (collocated: 1).
 
     Examples
     --------
@@ -53,8 +70,14 @@ class Mode:
     f: float
     zeta: float
     mass: float
+    path: str = "collocated"
+    sign: int = 1
 
     def __post_init__(self):
+        if self.path not in ("collocated", "remote"):
+            raise ValueError(f"mode.path = {self.path!r}: choose 'collocated' or 'remote'")
+        if self.sign not in (1, -1) or (self.sign == -1 and self.path != "remote"):
+            raise ValueError(f"mode.sign = {self.sign!r}: 1, or -1 for a remote mode")
         check_real("mode.f", self.f, "Hz", 1.0, 1e5)
         check_real("mode.zeta", self.zeta, "", 0.0, 1.0, lo_open=True, hi_open=True)
         check_real("mode.mass", self.mass, "kg", 0.0, 1e6, lo_open=True)
@@ -74,6 +97,12 @@ class Mode:
         """Damped natural frequency f sqrt(1 - zeta^2), Hz."""
         return self.f * math.sqrt(1.0 - self.zeta ** 2)
 
+    def transfer(self, omega):
+        """H(j omega), (m/s^2)/N, of the continuous mode at ``omega`` (rad/s)."""
+        s = 1j * np.asarray(omega, float)
+        num = s * s if self.path == "collocated" else self.sign * self.omega * s
+        return num / (self.mass * (s * s + 2 * self.zeta * self.omega * s + self.omega ** 2))
+
     def discrete(self, fs: float):
         """(b, a) of the mode's force-to-acceleration filter at ``fs`` Hz (zero-order hold)."""
         from scipy import signal
@@ -81,8 +110,12 @@ class Mode:
         w, z, m = self.omega, self.zeta, self.mass
         A = np.array([[0.0, 1.0], [-w * w, -2.0 * z * w]])
         B = np.array([[0.0], [1.0 / m]])
-        C = np.array([[-w * w, -2.0 * z * w]])
-        D = np.array([[1.0 / m]])
+        if self.path == "collocated":      # the acceleration x'' = F/m - w^2 x - 2 zeta w x'
+            C = np.array([[-w * w, -2.0 * z * w]])
+            D = np.array([[1.0 / m]])
+        else:                              # w x': no direct term
+            C = np.array([[0.0, self.sign * w]])
+            D = np.array([[0.0]])
         Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), 1.0 / fs, method="zoh")
         b, a = signal.ss2tf(Ad, Bd, Cd, Dd)
         return np.asarray(b[0], float), np.asarray(a, float)

@@ -241,3 +241,33 @@ def test_bridged_pit_small_width_limit():
     assert got == pytest.approx(d0 * (2 / 3) * (w / (2 * a0)) / (3 * math.pi / 16), rel=2e-3)
     # the machined depth caps it
     assert cwru.bridged_depth("DE", "inner", 2.5 * a0, 1e-7, Q) == 1e-7
+
+
+def test_remote_mode_has_the_peak_and_no_direct_term():
+    """A remote mode (the sensor away from the force): a sine at the mode and one an octave above
+    give |w_k s / (m (s^2 + 2 zeta w_k s + w_k^2))|, the collocated mode's peak 1/(2 zeta m)
+    at w_k; an impulse starts from zero (no direct term) and rings at f_d, decaying at zeta w."""
+    m = Mode(3300.0, 0.026, 0.42, path="remote")
+    fs = 96000.0
+    t = np.arange(int(0.3 * fs)) / fs
+    for f in (3300.0, 6600.0):
+        w = 2 * np.pi * f
+        y = m.response(np.sin(w * t), fs)[-int(0.05 * fs):]
+        H = abs(w * m.omega / (m.mass * (m.omega ** 2 - w * w + 2j * m.zeta * m.omega * w)))
+        H *= np.sinc(f / fs)           # the zero-order hold
+        # 2 %: the hold's images at fs -+ f, (f / (fs - f))^2 = 0.5 % each through the 1/f fall
+        assert np.sqrt(2) * y.std() == pytest.approx(H, rel=0.02)
+    assert abs(m.transfer(m.omega)) == pytest.approx(1 / (2 * m.zeta * m.mass), rel=1e-12)
+    a = impulse_response(m, fs, 4000)
+    assert abs(a[0]) < 1e-3 * abs(a).max()
+    pk = np.array([k for k in range(1, a.size - 1) if abs(a[k]) >= abs(a[k - 1])
+                   and abs(a[k]) >= abs(a[k + 1]) and abs(a[k]) > 1e-3 * abs(a).max()])
+    tt = np.arange(a.size) / fs
+    assert -np.polyfit(tt[pk], np.log(np.abs(a[pk])), 1)[0] == pytest.approx(m.decay, rel=0.01)
+    with pytest.raises(ValueError, match="mode.path"):
+        Mode(3300.0, 0.026, 0.42, path="far")
+    # a residue of the opposite sign: the same response, negated
+    neg = Mode(3300.0, 0.026, 0.42, path="remote", sign=-1)
+    assert impulse_response(neg, fs, 400) == pytest.approx(-impulse_response(m, fs, 400))
+    with pytest.raises(ValueError, match="mode.sign"):
+        Mode(3300.0, 0.026, 0.42, sign=-1)
