@@ -352,11 +352,14 @@ BACKGROUND = {
 #: mean envelope of an impact in the drive-end calibration records (measured 0.53 / 0.50 / 0.29
 #: of its peak 0.5 / 1 / 2 ms after it; the same sign gives a sharp peak, 0.24 / 0.26 / 0.22)
 SENSORS = {
-    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.4053, "remote"), Mode(2850.0, 0.03, 1.4477, "remote", -1)),
-                            "FE": (Mode(3400.0, 0.026, 4.4896, "remote"),)},
+    "DE": SensorPath("DE", {"DE": (Mode(3400.0, 0.026, 0.3715, "remote"),
+                                   Mode(2850.0, 0.03, 1.3269, "remote", -1)),
+                            "FE": (Mode(3400.0, 0.026, 4.4909, "remote"),)},
                      BACKGROUND["DE"], "fitted on the drive-end records (docs/validation_cwru.md)"),
-    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.8975, "remote"), Mode(1400.0, 0.04, 4.2743, "remote")),
-                            "DE": (Mode(3300.0, 0.03, 0.8378, "remote"), Mode(1450.0, 0.04, 1.2568, "remote"))},
+    "FE": SensorPath("FE", {"FE": (Mode(3450.0, 0.03, 0.8975, "remote"),
+                                   Mode(1400.0, 0.04, 4.2745, "remote")),
+                            "DE": (Mode(3300.0, 0.03, 0.8378, "remote"),
+                                   Mode(1450.0, 0.04, 1.2568, "remote"))},
                      BACKGROUND["FE"], "fitted on the fan-end records (docs/validation_cwru.md)"),
 }
 
