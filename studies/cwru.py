@@ -502,6 +502,31 @@ def sweep_params(case, duration, settle=0.1):
     return p
 
 
+#: the sensor path's spread in the training set (domain randomisation, as the sim-to-real
+#: studies of issue 20 do): mode frequencies x(1 +- 0.08), damping x0.7-1.4, modal masses and
+#: each background band x0.5-2 (log-uniform). The calibration fits one sensor per position on a
+#: few records; a classifier that has only seen that one path learns its details
+SENSOR_SPREAD = {"f": 0.08, "zeta": (0.7, 1.4), "mass": (0.5, 2.0), "band": (0.5, 2.0)}
+
+
+def randomised_sensor(sens, seed):
+    """``sens`` with its modes and background bands drawn about the calibrated values
+    (:data:`SENSOR_SPREAD`), reproducibly from ``seed``."""
+    from bearing_cy.rigs.sensor import Background
+    rng = np.random.default_rng([int(seed) % 2 ** 32, 7])
+    sp = SENSOR_SPREAD
+
+    def logu(lo_hi):
+        return float(np.exp(rng.uniform(np.log(lo_hi[0]), np.log(lo_hi[1]))))
+    modes = {src: tuple(dataclasses.replace(m, f=m.f * (1 + rng.uniform(-sp["f"], sp["f"])),
+                                            zeta=min(0.5, m.zeta * logu(sp["zeta"])),
+                                            mass=m.mass * logu(sp["mass"])) for m in ms)
+             for src, ms in sens.modes.items()}
+    bg = Background(sens.background.edges,
+                    tuple(r * logu(sp["band"]) for r in sens.background.rms))
+    return dataclasses.replace(sens, modes=modes, background=bg)
+
+
 def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, scheduler=None,
                   progress=None):
     """The labelled simulated set under ``out`` (cached: a second call resumes), through the
@@ -534,7 +559,7 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
     # the key carries the preset's physics too (each case's defect, both ends' bearing, rig
     # and options): a changed preset is a new set, not the cached one
     key = json.dumps({"cases": drawn, "duration": duration, "features": FEATURE_NAMES,
-                      "sensors": repr(cwru.SENSORS),
+                      "sensors": repr(cwru.SENSORS), "spread": SENSOR_SPREAD,
                       "defects": [repr(cwru.defect(c["fault"], c["size_in"], c["clock"],
                                                    end=c["end"], hp=c["hp"])) for c in drawn],
                       "bases": [repr(cwru.scenario(e, "none")) for e in cwru.ENDS]},
@@ -568,7 +593,7 @@ def build_dataset(out, n_cases=240, duration=0.5, seed=0, workers=None, schedule
         with np.load(f, allow_pickle=False) as z:
             a = np.asarray(z["x"][0, 0], float)
         F = cwru.RIGS[c["end"]].M_h * a
-        sens = cwru.SENSORS[c["end"]]
+        sens = randomised_sensor(cwru.SENSORS[c["end"]], c["seed"])
         rec = sens.record({c["end"]: F}, FINE_FS, DATASET_FS, seed=c["seed"],
                           background_scale=c["background_scale"])
         freqs = preset(cwru.BEARINGS[c["end"]]).frequencies(p["speed"])

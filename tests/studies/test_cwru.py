@@ -133,3 +133,24 @@ def test_impact_jitter_on_a_synthetic_train(jit):
     x += 0.02 * rng.normal(size=x.size)
     got = W.impact_jitter(x, fs, F, (2000.0, 4000.0))
     assert got == pytest.approx(jit, abs=0.003)
+
+
+def test_randomised_sensor_stays_within_its_spread():
+    """The training set's sensor paths: reproducible from the seed, each mode and background
+    band within :data:`SENSOR_SPREAD` of the calibrated one, the residue signs kept."""
+    from bearing_cy.rigs import cwru
+    from studies import cwru as W
+    sp = W.SENSOR_SPREAD
+    base = cwru.SENSORS["DE"]
+    for seed in range(5):
+        s = W.randomised_sensor(base, seed)
+        assert s == W.randomised_sensor(base, seed)
+        for src, ms in base.modes.items():
+            for m0, m in zip(ms, s.modes[src]):
+                assert abs(m.f / m0.f - 1) <= sp["f"]
+                assert sp["zeta"][0] <= m.zeta / m0.zeta <= sp["zeta"][1]
+                assert sp["mass"][0] <= m.mass / m0.mass <= sp["mass"][1]
+                assert (m.path, m.sign) == (m0.path, m0.sign)
+        r = np.array(s.background.rms) / np.array(base.background.rms)
+        assert np.all((r >= sp["band"][0]) & (r <= sp["band"][1]))
+    assert W.randomised_sensor(base, 0) != W.randomised_sensor(base, 1)
