@@ -27,7 +27,7 @@ from libc.string cimport memcpy, strncpy, strlen
 from libc.math cimport isfinite, fabs, fmax
 
 from bearing_cy._params cimport Params, EventRec, MAXB, MAXD
-from bearing_cy._model cimport (Kernel, bearing_rhs, bearing_jac, bearing_roots,
+from bearing_cy._model cimport (Kernel, bearing_rhs, bearing_jac, bearing_roots, bearing_forces,
                                 set_modes_from_geometry, root_event)
 from solvers.c_sundials cimport *
 from solvers._common cimport all_finite as _all_finite, copy_doubles, poll_signals, \
