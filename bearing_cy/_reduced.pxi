@@ -161,10 +161,12 @@ cdef inline double _film_split_root(const Params* p, double Delta, double af, in
 
 cdef inline void _qs_store(QSplit* s, int light, const QSide* l, const QSide* h) noexcept nogil:
     # the lighter and the heavier contact into the inner and outer slots
-    cdef const QSide* a = l if light == INNER else h
-    cdef const QSide* o = h if light == INNER else l
-    s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = a.S, o.S, a.x, o.x, a.KH, o.KH
-    s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = a.z, o.z, a.zp, o.zp, a.zpp, o.zpp
+    if light == INNER:
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = l.S, h.S, l.x, h.x, l.KH, h.KH
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = l.z, h.z, l.zp, h.zp, l.zpp, h.zpp
+    else:
+        s.Sin, s.Sout, s.xi, s.xo, s.KHi, s.KHo = h.S, l.S, h.x, l.x, h.KH, l.KH
+        s.zi, s.zo, s.zpi, s.zpo, s.zppi, s.zppo = h.z, l.z, h.zp, l.zp, h.zpp, l.zpp
 
 
 cdef inline void qs_split(const Params* p, double Delta, double f, QSplit* s,
