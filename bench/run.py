@@ -573,6 +573,26 @@ def plot(res, path):
     acc.append(fig.add_subplot(gs[0, 1], sharey=acc[0]))
     bars = fig.add_subplot(gs[1, :])
     balls, span = fig.add_subplot(gs[2, 0]), fig.add_subplot(gs[2, 1])
+    _plot_accuracy(acc, res)
+    _plot_solvers(bars, res)
+    sc = res.get("scaling")
+    if sc:
+        _plot_scaling(balls, span, sc)
+    # the layout first, then frozen: the labels are placed in its final pixels
+    fig.set_dpi(110)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+    for ax in acc:
+        _label_points(ax, ax._bench_labels)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return fig
+
+
+def _plot_accuracy(acc, res):
+    """Accuracy against cost, dry and lubricated: every solver and CVODE's rtol curve (the
+    points' labels kept on the axes, placed once the layout is fixed)."""
     floor = 1e-3
     for ax, c, tab in zip(acc, ("C0", "C1"), res["cases"]):
         name = "lubricated" if tab["lubricated"] else "dry"
@@ -599,6 +619,10 @@ def plot(res, path):
         ax.set_xlim(lo, hi * 6)
         ax._bench_labels = pts
     acc[0].set_ylabel("max error of 1x-3x BPFO against RK4 1e-7 s, %")
+
+
+def _plot_solvers(bars, res):
+    """The solvers side by side: wall time per simulated second, dry and lubricated."""
     labels, dry, lub = [], [], []
     rows_d = {_short(r["label"]): r for r in res["cases"][0]["rows"]}
     rows_l = {_short(r["label"]): r for r in res["cases"][1]["rows"]}
@@ -618,47 +642,40 @@ def plot(res, path):
              title="solvers side by side (one run; lower is faster)")
     bars.set_xlim(right=max(v for v in dry + lub if v == v) * 4)
     bars.legend(fontsize=8, loc="lower right")
-    sc = res.get("scaling")
-    if sc:
-        for lub_, ls in ((False, "-"), (True, "--")):
-            for solver, c in (("cvode", "C0"), ("rk4", "C3")):
-                pts = [p for p in sc["balls"] if p["lubricated"] == lub_ and p["solver"] == solver]
-                balls.plot([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts],
-                           ls, marker="o", color=c,
-                           label=f"{solver} {'lubricated' if lub_ else 'dry'}")
-        nb = np.array([8, 32])
-        balls.plot(nb, 0.05 * nb / 8, ":", color="gray", label="linear in balls")
-        balls.set(xscale="log", yscale="log", xlabel="balls",
-                  ylabel="wall per simulated second, s", title="cost against ball count")
-        balls.legend(fontsize=7.5)
-        for lub_, c in ((False, "C0"), (True, "C1")):
-            pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
-            span.plot([p["duration"] for p in pts], [p["wall_per_sim_s"] for p in pts],
-                      "-o", color=c, label=f"wall per sim s, {'lubricated' if lub_ else 'dry'}")
-        ax2 = span.twinx()
-        for lub_, c in ((False, "C0"), (True, "C1")):
-            pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
-            ax2.plot([p["duration"] for p in pts], [p["peak_rss_mb"] for p in pts], ":s",
-                     color=c, alpha=0.6, label=f"peak RSS, {'lubricated' if lub_ else 'dry'}")
-        ax2.set_ylabel("peak RSS, MB (dotted)")
-        span.set(xscale="log", xlabel="simulated span, s", ylabel="wall per simulated s",
-                 title="CVODE cost against span")
-        h1, l1 = span.get_legend_handles_labels()
-        h2, l2 = ax2.get_legend_handles_labels()
-        span.legend(h1 + h2, l1 + l2, fontsize=7.5, loc="upper left")
-    # the layout first, then frozen: the labels are placed in its final pixels
-    fig.set_dpi(110)
-    fig.canvas.draw()
-    fig.set_layout_engine("none")
-    for ax in acc:
-        _label_points(ax, ax._bench_labels)
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return fig
 
 
-def main(argv=None):
+def _plot_scaling(balls, span, sc):
+    """Cost against the ball count and against the span (with the peak memory)."""
+    for lub_, ls in ((False, "-"), (True, "--")):
+        for solver, c in (("cvode", "C0"), ("rk4", "C3")):
+            pts = [p for p in sc["balls"] if p["lubricated"] == lub_ and p["solver"] == solver]
+            balls.plot([p["nb"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                       ls, marker="o", color=c,
+                       label=f"{solver} {'lubricated' if lub_ else 'dry'}")
+    nb = np.array([8, 32])
+    balls.plot(nb, 0.05 * nb / 8, ":", color="gray", label="linear in balls")
+    balls.set(xscale="log", yscale="log", xlabel="balls",
+              ylabel="wall per simulated second, s", title="cost against ball count")
+    balls.legend(fontsize=7.5)
+    for lub_, c in ((False, "C0"), (True, "C1")):
+        pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
+        span.plot([p["duration"] for p in pts], [p["wall_per_sim_s"] for p in pts],
+                  "-o", color=c, label=f"wall per sim s, {'lubricated' if lub_ else 'dry'}")
+    ax2 = span.twinx()
+    for lub_, c in ((False, "C0"), (True, "C1")):
+        pts = [p for p in sc["duration"] if p["lubricated"] == lub_]
+        ax2.plot([p["duration"] for p in pts], [p["peak_rss_mb"] for p in pts], ":s",
+                 color=c, alpha=0.6, label=f"peak RSS, {'lubricated' if lub_ else 'dry'}")
+    ax2.set_ylabel("peak RSS, MB (dotted)")
+    span.set(xscale="log", xlabel="simulated span, s", ylabel="wall per simulated s",
+             title="CVODE cost against span")
+    h1, l1 = span.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    span.legend(h1 + h2, l1 + l2, fontsize=7.5, loc="upper left")
+
+
+def _parser():
+    """The command line of ``bench/run.py``."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--smoke", action="store_true", help="CI mode: 0.02 s spans, two solvers")
     ap.add_argument("--json", default=None, help="output JSON file, or a directory for "
@@ -677,7 +694,20 @@ def main(argv=None):
                     help="redraw the PNG from the JSON (--json, default bench/results.json); "
                          "no runs")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
-    a = ap.parse_args(argv)
+    return ap
+
+
+def _git_commit():
+    """This checkout's short commit hash ('' without git)."""
+    try:
+        return subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return ""
+
+
+def main(argv=None):
+    a = _parser().parse_args(argv)
     if a.worker:
         return _worker(json.loads(a.worker))
     if a.replot:
@@ -701,11 +731,7 @@ def main(argv=None):
     def log(msg):
         print(f"[{time.perf_counter() - t_all:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    try:
-        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
-                                capture_output=True, text=True).stdout.strip()
-    except OSError:
-        commit = ""
+    commit = _git_commit()
     res = {"meta": {"smoke": a.smoke, "duration_s": a.duration, "settle_s": a.settle,
                     "py_span_s": a.py_span, "np_span_s": a.np_span, "reference_dt_s": REF_DT,
                     "output_rate_hz": OUTPUT_RATE, "sensor_fs_hz": SENSOR_FS,

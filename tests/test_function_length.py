@@ -12,7 +12,6 @@ NOT_YET_SPLIT = {
     "bearing_cy/static.py equilibrium": 90,
     "solvers/crosscheck.py advance": 85,
     "solvers/api.py simulate": 126,
-    "bench/run.py plot": 96, "bench/run.py main": 100,
 }
 
 
