@@ -348,7 +348,8 @@ def test_steps_survive_a_restart(case):
     driver's totals must not drop (the post-crossing piece is ~1e-5 s, a few dozen steps)."""
     sc, k, y0 = case
     t_entry = [r[0] for r in exact_crossings(k.info, 0.0, 0.02) if r[3] == 1][0]
-    integ = CvodeIntegrator(k, 0.0, y0)
+    # rtol 1e-6: over a thousand steps before the entry (the default 1e-4 takes ~990)
+    integ = CvodeIntegrator(k, 0.0, y0, rtol=1e-6)
     integ.advance([t_entry - 1e-4])
     before = integ.stats()
     integ.advance([t_entry + 1e-5])
