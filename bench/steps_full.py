@@ -34,7 +34,7 @@ def profile(lub):
     u, c = np.unique(kind, return_counts=True)
     ball = np.where((idx >= 2) & (idx < 2 + nb), idx - 2,
                     np.where((idx >= 4 + nb) & (idx < 4 + 2 * nb), idx - 4 - nb, -1))
-    th = k.info.get("theta0", 0.0) + k.info["omega_c"] * P["t"] + 2 * np.pi * ball / nb
+    th = k.spec.theta0 + k.spec.omega_c * P["t"] + 2 * np.pi * ball / nb
     ang = np.abs(np.degrees(np.angle(np.exp(1j * th))))[ball >= 0]
     ev = np.asarray(integ.events["t"])
     j = np.searchsorted(ev, P["t"], side="right") - 1
