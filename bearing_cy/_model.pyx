@@ -7,8 +7,8 @@ included here so that the contact laws and the kinematics inline into their per-
 unit); this file keeps the kinematics, the defects, the root functions and the :class:`Kernel`.
 
 Equations of motion (MODEL.md §9, docs/model.md §5), SI units, state
-``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}, (z_in_0..z_in_{nb-1},
-z_out_0..z_out_{nb-1})]``::
+``y = [X_s, X_h, q_0..q_{nb-1}, V_s, V_h, v_0..v_{nb-1}, (P_in_0..P_in_{nb-1},
+P_out_0..P_out_{nb-1})]`` (the film forces, N, with the film element)::
 
     delta_in,i  = X_s cos th_i - q_i - C_r,i - psi_in,i(t)
     delta_out,i = q_i - X_h cos th_i - psi_out,i(t)
@@ -23,7 +23,9 @@ Contact laws (``F >= 0`` always, every force continuous at contact onset):
   ``F_H = K x^1.5``; the film (massless) carries the same force, ``F_H = P(z) + c_EHL z'``, with
   ``P`` the film's elastic law: by default ``z(P) = -h_c(P + q_reg)``, minus Hamrock and
   Dowson's central film (the film separates the surfaces: MODEL.md §6), whose tangent
-  ``dP/dz = -dP/dh_c`` is the element's stiffness; so ``z' = (F_H - P(z)) / c_EHL``. The D4 damper acts across the whole approach:
+  ``dP/dz = -dP/dh_c`` is the element's stiffness. The state is the film force ``P`` (its
+  compression ``z = z(P)`` follows): ``P' = (F_H - P) / (c_EHL dz/dP)``. The D4 damper acts
+  across the whole approach:
   ``F = F_H + D delta'`` with ``D = beta dF/d(delta)``, the quasi-static series tangent
   ``K_H' k / (K_H' + k)``. Film coefficients are taken at ``F + q_reg`` so that an unloaded
   film relaxes to ``z = 0`` with a bounded time constant.
