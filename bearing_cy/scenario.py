@@ -753,61 +753,73 @@ class Scenario:
         p["cdry_in"], p["cdry_out"], p["pdry"], p["dtangent"] = 0.0, 0.0, 0.5, False
         p["film_in"] = p["film_out"] = None
         if not self.lubricated or opt.film_coupling == "series":
-            # the D4 law: on dry contacts, and across the whole approach of film elements
-            law, val = opt.dry_damping, opt.dry_damping_value
-            p["dtangent"] = law == "tangent"
-            if law == "tangent":
-                beta = 1e-5 if val is None else val
-                p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * ci.K, 1.5 * beta * co.K, 0.5
-            elif law == "sqrt":
-                c = 1.5e-5 * ci.K if val is None else val
-                p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
-            elif law == "hunt_crossley":
-                alpha = 0.2 if val is None else val
-                p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * alpha * ci.K, 1.5 * alpha * co.K, 1.5
-            else:
-                p["cdry_in"] = p["cdry_out"] = 0.0
-                p["pdry"] = 0.5
+            self._dry_damping_params(p, ci, co)
         if not self.lubricated:
             p["coupling"] = "dry"
         else:
             p["coupling"] = opt.film_coupling
-            (k_in, k_out), (c_in, c_out) = self._overrides()
-            # an override, like the "frozen" option, makes both film coefficients constants
-            frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
-            qmax = _qmax(self) if frozen else None
-            if frozen and (k_in is None or c_in is None) and not qmax > 1e-9:
-                raise ValueError(
-                    f"options.ehl = 'frozen' takes the film at the static Q_max, which is "
-                    f"{qmax:g} N here (radial load {self.radial_load:g} N): no ball is loaded "
-                    f"and the film regressions have no value at Q = 0. Use "
-                    f"ehl = 'instantaneous', a load > 0 N (load + weights), or give "
-                    f"lubricant.k_ehl and c_ehl")
-            q_reg = self.lubricant.q_reg
-            law = opt.film_stiffness
-            if law == "regression" and not frozen and opt.film_coupling == "series":
-                qa = max(_qmax(self), 1.0)      # the anchor of the regression's law
-            for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
-                                               (k_in, k_out), (c_in, c_out)):
-                f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
-                     "q_reg": q_reg, "law": law, "hc1": fc.hc1, "z0": 0.0, "k_const": 0.0,
-                     "c_const": 0.0}
-                if frozen:
-                    q0 = max(qmax, 0.0)
-                    f["k_const"] = k_over if k_over is not None else float(
-                        lubrication.k_central(fc, q0 + q_reg) if law == "central_film"
-                        else lubrication.k_ehl(fc, q0))
-                    f["c_const"] = c_over if c_over is not None else float(
-                        lubrication.c_ehl(fc, qmax))
-                    # a linear film, its zero the central film at the static Q_max
-                    f["z0"] = float(-lubrication.h_c(fc, q0 + q_reg) - q0 / f["k_const"])
-                elif law == "regression" and opt.film_coupling == "series":
-                    f["z0"] = lubrication.regression_zero(fc, qa, q_reg)
-                _check_finite(f, f"kernel parameter {tag}.")
-                p[tag] = FilmSpec(**f)
+            self._film_params(p)
         _check_finite(p)
         return KernelSpec(**dict(p, defects=tuple(DefectWindow(**w) for w in p["defects"]),
                                  slip=SlipSpec(**p["slip"])))
+
+    def _dry_damping_params(self, p, ci, co):
+        """Set the D4 law's ``cdry_in``, ``cdry_out``, ``pdry``, ``dtangent`` in ``p``
+        (a step of :meth:`kernel_params`)."""
+        opt = self.options
+        # the D4 law: on dry contacts, and across the whole approach of film elements
+        law, val = opt.dry_damping, opt.dry_damping_value
+        p["dtangent"] = law == "tangent"
+        if law == "tangent":
+            beta = 1e-5 if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * beta * ci.K, 1.5 * beta * co.K, 0.5
+        elif law == "sqrt":
+            c = 1.5e-5 * ci.K if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = c, c, 0.5
+        elif law == "hunt_crossley":
+            alpha = 0.2 if val is None else val
+            p["cdry_in"], p["cdry_out"], p["pdry"] = 1.5 * alpha * ci.K, 1.5 * alpha * co.K, 1.5
+        else:
+            p["cdry_in"] = p["cdry_out"] = 0.0
+            p["pdry"] = 0.5
+
+    def _film_params(self, p):
+        """Set the film elements ``film_in``, ``film_out`` (:class:`FilmSpec`) in ``p`` of a
+        lubricated scenario (a step of :meth:`kernel_params`)."""
+        opt = self.options
+        (k_in, k_out), (c_in, c_out) = self._overrides()
+        # an override, like the "frozen" option, makes both film coefficients constants
+        frozen = opt.ehl == "frozen" or k_in is not None or c_in is not None
+        qmax = _qmax(self) if frozen else None
+        if frozen and (k_in is None or c_in is None) and not qmax > 1e-9:
+            raise ValueError(
+                f"options.ehl = 'frozen' takes the film at the static Q_max, which is "
+                f"{qmax:g} N here (radial load {self.radial_load:g} N): no ball is loaded "
+                f"and the film regressions have no value at Q = 0. Use "
+                f"ehl = 'instantaneous', a load > 0 N (load + weights), or give "
+                f"lubricant.k_ehl and c_ehl")
+        q_reg = self.lubricant.q_reg
+        law = opt.film_stiffness
+        if law == "regression" and not frozen and opt.film_coupling == "series":
+            qa = max(_qmax(self), 1.0)      # the anchor of the regression's law
+        for tag, fc, k_over, c_over in zip(("film_in", "film_out"), self.films(),
+                                           (k_in, k_out), (c_in, c_out)):
+            f = {"lam1": fc.lam1, "kl1": fc.kl1, "kc1": fc.kc1, "c1": fc.c1, "frozen": frozen,
+                 "q_reg": q_reg, "law": law, "hc1": fc.hc1, "z0": 0.0, "k_const": 0.0,
+                 "c_const": 0.0}
+            if frozen:
+                q0 = max(qmax, 0.0)
+                f["k_const"] = k_over if k_over is not None else float(
+                    lubrication.k_central(fc, q0 + q_reg) if law == "central_film"
+                    else lubrication.k_ehl(fc, q0))
+                f["c_const"] = c_over if c_over is not None else float(
+                    lubrication.c_ehl(fc, qmax))
+                # a linear film, its zero the central film at the static Q_max
+                f["z0"] = float(-lubrication.h_c(fc, q0 + q_reg) - q0 / f["k_const"])
+            elif law == "regression" and opt.film_coupling == "series":
+                f["z0"] = lubrication.regression_zero(fc, qa, q_reg)
+            _check_finite(f, f"kernel parameter {tag}.")
+            p[tag] = FilmSpec(**f)
 
     def kinematics(self):
         """The ball angles of this scenario, with its slip (:class:`bearing_cy.kinematics.

@@ -120,40 +120,10 @@ def equilibrium(scenario, t=0.0, kernel=None):
         fo = np.array([k.contact_force("outer", q[i] - B[i])[0] for i in range(nb)])
         return q, fi, fo
 
-    Fr, Ks, Kh, gs = p.Fr, p.Ks, p.Kh, p.g_shaft
-    if Kh == 0.0:
-        # hanging housing: the shaft carries everything the balls pass on, so X_s is explicit
-        # (sum F_in c = sum F_out c - sum f_ext c = F_r - sum f_ext c)
-        Xs = -(Fr - np.sum(f_ext * c) + gs) / Ks
-        dist = load_distribution_from(k, Fr)
-        guess = Xs - (dist - 0.5 * p.Pd)
-
-        def res(Xh):
-            return np.sum(balls(Xs, Xh)[2] * c) - Fr
-        r0 = res(Xs) if Fr - np.sum(f_ext * c) <= 0.0 else -1.0
-        if r0 == 0.0:
-            # nothing to carry and no contact loaded with the rings concentric (dry): there
-            Xh = Xs
-        elif r0 > 0.0 and Fr - np.sum(f_ext * c) <= 0.0 and not k.nz:
-            Xh = Xs
-        else:
-            lo, hi = guess - 1e-6, guess + 1e-6
-            while res(lo) < 0:
-                lo -= 2 * (hi - lo)
-            while res(hi) > 0:
-                hi += 2 * (hi - lo)
-            Xh = brentq(res, lo, hi, xtol=1e-22, rtol=1e-15, maxiter=500)
+    if p.Kh == 0.0:
+        Xs, Xh = _hanging_housing(k, balls, c, f_ext)
     else:
-        # grounded housing (MODEL.md D1, printed model): nested monotone 1-D solves
-        def housing(Xs):
-            def res(Xh):
-                return np.sum(balls(Xs, Xh)[2] * c) - Fr - Kh * Xh
-            return _bracketed_root(res, -Fr / Kh, 1e-9, decreasing=True)
-
-        def shaft(Xs):
-            return Ks * Xs + np.sum(balls(Xs, housing(Xs))[1] * c) + gs
-        Xs = _bracketed_root(shaft, -(Fr + gs) / Ks, 1e-7, decreasing=False)
-        Xh = housing(Xs)
+        Xs, Xh = _grounded_housing(k, balls, c)
     q, fi, fo = balls(Xs, Xh)
     y0 = np.zeros(k.n_full)
     y0[0], y0[1], y0[2:2 + nb] = Xs, Xh, q
@@ -163,6 +133,52 @@ def equilibrium(scenario, t=0.0, kernel=None):
         y0[m:m + nb] = fi
         y0[m + nb:m + 2 * nb] = fo
     return k.reduce_state(y0)
+
+
+def _hanging_housing(k, balls, c, f_ext):
+    """``(X_s, X_h)`` at rest with a hanging housing (a step of :func:`equilibrium`;
+    ``balls(Xs, Xh)`` gives the balls' positions and forces)."""
+    p = k.spec
+    Fr, Ks, gs = p.Fr, p.Ks, p.g_shaft
+    # hanging housing: the shaft carries everything the balls pass on, so X_s is explicit
+    # (sum F_in c = sum F_out c - sum f_ext c = F_r - sum f_ext c)
+    Xs = -(Fr - np.sum(f_ext * c) + gs) / Ks
+    dist = load_distribution_from(k, Fr)
+    guess = Xs - (dist - 0.5 * p.Pd)
+
+    def res(Xh):
+        return np.sum(balls(Xs, Xh)[2] * c) - Fr
+    r0 = res(Xs) if Fr - np.sum(f_ext * c) <= 0.0 else -1.0
+    if r0 == 0.0:
+        # nothing to carry and no contact loaded with the rings concentric (dry): there
+        Xh = Xs
+    elif r0 > 0.0 and Fr - np.sum(f_ext * c) <= 0.0 and not k.nz:
+        Xh = Xs
+    else:
+        lo, hi = guess - 1e-6, guess + 1e-6
+        while res(lo) < 0:
+            lo -= 2 * (hi - lo)
+        while res(hi) > 0:
+            hi += 2 * (hi - lo)
+        Xh = brentq(res, lo, hi, xtol=1e-22, rtol=1e-15, maxiter=500)
+    return Xs, Xh
+
+
+def _grounded_housing(k, balls, c):
+    """``(X_s, X_h)`` at rest with a grounded housing (a step of :func:`equilibrium`)."""
+    p = k.spec
+    Fr, Ks, Kh, gs = p.Fr, p.Ks, p.Kh, p.g_shaft
+
+    # grounded housing (MODEL.md D1, printed model): nested monotone 1-D solves
+    def housing(Xs):
+        def res(Xh):
+            return np.sum(balls(Xs, Xh)[2] * c) - Fr - Kh * Xh
+        return _bracketed_root(res, -Fr / Kh, 1e-9, decreasing=True)
+
+    def shaft(Xs):
+        return Ks * Xs + np.sum(balls(Xs, housing(Xs))[1] * c) + gs
+    Xs = _bracketed_root(shaft, -(Fr + gs) / Ks, 1e-7, decreasing=False)
+    return Xs, housing(Xs)
 
 
 def _harris_approach(K, half, c, Fr):

@@ -92,7 +92,6 @@ def near(t, marks, window):
 
 
 def profile(lubricated, span, settle, log=print):
-    from bearing_cy._model import time_rhs
     s = reduced(lubricated)
     k = s.kernel()
     t0, y0 = settled(s, k, settle)
@@ -124,6 +123,18 @@ def profile(lubricated, span, settle, log=print):
     out["step_hist"] = np.histogram(h, bins=out["step_hist_edges_s"])[0].tolist()
     marks = {"any event": ev_t, "entry": ev_t[ev_kind > 0], "strike": ev_t[ev_kind == 0],
              "exit": ev_t[ev_kind < 0], "contact onset": onset_t, "contact loss": loss_t}
+    out["windows"] = _windows(t, P, etf, marks, t0, span)
+    out["steps_to_half_median_after_restart"] = _restart_ramp(t, h, ev_t)
+    out["cost"] = _cost(s, k, t0, y0, span)
+    log(f"  {'lubricated' if lubricated else 'dry'}: {n} steps, {len(ev_t)} events, "
+        f"{out['cost']['us_per_step']:.2f} us/step (model {out['cost']['model_us_per_step']:.2f})")
+    return out
+
+
+def _windows(t, P, etf, marks, t0, span):
+    """The steps near each kind of mark, per window of WINDOWS_S (a step of :func:`profile`)."""
+    n = len(t)
+    windows = {}
     for w in WINDOWS_S:
         d = {}
         for name, m in marks.items():
@@ -138,8 +149,14 @@ def profile(lubricated, span, settle, log=print):
                        if span > cover else None,
                        "limiting_state": {STATES[i]: int(np.sum(P["idx"][sel] == i))
                                           for i in range(4)}}
-        out["windows"][f"{w:g}"] = d
-    # steps after each restart until the step is back to the median: the restart's price
+        windows[f"{w:g}"] = d
+    return windows
+
+
+def _restart_ramp(t, h, ev_t):
+    """Steps after each restart until the step is back to half the median: the restart's price
+    (a step of :func:`profile`)."""
+    n = len(t)
     idx_after = np.searchsorted(t, ev_t, side="right")
     ramp = []
     med = np.median(h)
@@ -148,31 +165,33 @@ def profile(lubricated, span, settle, log=print):
         while i < n and h[i] < 0.5 * med and (j + 1 >= len(ev_t) or t[i] < ev_t[j + 1]):
             i += 1
         ramp.append(i - i0)
-    out["steps_to_half_median_after_restart"] = {
-        "mean": float(np.mean(ramp)) if ramp else None,
-        "median": float(np.median(ramp)) if ramp else None,
-        "sum_share_pct": 100.0 * float(np.sum(ramp)) / max(n, 1)}
-    # the cost split: an ordinary run with 20 kHz outputs, and the kernel's calls at their cost
+    return {"mean": float(np.mean(ramp)) if ramp else None,
+            "median": float(np.median(ramp)) if ramp else None,
+            "sum_share_pct": 100.0 * float(np.sum(ramp)) / max(n, 1)}
+
+
+def _cost(s, k, t0, y0, span):
+    """The cost split: an ordinary run with 20 kHz outputs, and the kernel's calls at their
+    cost; then the outputs' share, the same run at 1 kHz (a step of :func:`profile`)."""
+    from bearing_cy._model import time_rhs
     wall, st2, _, _ = timed_advance(k, t0, y0, span)
     y = equilibrium(s, 0.0, k)
     y = k.reduce_state(y) if len(y) != k.n else y
     ns = {w: _cpu_ns(time_rhs, k, y, w) for w in ("rhs", "jac", "roots")}
     model_s = 1e-9 * (ns["rhs"] * (st2["rhs_evals"] + st2.get("lin_rhs_evals", 0))
                       + ns["jac"] * st2["jac_evals"] + ns["roots"] * st2["root_evals"])
-    out["cost"] = {"wall_s": wall, "wall_per_sim_s": wall / span, "steps": int(st2["steps"]),
-                   "us_per_step": 1e6 * wall / max(st2["steps"], 1),
-                   "rhs_evals": int(st2["rhs_evals"]), "jac_evals": int(st2["jac_evals"]),
-                   "root_evals": int(st2["root_evals"]), "kernel_ns": ns,
-                   "model_us_per_step": 1e6 * model_s / max(st2["steps"], 1),
-                   "sundials_us_per_step": 1e6 * (wall - model_s) / max(st2["steps"], 1),
-                   "outputs": int(round(span * OUTPUT_RATE))}
+    cost = {"wall_s": wall, "wall_per_sim_s": wall / span, "steps": int(st2["steps"]),
+            "us_per_step": 1e6 * wall / max(st2["steps"], 1),
+            "rhs_evals": int(st2["rhs_evals"]), "jac_evals": int(st2["jac_evals"]),
+            "root_evals": int(st2["root_evals"]), "kernel_ns": ns,
+            "model_us_per_step": 1e6 * model_s / max(st2["steps"], 1),
+            "sundials_us_per_step": 1e6 * (wall - model_s) / max(st2["steps"], 1),
+            "outputs": int(round(span * OUTPUT_RATE))}
     # the outputs' share: the same run with outputs at 1 kHz (the instrument's rate)
     wall1, st1, _, _ = timed_advance(k, t0, y0, span, rate=1000.0)
-    out["cost"]["wall_1khz_outputs_s"] = wall1
-    out["cost"]["steps_1khz_outputs"] = int(st1["steps"])
-    log(f"  {'lubricated' if lubricated else 'dry'}: {n} steps, {len(ev_t)} events, "
-        f"{out['cost']['us_per_step']:.2f} us/step (model {out['cost']['model_us_per_step']:.2f})")
-    return out
+    cost["wall_1khz_outputs_s"] = wall1
+    cost["steps_1khz_outputs"] = int(st1["steps"])
+    return cost
 
 
 def _cpu_ns(time_rhs, k, y, what, n=200000):

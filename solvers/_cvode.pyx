@@ -236,6 +236,30 @@ def _float_array(name, value):
     return a
 
 
+cdef object _checked_start(Kernel kernel, double t0, y0):
+    """The kernel's sizes, ``t0`` (s) and ``y0`` checked; ``y0`` as a float64 array (a step of
+    :meth:`CvodeIntegrator.__init__`)."""
+    cdef int n = kernel.p.n
+    cdef int nb = kernel.p.nb
+    cdef int nd = kernel.p.nd
+    cdef int nz = kernel.p.nz
+    cdef int nexp = 4 if kernel.p.quasi else 2 * (2 + nb) + nz
+    if (n != nexp or nz not in (0, 2 * nb) or nb < 1 or nb > MAXB or nd < 0
+            or nd > MAXD):
+        raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}, nz={nz}; "
+                         f"expected n = 2 (2 + nb) + nz (4 in the reduced model), nz = 0 "
+                         f"or 2 nb, 1 <= nb <= {MAXB}, 0 <= nd <= {MAXD}")
+    if not math.isfinite(t0):
+        raise ValueError(f"t0 = {t0!r} must be finite (s)")
+    y0a = _float_array("y0", y0)
+    if y0a.ndim != 1 or y0a.shape[0] != n:
+        raise ValueError(f"y0 must be a 1-D array of length n = {n}, got shape {y0a.shape}")
+    if not np.all(np.isfinite(y0a)):
+        bad = np.flatnonzero(~np.isfinite(y0a))
+        raise ValueError(f"y0 must be finite; non-finite entries at indices {bad.tolist()}")
+    return y0a
+
+
 cdef class CvodeIntegrator:
     """CVODE integrator of a bearing :class:`~bearing_cy._model.Kernel` with defect events.
 
@@ -387,23 +411,7 @@ cdef class CvodeIntegrator:
         # ---- validation: everything before any C call ----------------------------------
         cdef int i
         cdef int n = kernel.p.n
-        cdef int nb = kernel.p.nb
-        cdef int nd = kernel.p.nd
-        cdef int nz = kernel.p.nz
-        cdef int nexp = 4 if kernel.p.quasi else 2 * (2 + nb) + nz
-        if (n != nexp or nz not in (0, 2 * nb) or nb < 1 or nb > MAXB or nd < 0
-                or nd > MAXD):
-            raise ValueError(f"kernel has inconsistent sizes n={n}, nb={nb}, nd={nd}, nz={nz}; "
-                             f"expected n = 2 (2 + nb) + nz (4 in the reduced model), nz = 0 "
-                             f"or 2 nb, 1 <= nb <= {MAXB}, 0 <= nd <= {MAXD}")
-        if not math.isfinite(t0):
-            raise ValueError(f"t0 = {t0!r} must be finite (s)")
-        y0a = _float_array("y0", y0)
-        if y0a.ndim != 1 or y0a.shape[0] != n:
-            raise ValueError(f"y0 must be a 1-D array of length n = {n}, got shape {y0a.shape}")
-        if not np.all(np.isfinite(y0a)):
-            bad = np.flatnonzero(~np.isfinite(y0a))
-            raise ValueError(f"y0 must be finite; non-finite entries at indices {bad.tolist()}")
+        y0a = _checked_start(kernel, t0, y0)
         rtol_v = _real("rtol", rtol, "(0, 1)", 0.0, 1.0, lo_open=True, hi_open=True)
         atol_v = _atol(atol, n)
         if isinstance(atol_v, np.ndarray):

@@ -184,24 +184,12 @@ class _EventIntegrator:
         integrator then stays at its last restart point (``t``), and the rows of this call are
         lost.
         """
-        try:
-            tt = np.array(t_out, dtype=np.float64).reshape(-1) if np.ndim(t_out) <= 1 else None
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"t_out must be an array of times (s) ({exc})") from None
-        if tt is None:
-            raise ValueError(f"t_out must be a 1-D array of times (s), got shape "
-                             f"{np.shape(t_out)}")
+        tt = _times_array(t_out)
         m = tt.shape[0]
         out = np.empty((m, self._n))
         if m == 0:
             return out
-        if not np.all(np.isfinite(tt)):
-            raise ValueError("t_out must be finite")
-        if m > 1 and not np.all(np.diff(tt) > 0):
-            raise ValueError("t_out must be strictly increasing")
-        if tt[0] < self._t - self._tol(self._t):
-            raise ValueError(f"t_out[0] = {tt[0]!r} s is before the current time t = "
-                             f"{self._t!r} s")
+        self._check_times(tt)
         if self._status < 0:
             return out[:0]
         j = 0
@@ -218,17 +206,8 @@ class _EventIntegrator:
                 continue
             f_cur = None
             self._n_restarts += 1
-            Y, event, fail = self._segment(tt[j:])
+            Y, event, fail = self._screen_nan(*self._segment(tt[j:]), tt, j)
             k = Y.shape[0]
-            bad = ~np.all(np.isfinite(Y), axis=1)
-            if np.any(bad) or (event is not None and not np.all(np.isfinite(event[1]))):
-                # some backends (LSODA) accept NaN steps silently
-                k = int(np.argmax(bad)) if np.any(bad) else k
-                Y = Y[:k]
-                tb = tt[j + k] if j + k < m else event[0]
-                fail = (-1, f"{self._fail_name}: the state became NaN or inf near t = "
-                        f"{tb:.9g} s (the backend did not stop)", None, None)
-                event = None
             out[j:j + k] = Y
             j += k
             if fail is not None:
@@ -255,6 +234,34 @@ class _EventIntegrator:
         return out
 
     # ---- helpers ------------------------------------------------------------------------------
+    def _check_times(self, tt):
+        """Raise if the output times ``tt`` (a non-empty 1-D array, s) are not finite,
+        increasing and from the current time on (a step of :meth:`advance`)."""
+        m = tt.shape[0]
+        if not np.all(np.isfinite(tt)):
+            raise ValueError("t_out must be finite")
+        if m > 1 and not np.all(np.diff(tt) > 0):
+            raise ValueError("t_out must be strictly increasing")
+        if tt[0] < self._t - self._tol(self._t):
+            raise ValueError(f"t_out[0] = {tt[0]!r} s is before the current time t = "
+                             f"{self._t!r} s")
+
+    def _screen_nan(self, Y, event, fail, tt, j):
+        """A segment's ``(Y, event, fail)`` cut at its first non-finite row, which becomes a
+        failure (a step of :meth:`advance`; ``tt[j:]`` the segment's output times)."""
+        m = tt.shape[0]
+        k = Y.shape[0]
+        bad = ~np.all(np.isfinite(Y), axis=1)
+        if np.any(bad) or (event is not None and not np.all(np.isfinite(event[1]))):
+            # some backends (LSODA) accept NaN steps silently
+            k = int(np.argmax(bad)) if np.any(bad) else k
+            Y = Y[:k]
+            tb = tt[j + k] if j + k < m else event[0]
+            fail = (-1, f"{self._fail_name}: the state became NaN or inf near t = "
+                    f"{tb:.9g} s (the backend did not stop)", None, None)
+            event = None
+        return Y, event, fail
+
     @staticmethod
     def _tol(t):
         return 1e-12 * max(1.0, abs(t))
@@ -659,3 +666,16 @@ class ScipyIntegrator(_EventIntegrator):
                f"after t = {float(sol.t[-1]) if len(sol.t) else t_cur:.9g} s; "
                f"rtol = {self.rtol:g})")
         return Y, None, (-1, msg, None, None)
+
+
+def _times_array(t_out):
+    """``t_out`` as a 1-D float64 array of times (s), or a clear error (a step of
+    :meth:`_EventIntegrator.advance`)."""
+    try:
+        tt = np.array(t_out, dtype=np.float64).reshape(-1) if np.ndim(t_out) <= 1 else None
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"t_out must be an array of times (s) ({exc})") from None
+    if tt is None:
+        raise ValueError(f"t_out must be a 1-D array of times (s), got shape "
+                         f"{np.shape(t_out)}")
+    return tt
