@@ -83,7 +83,8 @@ def test_install_script_uses_a_project_venv_and_the_lock():
     # safe and quick to run twice: pip only when the lock's hash differs from the installed one
     assert 'if [ "$want" != "$have" ]; then' in code
     with open(os.path.join(ROOT, ".gitignore")) as fh:
-        assert ".venv/" in fh.read().split()
+        # ".venv" (not ".venv/"): a .venv that is a symlink to a shared environment is ignored too
+        assert ".venv" in fh.read().split()
     for script in ("test.sh", "main.sh"):
         with open(os.path.join(ROOT, "scripts", script)) as fh:
             assert "exec .venv/bin/python -m " in fh.read(), script
