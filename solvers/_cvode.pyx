@@ -862,6 +862,23 @@ cdef class CvodeIntegrator:
 
     # ---- integration ------------------------------------------------------------------------
 
+    cdef int _restart_at_root(self, double t) noexcept nogil:
+        """At a root CVODE returned at ``t``: record each root found as an event (flipping its
+        mode), harvest the counters and restart the multistep method there (the right-hand side
+        jumps). 0, or the flag that stops the run (CV_MEM_NULL, CV_MEM_FAIL, CVodeReInit's)."""
+        cdef int r, flag
+        if CVodeGetRootInfo(self.mem, self.rootsfound) < 0:
+            return CV_MEM_NULL
+        for r in range(self.nroots):
+            if self.rootsfound[r] != 0:
+                if self._push_event(t, r) < 0:
+                    self._mem_fail = True
+                    return CV_MEM_FAIL
+        self._harvest()
+        flag = CVodeReInit(self.mem, t, self._yv)
+        self.n_reinit += 1
+        return flag if flag < 0 else 0
+
     cdef int _push_event(self, double t, int r) noexcept nogil:
         """Flip mode r at time t (state in self._yv) and record the event (the kernel's
         :func:`root_event`). 0, or -1 on no memory."""
@@ -891,7 +908,7 @@ cdef class CvodeIntegrator:
         cdef Py_ssize_t n = self._n
         cdef double t = self._t
         cdef double tk
-        cdef int flag, r
+        cdef int flag
         if k_stop > m:
             k_stop = m
         while k < k_stop:
@@ -908,21 +925,7 @@ cdef class CvodeIntegrator:
             self._fresh = False
             if flag == CV_ROOT_RETURN:
                 self._t = t
-                if CVodeGetRootInfo(self.mem, self.rootsfound) < 0:
-                    kp[0] = k
-                    tfail[0] = t
-                    return CV_MEM_NULL
-                for r in range(self.nroots):
-                    if self.rootsfound[r] != 0:
-                        if self._push_event(t, r) < 0:
-                            self._mem_fail = True
-                            kp[0] = k
-                            tfail[0] = t
-                            return CV_MEM_FAIL
-                # the right-hand side jumps here: restart the multistep method
-                self._harvest()
-                flag = CVodeReInit(self.mem, t, self._yv)
-                self.n_reinit += 1
+                flag = self._restart_at_root(t)
                 if flag < 0:
                     kp[0] = k
                     tfail[0] = t
@@ -958,7 +961,7 @@ cdef class CvodeIntegrator:
         cdef Py_ssize_t k_stop = k + CHECK_EVERY
         cdef Py_ssize_t n = self._n
         cdef double t = self._t
-        cdef int flag, r
+        cdef int flag
         if k_stop > m:
             k_stop = m
         while k < k_stop:
@@ -988,20 +991,7 @@ cdef class CvodeIntegrator:
                     memcpy(out + k * n, NV_DATA_S(self._dv), n * sizeof(double))
                     self._t = tout[k]
                     k += 1
-                if CVodeGetRootInfo(self.mem, self.rootsfound) < 0:
-                    kp[0] = k
-                    tfail[0] = t
-                    return CV_MEM_NULL
-                for r in range(self.nroots):
-                    if self.rootsfound[r] != 0:
-                        if self._push_event(t, r) < 0:
-                            self._mem_fail = True
-                            kp[0] = k
-                            tfail[0] = t
-                            return CV_MEM_FAIL
-                self._harvest()
-                flag = CVodeReInit(self.mem, t, self._yv)
-                self.n_reinit += 1
+                flag = self._restart_at_root(t)
                 self._tn = t
                 self._fresh = True
                 if flag < 0:

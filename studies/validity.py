@@ -27,8 +27,9 @@ import json
 import math
 import os
 
+from bearing_cy.units import G
+
 MAP_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "validity_map.json")
-G = 9.80665
 _cache = {}
 
 
