@@ -210,9 +210,10 @@ def _intro(L):
                f"machine is shared, so the ratios are of each run's CPU time in one process, "
                f"best of {L['repeat']}), bench/steps.json, bench/validity.json and "
                f"bench/grid_time.json. The current defaults: centrifugal force on, slip 0.01. "
-               f"The sections after this one come from bench/run.py's bench/results.json and predate those "
-               f"defaults (centrifugal off, no slip there); where they differ, these numbers "
-               f"are the current ones.")
+               f"The sections after this one come from bench/run.py's bench/results.json, a "
+               f"separate run with the same defaults (its commit and load at the top of this "
+               f"page): its ratios are of wall time, in a more loaded run, so where the two "
+               f"differ these CPU-time ratios are the better measure.")
     return out
 
 
