@@ -18,7 +18,6 @@ import numpy as np
 from bearing_cy.plumbing.validate import check_choice, check_real
 from bearing_cy.rates import AUTO_RATES, output_rate_floor
 from bearing_cy.scenario import Scenario
-from bearing_cy.signals.spectra import decimation_factors
 from bearing_cy.static import equilibrium
 
 from .cost import check_run, estimate_run
@@ -206,6 +205,7 @@ def check_output_rate(scenario, output_rate, fs_instrument=1000.0, *, kernel=Non
         raise ValueError(f"{what} (Hz) = {output_rate:g} is below the alias-free floor of this "
                          f"scenario, {fl.floor:.6g} Hz ({why}); accepted range "
                          f"[{fl.floor:.6g}, 1e+07]")
+    from bearing_cy.signals.spectra import decimation_factors      # lazy: scipy.signal, ~1 s
     try:
         decimation_factors(output_rate, fs_instrument)
     except ValueError as e:

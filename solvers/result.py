@@ -7,15 +7,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .events import EventLog
-from bearing_cy.signals.spectra import (decimation_factors, decimate_to, amplitude_spectrum,
-                                        envelope_spectrum, fault_bands, spectrum_bands, peak_table)
-from bearing_cy.signals import spectra as sp
 from .npyfile import read_column
 from .impacts import impacts
-from bearing_cy.signals.diagnosis import diagnose
 from bearing_cy.plumbing.output import atomic_path, check_set
 from bearing_cy.plumbing.provenance import provenance
 from bearing_cy.scenario import Scenario
+
+
+def _spectra():
+    """:mod:`bearing_cy.signals.spectra`, imported on first use: the signal analysis pulls
+    scipy.signal (about 1 s), which ``import solvers`` (every sweep worker, every CLI call)
+    should not pay before it needs a spectrum."""
+    from bearing_cy.signals import spectra
+    return spectra
 
 
 def _column(a, j):
@@ -50,7 +54,7 @@ def decimation_ratio(fs_in, fs_out):
     """``(up, down)`` of the instrument's rate change (1, 1 when no change)."""
     if fs_out >= fs_in:
         return 1, 1
-    return decimation_factors(fs_in, fs_out)
+    return _spectra().decimation_factors(fs_in, fs_out)
 
 
 def _streamed_file(a):
@@ -74,6 +78,7 @@ def _decimate_file(path, j, fs_in, fs_out, n_in, tail=None):
     rounding)."""
     from scipy import signal as sig
 
+    sp = _spectra()
     up, down = sp.decimation_factors(fs_in, fs_out)
     fs_up = float(fs_in) * up
     f_stop = float(fs_out) / 2.0
@@ -336,7 +341,7 @@ class Result:
             n_all = -(-n_in * decimation_ratio(fs_in, fs)[0] // decimation_ratio(fs_in, fs)[1])
             t = self.t[0] + np.arange(n_all - x.shape[0], n_all) / fs
             return t, x
-        x = decimate_to(self.signal(quantity, body), self.fs, fs)
+        x = _spectra().decimate_to(self.signal(quantity, body), self.fs, fs)
         t = self.t[0] + np.arange(x.shape[0]) / fs
         if n is not None:
             if n > x.shape[0]:
@@ -354,7 +359,7 @@ class Result:
         else:
             _, x = self.sensor("velocity", fs, n)
             rate = fs
-        f, A = amplitude_spectrum(x * 1e3, rate, window=window)
+        f, A = _spectra().amplitude_spectrum(x * 1e3, rate, window=window)
         return Spectrum(f, A, "mm/s")
 
     def envelope_spectrum(self, quantity="acceleration", fs=None, band=None, n=None):
@@ -375,17 +380,19 @@ class Result:
                 m = min(int(n), -(-len(self.t) * up // down))
             _, x = self.sensor(quantity, fs, n=m)
             rate = fs
-        return envelope_spectrum(x, rate, band=band)
+        return _spectra().envelope_spectrum(x, rate, band=band)
 
     def fault_bands(self, **kw):
         """:func:`bearing_cy.signals.spectra.fault_bands` for this scenario's frequencies."""
         fr = self.scenario.frequencies()
-        return fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"], **kw)
+        return _spectra().fault_bands(fr["fr"], fr["ftf"], fr["bsf"], fr["bpfo"], fr["bpfi"],
+                                      **kw)
 
     def spectrum_bands(self, fmax=500.0, n_harmonics=None, n_sidebands=None):
         """:func:`bearing_cy.signals.spectra.spectrum_bands` for this scenario: fault bands up to
         ``fmax`` Hz, every family's harmonics as far as fmax, BPFI +- 2 fr, BSF +- FTF."""
-        return spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics, n_sidebands)
+        return _spectra().spectrum_bands(self.scenario.frequencies(), fmax, n_harmonics,
+                                         n_sidebands)
 
     def peaks(self, kind="velocity", fs=None, fmax=500.0, prominence_db=None, *, as_frame=False,
               **kw):
@@ -403,7 +410,8 @@ class Result:
         else:
             raise ValueError(f"kind = {kind!r}; choose 'velocity' or 'envelope'")
         keep = f <= fmax
-        rows = peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw), prominence_db)
+        rows = _spectra().peak_table(f[keep], A[keep], self.spectrum_bands(fmax, **kw),
+                                     prominence_db)
         if not as_frame:
             return rows
         import pandas as pd
@@ -429,6 +437,7 @@ class Result:
                 m = min(int(n), -(-len(self.t) * up // down))
             _, x = self.sensor(quantity, fs, n=m)
             rate = fs
+        from bearing_cy.signals.diagnosis import diagnose      # lazy, as _spectra
         return diagnose(x, rate, self.scenario.frequencies(), **kw)
 
     def write_signal(self, path, quantity="acceleration", fs=12000.0, *, noise=0.0, seed=None):

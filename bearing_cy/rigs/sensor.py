@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..plumbing.validate import check_real
-from ..signals.spectra import decimate_to
 
 G0 = 9.80665        # m/s^2 per g: the records are in g
 
@@ -210,6 +209,9 @@ class SensorPath:
         """The record in g at ``fs_out`` Hz: the structure's response at ``fs`` brought down
         through an anti-alias filter, plus the background."""
         y = self.response(forces, fs)
+        # lazy: the signals package pulls scipy.signal (~1 s), and `import bearing_cy` imports
+        # the rigs to register their presets
+        from ..signals.spectra import decimate_to
         y = decimate_to(y, fs, fs_out) if fs != fs_out else y
         return y + self.background.draw(y.size, fs_out, seed, background_scale)
 
